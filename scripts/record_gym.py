@@ -1,0 +1,75 @@
+#!/usr/bin/env python3
+"""Record Gymnasium CartPole-v1 / Acrobot-v1 transitions for `pgrad verify-env`.
+
+Each row is the raw float64 physical state *before* `action` is taken at step `t`, followed by the
+reward and the terminated flag that step returned. Floats are written with repr(), the shortest
+string that round-trips, so pgrad reads back exactly the state Gymnasium held.
+
+Actions mix a simple heuristic with uniform random choices (fixed seeds), so that episodes are
+long, reach the terminal condition, and visit fast-moving states, not only the first few steps
+of a falling pole.
+
+    python3 -m venv .venv && .venv/bin/pip install gymnasium==1.2.2
+    .venv/bin/python scripts/record_gym.py tests/data
+"""
+import csv
+import math
+import sys
+from pathlib import Path
+
+import gymnasium as gym  # pinned: gymnasium==1.2.2
+import numpy as np
+
+GYMNASIUM_VERSION = "1.2.2"
+
+
+def cartpole_heuristic(state):
+    # Push towards the side the pole is falling to: a crude balancer that survives for a while.
+    _, _, theta, theta_dot = state
+    return 1 if theta + 0.5 * theta_dot > 0 else 0
+
+
+def acrobot_heuristic(state):
+    # Pump energy: torque in the direction of the second joint's velocity (reaches the goal).
+    return 2 if state[3] > 0 else 0
+
+
+def record(env_id, columns, heuristic, episodes, random_share, seed, path):
+    env = gym.make(env_id)
+    rng = np.random.default_rng(seed)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(["episode", "t"] + columns + ["action", "reward", "terminated"])
+        for episode in range(episodes):
+            env.reset(seed=seed + episode)
+            t = 0
+            while True:
+                state = [float(v) for v in env.unwrapped.state]
+                if rng.random() < random_share[episode % len(random_share)]:
+                    action = int(rng.integers(env.action_space.n))
+                else:
+                    action = heuristic(state)
+                _, reward, terminated, truncated, _ = env.step(action)
+                w.writerow([episode, t] + [repr(v) for v in state]
+                           + [action, repr(float(reward)), int(terminated)])
+                t += 1
+                if terminated or truncated:
+                    break
+    env.close()
+
+
+def main():
+    if gym.__version__ != GYMNASIUM_VERSION:
+        sys.exit(f"expected gymnasium {GYMNASIUM_VERSION}, found {gym.__version__}")
+    out = Path(sys.argv[1] if len(sys.argv) > 1 else "tests/data")
+    out.mkdir(parents=True, exist_ok=True)
+    record("CartPole-v1", ["x", "x_dot", "theta", "theta_dot"], cartpole_heuristic,
+           episodes=8, random_share=[1.0, 0.3, 0.1], seed=0,
+           path=out / "gym_cartpole_v1.csv")
+    record("Acrobot-v1", ["theta1", "theta2", "theta1_dot", "theta2_dot"], acrobot_heuristic,
+           episodes=6, random_share=[0.1, 0.3, 1.0], seed=100,
+           path=out / "gym_acrobot_v1.csv")
+
+
+if __name__ == "__main__":
+    main()

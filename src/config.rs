@@ -1,0 +1,293 @@
+//! The resolved configuration of a run, saved as `config.json` beside every run.
+
+use crate::backend::Backend;
+use crate::env::EnvKind;
+use crate::learn::{ActorCritic, Behaviour, OptimizerKind, Reinforce, Truncation, UpdateMode};
+use crate::param::{FourierBasis, ModelSpec, PolicySpec, ValueSpec};
+use serde::{Deserialize, Serialize};
+
+/// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
+/// frequencies the cosines oscillate faster than the state moves in one step, and at 128 the
+/// Acrobot basis is already 769 wide.
+pub const MAX_FOURIER_ORDER: usize = 128;
+pub const MAX_HIDDEN: usize = 4096;
+pub const MAX_EPISODES: usize = 10_000_000;
+pub const MAX_STEPS_LIMIT: usize = 1_000_000;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algo {
+    /// REINFORCE with baseline (Algorithm 1).
+    Reinforce,
+    /// One-step actor-critic (Algorithm 2).
+    ActorCritic,
+}
+
+impl Algo {
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Reinforce => "reinforce",
+            Algo::ActorCritic => "actor-critic",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ParamKind {
+    /// Policy: linear softmax on one-hot state-action features. Value: linear in a Fourier basis.
+    Linear,
+    /// One hidden ReLU layer.
+    Mlp,
+}
+
+impl ParamKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ParamKind::Linear => "linear",
+            ParamKind::Mlp => "mlp",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum PolicyFeatures {
+    /// The raw observation (the study's choice).
+    #[default]
+    #[serde(rename = "obs")]
+    #[value(name = "obs")]
+    Obs,
+    /// [1, observation]: a per-action bias.
+    #[serde(rename = "obs+bias")]
+    #[value(name = "obs+bias")]
+    ObsBias,
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ConfigError {
+    #[error("--{flag} must be {rule}, got {value}")]
+    OutOfRange {
+        flag: &'static str,
+        rule: String,
+        value: String,
+    },
+}
+
+fn out_of_range(
+    flag: &'static str,
+    rule: impl Into<String>,
+    value: impl std::fmt::Display,
+) -> ConfigError {
+    ConfigError::OutOfRange {
+        flag,
+        rule: rule.into(),
+        value: value.to_string(),
+    }
+}
+
+/// Parse a positive step size: `0.01`, `1e-3`, or a power `2^-12`.
+pub fn parse_step_size(s: &str) -> Result<f64, String> {
+    let value = match s.split_once('^') {
+        Some((base, exp)) => {
+            let base: f64 = base
+                .trim()
+                .parse()
+                .map_err(|_| format!("cannot read {s:?}: the base of a power must be a number"))?;
+            let exp: f64 = exp
+                .trim()
+                .parse()
+                .map_err(|_| format!("cannot read {s:?}: the exponent must be a number"))?;
+            base.powf(exp)
+        }
+        None => s
+            .trim()
+            .parse::<f64>()
+            .map_err(|_| format!("cannot read {s:?} as a number (e.g. 0.01, 1e-3, 2^-12)"))?,
+    };
+    if !value.is_finite() || value <= 0.0 {
+        return Err(format!("{s:?} is not a finite number > 0"));
+    }
+    Ok(value)
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    pub env: EnvKind,
+    /// Episode cap: reaching it truncates the episode (not a terminal state).
+    pub max_steps: usize,
+    pub algo: Algo,
+    pub policy: ParamKind,
+    pub value: ParamKind,
+    /// Hidden units of the MLP policy and value.
+    pub hidden: usize,
+    /// The study's M: Fourier frequencies per observation entry (linear value).
+    pub fourier_order: usize,
+    pub policy_features: PolicyFeatures,
+    pub alpha_theta: f64,
+    pub alpha_w: f64,
+    pub gamma: f64,
+    /// REINFORCE only.
+    pub update: UpdateMode,
+    /// REINFORCE only.
+    pub truncation: Truncation,
+    /// REINFORCE only: keep Algorithm 1's γ^t factor.
+    pub gamma_t: bool,
+    pub optimizer: OptimizerKind,
+    pub confidence_threshold: Option<f64>,
+    pub episodes: usize,
+    pub seed: u64,
+    pub backend: Backend,
+}
+
+impl RunConfig {
+    /// The study's hidden sizes: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic.
+    pub fn default_hidden(algo: Algo, env: EnvKind) -> usize {
+        match (algo, env) {
+            (Algo::Reinforce, _) => 128,
+            (Algo::ActorCritic, EnvKind::Cartpole) => 64,
+            (Algo::ActorCritic, EnvKind::Acrobot) => 100,
+        }
+    }
+
+    /// `runs/<env>__<algo>__<param>__s<seed>`.
+    pub fn default_run_name(&self) -> String {
+        let param = if self.policy == self.value {
+            self.policy.name().to_string()
+        } else {
+            format!("{}-{}", self.policy.name(), self.value.name())
+        };
+        format!(
+            "{}__{}__{}__s{}",
+            self.env,
+            self.algo.name(),
+            param,
+            self.seed
+        )
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let step = |flag, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(out_of_range(flag, "a finite number > 0", v))
+            }
+        };
+        step("alpha-theta", self.alpha_theta)?;
+        step("alpha-w", self.alpha_w)?;
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(out_of_range("gamma", "in [0, 1]", self.gamma));
+        }
+        if self.episodes == 0 || self.episodes > MAX_EPISODES {
+            return Err(out_of_range(
+                "episodes",
+                format!("between 1 and {MAX_EPISODES}"),
+                self.episodes,
+            ));
+        }
+        if self.max_steps == 0 || self.max_steps > MAX_STEPS_LIMIT {
+            return Err(out_of_range(
+                "max-steps",
+                format!("between 1 and {MAX_STEPS_LIMIT}"),
+                self.max_steps,
+            ));
+        }
+        let uses_mlp = self.policy == ParamKind::Mlp || self.value == ParamKind::Mlp;
+        if uses_mlp && (self.hidden == 0 || self.hidden > MAX_HIDDEN) {
+            return Err(out_of_range(
+                "hidden",
+                format!("between 1 and {MAX_HIDDEN}"),
+                self.hidden,
+            ));
+        }
+        if self.value == ParamKind::Linear
+            && (self.fourier_order == 0 || self.fourier_order > MAX_FOURIER_ORDER)
+        {
+            return Err(out_of_range(
+                "fourier-order",
+                format!("between 1 and {MAX_FOURIER_ORDER} (higher frequencies alias the state's scale)"),
+                self.fourier_order,
+            ));
+        }
+        if let Some(p) = self.confidence_threshold {
+            if !(p > 0.0 && p <= 1.0) {
+                return Err(out_of_range("confidence-threshold", "in (0, 1]", p));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn model_spec(&self) -> ModelSpec {
+        let env = self.env.make(1);
+        let policy = match self.policy {
+            ParamKind::Mlp => PolicySpec::Mlp {
+                hidden: self.hidden,
+            },
+            ParamKind::Linear => PolicySpec::Linear {
+                bias: self.policy_features == PolicyFeatures::ObsBias,
+            },
+        };
+        let value = match self.value {
+            ParamKind::Mlp => ValueSpec::Mlp {
+                hidden: self.hidden,
+            },
+            ParamKind::Linear => {
+                let (lower, upper) = self.env.observation_bounds();
+                ValueSpec::Fourier(FourierBasis {
+                    order: self.fourier_order,
+                    lower,
+                    upper,
+                })
+            }
+        };
+        ModelSpec {
+            obs_dim: env.observation_dim(),
+            n_actions: env.n_actions(),
+            policy,
+            value,
+        }
+    }
+
+    pub fn behaviour(&self) -> Behaviour {
+        Behaviour {
+            confidence_threshold: self.confidence_threshold,
+            greedy: false,
+        }
+    }
+
+    pub fn reinforce(&self) -> Reinforce {
+        Reinforce {
+            gamma: self.gamma,
+            update: self.update,
+            truncation: self.truncation,
+            gamma_t: self.gamma_t,
+            behaviour: self.behaviour(),
+        }
+    }
+
+    pub fn actor_critic(&self) -> ActorCritic {
+        ActorCritic {
+            gamma: self.gamma,
+            behaviour: self.behaviour(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_sizes_parse_in_the_studys_notations() {
+        assert_eq!(parse_step_size("0.01"), Ok(0.01));
+        assert_eq!(parse_step_size("1e-3"), Ok(1e-3));
+        assert_eq!(parse_step_size("2^-12"), Ok(1.0 / 4096.0));
+        assert!(parse_step_size("0").is_err());
+        assert!(parse_step_size("-0.1").is_err());
+        assert!(parse_step_size("nan").is_err());
+        assert!(parse_step_size("inf").is_err());
+        assert!(parse_step_size("2^x").is_err());
+        assert!(parse_step_size("fast").is_err());
+    }
+}

@@ -1,0 +1,101 @@
+//! CartPole, step for step equal to Gymnasium's `CartPole-v1` (Euler integrator).
+
+use super::{Env, EnvKind, Step};
+use rand::rngs::StdRng;
+use rand::RngExt;
+
+const GRAVITY: f64 = 9.8;
+const MASS_CART: f64 = 1.0;
+const MASS_POLE: f64 = 0.1;
+const TOTAL_MASS: f64 = MASS_POLE + MASS_CART;
+/// Half the pole's length, as Gymnasium names it `length`.
+const LENGTH: f64 = 0.5;
+const POLE_MASS_LENGTH: f64 = MASS_POLE * LENGTH;
+const FORCE_MAG: f64 = 10.0;
+const TAU: f64 = 0.02;
+pub const X_THRESHOLD: f64 = 2.4;
+/// 12 degrees, computed as Gymnasium does (`12 * 2 * math.pi / 360`).
+pub const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
+
+#[derive(Clone, Debug)]
+pub struct CartPole {
+    /// x, ẋ, θ, θ̇
+    state: [f64; 4],
+    max_steps: usize,
+    steps: usize,
+}
+
+impl CartPole {
+    pub fn new(max_steps: usize) -> Self {
+        CartPole {
+            state: [0.0; 4],
+            max_steps,
+            steps: 0,
+        }
+    }
+}
+
+impl Env for CartPole {
+    fn kind(&self) -> EnvKind {
+        EnvKind::Cartpole
+    }
+    fn observation_dim(&self) -> usize {
+        4
+    }
+    fn n_actions(&self) -> usize {
+        2
+    }
+
+    fn reset(&mut self, rng: &mut StdRng) {
+        for s in self.state.iter_mut() {
+            *s = rng.random_range(-0.05..0.05);
+        }
+        self.steps = 0;
+    }
+
+    fn step(&mut self, action: usize) -> Step {
+        debug_assert!(action < 2);
+        let [x, x_dot, theta, theta_dot] = self.state;
+        let force = if action == 1 { FORCE_MAG } else { -FORCE_MAG };
+        let (sintheta, costheta) = theta.sin_cos();
+        let temp = (force + POLE_MASS_LENGTH * (theta_dot * theta_dot) * sintheta) / TOTAL_MASS;
+        let thetaacc = (GRAVITY * sintheta - costheta * temp)
+            / (LENGTH * (4.0 / 3.0 - MASS_POLE * (costheta * costheta) / TOTAL_MASS));
+        let xacc = temp - POLE_MASS_LENGTH * thetaacc * costheta / TOTAL_MASS;
+        // Euler: positions move with the old velocities.
+        self.state = [
+            x + TAU * x_dot,
+            x_dot + TAU * xacc,
+            theta + TAU * theta_dot,
+            theta_dot + TAU * thetaacc,
+        ];
+        self.steps += 1;
+        let [x, _, theta, _] = self.state;
+        let terminated = x < -X_THRESHOLD
+            || x > X_THRESHOLD
+            || theta < -THETA_THRESHOLD
+            || theta > THETA_THRESHOLD;
+        Step {
+            reward: 1.0,
+            terminated,
+            truncated: !terminated && self.steps >= self.max_steps,
+        }
+    }
+
+    fn observe(&self, out: &mut Vec<f32>) {
+        out.clear();
+        out.extend(self.state.iter().map(|&v| v as f32));
+    }
+
+    fn state(&self) -> Vec<f64> {
+        self.state.to_vec()
+    }
+
+    fn set_state(&mut self, state: &[f64]) {
+        self.state.copy_from_slice(state);
+    }
+
+    fn elapsed_steps(&self) -> usize {
+        self.steps
+    }
+}

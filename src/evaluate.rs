@@ -1,0 +1,122 @@
+//! Run a saved policy without learning.
+
+use crate::backend::{in_pool, Backend};
+use crate::env::EnvKind;
+use crate::learn::Behaviour;
+use crate::param::{host, rows_tensor, AnyPolicy, Policy};
+use crate::rng::{self, Stream};
+use crate::run::checkpoint;
+use crate::run::record::mean_std;
+use anyhow::{Context, Result};
+use burn::tensor::activation::softmax;
+use rand::RngExt;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug)]
+pub struct EvalOptions {
+    pub episodes: usize,
+    pub greedy: bool,
+    pub seed: u64,
+    /// Episode cap; the one the policy was trained with when `None`.
+    pub max_steps: Option<usize>,
+    pub backend: Backend,
+}
+
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    pub env: EnvKind,
+    pub max_steps: usize,
+    pub returns: Vec<f64>,
+    pub lengths: Vec<usize>,
+    pub mean: f64,
+    pub std: f64,
+    pub solved_threshold: f64,
+    pub checkpoint: PathBuf,
+}
+
+impl Evaluation {
+    pub fn solved(&self) -> bool {
+        self.mean >= self.solved_threshold
+    }
+}
+
+/// A run folder means its last checkpoint.
+pub fn resolve_checkpoint(path: &Path) -> PathBuf {
+    if path.is_dir() {
+        path.join(crate::run::CHECKPOINT_FILE)
+    } else {
+        path.to_path_buf()
+    }
+}
+
+/// π(·|s) from the plain-device policy.
+pub fn probabilities(
+    policy: &AnyPolicy,
+    obs: &[f32],
+    phi: &mut Vec<f32>,
+    device: &burn::prelude::Device,
+) -> Vec<f32> {
+    phi.clear();
+    policy.features(obs, phi);
+    host(softmax(
+        policy.logits(rows_tensor(phi, 1, phi.len(), device)),
+        1,
+    ))
+}
+
+pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
+    let file = resolve_checkpoint(path);
+    if !file.exists() {
+        anyhow::bail!(
+            "no checkpoint at {} (give a run folder or a .pgrad file)",
+            file.display()
+        );
+    }
+    let opts = opts.clone();
+    in_pool(move || {
+        let device = opts.backend.device();
+        let loaded = checkpoint::load(&file, &device)?;
+        let cfg = &loaded.meta.config;
+        let max_steps = opts.max_steps.unwrap_or(cfg.max_steps);
+        let mut env = cfg.env.make(max_steps);
+        let spec = &loaded.meta.model;
+        if spec.obs_dim != env.observation_dim() || spec.n_actions != env.n_actions() {
+            anyhow::bail!("{} was saved for another environment", file.display());
+        }
+        let behaviour = Behaviour {
+            confidence_threshold: None,
+            greedy: opts.greedy,
+        };
+        let (mut obs, mut phi) = (Vec::new(), Vec::new());
+        let mut returns = Vec::with_capacity(opts.episodes);
+        let mut lengths = Vec::with_capacity(opts.episodes);
+        for e in 0..opts.episodes {
+            let mut rng = rng::stream(opts.seed, Stream::Evaluation, e as u64);
+            env.reset(&mut rng);
+            let mut ret = 0.0;
+            loop {
+                env.observe(&mut obs);
+                let probs = probabilities(&loaded.policy, &obs, &mut phi, &device);
+                let step = env.step(behaviour.choose(&probs, rng.random::<f64>()));
+                ret += step.reward;
+                if step.terminated || step.truncated {
+                    break;
+                }
+            }
+            returns.push(ret);
+            lengths.push(env.elapsed_steps());
+        }
+        let (mean, std) = mean_std(&returns);
+        Ok(Evaluation {
+            env: cfg.env,
+            max_steps,
+            returns,
+            lengths,
+            mean,
+            std,
+            solved_threshold: cfg.env.solved_threshold(max_steps),
+            checkpoint: file.clone(),
+        })
+    })
+    .with_context(|| format!("cannot evaluate {}", path.display()))
+}

@@ -1,0 +1,80 @@
+//! One-step actor-critic (the study's Algorithm 2; Sutton & Barto §13.5).
+//!
+//! ```text
+//! S ← first state; I ← 1
+//! while S is not terminal (and the time limit has not cut the episode):
+//!     A ~ π(·|S, θ);  take A, observe R, S'
+//!     δ ← R + γ v̂(S', w) − v̂(S, w)          (v̂(S', w) = 0 only if S' is terminal)
+//!     w ← w + α_w δ ∇v̂(S, w)
+//!     θ ← θ + α_θ I δ ∇ln π(A|S, θ)
+//!     I ← γ I;  S ← S'
+//! ```
+
+use super::{Agent, Behaviour, EpisodeStats, Learner, Tally};
+use crate::env::Env;
+use crate::param::{Policy, Value};
+use rand::rngs::StdRng;
+use rand::RngExt;
+
+#[derive(Clone, Debug)]
+pub struct ActorCritic {
+    pub gamma: f64,
+    pub behaviour: Behaviour,
+}
+
+impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
+    fn episode(
+        &mut self,
+        agent: &mut Agent<P, V>,
+        env: &mut dyn Env,
+        rng: &mut StdRng,
+    ) -> EpisodeStats {
+        let mut tally = Tally::default();
+        let mut obs = Vec::with_capacity(env.observation_dim());
+        let mut next_obs = Vec::with_capacity(env.observation_dim());
+        let mut policy_phi = Vec::new();
+        // Value features of [S; S'], one forward for both.
+        let mut value_phi = Vec::new();
+        let mut i_factor = 1.0f64;
+        env.reset(rng);
+        env.observe(&mut obs);
+        loop {
+            policy_phi.clear();
+            agent.policy().features(&obs, &mut policy_phi);
+            let probs = agent.action_probs(&policy_phi);
+            let action = self.behaviour.choose(&probs, rng.random::<f64>());
+            let step = env.step(action);
+            env.observe(&mut next_obs);
+            tally.act(&probs, action, step.reward);
+
+            value_phi.clear();
+            agent.value().features(&obs, &mut value_phi);
+            agent.value().features(&next_obs, &mut value_phi);
+            let (v, v_host) = agent.values(&value_phi, 2);
+            let v_next = if step.terminated {
+                0.0
+            } else {
+                v_host[1] as f64
+            };
+            let delta = step.reward + self.gamma * v_next - v_host[0] as f64;
+            let c = i_factor * delta;
+            tally.update(c, (probs[action] as f64).ln(), delta);
+            if tally.stats.diverged {
+                return tally.finish(step.terminated, step.truncated);
+            }
+            // S' gets no gradient: semi-gradient TD.
+            agent.ascend(
+                &policy_phi,
+                &[action],
+                &[c as f32],
+                v.slice([0..1, 0..1]),
+                &[delta as f32],
+            );
+            i_factor *= self.gamma;
+            if step.terminated || step.truncated {
+                return tally.finish(step.terminated, step.truncated);
+            }
+            std::mem::swap(&mut obs, &mut next_obs);
+        }
+    }
+}

@@ -1,0 +1,201 @@
+//! A policy and a value with their optimisers: the one place parameters change.
+
+use crate::param::{host, rows_tensor, Policy, Value};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig};
+use burn::prelude::*;
+use burn::tensor::activation::{log_softmax, softmax};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum OptimizerKind {
+    /// Plain stochastic gradient steps, as in the study's pseudo-code.
+    #[default]
+    Sgd,
+    /// Adam with β = (0.9, 0.999) and ε = 1e-8 (PyTorch's defaults; Burn's own ε is 1e-5).
+    Adam,
+}
+
+impl OptimizerKind {
+    fn init(self) -> ModuleOptimizer {
+        match self {
+            OptimizerKind::Sgd => SgdConfig::new().init(),
+            OptimizerKind::Adam => AdamConfig::new().with_epsilon(1e-8).init(),
+        }
+    }
+}
+
+pub struct Agent<P, V> {
+    // Options only so that the optimisers can take the modules by value; both are always Some.
+    policy: Option<P>,
+    value: Option<V>,
+    /// The plain-device copy of the policy used to act (4–5× cheaper than the autodiff module),
+    /// refreshed lazily after each update.
+    acting: Option<P>,
+    opt_policy: ModuleOptimizer,
+    opt_value: ModuleOptimizer,
+    pub alpha_theta: f64,
+    pub alpha_w: f64,
+    device: Device,
+    scratch: Vec<f32>,
+}
+
+impl<P: Policy, V: Value> Agent<P, V> {
+    /// `policy` and `value` must live on an autodiff device.
+    pub fn new(
+        policy: P,
+        value: V,
+        optimizer: OptimizerKind,
+        alpha_theta: f64,
+        alpha_w: f64,
+        device: &Device,
+    ) -> Self {
+        Agent {
+            policy: Some(policy),
+            value: Some(value),
+            acting: None,
+            opt_policy: optimizer.init(),
+            opt_value: optimizer.init(),
+            alpha_theta,
+            alpha_w,
+            device: device.clone(),
+            scratch: Vec::new(),
+        }
+    }
+
+    pub fn policy(&self) -> &P {
+        self.policy
+            .as_ref()
+            .expect("policy is present between updates")
+    }
+
+    pub fn value(&self) -> &V {
+        self.value
+            .as_ref()
+            .expect("value is present between updates")
+    }
+
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// The trained modules, moved out.
+    pub fn into_modules(self) -> (P, V) {
+        (self.policy.expect("policy"), self.value.expect("value"))
+    }
+
+    /// π(·|s) for the policy features `phi` of one state, on the host.
+    pub fn action_probs(&mut self, phi: &[f32]) -> Vec<f32> {
+        if self.acting.is_none() {
+            self.acting = Some(self.policy().valid());
+        }
+        let acting = self.acting.as_ref().expect("just set");
+        let device = self.device.clone().without_autodiff();
+        host(softmax(
+            acting.logits(rows_tensor(phi, 1, phi.len(), &device)),
+            1,
+        ))
+    }
+
+    /// v̂ on the autodiff device for `rows` observations' value features (flat), plus a host copy.
+    pub fn values(&self, phi: &[f32], rows: usize) -> (Tensor<2>, Vec<f32>) {
+        let v = self
+            .value()
+            .value(rows_tensor(phi, rows, phi.len() / rows, &self.device));
+        let host_v = host(v.clone());
+        (v, host_v)
+    }
+
+    /// v̂ of one observation, without building a graph.
+    pub fn value_of(&mut self, obs: &[f32]) -> f64 {
+        self.scratch.clear();
+        let mut phi = std::mem::take(&mut self.scratch);
+        self.value().features(obs, &mut phi);
+        let device = self.device.clone().without_autodiff();
+        let v = host(
+            self.value()
+                .valid()
+                .value(rows_tensor(&phi, 1, phi.len(), &device)),
+        )[0];
+        self.scratch = phi;
+        v as f64
+    }
+
+    /// One gradient step on the semi-gradient policy-gradient objective
+    ///
+    /// J = Σ_t c_θ[t] · ln π(A_t|S_t, θ) + Σ_t c_w[t] · v̂(S_t, w),
+    ///
+    /// where `v` holds v̂(S_t, w) for the same rows (computed by [`Agent::values`]; δ is a constant
+    /// taken from its host copy, so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂). θ ← θ + α_θ ∇_θ J and
+    /// w ← w + α_w ∇_w J, done as descent on −J.
+    pub fn ascend(
+        &mut self,
+        policy_phi: &[f32],
+        actions: &[usize],
+        c_theta: &[f32],
+        v: Tensor<2>,
+        c_w: &[f32],
+    ) {
+        let rows = actions.len();
+        debug_assert_eq!(c_theta.len(), rows);
+        debug_assert_eq!(c_w.len(), v.dims()[0]);
+        let log_pi = log_softmax(
+            self.policy().logits(rows_tensor(
+                policy_phi,
+                rows,
+                policy_phi.len() / rows,
+                &self.device,
+            )),
+            1,
+        );
+        let loss = if rows == 1 {
+            let a = actions[0];
+            log_pi.slice([0..1, a..a + 1]).mul_scalar(-c_theta[0]).sum()
+                + v.mul_scalar(-c_w[0]).sum()
+        } else {
+            let idx: Vec<i64> = actions.iter().map(|&a| a as i64).collect();
+            let idx = Tensor::<2, Int>::from_data(TensorData::new(idx, [rows, 1]), &self.device);
+            let neg = |c: &[f32]| {
+                rows_tensor(
+                    &c.iter().map(|x| -x).collect::<Vec<_>>(),
+                    c.len(),
+                    1,
+                    &self.device,
+                )
+            };
+            (log_pi.gather(1, idx) * neg(c_theta)).sum() + (v * neg(c_w)).sum()
+        };
+        self.descend(loss);
+    }
+
+    /// loss → one backward → each module's gradients → each module's optimiser step.
+    pub fn descend(&mut self, loss: Tensor<1>) {
+        let mut grads = loss.backward();
+        let policy = self.policy.take().expect("policy");
+        let value = self.value.take().expect("value");
+        let g_theta = GradientsParams::from_module(&mut grads, &policy);
+        let g_w = GradientsParams::from_module(&mut grads, &value);
+        self.policy = Some(self.opt_policy.step(self.alpha_theta, policy, g_theta));
+        self.value = Some(self.opt_value.step(self.alpha_w, value, g_w));
+        self.acting = None;
+    }
+
+    /// Every parameter is finite.
+    pub fn is_finite(&self) -> bool {
+        let mut check = FiniteCheck(true);
+        self.policy().visit(&mut check);
+        self.value().visit(&mut check);
+        check.0
+    }
+}
+
+struct FiniteCheck(bool);
+
+impl burn::module::ModuleVisitor for FiniteCheck {
+    fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
+        if self.0 {
+            let data = param.val().into_data();
+            self.0 = data.iter::<f32>().all(f32::is_finite);
+        }
+    }
+}

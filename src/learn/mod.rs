@@ -1,0 +1,86 @@
+//! Learners: REINFORCE with baseline (Algorithm 1) and one-step actor-critic (Algorithm 2).
+//!
+//! Both change parameters through one path, [`Agent::descend`]: one loss, one `backward()`, the
+//! gradients split per module, each module stepped by its own optimiser with its own step size
+//! (α_θ for the policy, α_w for the value). Gradient *ascent* on the policy-gradient objective is
+//! done by minimising its negation, never by a negative step size.
+
+mod actor_critic;
+mod agent;
+mod behaviour;
+mod reinforce;
+
+pub use actor_critic::ActorCritic;
+pub use agent::{Agent, OptimizerKind};
+pub use behaviour::{is_non_greedy, Behaviour};
+pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
+
+use crate::env::Env;
+use crate::param::{Policy, Value};
+use rand::rngs::StdRng;
+
+/// What one training episode did, for `episodes.csv`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpisodeStats {
+    pub episode_return: f64,
+    pub length: usize,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// Mean over the episode's updates of −c·ln π(A_t|S_t) (c = γ^t δ or I δ), with π as it acted.
+    pub policy_loss: f64,
+    /// Mean over the episode's updates of ½δ².
+    pub value_loss: f64,
+    /// Fraction of actions that were not an argmax of π(·|S_t).
+    pub non_greedy_fraction: f64,
+    /// A δ, probability or parameter was NaN or infinite: the run cannot go on.
+    pub diverged: bool,
+}
+
+/// Running sums from which [`EpisodeStats`] is made.
+#[derive(Default)]
+pub(crate) struct Tally {
+    stats: EpisodeStats,
+    non_greedy: usize,
+    updates: usize,
+}
+
+impl Tally {
+    pub(crate) fn act(&mut self, probs: &[f32], action: usize, reward: f64) {
+        self.stats.length += 1;
+        self.stats.episode_return += reward;
+        self.non_greedy += is_non_greedy(probs, action) as usize;
+        if probs.iter().any(|p| !p.is_finite()) {
+            self.stats.diverged = true;
+        }
+    }
+
+    /// One update term: coefficient `c` of ln π(A|S), its log-probability, and the error δ.
+    pub(crate) fn update(&mut self, c: f64, log_prob: f64, delta: f64) {
+        self.updates += 1;
+        self.stats.policy_loss += -c * log_prob;
+        self.stats.value_loss += 0.5 * delta * delta;
+        if !delta.is_finite() {
+            self.stats.diverged = true;
+        }
+    }
+
+    pub(crate) fn finish(mut self, terminated: bool, truncated: bool) -> EpisodeStats {
+        let n = self.updates.max(1) as f64;
+        self.stats.policy_loss /= n;
+        self.stats.value_loss /= n;
+        self.stats.non_greedy_fraction = self.non_greedy as f64 / self.stats.length.max(1) as f64;
+        self.stats.terminated = terminated;
+        self.stats.truncated = truncated;
+        self.stats
+    }
+}
+
+/// A learning algorithm: runs one episode in `env`, updating `agent` as it goes or at the end.
+pub trait Learner<P: Policy, V: Value> {
+    fn episode(
+        &mut self,
+        agent: &mut Agent<P, V>,
+        env: &mut dyn Env,
+        rng: &mut StdRng,
+    ) -> EpisodeStats;
+}

@@ -1,0 +1,101 @@
+//! One-hidden-layer ReLU networks: the study's neural policy and value.
+
+use super::{xavier_uniform, Policy, Value};
+use burn::module::{Module, Param};
+use burn::nn::Linear;
+use burn::prelude::*;
+use burn::tensor::activation::relu;
+use rand::rngs::StdRng;
+
+/// A `Linear` layer with the given weights ([d_in, d_out], row-major) and zero bias.
+fn linear(weights: Vec<f32>, d_in: usize, d_out: usize, device: &Device) -> Linear {
+    Linear {
+        weight: Param::from_data(TensorData::new(weights, [d_in, d_out]), device),
+        bias: Some(Param::from_data(
+            TensorData::new(vec![0.0f32; d_out], [d_out]),
+            device,
+        )),
+    }
+}
+
+/// Xavier-uniform weights (layer 1 first, row-major) and zero biases, or all zeros without an RNG
+/// (a shell to load a checkpoint into).
+fn two_layers(
+    d_in: usize,
+    hidden: usize,
+    d_out: usize,
+    rng: Option<&mut StdRng>,
+    device: &Device,
+) -> (Linear, Linear) {
+    let (w1, w2) = match rng {
+        Some(rng) => {
+            let w1 = xavier_uniform(rng, d_in, hidden);
+            (w1, xavier_uniform(rng, hidden, d_out))
+        }
+        None => (vec![0.0; d_in * hidden], vec![0.0; hidden * d_out]),
+    };
+    (
+        linear(w1, d_in, hidden, device),
+        linear(w2, hidden, d_out, device),
+    )
+}
+
+/// obs → Linear(hidden) → ReLU → Linear(n_actions); softmax is applied by the learner.
+#[derive(Module, Debug)]
+pub struct PolicyMlp {
+    pub l1: Linear,
+    pub l2: Linear,
+    pub obs_dim: usize,
+}
+
+impl PolicyMlp {
+    pub fn new(
+        obs_dim: usize,
+        hidden: usize,
+        n_actions: usize,
+        rng: Option<&mut StdRng>,
+        device: &Device,
+    ) -> Self {
+        let (l1, l2) = two_layers(obs_dim, hidden, n_actions, rng, device);
+        PolicyMlp { l1, l2, obs_dim }
+    }
+}
+
+impl Policy for PolicyMlp {
+    fn feature_dim(&self) -> usize {
+        self.obs_dim
+    }
+    fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        out.extend_from_slice(obs);
+    }
+    fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
+        self.l2.forward(relu(self.l1.forward(phi)))
+    }
+}
+
+/// obs → Linear(hidden) → ReLU → Linear(1).
+#[derive(Module, Debug)]
+pub struct ValueMlp {
+    pub l1: Linear,
+    pub l2: Linear,
+    pub obs_dim: usize,
+}
+
+impl ValueMlp {
+    pub fn new(obs_dim: usize, hidden: usize, rng: Option<&mut StdRng>, device: &Device) -> Self {
+        let (l1, l2) = two_layers(obs_dim, hidden, 1, rng, device);
+        ValueMlp { l1, l2, obs_dim }
+    }
+}
+
+impl Value for ValueMlp {
+    fn feature_dim(&self) -> usize {
+        self.obs_dim
+    }
+    fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        out.extend_from_slice(obs);
+    }
+    fn value(&self, phi: Tensor<2>) -> Tensor<2> {
+        self.l2.forward(relu(self.l1.forward(phi)))
+    }
+}

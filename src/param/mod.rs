@@ -1,0 +1,52 @@
+//! Parameterisations: differentiable policies π(a|s, θ) and state values v̂(s, w), all Burn modules.
+//!
+//! A parameterisation knows nothing of environments: it sees observations as rows of f32 and is
+//! told their dimension (and, for the Fourier basis, their bounds) by its spec. Each module first
+//! maps a raw observation to its input features on the host (the identity for MLPs; no gradient
+//! flows through features), then applies its trainable part as Burn tensor ops.
+
+mod fourier;
+mod init;
+mod linear;
+mod mlp;
+mod spec;
+
+pub use fourier::{FourierBasis, FourierValue};
+pub use init::xavier_uniform;
+pub use linear::LinearSoftmaxPolicy;
+pub use mlp::{PolicyMlp, ValueMlp};
+pub use spec::{AnyPolicy, AnyValue, ModelSpec, PolicySpec, ValueSpec};
+
+use burn::module::Module;
+use burn::prelude::*;
+
+/// A differentiable softmax policy π(a|s, θ) = softmax_a h(s, a, θ).
+pub trait Policy: Module {
+    /// Dimension of the features the trainable part reads.
+    fn feature_dim(&self) -> usize;
+    /// Append the features of one raw observation to `out`.
+    fn features(&self, obs: &[f32], out: &mut Vec<f32>);
+    /// Action preferences h(s, ·, θ) for a batch of feature rows: [B, feature_dim] → [B, n_actions].
+    fn logits(&self, phi: Tensor<2>) -> Tensor<2>;
+}
+
+/// A differentiable state-value estimate v̂(s, w).
+pub trait Value: Module {
+    fn feature_dim(&self) -> usize;
+    fn features(&self, obs: &[f32], out: &mut Vec<f32>);
+    /// v̂ for a batch of feature rows: [B, feature_dim] → [B, 1].
+    fn value(&self, phi: Tensor<2>) -> Tensor<2>;
+}
+
+/// A host matrix of `rows` feature rows as a [rows, cols] tensor.
+pub fn rows_tensor(data: &[f32], rows: usize, cols: usize, device: &Device) -> Tensor<2> {
+    debug_assert_eq!(data.len(), rows * cols);
+    Tensor::from_data(TensorData::new(data.to_vec(), [rows, cols]), device)
+}
+
+/// Every float of a tensor, copied to the host.
+pub fn host(t: Tensor<2>) -> Vec<f32> {
+    t.into_data()
+        .try_into_vec::<f32>()
+        .expect("pgrad's tensors are f32")
+}

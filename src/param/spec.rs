@@ -1,0 +1,122 @@
+//! What is needed to rebuild a policy and a value: saved in every checkpoint.
+
+use super::{FourierBasis, FourierValue, LinearSoftmaxPolicy, Policy, PolicyMlp, Value, ValueMlp};
+use burn::module::Module;
+use burn::prelude::*;
+use rand::rngs::StdRng;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum PolicySpec {
+    /// One hidden ReLU layer, Xavier-uniform weights, zero biases.
+    Mlp { hidden: usize },
+    /// Softmax over θ_a · x(s); x(s) = obs, or [1, obs] with `bias`. θ starts at 0.
+    Linear { bias: bool },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum ValueSpec {
+    Mlp {
+        hidden: usize,
+    },
+    /// wᵀφ(s) over the uncoupled Fourier basis; w starts at 0.
+    Fourier(FourierBasis),
+}
+
+/// Input and output sizes plus the two parameterisations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelSpec {
+    pub obs_dim: usize,
+    pub n_actions: usize,
+    pub policy: PolicySpec,
+    pub value: ValueSpec,
+}
+
+#[derive(Module, Debug)]
+pub enum AnyPolicy {
+    Mlp(PolicyMlp),
+    Linear(LinearSoftmaxPolicy),
+}
+
+#[derive(Module, Debug)]
+pub enum AnyValue {
+    Mlp(ValueMlp),
+    Fourier(FourierValue),
+}
+
+impl ModelSpec {
+    /// The initial policy: random parts drawn from `rng`; with `None`, a zero shell of the right
+    /// shapes to load a checkpoint into.
+    pub fn policy(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyPolicy {
+        match self.policy {
+            PolicySpec::Mlp { hidden } => AnyPolicy::Mlp(PolicyMlp::new(
+                self.obs_dim,
+                hidden,
+                self.n_actions,
+                rng,
+                device,
+            )),
+            PolicySpec::Linear { bias } => AnyPolicy::Linear(LinearSoftmaxPolicy::zeros(
+                self.obs_dim,
+                self.n_actions,
+                bias,
+                device,
+            )),
+        }
+    }
+
+    pub fn value(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyValue {
+        match &self.value {
+            ValueSpec::Mlp { hidden } => {
+                AnyValue::Mlp(ValueMlp::new(self.obs_dim, *hidden, rng, device))
+            }
+            ValueSpec::Fourier(basis) => {
+                AnyValue::Fourier(FourierValue::zeros(basis.clone(), device))
+            }
+        }
+    }
+}
+
+impl Policy for AnyPolicy {
+    fn feature_dim(&self) -> usize {
+        match self {
+            AnyPolicy::Mlp(p) => p.feature_dim(),
+            AnyPolicy::Linear(p) => p.feature_dim(),
+        }
+    }
+    fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        match self {
+            AnyPolicy::Mlp(p) => p.features(obs, out),
+            AnyPolicy::Linear(p) => p.features(obs, out),
+        }
+    }
+    fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
+        match self {
+            AnyPolicy::Mlp(p) => p.logits(phi),
+            AnyPolicy::Linear(p) => p.logits(phi),
+        }
+    }
+}
+
+impl Value for AnyValue {
+    fn feature_dim(&self) -> usize {
+        match self {
+            AnyValue::Mlp(v) => v.feature_dim(),
+            AnyValue::Fourier(v) => v.feature_dim(),
+        }
+    }
+    fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        match self {
+            AnyValue::Mlp(v) => v.features(obs, out),
+            AnyValue::Fourier(v) => v.features(obs, out),
+        }
+    }
+    fn value(&self, phi: Tensor<2>) -> Tensor<2> {
+        match self {
+            AnyValue::Mlp(v) => v.value(phi),
+            AnyValue::Fourier(v) => v.value(phi),
+        }
+    }
+}

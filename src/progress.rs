@@ -1,0 +1,72 @@
+//! Progress on stderr: an indicatif bar on a terminal, a plain line every tenth of the run when
+//! stderr is a file or pipe (indicatif then prints nothing at all), nothing with `--quiet`.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    total: u64,
+    quiet: bool,
+}
+
+impl Progress {
+    pub fn new(total: u64, quiet: bool) -> Self {
+        let bar = (!quiet).then(|| {
+            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+            let style = ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} episodes  {msg}  [{elapsed_precise}]",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
+            bar.set_style(style);
+            bar
+        });
+        let bar = bar.filter(|b| !b.is_hidden());
+        Progress { bar, total, quiet }
+    }
+
+    pub fn episode(
+        &self,
+        episode: usize,
+        ret: f64,
+        trailing: Option<f64>,
+        steps: u64,
+        seconds: f64,
+    ) {
+        if self.quiet {
+            return;
+        }
+        let last100 = trailing.map_or("-".to_string(), |m| format!("{m:.1}"));
+        let sps = steps as f64 / seconds.max(1e-9);
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(episode as u64);
+                bar.set_message(format!(
+                    "return {ret:.0}  last-100 {last100}  {sps:.0} steps/s"
+                ));
+            }
+            None => {
+                let every = (self.total / 10).max(1);
+                if episode as u64 % every == 0 {
+                    eprintln!("episode {episode}/{}: return {ret:.0}, last-100 mean {last100}, {sps:.0} steps/s", self.total);
+                }
+            }
+        }
+    }
+
+    /// A line that survives the bar (indicatif's own println is silent when the bar is hidden).
+    pub fn println(&self, line: &str) {
+        if self.quiet {
+            return;
+        }
+        match &self.bar {
+            Some(bar) => bar.suspend(|| eprintln!("{line}")),
+            None => eprintln!("{line}"),
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,218 @@
+//! `.pgrad` checkpoints: one self-describing file holding the run's config, the model spec and
+//! the policy and value parameters in Burn's burnpack format.
+//!
+//! Layout: the magic `PGRADCK1`, then sections `[u16 name length][name][u64 length][bytes]`
+//! (`meta.json`, `policy.bpk`, `value.bpk`), then `END!` and the FNV-1a 64 checksum of everything
+//! before it. A truncated or altered file fails the checksum instead of loading half a model.
+
+use crate::config::RunConfig;
+use crate::param::{AnyPolicy, AnyValue, ModelSpec};
+use burn::module::Module;
+use burn::prelude::Device;
+use burn::store::ModuleRecord;
+use burn::tensor::Bytes;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+const MAGIC: &[u8; 8] = b"PGRADCK1";
+const TRAILER: &[u8; 4] = b"END!";
+
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path} is not a pgrad checkpoint (no PGRADCK1 header)")]
+    NotACheckpoint { path: String },
+    #[error("{path} is truncated or corrupt ({detail})")]
+    Corrupt { path: String, detail: String },
+    #[error("{path}: the saved parameters do not fit the model it describes: {detail}")]
+    Mismatch { path: String, detail: String },
+}
+
+/// What a checkpoint says about itself.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointMeta {
+    pub format: String,
+    pub pgrad_version: String,
+    pub config: RunConfig,
+    pub model: ModelSpec,
+    /// Training episodes behind these parameters.
+    pub episodes_trained: usize,
+}
+
+impl CheckpointMeta {
+    pub fn new(config: &RunConfig, model: &ModelSpec, episodes_trained: usize) -> Self {
+        CheckpointMeta {
+            format: "pgrad-checkpoint-1".into(),
+            pgrad_version: env!("CARGO_PKG_VERSION").into(),
+            config: config.clone(),
+            model: model.clone(),
+            episodes_trained,
+        }
+    }
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x100000001b3)
+    })
+}
+
+fn module_bytes<M: Module>(m: &M) -> std::io::Result<Vec<u8>> {
+    let bytes = m
+        .clone()
+        .into_record()
+        .into_bytes()
+        .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
+    Ok(bytes.to_vec())
+}
+
+/// The checkpoint file's bytes for these modules.
+pub fn encode(
+    meta: &CheckpointMeta,
+    policy: &AnyPolicy,
+    value: &AnyValue,
+) -> std::io::Result<Vec<u8>> {
+    let meta_json = serde_json::to_vec_pretty(meta).map_err(std::io::Error::other)?;
+    let mut out = MAGIC.to_vec();
+    for (name, data) in [
+        ("meta.json", meta_json),
+        ("policy.bpk", module_bytes(policy)?),
+        ("value.bpk", module_bytes(value)?),
+    ] {
+        out.extend_from_slice(&(name.len() as u16).to_le_bytes());
+        out.extend_from_slice(name.as_bytes());
+        out.extend_from_slice(&(data.len() as u64).to_le_bytes());
+        out.extend_from_slice(&data);
+    }
+    out.extend_from_slice(TRAILER);
+    let sum = fnv1a(&out);
+    out.extend_from_slice(&sum.to_le_bytes());
+    Ok(out)
+}
+
+/// The sections of a checkpoint file, checked whole.
+fn sections(path: &str, bytes: &[u8]) -> Result<Vec<(String, Vec<u8>)>, CheckpointError> {
+    let corrupt = |detail: &str| CheckpointError::Corrupt {
+        path: path.into(),
+        detail: detail.into(),
+    };
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(CheckpointError::NotACheckpoint { path: path.into() });
+    }
+    if bytes.len() < MAGIC.len() + TRAILER.len() + 8 {
+        return Err(corrupt("too short"));
+    }
+    let (body, sum) = bytes.split_at(bytes.len() - 8);
+    if &body[body.len() - TRAILER.len()..] != TRAILER
+        || fnv1a(body) != u64::from_le_bytes(sum.try_into().expect("8 bytes"))
+    {
+        return Err(corrupt("checksum mismatch"));
+    }
+    let mut rest = &body[MAGIC.len()..body.len() - TRAILER.len()];
+    let mut out = Vec::new();
+    while !rest.is_empty() {
+        let name_len = u16::from_le_bytes(
+            take(&mut rest, 2)
+                .ok_or_else(|| corrupt("cut section"))?
+                .try_into()
+                .expect("2 bytes"),
+        ) as usize;
+        let name = String::from_utf8_lossy(
+            take(&mut rest, name_len).ok_or_else(|| corrupt("cut section"))?,
+        )
+        .into_owned();
+        let len = u64::from_le_bytes(
+            take(&mut rest, 8)
+                .ok_or_else(|| corrupt("cut section"))?
+                .try_into()
+                .expect("8 bytes"),
+        );
+        let len = usize::try_from(len).map_err(|_| corrupt("section too large"))?;
+        out.push((
+            name,
+            take(&mut rest, len)
+                .ok_or_else(|| corrupt("section runs past the end"))?
+                .to_vec(),
+        ));
+    }
+    Ok(out)
+}
+
+/// The first `n` bytes of `rest`, advancing it.
+fn take<'a>(rest: &mut &'a [u8], n: usize) -> Option<&'a [u8]> {
+    if rest.len() < n {
+        return None;
+    }
+    let (head, tail) = rest.split_at(n);
+    *rest = tail;
+    Some(head)
+}
+
+/// A checkpoint read back: its description and the modules on `device`.
+pub struct Loaded {
+    pub meta: CheckpointMeta,
+    pub policy: AnyPolicy,
+    pub value: AnyValue,
+}
+
+pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
+    let p = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io {
+        path: p.clone(),
+        source,
+    })?;
+    let sections = sections(&p, &bytes)?;
+    let get = |name: &str| {
+        sections
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, d)| d.clone())
+            .ok_or_else(|| CheckpointError::Corrupt {
+                path: p.clone(),
+                detail: format!("no {name} section"),
+            })
+    };
+    let meta: CheckpointMeta =
+        serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
+            path: p.clone(),
+            detail: format!("meta.json: {e}"),
+        })?;
+    let mismatch = |e: burn::store::RecordError| CheckpointError::Mismatch {
+        path: p.clone(),
+        detail: format!("{e:?}"),
+    };
+    let record = |name: &str| -> Result<ModuleRecord, CheckpointError> {
+        ModuleRecord::from_bytes(Bytes::from_bytes_vec(get(name)?)).map_err(mismatch)
+    };
+    let policy = meta
+        .model
+        .policy(None, device)
+        .try_load_record(record("policy.bpk")?)
+        .map_err(mismatch)?;
+    let value = meta
+        .model
+        .value(None, device)
+        .try_load_record(record("value.bpk")?)
+        .map_err(mismatch)?;
+    Ok(Loaded {
+        meta,
+        policy,
+        value,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a_matches_the_reference_vectors() {
+        assert_eq!(fnv1a(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(fnv1a(b"foobar"), 0x85944171f73967e8);
+    }
+}

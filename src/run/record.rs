@@ -1,0 +1,131 @@
+//! Episode rows (`episodes.csv`) and the run summary (`summary.json`).
+
+use crate::learn::EpisodeStats;
+use serde::{Deserialize, Serialize};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+/// One row of `episodes.csv`. Everything but `wall_seconds` depends only on config and seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRow {
+    /// 1-based.
+    pub episode: usize,
+    #[serde(rename = "return")]
+    pub episode_return: f64,
+    pub length: usize,
+    pub terminated: u8,
+    pub truncated: u8,
+    pub policy_loss: f64,
+    pub value_loss: f64,
+    pub non_greedy_fraction: f64,
+    pub cumulative_steps: u64,
+    pub wall_seconds: f64,
+}
+
+impl EpisodeRow {
+    pub fn new(episode: usize, s: &EpisodeStats, cumulative_steps: u64, wall_seconds: f64) -> Self {
+        EpisodeRow {
+            episode,
+            episode_return: s.episode_return,
+            length: s.length,
+            terminated: s.terminated as u8,
+            truncated: s.truncated as u8,
+            policy_loss: s.policy_loss,
+            value_loss: s.value_loss,
+            non_greedy_fraction: s.non_greedy_fraction,
+            cumulative_steps,
+            // Millisecond resolution is plenty and keeps the file readable.
+            wall_seconds: (wall_seconds * 1000.0).round() / 1000.0,
+        }
+    }
+}
+
+/// `episodes.csv`, one flushed row per episode, so a killed run leaves only whole rows.
+pub struct EpisodeLog {
+    writer: csv::Writer<BufWriter<File>>,
+}
+
+impl EpisodeLog {
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        let file = File::create(path)?;
+        Ok(EpisodeLog {
+            writer: csv::Writer::from_writer(BufWriter::new(file)),
+        })
+    }
+
+    pub fn append(&mut self, row: &EpisodeRow) -> std::io::Result<()> {
+        self.writer.serialize(row).map_err(std::io::Error::other)?;
+        self.writer.flush()
+    }
+}
+
+pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRow>, csv::Error> {
+    csv::Reader::from_path(path)?.deserialize().collect()
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunStatus {
+    Running,
+    Complete,
+    Diverged,
+    Interrupted,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub status: RunStatus,
+    pub episodes: usize,
+    pub mean_return: f64,
+    pub std_return: f64,
+    pub last100_mean: f64,
+    pub solved_threshold: f64,
+    /// First episode (1-based) at which the mean of the last 100 episodes reached the threshold.
+    pub solved_at_episode: Option<usize>,
+    pub best100_mean: Option<f64>,
+    pub best100_episode: Option<usize>,
+    pub diverged_at_episode: Option<usize>,
+    pub alpha_theta: f64,
+    pub alpha_w: f64,
+    pub total_steps: u64,
+    pub wall_seconds: f64,
+    pub steps_per_second: f64,
+    pub pgrad_version: String,
+}
+
+/// Mean and population standard deviation (the study's `np.std`).
+pub fn mean_std(xs: &[f64]) -> (f64, f64) {
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+    (mean, var.sqrt())
+}
+
+/// Mean of the last `w` returns, once there are `w`.
+pub fn trailing_mean(returns: &[f64], w: usize) -> Option<f64> {
+    (returns.len() >= w && w > 0)
+        .then(|| returns[returns.len() - w..].iter().sum::<f64>() / w as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_std_is_the_population_std() {
+        let (m, s) = mean_std(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(m, 2.5);
+        assert!((s - 1.25f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn trailing_mean_needs_a_full_window() {
+        assert_eq!(trailing_mean(&[1.0, 2.0], 3), None);
+        assert_eq!(trailing_mean(&[1.0, 2.0, 3.0, 5.0], 3), Some(10.0 / 3.0));
+    }
+}
