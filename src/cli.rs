@@ -52,17 +52,17 @@ pub struct TrainArgs {
     #[arg(long, value_enum, default_value_t = PolicyFeatures::Obs)]
     pub policy_features: PolicyFeatures,
     /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12).
-    #[arg(long, value_parser = parse_step_size, default_value = "0.01")]
+    #[arg(long, value_parser = parse_step_size, default_value = "0.01", allow_negative_numbers = true)]
     pub alpha_theta: f64,
     /// Value step size α_w.
-    #[arg(long, value_parser = parse_step_size, default_value = "0.001")]
+    #[arg(long, value_parser = parse_step_size, default_value = "0.001", allow_negative_numbers = true)]
     pub alpha_w: f64,
     /// Discount γ in [0, 1].
-    #[arg(long, default_value_t = 0.99)]
+    #[arg(long, default_value_t = 0.99, allow_negative_numbers = true)]
     pub gamma: f64,
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = 500, allow_negative_numbers = true)]
     pub episodes: usize,
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Episode cap (a time limit: truncation, not termination) [default: 200 CartPole, 500 Acrobot].
     #[arg(long)]
@@ -70,8 +70,9 @@ pub struct TrainArgs {
     /// REINFORCE: sequential per-step updates (the pseudo-code) or one batched update per episode.
     #[arg(long, value_enum, default_value_t = UpdateMode::Step)]
     pub update: UpdateMode,
-    /// REINFORCE: bootstrap the return of a time-limited episode with v̂(S_T), or ignore the cut.
-    #[arg(long, value_enum, default_value_t = Truncation::Bootstrap)]
+    /// REINFORCE: bootstrap the return of a time-limited episode with v̂(S_T), or use the plain
+    /// Monte-Carlo return as the study did.
+    #[arg(long, value_enum, default_value_t = Truncation::Ignore)]
     pub truncation: Truncation,
     /// REINFORCE: drop Algorithm 1's γ^t factor from the θ update.
     #[arg(long)]
@@ -79,7 +80,7 @@ pub struct TrainArgs {
     #[arg(long, value_enum, default_value_t = OptimizerKind::Sgd)]
     pub optimizer: OptimizerKind,
     /// Act greedily when max_a π(a|s) ≥ p (the study's exploration experiment); p in (0, 1].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub confidence_threshold: Option<f64>,
     #[arg(long, value_enum, default_value_t = Backend::Ndarray)]
     pub backend: Backend,
@@ -128,7 +129,7 @@ impl TrainArgs {
 pub struct EvaluateArgs {
     /// A run folder (its checkpoint.pgrad) or a .pgrad checkpoint file.
     pub path: PathBuf,
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, allow_negative_numbers = true)]
     pub episodes: usize,
     /// Act with the most probable action (the default).
     #[arg(long, conflicts_with = "stochastic")]
@@ -155,6 +156,6 @@ pub struct VerifyArgs {
     /// CSV of recorded transitions (see scripts/record_gym.py).
     pub file: PathBuf,
     /// Largest accepted absolute state error.
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
     pub tolerance: f64,
 }

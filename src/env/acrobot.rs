@@ -119,7 +119,7 @@ impl Env for Acrobot {
         Step {
             reward: if terminated { 0.0 } else { -1.0 },
             terminated,
-            truncated: !terminated && self.steps >= self.max_steps,
+            truncated: self.steps >= self.max_steps,
         }
     }
 

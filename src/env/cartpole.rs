@@ -78,7 +78,7 @@ impl Env for CartPole {
         Step {
             reward: 1.0,
             terminated,
-            truncated: !terminated && self.steps >= self.max_steps,
+            truncated: self.steps >= self.max_steps,
         }
     }
 

@@ -19,7 +19,8 @@ pub struct Step {
     pub reward: f64,
     /// The MDP reached a terminal state: v(S') = 0.
     pub terminated: bool,
-    /// The episode was cut by the time limit: S' is not terminal.
+    /// The time limit was reached. As in Gymnasium's `TimeLimit`, both flags can be set when the
+    /// last allowed step also terminates; `terminated` then decides (v(S') = 0).
     pub truncated: bool,
 }
 

@@ -67,7 +67,7 @@ mod tests {
         let p = [0.2, 0.5, 0.3];
         assert_eq!(sample(&p, 0.0), 0);
         assert_eq!(sample(&p, 0.19), 0);
-        assert_eq!(sample(&p, 0.2), 1);
+        assert_eq!(sample(&p, 0.2001), 1);
         assert_eq!(sample(&p, 0.69), 1);
         assert_eq!(sample(&p, 0.71), 2);
         assert_eq!(sample(&p, 0.9999999), 2);

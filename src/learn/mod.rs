@@ -84,3 +84,6 @@ pub trait Learner<P: Policy, V: Value> {
         rng: &mut StdRng,
     ) -> EpisodeStats;
 }
+
+#[cfg(test)]
+mod tests;

@@ -31,9 +31,10 @@ pub enum UpdateMode {
 pub enum Truncation {
     /// Partial-episode bootstrap (Pardo et al. 2018): a time-limit cut is not a terminal state,
     /// so G_t of a truncated episode gets γ^{T−t} v̂(S_T, w).
-    #[default]
     Bootstrap,
-    /// The plain Monte-Carlo return, as the study did: a cut is treated like termination.
+    /// The plain Monte-Carlo return of Algorithm 1, as the study used it (the default: on the
+    /// study's CartPole setting it is the more stable of the two, see the README).
+    #[default]
     Ignore,
 }
 
@@ -120,7 +121,7 @@ impl<P: Policy, V: Value> Learner<P, V> for Reinforce {
             return tally.finish(tr.terminated, tr.truncated);
         }
         let bootstrap = match self.truncation {
-            Truncation::Bootstrap if tr.truncated => agent.value_of(&tr.last_obs),
+            Truncation::Bootstrap if tr.truncated && !tr.terminated => agent.value_of(&tr.last_obs),
             _ => 0.0,
         };
         let g = returns(&tr.rewards, self.gamma, bootstrap);

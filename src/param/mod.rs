@@ -50,3 +50,6 @@ pub fn host(t: Tensor<2>) -> Vec<f32> {
         .try_into_vec::<f32>()
         .expect("pgrad's tensors are f32")
 }
+
+#[cfg(test)]
+mod tests;

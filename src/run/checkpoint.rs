@@ -216,3 +216,128 @@ mod tests {
         assert_eq!(fnv1a(b"foobar"), 0x85944171f73967e8);
     }
 }
+
+#[cfg(test)]
+mod roundtrip {
+    use super::*;
+    use crate::backend::Backend;
+    use crate::config::{Algo, ParamKind, PolicyFeatures};
+    use crate::learn::{OptimizerKind, Truncation, UpdateMode};
+    use crate::param::{host, rows_tensor, Policy, Value};
+    use burn::tensor::activation::softmax;
+
+    pub(crate) fn config(policy: ParamKind, value: ParamKind) -> RunConfig {
+        RunConfig {
+            env: crate::env::EnvKind::Cartpole,
+            max_steps: 200,
+            algo: Algo::Reinforce,
+            policy,
+            value,
+            hidden: 16,
+            fourier_order: 4,
+            policy_features: PolicyFeatures::ObsBias,
+            alpha_theta: 0.01,
+            alpha_w: 0.001,
+            gamma: 0.99,
+            update: UpdateMode::Step,
+            truncation: Truncation::Ignore,
+            gamma_t: true,
+            optimizer: OptimizerKind::Sgd,
+            confidence_threshold: None,
+            episodes: 1,
+            seed: 3,
+            backend: Backend::Ndarray,
+        }
+    }
+
+    fn outputs(policy: &AnyPolicy, value: &AnyValue, device: &Device) -> Vec<u32> {
+        let mut bits = Vec::new();
+        for obs in [[0.01f32, -0.2, 0.03, 0.4], [1.5, 2.0, -0.15, -3.0]] {
+            let (mut pp, mut vp) = (Vec::new(), Vec::new());
+            policy.features(&obs, &mut pp);
+            value.features(&obs, &mut vp);
+            let probs = host(softmax(
+                policy.logits(rows_tensor(&pp, 1, pp.len(), device)),
+                1,
+            ));
+            let v = host(value.value(rows_tensor(&vp, 1, vp.len(), device)));
+            bits.extend(probs.iter().chain(&v).map(|x| x.to_bits()));
+        }
+        bits
+    }
+
+    #[test]
+    fn save_then_load_gives_bit_identical_probabilities_and_values() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        for (p, v) in [
+            (ParamKind::Mlp, ParamKind::Mlp),
+            (ParamKind::Linear, ParamKind::Linear),
+            (ParamKind::Linear, ParamKind::Mlp),
+        ] {
+            let cfg = config(p, v);
+            let spec = cfg.model_spec();
+            let train_dev = Backend::Ndarray.train_device();
+            let mut rng = crate::rng::stream(cfg.seed, crate::rng::Stream::Init, 0);
+            let policy = spec.policy(Some(&mut rng), &train_dev);
+            let value = spec.value(Some(&mut rng), &train_dev);
+            // Make the linear parts non-zero so the test means something.
+            let mut agent =
+                crate::learn::Agent::new(policy, value, OptimizerKind::Sgd, 0.1, 0.1, &train_dev);
+            let mut env = crate::env::EnvKind::Cartpole.make(200);
+            let mut learner = cfg.reinforce();
+            crate::learn::Learner::episode(
+                &mut learner,
+                &mut agent,
+                env.as_mut(),
+                &mut crate::rng::stream(1, crate::rng::Stream::Episode, 0),
+            );
+            let path = dir.path().join("c.pgrad");
+            let bytes = encode(
+                &CheckpointMeta::new(&cfg, &spec, 1),
+                agent.policy(),
+                agent.value(),
+            )
+            .expect("encode");
+            std::fs::write(&path, &bytes).expect("write");
+            let plain = Backend::Ndarray.device();
+            let loaded = load(&path, &plain).expect("load");
+            assert_eq!(loaded.meta.config, cfg);
+            let before = outputs(&agent.policy().valid(), &agent.value().valid(), &plain);
+            assert_eq!(
+                before,
+                outputs(&loaded.policy, &loaded.value, &plain),
+                "{p:?}/{v:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn damaged_files_are_refused_with_a_reason() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let cfg = config(ParamKind::Mlp, ParamKind::Linear);
+        let spec = cfg.model_spec();
+        let dev = Backend::Ndarray.device();
+        let mut rng = crate::rng::stream(0, crate::rng::Stream::Init, 0);
+        let bytes = encode(
+            &CheckpointMeta::new(&cfg, &spec, 0),
+            &spec.policy(Some(&mut rng), &dev),
+            &spec.value(None, &dev),
+        )
+        .expect("encode");
+        let path = dir.path().join("c.pgrad");
+        let try_load = |b: &[u8]| {
+            std::fs::write(&path, b).expect("write");
+            load(&path, &dev)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default()
+        };
+        assert!(try_load(&bytes[..bytes.len() / 2]).contains("truncated or corrupt"));
+        let mut flipped = bytes.clone();
+        flipped[bytes.len() / 2] ^= 0x40;
+        assert!(try_load(&flipped).contains("truncated or corrupt"));
+        assert!(try_load(b"").contains("not a pgrad checkpoint"));
+        assert!(try_load(b"{\"json\": true}").contains("not a pgrad checkpoint"));
+        assert!(load(&dir.path().join("missing.pgrad"), &dev).is_err());
+    }
+}

@@ -1,0 +1,315 @@
+//! One episode of each learner against the pseudo-code computed by hand (f64, on the host).
+
+use super::*;
+use crate::backend::Backend;
+use crate::env::{EnvKind, Step};
+use crate::param::{host, FourierBasis, FourierValue, LinearSoftmaxPolicy};
+use rand::SeedableRng;
+use std::sync::{Arc, Mutex};
+
+/// A 3-step episode with fixed observations and rewards that records the actions it is given.
+struct ScriptedEnv {
+    obs: Vec<[f32; 2]>,
+    rewards: Vec<f64>,
+    /// End by termination (true) or by the time limit (false).
+    terminal: bool,
+    t: usize,
+    actions: Arc<Mutex<Vec<usize>>>,
+}
+
+impl Env for ScriptedEnv {
+    fn kind(&self) -> EnvKind {
+        EnvKind::Cartpole
+    }
+    fn observation_dim(&self) -> usize {
+        2
+    }
+    fn n_actions(&self) -> usize {
+        2
+    }
+    fn reset(&mut self, _rng: &mut rand::rngs::StdRng) {
+        self.t = 0;
+    }
+    fn step(&mut self, action: usize) -> Step {
+        self.actions.lock().expect("lock").push(action);
+        let reward = self.rewards[self.t];
+        self.t += 1;
+        let end = self.t == self.rewards.len();
+        Step {
+            reward,
+            terminated: end && self.terminal,
+            truncated: end && !self.terminal,
+        }
+    }
+    fn observe(&self, out: &mut Vec<f32>) {
+        out.clear();
+        out.extend_from_slice(&self.obs[self.t]);
+    }
+    fn state(&self) -> Vec<f64> {
+        vec![]
+    }
+    fn set_state(&mut self, _: &[f64]) {}
+    fn elapsed_steps(&self) -> usize {
+        self.t
+    }
+}
+
+const OBS: [[f32; 2]; 4] = [[0.2, -0.5], [0.6, 0.1], [-0.3, 0.9], [0.8, -0.7]];
+const REWARDS: [f64; 3] = [1.0, 0.5, 2.0];
+const THETA0: [f32; 4] = [0.4, -0.3, -0.2, 0.5];
+const W0: [f32; 5] = [0.1, -0.2, 0.3, 0.05, -0.15];
+const ALPHA_THETA: f64 = 0.05;
+const ALPHA_W: f64 = 0.02;
+const GAMMA: f64 = 0.9;
+
+fn basis() -> FourierBasis {
+    FourierBasis {
+        order: 2,
+        lower: vec![-1.0, -1.0],
+        upper: vec![1.0, 1.0],
+    }
+}
+
+/// The pseudo-code's quantities in f64.
+struct Hand {
+    theta: Vec<f64>, // [2 actions × 2]
+    w: Vec<f64>,
+}
+
+impl Hand {
+    fn new() -> Self {
+        Hand {
+            theta: THETA0.iter().map(|&x| x as f64).collect(),
+            w: W0.iter().map(|&x| x as f64).collect(),
+        }
+    }
+    fn phi(s: &[f32; 2]) -> Vec<f64> {
+        let mut out = Vec::new();
+        basis().features(s, &mut out);
+        out.iter().map(|&x| x as f64).collect()
+    }
+    fn v(&self, s: &[f32; 2]) -> f64 {
+        Self::phi(s).iter().zip(&self.w).map(|(a, b)| a * b).sum()
+    }
+    fn pi(&self, s: &[f32; 2]) -> [f64; 2] {
+        let h: Vec<f64> = (0..2)
+            .map(|a| self.theta[2 * a] * s[0] as f64 + self.theta[2 * a + 1] * s[1] as f64)
+            .collect();
+        let m = h[0].max(h[1]);
+        let e = [(h[0] - m).exp(), (h[1] - m).exp()];
+        [e[0] / (e[0] + e[1]), e[1] / (e[0] + e[1])]
+    }
+    /// ∇_θ ln π(a|s) = φ(s,a) − Σ_b π(b|s) φ(s,b)
+    fn grad_log_pi(&self, s: &[f32; 2], a: usize) -> Vec<f64> {
+        let pi = self.pi(s);
+        let mut g = vec![0.0; 4];
+        for b in 0..2 {
+            for j in 0..2 {
+                g[2 * b + j] = ((a == b) as u8 as f64 - pi[b]) * s[j] as f64;
+            }
+        }
+        g
+    }
+}
+
+fn agent() -> Agent<LinearSoftmaxPolicy, FourierValue> {
+    let dev = Backend::Ndarray.train_device();
+    let policy = LinearSoftmaxPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
+    let value = FourierValue::from_w(W0.to_vec(), basis(), &dev);
+    Agent::new(
+        policy,
+        value,
+        OptimizerKind::Sgd,
+        ALPHA_THETA,
+        ALPHA_W,
+        &dev,
+    )
+}
+
+fn run(
+    learner: &mut dyn Learner<LinearSoftmaxPolicy, FourierValue>,
+    terminal: bool,
+) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
+    let actions = Arc::new(Mutex::new(Vec::new()));
+    let mut env = ScriptedEnv {
+        obs: OBS.to_vec(),
+        rewards: REWARDS.to_vec(),
+        terminal,
+        t: 0,
+        actions: actions.clone(),
+    };
+    let mut agent = agent();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let stats = learner.episode(&mut agent, &mut env, &mut rng);
+    let theta = host(agent.policy().theta.val())
+        .into_iter()
+        .map(|x| x as f64)
+        .collect();
+    let w = host(agent.value().w.val())
+        .into_iter()
+        .map(|x| x as f64)
+        .collect();
+    let actions = actions.lock().expect("lock").clone();
+    (actions, theta, w, stats)
+}
+
+fn assert_close(got: &[f64], expected: &[f64], what: &str) {
+    assert_eq!(got.len(), expected.len());
+    for (i, (g, e)) in got.iter().zip(expected).enumerate() {
+        assert!(
+            (g - e).abs() < 2e-6,
+            "{what}[{i}]: Burn {g} vs pseudo-code {e}\n  got {got:?}\n  expected {expected:?}"
+        );
+    }
+}
+
+fn reinforce(update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinforce {
+    Reinforce {
+        gamma: GAMMA,
+        update,
+        truncation,
+        gamma_t,
+        behaviour: Behaviour::default(),
+    }
+}
+
+/// Algorithm 1, by hand, for the actions the learner took.
+fn hand_reinforce(actions: &[usize], update: UpdateMode, bootstrap: bool, gamma_t: bool) -> Hand {
+    let mut hand = Hand::new();
+    let b = if bootstrap { hand.v(&OBS[3]) } else { 0.0 };
+    let g = returns(&REWARDS, GAMMA, b);
+    let start = Hand::new();
+    for t in 0..3 {
+        // step mode: δ and ∇ at the current parameters; episode mode: at the episode's start
+        let at = if update == UpdateMode::Step {
+            &hand
+        } else {
+            &start
+        };
+        let delta = g[t] - at.v(&OBS[t]);
+        let phi = Hand::phi(&OBS[t]);
+        let glp = at.grad_log_pi(&OBS[t], actions[t]);
+        let i = if gamma_t { GAMMA.powi(t as i32) } else { 1.0 };
+        for (wk, pk) in hand.w.iter_mut().zip(&phi) {
+            *wk += ALPHA_W * delta * pk;
+        }
+        for (tk, gk) in hand.theta.iter_mut().zip(&glp) {
+            *tk += ALPHA_THETA * i * delta * gk;
+        }
+    }
+    hand
+}
+
+#[test]
+fn returns_of_a_three_step_episode() {
+    assert_eq!(returns(&[1.0, 2.0, 3.0], 0.5, 0.0), vec![2.75, 3.5, 3.0]);
+    // a truncated episode bootstraps: G_t += γ^{T−t} v̂(S_T)
+    assert_eq!(returns(&[1.0, 2.0, 3.0], 0.5, 4.0), vec![3.25, 4.5, 5.0]);
+}
+
+#[test]
+fn reinforce_step_update_equals_the_pseudo_code() {
+    for terminal in [true, false] {
+        let (actions, theta, w, stats) = run(
+            &mut reinforce(UpdateMode::Step, Truncation::Bootstrap, true),
+            terminal,
+        );
+        // a time-limit cut bootstraps; a terminal state does not
+        let hand = hand_reinforce(&actions, UpdateMode::Step, !terminal, true);
+        assert_close(&theta, &hand.theta, "θ");
+        assert_close(&w, &hand.w, "w");
+        assert_eq!(
+            (stats.terminated, stats.truncated, stats.length),
+            (terminal, !terminal, 3)
+        );
+        assert_eq!(stats.episode_return, 3.5);
+    }
+}
+
+#[test]
+fn reinforce_episode_update_is_the_sum_at_the_episode_parameters() {
+    for terminal in [true, false] {
+        let (actions, theta, w, _) = run(
+            &mut reinforce(UpdateMode::Episode, Truncation::Bootstrap, true),
+            terminal,
+        );
+        let hand = hand_reinforce(&actions, UpdateMode::Episode, !terminal, true);
+        assert_close(&theta, &hand.theta, "θ");
+        assert_close(&w, &hand.w, "w");
+    }
+}
+
+#[test]
+fn reinforce_ignore_truncation_and_no_gamma_t() {
+    let (actions, theta, w, _) = run(
+        &mut reinforce(UpdateMode::Step, Truncation::Ignore, false),
+        false,
+    );
+    let hand = hand_reinforce(&actions, UpdateMode::Step, false, false);
+    assert_close(&theta, &hand.theta, "θ");
+    assert_close(&w, &hand.w, "w");
+    // and it really differs from the bootstrapped, γ^t-weighted update
+    let other = hand_reinforce(&actions, UpdateMode::Step, true, true);
+    assert!((other.theta[0] - hand.theta[0]).abs() > 1e-4);
+}
+
+#[test]
+fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
+    for terminal in [true, false] {
+        let mut learner = ActorCritic {
+            gamma: GAMMA,
+            behaviour: Behaviour::default(),
+        };
+        let (actions, theta, w, stats) = run(&mut learner, terminal);
+        let mut hand = Hand::new();
+        let mut i = 1.0;
+        for t in 0..3 {
+            let last = t == 2;
+            // v̂(S') = 0 only when S' is terminal
+            let v_next = if last && terminal {
+                0.0
+            } else {
+                hand.v(&OBS[t + 1])
+            };
+            let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
+            let phi = Hand::phi(&OBS[t]);
+            let glp = hand.grad_log_pi(&OBS[t], actions[t]);
+            for (wk, pk) in hand.w.iter_mut().zip(&phi) {
+                *wk += ALPHA_W * delta * pk;
+            }
+            for (tk, gk) in hand.theta.iter_mut().zip(&glp) {
+                *tk += ALPHA_THETA * i * delta * gk;
+            }
+            i *= GAMMA;
+        }
+        assert_close(&theta, &hand.theta, "θ");
+        assert_close(&w, &hand.w, "w");
+        assert_eq!(stats.length, 3);
+    }
+}
+
+#[test]
+fn logged_losses_and_non_greedy_fraction_match_a_hand_computation() {
+    let (actions, _, _, stats) = run(
+        &mut reinforce(UpdateMode::Episode, Truncation::Ignore, true),
+        true,
+    );
+    let hand = Hand::new();
+    let g = returns(&REWARDS, GAMMA, 0.0);
+    let (mut pl, mut vl, mut non_greedy) = (0.0, 0.0, 0);
+    for t in 0..3 {
+        let delta = g[t] - hand.v(&OBS[t]);
+        let pi = hand.pi(&OBS[t]);
+        pl += -GAMMA.powi(t as i32) * delta * pi[actions[t]].ln();
+        vl += 0.5 * delta * delta;
+        non_greedy += (pi[actions[t]] < pi[1 - actions[t]]) as usize;
+    }
+    assert!(
+        (stats.policy_loss - pl / 3.0).abs() < 1e-5,
+        "{} vs {}",
+        stats.policy_loss,
+        pl / 3.0
+    );
+    assert!((stats.value_loss - vl / 3.0).abs() < 1e-5);
+    assert_eq!(stats.non_greedy_fraction, non_greedy as f64 / 3.0);
+}

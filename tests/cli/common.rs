@@ -1,0 +1,52 @@
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn pgrad() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pgrad"))
+}
+
+pub fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+pub fn run(args: &[&str]) -> Output {
+    pgrad().args(args).output().expect("pgrad runs")
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Bad input: exit code 2, exactly one line on stderr naming the problem, no panic or backtrace.
+pub fn assert_input_error(o: &Output, mentions: &str) {
+    let err = stderr(o);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "expected exit 2, got {:?}; stderr: {err}",
+        o.status.code()
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace") && !err.contains("RUST_BACKTRACE"),
+        "panic: {err}"
+    );
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "not one line: {err}");
+    assert!(
+        err.to_lowercase().contains(&mentions.to_lowercase()),
+        "stderr does not mention {mentions:?}: {err}"
+    );
+}
+
+/// episodes.csv without its wall-clock column.
+pub fn episodes_without_wall_clock(dir: &Path) -> String {
+    let text = std::fs::read_to_string(dir.join("episodes.csv")).expect("episodes.csv");
+    text.lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+        .collect::<Vec<_>>()
+        .join("\n")
+}

@@ -1,0 +1,7 @@
+//! End-to-end tests of the `pgrad` binary and library, in one test binary (each file directly
+//! under tests/ would link all of Burn again).
+
+mod common;
+mod evaluate;
+mod train;
+mod verify_env;

@@ -1,0 +1,192 @@
+use crate::common::*;
+use pgrad::run::record::{read_episodes, Summary};
+
+fn train_into(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["train", "--quiet", "--out", dir.to_str().expect("utf-8")];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+#[test]
+fn same_config_and_seed_give_identical_episode_records() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cases: [&[&str]; 4] = [
+        &["--episodes", "40"],
+        &[
+            "--episodes",
+            "15",
+            "--param",
+            "mlp",
+            "--update",
+            "episode",
+            "--optimizer",
+            "adam",
+            "--alpha-theta",
+            "1e-3",
+        ],
+        &[
+            "--episodes",
+            "10",
+            "--algo",
+            "actor-critic",
+            "--param",
+            "mlp",
+            "--alpha-theta",
+            "2^-12",
+            "--alpha-w",
+            "2^-12",
+        ],
+        &[
+            "--episodes",
+            "3",
+            "--env",
+            "acrobot",
+            "--algo",
+            "actor-critic",
+            "--alpha-theta",
+            "3e-3",
+            "--alpha-w",
+            "3e-3",
+            "--fourier-order",
+            "4",
+        ],
+    ];
+    for (i, extra) in cases.iter().enumerate() {
+        let a = tmp.path().join(format!("a{i}"));
+        let b = tmp.path().join(format!("b{i}"));
+        for d in [&a, &b] {
+            let o = train_into(d, extra);
+            assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        }
+        assert_eq!(
+            episodes_without_wall_clock(&a),
+            episodes_without_wall_clock(&b),
+            "{extra:?}"
+        );
+        assert_eq!(
+            std::fs::read(a.join("config.json")).expect("config"),
+            std::fs::read(b.join("config.json")).expect("config")
+        );
+        // and another seed gives another run
+        let c = tmp.path().join(format!("c{i}"));
+        let mut other = extra.to_vec();
+        other.extend_from_slice(&["--seed", "1"]);
+        assert!(train_into(&c, &other).status.success());
+        assert_ne!(
+            episodes_without_wall_clock(&a),
+            episodes_without_wall_clock(&c),
+            "{extra:?}"
+        );
+    }
+}
+
+#[test]
+fn a_run_folder_holds_config_records_summary_and_checkpoints() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let dir = tmp.path().join("run");
+    let o = train_into(&dir, &["--episodes", "120", "--seed", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("120 episodes"), "{}", stdout(&o));
+    let cfg: pgrad::config::RunConfig =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).expect("config"))
+            .expect("config parses");
+    assert_eq!(
+        (cfg.episodes, cfg.seed, cfg.max_steps, cfg.fourier_order),
+        (120, 3, 200, 15)
+    );
+    let rows = read_episodes(&dir.join("episodes.csv")).expect("episodes");
+    assert_eq!(rows.len(), 120);
+    let mut steps = 0;
+    for (i, r) in rows.iter().enumerate() {
+        steps += r.length as u64;
+        assert_eq!(r.episode, i + 1);
+        assert_eq!(r.cumulative_steps, steps);
+        // CartPole: +1 per step; an episode ends by termination or at the 200-step cap (both
+        // flags set, as in Gymnasium, when the pole falls on the last allowed step)
+        assert_eq!(r.episode_return, r.length as f64);
+        assert!(r.terminated + r.truncated >= 1);
+        assert_eq!(r.truncated == 1, r.length == 200);
+        assert!((0.0..=1.0).contains(&r.non_greedy_fraction));
+    }
+    let s: Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
+            .expect("summary parses");
+    assert_eq!(s.episodes, 120);
+    assert_eq!(s.total_steps, steps);
+    let mean = rows.iter().map(|r| r.episode_return).sum::<f64>() / 120.0;
+    assert!((s.mean_return - mean).abs() < 1e-9);
+    let last100 = rows[20..].iter().map(|r| r.episode_return).sum::<f64>() / 100.0;
+    assert!((s.last100_mean - last100).abs() < 1e-9);
+    assert!(dir.join("checkpoint.pgrad").exists() && dir.join("best.pgrad").exists());
+    // an existing run is not overwritten without --force
+    let again = train_into(&dir, &["--episodes", "5"]);
+    assert_input_error(&again, "already holds a run");
+    assert!(train_into(&dir, &["--episodes", "5", "--force"])
+        .status
+        .success());
+    assert_eq!(
+        read_episodes(&dir.join("episodes.csv"))
+            .expect("episodes")
+            .len(),
+        5
+    );
+}
+
+#[test]
+fn default_training_learns_cartpole_in_300_episodes() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let dir = tmp.path().join("run");
+    let o = train_into(&dir, &["--episodes", "300"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
+            .expect("summary");
+    assert!(
+        s.last100_mean >= 150.0,
+        "last-100 mean {} < 150",
+        s.last100_mean
+    );
+    // and a random policy's return (~22) is far below: the learner learned
+    let first10: f64 = read_episodes(&dir.join("episodes.csv")).expect("rows")[..10]
+        .iter()
+        .map(|r| r.episode_return)
+        .sum::<f64>()
+        / 10.0;
+    assert!(first10 < 60.0, "first episodes already good? {first10}");
+}
+
+#[test]
+fn bad_training_flags_are_one_line_errors() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("never");
+    let o = out.to_str().expect("utf-8");
+    let cases: [(&[&str], &str); 8] = [
+        (&["train", "--episodes", "0", "--out", o], "episodes"),
+        (
+            &["train", "--alpha-theta", "nan", "--out", o],
+            "alpha-theta",
+        ),
+        (&["train", "--alpha-w", "-1", "--out", o], "alpha-w"),
+        (&["train", "--gamma", "1.5", "--out", o], "gamma"),
+        (
+            &["train", "--fourier-order", "0", "--out", o],
+            "fourier-order",
+        ),
+        (
+            &["train", "--param", "mlp", "--hidden", "0", "--out", o],
+            "hidden",
+        ),
+        (
+            &["train", "--env", "mountaincar", "--out", o],
+            "mountaincar",
+        ),
+        (
+            &["train", "--confidence-threshold", "1.5", "--out", o],
+            "confidence-threshold",
+        ),
+    ];
+    for (args, mentions) in cases {
+        assert_input_error(&run(args), mentions);
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+}
