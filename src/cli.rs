@@ -4,6 +4,7 @@ use pgrad::backend::Backend;
 use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig};
 use pgrad::env::EnvKind;
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
+use pgrad::sweep::{parse_seeds, parse_shard, Grid, Shard};
 use std::path::PathBuf;
 
 #[derive(clap::Parser, Debug)]
@@ -21,14 +22,21 @@ pub struct Cli {
 pub enum Command {
     /// Train one run (defaults: the study's best CartPole setting, linear REINFORCE with baseline).
     Train(TrainArgs),
+    /// Train a grid of step sizes, Fourier orders, hidden sizes and seeds in parallel, and tabulate.
+    Sweep(SweepArgs),
+    /// Tabulate the runs found in sweep or run folders (e.g. the shards of one sweep).
+    Table(TableArgs),
+    /// Draw learning curves, the exploration plot or loss curves from run or sweep folders.
+    Plot(PlotArgs),
     /// Run a saved policy without learning and report its returns.
     Evaluate(EvaluateArgs),
     /// Replay recorded Gymnasium transitions one step at a time and compare the physics.
     VerifyEnv(VerifyArgs),
 }
 
+/// Everything about a run that a sweep does not vary.
 #[derive(clap::Args, Debug, Clone)]
-pub struct TrainArgs {
+pub struct SettingsArgs {
     #[arg(long, value_enum, default_value_t = EnvKind::Cartpole)]
     pub env: EnvKind,
     #[arg(long, value_enum, default_value_t = Algo::Reinforce)]
@@ -42,30 +50,16 @@ pub struct TrainArgs {
     /// Value parameterisation (overrides --param).
     #[arg(long, value_enum)]
     pub value: Option<ParamKind>,
-    /// Hidden units of the MLPs [default: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
-    #[arg(long)]
-    pub hidden: Option<usize>,
-    /// Fourier order M of the linear value.
-    #[arg(long, default_value_t = 15)]
-    pub fourier_order: usize,
     /// Features of the linear policy.
     #[arg(long, value_enum, default_value_t = PolicyFeatures::Obs)]
     pub policy_features: PolicyFeatures,
-    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12).
-    #[arg(long, value_parser = parse_step_size, default_value = "0.01", allow_negative_numbers = true)]
-    pub alpha_theta: f64,
-    /// Value step size α_w.
-    #[arg(long, value_parser = parse_step_size, default_value = "0.001", allow_negative_numbers = true)]
-    pub alpha_w: f64,
     /// Discount γ in [0, 1].
     #[arg(long, default_value_t = 0.99, allow_negative_numbers = true)]
     pub gamma: f64,
     #[arg(long, default_value_t = 500, allow_negative_numbers = true)]
     pub episodes: usize,
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-    pub seed: u64,
     /// Episode cap (a time limit: truncation, not termination) [default: 200 CartPole, 500 Acrobot].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_steps: Option<usize>,
     /// REINFORCE: sequential per-step updates (the pseudo-code) or one batched update per episode.
     #[arg(long, value_enum, default_value_t = UpdateMode::Step)]
@@ -84,19 +78,21 @@ pub struct TrainArgs {
     pub confidence_threshold: Option<f64>,
     #[arg(long, value_enum, default_value_t = Backend::Ndarray)]
     pub backend: Backend,
-    /// Run folder [default: runs/<env>__<algo>__<param>__s<seed>].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Replace a run already in the output folder.
-    #[arg(long)]
-    pub force: bool,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
 }
 
-impl TrainArgs {
-    pub fn config(&self) -> RunConfig {
+impl SettingsArgs {
+    /// The config with these settings and the given grid values.
+    pub fn config(
+        &self,
+        alpha_theta: f64,
+        alpha_w: f64,
+        fourier_order: usize,
+        hidden: Option<usize>,
+        seed: u64,
+    ) -> RunConfig {
         RunConfig {
             env: self.env,
             max_steps: self
@@ -105,13 +101,11 @@ impl TrainArgs {
             algo: self.algo,
             policy: self.policy.unwrap_or(self.param),
             value: self.value.unwrap_or(self.param),
-            hidden: self
-                .hidden
-                .unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
-            fourier_order: self.fourier_order,
+            hidden: hidden.unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
+            fourier_order,
             policy_features: self.policy_features,
-            alpha_theta: self.alpha_theta,
-            alpha_w: self.alpha_w,
+            alpha_theta,
+            alpha_w,
             gamma: self.gamma,
             update: self.update,
             truncation: self.truncation,
@@ -119,10 +113,162 @@ impl TrainArgs {
             optimizer: self.optimizer,
             confidence_threshold: self.confidence_threshold,
             episodes: self.episodes,
-            seed: self.seed,
+            seed,
             backend: self.backend,
         }
     }
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub settings: SettingsArgs,
+    /// Hidden units of the MLPs [default: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
+    #[arg(long, allow_negative_numbers = true)]
+    pub hidden: Option<usize>,
+    /// Fourier order M of the linear value.
+    #[arg(long, default_value_t = 15, allow_negative_numbers = true)]
+    pub fourier_order: usize,
+    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12).
+    #[arg(long, value_parser = parse_step_size, default_value = "0.01", allow_negative_numbers = true)]
+    pub alpha_theta: f64,
+    /// Value step size α_w.
+    #[arg(long, value_parser = parse_step_size, default_value = "0.001", allow_negative_numbers = true)]
+    pub alpha_w: f64,
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub seed: u64,
+    /// Run folder [default: runs/<env>__<algo>__<param>__s<seed>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace a run already in the output folder.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl TrainArgs {
+    pub fn config(&self) -> RunConfig {
+        self.settings.config(
+            self.alpha_theta,
+            self.alpha_w,
+            self.fourier_order,
+            self.hidden,
+            self.seed,
+        )
+    }
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub settings: SettingsArgs,
+    /// Policy step sizes, comma-separated (e.g. 0.0001,0.001,0.01 or 2^-12,2^-14).
+    #[arg(long, value_delimiter = ',', value_parser = parse_step_size, allow_negative_numbers = true)]
+    pub alpha_theta: Vec<f64>,
+    /// Value step sizes, comma-separated.
+    #[arg(long, value_delimiter = ',', value_parser = parse_step_size, allow_negative_numbers = true)]
+    pub alpha_w: Vec<f64>,
+    /// Fourier orders M, comma-separated.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub fourier_order: Vec<usize>,
+    /// Hidden sizes, comma-separated.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub hidden: Vec<usize>,
+    /// Seeds: a list and/or ranges, e.g. 0..5 (0 to 4) or 0,3,7 [default: 0].
+    #[arg(long, value_parser = seed_list)]
+    pub seeds: Option<SeedList>,
+    /// A TOML or JSON file with any of alpha_theta, alpha_w, fourier_order, hidden, seeds (lists);
+    /// flags given on the command line take precedence.
+    #[arg(long)]
+    pub grid: Option<PathBuf>,
+    /// Runs at once [default: the number of cores].
+    #[arg(long, allow_negative_numbers = true)]
+    pub jobs: Option<usize>,
+    /// Run only the K-th of N deterministic slices of the grid, e.g. 2/4.
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+    /// Sweep folder [default: sweeps/<env>__<algo>__<param>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl SweepArgs {
+    /// The grid from the flags, falling back to the grid file, then to the train defaults.
+    pub fn grid(&self, file: Option<Grid>) -> Grid {
+        let file = file.unwrap_or_default();
+        let pick = |flag: &Vec<f64>, from_file: Vec<f64>, default: f64| {
+            if !flag.is_empty() {
+                flag.clone()
+            } else if !from_file.is_empty() {
+                from_file
+            } else {
+                vec![default]
+            }
+        };
+        Grid {
+            alpha_theta: pick(&self.alpha_theta, file.alpha_theta, 0.01),
+            alpha_w: pick(&self.alpha_w, file.alpha_w, 0.001),
+            fourier_order: if !self.fourier_order.is_empty() {
+                self.fourier_order.clone()
+            } else if !file.fourier_order.is_empty() {
+                file.fourier_order
+            } else {
+                vec![15]
+            },
+            hidden: if !self.hidden.is_empty() {
+                self.hidden.clone()
+            } else {
+                file.hidden
+            },
+            seeds: self
+                .seeds
+                .clone()
+                .map(|s| s.0)
+                .unwrap_or(if file.seeds.is_empty() {
+                    vec![0]
+                } else {
+                    file.seeds
+                }),
+        }
+    }
+}
+
+/// One `--seeds` value (clap would read an `Option<Vec<_>>` as repeated values).
+#[derive(Clone, Debug)]
+pub struct SeedList(pub Vec<u64>);
+
+fn seed_list(s: &str) -> Result<SeedList, String> {
+    parse_seeds(s).map(SeedList)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TableArgs {
+    /// Sweep folders, run folders, or folders holding run folders.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Write table.csv and table.md into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PlotArgs {
+    /// Run or sweep folders; runs that differ only by seed are drawn as one mean line.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    #[arg(long, value_enum, default_value_t = pgrad::plot::Kind::Curves)]
+    pub kind: pgrad::plot::Kind,
+    /// Output file: .png or .svg.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Trailing moving average over W episodes (1 = raw).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    pub smooth: usize,
+    /// Band across seeds: ±1 std, a 95% bootstrap confidence interval of the mean, or none.
+    #[arg(long, value_enum, default_value_t = pgrad::plot::Band::Std)]
+    pub band: pgrad::plot::Band,
+    /// Figure title [default: from the runs].
+    #[arg(long)]
+    pub title: Option<String>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -137,10 +283,10 @@ pub struct EvaluateArgs {
     /// Sample actions from π.
     #[arg(long)]
     pub stochastic: bool,
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Episode cap [default: the one the policy was trained with].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_steps: Option<usize>,
     /// Also write per-episode returns to this CSV file.
     #[arg(long)]

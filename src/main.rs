@@ -5,11 +5,12 @@ mod cli;
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use cli::{Cli, Command, EvaluateArgs, TrainArgs, VerifyArgs};
+use cli::{Cli, Command, EvaluateArgs, PlotArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
 use pgrad::env::verify;
 use pgrad::evaluate::{evaluate, EvalOptions};
 use pgrad::run::fsio::write_atomic;
 use pgrad::train::{describe, train, Reporting};
+use pgrad::{plot, sweep, table};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -25,6 +26,9 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Train(args) => cmd_train(&args),
+        Command::Sweep(args) => cmd_sweep(&args),
+        Command::Table(args) => cmd_table(&args),
+        Command::Plot(args) => cmd_plot(&args),
         Command::Evaluate(args) => cmd_evaluate(&args),
         Command::VerifyEnv(args) => cmd_verify(&args),
     };
@@ -66,8 +70,108 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(cfg.default_run_name()));
-    let summary = train(&cfg, &out, args.force, Reporting { quiet: args.quiet })?;
+    let summary = train(
+        &cfg,
+        &out,
+        args.force,
+        Reporting {
+            quiet: args.settings.quiet,
+        },
+    )?;
     println!("{}", describe(&summary, &out));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
+    let file = args.grid.as_deref().map(sweep::read_grid).transpose()?;
+    let grid = args.grid(file);
+    let first = |v: &Vec<f64>| v.first().copied().unwrap_or(f64::NAN);
+    let base = args.settings.config(
+        first(&grid.alpha_theta),
+        first(&grid.alpha_w),
+        grid.fourier_order.first().copied().unwrap_or(0),
+        grid.hidden.first().copied(),
+        0,
+    );
+    let sweep = sweep::Sweep { base, grid };
+    let out = args.out.clone().unwrap_or_else(|| {
+        let name = sweep.base.default_run_name();
+        PathBuf::from("sweeps").join(
+            name.rsplit_once("__s")
+                .map_or(name.as_str(), |(head, _)| head),
+        )
+    });
+    let jobs = match args.jobs {
+        Some(0) => bail!("--jobs must be at least 1"),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let outcome = sweep::run_sweep(&sweep, &out, jobs, args.shard, args.settings.quiet)?;
+    let (runs, unfinished) = table::collect_runs(std::slice::from_ref(&out))?;
+    let rows = table::aggregate(&runs);
+    table::write_tables(&rows, &out)?;
+    println!("{}", table::markdown(&rows));
+    println!(
+        "{} runs in the table ({} run now, {} already finished); table.csv and table.md in {}",
+        runs.len(),
+        outcome.ran,
+        outcome.skipped,
+        out.display()
+    );
+    if !unfinished.is_empty() {
+        println!(
+            "{} unfinished run folders left out (another shard may still be running them)",
+            unfinished.len()
+        );
+    }
+    if !outcome.failed.is_empty() {
+        bail!(
+            "{} runs failed, first: {}: {}",
+            outcome.failed.len(),
+            outcome.failed[0].0.display(),
+            outcome.failed[0].1
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_table(args: &TableArgs) -> Result<ExitCode> {
+    let (runs, unfinished) = table::collect_runs(&args.dirs)?;
+    let rows = table::aggregate(&runs);
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+        table::write_tables(&rows, out)?;
+    }
+    println!("{}", table::markdown(&rows));
+    println!(
+        "{} finished runs in {} configurations",
+        runs.len(),
+        rows.len()
+    );
+    if !unfinished.is_empty() {
+        println!("{} unfinished run folders left out", unfinished.len());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_plot(args: &PlotArgs) -> Result<ExitCode> {
+    if args.smooth == 0 {
+        bail!("--smooth must be at least 1 (1 = raw)");
+    }
+    let groups = plot::load_groups(&args.dirs)?;
+    let opts = plot::PlotOptions {
+        kind: args.kind,
+        smooth: args.smooth,
+        band: args.band,
+        title: args.title.clone(),
+    };
+    plot::plot(&groups, &opts, &args.out)?;
+    println!(
+        "{}: {} configurations, {} runs",
+        args.out.display(),
+        groups.len(),
+        groups.iter().map(|g| g.runs.len()).sum::<usize>()
+    );
     Ok(ExitCode::SUCCESS)
 }
 

@@ -217,6 +217,15 @@ mod tests {
     }
 }
 
+/// A small valid config for tests.
+#[cfg(test)]
+pub(crate) fn tests_config() -> RunConfig {
+    roundtrip::config(
+        crate::config::ParamKind::Linear,
+        crate::config::ParamKind::Linear,
+    )
+}
+
 #[cfg(test)]
 mod roundtrip {
     use super::*;

@@ -1,0 +1,627 @@
+//! Figures: learning curves (mean over seeds with a band), the exploration plot (return and the
+//! fraction of non-greedy actions on two axes) and loss curves. PNG or SVG, drawn with plotters
+//! and an embedded font, so a bare machine without fonts draws the same picture.
+
+use crate::config::RunConfig;
+use crate::run::record::{read_episodes, EpisodeRow};
+use crate::run::{CONFIG_FILE, EPISODES_FILE};
+use crate::table::step_size;
+use anyhow::{anyhow, bail, Context, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rand::{RngExt, SeedableRng};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Kind {
+    /// Return per episode, one line per configuration (mean over seeds) with a band.
+    Curves,
+    /// Return (left axis) and fraction of non-greedy actions (right axis): the study's Figures 6, 7.
+    Exploration,
+    /// Mean policy loss and value loss per episode: the study's Figures 9, 10, 15, 16.
+    Losses,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Band {
+    /// ±1 sample standard deviation across seeds.
+    Std,
+    /// 95% bootstrap confidence interval of the mean over seeds (2000 resamples, percentile).
+    Ci95,
+    None,
+}
+
+/// The runs of one configuration.
+pub struct Group {
+    pub config: RunConfig,
+    pub runs: Vec<Vec<EpisodeRow>>,
+}
+
+fn find_run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for d in dirs {
+        if !d.is_dir() {
+            bail!("{} is not a folder", d.display());
+        }
+        if d.join(EPISODES_FILE).exists() {
+            out.push(d.clone());
+            continue;
+        }
+        let parent = if d.join("runs").is_dir() {
+            d.join("runs")
+        } else {
+            d.clone()
+        };
+        let mut children: Vec<PathBuf> = std::fs::read_dir(&parent)
+            .with_context(|| format!("cannot list {}", parent.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join(EPISODES_FILE).exists() && p.join(CONFIG_FILE).exists())
+            .collect();
+        children.sort();
+        out.extend(children);
+    }
+    if out.is_empty() {
+        bail!(
+            "no runs (folders with episodes.csv) in {}",
+            dirs.iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(out)
+}
+
+/// Read runs and group them by config (all but the seed), in order of first appearance.
+pub fn load_groups(dirs: &[PathBuf]) -> Result<Vec<Group>> {
+    let mut groups: Vec<Group> = Vec::new();
+    for dir in find_run_dirs(dirs)? {
+        let text = std::fs::read_to_string(dir.join(CONFIG_FILE))
+            .with_context(|| format!("cannot read {}", dir.join(CONFIG_FILE).display()))?;
+        let cfg: RunConfig = serde_json::from_str(&text).with_context(|| {
+            format!("{} is not a pgrad config", dir.join(CONFIG_FILE).display())
+        })?;
+        let rows = read_episodes(&dir.join(EPISODES_FILE))
+            .with_context(|| format!("cannot read {}", dir.join(EPISODES_FILE).display()))?;
+        if rows.is_empty() {
+            continue;
+        }
+        let key = RunConfig { seed: 0, ..cfg };
+        match groups.iter_mut().find(|g| g.config == key) {
+            Some(g) => g.runs.push(rows),
+            None => groups.push(Group {
+                config: key,
+                runs: vec![rows],
+            }),
+        }
+    }
+    if groups.is_empty() {
+        bail!("the runs have no episodes yet");
+    }
+    Ok(groups)
+}
+
+/// Trailing moving average: point i is the mean of xs[i+1−w ..= i] (fewer at the start).
+pub fn trailing_average(xs: &[f64], w: usize) -> Vec<f64> {
+    let w = w.max(1);
+    let mut out = Vec::with_capacity(xs.len());
+    let mut sum = 0.0;
+    for i in 0..xs.len() {
+        sum += xs[i];
+        if i >= w {
+            sum -= xs[i - w];
+        }
+        out.push(sum / (i + 1).min(w) as f64);
+    }
+    out
+}
+
+/// Per episode: mean over the runs that reached it, and the band's lower and upper edges.
+pub fn mean_and_band(series: &[Vec<f64>], band: Band) -> Vec<(f64, f64, f64)> {
+    let len = series.iter().map(Vec::len).max().unwrap_or(0);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(0x9e3779b97f4a7c15);
+    (0..len)
+        .map(|i| {
+            let xs: Vec<f64> = series.iter().filter_map(|s| s.get(i).copied()).collect();
+            let n = xs.len() as f64;
+            let m = xs.iter().sum::<f64>() / n;
+            if xs.len() < 2 || band == Band::None {
+                return (m, m, m);
+            }
+            match band {
+                Band::Std => {
+                    let sd = (xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt();
+                    (m, m - sd, m + sd)
+                }
+                _ => {
+                    let mut means: Vec<f64> = (0..2000)
+                        .map(|_| {
+                            (0..xs.len())
+                                .map(|_| xs[rng.random_range(0..xs.len())])
+                                .sum::<f64>()
+                                / n
+                        })
+                        .collect();
+                    means.sort_by(f64::total_cmp);
+                    (m, means[50], means[1949])
+                }
+            }
+        })
+        .collect()
+}
+
+/// Legend labels: the settings in which the groups differ (all of them for a single group).
+pub fn labels(groups: &[Group]) -> Vec<String> {
+    let fields = |c: &RunConfig| -> Vec<(&'static str, String)> {
+        vec![
+            ("", c.env.to_string()),
+            ("", c.algo.name().to_string()),
+            ("policy ", c.policy.name().to_string()),
+            ("value ", c.value.name().to_string()),
+            (
+                "M=",
+                if c.value == crate::config::ParamKind::Linear {
+                    c.fourier_order.to_string()
+                } else {
+                    "–".into()
+                },
+            ),
+            ("α_θ=", step_size(c.alpha_theta)),
+            ("α_w=", step_size(c.alpha_w)),
+            ("hidden ", c.hidden.to_string()),
+            ("update ", format!("{:?}", c.update).to_lowercase()),
+            ("truncation ", format!("{:?}", c.truncation).to_lowercase()),
+            ("", format!("{:?}", c.optimizer).to_lowercase()),
+            (
+                "threshold ",
+                c.confidence_threshold
+                    .map_or("none".into(), |p| p.to_string()),
+            ),
+        ]
+    };
+    let all: Vec<Vec<(&str, String)>> = groups.iter().map(|g| fields(&g.config)).collect();
+    let n_fields = all[0].len();
+    let varying: Vec<usize> = (0..n_fields)
+        .filter(|&k| all.iter().any(|f| f[k].1 != all[0][k].1))
+        .collect();
+    let shown: Vec<usize> = if groups.len() == 1 {
+        vec![0, 1, 2, 3, 5, 6]
+    } else {
+        varying
+    };
+    groups
+        .iter()
+        .zip(&all)
+        .map(|(g, f)| {
+            let mut s: Vec<String> = shown
+                .iter()
+                .filter(|&&k| f[k].1 != "–")
+                .map(|&k| format!("{}{}", f[k].0, f[k].1))
+                .collect();
+            if s.is_empty() {
+                s.push("run".into());
+            }
+            format!(
+                "{} ({} seed{})",
+                s.join(", "),
+                g.runs.len(),
+                if g.runs.len() == 1 { "" } else { "s" }
+            )
+        })
+        .collect()
+}
+
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+pub struct PlotOptions {
+    pub kind: Kind,
+    pub smooth: usize,
+    pub band: Band,
+    pub title: Option<String>,
+}
+
+fn register_font() -> Result<()> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, ttf_noto_sans::REGULAR)
+        .map_err(|_| anyhow!("the embedded Noto Sans font is not valid"))
+}
+
+/// Draw `groups` into `out` (.png or .svg), written whole or not at all.
+pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
+    register_font()?;
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_lowercase);
+    let name = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| anyhow!("--out needs a file name"))?;
+    let tmp = out.with_file_name(format!(
+        ".{name}.tmp{}.{}",
+        std::process::id(),
+        ext.as_deref().unwrap_or("png")
+    ));
+    let size = (1200, 720);
+    let result = match ext.as_deref() {
+        Some("png") => draw(
+            &BitMapBackend::new(&tmp, size).into_drawing_area(),
+            groups,
+            opts,
+        ),
+        Some("svg") => draw(
+            &SVGBackend::new(&tmp, size).into_drawing_area(),
+            groups,
+            opts,
+        ),
+        _ => bail!("--out must end in .png or .svg, got {}", out.display()),
+    };
+    match result.and_then(|_| {
+        std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))
+    }) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+type DrawResult = Result<()>;
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e:?}")
+}
+
+fn smoothed(runs: &[Vec<EpisodeRow>], w: usize, f: impl Fn(&EpisodeRow) -> f64) -> Vec<Vec<f64>> {
+    runs.iter()
+        .map(|r| trailing_average(&r.iter().map(&f).collect::<Vec<_>>(), w))
+        .collect()
+}
+
+fn y_range(series: &[Vec<(f64, f64, f64)>]) -> (f64, f64) {
+    let lo = series
+        .iter()
+        .flatten()
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min);
+    let hi = series
+        .iter()
+        .flatten()
+        .map(|p| p.2)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
+    let pad = ((hi - lo) * 0.05).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+fn smoothing_note(w: usize) -> String {
+    if w <= 1 {
+        "raw".into()
+    } else {
+        format!("trailing mean over {w} episodes")
+    }
+}
+
+fn band_note(band: Band, groups: &[Group]) -> String {
+    if groups.iter().all(|g| g.runs.len() < 2) || band == Band::None {
+        return String::new();
+    }
+    match band {
+        Band::Std => "; band ±1 std over seeds".into(),
+        _ => "; band 95% bootstrap CI of the mean".into(),
+    }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    groups: &[Group],
+    opts: &PlotOptions,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let labels = labels(groups);
+    let episodes = groups
+        .iter()
+        .flat_map(|g| g.runs.iter().map(Vec::len))
+        .max()
+        .unwrap_or(1) as f64;
+    let default_title = match opts.kind {
+        Kind::Curves => "Return per episode".to_string(),
+        Kind::Exploration => "Return and fraction of non-greedy actions".to_string(),
+        Kind::Losses => "Policy and value losses".to_string(),
+    };
+    let c0 = &groups[0].config;
+    let shared = groups
+        .iter()
+        .all(|g| g.config.env == c0.env && g.config.algo == c0.algo);
+    let default_title = if shared {
+        format!(
+            "{}, {}: {}",
+            c0.env,
+            c0.algo.name(),
+            default_title.to_lowercase()
+        )
+    } else {
+        default_title
+    };
+    let title = opts.title.clone().unwrap_or(default_title);
+    match opts.kind {
+        Kind::Curves => {
+            let series: Vec<_> = groups
+                .iter()
+                .map(|g| {
+                    mean_and_band(
+                        &smoothed(&g.runs, opts.smooth, |r| r.episode_return),
+                        opts.band,
+                    )
+                })
+                .collect();
+            let (lo, hi) = y_range(&series);
+            let mut chart = ChartBuilder::on(root)
+                .caption(&title, ("sans-serif", 30))
+                .margin(20)
+                .x_label_area_size(55)
+                .y_label_area_size(80)
+                .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("episode")
+                .y_desc(format!(
+                    "return ({}{})",
+                    smoothing_note(opts.smooth),
+                    band_note(opts.band, groups)
+                ))
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .label_style(("sans-serif", 18))
+                .axis_desc_style(("sans-serif", 20))
+                .draw()
+                .map_err(err)?;
+            for (i, s) in series.iter().enumerate() {
+                let c = COLOURS[i % COLOURS.len()];
+                if s.iter().any(|p| p.1 != p.2) {
+                    let mut poly: Vec<(f64, f64)> = s
+                        .iter()
+                        .enumerate()
+                        .map(|(e, p)| ((e + 1) as f64, p.2))
+                        .collect();
+                    poly.extend(
+                        s.iter()
+                            .enumerate()
+                            .rev()
+                            .map(|(e, p)| ((e + 1) as f64, p.1)),
+                    );
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
+                        .map_err(err)?;
+                }
+            }
+            for (i, (s, label)) in series.iter().zip(&labels).enumerate() {
+                let c = COLOURS[i % COLOURS.len()];
+                chart
+                    .draw_series(LineSeries::new(
+                        s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
+                        c.stroke_width(2),
+                    ))
+                    .map_err(err)?
+                    .label(label.as_str())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .label_font(("sans-serif", 17))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        Kind::Exploration => {
+            let ret: Vec<_> = groups
+                .iter()
+                .map(|g| {
+                    mean_and_band(
+                        &smoothed(&g.runs, opts.smooth, |r| r.episode_return),
+                        Band::None,
+                    )
+                })
+                .collect();
+            let frac: Vec<_> = groups
+                .iter()
+                .map(|g| {
+                    mean_and_band(
+                        &smoothed(&g.runs, opts.smooth, |r| r.non_greedy_fraction),
+                        Band::None,
+                    )
+                })
+                .collect();
+            let (lo, hi) = y_range(&ret);
+            let mut chart = ChartBuilder::on(root)
+                .caption(&title, ("sans-serif", 30))
+                .margin(20)
+                .x_label_area_size(55)
+                .y_label_area_size(80)
+                .right_y_label_area_size(80)
+                .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+                .map_err(err)?
+                .set_secondary_coord(1.0..episodes.max(2.0), 0.0..1.0);
+            chart
+                .configure_mesh()
+                .x_desc("episode")
+                .y_desc(format!("return ({})", smoothing_note(opts.smooth)))
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .label_style(("sans-serif", 18))
+                .axis_desc_style(("sans-serif", 20))
+                .draw()
+                .map_err(err)?;
+            chart
+                .configure_secondary_axes()
+                .y_desc("fraction of non-greedy actions")
+                .label_style(("sans-serif", 18))
+                .axis_desc_style(("sans-serif", 20))
+                .draw()
+                .map_err(err)?;
+            for (i, label) in labels.iter().enumerate() {
+                let c = COLOURS[(2 * i) % COLOURS.len()];
+                let c2 = COLOURS[(2 * i + 1) % COLOURS.len()];
+                chart
+                    .draw_series(LineSeries::new(
+                        ret[i]
+                            .iter()
+                            .enumerate()
+                            .map(|(e, p)| ((e + 1) as f64, p.0)),
+                        c.stroke_width(2),
+                    ))
+                    .map_err(err)?
+                    .label(format!("return (left): {label}"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
+                    });
+                chart
+                    .draw_secondary_series(LineSeries::new(
+                        frac[i]
+                            .iter()
+                            .enumerate()
+                            .map(|(e, p)| ((e + 1) as f64, p.0)),
+                        c2.stroke_width(2),
+                    ))
+                    .map_err(err)?
+                    .label(format!("non-greedy fraction (right): {label}"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(3))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::MiddleRight)
+                .label_font(("sans-serif", 16))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        Kind::Losses => {
+            let (top, bottom) = root.split_vertically(360);
+            for (area, name, f) in [
+                (
+                    &top,
+                    "policy loss",
+                    (|r: &EpisodeRow| r.policy_loss) as fn(&EpisodeRow) -> f64,
+                ),
+                (&bottom, "value loss", |r: &EpisodeRow| r.value_loss),
+            ] {
+                let series: Vec<_> = groups
+                    .iter()
+                    .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, f), opts.band))
+                    .collect();
+                let (lo, hi) = y_range(&series);
+                let caption = if name == "policy loss" {
+                    title.clone()
+                } else {
+                    String::new()
+                };
+                let mut chart = ChartBuilder::on(area)
+                    .caption(caption, ("sans-serif", 28))
+                    .margin(15)
+                    .x_label_area_size(45)
+                    .y_label_area_size(90)
+                    .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+                    .map_err(err)?;
+                chart
+                    .configure_mesh()
+                    .x_desc("episode")
+                    .y_desc(format!("{name} ({})", smoothing_note(opts.smooth)))
+                    .x_label_formatter(&|v| format!("{v:.0}"))
+                    .label_style(("sans-serif", 16))
+                    .axis_desc_style(("sans-serif", 18))
+                    .draw()
+                    .map_err(err)?;
+                for (i, (s, label)) in series.iter().zip(&labels).enumerate() {
+                    let c = COLOURS[i % COLOURS.len()];
+                    if s.iter().any(|p| p.1 != p.2) {
+                        let mut poly: Vec<(f64, f64)> = s
+                            .iter()
+                            .enumerate()
+                            .map(|(e, p)| ((e + 1) as f64, p.2))
+                            .collect();
+                        poly.extend(
+                            s.iter()
+                                .enumerate()
+                                .rev()
+                                .map(|(e, p)| ((e + 1) as f64, p.1)),
+                        );
+                        chart
+                            .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
+                            .map_err(err)?;
+                    }
+                    chart
+                        .draw_series(LineSeries::new(
+                            s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
+                            c.stroke_width(2),
+                        ))
+                        .map_err(err)?
+                        .label(label.as_str())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
+                        });
+                }
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .label_font(("sans-serif", 15))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(err)?;
+            }
+        }
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trailing_average_uses_what_is_there_at_the_start() {
+        assert_eq!(
+            trailing_average(&[2.0, 4.0, 6.0, 8.0], 2),
+            vec![2.0, 3.0, 5.0, 7.0]
+        );
+        assert_eq!(trailing_average(&[1.0, 2.0], 1), vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn band_is_the_sample_std_across_seeds() {
+        let s = mean_and_band(&[vec![1.0, 10.0], vec![3.0]], Band::Std);
+        assert_eq!(s[0].0, 2.0);
+        assert!((s[0].2 - (2.0 + 2f64.sqrt())).abs() < 1e-12);
+        // episode 2 has one run: no band
+        assert_eq!(s[1], (10.0, 10.0, 10.0));
+        let ci = mean_and_band(&[vec![1.0], vec![3.0], vec![5.0]], Band::Ci95);
+        assert!(ci[0].1 >= 1.0 && ci[0].1 < 3.0 && ci[0].2 > 3.0 && ci[0].2 <= 5.0);
+    }
+}

@@ -1,0 +1,400 @@
+//! Tables of runs: one row per configuration, aggregated over seeds (the study's Tables 1 and 2,
+//! with the spread across seeds the study could not show).
+
+use crate::config::{ParamKind, RunConfig};
+use crate::run::fsio::write_atomic;
+use crate::run::record::{RunStatus, Summary};
+use crate::run::{CONFIG_FILE, SUMMARY_FILE};
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// A finished run: its config and summary.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub dir: PathBuf,
+    pub config: RunConfig,
+    pub summary: Summary,
+}
+
+fn read_run(dir: &Path) -> Result<Option<RunResult>> {
+    let cfg_text = std::fs::read_to_string(dir.join(CONFIG_FILE))
+        .with_context(|| format!("cannot read {}", dir.join(CONFIG_FILE).display()))?;
+    let config: RunConfig = serde_json::from_str(&cfg_text)
+        .with_context(|| format!("{} is not a pgrad config", dir.join(CONFIG_FILE).display()))?;
+    let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY_FILE)) else {
+        return Ok(None);
+    };
+    let summary: Summary = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not a pgrad summary",
+            dir.join(SUMMARY_FILE).display()
+        )
+    })?;
+    Ok(
+        matches!(summary.status, RunStatus::Complete | RunStatus::Diverged).then(|| RunResult {
+            dir: dir.to_path_buf(),
+            config,
+            summary,
+        }),
+    )
+}
+
+/// The run folders in `dirs`: a run folder itself, a sweep folder (its `runs/`), or a folder of
+/// run folders. Returns the finished runs and the folders of unfinished ones.
+pub fn collect_runs(dirs: &[PathBuf]) -> Result<(Vec<RunResult>, Vec<PathBuf>)> {
+    let mut candidates = Vec::new();
+    for d in dirs {
+        if !d.is_dir() {
+            bail!("{} is not a folder", d.display());
+        }
+        if d.join(CONFIG_FILE).exists() {
+            candidates.push(d.clone());
+            continue;
+        }
+        let parent = if d.join("runs").is_dir() {
+            d.join("runs")
+        } else {
+            d.clone()
+        };
+        let mut children: Vec<PathBuf> = std::fs::read_dir(&parent)
+            .with_context(|| format!("cannot list {}", parent.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join(CONFIG_FILE).exists())
+            .collect();
+        children.sort();
+        candidates.extend(children);
+    }
+    let mut finished = Vec::new();
+    let mut unfinished = Vec::new();
+    for dir in candidates {
+        match read_run(&dir)? {
+            Some(r) => finished.push(r),
+            None => unfinished.push(dir),
+        }
+    }
+    if finished.is_empty() {
+        bail!(
+            "no finished runs in {}",
+            dirs.iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok((finished, unfinished))
+}
+
+/// One configuration over its seeds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TableRow {
+    /// The config with seed 0: what the seeds share.
+    #[serde(skip)]
+    pub config: RunConfig,
+    pub env: String,
+    pub algo: String,
+    pub policy: String,
+    pub value: String,
+    pub fourier_order: Option<usize>,
+    pub hidden: Option<usize>,
+    pub alpha_theta: f64,
+    pub alpha_w: f64,
+    pub seeds: usize,
+    /// Mean over seeds of each run's mean return per episode (the study's "Mean Sum Rewards").
+    pub mean_return: f64,
+    /// Sample standard deviation across seeds of those means (0 for one seed).
+    pub mean_return_std: f64,
+    /// Mean over seeds of each run's standard deviation of the return (the study's "Std Sum Rewards").
+    pub std_return: f64,
+    pub last100_mean: f64,
+    pub last100_std: f64,
+    pub solved_fraction: f64,
+    /// Median over the seeds that solved of the episode they solved at.
+    pub median_solved_at: Option<f64>,
+    pub diverged: usize,
+}
+
+fn mean(xs: &[f64]) -> f64 {
+    xs.iter().sum::<f64>() / xs.len() as f64
+}
+
+/// Sample standard deviation (n − 1); 0 for fewer than two values.
+fn sample_std(xs: &[f64]) -> f64 {
+    if xs.len() < 2 {
+        return 0.0;
+    }
+    let m = mean(xs);
+    (xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (xs.len() - 1) as f64).sqrt()
+}
+
+fn median(mut xs: Vec<f64>) -> Option<f64> {
+    if xs.is_empty() {
+        return None;
+    }
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    Some(if n % 2 == 1 {
+        xs[n / 2]
+    } else {
+        (xs[n / 2 - 1] + xs[n / 2]) / 2.0
+    })
+}
+
+/// Group runs by config (all but the seed), best mean return first.
+pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
+    let mut groups: Vec<(RunConfig, Vec<&RunResult>)> = Vec::new();
+    for r in runs {
+        let key = RunConfig {
+            seed: 0,
+            ..r.config.clone()
+        };
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, g)) => g.push(r),
+            None => groups.push((key, vec![r])),
+        }
+    }
+    let mut rows: Vec<TableRow> = groups
+        .into_iter()
+        .map(|(config, g)| {
+            let means: Vec<f64> = g.iter().map(|r| r.summary.mean_return).collect();
+            let stds: Vec<f64> = g.iter().map(|r| r.summary.std_return).collect();
+            let last: Vec<f64> = g.iter().map(|r| r.summary.last100_mean).collect();
+            let solved: Vec<f64> = g
+                .iter()
+                .filter_map(|r| r.summary.solved_at_episode.map(|e| e as f64))
+                .collect();
+            let linear_value = config.value == ParamKind::Linear;
+            let uses_mlp = config.policy == ParamKind::Mlp || config.value == ParamKind::Mlp;
+            TableRow {
+                env: config.env.to_string(),
+                algo: config.algo.name().into(),
+                policy: config.policy.name().into(),
+                value: config.value.name().into(),
+                fourier_order: linear_value.then_some(config.fourier_order),
+                hidden: uses_mlp.then_some(config.hidden),
+                alpha_theta: config.alpha_theta,
+                alpha_w: config.alpha_w,
+                seeds: g.len(),
+                mean_return: mean(&means),
+                mean_return_std: sample_std(&means),
+                std_return: mean(&stds),
+                last100_mean: mean(&last),
+                last100_std: sample_std(&last),
+                solved_fraction: solved.len() as f64 / g.len() as f64,
+                median_solved_at: median(solved),
+                diverged: g
+                    .iter()
+                    .filter(|r| r.summary.diverged_at_episode.is_some())
+                    .count(),
+                config,
+            }
+        })
+        .collect();
+    rows.sort_by(|a, b| b.mean_return.total_cmp(&a.mean_return));
+    rows
+}
+
+/// The table as markdown; columns that are the same on every row are named in the caption.
+pub fn markdown(rows: &[TableRow]) -> String {
+    let differs = |f: &dyn Fn(&TableRow) -> String| rows.iter().any(|r| f(r) != f(&rows[0]));
+    let show_env = differs(&|r| r.env.clone());
+    let show_algo = differs(&|r| r.algo.clone());
+    let show_param = differs(&|r| format!("{}/{}", r.policy, r.value));
+    let show_m = rows.iter().any(|r| r.fourier_order.is_some());
+    let show_h = rows.iter().any(|r| r.hidden.is_some());
+    let mut head = vec!["Mean Sum Rewards (± std over seeds)", "Std Sum Rewards"];
+    if show_env {
+        head.push("env");
+    }
+    if show_algo {
+        head.push("algorithm");
+    }
+    if show_param {
+        head.push("policy/value");
+    }
+    if show_m {
+        head.push("M");
+    }
+    head.extend(["α_θ", "α_w"]);
+    if show_h {
+        head.push("hidden");
+    }
+    head.extend([
+        "last-100 mean",
+        "solved",
+        "median solved at",
+        "diverged",
+        "seeds",
+    ]);
+    let mut out = String::new();
+    let r0 = &rows[0];
+    let mut caption = Vec::new();
+    if !show_env {
+        caption.push(r0.env.clone());
+    }
+    if !show_algo {
+        caption.push(r0.algo.clone());
+    }
+    if !show_param {
+        caption.push(format!("policy {} / value {}", r0.policy, r0.value));
+    }
+    caption.push(format!("{} episodes per run", r0.config.episodes));
+    out.push_str(&format!("{}; sorted by mean return. Mean/Std Sum Rewards are over all episodes of a run, then averaged over seeds.\n\n", caption.join(", ")));
+    out.push_str(&format!("| {} |\n", head.join(" | ")));
+    out.push_str(&format!("|{}\n", "---|".repeat(head.len())));
+    for r in rows {
+        let mut cells = vec![
+            format!("{:.2} ± {:.2}", r.mean_return, r.mean_return_std),
+            format!("{:.2}", r.std_return),
+        ];
+        if show_env {
+            cells.push(r.env.clone());
+        }
+        if show_algo {
+            cells.push(r.algo.clone());
+        }
+        if show_param {
+            cells.push(format!("{}/{}", r.policy, r.value));
+        }
+        if show_m {
+            cells.push(r.fourier_order.map_or("–".into(), |m| m.to_string()));
+        }
+        cells.push(step_size(r.alpha_theta));
+        cells.push(step_size(r.alpha_w));
+        if show_h {
+            cells.push(r.hidden.map_or("–".into(), |h| h.to_string()));
+        }
+        cells.push(format!("{:.2} ± {:.2}", r.last100_mean, r.last100_std));
+        cells.push(format!("{:.0}%", 100.0 * r.solved_fraction));
+        cells.push(r.median_solved_at.map_or("–".into(), |e| format!("{e}")));
+        cells.push(if r.diverged == 0 {
+            "–".into()
+        } else {
+            format!("{}/{}", r.diverged, r.seeds)
+        });
+        cells.push(r.seeds.to_string());
+        out.push_str(&format!("| {} |\n", cells.join(" | ")));
+    }
+    out
+}
+
+/// `2^-12` for powers of two below one, the plain number otherwise.
+pub fn step_size(x: f64) -> String {
+    let e = x.log2();
+    if x < 1.0 && (e - e.round()).abs() < 1e-12 && e.round() <= -5.0 {
+        format!("2^{}", e.round() as i64)
+    } else {
+        format!("{x}")
+    }
+}
+
+/// Write `table.csv` and `table.md` into `dir`.
+pub fn write_tables(rows: &[TableRow], dir: &Path) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).context("cannot encode the table")?;
+    }
+    let bytes = w.into_inner().context("cannot encode the table")?;
+    write_atomic(&dir.join("table.csv"), &bytes)
+        .with_context(|| format!("cannot write {}", dir.join("table.csv").display()))?;
+    write_atomic(&dir.join("table.md"), markdown(rows).as_bytes())
+        .with_context(|| format!("cannot write {}", dir.join("table.md").display()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::record::RunStatus;
+
+    fn run(
+        at: f64,
+        seed: u64,
+        mean: f64,
+        std: f64,
+        last: f64,
+        solved: Option<usize>,
+        diverged: Option<usize>,
+    ) -> RunResult {
+        let config = RunConfig {
+            alpha_theta: at,
+            seed,
+            ..crate::run::checkpoint::tests_config()
+        };
+        RunResult {
+            dir: PathBuf::from(format!("r{at}_{seed}")),
+            config,
+            summary: Summary {
+                status: if diverged.is_some() {
+                    RunStatus::Diverged
+                } else {
+                    RunStatus::Complete
+                },
+                episodes: 300,
+                mean_return: mean,
+                std_return: std,
+                last100_mean: last,
+                solved_threshold: 195.0,
+                solved_at_episode: solved,
+                best100_mean: None,
+                best100_episode: None,
+                diverged_at_episode: diverged,
+                alpha_theta: at,
+                alpha_w: 0.001,
+                total_steps: 0,
+                wall_seconds: 1.0,
+                steps_per_second: 1.0,
+                pgrad_version: "test".into(),
+            },
+        }
+    }
+
+    #[test]
+    fn aggregation_over_seeds_gives_exact_numbers() {
+        let runs = vec![
+            run(0.01, 0, 100.0, 10.0, 150.0, Some(200), None),
+            run(0.01, 1, 120.0, 20.0, 190.0, Some(180), None),
+            run(0.01, 2, 140.0, 30.0, 200.0, None, None),
+            run(0.1, 0, 150.0, 5.0, 199.0, Some(120), None),
+            run(0.1, 1, 30.0, 7.0, 9.0, None, Some(44)),
+        ];
+        let rows = aggregate(&runs);
+        assert_eq!(rows.len(), 2);
+        // best mean first: (150 + 30) / 2 = 90 < (100 + 120 + 140) / 3 = 120
+        let a = &rows[0];
+        assert_eq!((a.alpha_theta, a.seeds), (0.01, 3));
+        assert_eq!(a.mean_return, 120.0);
+        assert_eq!(a.mean_return_std, 20.0); // sample std of 100, 120, 140
+        assert_eq!(a.std_return, 20.0);
+        assert_eq!(a.last100_mean, 180.0);
+        assert!((a.last100_std - 700f64.sqrt()).abs() < 1e-12); // deviations −30, 10, 20
+        assert!((a.solved_fraction - 2.0 / 3.0).abs() < 1e-15);
+        assert_eq!(a.median_solved_at, Some(190.0));
+        assert_eq!(a.diverged, 0);
+        let b = &rows[1];
+        assert_eq!(
+            (
+                b.mean_return,
+                b.std_return,
+                b.solved_fraction,
+                b.median_solved_at,
+                b.diverged
+            ),
+            (90.0, 6.0, 0.5, Some(120.0), 1)
+        );
+        assert_eq!(b.mean_return_std, 7200f64.sqrt()); // deviations ±60, n − 1 = 1
+        let md = markdown(&rows);
+        assert!(
+            md.contains("| 120.00 ± 20.00 | 20.00 | 4 | 0.01 | 0.001 |"),
+            "{md}"
+        );
+        assert!(md.contains("| 1/2 | 2 |"), "{md}");
+    }
+
+    #[test]
+    fn powers_of_two_print_as_powers() {
+        assert_eq!(step_size(2f64.powi(-12)), "2^-12");
+        assert_eq!(step_size(0.01), "0.01");
+        assert_eq!(step_size(0.5), "0.5");
+    }
+}
