@@ -3,5 +3,6 @@
 
 mod common;
 mod evaluate;
+mod sweep;
 mod train;
 mod verify_env;
