@@ -3,6 +3,7 @@
 
 mod common;
 mod evaluate;
+mod reproduce;
 mod sweep;
 mod train;
 mod verify_env;

@@ -1,0 +1,144 @@
+#!/usr/bin/env bash
+# Regenerate every table and figure of the study's section 6 (and pgrad's additions) into results/.
+#
+#   scripts/reproduce.sh            the full study: the study's grids, episode counts, step sizes and
+#                                   hidden sizes, with 5 seeds where the study used one
+#   scripts/reproduce.sh --quick    the same pipeline with a few episodes and one seed (about a minute)
+#
+# Environment: PGRAD (the binary; default: build target/release/pgrad), RESULTS_DIR (default
+# results; for --quick, runs/reproduce-quick/results), WORK_DIR (run folders, default runs/reproduce; not committed), JOBS (default: all cores).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+QUICK=0
+if [ "${1:-}" = "--quick" ]; then QUICK=1; elif [ -n "${1:-}" ]; then echo "usage: $0 [--quick]" >&2; exit 2; fi
+if [ -z "${PGRAD:-}" ]; then
+  cargo build --release --quiet
+  PGRAD=target/release/pgrad
+fi
+WORK=${WORK_DIR:-runs/reproduce}
+RESULTS=${RESULTS_DIR:-results}
+# A quick run never overwrites the committed results.
+if [ "$QUICK" = 1 ]; then WORK="$WORK-quick"; RESULTS=${RESULTS_DIR:-$WORK/results}; fi
+JOBS=${JOBS:-$(nproc 2>/dev/null || echo 2)}
+mkdir -p "$RESULTS" "$WORK"
+START=$(date +%s)
+
+# Episode counts and seeds: the study's, or tiny ones for --quick.
+if [ "$QUICK" = 1 ]; then
+  E300=8; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SMOOTH=3
+else
+  E300=300; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SMOOTH=20
+fi
+
+log() { echo "[$(( $(date +%s) - START ))s] $*" >&2; }
+sweep() { # sweep NAME ARGS...: a pgrad sweep into $WORK/NAME
+  local name=$1; shift
+  log "sweep $name: $*"
+  "$PGRAD" sweep --quiet --jobs "$JOBS" --seeds "$SEEDS" --out "$WORK/$name" "$@" > "$WORK/$name.table.txt"
+}
+plot() { # plot OUTFILE ARGS...
+  local out=$1; shift
+  "$PGRAD" plot --out "$RESULTS/$out" "$@" > /dev/null
+  log "figure $out"
+}
+table() { # table NAME: copy a sweep's table into results/
+  cp "$WORK/$1/table.md" "$RESULTS/$1.md"
+  cp "$WORK/$1/table.csv" "$RESULTS/$1.csv"
+}
+
+# 6.1.1 CartPole, REINFORCE with baseline: Table 1 (linear) and Figures 3, 4 (neural).
+sweep table1 --env cartpole --algo reinforce --param linear --fourier-order 5,15,30 \
+  --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300
+table table1
+sweep fig03_cartpole_reinforce_mlp --env cartpole --algo reinforce --param mlp \
+  --alpha-theta 2^-8,2^-10,2^-12,2^-14 --alpha-w 2^-6,2^-9 --episodes $E300
+table fig03_cartpole_reinforce_mlp
+plot fig03_cartpole_reinforce_mlp_smoothed.png "$WORK/fig03_cartpole_reinforce_mlp" --smooth $SMOOTH --band none \
+  --title "Fig. 3: CartPole, REINFORCE with baseline, MLP 128: step sizes (smoothed, mean of seeds)"
+plot fig04_cartpole_reinforce_mlp_raw.png "$WORK/fig03_cartpole_reinforce_mlp" --smooth 1 --band none \
+  --title "Fig. 4: CartPole, REINFORCE with baseline, MLP 128: step sizes (raw, mean of seeds)"
+
+# 6.1.2 Linear vs neural (Figure 5).
+sweep fig05_linear --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1000
+sweep fig05_mlp --env cartpole --algo reinforce --param mlp --alpha-theta 2^-12 --alpha-w 2^-9 --episodes $E1000
+plot fig05_cartpole_linear_vs_mlp.png "$WORK/fig05_linear" "$WORK/fig05_mlp" --smooth $SMOOTH --band std \
+  --title "Fig. 5: CartPole, REINFORCE with baseline: linear vs neural"
+
+# 6.1.3 Exploration (Figures 6, 7).
+sweep fig06_exploration --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1500
+sweep fig07_exploration_threshold --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 \
+  --confidence-threshold 0.9 --episodes $E1500
+plot fig06_exploration.png "$WORK/fig06_exploration" --kind exploration --smooth $SMOOTH \
+  --title "Fig. 6: exploration without a confidence threshold (mean of seeds)"
+plot fig07_exploration_threshold.png "$WORK/fig07_exploration_threshold" --kind exploration --smooth $SMOOTH \
+  --title "Fig. 7: exploration with confidence threshold 0.9 (mean of seeds)"
+plot fig06_07_exploration_returns.png "$WORK/fig06_exploration" "$WORK/fig07_exploration_threshold" --smooth $SMOOTH --band std \
+  --title "Figs. 6, 7: return with and without the confidence threshold"
+
+# 6.2 CartPole, one-step actor-critic (Figures 8, 9, 10).
+sweep fig08_cartpole_ac --env cartpole --algo actor-critic --param mlp \
+  --alpha-theta 2^-10,2^-12,2^-14,2^-16 --alpha-w 2^-10,2^-13 --episodes $E300
+table fig08_cartpole_ac
+plot fig08_cartpole_ac.png "$WORK/fig08_cartpole_ac" --smooth $SMOOTH --band none \
+  --title "Fig. 8: CartPole, one-step actor-critic, MLP 64: step sizes (smoothed, mean of seeds)"
+for pair in "09 2^-12 2^-12" "10 2^-16 2^-13"; do
+  set -- $pair
+  sweep fig$1_cartpole_ac_long --env cartpole --algo actor-critic --param mlp --alpha-theta $2 --alpha-w $3 --episodes $E5000
+  plot fig$1_cartpole_ac_long.png "$WORK/fig$1_cartpole_ac_long" --smooth $SMOOTH --band std \
+    --title "Fig. $1: CartPole, actor-critic, α_θ=$2, α_w=$3, $E5000 episodes"
+  plot fig$1_cartpole_ac_long_losses.png "$WORK/fig$1_cartpole_ac_long" --kind losses --smooth $SMOOTH --band std \
+    --title "Fig. $1: CartPole, actor-critic, α_θ=$2, α_w=$3: losses"
+done
+
+# 6.3 Acrobot, REINFORCE with baseline (Figures 11, 12, Table 2, Figure 13).
+sweep fig11_acrobot_reinforce_mlp --env acrobot --algo reinforce --param mlp \
+  --alpha-theta 2^-12,2^-14 --alpha-w 2^-9,2^-11 --episodes $E300
+table fig11_acrobot_reinforce_mlp
+plot fig11_acrobot_reinforce_mlp_smoothed.png "$WORK/fig11_acrobot_reinforce_mlp" --smooth $SMOOTH --band none \
+  --title "Fig. 11: Acrobot, REINFORCE with baseline, MLP 128: step sizes (smoothed, mean of seeds)"
+plot fig12_acrobot_reinforce_mlp_raw.png "$WORK/fig11_acrobot_reinforce_mlp" --smooth 1 --band none \
+  --title "Fig. 12: Acrobot, REINFORCE with baseline, MLP 128: step sizes (raw, mean of seeds)"
+sweep table2 --env acrobot --algo reinforce --param linear --fourier-order 10,15 \
+  --alpha-theta 0.1,0.3 --alpha-w 0.01,0.02 --episodes $E300
+table table2
+sweep fig13_linear --env acrobot --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.1 --alpha-w 0.01 --episodes $E1500
+sweep fig13_mlp --env acrobot --algo reinforce --param mlp --alpha-theta 2^-14 --alpha-w 2^-11 --episodes $E1500
+plot fig13_acrobot_linear_vs_mlp.png "$WORK/fig13_linear" "$WORK/fig13_mlp" --smooth $SMOOTH --band std \
+  --title "Fig. 13: Acrobot, REINFORCE with baseline: linear vs neural (the study's settings)"
+
+# 6.4 Acrobot, one-step actor-critic (Figures 14, 15, 16); MLP 100.
+sweep fig14_acrobot_ac --env acrobot --algo actor-critic --param mlp \
+  --alpha-theta 2^-10,2^-12,2^-14,2^-16 --alpha-w 2^-12 --episodes $E300
+table fig14_acrobot_ac
+plot fig14_acrobot_ac.png "$WORK/fig14_acrobot_ac" --smooth $SMOOTH --band none \
+  --title "Fig. 14: Acrobot, one-step actor-critic, MLP 100: step sizes (smoothed, mean of seeds)"
+for pair in "15 2^-12 2^-12" "16 2^-16 2^-13"; do
+  set -- $pair
+  sweep fig$1_acrobot_ac_long --env acrobot --algo actor-critic --param mlp --alpha-theta $2 --alpha-w $3 --episodes $E1000
+  plot fig$1_acrobot_ac_long.png "$WORK/fig$1_acrobot_ac_long" --smooth $SMOOTH --band std \
+    --title "Fig. $1: Acrobot, actor-critic, α_θ=$2, α_w=$3, $E1000 episodes"
+  plot fig$1_acrobot_ac_long_losses.png "$WORK/fig$1_acrobot_ac_long" --kind losses --smooth $SMOOTH --band std \
+    --title "Fig. $1: Acrobot, actor-critic, α_θ=$2, α_w=$3: losses"
+done
+
+# Beyond the study: Acrobot learned by linear parameterisations (time limits done right).
+sweep acrobot_linear_reinforce --env acrobot --algo reinforce --param linear --fourier-order 10 \
+  --truncation bootstrap --no-gamma-t --alpha-theta 1e-5 --alpha-w 1e-3 --episodes $E1500
+sweep acrobot_linear_ac --env acrobot --algo actor-critic --param linear --fourier-order 10 \
+  --alpha-theta 3e-3 --alpha-w 3e-3 --episodes $E1500
+"$PGRAD" table "$WORK/acrobot_linear_reinforce" "$WORK/acrobot_linear_ac" "$WORK/table2" --out "$WORK/acrobot_linear" > /dev/null
+table acrobot_linear
+plot acrobot_linear.png "$WORK/acrobot_linear_reinforce" "$WORK/acrobot_linear_ac" "$WORK/fig13_linear" --smooth $SMOOTH --band std \
+  --title "Acrobot, linear parameterisations: the study's REINFORCE vs bootstrapped REINFORCE and actor-critic"
+
+WALL=$(( $(date +%s) - START ))
+{
+  echo "# Reproduction run"
+  echo
+  echo "- command: \`scripts/reproduce.sh$([ "$QUICK" = 1 ] && echo " --quick")\`"
+  echo "- finished: $(date -u '+%Y-%m-%d %H:%M UTC'), wall time ${WALL} s on $(nproc 2>/dev/null || echo '?') cores, $JOBS jobs"
+  echo "- pgrad: $("$PGRAD" --version)"
+  echo "- seeds: $SEEDS; episodes: $E300 / $E1000 / $E1500 / $E5000 for the study's 300 / 1000 / 1500 / 5000"
+} > "$RESULTS/RUN.md"
+log "done in ${WALL} s; results in $RESULTS/"
