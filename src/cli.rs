@@ -1,9 +1,10 @@
 //! Command-line definitions; turns flags into configs.
 
 use pgrad::backend::Backend;
-use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig};
+use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig, ValueInput};
 use pgrad::env::EnvKind;
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
+use pgrad::param::FourierKind;
 use pgrad::sweep::{parse_seeds, parse_shard, Grid, Shard};
 use std::path::PathBuf;
 
@@ -53,6 +54,14 @@ pub struct SettingsArgs {
     /// Features of the linear policy.
     #[arg(long, value_enum, default_value_t = PolicyFeatures::Obs)]
     pub policy_features: PolicyFeatures,
+    /// Fourier basis of the linear value: the study's uncoupled one, or the full coupled basis
+    /// with per-feature step sizes α/‖c‖.
+    #[arg(long, value_enum, default_value_t = FourierKind::Uncoupled)]
+    pub fourier_basis: FourierKind,
+    /// What the Fourier basis reads: the observation, or the raw state (Acrobot: the two angles
+    /// and velocities instead of cos/sin pairs).
+    #[arg(long, value_enum, default_value_t = ValueInput::Obs)]
+    pub value_input: ValueInput,
     /// Discount γ in [0, 1].
     #[arg(long, default_value_t = 0.99, allow_negative_numbers = true)]
     pub gamma: f64,
@@ -95,14 +104,14 @@ impl SettingsArgs {
     ) -> RunConfig {
         RunConfig {
             env: self.env,
-            max_steps: self
-                .max_steps
-                .unwrap_or_else(|| self.env.default_max_steps()),
+            max_steps: self.max_steps.unwrap_or_else(|| self.env.default_max_steps()),
             algo: self.algo,
             policy: self.policy.unwrap_or(self.param),
             value: self.value.unwrap_or(self.param),
             hidden: hidden.unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
             fourier_order,
+            fourier_basis: self.fourier_basis,
+            value_input: self.value_input,
             policy_features: self.policy_features,
             alpha_theta,
             alpha_w,
@@ -223,11 +232,7 @@ impl SweepArgs {
                 .seeds
                 .clone()
                 .map(|s| s.0)
-                .unwrap_or(if file.seeds.is_empty() {
-                    vec![0]
-                } else {
-                    file.seeds
-                }),
+                .unwrap_or(if file.seeds.is_empty() { vec![0] } else { file.seeds }),
         }
     }
 }

@@ -3,7 +3,7 @@
 use crate::backend::Backend;
 use crate::env::EnvKind;
 use crate::learn::{ActorCritic, Behaviour, OptimizerKind, Reinforce, Truncation, UpdateMode};
-use crate::param::{FourierBasis, ModelSpec, PolicySpec, ValueSpec};
+use crate::param::{FourierBasis, FourierKind, ModelSpec, PolicySpec, ValueSpec};
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -13,6 +13,8 @@ pub const MAX_FOURIER_ORDER: usize = 128;
 pub const MAX_HIDDEN: usize = 4096;
 pub const MAX_EPISODES: usize = 10_000_000;
 pub const MAX_STEPS_LIMIT: usize = 1_000_000;
+/// Largest coupled Fourier basis: (M + 1)ⁿ features cost that many cosines per value call.
+pub const MAX_FOURIER_FEATURES: usize = 100_000;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -63,6 +65,17 @@ pub enum PolicyFeatures {
     ObsBias,
 }
 
+/// What the linear value's Fourier basis reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ValueInput {
+    /// The observation (the study's choice).
+    #[default]
+    Obs,
+    /// The raw physical state: Acrobot's angles from their (cos, sin) pairs, and its velocities.
+    State,
+}
+
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ConfigError {
     #[error("--{flag} must be {rule}, got {value}")]
@@ -73,11 +86,7 @@ pub enum ConfigError {
     },
 }
 
-fn out_of_range(
-    flag: &'static str,
-    rule: impl Into<String>,
-    value: impl std::fmt::Display,
-) -> ConfigError {
+fn out_of_range(flag: &'static str, rule: impl Into<String>, value: impl std::fmt::Display) -> ConfigError {
     ConfigError::OutOfRange {
         flag,
         rule: rule.into(),
@@ -123,6 +132,10 @@ pub struct RunConfig {
     pub hidden: usize,
     /// The study's M: Fourier frequencies per observation entry (linear value).
     pub fourier_order: usize,
+    #[serde(default)]
+    pub fourier_basis: FourierKind,
+    #[serde(default)]
+    pub value_input: ValueInput,
     pub policy_features: PolicyFeatures,
     pub alpha_theta: f64,
     pub alpha_w: f64,
@@ -157,13 +170,7 @@ impl RunConfig {
         } else {
             format!("{}-{}", self.policy.name(), self.value.name())
         };
-        format!(
-            "{}__{}__{}__s{}",
-            self.env,
-            self.algo.name(),
-            param,
-            self.seed
-        )
+        format!("{}__{}__{}__s{}", self.env, self.algo.name(), param, self.seed)
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -201,13 +208,32 @@ impl RunConfig {
                 self.hidden,
             ));
         }
-        if self.value == ParamKind::Linear
-            && (self.fourier_order == 0 || self.fourier_order > MAX_FOURIER_ORDER)
-        {
+        if self.value == ParamKind::Linear && (self.fourier_order == 0 || self.fourier_order > MAX_FOURIER_ORDER) {
             return Err(out_of_range(
                 "fourier-order",
                 format!("between 1 and {MAX_FOURIER_ORDER} (higher frequencies alias the state's scale)"),
                 self.fourier_order,
+            ));
+        }
+        if self.value == ParamKind::Linear {
+            if let ValueSpec::Fourier(basis) = &self.model_spec().value {
+                let n = basis.dim();
+                if n > MAX_FOURIER_FEATURES {
+                    return Err(out_of_range(
+                        "fourier-order",
+                        format!(
+                            "small enough for at most {MAX_FOURIER_FEATURES} coupled features ((M + 1)^{} = {n})",
+                            basis.inputs()
+                        ),
+                        self.fourier_order,
+                    ));
+                }
+            }
+        } else if self.value_input != ValueInput::Obs || self.fourier_basis != FourierKind::Uncoupled {
+            return Err(out_of_range(
+                "value-input",
+                "obs (the default) unless the value is linear",
+                "a non-linear value",
             ));
         }
         if let Some(p) = self.confidence_threshold {
@@ -221,23 +247,27 @@ impl RunConfig {
     pub fn model_spec(&self) -> ModelSpec {
         let env = self.env.make(1);
         let policy = match self.policy {
-            ParamKind::Mlp => PolicySpec::Mlp {
-                hidden: self.hidden,
-            },
+            ParamKind::Mlp => PolicySpec::Mlp { hidden: self.hidden },
             ParamKind::Linear => PolicySpec::Linear {
                 bias: self.policy_features == PolicyFeatures::ObsBias,
             },
         };
         let value = match self.value {
-            ParamKind::Mlp => ValueSpec::Mlp {
-                hidden: self.hidden,
-            },
+            ParamKind::Mlp => ValueSpec::Mlp { hidden: self.hidden },
             ParamKind::Linear => {
-                let (lower, upper) = self.env.observation_bounds();
+                let (angle_pairs, lower, upper) = match self.value_input {
+                    ValueInput::Obs => {
+                        let (lower, upper) = self.env.observation_bounds();
+                        (Vec::new(), lower, upper)
+                    }
+                    ValueInput::State => self.env.state_input(),
+                };
                 ValueSpec::Fourier(FourierBasis {
                     order: self.fourier_order,
                     lower,
                     upper,
+                    coupling: self.fourier_basis,
+                    angle_pairs,
                 })
             }
         };

@@ -50,18 +50,10 @@ pub fn resolve_checkpoint(path: &Path) -> PathBuf {
 }
 
 /// π(·|s) from the plain-device policy.
-pub fn probabilities(
-    policy: &AnyPolicy,
-    obs: &[f32],
-    phi: &mut Vec<f32>,
-    device: &burn::prelude::Device,
-) -> Vec<f32> {
+pub fn probabilities(policy: &AnyPolicy, obs: &[f32], phi: &mut Vec<f32>, device: &burn::prelude::Device) -> Vec<f32> {
     phi.clear();
     policy.features(obs, phi);
-    host(softmax(
-        policy.logits(rows_tensor(phi, 1, phi.len(), device)),
-        1,
-    ))
+    host(softmax(policy.logits(rows_tensor(phi, 1, phi.len(), device)), 1))
 }
 
 pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {

@@ -96,10 +96,7 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
     let sweep = sweep::Sweep { base, grid };
     let out = args.out.clone().unwrap_or_else(|| {
         let name = sweep.base.default_run_name();
-        PathBuf::from("sweeps").join(
-            name.rsplit_once("__s")
-                .map_or(name.as_str(), |(head, _)| head),
-        )
+        PathBuf::from("sweeps").join(name.rsplit_once("__s").map_or(name.as_str(), |(head, _)| head))
     });
     let jobs = match args.jobs {
         Some(0) => bail!("--jobs must be at least 1"),
@@ -143,11 +140,7 @@ fn cmd_table(args: &TableArgs) -> Result<ExitCode> {
         table::write_tables(&rows, out)?;
     }
     println!("{}", table::markdown(&rows));
-    println!(
-        "{} finished runs in {} configurations",
-        runs.len(),
-        rows.len()
-    );
+    println!("{} finished runs in {} configurations", runs.len(), rows.len());
     if !unfinished.is_empty() {
         println!("{} unfinished run folders left out", unfinished.len());
     }
@@ -192,8 +185,7 @@ fn cmd_evaluate(args: &EvaluateArgs) -> Result<ExitCode> {
         for (i, (r, l)) in ev.returns.iter().zip(&ev.lengths).enumerate() {
             text.push_str(&format!("{},{r},{l}\n", i + 1));
         }
-        write_atomic(csv_path, text.as_bytes())
-            .with_context(|| format!("cannot write {}", csv_path.display()))?;
+        write_atomic(csv_path, text.as_bytes()).with_context(|| format!("cannot write {}", csv_path.display()))?;
     }
     println!(
         "{}: {} {} episodes on {} (cap {}): return {:.2} ± {:.2}; {} (threshold {})",

@@ -78,9 +78,8 @@ pub fn load_groups(dirs: &[PathBuf]) -> Result<Vec<Group>> {
     for dir in find_run_dirs(dirs)? {
         let text = std::fs::read_to_string(dir.join(CONFIG_FILE))
             .with_context(|| format!("cannot read {}", dir.join(CONFIG_FILE).display()))?;
-        let cfg: RunConfig = serde_json::from_str(&text).with_context(|| {
-            format!("{} is not a pgrad config", dir.join(CONFIG_FILE).display())
-        })?;
+        let cfg: RunConfig = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a pgrad config", dir.join(CONFIG_FILE).display()))?;
         let rows = read_episodes(&dir.join(EPISODES_FILE))
             .with_context(|| format!("cannot read {}", dir.join(EPISODES_FILE).display()))?;
         if rows.is_empty() {
@@ -135,12 +134,7 @@ pub fn mean_and_band(series: &[Vec<f64>], band: Band) -> Vec<(f64, f64, f64)> {
                 }
                 _ => {
                     let mut means: Vec<f64> = (0..2000)
-                        .map(|_| {
-                            (0..xs.len())
-                                .map(|_| xs[rng.random_range(0..xs.len())])
-                                .sum::<f64>()
-                                / n
-                        })
+                        .map(|_| (0..xs.len()).map(|_| xs[rng.random_range(0..xs.len())]).sum::<f64>() / n)
                         .collect();
                     means.sort_by(f64::total_cmp);
                     (m, means[50], means[1949])
@@ -174,8 +168,7 @@ pub fn labels(groups: &[Group]) -> Vec<String> {
             ("", format!("{:?}", c.optimizer).to_lowercase()),
             (
                 "threshold ",
-                c.confidence_threshold
-                    .map_or("none".into(), |p| p.to_string()),
+                c.confidence_threshold.map_or("none".into(), |p| p.to_string()),
             ),
         ]
     };
@@ -239,10 +232,7 @@ fn register_font() -> Result<()> {
 /// Draw `groups` into `out` (.png or .svg), written whole or not at all.
 pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
     register_font()?;
-    let ext = out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_lowercase);
+    let ext = out.extension().and_then(|e| e.to_str()).map(str::to_lowercase);
     let name = out
         .file_name()
         .and_then(|n| n.to_str())
@@ -254,21 +244,11 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
     ));
     let size = (1200, 720);
     let result = match ext.as_deref() {
-        Some("png") => draw(
-            &BitMapBackend::new(&tmp, size).into_drawing_area(),
-            groups,
-            opts,
-        ),
-        Some("svg") => draw(
-            &SVGBackend::new(&tmp, size).into_drawing_area(),
-            groups,
-            opts,
-        ),
+        Some("png") => draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), groups, opts),
+        Some("svg") => draw(&SVGBackend::new(&tmp, size).into_drawing_area(), groups, opts),
         _ => bail!("--out must end in .png or .svg, got {}", out.display()),
     };
-    match result.and_then(|_| {
-        std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))
-    }) {
+    match result.and_then(|_| std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))) {
         Ok(()) => Ok(()),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
@@ -290,16 +270,8 @@ fn smoothed(runs: &[Vec<EpisodeRow>], w: usize, f: impl Fn(&EpisodeRow) -> f64) 
 }
 
 fn y_range(series: &[Vec<(f64, f64, f64)>]) -> (f64, f64) {
-    let lo = series
-        .iter()
-        .flatten()
-        .map(|p| p.1)
-        .fold(f64::INFINITY, f64::min);
-    let hi = series
-        .iter()
-        .flatten()
-        .map(|p| p.2)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let lo = series.iter().flatten().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = series.iter().flatten().map(|p| p.2).fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if lo.is_finite() && hi.is_finite() {
         (lo, hi)
     } else {
@@ -327,11 +299,7 @@ fn band_note(band: Band, groups: &[Group]) -> String {
     }
 }
 
-fn draw<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    groups: &[Group],
-    opts: &PlotOptions,
-) -> DrawResult
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[Group], opts: &PlotOptions) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
@@ -352,12 +320,7 @@ where
         .iter()
         .all(|g| g.config.env == c0.env && g.config.algo == c0.algo);
     let default_title = if shared {
-        format!(
-            "{}, {}: {}",
-            c0.env,
-            c0.algo.name(),
-            default_title.to_lowercase()
-        )
+        format!("{}, {}: {}", c0.env, c0.algo.name(), default_title.to_lowercase())
     } else {
         default_title
     };
@@ -366,12 +329,7 @@ where
         Kind::Curves => {
             let series: Vec<_> = groups
                 .iter()
-                .map(|g| {
-                    mean_and_band(
-                        &smoothed(&g.runs, opts.smooth, |r| r.episode_return),
-                        opts.band,
-                    )
-                })
+                .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), opts.band))
                 .collect();
             let (lo, hi) = y_range(&series);
             let mut chart = ChartBuilder::on(root)
@@ -398,17 +356,8 @@ where
             for (i, s) in series.iter().enumerate() {
                 let c = COLOURS[i % COLOURS.len()];
                 if s.iter().any(|p| p.1 != p.2) {
-                    let mut poly: Vec<(f64, f64)> = s
-                        .iter()
-                        .enumerate()
-                        .map(|(e, p)| ((e + 1) as f64, p.2))
-                        .collect();
-                    poly.extend(
-                        s.iter()
-                            .enumerate()
-                            .rev()
-                            .map(|(e, p)| ((e + 1) as f64, p.1)),
-                    );
+                    let mut poly: Vec<(f64, f64)> = s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.2)).collect();
+                    poly.extend(s.iter().enumerate().rev().map(|(e, p)| ((e + 1) as f64, p.1)));
                     chart
                         .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
                         .map_err(err)?;
@@ -423,9 +372,7 @@ where
                     ))
                     .map_err(err)?
                     .label(label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
             }
             chart
                 .configure_series_labels()
@@ -439,21 +386,11 @@ where
         Kind::Exploration => {
             let ret: Vec<_> = groups
                 .iter()
-                .map(|g| {
-                    mean_and_band(
-                        &smoothed(&g.runs, opts.smooth, |r| r.episode_return),
-                        Band::None,
-                    )
-                })
+                .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), Band::None))
                 .collect();
             let frac: Vec<_> = groups
                 .iter()
-                .map(|g| {
-                    mean_and_band(
-                        &smoothed(&g.runs, opts.smooth, |r| r.non_greedy_fraction),
-                        Band::None,
-                    )
-                })
+                .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.non_greedy_fraction), Band::None))
                 .collect();
             let (lo, hi) = y_range(&ret);
             let mut chart = ChartBuilder::on(root)
@@ -487,30 +424,20 @@ where
                 let c2 = COLOURS[(2 * i + 1) % COLOURS.len()];
                 chart
                     .draw_series(LineSeries::new(
-                        ret[i]
-                            .iter()
-                            .enumerate()
-                            .map(|(e, p)| ((e + 1) as f64, p.0)),
+                        ret[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
                         c.stroke_width(2),
                     ))
                     .map_err(err)?
                     .label(format!("return (left): {label}"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
                 chart
                     .draw_secondary_series(LineSeries::new(
-                        frac[i]
-                            .iter()
-                            .enumerate()
-                            .map(|(e, p)| ((e + 1) as f64, p.0)),
+                        frac[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
                         c2.stroke_width(2),
                     ))
                     .map_err(err)?
                     .label(format!("non-greedy fraction (right): {label}"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(3))
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(3)));
             }
             chart
                 .configure_series_labels()
@@ -560,17 +487,9 @@ where
                 for (i, (s, label)) in series.iter().zip(&labels).enumerate() {
                     let c = COLOURS[i % COLOURS.len()];
                     if s.iter().any(|p| p.1 != p.2) {
-                        let mut poly: Vec<(f64, f64)> = s
-                            .iter()
-                            .enumerate()
-                            .map(|(e, p)| ((e + 1) as f64, p.2))
-                            .collect();
-                        poly.extend(
-                            s.iter()
-                                .enumerate()
-                                .rev()
-                                .map(|(e, p)| ((e + 1) as f64, p.1)),
-                        );
+                        let mut poly: Vec<(f64, f64)> =
+                            s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.2)).collect();
+                        poly.extend(s.iter().enumerate().rev().map(|(e, p)| ((e + 1) as f64, p.1)));
                         chart
                             .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
                             .map_err(err)?;
@@ -582,9 +501,7 @@ where
                         ))
                         .map_err(err)?
                         .label(label.as_str())
-                        .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-                        });
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
                 }
                 chart
                     .configure_series_labels()
@@ -607,10 +524,7 @@ mod tests {
 
     #[test]
     fn trailing_average_uses_what_is_there_at_the_start() {
-        assert_eq!(
-            trailing_average(&[2.0, 4.0, 6.0, 8.0], 2),
-            vec![2.0, 3.0, 5.0, 7.0]
-        );
+        assert_eq!(trailing_average(&[2.0, 4.0, 6.0, 8.0], 2), vec![2.0, 3.0, 5.0, 7.0]);
         assert_eq!(trailing_average(&[1.0, 2.0], 1), vec![1.0, 2.0]);
     }
 

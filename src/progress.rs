@@ -13,10 +13,8 @@ impl Progress {
     pub fn new(total: u64, quiet: bool) -> Self {
         let bar = (!quiet).then(|| {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            let style = ProgressStyle::with_template(
-                "{bar:30} {pos}/{len} episodes  {msg}  [{elapsed_precise}]",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
+            let style = ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {msg}  [{elapsed_precise}]")
+                .unwrap_or_else(|_| ProgressStyle::default_bar());
             bar.set_style(style);
             bar
         });
@@ -24,14 +22,7 @@ impl Progress {
         Progress { bar, total, quiet }
     }
 
-    pub fn episode(
-        &self,
-        episode: usize,
-        ret: f64,
-        trailing: Option<f64>,
-        steps: u64,
-        seconds: f64,
-    ) {
+    pub fn episode(&self, episode: usize, ret: f64, trailing: Option<f64>, steps: u64, seconds: f64) {
         if self.quiet {
             return;
         }
@@ -40,14 +31,15 @@ impl Progress {
         match &self.bar {
             Some(bar) => {
                 bar.set_position(episode as u64);
-                bar.set_message(format!(
-                    "return {ret:.0}  last-100 {last100}  {sps:.0} steps/s"
-                ));
+                bar.set_message(format!("return {ret:.0}  last-100 {last100}  {sps:.0} steps/s"));
             }
             None => {
                 let every = (self.total / 10).max(1);
                 if episode as u64 % every == 0 {
-                    eprintln!("episode {episode}/{}: return {ret:.0}, last-100 mean {last100}, {sps:.0} steps/s", self.total);
+                    eprintln!(
+                        "episode {episode}/{}: return {ret:.0}, last-100 mean {last100}, {sps:.0} steps/s",
+                        self.total
+                    );
                 }
             }
         }

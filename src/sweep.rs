@@ -78,14 +78,10 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
                     b.trim().parse().map_err(|_| bad())?,
                 );
                 if b <= a {
-                    return Err(format!(
-                        "seed range {part:?} is empty (the end is exclusive)"
-                    ));
+                    return Err(format!("seed range {part:?} is empty (the end is exclusive)"));
                 }
                 if b - a > MAX_SWEEP_RUNS as u64 {
-                    return Err(format!(
-                        "seed range {part:?} has more than {MAX_SWEEP_RUNS} seeds"
-                    ));
+                    return Err(format!("seed range {part:?} has more than {MAX_SWEEP_RUNS} seeds"));
                 }
                 seeds.extend(a..b);
             }
@@ -125,8 +121,7 @@ pub fn parse_shard(s: &str) -> Result<Shard, String> {
 
 /// Read a grid file (TOML, or JSON when it ends in .json).
 pub fn read_grid(path: &Path) -> Result<Grid> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read grid file {}", path.display()))?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read grid file {}", path.display()))?;
     let grid = if path.extension().is_some_and(|e| e == "json") {
         serde_json::from_str(&text).with_context(|| format!("grid file {}", path.display()))?
     } else {
@@ -209,9 +204,7 @@ pub fn run_name(cfg: &RunConfig) -> String {
 /// The status a run folder's summary records, if it has one.
 pub fn run_status(dir: &Path) -> Option<RunStatus> {
     let text = std::fs::read_to_string(dir.join(SUMMARY_FILE)).ok()?;
-    serde_json::from_str::<Summary>(&text)
-        .ok()
-        .map(|s| s.status)
+    serde_json::from_str::<Summary>(&text).ok().map(|s| s.status)
 }
 
 /// A finished run (complete or diverged) with the same config is not run again.
@@ -220,11 +213,7 @@ fn is_finished(dir: &Path, cfg: &RunConfig) -> bool {
         .ok()
         .and_then(|t| serde_json::from_str::<RunConfig>(&t).ok())
         .is_some_and(|c| &c == cfg);
-    same_config
-        && matches!(
-            run_status(dir),
-            Some(RunStatus::Complete | RunStatus::Diverged)
-        )
+    same_config && matches!(run_status(dir), Some(RunStatus::Complete | RunStatus::Diverged))
 }
 
 pub struct SweepOutcome {
@@ -234,32 +223,22 @@ pub struct SweepOutcome {
 }
 
 /// Run `sweep` (or one shard of it) into `out`, `jobs` runs at a time.
-pub fn run_sweep(
-    sweep: &Sweep,
-    out: &Path,
-    jobs: usize,
-    shard: Option<Shard>,
-    quiet: bool,
-) -> Result<SweepOutcome> {
+pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, shard: Option<Shard>, quiet: bool) -> Result<SweepOutcome> {
     sweep.validate()?;
     if out.exists() && !out.is_dir() {
         bail!("output path {} exists and is not a folder", out.display());
     }
     let record = out.join("sweep.json");
     if let Ok(text) = std::fs::read_to_string(&record) {
-        let old: Sweep = serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a sweep record", record.display()))?;
+        let old: Sweep =
+            serde_json::from_str(&text).with_context(|| format!("{} is not a sweep record", record.display()))?;
         if &old != sweep {
-            bail!(
-                "{} holds a different sweep; choose another --out",
-                out.display()
-            );
+            bail!("{} holds a different sweep; choose another --out", out.display());
         }
     }
     std::fs::create_dir_all(out.join("runs"))
         .with_context(|| format!("cannot create sweep folder {}", out.display()))?;
-    write_json_atomic(&record, sweep)
-        .with_context(|| format!("cannot write {}", record.display()))?;
+    write_json_atomic(&record, sweep).with_context(|| format!("cannot write {}", record.display()))?;
 
     let all = sweep.runs();
     let mine: Vec<(usize, RunConfig)> = all
@@ -292,10 +271,7 @@ pub fn run_sweep(
                         if !quiet {
                             let tail = match s.diverged_at_episode {
                                 Some(e) => format!("DIVERGED at episode {e}"),
-                                None => format!(
-                                    "mean {:.2}, last-100 {:.2}",
-                                    s.mean_return, s.last100_mean
-                                ),
+                                None => format!("mean {:.2}, last-100 {:.2}", s.mean_return, s.last100_mean),
                             };
                             eprintln!(
                                 "[{n}/{total}] {}: {tail} ({:.1} s)",
@@ -341,11 +317,7 @@ mod tests {
 
     #[test]
     fn shards_are_disjoint_and_cover_the_grid() {
-        assert!(
-            parse_shard("3/2").is_err()
-                && parse_shard("0/2").is_err()
-                && parse_shard("1/0").is_err()
-        );
+        assert!(parse_shard("3/2").is_err() && parse_shard("0/2").is_err() && parse_shard("1/0").is_err());
         let base = crate::run::checkpoint::tests_config();
         let sweep = Sweep {
             base,
@@ -381,10 +353,8 @@ mod tests {
 
     #[test]
     fn grid_files_accept_powers_and_seed_ranges() {
-        let g: Grid = toml::from_str(
-            "alpha_theta = [0.01, \"2^-12\"]\nseeds = \"0..3\"\nfourier_order = [5]\n",
-        )
-        .expect("toml");
+        let g: Grid =
+            toml::from_str("alpha_theta = [0.01, \"2^-12\"]\nseeds = \"0..3\"\nfourier_order = [5]\n").expect("toml");
         assert_eq!(g.alpha_theta, vec![0.01, 1.0 / 4096.0]);
         assert_eq!(g.seeds, vec![0, 1, 2]);
         assert!(toml::from_str::<Grid>("alpha = [1]").is_err());

@@ -25,12 +25,8 @@ fn read_run(dir: &Path) -> Result<Option<RunResult>> {
     let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY_FILE)) else {
         return Ok(None);
     };
-    let summary: Summary = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{} is not a pgrad summary",
-            dir.join(SUMMARY_FILE).display()
-        )
-    })?;
+    let summary: Summary = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a pgrad summary", dir.join(SUMMARY_FILE).display()))?;
     Ok(
         matches!(summary.status, RunStatus::Complete | RunStatus::Diverged).then(|| RunResult {
             dir: dir.to_path_buf(),
@@ -182,10 +178,7 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
                 last100_std: sample_std(&last),
                 solved_fraction: solved.len() as f64 / g.len() as f64,
                 median_solved_at: median(solved),
-                diverged: g
-                    .iter()
-                    .filter(|r| r.summary.diverged_at_episode.is_some())
-                    .count(),
+                diverged: g.iter().filter(|r| r.summary.diverged_at_episode.is_some()).count(),
                 config,
             }
         })
@@ -219,13 +212,7 @@ pub fn markdown(rows: &[TableRow]) -> String {
     if show_h {
         head.push("hidden");
     }
-    head.extend([
-        "last-100 mean",
-        "solved",
-        "median solved at",
-        "diverged",
-        "seeds",
-    ]);
+    head.extend(["last-100 mean", "solved", "median solved at", "diverged", "seeds"]);
     let mut out = String::new();
     let r0 = &rows[0];
     let mut caption = Vec::new();
@@ -239,7 +226,10 @@ pub fn markdown(rows: &[TableRow]) -> String {
         caption.push(format!("policy {} / value {}", r0.policy, r0.value));
     }
     caption.push(format!("{} episodes per run", r0.config.episodes));
-    out.push_str(&format!("{}; sorted by mean return. Mean/Std Sum Rewards are over all episodes of a run, then averaged over seeds.\n\n", caption.join(", ")));
+    out.push_str(&format!(
+        "{}; sorted by mean return. Mean/Std Sum Rewards are over all episodes of a run, then averaged over seeds.\n\n",
+        caption.join(", ")
+    ));
     out.push_str(&format!("| {} |\n", head.join(" | ")));
     out.push_str(&format!("|{}\n", "---|".repeat(head.len())));
     for r in rows {
@@ -384,10 +374,7 @@ mod tests {
         );
         assert_eq!(b.mean_return_std, 7200f64.sqrt()); // deviations ±60, n − 1 = 1
         let md = markdown(&rows);
-        assert!(
-            md.contains("| 120.00 ± 20.00 | 20.00 | 4 | 0.01 | 0.001 |"),
-            "{md}"
-        );
+        assert!(md.contains("| 120.00 ± 20.00 | 20.00 | 4 | 0.01 | 0.001 |"), "{md}");
         assert!(md.contains("| 1/2 | 2 |"), "{md}");
     }
 

@@ -52,8 +52,7 @@ fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
             let _ = std::fs::remove_file(out.join(f));
         }
     }
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create run folder {}", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create run folder {}", out.display()))?;
     Ok(())
 }
 
@@ -64,14 +63,7 @@ fn run(cfg: &RunConfig, out: &Path, reporting: Reporting) -> Result<Summary> {
     let mut init_rng = rng::stream(cfg.seed, Stream::Init, 0);
     let policy = spec.policy(Some(&mut init_rng), &device);
     let value = spec.value(Some(&mut init_rng), &device);
-    let mut agent = Agent::new(
-        policy,
-        value,
-        cfg.optimizer,
-        cfg.alpha_theta,
-        cfg.alpha_w,
-        &device,
-    );
+    let mut agent = Agent::new(policy, value, cfg.optimizer, cfg.alpha_theta, cfg.alpha_w, &device);
     let mut learner: Box<dyn Learner<AnyPolicy, AnyValue>> = match cfg.algo {
         Algo::Reinforce => Box::new(cfg.reinforce()),
         Algo::ActorCritic => Box::new(cfg.actor_critic()),
@@ -80,8 +72,8 @@ fn run(cfg: &RunConfig, out: &Path, reporting: Reporting) -> Result<Summary> {
     let threshold = cfg.env.solved_threshold(cfg.max_steps);
 
     let episodes_path = out.join(EPISODES_FILE);
-    let mut log = EpisodeLog::create(&episodes_path)
-        .with_context(|| format!("cannot write {}", episodes_path.display()))?;
+    let mut log =
+        EpisodeLog::create(&episodes_path).with_context(|| format!("cannot write {}", episodes_path.display()))?;
     let progress = crate::progress::Progress::new(cfg.episodes as u64, reporting.quiet);
 
     let mut returns = Vec::with_capacity(cfg.episodes);
@@ -90,11 +82,7 @@ fn run(cfg: &RunConfig, out: &Path, reporting: Reporting) -> Result<Summary> {
     let mut best: Option<(f64, usize)> = None;
     let mut diverged_at = None;
     // The parameters after the last finite episode, encoded, so divergence never loses them.
-    let mut last_good = checkpoint::encode(
-        &CheckpointMeta::new(cfg, &spec, 0),
-        agent.policy(),
-        agent.value(),
-    )?;
+    let mut last_good = checkpoint::encode(&CheckpointMeta::new(cfg, &spec, 0), agent.policy(), agent.value())?;
 
     for e in 0..cfg.episodes {
         let mut episode_rng = rng::stream(cfg.seed, Stream::Episode, e as u64);
@@ -173,14 +161,8 @@ fn run(cfg: &RunConfig, out: &Path, reporting: Reporting) -> Result<Summary> {
 /// The end-of-run paragraph.
 pub fn describe(summary: &Summary, out: &Path) -> String {
     let solved = match summary.solved_at_episode {
-        Some(e) => format!(
-            "solved at episode {e} (last-100 mean ≥ {})",
-            summary.solved_threshold
-        ),
-        None => format!(
-            "not solved (threshold: last-100 mean ≥ {})",
-            summary.solved_threshold
-        ),
+        Some(e) => format!("solved at episode {e} (last-100 mean ≥ {})", summary.solved_threshold),
+        None => format!("not solved (threshold: last-100 mean ≥ {})", summary.solved_threshold),
     };
     let diverged = match summary.diverged_at_episode {
         Some(e) => format!(" DIVERGED at episode {e}."),

@@ -71,10 +71,7 @@ impl Env for CartPole {
         ];
         self.steps += 1;
         let [x, _, theta, _] = self.state;
-        let terminated = x < -X_THRESHOLD
-            || x > X_THRESHOLD
-            || theta < -THETA_THRESHOLD
-            || theta > THETA_THRESHOLD;
+        let terminated = x < -X_THRESHOLD || x > X_THRESHOLD || theta < -THETA_THRESHOLD || theta > THETA_THRESHOLD;
         Step {
             reward: 1.0,
             terminated,

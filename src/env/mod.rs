@@ -110,15 +110,24 @@ impl EnvKind {
                     -acrobot::MAX_VEL_1 as f32,
                     -acrobot::MAX_VEL_2 as f32,
                 ],
-                vec![
-                    1.0,
-                    1.0,
-                    1.0,
-                    1.0,
-                    acrobot::MAX_VEL_1 as f32,
-                    acrobot::MAX_VEL_2 as f32,
-                ],
+                vec![1.0, 1.0, 1.0, 1.0, acrobot::MAX_VEL_1 as f32, acrobot::MAX_VEL_2 as f32],
             ),
+        }
+    }
+
+    /// The raw physical state as a function of the observation, for a Fourier basis over it:
+    /// (cos, sin) index pairs to turn back into angles, and the bounds of the resulting inputs.
+    pub fn state_input(self) -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>) {
+        match self {
+            EnvKind::Cartpole => {
+                let (lower, upper) = self.observation_bounds();
+                (Vec::new(), lower, upper)
+            }
+            EnvKind::Acrobot => {
+                let pi = std::f32::consts::PI;
+                let (v1, v2) = (acrobot::MAX_VEL_1 as f32, acrobot::MAX_VEL_2 as f32);
+                (vec![[0, 1], [2, 3]], vec![-pi, -pi, -v1, -v2], vec![pi, pi, v1, v2])
+            }
         }
     }
 

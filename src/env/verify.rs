@@ -10,10 +10,7 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 pub enum VerifyError {
     #[error("cannot read {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{path}: {message}")]
     Csv { path: String, message: String },
     #[error("{path}: missing column `{column}` (a {env} file needs: {needed})")]
@@ -153,8 +150,7 @@ pub fn read_rows(env: EnvKind, path: &Path) -> Result<Vec<Row>, VerifyError> {
             });
         }
         let reward = num(3 + n_state)?;
-        let terminated =
-            parse_bool(field(4 + n_state)).ok_or_else(|| bad(4 + n_state, "0/1 or true/false"))?;
+        let terminated = parse_bool(field(4 + n_state)).ok_or_else(|| bad(4 + n_state, "0/1 or true/false"))?;
         rows.push(Row {
             episode: int(0)?,
             t: int(1)?,
@@ -206,16 +202,10 @@ pub fn replay(env_kind: EnvKind, rows: &[Row], tolerance: f64) -> Report {
             fail(
                 &mut report,
                 row,
-                format!(
-                    "terminated={} but Gymnasium gave {}",
-                    step.terminated, row.terminated
-                ),
+                format!("terminated={} but Gymnasium gave {}", step.terminated, row.terminated),
             );
         }
-        let Some(next) = rows
-            .get(i + 1)
-            .filter(|n| n.episode == row.episode && n.t == row.t + 1)
-        else {
+        let Some(next) = rows.get(i + 1).filter(|n| n.episode == row.episode && n.t == row.t + 1) else {
             continue;
         };
         report.state_comparisons += 1;
@@ -225,7 +215,14 @@ pub fn replay(env_kind: EnvKind, rows: &[Row], tolerance: f64) -> Report {
             let err = if err.is_nan() { f64::INFINITY } else { err };
             report.max_abs_error[k] = report.max_abs_error[k].max(err);
             if err > tolerance {
-                fail(&mut report, row, format!("{} = {ours} but Gymnasium gave {theirs} (|error| {err:.3e} > {tolerance:e})", names[k]));
+                fail(
+                    &mut report,
+                    row,
+                    format!(
+                        "{} = {ours} but Gymnasium gave {theirs} (|error| {err:.3e} > {tolerance:e})",
+                        names[k]
+                    ),
+                );
             }
         }
     }

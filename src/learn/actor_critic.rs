@@ -23,12 +23,7 @@ pub struct ActorCritic {
 }
 
 impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
-    fn episode(
-        &mut self,
-        agent: &mut Agent<P, V>,
-        env: &mut dyn Env,
-        rng: &mut StdRng,
-    ) -> EpisodeStats {
+    fn episode(&mut self, agent: &mut Agent<P, V>, env: &mut dyn Env, rng: &mut StdRng) -> EpisodeStats {
         let mut tally = Tally::default();
         let mut obs = Vec::with_capacity(env.observation_dim());
         let mut next_obs = Vec::with_capacity(env.observation_dim());
@@ -51,11 +46,7 @@ impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
             agent.value().features(&obs, &mut value_phi);
             agent.value().features(&next_obs, &mut value_phi);
             let (v, v_host) = agent.values(&value_phi, 2);
-            let v_next = if step.terminated {
-                0.0
-            } else {
-                v_host[1] as f64
-            };
+            let v_next = if step.terminated { 0.0 } else { v_host[1] as f64 };
             let delta = step.reward + self.gamma * v_next - v_host[0] as f64;
             let c = i_factor * delta;
             tally.update(c, (probs[action] as f64).ln(), delta);

@@ -42,14 +42,7 @@ pub struct Agent<P, V> {
 
 impl<P: Policy, V: Value> Agent<P, V> {
     /// `policy` and `value` must live on an autodiff device.
-    pub fn new(
-        policy: P,
-        value: V,
-        optimizer: OptimizerKind,
-        alpha_theta: f64,
-        alpha_w: f64,
-        device: &Device,
-    ) -> Self {
+    pub fn new(policy: P, value: V, optimizer: OptimizerKind, alpha_theta: f64, alpha_w: f64, device: &Device) -> Self {
         Agent {
             policy: Some(policy),
             value: Some(value),
@@ -64,15 +57,11 @@ impl<P: Policy, V: Value> Agent<P, V> {
     }
 
     pub fn policy(&self) -> &P {
-        self.policy
-            .as_ref()
-            .expect("policy is present between updates")
+        self.policy.as_ref().expect("policy is present between updates")
     }
 
     pub fn value(&self) -> &V {
-        self.value
-            .as_ref()
-            .expect("value is present between updates")
+        self.value.as_ref().expect("value is present between updates")
     }
 
     pub fn device(&self) -> &Device {
@@ -91,10 +80,7 @@ impl<P: Policy, V: Value> Agent<P, V> {
         }
         let acting = self.acting.as_ref().expect("just set");
         let device = self.device.clone().without_autodiff();
-        host(softmax(
-            acting.logits(rows_tensor(phi, 1, phi.len(), &device)),
-            1,
-        ))
+        host(softmax(acting.logits(rows_tensor(phi, 1, phi.len(), &device)), 1))
     }
 
     /// v̂ on the autodiff device for `rows` observations' value features (flat), plus a host copy.
@@ -112,11 +98,7 @@ impl<P: Policy, V: Value> Agent<P, V> {
         let mut phi = std::mem::take(&mut self.scratch);
         self.value().features(obs, &mut phi);
         let device = self.device.clone().without_autodiff();
-        let v = host(
-            self.value()
-                .valid()
-                .value(rows_tensor(&phi, 1, phi.len(), &device)),
-        )[0];
+        let v = host(self.value().valid().value(rows_tensor(&phi, 1, phi.len(), &device)))[0];
         self.scratch = phi;
         v as f64
     }
@@ -128,41 +110,22 @@ impl<P: Policy, V: Value> Agent<P, V> {
     /// where `v` holds v̂(S_t, w) for the same rows (computed by [`Agent::values`]; δ is a constant
     /// taken from its host copy, so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂). θ ← θ + α_θ ∇_θ J and
     /// w ← w + α_w ∇_w J, done as descent on −J.
-    pub fn ascend(
-        &mut self,
-        policy_phi: &[f32],
-        actions: &[usize],
-        c_theta: &[f32],
-        v: Tensor<2>,
-        c_w: &[f32],
-    ) {
+    pub fn ascend(&mut self, policy_phi: &[f32], actions: &[usize], c_theta: &[f32], v: Tensor<2>, c_w: &[f32]) {
         let rows = actions.len();
         debug_assert_eq!(c_theta.len(), rows);
         debug_assert_eq!(c_w.len(), v.dims()[0]);
         let log_pi = log_softmax(
-            self.policy().logits(rows_tensor(
-                policy_phi,
-                rows,
-                policy_phi.len() / rows,
-                &self.device,
-            )),
+            self.policy()
+                .logits(rows_tensor(policy_phi, rows, policy_phi.len() / rows, &self.device)),
             1,
         );
         let loss = if rows == 1 {
             let a = actions[0];
-            log_pi.slice([0..1, a..a + 1]).mul_scalar(-c_theta[0]).sum()
-                + v.mul_scalar(-c_w[0]).sum()
+            log_pi.slice([0..1, a..a + 1]).mul_scalar(-c_theta[0]).sum() + v.mul_scalar(-c_w[0]).sum()
         } else {
             let idx: Vec<i64> = actions.iter().map(|&a| a as i64).collect();
             let idx = Tensor::<2, Int>::from_data(TensorData::new(idx, [rows, 1]), &self.device);
-            let neg = |c: &[f32]| {
-                rows_tensor(
-                    &c.iter().map(|x| -x).collect::<Vec<_>>(),
-                    c.len(),
-                    1,
-                    &self.device,
-                )
-            };
+            let neg = |c: &[f32]| rows_tensor(&c.iter().map(|x| -x).collect::<Vec<_>>(), c.len(), 1, &self.device);
             (log_pi.gather(1, idx) * neg(c_theta)).sum() + (v * neg(c_w)).sum()
         };
         self.descend(loss);

@@ -36,10 +36,7 @@ pub fn sample(probs: &[f32], u: f64) -> usize {
         }
     }
     // u fell past the rounded total: the last action with any mass.
-    probs
-        .iter()
-        .rposition(|&p| p > 0.0)
-        .unwrap_or(probs.len() - 1)
+    probs.iter().rposition(|&p| p > 0.0).unwrap_or(probs.len() - 1)
 }
 
 impl Behaviour {

@@ -77,12 +77,7 @@ impl Tally {
 
 /// A learning algorithm: runs one episode in `env`, updating `agent` as it goes or at the end.
 pub trait Learner<P: Policy, V: Value> {
-    fn episode(
-        &mut self,
-        agent: &mut Agent<P, V>,
-        env: &mut dyn Env,
-        rng: &mut StdRng,
-    ) -> EpisodeStats;
+    fn episode(&mut self, agent: &mut Agent<P, V>, env: &mut dyn Env, rng: &mut StdRng) -> EpisodeStats;
 }
 
 #[cfg(test)]

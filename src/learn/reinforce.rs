@@ -109,12 +109,7 @@ impl Reinforce {
 }
 
 impl<P: Policy, V: Value> Learner<P, V> for Reinforce {
-    fn episode(
-        &mut self,
-        agent: &mut Agent<P, V>,
-        env: &mut dyn Env,
-        rng: &mut StdRng,
-    ) -> EpisodeStats {
+    fn episode(&mut self, agent: &mut Agent<P, V>, env: &mut dyn Env, rng: &mut StdRng) -> EpisodeStats {
         let mut tally = Tally::default();
         let tr = self.generate(agent, env, rng, &mut tally);
         if tally.stats.diverged {

@@ -63,11 +63,7 @@ const ALPHA_W: f64 = 0.02;
 const GAMMA: f64 = 0.9;
 
 fn basis() -> FourierBasis {
-    FourierBasis {
-        order: 2,
-        lower: vec![-1.0, -1.0],
-        upper: vec![1.0, 1.0],
-    }
+    FourierBasis::uncoupled(2, vec![-1.0, -1.0], vec![1.0, 1.0])
 }
 
 /// The pseudo-code's quantities in f64.
@@ -116,14 +112,7 @@ fn agent() -> Agent<LinearSoftmaxPolicy, FourierValue> {
     let dev = Backend::Ndarray.train_device();
     let policy = LinearSoftmaxPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
     let value = FourierValue::from_w(W0.to_vec(), basis(), &dev);
-    Agent::new(
-        policy,
-        value,
-        OptimizerKind::Sgd,
-        ALPHA_THETA,
-        ALPHA_W,
-        &dev,
-    )
+    Agent::new(policy, value, OptimizerKind::Sgd, ALPHA_THETA, ALPHA_W, &dev)
 }
 
 fn run(
@@ -141,14 +130,8 @@ fn run(
     let mut agent = agent();
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let stats = learner.episode(&mut agent, &mut env, &mut rng);
-    let theta = host(agent.policy().theta.val())
-        .into_iter()
-        .map(|x| x as f64)
-        .collect();
-    let w = host(agent.value().w.val())
-        .into_iter()
-        .map(|x| x as f64)
-        .collect();
+    let theta = host(agent.policy().theta.val()).into_iter().map(|x| x as f64).collect();
+    let w = host(agent.value().w.val()).into_iter().map(|x| x as f64).collect();
     let actions = actions.lock().expect("lock").clone();
     (actions, theta, w, stats)
 }
@@ -181,11 +164,7 @@ fn hand_reinforce(actions: &[usize], update: UpdateMode, bootstrap: bool, gamma_
     let start = Hand::new();
     for t in 0..3 {
         // step mode: δ and ∇ at the current parameters; episode mode: at the episode's start
-        let at = if update == UpdateMode::Step {
-            &hand
-        } else {
-            &start
-        };
+        let at = if update == UpdateMode::Step { &hand } else { &start };
         let delta = g[t] - at.v(&OBS[t]);
         let phi = Hand::phi(&OBS[t]);
         let glp = at.grad_log_pi(&OBS[t], actions[t]);
@@ -210,10 +189,7 @@ fn returns_of_a_three_step_episode() {
 #[test]
 fn reinforce_step_update_equals_the_pseudo_code() {
     for terminal in [true, false] {
-        let (actions, theta, w, stats) = run(
-            &mut reinforce(UpdateMode::Step, Truncation::Bootstrap, true),
-            terminal,
-        );
+        let (actions, theta, w, stats) = run(&mut reinforce(UpdateMode::Step, Truncation::Bootstrap, true), terminal);
         // a time-limit cut bootstraps; a terminal state does not
         let hand = hand_reinforce(&actions, UpdateMode::Step, !terminal, true);
         assert_close(&theta, &hand.theta, "θ");
@@ -241,10 +217,7 @@ fn reinforce_episode_update_is_the_sum_at_the_episode_parameters() {
 
 #[test]
 fn reinforce_ignore_truncation_and_no_gamma_t() {
-    let (actions, theta, w, _) = run(
-        &mut reinforce(UpdateMode::Step, Truncation::Ignore, false),
-        false,
-    );
+    let (actions, theta, w, _) = run(&mut reinforce(UpdateMode::Step, Truncation::Ignore, false), false);
     let hand = hand_reinforce(&actions, UpdateMode::Step, false, false);
     assert_close(&theta, &hand.theta, "θ");
     assert_close(&w, &hand.w, "w");
@@ -266,11 +239,7 @@ fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
         for t in 0..3 {
             let last = t == 2;
             // v̂(S') = 0 only when S' is terminal
-            let v_next = if last && terminal {
-                0.0
-            } else {
-                hand.v(&OBS[t + 1])
-            };
+            let v_next = if last && terminal { 0.0 } else { hand.v(&OBS[t + 1]) };
             let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
             let phi = Hand::phi(&OBS[t]);
             let glp = hand.grad_log_pi(&OBS[t], actions[t]);
@@ -290,10 +259,7 @@ fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
 
 #[test]
 fn logged_losses_and_non_greedy_fraction_match_a_hand_computation() {
-    let (actions, _, _, stats) = run(
-        &mut reinforce(UpdateMode::Episode, Truncation::Ignore, true),
-        true,
-    );
+    let (actions, _, _, stats) = run(&mut reinforce(UpdateMode::Episode, Truncation::Ignore, true), true);
     let hand = Hand::new();
     let g = returns(&REWARDS, GAMMA, 0.0);
     let (mut pl, mut vl, mut non_greedy) = (0.0, 0.0, 0);

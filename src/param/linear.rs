@@ -21,22 +21,13 @@ impl LinearSoftmaxPolicy {
     pub fn zeros(obs_dim: usize, n_actions: usize, bias: bool, device: &Device) -> Self {
         let d = obs_dim + bias as usize;
         LinearSoftmaxPolicy {
-            theta: Param::from_data(
-                TensorData::new(vec![0.0f32; n_actions * d], [n_actions, d]),
-                device,
-            ),
+            theta: Param::from_data(TensorData::new(vec![0.0f32; n_actions * d], [n_actions, d]), device),
             obs_dim,
             bias,
         }
     }
 
-    pub fn from_theta(
-        theta: Vec<f32>,
-        n_actions: usize,
-        obs_dim: usize,
-        bias: bool,
-        device: &Device,
-    ) -> Self {
+    pub fn from_theta(theta: Vec<f32>, n_actions: usize, obs_dim: usize, bias: bool, device: &Device) -> Self {
         let d = obs_dim + bias as usize;
         LinearSoftmaxPolicy {
             theta: Param::from_data(TensorData::new(theta, [n_actions, d]), device),

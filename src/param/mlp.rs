@@ -11,22 +11,13 @@ use rand::rngs::StdRng;
 fn linear(weights: Vec<f32>, d_in: usize, d_out: usize, device: &Device) -> Linear {
     Linear {
         weight: Param::from_data(TensorData::new(weights, [d_in, d_out]), device),
-        bias: Some(Param::from_data(
-            TensorData::new(vec![0.0f32; d_out], [d_out]),
-            device,
-        )),
+        bias: Some(Param::from_data(TensorData::new(vec![0.0f32; d_out], [d_out]), device)),
     }
 }
 
 /// Xavier-uniform weights (layer 1 first, row-major) and zero biases, or all zeros without an RNG
 /// (a shell to load a checkpoint into).
-fn two_layers(
-    d_in: usize,
-    hidden: usize,
-    d_out: usize,
-    rng: Option<&mut StdRng>,
-    device: &Device,
-) -> (Linear, Linear) {
+fn two_layers(d_in: usize, hidden: usize, d_out: usize, rng: Option<&mut StdRng>, device: &Device) -> (Linear, Linear) {
     let (w1, w2) = match rng {
         Some(rng) => {
             let w1 = xavier_uniform(rng, d_in, hidden);
@@ -34,10 +25,7 @@ fn two_layers(
         }
         None => (vec![0.0; d_in * hidden], vec![0.0; hidden * d_out]),
     };
-    (
-        linear(w1, d_in, hidden, device),
-        linear(w2, hidden, d_out, device),
-    )
+    (linear(w1, d_in, hidden, device), linear(w2, hidden, d_out, device))
 }
 
 /// obs → Linear(hidden) → ReLU → Linear(n_actions); softmax is applied by the learner.
@@ -49,13 +37,7 @@ pub struct PolicyMlp {
 }
 
 impl PolicyMlp {
-    pub fn new(
-        obs_dim: usize,
-        hidden: usize,
-        n_actions: usize,
-        rng: Option<&mut StdRng>,
-        device: &Device,
-    ) -> Self {
+    pub fn new(obs_dim: usize, hidden: usize, n_actions: usize, rng: Option<&mut StdRng>, device: &Device) -> Self {
         let (l1, l2) = two_layers(obs_dim, hidden, n_actions, rng, device);
         PolicyMlp { l1, l2, obs_dim }
     }

@@ -11,7 +11,7 @@ mod linear;
 mod mlp;
 mod spec;
 
-pub use fourier::{FourierBasis, FourierValue};
+pub use fourier::{FourierBasis, FourierKind, FourierValue};
 pub use init::xavier_uniform;
 pub use linear::LinearSoftmaxPolicy;
 pub use mlp::{PolicyMlp, ValueMlp};
@@ -46,9 +46,7 @@ pub fn rows_tensor(data: &[f32], rows: usize, cols: usize, device: &Device) -> T
 
 /// Every float of a tensor, copied to the host.
 pub fn host(t: Tensor<2>) -> Vec<f32> {
-    t.into_data()
-        .try_into_vec::<f32>()
-        .expect("pgrad's tensors are f32")
+    t.into_data().try_into_vec::<f32>().expect("pgrad's tensors are f32")
 }
 
 #[cfg(test)]

@@ -51,30 +51,19 @@ impl ModelSpec {
     /// shapes to load a checkpoint into.
     pub fn policy(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyPolicy {
         match self.policy {
-            PolicySpec::Mlp { hidden } => AnyPolicy::Mlp(PolicyMlp::new(
-                self.obs_dim,
-                hidden,
-                self.n_actions,
-                rng,
-                device,
-            )),
-            PolicySpec::Linear { bias } => AnyPolicy::Linear(LinearSoftmaxPolicy::zeros(
-                self.obs_dim,
-                self.n_actions,
-                bias,
-                device,
-            )),
+            PolicySpec::Mlp { hidden } => {
+                AnyPolicy::Mlp(PolicyMlp::new(self.obs_dim, hidden, self.n_actions, rng, device))
+            }
+            PolicySpec::Linear { bias } => {
+                AnyPolicy::Linear(LinearSoftmaxPolicy::zeros(self.obs_dim, self.n_actions, bias, device))
+            }
         }
     }
 
     pub fn value(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyValue {
         match &self.value {
-            ValueSpec::Mlp { hidden } => {
-                AnyValue::Mlp(ValueMlp::new(self.obs_dim, *hidden, rng, device))
-            }
-            ValueSpec::Fourier(basis) => {
-                AnyValue::Fourier(FourierValue::zeros(basis.clone(), device))
-            }
+            ValueSpec::Mlp { hidden } => AnyValue::Mlp(ValueMlp::new(self.obs_dim, *hidden, rng, device)),
+            ValueSpec::Fourier(basis) => AnyValue::Fourier(FourierValue::zeros(basis.clone(), device)),
         }
     }
 }

@@ -37,10 +37,7 @@ fn linear_softmax_grad_log_pi_is_phi_minus_expected_phi() {
                 // φ(s,a) − Σ_b π(b|s) φ(s,b), entry (b, j) of the one-hot block layout
                 let expected = ((a == b) as u8 as f64 - pi[b]) * s[j] as f64;
                 let got = g[b * d + j] as f64;
-                assert!(
-                    (got - expected).abs() < 1e-6,
-                    "a={a} b={b} j={j}: {got} vs {expected}"
-                );
+                assert!((got - expected).abs() < 1e-6, "a={a} b={b} j={j}: {got} vs {expected}");
             }
         }
     }
@@ -56,11 +53,7 @@ fn linear_policy_bias_feature_is_a_leading_one() {
 }
 
 fn cartpole_like_basis(order: usize) -> FourierBasis {
-    FourierBasis {
-        order,
-        lower: vec![-2.4, -3.0, -0.2, -3.5],
-        upper: vec![2.4, 3.0, 0.2, 3.5],
-    }
+    FourierBasis::uncoupled(order, vec![-2.4, -3.0, -0.2, -3.5], vec![2.4, 3.0, 0.2, 3.5])
 }
 
 #[test]
@@ -132,12 +125,7 @@ fn mlp_f64(p: &[Vec<f64>; 4], d_in: usize, h: usize, d_out: usize, s: &[f64]) ->
 }
 
 fn linear_params(l: &burn::nn::Linear) -> [Vec<f64>; 2] {
-    let f = |t: Tensor<1>| {
-        t.into_data()
-            .iter::<f32>()
-            .map(|x| x as f64)
-            .collect::<Vec<_>>()
-    };
+    let f = |t: Tensor<1>| t.into_data().iter::<f32>().map(|x| x as f64).collect::<Vec<_>>();
     let w = host(l.weight.val()).into_iter().map(|x| x as f64).collect();
     let b = f(l.bias.as_ref().expect("bias").val());
     [w, b]
@@ -171,11 +159,7 @@ fn mlp_policy_autodiff_agrees_with_finite_differences() {
     let [w1, b1] = linear_params(&pol.l1);
     let [w2, b2] = linear_params(&pol.l2);
     // Non-zero biases so that their gradients are tested away from the initial point too.
-    let b1: Vec<f64> = b1
-        .iter()
-        .enumerate()
-        .map(|(i, _)| 0.05 * (i as f64).cos())
-        .collect();
+    let b1: Vec<f64> = b1.iter().enumerate().map(|(i, _)| 0.05 * (i as f64).cos()).collect();
     let pol = PolicyMlp {
         l1: burn::nn::Linear {
             weight: pol.l1.weight.clone(),
@@ -281,4 +265,85 @@ fn mlp_init_is_xavier_uniform_with_zero_biases_and_reproducible() {
             .iter::<f32>()
             .collect();
     assert!(bias.iter().all(|&x| x == 0.0));
+}
+
+#[test]
+fn coupled_basis_is_every_integer_vector_scaled_for_alpha_over_norm() {
+    let basis = FourierBasis {
+        order: 2,
+        lower: vec![0.0, 0.0],
+        upper: vec![1.0, 1.0],
+        coupling: FourierKind::Coupled,
+        angle_pairs: vec![],
+    };
+    assert_eq!(basis.dim(), 9);
+    let mut phi = Vec::new();
+    basis.features(&[0.3f32, 0.8], &mut phi);
+    assert_eq!(phi.len(), 9);
+    let pi = std::f64::consts::PI;
+    let mut k = 0;
+    for c0 in 0..=2 {
+        for c1 in 0..=2 {
+            let norm = ((c0 * c0 + c1 * c1) as f64).sqrt();
+            let scale = if norm == 0.0 { 1.0 } else { 1.0 / norm.sqrt() };
+            let expected = (pi * (c0 as f64 * 0.3f32 as f64 + c1 as f64 * 0.8f32 as f64)).cos() * scale;
+            assert!(
+                (phi[k] as f64 - expected).abs() < 1e-6,
+                "c=({c0},{c1}): {} vs {expected}",
+                phi[k]
+            );
+            k += 1;
+        }
+    }
+}
+
+#[test]
+fn coupled_features_give_sgd_the_per_feature_step_alpha_over_norm() {
+    // An SGD step w' += α δ φ'(s) with φ'_c = φ_c/√‖c‖ changes v̂(s') by α δ Σ_c φ_c(s) φ_c(s') / ‖c‖
+    // (‖c‖ read as 1 for c = 0): the per-feature step size α/‖c‖ on the unscaled basis.
+    let basis = FourierBasis {
+        order: 1,
+        lower: vec![-1.0, -1.0],
+        upper: vec![1.0, 1.0],
+        coupling: FourierKind::Coupled,
+        angle_pairs: vec![],
+    };
+    let (s, s2) = ([0.2f32, -0.4], [0.5f32, 0.1]);
+    let pi = std::f64::consts::PI;
+    let raw = |x: &[f32; 2]| -> Vec<f64> {
+        let z: Vec<f64> = x.iter().map(|&v| (v as f64 + 1.0) / 2.0).collect();
+        vec![1.0, (pi * z[1]).cos(), (pi * z[0]).cos(), (pi * (z[0] + z[1])).cos()]
+    };
+    let norms = [1.0f64, 1.0, 1.0, 2f64.sqrt()];
+    let (alpha, delta) = (0.1, 2.0);
+    let expected: f64 = (0..4)
+        .map(|c| alpha * delta * raw(&s)[c] * raw(&s2)[c] / norms[c])
+        .sum();
+    let (mut p, mut p2) = (Vec::new(), Vec::new());
+    basis.features(&s, &mut p);
+    basis.features(&s2, &mut p2);
+    let got: f64 = p
+        .iter()
+        .zip(&p2)
+        .map(|(a, b)| alpha * delta * *a as f64 * *b as f64)
+        .sum();
+    assert!((got - expected).abs() < 1e-6, "{got} vs {expected}");
+}
+
+#[test]
+fn angle_pairs_turn_cos_sin_observations_into_angles() {
+    let basis = FourierBasis {
+        order: 1,
+        lower: vec![-3.2, -3.2, -10.0],
+        upper: vec![3.2, 3.2, 10.0],
+        coupling: FourierKind::Uncoupled,
+        angle_pairs: vec![[0, 1], [2, 3]],
+    };
+    let (a, b) = (2.5f64, -1.0f64);
+    let obs = [a.cos() as f32, a.sin() as f32, b.cos() as f32, b.sin() as f32, 4.0];
+    let z = basis.scale(&obs);
+    assert_eq!(z.len(), 3);
+    assert!((z[0] - (a + 3.2) / 6.4).abs() < 1e-6, "{z:?}");
+    assert!((z[1] - (b + 3.2) / 6.4).abs() < 1e-6, "{z:?}");
+    assert!((z[2] - 0.7).abs() < 1e-9, "{z:?}");
 }

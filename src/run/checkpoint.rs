@@ -20,10 +20,7 @@ const TRAILER: &[u8; 4] = b"END!";
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
     #[error("cannot read {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{path} is not a pgrad checkpoint (no PGRADCK1 header)")]
     NotACheckpoint { path: String },
     #[error("{path} is truncated or corrupt ({detail})")]
@@ -71,11 +68,7 @@ fn module_bytes<M: Module>(m: &M) -> std::io::Result<Vec<u8>> {
 }
 
 /// The checkpoint file's bytes for these modules.
-pub fn encode(
-    meta: &CheckpointMeta,
-    policy: &AnyPolicy,
-    value: &AnyValue,
-) -> std::io::Result<Vec<u8>> {
+pub fn encode(meta: &CheckpointMeta, policy: &AnyPolicy, value: &AnyValue) -> std::io::Result<Vec<u8>> {
     let meta_json = serde_json::to_vec_pretty(meta).map_err(std::io::Error::other)?;
     let mut out = MAGIC.to_vec();
     for (name, data) in [
@@ -121,10 +114,8 @@ fn sections(path: &str, bytes: &[u8]) -> Result<Vec<(String, Vec<u8>)>, Checkpoi
                 .try_into()
                 .expect("2 bytes"),
         ) as usize;
-        let name = String::from_utf8_lossy(
-            take(&mut rest, name_len).ok_or_else(|| corrupt("cut section"))?,
-        )
-        .into_owned();
+        let name =
+            String::from_utf8_lossy(take(&mut rest, name_len).ok_or_else(|| corrupt("cut section"))?).into_owned();
         let len = u64::from_le_bytes(
             take(&mut rest, 8)
                 .ok_or_else(|| corrupt("cut section"))?
@@ -176,11 +167,10 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
                 detail: format!("no {name} section"),
             })
     };
-    let meta: CheckpointMeta =
-        serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
-            path: p.clone(),
-            detail: format!("meta.json: {e}"),
-        })?;
+    let meta: CheckpointMeta = serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
+        path: p.clone(),
+        detail: format!("meta.json: {e}"),
+    })?;
     let mismatch = |e: burn::store::RecordError| CheckpointError::Mismatch {
         path: p.clone(),
         detail: format!("{e:?}"),
@@ -198,11 +188,7 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
         .value(None, device)
         .try_load_record(record("value.bpk")?)
         .map_err(mismatch)?;
-    Ok(Loaded {
-        meta,
-        policy,
-        value,
-    })
+    Ok(Loaded { meta, policy, value })
 }
 
 #[cfg(test)]
@@ -220,10 +206,7 @@ mod tests {
 /// A small valid config for tests.
 #[cfg(test)]
 pub(crate) fn tests_config() -> RunConfig {
-    roundtrip::config(
-        crate::config::ParamKind::Linear,
-        crate::config::ParamKind::Linear,
-    )
+    roundtrip::config(crate::config::ParamKind::Linear, crate::config::ParamKind::Linear)
 }
 
 #[cfg(test)]
@@ -244,6 +227,8 @@ mod roundtrip {
             value,
             hidden: 16,
             fourier_order: 4,
+            fourier_basis: Default::default(),
+            value_input: Default::default(),
             policy_features: PolicyFeatures::ObsBias,
             alpha_theta: 0.01,
             alpha_w: 0.001,
@@ -265,10 +250,7 @@ mod roundtrip {
             let (mut pp, mut vp) = (Vec::new(), Vec::new());
             policy.features(&obs, &mut pp);
             value.features(&obs, &mut vp);
-            let probs = host(softmax(
-                policy.logits(rows_tensor(&pp, 1, pp.len(), device)),
-                1,
-            ));
+            let probs = host(softmax(policy.logits(rows_tensor(&pp, 1, pp.len(), device)), 1));
             let v = host(value.value(rows_tensor(&vp, 1, vp.len(), device)));
             bits.extend(probs.iter().chain(&v).map(|x| x.to_bits()));
         }
@@ -290,8 +272,7 @@ mod roundtrip {
             let policy = spec.policy(Some(&mut rng), &train_dev);
             let value = spec.value(Some(&mut rng), &train_dev);
             // Make the linear parts non-zero so the test means something.
-            let mut agent =
-                crate::learn::Agent::new(policy, value, OptimizerKind::Sgd, 0.1, 0.1, &train_dev);
+            let mut agent = crate::learn::Agent::new(policy, value, OptimizerKind::Sgd, 0.1, 0.1, &train_dev);
             let mut env = crate::env::EnvKind::Cartpole.make(200);
             let mut learner = cfg.reinforce();
             crate::learn::Learner::episode(
@@ -301,22 +282,13 @@ mod roundtrip {
                 &mut crate::rng::stream(1, crate::rng::Stream::Episode, 0),
             );
             let path = dir.path().join("c.pgrad");
-            let bytes = encode(
-                &CheckpointMeta::new(&cfg, &spec, 1),
-                agent.policy(),
-                agent.value(),
-            )
-            .expect("encode");
+            let bytes = encode(&CheckpointMeta::new(&cfg, &spec, 1), agent.policy(), agent.value()).expect("encode");
             std::fs::write(&path, &bytes).expect("write");
             let plain = Backend::Ndarray.device();
             let loaded = load(&path, &plain).expect("load");
             assert_eq!(loaded.meta.config, cfg);
             let before = outputs(&agent.policy().valid(), &agent.value().valid(), &plain);
-            assert_eq!(
-                before,
-                outputs(&loaded.policy, &loaded.value, &plain),
-                "{p:?}/{v:?}"
-            );
+            assert_eq!(before, outputs(&loaded.policy, &loaded.value, &plain), "{p:?}/{v:?}");
         }
     }
 
@@ -336,10 +308,7 @@ mod roundtrip {
         let path = dir.path().join("c.pgrad");
         let try_load = |b: &[u8]| {
             std::fs::write(&path, b).expect("write");
-            load(&path, &dev)
-                .err()
-                .map(|e| e.to_string())
-                .unwrap_or_default()
+            load(&path, &dev).err().map(|e| e.to_string()).unwrap_or_default()
         };
         assert!(try_load(&bytes[..bytes.len() / 2]).contains("truncated or corrupt"));
         let mut flipped = bytes.clone();

@@ -108,8 +108,7 @@ pub fn mean_std(xs: &[f64]) -> (f64, f64) {
 
 /// Mean of the last `w` returns, once there are `w`.
 pub fn trailing_mean(returns: &[f64], w: usize) -> Option<f64> {
-    (returns.len() >= w && w > 0)
-        .then(|| returns[returns.len() - w..].iter().sum::<f64>() / w as f64)
+    (returns.len() >= w && w > 0).then(|| returns[returns.len() - w..].iter().sum::<f64>() / w as f64)
 }
 
 #[cfg(test)]

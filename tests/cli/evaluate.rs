@@ -13,11 +13,7 @@ fn opts(episodes: usize, greedy: bool) -> EvalOptions {
 
 #[test]
 fn shipped_cartpole_checkpoint_balances_greedily() {
-    let ev = evaluate(
-        &repo("models/cartpole-reinforce-linear.pgrad"),
-        &opts(20, true),
-    )
-    .expect("evaluates");
+    let ev = evaluate(&repo("models/cartpole-reinforce-linear.pgrad"), &opts(20, true)).expect("evaluates");
     assert!(ev.mean >= 195.0, "mean {} over 20 greedy episodes", ev.mean);
     assert_eq!(ev.returns.len(), 20);
 }
@@ -71,11 +67,7 @@ fn evaluate_rejects_bad_checkpoints_with_one_line() {
     flipped[mid] ^= 1;
     let cases = [
         (
-            tmp.path()
-                .join("missing.pgrad")
-                .to_str()
-                .expect("utf-8")
-                .to_string(),
+            tmp.path().join("missing.pgrad").to_str().expect("utf-8").to_string(),
             "no checkpoint",
         ),
         (write("empty.pgrad", b""), "not a pgrad checkpoint"),
@@ -85,10 +77,7 @@ fn evaluate_rejects_bad_checkpoints_with_one_line() {
             "truncated or corrupt",
         ),
         (write("flipped.pgrad", &flipped), "truncated or corrupt"),
-        (
-            tmp.path().to_str().expect("utf-8").to_string(),
-            "no checkpoint",
-        ),
+        (tmp.path().to_str().expect("utf-8").to_string(), "no checkpoint"),
     ];
     for (path, mentions) in cases {
         assert_input_error(&run(&["evaluate", &path, "--episodes", "2"]), mentions);

@@ -23,8 +23,7 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         "fig14_acrobot_ac",
         "acrobot_linear",
     ] {
-        let md = std::fs::read_to_string(results.join(format!("{table}.md")))
-            .unwrap_or_else(|_| panic!("{table}.md"));
+        let md = std::fs::read_to_string(results.join(format!("{table}.md"))).unwrap_or_else(|_| panic!("{table}.md"));
         assert!(md.contains("| Mean Sum Rewards"), "{table}: {md}");
     }
     // Table 1 is the study's full 3 × 3 × 3 grid.

@@ -35,11 +35,7 @@ fn a_run_inside_a_parallel_sweep_equals_the_same_run_alone() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        sw.join("table.csv").exists()
-            && sw.join("table.md").exists()
-            && sw.join("sweep.json").exists()
-    );
+    assert!(sw.join("table.csv").exists() && sw.join("table.md").exists() && sw.join("sweep.json").exists());
     assert!(
         stdout(&o).contains("4 runs in the table (4 run now, 0 already finished)"),
         "{}",
@@ -65,9 +61,7 @@ fn a_run_inside_a_parallel_sweep_equals_the_same_run_alone() {
         alone.to_str().expect("utf-8"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let inside = sw
-        .join("runs")
-        .join(format!("at{}__aw0.001__h16__s1", 2f64.powi(-6)));
+    let inside = sw.join("runs").join(format!("at{}__aw0.001__h16__s1", 2f64.powi(-6)));
     assert_eq!(
         episodes_without_wall_clock(&inside),
         episodes_without_wall_clock(&alone)
@@ -87,15 +81,8 @@ fn a_run_inside_a_parallel_sweep_equals_the_same_run_alone() {
             "16",
         ],
     );
-    assert!(
-        stdout(&o).contains("(0 run now, 4 already finished)"),
-        "{}",
-        stdout(&o)
-    );
-    assert_eq!(
-        before,
-        std::fs::read(inside.join("episodes.csv")).expect("csv")
-    );
+    assert!(stdout(&o).contains("(0 run now, 4 already finished)"), "{}", stdout(&o));
+    assert_eq!(before, std::fs::read(inside.join("episodes.csv")).expect("csv"));
     // A different sweep in the same folder is refused.
     assert_input_error(&sweep(&sw, &["--jobs", "2"]), "different sweep");
 }
@@ -103,11 +90,7 @@ fn a_run_inside_a_parallel_sweep_equals_the_same_run_alone() {
 #[test]
 fn shards_merge_into_the_table_of_the_whole_sweep() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let (whole, a, b) = (
-        tmp.path().join("whole"),
-        tmp.path().join("a"),
-        tmp.path().join("b"),
-    );
+    let (whole, a, b) = (tmp.path().join("whole"), tmp.path().join("a"), tmp.path().join("b"));
     assert!(sweep(&whole, &["--jobs", "1"]).status.success());
     assert!(sweep(&a, &["--shard", "1/2"]).status.success());
     assert!(sweep(&b, &["--shard", "2/2"]).status.success());
@@ -153,10 +136,7 @@ fn bad_sweeps_and_tables_are_one_line_errors() {
     );
     assert_input_error(&run(&["sweep", "--seeds", "4..2", "--out", o]), "empty");
     assert_input_error(&run(&["sweep", "--jobs", "0", "--out", o]), "jobs");
-    assert_input_error(
-        &run(&["sweep", "--alpha-w", "0.1,-2", "--out", o]),
-        "alpha-w",
-    );
+    assert_input_error(&run(&["sweep", "--alpha-w", "0.1,-2", "--out", o]), "alpha-w");
     assert!(!out.exists());
     let grid = tmp.path().join("grid.toml");
     std::fs::write(&grid, "alpha_theta = [0.1]\nlearning_rate = [1]\n").expect("write");
@@ -166,10 +146,7 @@ fn bad_sweeps_and_tables_are_one_line_errors() {
     );
     let empty = tmp.path().join("empty");
     std::fs::create_dir(&empty).expect("dir");
-    assert_input_error(
-        &run(&["table", empty.to_str().expect("utf-8")]),
-        "no finished runs",
-    );
+    assert_input_error(&run(&["table", empty.to_str().expect("utf-8")]), "no finished runs");
     assert_input_error(
         &run(&["table", tmp.path().join("nope").to_str().expect("utf-8")]),
         "not a folder",
@@ -203,9 +180,7 @@ fn grid_files_drive_a_sweep() {
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
     assert!(
-        names
-            .iter()
-            .any(|n| n.starts_with("M3__at0.0078125__aw0.001__s0")),
+        names.iter().any(|n| n.starts_with("M3__at0.0078125__aw0.001__s0")),
         "{names:?}"
     );
     let record = std::fs::read_to_string(out.join("sweep.json")).expect("sweep.json");
@@ -220,11 +195,7 @@ fn plots_are_written_as_png_and_svg() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let sw = tmp.path().join("sweep");
     assert!(sweep(&sw, &[]).status.success());
-    for (kind, file) in [
-        ("curves", "c.png"),
-        ("exploration", "e.svg"),
-        ("losses", "l.png"),
-    ] {
+    for (kind, file) in [("curves", "c.png"), ("exploration", "e.svg"), ("losses", "l.png")] {
         let out = tmp.path().join(file);
         let o = run(&[
             "plot",

@@ -108,9 +108,8 @@ fn a_run_folder_holds_config_records_summary_and_checkpoints() {
         assert_eq!(r.truncated == 1, r.length == 200);
         assert!((0.0..=1.0).contains(&r.non_greedy_fraction));
     }
-    let s: Summary =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
-            .expect("summary parses");
+    let s: Summary = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
+        .expect("summary parses");
     assert_eq!(s.episodes, 120);
     assert_eq!(s.total_steps, steps);
     let mean = rows.iter().map(|r| r.episode_return).sum::<f64>() / 120.0;
@@ -121,15 +120,8 @@ fn a_run_folder_holds_config_records_summary_and_checkpoints() {
     // an existing run is not overwritten without --force
     let again = train_into(&dir, &["--episodes", "5"]);
     assert_input_error(&again, "already holds a run");
-    assert!(train_into(&dir, &["--episodes", "5", "--force"])
-        .status
-        .success());
-    assert_eq!(
-        read_episodes(&dir.join("episodes.csv"))
-            .expect("episodes")
-            .len(),
-        5
-    );
+    assert!(train_into(&dir, &["--episodes", "5", "--force"]).status.success());
+    assert_eq!(read_episodes(&dir.join("episodes.csv")).expect("episodes").len(), 5);
 }
 
 #[test]
@@ -139,13 +131,8 @@ fn default_training_learns_cartpole_in_300_episodes() {
     let o = train_into(&dir, &["--episodes", "300"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let s: Summary =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
-            .expect("summary");
-    assert!(
-        s.last100_mean >= 150.0,
-        "last-100 mean {} < 150",
-        s.last100_mean
-    );
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary")).expect("summary");
+    assert!(s.last100_mean >= 150.0, "last-100 mean {} < 150", s.last100_mean);
     // and a random policy's return (~22) is far below: the learner learned
     let first10: f64 = read_episodes(&dir.join("episodes.csv")).expect("rows")[..10]
         .iter()
@@ -162,24 +149,12 @@ fn bad_training_flags_are_one_line_errors() {
     let o = out.to_str().expect("utf-8");
     let cases: [(&[&str], &str); 8] = [
         (&["train", "--episodes", "0", "--out", o], "episodes"),
-        (
-            &["train", "--alpha-theta", "nan", "--out", o],
-            "alpha-theta",
-        ),
+        (&["train", "--alpha-theta", "nan", "--out", o], "alpha-theta"),
         (&["train", "--alpha-w", "-1", "--out", o], "alpha-w"),
         (&["train", "--gamma", "1.5", "--out", o], "gamma"),
-        (
-            &["train", "--fourier-order", "0", "--out", o],
-            "fourier-order",
-        ),
-        (
-            &["train", "--param", "mlp", "--hidden", "0", "--out", o],
-            "hidden",
-        ),
-        (
-            &["train", "--env", "mountaincar", "--out", o],
-            "mountaincar",
-        ),
+        (&["train", "--fourier-order", "0", "--out", o], "fourier-order"),
+        (&["train", "--param", "mlp", "--hidden", "0", "--out", o], "hidden"),
+        (&["train", "--env", "mountaincar", "--out", o], "mountaincar"),
         (
             &["train", "--confidence-threshold", "1.5", "--out", o],
             "confidence-threshold",

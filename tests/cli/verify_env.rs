@@ -26,12 +26,7 @@ fn verify_env_command_passes_on_the_committed_files() {
         ("cartpole", "tests/data/gym_cartpole_v1.csv"),
         ("acrobot", "tests/data/gym_acrobot_v1.csv"),
     ] {
-        let o = run(&[
-            "verify-env",
-            "--env",
-            env,
-            repo(file).to_str().expect("utf-8"),
-        ]);
+        let o = run(&["verify-env", "--env", env, repo(file).to_str().expect("utf-8")]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         assert!(stdout(&o).contains("OK"), "{}", stdout(&o));
     }
@@ -50,12 +45,7 @@ fn verify_env_fails_on_a_perturbed_file() {
     lines[40] = fields.join(",");
     let path = dir.path().join("perturbed.csv");
     std::fs::write(&path, lines.join("\n") + "\n").expect("write");
-    let o = run(&[
-        "verify-env",
-        "--env",
-        "acrobot",
-        path.to_str().expect("utf-8"),
-    ]);
+    let o = run(&["verify-env", "--env", "acrobot", path.to_str().expect("utf-8")]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
         stderr(&o).contains(&format!("episode {episode} step {t}")),
@@ -67,12 +57,7 @@ fn verify_env_fails_on_a_perturbed_file() {
     let text = std::fs::read_to_string(repo("tests/data/gym_cartpole_v1.csv")).expect("data");
     let flipped = text.replacen(",1.0,1\n", ",1.0,0\n", 1);
     std::fs::write(&path, flipped).expect("write");
-    let o = run(&[
-        "verify-env",
-        "--env",
-        "cartpole",
-        path.to_str().expect("utf-8"),
-    ]);
+    let o = run(&["verify-env", "--env", "cartpole", path.to_str().expect("utf-8")]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("terminated"), "{}", stderr(&o));
 }
@@ -87,13 +72,34 @@ fn verify_env_rejects_bad_files_with_one_line() {
     };
     let header = "episode,t,x,x_dot,theta,theta_dot,action,reward,terminated\n";
     let cases = [
-        (dir.path().join("missing.csv").to_str().expect("utf-8").to_string(), "cannot read"),
+        (
+            dir.path().join("missing.csv").to_str().expect("utf-8").to_string(),
+            "cannot read",
+        ),
         (write("empty.csv", ""), "missing column"),
         (write("header_only.csv", header), "no transitions"),
-        (write("wrong_header.csv", "episode,t,theta1,theta2,theta1_dot,theta2_dot,action,reward,terminated\n0,0,0,0,0,0,0,-1,0\n"), "missing column `x`"),
-        (write("action7.csv", &format!("{header}0,0,0.01,0.02,0.03,0.04,7,1.0,0\n")), "action 7"),
-        (write("nan_text.csv", &format!("{header}0,0,zero,0.02,0.03,0.04,1,1.0,0\n")), "column `x`"),
-        (write("bad_flag.csv", &format!("{header}0,0,0.01,0.02,0.03,0.04,1,1.0,maybe\n")), "terminated"),
+        (
+            write(
+                "wrong_header.csv",
+                "episode,t,theta1,theta2,theta1_dot,theta2_dot,action,reward,terminated\n0,0,0,0,0,0,0,-1,0\n",
+            ),
+            "missing column `x`",
+        ),
+        (
+            write("action7.csv", &format!("{header}0,0,0.01,0.02,0.03,0.04,7,1.0,0\n")),
+            "action 7",
+        ),
+        (
+            write("nan_text.csv", &format!("{header}0,0,zero,0.02,0.03,0.04,1,1.0,0\n")),
+            "column `x`",
+        ),
+        (
+            write(
+                "bad_flag.csv",
+                &format!("{header}0,0,0.01,0.02,0.03,0.04,1,1.0,maybe\n"),
+            ),
+            "terminated",
+        ),
         (write("short_row.csv", &format!("{header}0,0,0.01\n")), "fields"),
     ];
     for (path, mentions) in cases {
@@ -130,11 +136,6 @@ fn verify_env_accepts_any_column_order_extra_columns_and_word_flags() {
     }
     let path = dir.path().join("reordered.csv");
     std::fs::write(&path, out).expect("write");
-    let o = run(&[
-        "verify-env",
-        "--env",
-        "cartpole",
-        path.to_str().expect("utf-8"),
-    ]);
+    let o = run(&["verify-env", "--env", "cartpole", path.to_str().expect("utf-8")]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
