@@ -122,15 +122,22 @@ for pair in "15 2^-12 2^-12" "16 2^-16 2^-13"; do
     --title "Fig. $1: Acrobot, actor-critic, α_θ=$2, α_w=$3: losses"
 done
 
-# Beyond the study: Acrobot learned by linear parameterisations (time limits done right).
-sweep acrobot_linear_reinforce --env acrobot --algo reinforce --param linear --fourier-order 10 \
+# Beyond the study: Acrobot presets that learn (time limits done right), each on every seed.
+if [ "$QUICK" = 1 ]; then E500=10; else E500=500; fi
+sweep acrobot_preset_linear_reinforce --env acrobot --algo reinforce --param linear --fourier-order 10 \
   --truncation bootstrap --no-gamma-t --alpha-theta 1e-5 --alpha-w 1e-3 --episodes $E1500
-sweep acrobot_linear_ac --env acrobot --algo actor-critic --param linear --fourier-order 10 \
-  --alpha-theta 3e-3 --alpha-w 3e-3 --episodes $E1500
-"$PGRAD" table "$WORK/acrobot_linear_reinforce" "$WORK/acrobot_linear_ac" "$WORK/table2" --out "$WORK/acrobot_linear" > /dev/null
-table acrobot_linear
-plot acrobot_linear.png "$WORK/acrobot_linear_reinforce" "$WORK/acrobot_linear_ac" "$WORK/fig13_linear" --smooth $SMOOTH --band std \
-  --title "Acrobot, linear parameterisations: the study's REINFORCE vs bootstrapped REINFORCE and actor-critic"
+sweep acrobot_preset_linear_ac --env acrobot --algo actor-critic --param linear --fourier-order 10 \
+  --alpha-theta 3e-3 --alpha-w 3e-3 --episodes $E500
+sweep acrobot_preset_mlp_reinforce --env acrobot --algo reinforce --param mlp --update episode --optimizer adam \
+  --truncation bootstrap --no-gamma-t --alpha-theta 1e-3 --alpha-w 1e-2 --episodes $E1500
+sweep acrobot_coupled_ac --env acrobot --algo actor-critic --param linear --fourier-basis coupled --value-input state \
+  --fourier-order 3 --alpha-theta 3e-3 --alpha-w 3e-3 --episodes $E500
+"$PGRAD" table "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_preset_linear_ac" "$WORK/acrobot_preset_mlp_reinforce" \
+  "$WORK/acrobot_coupled_ac" "$WORK/fig13_linear" --out "$WORK/acrobot_presets" > /dev/null
+table acrobot_presets
+plot acrobot_presets.png "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_preset_linear_ac" \
+  "$WORK/acrobot_preset_mlp_reinforce" "$WORK/fig13_linear" --smooth $SMOOTH --band std \
+  --title "Acrobot: pgrad's presets against the study's linear REINFORCE"
 
 WALL=$(( $(date +%s) - START ))
 {

@@ -108,6 +108,30 @@ pub struct TableRow {
     /// Median over the seeds that solved of the episode they solved at.
     pub median_solved_at: Option<f64>,
     pub diverged: usize,
+    /// The episodes at which the diverged seeds stopped, `;`-separated.
+    pub diverged_at: String,
+}
+
+/// The settings outside the table's own columns, for telling merged tables' rows apart.
+fn other_settings(c: &RunConfig) -> Vec<(&'static str, String)> {
+    let lower = |s: String| s.to_lowercase();
+    vec![
+        ("episodes", c.episodes.to_string()),
+        ("cap", c.max_steps.to_string()),
+        ("γ", c.gamma.to_string()),
+        ("update", lower(format!("{:?}", c.update))),
+        ("truncation", lower(format!("{:?}", c.truncation))),
+        ("γ^t", if c.gamma_t { "on".into() } else { "off".into() }),
+        ("optimizer", lower(format!("{:?}", c.optimizer))),
+        ("basis", lower(format!("{:?}", c.fourier_basis))),
+        ("value input", lower(format!("{:?}", c.value_input))),
+        ("policy features", lower(format!("{:?}", c.policy_features))),
+        (
+            "threshold",
+            c.confidence_threshold.map_or("none".into(), |p| p.to_string()),
+        ),
+        ("backend", c.backend.name().into()),
+    ]
 }
 
 fn mean(xs: &[f64]) -> f64 {
@@ -179,6 +203,11 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
                 solved_fraction: solved.len() as f64 / g.len() as f64,
                 median_solved_at: median(solved),
                 diverged: g.iter().filter(|r| r.summary.diverged_at_episode.is_some()).count(),
+                diverged_at: g
+                    .iter()
+                    .filter_map(|r| r.summary.diverged_at_episode.map(|e| e.to_string()))
+                    .collect::<Vec<_>>()
+                    .join(";"),
                 config,
             }
         })
@@ -212,7 +241,20 @@ pub fn markdown(rows: &[TableRow]) -> String {
     if show_h {
         head.push("hidden");
     }
-    head.extend(["last-100 mean", "solved", "median solved at", "diverged", "seeds"]);
+    head.extend([
+        "last-100 mean",
+        "solved",
+        "median solved at",
+        "diverged (at episode)",
+        "seeds",
+    ]);
+    let others: Vec<Vec<(&str, String)>> = rows.iter().map(|r| other_settings(&r.config)).collect();
+    let varying: Vec<usize> = (0..others[0].len())
+        .filter(|&k| others.iter().any(|o| o[k].1 != others[0][k].1))
+        .collect();
+    if !varying.is_empty() {
+        head.push("other settings");
+    }
     let mut out = String::new();
     let r0 = &rows[0];
     let mut caption = Vec::new();
@@ -225,7 +267,11 @@ pub fn markdown(rows: &[TableRow]) -> String {
     if !show_param {
         caption.push(format!("policy {} / value {}", r0.policy, r0.value));
     }
-    caption.push(format!("{} episodes per run", r0.config.episodes));
+    for (k, (name, value)) in others[0].iter().enumerate() {
+        if !varying.contains(&k) {
+            caption.push(format!("{name} {value}"));
+        }
+    }
     out.push_str(&format!(
         "{}; sorted by mean return. Mean/Std Sum Rewards are over all episodes of a run, then averaged over seeds.\n\n",
         caption.join(", ")
@@ -260,9 +306,19 @@ pub fn markdown(rows: &[TableRow]) -> String {
         cells.push(if r.diverged == 0 {
             "–".into()
         } else {
-            format!("{}/{}", r.diverged, r.seeds)
+            format!("{}/{} ({})", r.diverged, r.seeds, r.diverged_at)
         });
         cells.push(r.seeds.to_string());
+        if !varying.is_empty() {
+            let o = other_settings(&r.config);
+            cells.push(
+                varying
+                    .iter()
+                    .map(|&k| format!("{} {}", o[k].0, o[k].1))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            );
+        }
         out.push_str(&format!("| {} |\n", cells.join(" | ")));
     }
     out
@@ -375,7 +431,8 @@ mod tests {
         assert_eq!(b.mean_return_std, 7200f64.sqrt()); // deviations ±60, n − 1 = 1
         let md = markdown(&rows);
         assert!(md.contains("| 120.00 ± 20.00 | 20.00 | 4 | 0.01 | 0.001 |"), "{md}");
-        assert!(md.contains("| 1/2 | 2 |"), "{md}");
+        assert!(md.contains("| 1/2 (44) | 2 |"), "{md}");
+        assert_eq!(b.diverged_at, "44");
     }
 
     #[test]
