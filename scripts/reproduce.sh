@@ -122,6 +122,18 @@ for pair in "15 2^-12 2^-12" "16 2^-16 2^-13"; do
     --title "Fig. $1: Acrobot, actor-critic, α_θ=$2, α_w=$3: losses"
 done
 
+# 6.4.2 as the study ran it: the same long runs with its initialisation filter, side by side.
+for pair in "15 2^-12 2^-12" "16 2^-16 2^-13"; do
+  set -- $pair
+  sweep fig$1_acrobot_ac_long_filtered --env acrobot --algo actor-critic --param mlp --alpha-theta $2 --alpha-w $3 \
+    --init-filter 5 --episodes $E1000
+  plot fig$1_acrobot_ac_long_filter.png "$WORK/fig$1_acrobot_ac_long" "$WORK/fig$1_acrobot_ac_long_filtered" --smooth $SMOOTH \
+    --band std --title "Fig. $1: Acrobot, actor-critic, α_θ=$2, α_w=$3: without and with the initialisation filter"
+done
+"$PGRAD" table "$WORK/fig15_acrobot_ac_long" "$WORK/fig15_acrobot_ac_long_filtered" "$WORK/fig16_acrobot_ac_long" \
+  "$WORK/fig16_acrobot_ac_long_filtered" --out "$WORK/acrobot_init_filter" > /dev/null
+table acrobot_init_filter
+
 # Beyond the study: Acrobot presets that learn (time limits done right), each on every seed.
 if [ "$QUICK" = 1 ]; then E500=10; else E500=500; fi
 sweep acrobot_preset_linear_reinforce --env acrobot --algo reinforce --param linear --fourier-order 10 \

@@ -85,6 +85,13 @@ pub struct SettingsArgs {
     /// Act greedily when max_a π(a|s) ≥ p (the study's exploration experiment); p in (0, 1].
     #[arg(long, allow_negative_numbers = true)]
     pub confidence_threshold: Option<f64>,
+    /// Re-draw the initial parameters while all of K evaluation episodes return the environment's
+    /// minimum (the study's Acrobot practice); the draws are reported.
+    #[arg(long, allow_negative_numbers = true)]
+    pub init_filter: Option<usize>,
+    /// Draws the initialisation filter may make before the run fails.
+    #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
+    pub init_filter_tries: usize,
     #[arg(long, value_enum, default_value_t = Backend::Ndarray)]
     pub backend: Backend,
     /// No progress output.
@@ -121,6 +128,8 @@ impl SettingsArgs {
             gamma_t: !self.no_gamma_t,
             optimizer: self.optimizer,
             confidence_threshold: self.confidence_threshold,
+            init_filter: self.init_filter,
+            init_filter_tries: self.init_filter_tries,
             episodes: self.episodes,
             seed,
             backend: self.backend,

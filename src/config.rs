@@ -148,9 +148,19 @@ pub struct RunConfig {
     pub gamma_t: bool,
     pub optimizer: OptimizerKind,
     pub confidence_threshold: Option<f64>,
+    /// The study's Acrobot filter: re-draw initial parameters whose K evaluation episodes all
+    /// return the minimum.
+    #[serde(default)]
+    pub init_filter: Option<usize>,
+    #[serde(default = "default_init_filter_tries")]
+    pub init_filter_tries: usize,
     pub episodes: usize,
     pub seed: u64,
     pub backend: Backend,
+}
+
+fn default_init_filter_tries() -> usize {
+    20
 }
 
 impl RunConfig {
@@ -234,6 +244,20 @@ impl RunConfig {
                 "value-input",
                 "obs (the default) unless the value is linear",
                 "a non-linear value",
+            ));
+        }
+        if self.init_filter == Some(0) || self.init_filter.is_some_and(|k| k > 1000) {
+            return Err(out_of_range(
+                "init-filter",
+                "between 1 and 1000 episodes",
+                self.init_filter.unwrap_or(0),
+            ));
+        }
+        if self.init_filter_tries == 0 || self.init_filter_tries > 10_000 {
+            return Err(out_of_range(
+                "init-filter-tries",
+                "between 1 and 10000",
+                self.init_filter_tries,
             ));
         }
         if let Some(p) = self.confidence_threshold {

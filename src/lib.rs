@@ -9,6 +9,7 @@ pub mod backend;
 pub mod config;
 pub mod env;
 pub mod evaluate;
+pub mod init_filter;
 pub mod learn;
 pub mod param;
 pub mod plot;

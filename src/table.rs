@@ -110,6 +110,8 @@ pub struct TableRow {
     pub diverged: usize,
     /// The episodes at which the diverged seeds stopped, `;`-separated.
     pub diverged_at: String,
+    /// With the initialisation filter: parameter draws per seed, `;`-separated.
+    pub init_draws: String,
 }
 
 /// The settings outside the table's own columns, for telling merged tables' rows apart.
@@ -208,6 +210,11 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
                     .filter_map(|r| r.summary.diverged_at_episode.map(|e| e.to_string()))
                     .collect::<Vec<_>>()
                     .join(";"),
+                init_draws: g
+                    .iter()
+                    .filter_map(|r| r.summary.init_draws.map(|d| d.to_string()))
+                    .collect::<Vec<_>>()
+                    .join(";"),
                 config,
             }
         })
@@ -252,6 +259,10 @@ pub fn markdown(rows: &[TableRow]) -> String {
     let varying: Vec<usize> = (0..others[0].len())
         .filter(|&k| others.iter().any(|o| o[k].1 != others[0][k].1))
         .collect();
+    let show_draws = rows.iter().any(|r| !r.init_draws.is_empty());
+    if show_draws {
+        head.push("init draws per seed");
+    }
     if !varying.is_empty() {
         head.push("other settings");
     }
@@ -309,6 +320,13 @@ pub fn markdown(rows: &[TableRow]) -> String {
             format!("{}/{} ({})", r.diverged, r.seeds, r.diverged_at)
         });
         cells.push(r.seeds.to_string());
+        if show_draws {
+            cells.push(if r.init_draws.is_empty() {
+                "–".into()
+            } else {
+                r.init_draws.replace(';', ", ")
+            });
+        }
         if !varying.is_empty() {
             let o = other_settings(&r.config);
             cells.push(
@@ -391,6 +409,8 @@ mod tests {
                 wall_seconds: 1.0,
                 steps_per_second: 1.0,
                 pgrad_version: "test".into(),
+                init_draws: None,
+                init_filter_steps: None,
             },
         }
     }

@@ -60,9 +60,7 @@ fn run(cfg: &RunConfig, out: &Path, reporting: Reporting) -> Result<Summary> {
     let started = Instant::now();
     let device = cfg.backend.train_device();
     let spec = cfg.model_spec();
-    let mut init_rng = rng::stream(cfg.seed, Stream::Init, 0);
-    let policy = spec.policy(Some(&mut init_rng), &device);
-    let value = spec.value(Some(&mut init_rng), &device);
+    let (policy, value, init) = crate::init_filter::initial_modules(cfg, &spec, &device)?;
     let mut agent = Agent::new(policy, value, cfg.optimizer, cfg.alpha_theta, cfg.alpha_w, &device);
     let mut learner: Box<dyn Learner<AnyPolicy, AnyValue>> = match cfg.algo {
         Algo::Reinforce => Box::new(cfg.reinforce()),
@@ -153,6 +151,8 @@ fn run(cfg: &RunConfig, out: &Path, reporting: Reporting) -> Result<Summary> {
         wall_seconds: wall,
         steps_per_second: total_steps as f64 / wall.max(1e-9),
         pgrad_version: env!("CARGO_PKG_VERSION").into(),
+        init_draws: init.as_ref().map(|r| r.draws),
+        init_filter_steps: init.as_ref().map(|r| r.steps),
     };
     write_json_atomic(&out.join(SUMMARY_FILE), &summary).context("cannot write summary.json")?;
     Ok(summary)

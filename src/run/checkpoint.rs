@@ -238,6 +238,8 @@ mod roundtrip {
             gamma_t: true,
             optimizer: OptimizerKind::Sgd,
             confidence_threshold: None,
+            init_filter: None,
+            init_filter_tries: 20,
             episodes: 1,
             seed: 3,
             backend: Backend::Ndarray,

@@ -93,6 +93,12 @@ pub struct Summary {
     pub wall_seconds: f64,
     pub steps_per_second: f64,
     pub pgrad_version: String,
+    /// With `--init-filter`: parameter draws made (1 = the first was kept) and the environment
+    /// steps its evaluation episodes took.
+    #[serde(default)]
+    pub init_draws: Option<usize>,
+    #[serde(default)]
+    pub init_filter_steps: Option<u64>,
 }
 
 /// Mean and population standard deviation (the study's `np.std`).

@@ -22,6 +22,7 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         "fig11_acrobot_reinforce_mlp",
         "fig14_acrobot_ac",
         "acrobot_presets",
+        "acrobot_init_filter",
     ] {
         let md = std::fs::read_to_string(results.join(format!("{table}.md"))).unwrap_or_else(|_| panic!("{table}.md"));
         assert!(md.contains("| Mean Sum Rewards"), "{table}: {md}");

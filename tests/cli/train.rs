@@ -165,3 +165,36 @@ fn bad_training_flags_are_one_line_errors() {
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
 }
+
+#[test]
+fn init_filter_redraws_deterministically_and_reports_the_draws() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let args = ["--env", "acrobot", "--param", "mlp", "--episodes", "2", "--seed", "0"];
+    let draws = |dir: &std::path::Path| -> (Option<usize>, Option<u64>) {
+        let s: Summary = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
+            .expect("summary");
+        (s.init_draws, s.init_filter_steps)
+    };
+    let (a, b, plain) = (tmp.path().join("a"), tmp.path().join("b"), tmp.path().join("plain"));
+    for d in [&a, &b] {
+        let mut v = args.to_vec();
+        v.extend(["--init-filter", "3"]);
+        assert!(train_into(d, &v).status.success());
+    }
+    assert!(train_into(&plain, &args).status.success());
+    // Seed 0's first MLP draw never reaches Acrobot's goal in 3 episodes: it is re-drawn.
+    let (n, steps) = draws(&a);
+    assert!(n.is_some_and(|n| n > 1), "{n:?}");
+    // every failed draw ran 3 full 500-step episodes
+    assert!(
+        steps.is_some_and(|s| s > 3 * 500 * (n.unwrap_or(1) as u64 - 1)),
+        "{steps:?}"
+    );
+    assert_eq!(draws(&a), draws(&b));
+    assert_eq!(episodes_without_wall_clock(&a), episodes_without_wall_clock(&b));
+    assert_ne!(episodes_without_wall_clock(&a), episodes_without_wall_clock(&plain));
+    assert_eq!(draws(&plain), (None, None));
+    let mut v = args.to_vec();
+    v.extend(["--init-filter", "3", "--init-filter-tries", "1"]);
+    assert_input_error(&train_into(&tmp.path().join("c"), &v), "--init-filter-tries");
+}

@@ -1,0 +1,76 @@
+//! The study's Acrobot initialisation filter, made visible: re-draw initial parameters whose
+//! evaluation episodes all score the environment's minimum (every episode cut by the time limit
+//! without reaching the goal), and report how many draws it took.
+
+use crate::config::RunConfig;
+use crate::learn::Behaviour;
+use crate::param::{AnyPolicy, AnyValue, ModelSpec};
+use crate::rng::{self, Stream};
+use anyhow::{bail, Result};
+use burn::module::Module;
+use burn::prelude::Device;
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+/// What the filter did, for `summary.json` and tables.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct InitReport {
+    /// Parameter draws made; 1 means the first draw (the unfiltered run's) was kept.
+    pub draws: usize,
+    /// Environment steps spent in the filter's evaluation episodes.
+    pub steps: u64,
+}
+
+/// The initial policy and value of a run: draw 0 without a filter, else the first draw whose
+/// `k` stochastic evaluation episodes do not all return the minimum.
+pub fn initial_modules(
+    cfg: &RunConfig,
+    spec: &ModelSpec,
+    device: &Device,
+) -> Result<(AnyPolicy, AnyValue, Option<InitReport>)> {
+    let draw = |d: usize| {
+        let mut init_rng = rng::stream(cfg.seed, Stream::Init, d as u64);
+        let policy = spec.policy(Some(&mut init_rng), device);
+        let value = spec.value(Some(&mut init_rng), device);
+        (policy, value)
+    };
+    let Some(k) = cfg.init_filter else {
+        let (policy, value) = draw(0);
+        return Ok((policy, value, None));
+    };
+    let minimum = cfg.env.minimum_return(cfg.max_steps);
+    let mut env = cfg.env.make(cfg.max_steps);
+    let behaviour = Behaviour::default();
+    let plain = device.clone().without_autodiff();
+    let mut report = InitReport::default();
+    let (mut obs, mut phi) = (Vec::new(), Vec::new());
+    for d in 0..cfg.init_filter_tries {
+        let (policy, value) = draw(d);
+        report.draws = d + 1;
+        let acting = policy.valid();
+        let mut all_minimal = true;
+        for e in 0..k {
+            let mut ep_rng = rng::stream(cfg.seed, Stream::InitFilter, (d * k + e) as u64);
+            env.reset(&mut ep_rng);
+            let mut ret = 0.0;
+            loop {
+                env.observe(&mut obs);
+                let probs = crate::evaluate::probabilities(&acting, &obs, &mut phi, &plain);
+                let step = env.step(behaviour.choose(&probs, ep_rng.random::<f64>()));
+                ret += step.reward;
+                if step.terminated || step.truncated {
+                    break;
+                }
+            }
+            report.steps += env.elapsed_steps() as u64;
+            all_minimal &= ret <= minimum;
+        }
+        if !all_minimal {
+            return Ok((policy, value, Some(report)));
+        }
+    }
+    bail!(
+        "init filter: none of {} parameter draws reached better than the minimum return {minimum} in {k} evaluation episodes (raise --init-filter-tries)",
+        cfg.init_filter_tries
+    )
+}
