@@ -151,6 +151,12 @@ plot acrobot_presets.png "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_
   "$WORK/acrobot_preset_mlp_reinforce" "$WORK/fig13_linear" --smooth $SMOOTH --band std \
   --title "Acrobot: pgrad's presets against the study's linear REINFORCE"
 
+# Watch the shipped policies: one greedy episode of each models/ checkpoint.
+for m in models/*.pgrad; do
+  "$PGRAD" render "$m" --out "$RESULTS/render_$(basename "$m" .pgrad).gif" > /dev/null
+  log "render $m"
+done
+
 WALL=$(( $(date +%s) - START ))
 {
   echo "# Reproduction run"

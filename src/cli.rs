@@ -31,6 +31,8 @@ pub enum Command {
     Plot(PlotArgs),
     /// Run a saved policy without learning and report its returns.
     Evaluate(EvaluateArgs),
+    /// Watch a saved policy: one episode as an animated GIF (or an SVG strip of frames).
+    Render(RenderArgs),
     /// Replay recorded Gymnasium transitions one step at a time and compare the physics.
     VerifyEnv(VerifyArgs),
 }
@@ -303,6 +305,34 @@ pub struct EvaluateArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub max_steps: Option<usize>,
     /// Also write per-episode returns to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = Backend::Ndarray)]
+    pub backend: Backend,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// A run folder (its checkpoint.pgrad) or a .pgrad checkpoint file.
+    pub path: PathBuf,
+    /// Output: .gif (every step a frame) or .svg (a strip of up to 12 frames).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Act with the most probable action (the default).
+    #[arg(long, conflicts_with = "stochastic")]
+    pub greedy: bool,
+    /// Sample actions from π.
+    #[arg(long)]
+    pub stochastic: bool,
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub seed: u64,
+    /// Episode cap [default: the one the policy was trained with].
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_steps: Option<usize>,
+    /// GIF frames per second.
+    #[arg(long, default_value_t = 30, allow_negative_numbers = true)]
+    pub fps: u32,
+    /// Also write the episode (states, actions, rewards, π(a|s)) in verify-env's columns.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t = Backend::Ndarray)]

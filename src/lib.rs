@@ -14,6 +14,7 @@ pub mod learn;
 pub mod param;
 pub mod plot;
 pub mod progress;
+pub mod render;
 pub mod rng;
 pub mod run;
 pub mod sweep;

@@ -5,7 +5,7 @@ mod cli;
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use cli::{Cli, Command, EvaluateArgs, PlotArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
+use cli::{Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
 use pgrad::env::verify;
 use pgrad::evaluate::{evaluate, EvalOptions};
 use pgrad::run::fsio::write_atomic;
@@ -30,6 +30,7 @@ fn main() -> ExitCode {
         Command::Table(args) => cmd_table(&args),
         Command::Plot(args) => cmd_plot(&args),
         Command::Evaluate(args) => cmd_evaluate(&args),
+        Command::Render(args) => cmd_render(&args),
         Command::VerifyEnv(args) => cmd_verify(&args),
     };
     match result {
@@ -198,6 +199,38 @@ fn cmd_evaluate(args: &EvaluateArgs) -> Result<ExitCode> {
         ev.std,
         if ev.solved() { "solved" } else { "not solved" },
         ev.solved_threshold
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_render(args: &RenderArgs) -> Result<ExitCode> {
+    if args.fps == 0 || args.fps > 100 {
+        bail!("--fps must be between 1 and 100");
+    }
+    if args.max_steps == Some(0) {
+        bail!("--max-steps must be at least 1");
+    }
+    let opts = pgrad::render::RenderOptions {
+        greedy: !args.stochastic,
+        seed: args.seed,
+        max_steps: args.max_steps,
+        backend: args.backend,
+    };
+    let ep = pgrad::render::record_episode(&args.path, &opts)?;
+    let frames = pgrad::render::render(&ep, &args.out, args.fps)?;
+    if let Some(csv_path) = &args.csv {
+        write_atomic(csv_path, pgrad::render::episode_csv(&ep).as_bytes())
+            .with_context(|| format!("cannot write {}", csv_path.display()))?;
+    }
+    println!(
+        "{}: {} frames of one {} episode on {} ({} steps, return {}, {})",
+        args.out.display(),
+        frames,
+        if opts.greedy { "greedy" } else { "stochastic" },
+        ep.env,
+        ep.actions.len(),
+        ep.rewards.iter().sum::<f64>(),
+        if ep.terminated { "terminated" } else { "truncated" }
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -224,7 +224,7 @@ pub struct PlotOptions {
     pub title: Option<String>,
 }
 
-fn register_font() -> Result<()> {
+pub fn register_font() -> Result<()> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, ttf_noto_sans::REGULAR)
         .map_err(|_| anyhow!("the embedded Noto Sans font is not valid"))
 }

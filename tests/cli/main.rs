@@ -3,6 +3,7 @@
 
 mod common;
 mod evaluate;
+mod render;
 mod reproduce;
 mod sweep;
 mod train;
