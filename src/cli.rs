@@ -163,6 +163,14 @@ pub struct TrainArgs {
     /// Replace a run already in the output folder.
     #[arg(long)]
     pub force: bool,
+    /// Continue the interrupted run in this folder (its own config.json is used; other run
+    /// settings on the command line are ignored).
+    #[arg(long, conflicts_with_all = ["out", "force"])]
+    pub resume: Option<PathBuf>,
+    /// Stop after N episodes of this session exactly as Ctrl-C would (exit 130; continue with
+    /// --resume): for schedulers that grant time slots.
+    #[arg(long, allow_negative_numbers = true)]
+    pub pause_after: Option<usize>,
 }
 
 impl TrainArgs {

@@ -9,7 +9,7 @@ use cli::{Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs, TableArgs
 use pgrad::env::verify;
 use pgrad::evaluate::{evaluate, EvalOptions};
 use pgrad::run::fsio::write_atomic;
-use pgrad::train::{describe, train, Reporting};
+use pgrad::train::{describe, train, Session};
 use pgrad::{plot, sweep, table};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -64,23 +64,38 @@ fn one_line(e: &anyhow::Error) -> String {
     parts.join(": ").replace('\n', " ")
 }
 
+/// 130 (128 + SIGINT) when Ctrl-C or SIGTERM stopped the work, as shells expect.
+fn exit_code() -> ExitCode {
+    if pgrad::train::STOP.load(std::sync::atomic::Ordering::SeqCst) {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
 fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
-    let cfg = args.config();
-    cfg.validate()?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(cfg.default_run_name()));
-    let summary = train(
-        &cfg,
-        &out,
-        args.force,
-        Reporting {
-            quiet: args.settings.quiet,
-        },
-    )?;
+    let session = Session {
+        quiet: args.settings.quiet,
+        pause_after: args.pause_after,
+    };
+    pgrad::train::install_interrupt_handler();
+    let (summary, out) = match &args.resume {
+        Some(dir) => (pgrad::train::resume(dir, session)?, dir.clone()),
+        None => {
+            let cfg = args.config();
+            cfg.validate()?;
+            let out = args
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("runs").join(cfg.default_run_name()));
+            (train(&cfg, &out, args.force, session)?, out)
+        }
+    };
     println!("{}", describe(&summary, &out));
-    Ok(ExitCode::SUCCESS)
+    if summary.status == pgrad::run::record::RunStatus::Interrupted {
+        return Ok(ExitCode::from(130));
+    }
+    Ok(exit_code())
 }
 
 fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
@@ -104,6 +119,7 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    pgrad::train::install_interrupt_handler();
     let outcome = sweep::run_sweep(&sweep, &out, jobs, args.shard, args.settings.quiet)?;
     let (runs, unfinished) = table::collect_runs(std::slice::from_ref(&out))?;
     let rows = table::aggregate(&runs);
@@ -130,7 +146,10 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
             outcome.failed[0].1
         );
     }
-    Ok(ExitCode::SUCCESS)
+    if pgrad::train::STOP.load(std::sync::atomic::Ordering::SeqCst) {
+        println!("interrupted: run the same sweep again to resume it");
+    }
+    Ok(exit_code())
 }
 
 fn cmd_table(args: &TableArgs) -> Result<ExitCode> {

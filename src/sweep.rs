@@ -8,7 +8,7 @@ use crate::config::{parse_step_size, ParamKind, RunConfig};
 use crate::run::fsio::write_json_atomic;
 use crate::run::record::{RunStatus, Summary};
 use crate::run::{CONFIG_FILE, SUMMARY_FILE};
-use crate::train::{self, Reporting};
+use crate::train::{self, Session};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -207,13 +207,21 @@ pub fn run_status(dir: &Path) -> Option<RunStatus> {
     serde_json::from_str::<Summary>(&text).ok().map(|s| s.status)
 }
 
-/// A finished run (complete or diverged) with the same config is not run again.
-fn is_finished(dir: &Path, cfg: &RunConfig) -> bool {
-    let same_config = std::fs::read_to_string(dir.join(CONFIG_FILE))
+fn same_config(dir: &Path, cfg: &RunConfig) -> bool {
+    std::fs::read_to_string(dir.join(CONFIG_FILE))
         .ok()
         .and_then(|t| serde_json::from_str::<RunConfig>(&t).ok())
-        .is_some_and(|c| &c == cfg);
-    same_config && matches!(run_status(dir), Some(RunStatus::Complete | RunStatus::Diverged))
+        .is_some_and(|c| &c == cfg)
+}
+
+/// A finished run (complete or diverged) with the same config is not run again.
+fn is_finished(dir: &Path, cfg: &RunConfig) -> bool {
+    same_config(dir, cfg) && matches!(run_status(dir), Some(RunStatus::Complete | RunStatus::Diverged))
+}
+
+/// An interrupted run with the same config is resumed, not restarted.
+fn is_interrupted(dir: &Path, cfg: &RunConfig) -> bool {
+    same_config(dir, cfg) && run_status(dir) == Some(RunStatus::Interrupted)
 }
 
 pub struct SweepOutcome {
@@ -257,6 +265,9 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, shard: Option<Shard>, q
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some((_, cfg)) = mine.get(i) else { break };
+                if train::STOP.load(Ordering::SeqCst) {
+                    break;
+                }
                 let dir = out.join("runs").join(run_name(cfg));
                 if is_finished(&dir, cfg) {
                     skipped.fetch_add(1, Ordering::SeqCst);
@@ -264,14 +275,33 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, shard: Option<Shard>, q
                     continue;
                 }
                 let t0 = Instant::now();
-                let result = train::train(cfg, &dir, true, Reporting { quiet: true });
+                let result = if is_interrupted(&dir, cfg) {
+                    train::resume(
+                        &dir,
+                        Session {
+                            quiet: true,
+                            pause_after: None,
+                        },
+                    )
+                } else {
+                    train::train(
+                        cfg,
+                        &dir,
+                        true,
+                        Session {
+                            quiet: true,
+                            pause_after: None,
+                        },
+                    )
+                };
                 let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                 match result {
                     Ok(s) => {
                         if !quiet {
-                            let tail = match s.diverged_at_episode {
-                                Some(e) => format!("DIVERGED at episode {e}"),
-                                None => format!("mean {:.2}, last-100 {:.2}", s.mean_return, s.last100_mean),
+                            let tail = match (s.status, s.diverged_at_episode) {
+                                (_, Some(e)) => format!("DIVERGED at episode {e}"),
+                                (RunStatus::Interrupted, _) => format!("interrupted after episode {}", s.episodes),
+                                _ => format!("mean {:.2}, last-100 {:.2}", s.mean_return, s.last100_mean),
                             };
                             eprintln!(
                                 "[{n}/{total}] {}: {tail} ({:.1} s)",

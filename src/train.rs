@@ -1,34 +1,74 @@
-//! The run loop: episodes, records, progress, divergence, checkpoints.
+//! The run loop: episodes, records, progress, divergence, checkpoints, interruption and resume.
 
 use crate::backend::in_pool;
 use crate::config::{Algo, RunConfig};
+use crate::init_filter::InitReport;
 use crate::learn::{Agent, EpisodeStats, Learner};
 use crate::param::{AnyPolicy, AnyValue};
 use crate::rng::{self, Stream};
 use crate::run::checkpoint::{self, CheckpointMeta};
 use crate::run::fsio::{write_atomic, write_json_atomic};
-use crate::run::record::{mean_std, trailing_mean, EpisodeLog, EpisodeRow, RunStatus, Summary};
+use crate::run::record::{mean_std, read_episodes, trailing_mean, EpisodeLog, EpisodeRow, RunStatus, Summary};
 use crate::run::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
+use burn::module::Module;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// How a run reports progress while it trains.
+/// Set by SIGINT/SIGTERM: every run stops after its current episode and is marked interrupted.
+pub static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Route Ctrl-C and SIGTERM to [`STOP`] (once per process; later calls do nothing).
+pub fn install_interrupt_handler() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    });
+}
+
+/// How this session of a run behaves (nothing here changes its results).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Reporting {
+pub struct Session {
     /// Nothing on stderr but errors.
     pub quiet: bool,
+    /// Stop after this many episodes of this session, exactly as if interrupted (for schedulers
+    /// that grant time slots; continue with `--resume`).
+    pub pause_after: Option<usize>,
 }
 
 /// Train `cfg` into the run folder `out` (created; must not hold another run unless `force`).
-pub fn train(cfg: &RunConfig, out: &Path, force: bool, reporting: Reporting) -> Result<Summary> {
+pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Result<Summary> {
     cfg.validate()?;
     prepare_run_dir(out, force)?;
     write_json_atomic(&out.join(CONFIG_FILE), cfg)
         .with_context(|| format!("cannot write {}", out.join(CONFIG_FILE).display()))?;
     let cfg = cfg.clone();
     let out = out.to_path_buf();
-    in_pool(move || run(&cfg, &out, reporting))
+    in_pool(move || run(&cfg, &out, session, false))
+}
+
+/// Continue the interrupted run in `out` exactly where it stopped: the records and parameters
+/// of the resumed run equal those of a run that was never interrupted.
+pub fn resume(out: &Path, session: Session) -> Result<Summary> {
+    let text = std::fs::read_to_string(out.join(CONFIG_FILE))
+        .with_context(|| format!("{} holds no run to resume", out.display()))?;
+    let cfg: RunConfig = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a pgrad config", out.join(CONFIG_FILE).display()))?;
+    cfg.validate()?;
+    match crate::sweep::run_status(out) {
+        Some(RunStatus::Interrupted) => {}
+        Some(RunStatus::Complete) => bail!("{} is complete: nothing to resume", out.display()),
+        Some(RunStatus::Diverged) => bail!("{} diverged: resuming would diverge again", out.display()),
+        Some(RunStatus::Running) | None => {
+            bail!(
+                "{} was not interrupted cleanly (no interrupted checkpoint); train it again with --force",
+                out.display()
+            )
+        }
+    }
+    let out = out.to_path_buf();
+    in_pool(move || run(&cfg, &out, session, true))
 }
 
 fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
@@ -56,105 +96,195 @@ fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-fn run(cfg: &RunConfig, out: &Path, reporting: Reporting) -> Result<Summary> {
+/// What the loop accumulates; rebuilt from `episodes.csv` on resume.
+#[derive(Default)]
+struct Progress {
+    returns: Vec<f64>,
+    total_steps: u64,
+    solved_at: Option<usize>,
+    best: Option<(f64, usize)>,
+    /// Wall seconds of earlier sessions of this run.
+    wall_before: f64,
+}
+
+impl Progress {
+    /// Record one episode's return; true when the 100-episode mean reached a new best.
+    fn push(&mut self, ret: f64, steps: usize, threshold: f64) -> bool {
+        self.returns.push(ret);
+        self.total_steps += steps as u64;
+        let episode = self.returns.len();
+        let Some(m) = trailing_mean(&self.returns, 100) else {
+            return false;
+        };
+        if self.solved_at.is_none() && m >= threshold {
+            self.solved_at = Some(episode);
+        }
+        let improved = self.best.is_none_or(|(b, _)| m > b);
+        if improved {
+            self.best = Some((m, episode));
+        }
+        improved
+    }
+
+    fn summary(
+        &self,
+        cfg: &RunConfig,
+        status: RunStatus,
+        diverged_at: Option<usize>,
+        init: &Option<InitReport>,
+        wall: f64,
+    ) -> Summary {
+        let (mean_return, std_return) = mean_std(&self.returns);
+        let tail = &self.returns[self.returns.len().saturating_sub(100)..];
+        Summary {
+            status,
+            episodes: self.returns.len(),
+            mean_return,
+            std_return,
+            last100_mean: tail.iter().sum::<f64>() / tail.len().max(1) as f64,
+            solved_threshold: cfg.env.solved_threshold(cfg.max_steps),
+            solved_at_episode: self.solved_at,
+            best100_mean: self.best.map(|b| b.0),
+            best100_episode: self.best.map(|b| b.1),
+            diverged_at_episode: diverged_at,
+            alpha_theta: cfg.alpha_theta,
+            alpha_w: cfg.alpha_w,
+            total_steps: self.total_steps,
+            wall_seconds: wall,
+            steps_per_second: self.total_steps as f64 / wall.max(1e-9),
+            pgrad_version: env!("CARGO_PKG_VERSION").into(),
+            init_draws: init.as_ref().map(|r| r.draws),
+            init_filter_steps: init.as_ref().map(|r| r.steps),
+        }
+    }
+}
+
+fn run(cfg: &RunConfig, out: &Path, session: Session, resuming: bool) -> Result<Summary> {
     let started = Instant::now();
     let device = cfg.backend.train_device();
     let spec = cfg.model_spec();
-    let (policy, value, init) = crate::init_filter::initial_modules(cfg, &spec, &device)?;
-    let mut agent = Agent::new(policy, value, cfg.optimizer, cfg.alpha_theta, cfg.alpha_w, &device);
+    let threshold = cfg.env.solved_threshold(cfg.max_steps);
+    let episodes_path = out.join(EPISODES_FILE);
+    let summary_path = out.join(SUMMARY_FILE);
+    let mut progress = Progress::default();
+
+    let (mut agent, init, mut log) = if resuming {
+        // Parameters, optimiser state and episode counter from the interrupted checkpoint; the
+        // records up to that episode; every later episode draws from its own (seed, episode) stream.
+        let loaded = checkpoint::load(&out.join(CHECKPOINT_FILE), &device)?;
+        let done = loaded.meta.episodes_trained;
+        let mut rows =
+            read_episodes(&episodes_path).with_context(|| format!("cannot read {}", episodes_path.display()))?;
+        if rows.len() < done {
+            bail!(
+                "{} has {} rows but the checkpoint is at episode {done}",
+                episodes_path.display(),
+                rows.len()
+            );
+        }
+        rows.truncate(done);
+        let mut log =
+            EpisodeLog::create(&episodes_path).with_context(|| format!("cannot write {}", episodes_path.display()))?;
+        for r in &rows {
+            log.append(r)?;
+            progress.push(r.episode_return, r.length, threshold);
+        }
+        progress.wall_before = rows.last().map_or(0.0, |r| r.wall_seconds);
+        let previous: Option<Summary> = std::fs::read_to_string(&summary_path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        let init = previous
+            .and_then(|s| s.init_draws.zip(s.init_filter_steps))
+            .map(|(draws, steps)| InitReport { draws, steps });
+        let mut agent = Agent::new(
+            loaded.policy.train(),
+            loaded.value.train(),
+            cfg.optimizer,
+            cfg.alpha_theta,
+            cfg.alpha_w,
+            &device,
+        );
+        if let Some(state) = loaded.optimizers {
+            // Burn restores optimiser state on its default device: make that the run's backend.
+            std::env::set_var("BURN_DEVICE", cfg.backend.name());
+            agent.restore_optimizers(state)?;
+        }
+        (agent, init, log)
+    } else {
+        let (policy, value, init) = crate::init_filter::initial_modules(cfg, &spec, &device)?;
+        let agent = Agent::new(policy, value, cfg.optimizer, cfg.alpha_theta, cfg.alpha_w, &device);
+        let log =
+            EpisodeLog::create(&episodes_path).with_context(|| format!("cannot write {}", episodes_path.display()))?;
+        (agent, init, log)
+    };
+    let wall = |p: &Progress| p.wall_before + started.elapsed().as_secs_f64();
+    write_json_atomic(
+        &summary_path,
+        &progress.summary(cfg, RunStatus::Running, None, &init, wall(&progress)),
+    )
+    .context("cannot write summary.json")?;
+
     let mut learner: Box<dyn Learner<AnyPolicy, AnyValue>> = match cfg.algo {
         Algo::Reinforce => Box::new(cfg.reinforce()),
         Algo::ActorCritic => Box::new(cfg.actor_critic()),
     };
     let mut env = cfg.env.make(cfg.max_steps);
-    let threshold = cfg.env.solved_threshold(cfg.max_steps);
-
-    let episodes_path = out.join(EPISODES_FILE);
-    let mut log =
-        EpisodeLog::create(&episodes_path).with_context(|| format!("cannot write {}", episodes_path.display()))?;
-    let progress = crate::progress::Progress::new(cfg.episodes as u64, reporting.quiet);
-
-    let mut returns = Vec::with_capacity(cfg.episodes);
-    let mut total_steps = 0u64;
-    let mut solved_at = None;
-    let mut best: Option<(f64, usize)> = None;
-    let mut diverged_at = None;
+    let bar = crate::progress::Progress::new(cfg.episodes as u64, session.quiet);
+    let encode = |agent: &Agent<AnyPolicy, AnyValue>, episodes: usize| -> Result<Vec<u8>> {
+        let meta = CheckpointMeta::new(cfg, &spec, episodes);
+        Ok(checkpoint::encode(
+            &meta,
+            agent.policy(),
+            agent.value(),
+            Some(&agent.optimizer_state()?),
+        )?)
+    };
     // The parameters after the last finite episode, encoded, so divergence never loses them.
-    let mut last_good = checkpoint::encode(&CheckpointMeta::new(cfg, &spec, 0), agent.policy(), agent.value())?;
+    let mut last_good = encode(&agent, progress.returns.len())?;
+    let mut diverged_at = None;
+    let mut interrupted = false;
 
-    for e in 0..cfg.episodes {
+    let first = progress.returns.len();
+    for e in first..cfg.episodes {
+        if STOP.load(Ordering::SeqCst) || session.pause_after.is_some_and(|n| e - first >= n) {
+            interrupted = true;
+            break;
+        }
         let mut episode_rng = rng::stream(cfg.seed, Stream::Episode, e as u64);
         let stats: EpisodeStats = learner.episode(&mut agent, env.as_mut(), &mut episode_rng);
-        total_steps += stats.length as u64;
-        returns.push(stats.episode_return);
+        let improved = progress.push(stats.episode_return, stats.length, threshold);
         let episode = e + 1;
-        log.append(&EpisodeRow::new(
-            episode,
-            &stats,
-            total_steps,
-            started.elapsed().as_secs_f64(),
-        ))
-        .with_context(|| format!("cannot write {}", episodes_path.display()))?;
+        log.append(&EpisodeRow::new(episode, &stats, progress.total_steps, wall(&progress)))
+            .with_context(|| format!("cannot write {}", episodes_path.display()))?;
         if stats.diverged || !agent.is_finite() {
             diverged_at = Some(episode);
-            progress.println(&format!(
+            bar.println(&format!(
                 "run diverged at episode {episode} (NaN or infinite values) with alpha_theta={} alpha_w={}; the last good parameters are kept",
                 cfg.alpha_theta, cfg.alpha_w
             ));
             break;
         }
-        let meta = || CheckpointMeta::new(cfg, &spec, episode);
-        last_good = checkpoint::encode(&meta(), agent.policy(), agent.value())?;
-        let trailing = trailing_mean(&returns, 100);
-        if let Some(m) = trailing {
-            if solved_at.is_none() && m >= threshold {
-                solved_at = Some(episode);
-            }
-            if best.is_none_or(|(b, _)| m > b) {
-                best = Some((m, episode));
-                write_atomic(&out.join(BEST_CHECKPOINT_FILE), &last_good)
-                    .context("cannot write the best checkpoint")?;
-            }
+        last_good = encode(&agent, episode)?;
+        if improved {
+            write_atomic(&out.join(BEST_CHECKPOINT_FILE), &last_good).context("cannot write the best checkpoint")?;
         }
-        progress.episode(
+        bar.episode(
             episode,
             stats.episode_return,
-            trailing,
-            total_steps,
-            started.elapsed().as_secs_f64(),
+            trailing_mean(&progress.returns, 100),
+            progress.total_steps,
+            wall(&progress),
         );
     }
-    progress.finish();
+    bar.finish();
     write_atomic(&out.join(CHECKPOINT_FILE), &last_good).context("cannot write the checkpoint")?;
-
-    let (mean_return, std_return) = mean_std(&returns);
-    let wall = started.elapsed().as_secs_f64();
-    let tail = &returns[returns.len().saturating_sub(100)..];
-    let summary = Summary {
-        status: if diverged_at.is_some() {
-            RunStatus::Diverged
-        } else {
-            RunStatus::Complete
-        },
-        episodes: returns.len(),
-        mean_return,
-        std_return,
-        last100_mean: tail.iter().sum::<f64>() / tail.len().max(1) as f64,
-        solved_threshold: threshold,
-        solved_at_episode: solved_at,
-        best100_mean: best.map(|b| b.0),
-        best100_episode: best.map(|b| b.1),
-        diverged_at_episode: diverged_at,
-        alpha_theta: cfg.alpha_theta,
-        alpha_w: cfg.alpha_w,
-        total_steps,
-        wall_seconds: wall,
-        steps_per_second: total_steps as f64 / wall.max(1e-9),
-        pgrad_version: env!("CARGO_PKG_VERSION").into(),
-        init_draws: init.as_ref().map(|r| r.draws),
-        init_filter_steps: init.as_ref().map(|r| r.steps),
+    let status = match (diverged_at, interrupted) {
+        (Some(_), _) => RunStatus::Diverged,
+        (None, true) => RunStatus::Interrupted,
+        (None, false) => RunStatus::Complete,
     };
-    write_json_atomic(&out.join(SUMMARY_FILE), &summary).context("cannot write summary.json")?;
+    let summary = progress.summary(cfg, status, diverged_at, &init, wall(&progress));
+    write_json_atomic(&summary_path, &summary).context("cannot write summary.json")?;
     Ok(summary)
 }
 
@@ -164,9 +294,14 @@ pub fn describe(summary: &Summary, out: &Path) -> String {
         Some(e) => format!("solved at episode {e} (last-100 mean ≥ {})", summary.solved_threshold),
         None => format!("not solved (threshold: last-100 mean ≥ {})", summary.solved_threshold),
     };
-    let diverged = match summary.diverged_at_episode {
-        Some(e) => format!(" DIVERGED at episode {e}."),
-        None => String::new(),
+    let status = match (summary.status, summary.diverged_at_episode) {
+        (RunStatus::Diverged, Some(e)) => format!(" DIVERGED at episode {e}."),
+        (RunStatus::Interrupted, _) => format!(
+            " INTERRUPTED after episode {}; continue with `pgrad train --resume {}`.",
+            summary.episodes,
+            out.display()
+        ),
+        _ => String::new(),
     };
     format!(
         "{} episodes: return {:.2} ± {:.2} (mean ± std over all episodes), last-100 mean {:.2}; {}.{} \
@@ -176,7 +311,7 @@ pub fn describe(summary: &Summary, out: &Path) -> String {
         summary.std_return,
         summary.last100_mean,
         solved,
-        diverged,
+        status,
         summary.total_steps,
         summary.wall_seconds,
         summary.steps_per_second,

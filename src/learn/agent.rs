@@ -143,6 +143,33 @@ impl<P: Policy, V: Value> Agent<P, V> {
         self.acting = None;
     }
 
+    /// The optimisers' state (Adam's moments and step counts; nothing for SGD), to resume training.
+    pub fn optimizer_state(&self) -> std::io::Result<crate::run::checkpoint::OptimizerState> {
+        let bytes = |o: &ModuleOptimizer| {
+            o.into_bytes()
+                .map(|b| b.to_vec())
+                .map_err(|e| std::io::Error::other(format!("optimizer state: {e:?}")))
+        };
+        Ok(crate::run::checkpoint::OptimizerState {
+            policy: bytes(&self.opt_policy)?,
+            value: bytes(&self.opt_value)?,
+        })
+    }
+
+    /// Restore what [`Agent::optimizer_state`] saved; the modules must be the ones it was saved
+    /// with (loading a checkpoint keeps their parameter ids).
+    pub fn restore_optimizers(&mut self, state: crate::run::checkpoint::OptimizerState) -> anyhow::Result<()> {
+        let restore = |slot: &mut ModuleOptimizer, bytes: Vec<u8>| -> anyhow::Result<()> {
+            let old = std::mem::replace(slot, SgdConfig::new().init());
+            *slot = old
+                .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
+                .map_err(|e| anyhow::anyhow!("cannot restore the optimizer state: {e:?}"))?;
+            Ok(())
+        };
+        restore(&mut self.opt_policy, state.policy)?;
+        restore(&mut self.opt_value, state.value)
+    }
+
     /// Every parameter is finite.
     pub fn is_finite(&self) -> bool {
         let mut check = FiniteCheck(true);

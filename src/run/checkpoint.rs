@@ -67,15 +67,32 @@ fn module_bytes<M: Module>(m: &M) -> std::io::Result<Vec<u8>> {
     Ok(bytes.to_vec())
 }
 
-/// The checkpoint file's bytes for these modules.
-pub fn encode(meta: &CheckpointMeta, policy: &AnyPolicy, value: &AnyValue) -> std::io::Result<Vec<u8>> {
+/// The two optimisers' state (Adam's moments; empty for SGD), in burnpack bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizerState {
+    pub policy: Vec<u8>,
+    pub value: Vec<u8>,
+}
+
+/// The checkpoint file's bytes for these modules (and, to resume training, their optimisers).
+pub fn encode(
+    meta: &CheckpointMeta,
+    policy: &AnyPolicy,
+    value: &AnyValue,
+    optimizers: Option<&OptimizerState>,
+) -> std::io::Result<Vec<u8>> {
     let meta_json = serde_json::to_vec_pretty(meta).map_err(std::io::Error::other)?;
     let mut out = MAGIC.to_vec();
-    for (name, data) in [
+    let mut sections = vec![
         ("meta.json", meta_json),
         ("policy.bpk", module_bytes(policy)?),
         ("value.bpk", module_bytes(value)?),
-    ] {
+    ];
+    if let Some(o) = optimizers {
+        sections.push(("optimizer_policy.bpk", o.policy.clone()));
+        sections.push(("optimizer_value.bpk", o.value.clone()));
+    }
+    for (name, data) in sections {
         out.extend_from_slice(&(name.len() as u16).to_le_bytes());
         out.extend_from_slice(name.as_bytes());
         out.extend_from_slice(&(data.len() as u64).to_le_bytes());
@@ -148,6 +165,7 @@ pub struct Loaded {
     pub meta: CheckpointMeta,
     pub policy: AnyPolicy,
     pub value: AnyValue,
+    pub optimizers: Option<OptimizerState>,
 }
 
 pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
@@ -188,7 +206,16 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
         .value(None, device)
         .try_load_record(record("value.bpk")?)
         .map_err(mismatch)?;
-    Ok(Loaded { meta, policy, value })
+    let optimizers = match (get("optimizer_policy.bpk"), get("optimizer_value.bpk")) {
+        (Ok(policy), Ok(value)) => Some(OptimizerState { policy, value }),
+        _ => None,
+    };
+    Ok(Loaded {
+        meta,
+        policy,
+        value,
+        optimizers,
+    })
 }
 
 #[cfg(test)]
@@ -284,7 +311,13 @@ mod roundtrip {
                 &mut crate::rng::stream(1, crate::rng::Stream::Episode, 0),
             );
             let path = dir.path().join("c.pgrad");
-            let bytes = encode(&CheckpointMeta::new(&cfg, &spec, 1), agent.policy(), agent.value()).expect("encode");
+            let bytes = encode(
+                &CheckpointMeta::new(&cfg, &spec, 1),
+                agent.policy(),
+                agent.value(),
+                None,
+            )
+            .expect("encode");
             std::fs::write(&path, &bytes).expect("write");
             let plain = Backend::Ndarray.device();
             let loaded = load(&path, &plain).expect("load");
@@ -305,6 +338,7 @@ mod roundtrip {
             &CheckpointMeta::new(&cfg, &spec, 0),
             &spec.policy(Some(&mut rng), &dev),
             &spec.value(None, &dev),
+            None,
         )
         .expect("encode");
         let path = dir.path().join("c.pgrad");

@@ -3,6 +3,7 @@
 
 mod common;
 mod evaluate;
+mod reliability;
 mod render;
 mod reproduce;
 mod sweep;

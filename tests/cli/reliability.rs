@@ -1,0 +1,221 @@
+use crate::common::*;
+use pgrad::run::record::{RunStatus, Summary};
+use std::path::Path;
+
+fn summary(dir: &Path) -> Summary {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary")).expect("summary parses")
+}
+
+fn train(dir: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["train", "--quiet", "--out", dir.to_str().expect("utf-8")];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["train", "--quiet", "--resume", dir.to_str().expect("utf-8")];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+#[test]
+fn paused_and_resumed_runs_equal_straight_runs() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cases: [&[&str]; 2] = [
+        &["--episodes", "60"],
+        &[
+            "--episodes",
+            "40",
+            "--param",
+            "mlp",
+            "--update",
+            "episode",
+            "--optimizer",
+            "adam",
+            "--alpha-theta",
+            "3e-3",
+            "--alpha-w",
+            "1e-2",
+        ],
+    ];
+    for (i, cfg) in cases.iter().enumerate() {
+        let straight = tmp.path().join(format!("straight{i}"));
+        assert!(train(&straight, cfg).status.success());
+        let paused = tmp.path().join(format!("paused{i}"));
+        let mut first = cfg.to_vec();
+        first.extend(["--pause-after", "7"]);
+        let o = train(&paused, &first);
+        assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+        assert!(stdout(&o).contains("INTERRUPTED after episode 7"), "{}", stdout(&o));
+        assert_eq!(summary(&paused).status, RunStatus::Interrupted);
+        assert_eq!(summary(&paused).episodes, 7);
+        // a second slice, then the rest
+        assert_eq!(resume(&paused, &["--pause-after", "11"]).status.code(), Some(130));
+        assert_eq!(summary(&paused).episodes, 18);
+        let o = resume(&paused, &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            episodes_without_wall_clock(&paused),
+            episodes_without_wall_clock(&straight),
+            "{cfg:?}"
+        );
+        let (a, b) = (summary(&paused), summary(&straight));
+        assert_eq!(
+            (a.status, a.episodes, a.mean_return, a.last100_mean, a.total_steps),
+            (b.status, b.episodes, b.mean_return, b.last100_mean, b.total_steps)
+        );
+        assert_input_error(&resume(&paused, &[]), "complete");
+    }
+    assert_input_error(&resume(&tmp.path().join("nothing"), &[]), "no run to resume");
+}
+
+#[test]
+fn ctrl_c_finishes_the_episode_marks_the_run_and_resume_completes_it() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = [
+        "--episodes",
+        "3000",
+        "--param",
+        "mlp",
+        "--update",
+        "episode",
+        "--optimizer",
+        "adam",
+        "--alpha-theta",
+        "3e-3",
+        "--alpha-w",
+        "1e-2",
+        "--seed",
+        "2",
+    ];
+    let dir = tmp.path().join("run");
+    let mut child = pgrad()
+        .args(["train", "--quiet", "--out", dir.to_str().expect("utf-8")])
+        .args(cfg)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let rows = || std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1));
+    let t0 = std::time::Instant::now();
+    while rows() < 20 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    // SIGINT, as Ctrl-C sends it
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().expect("wait");
+    assert_eq!(status.code(), Some(130));
+    let s = summary(&dir);
+    assert_eq!(s.status, RunStatus::Interrupted);
+    assert!(s.episodes >= 20 && s.episodes < 3000, "{}", s.episodes);
+    // every row on disk is whole, and there is one per episode the checkpoint holds
+    assert_eq!(rows(), s.episodes);
+    assert!(resume(&dir, &[]).status.success());
+    let straight = tmp.path().join("straight");
+    assert!(train(&straight, &cfg).status.success());
+    assert_eq!(
+        episodes_without_wall_clock(&dir),
+        episodes_without_wall_clock(&straight)
+    );
+}
+
+#[test]
+fn a_diverging_run_stops_keeps_finite_parameters_and_says_so() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let dir = tmp.path().join("run");
+    let o = train(
+        &dir,
+        &[
+            "--param",
+            "mlp",
+            "--alpha-theta",
+            "1e4",
+            "--alpha-w",
+            "1e4",
+            "--episodes",
+            "200",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("DIVERGED at episode"), "{}", stdout(&o));
+    let s = summary(&dir);
+    assert_eq!(s.status, RunStatus::Diverged);
+    let at = s.diverged_at_episode.expect("diverged_at_episode");
+    assert!(at < 200 && s.episodes == at);
+    assert_eq!((s.alpha_theta, s.alpha_w), (1e4, 1e4));
+    // the kept checkpoint is the last finite one: it loads and acts
+    let ev = pgrad::evaluate::evaluate(
+        &dir,
+        &pgrad::evaluate::EvalOptions {
+            episodes: 2,
+            greedy: true,
+            seed: 0,
+            max_steps: None,
+            backend: pgrad::backend::Backend::Ndarray,
+        },
+    )
+    .expect("evaluates");
+    assert!(ev.mean.is_finite());
+    // inside a sweep, the diverging configuration does not stop the others
+    let sw = tmp.path().join("sweep");
+    let o = run(&[
+        "sweep",
+        "--quiet",
+        "--param",
+        "mlp",
+        "--alpha-theta",
+        "1e4,1e-3",
+        "--alpha-w",
+        "1e4",
+        "--episodes",
+        "30",
+        "--out",
+        sw.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(sw.join("table.md")).expect("table");
+    assert!(table.contains("| 1/1 ("), "{table}");
+    assert_eq!(
+        std::fs::read_to_string(sw.join("table.csv"))
+            .expect("csv")
+            .lines()
+            .count(),
+        3
+    );
+}
+
+#[test]
+fn a_sweep_resumes_its_interrupted_runs() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let sw = tmp.path().join("sweep");
+    let args = [
+        "sweep",
+        "--quiet",
+        "--episodes",
+        "30",
+        "--alpha-theta",
+        "0.01,0.001",
+        "--out",
+        sw.to_str().expect("utf-8"),
+    ];
+    assert!(run(&args).status.success());
+    let one = sw.join("runs").join("M15__at0.001__aw0.001__s0");
+    let finished = episodes_without_wall_clock(&one);
+    // the same run, interrupted after 9 episodes
+    let o = train(
+        &one,
+        &[
+            "--episodes",
+            "30",
+            "--alpha-theta",
+            "0.001",
+            "--force",
+            "--pause-after",
+            "9",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let o = run(&args);
+    assert!(stdout(&o).contains("(1 run now, 1 already finished)"), "{}", stdout(&o));
+    assert_eq!(summary(&one).status, RunStatus::Complete);
+    assert_eq!(episodes_without_wall_clock(&one), finished);
+}
