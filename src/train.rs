@@ -44,8 +44,23 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
     write_json_atomic(&out.join(CONFIG_FILE), cfg)
         .with_context(|| format!("cannot write {}", out.join(CONFIG_FILE).display()))?;
     let cfg = cfg.clone();
-    let out = out.to_path_buf();
-    in_pool(move || run(&cfg, &out, session, false))
+    let dir = out.to_path_buf();
+    let result = in_pool(move || run(&cfg, &dir, session, false));
+    if result.is_err() && read_episodes(&out.join(EPISODES_FILE)).map_or(true, |rows| rows.is_empty()) {
+        // Failed before its first episode (e.g. the init filter found no draw): leave no
+        // half-made run folder behind.
+        for f in [
+            CONFIG_FILE,
+            EPISODES_FILE,
+            SUMMARY_FILE,
+            CHECKPOINT_FILE,
+            BEST_CHECKPOINT_FILE,
+        ] {
+            let _ = std::fs::remove_file(out.join(f));
+        }
+        let _ = std::fs::remove_dir(out);
+    }
+    result
 }
 
 /// Continue the interrupted run in `out` exactly where it stopped: the records and parameters

@@ -3,6 +3,7 @@
 
 mod common;
 mod evaluate;
+mod hostile;
 mod reliability;
 mod render;
 mod reproduce;

@@ -1,0 +1,135 @@
+//! Hostile input: every case is one line on stderr, exit code 2, no backtrace, nothing written.
+//! Adding a case is one line in the table.
+
+use crate::common::*;
+
+#[test]
+fn every_bad_input_is_one_clear_line_and_writes_nothing() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let t = |name: &str| tmp.path().join(name).to_str().expect("utf-8").to_string();
+    let write = |name: &str, bytes: &[u8]| {
+        std::fs::write(tmp.path().join(name), bytes).expect("write");
+        t(name)
+    };
+    let never = t("never");
+    let a_file = write("a_file", b"x");
+    let empty = write("empty.pgrad", b"");
+    let model = std::fs::read(repo("models/cartpole-reinforce-linear.pgrad")).expect("model");
+    let truncated = write("truncated.pgrad", &model[..model.len() - 1]);
+    let not_json = write("config.json", b"{not json");
+    let bad_toml = write("bad.toml", b"alpha_theta = [0.1");
+    let header = "episode,t,x,x_dot,theta,theta_dot,action,reward,terminated\n";
+    let bad_action = write("a7.csv", format!("{header}0,0,0,0,0,0,7,1,0\n").as_bytes());
+    let wrong_header = write("wh.csv", b"a,b,c\n1,2,3\n");
+    let no_runs = t("no_runs");
+    std::fs::create_dir(&no_runs).expect("dir");
+    let run_without_checkpoint = t("bare_run");
+    std::fs::create_dir(&run_without_checkpoint).expect("dir");
+    let (png, mp4, gif) = (t("p.png"), t("r.mp4"), t("r.gif"));
+    let ckpt = repo("models/cartpole-reinforce-linear.pgrad")
+        .to_str()
+        .expect("utf-8")
+        .to_string();
+
+    let o = never.as_str();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["frobnicate"], "unrecognized subcommand"),
+        (vec!["train", "--bogus"], "unexpected argument"),
+        (vec!["train", "--out", o, "--env", "mountaincar"], "mountaincar"),
+        (vec!["train", "--out", o, "--algo", "ppo"], "ppo"),
+        (vec!["train", "--out", o, "--param", "tabular"], "tabular"),
+        (vec!["train", "--out", o, "--episodes", "0"], "--episodes"),
+        (vec!["train", "--out", o, "--episodes", "-5"], "--episodes"),
+        (vec!["train", "--out", o, "--alpha-theta", "nan"], "--alpha-theta"),
+        (vec!["train", "--out", o, "--alpha-theta", "inf"], "--alpha-theta"),
+        (vec!["train", "--out", o, "--alpha-theta", "-0.1"], "--alpha-theta"),
+        (vec!["train", "--out", o, "--alpha-theta", "0"], "--alpha-theta"),
+        (vec!["train", "--out", o, "--alpha-theta", "2^x"], "--alpha-theta"),
+        (vec!["train", "--out", o, "--alpha-w", "NaN"], "--alpha-w"),
+        (vec!["train", "--out", o, "--alpha-w", "0"], "--alpha-w"),
+        (vec!["train", "--out", o, "--gamma", "1.5"], "--gamma"),
+        (vec!["train", "--out", o, "--gamma", "-0.1"], "--gamma"),
+        (vec!["train", "--out", o, "--fourier-order", "0"], "--fourier-order"),
+        (
+            vec!["train", "--out", o, "--fourier-order", "100000"],
+            "between 1 and 128",
+        ),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--fourier-basis",
+                "coupled",
+                "--fourier-order",
+                "30",
+            ],
+            "coupled features",
+        ),
+        (vec!["train", "--out", o, "--param", "mlp", "--hidden", "0"], "--hidden"),
+        (
+            vec!["train", "--out", o, "--confidence-threshold", "0"],
+            "--confidence-threshold",
+        ),
+        (
+            vec!["train", "--out", o, "--confidence-threshold", "1.5"],
+            "--confidence-threshold",
+        ),
+        (vec!["train", "--out", o, "--seed", "abc"], "--seed"),
+        (vec!["train", "--out", o, "--seed", "1.5"], "--seed"),
+        (vec!["train", "--out", o, "--max-steps", "0"], "--max-steps"),
+        (vec!["train", "--out", o, "--init-filter", "0"], "--init-filter"),
+        (
+            vec!["train", "--out", o, "--param", "mlp", "--value-input", "state"],
+            "--value-input",
+        ),
+        (vec!["train", "--out", &a_file], "not a folder"),
+        (vec!["train", "--out", "/proc/pgrad-cannot-write-here"], "cannot"),
+        (vec!["train", "--resume", o], "no run to resume"),
+        (vec!["sweep", "--out", o, "--shard", "3/2"], "shard"),
+        (vec!["sweep", "--out", o, "--shard", "half"], "shard"),
+        (
+            vec!["sweep", "--out", o, "--seeds", "0..9000", "--alpha-theta", "0.1,0.2"],
+            "limit of 10000",
+        ),
+        (vec!["sweep", "--out", o, "--seeds", "5..5"], "empty"),
+        (vec!["sweep", "--out", o, "--grid", o], "cannot read grid file"),
+        (vec!["sweep", "--out", o, "--grid", &bad_toml], "grid file"),
+        (vec!["sweep", "--out", o, "--jobs", "0"], "--jobs"),
+        (vec!["evaluate", o], "no checkpoint"),
+        (vec!["evaluate", &empty], "not a pgrad checkpoint"),
+        (vec!["evaluate", &truncated], "truncated or corrupt"),
+        (vec!["evaluate", &not_json], "not a pgrad checkpoint"),
+        (vec!["evaluate", &run_without_checkpoint], "no checkpoint"),
+        (vec!["evaluate", &ckpt, "--episodes", "0"], "--episodes"),
+        (vec!["verify-env", "--env", "cartpole", o], "cannot read"),
+        (vec!["verify-env", "--env", "cartpole", &wrong_header], "missing column"),
+        (vec!["verify-env", "--env", "cartpole", &bad_action], "action 7"),
+        (
+            vec!["verify-env", "--env", "cartpole", &bad_action, "--tolerance", "-1"],
+            "--tolerance",
+        ),
+        (vec!["table", &no_runs], "no finished runs"),
+        (vec!["table", o], "not a folder"),
+        (vec!["plot", &no_runs, "--out", &png], "no runs"),
+        (vec!["plot", &no_runs, "--out", &png, "--smooth", "0"], "--smooth"),
+        (vec!["render", &ckpt, "--out", &mp4], ".gif or .svg"),
+        (vec!["render", &ckpt, "--out", &gif, "--fps", "0"], "--fps"),
+    ];
+    assert!(cases.len() >= 40);
+    let before: Vec<String> = entries(tmp.path());
+    for (args, mentions) in &cases {
+        let out = run(args);
+        assert_input_error(&out, mentions);
+        assert_eq!(entries(tmp.path()), before, "{args:?} wrote into the folder");
+    }
+}
+
+fn entries(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("dir")
+        .map(|e| e.expect("e").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
