@@ -35,6 +35,24 @@ pub enum Command {
     Render(RenderArgs),
     /// Replay recorded Gymnasium transitions one step at a time and compare the physics.
     VerifyEnv(VerifyArgs),
+    /// Measure training speed (env steps/s, time per step, peak memory) on fixed workloads.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Episodes per training run.
+    #[arg(long, default_value_t = 300, allow_negative_numbers = true)]
+    pub episodes: usize,
+    /// Runs per workload and backend (the median is reported); at least 3 for a stable median.
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    pub repeats: usize,
+    /// Backends to measure, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "ndarray,flex")]
+    pub backend: Vec<Backend>,
+    /// Print JSON instead of a markdown table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Everything about a run that a sweep does not vary.

@@ -6,6 +6,7 @@
 //! `evaluate` and the CLI are built on top.
 
 pub mod backend;
+pub mod bench;
 pub mod config;
 pub mod env;
 pub mod evaluate;

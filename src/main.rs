@@ -5,7 +5,7 @@ mod cli;
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use cli::{Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
+use cli::{BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
 use pgrad::env::verify;
 use pgrad::evaluate::{evaluate, EvalOptions};
 use pgrad::run::fsio::write_atomic;
@@ -32,6 +32,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => cmd_evaluate(&args),
         Command::Render(args) => cmd_render(&args),
         Command::VerifyEnv(args) => cmd_verify(&args),
+        Command::Bench(args) => cmd_bench(&args),
     };
     match result {
         Ok(code) => code,
@@ -251,6 +252,19 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode> {
         ep.rewards.iter().sum::<f64>(),
         if ep.terminated { "terminated" } else { "truncated" }
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
+    if args.episodes == 0 || args.repeats == 0 || args.backend.is_empty() {
+        bail!("--episodes, --repeats and --backend must be non-empty and at least 1");
+    }
+    let rows = pgrad::bench::bench(args.episodes, args.repeats, &args.backend, !args.json)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("{}", pgrad::bench::markdown(&rows));
+    }
     Ok(ExitCode::SUCCESS)
 }
 

@@ -411,6 +411,9 @@ mod tests {
                 pgrad_version: "test".into(),
                 init_draws: None,
                 init_filter_steps: None,
+                seconds_acting: 0.0,
+                seconds_forward_backward: 0.0,
+                seconds_optimizer: 0.0,
             },
         }
     }

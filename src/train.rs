@@ -170,6 +170,9 @@ impl Progress {
             pgrad_version: env!("CARGO_PKG_VERSION").into(),
             init_draws: init.as_ref().map(|r| r.draws),
             init_filter_steps: init.as_ref().map(|r| r.steps),
+            seconds_acting: 0.0,
+            seconds_forward_backward: 0.0,
+            seconds_optimizer: 0.0,
         }
     }
 }
@@ -298,7 +301,10 @@ fn run(cfg: &RunConfig, out: &Path, session: Session, resuming: bool) -> Result<
         (None, true) => RunStatus::Interrupted,
         (None, false) => RunStatus::Complete,
     };
-    let summary = progress.summary(cfg, status, diverged_at, &init, wall(&progress));
+    let mut summary = progress.summary(cfg, status, diverged_at, &init, wall(&progress));
+    summary.seconds_acting = agent.timing.act.as_secs_f64();
+    summary.seconds_forward_backward = agent.timing.forward_backward.as_secs_f64();
+    summary.seconds_optimizer = agent.timing.optimizer.as_secs_f64();
     write_json_atomic(&summary_path, &summary).context("cannot write summary.json")?;
     Ok(summary)
 }

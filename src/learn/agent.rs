@@ -5,6 +5,7 @@ use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig};
 use burn::prelude::*;
 use burn::tensor::activation::{log_softmax, softmax};
 use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -38,6 +39,19 @@ pub struct Agent<P, V> {
     pub alpha_w: f64,
     device: Device,
     scratch: Vec<f32>,
+    /// Where the time goes, for `pgrad bench` and `summary.json` (never affects results).
+    pub timing: Timing,
+}
+
+/// Accumulated wall time of the three kinds of work an agent does.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// π(·|s) for acting: the plain-device forward and the copy to the host.
+    pub act: Duration,
+    /// Loss forward passes and `backward()`.
+    pub forward_backward: Duration,
+    /// Splitting the gradients per module and the optimiser steps.
+    pub optimizer: Duration,
 }
 
 impl<P: Policy, V: Value> Agent<P, V> {
@@ -53,6 +67,7 @@ impl<P: Policy, V: Value> Agent<P, V> {
             alpha_w,
             device: device.clone(),
             scratch: Vec::new(),
+            timing: Timing::default(),
         }
     }
 
@@ -75,16 +90,26 @@ impl<P: Policy, V: Value> Agent<P, V> {
 
     /// π(·|s) for the policy features `phi` of one state, on the host.
     pub fn action_probs(&mut self, phi: &[f32]) -> Vec<f32> {
+        let t0 = Instant::now();
         if self.acting.is_none() {
             self.acting = Some(self.policy().valid());
         }
         let acting = self.acting.as_ref().expect("just set");
         let device = self.device.clone().without_autodiff();
-        host(softmax(acting.logits(rows_tensor(phi, 1, phi.len(), &device)), 1))
+        let probs = host(softmax(acting.logits(rows_tensor(phi, 1, phi.len(), &device)), 1));
+        self.timing.act += t0.elapsed();
+        probs
     }
 
     /// v̂ on the autodiff device for `rows` observations' value features (flat), plus a host copy.
-    pub fn values(&self, phi: &[f32], rows: usize) -> (Tensor<2>, Vec<f32>) {
+    pub fn values(&mut self, phi: &[f32], rows: usize) -> (Tensor<2>, Vec<f32>) {
+        let t0 = Instant::now();
+        let out = self.values_untimed(phi, rows);
+        self.timing.forward_backward += t0.elapsed();
+        out
+    }
+
+    fn values_untimed(&self, phi: &[f32], rows: usize) -> (Tensor<2>, Vec<f32>) {
         let v = self
             .value()
             .value(rows_tensor(phi, rows, phi.len() / rows, &self.device));
@@ -111,6 +136,7 @@ impl<P: Policy, V: Value> Agent<P, V> {
     /// taken from its host copy, so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂). θ ← θ + α_θ ∇_θ J and
     /// w ← w + α_w ∇_w J, done as descent on −J.
     pub fn ascend(&mut self, policy_phi: &[f32], actions: &[usize], c_theta: &[f32], v: Tensor<2>, c_w: &[f32]) {
+        let t0 = Instant::now();
         let rows = actions.len();
         debug_assert_eq!(c_theta.len(), rows);
         debug_assert_eq!(c_w.len(), v.dims()[0]);
@@ -128,12 +154,16 @@ impl<P: Policy, V: Value> Agent<P, V> {
             let neg = |c: &[f32]| rows_tensor(&c.iter().map(|x| -x).collect::<Vec<_>>(), c.len(), 1, &self.device);
             (log_pi.gather(1, idx) * neg(c_theta)).sum() + (v * neg(c_w)).sum()
         };
+        self.timing.forward_backward += t0.elapsed();
         self.descend(loss);
     }
 
     /// loss → one backward → each module's gradients → each module's optimiser step.
     pub fn descend(&mut self, loss: Tensor<1>) {
+        let t0 = Instant::now();
         let mut grads = loss.backward();
+        let t1 = Instant::now();
+        self.timing.forward_backward += t1 - t0;
         let policy = self.policy.take().expect("policy");
         let value = self.value.take().expect("value");
         let g_theta = GradientsParams::from_module(&mut grads, &policy);
@@ -141,6 +171,7 @@ impl<P: Policy, V: Value> Agent<P, V> {
         self.policy = Some(self.opt_policy.step(self.alpha_theta, policy, g_theta));
         self.value = Some(self.opt_value.step(self.alpha_w, value, g_w));
         self.acting = None;
+        self.timing.optimizer += t1.elapsed();
     }
 
     /// The optimisers' state (Adam's moments and step counts; nothing for SGD), to resume training.

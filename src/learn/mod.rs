@@ -11,7 +11,7 @@ mod behaviour;
 mod reinforce;
 
 pub use actor_critic::ActorCritic;
-pub use agent::{Agent, OptimizerKind};
+pub use agent::{Agent, OptimizerKind, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
 

@@ -108,14 +108,31 @@ impl Hand {
     }
 }
 
-fn agent() -> Agent<LinearSoftmaxPolicy, FourierValue> {
-    let dev = Backend::Ndarray.train_device();
+/// Every test runs on both CPU backends.
+const BACKENDS: [Backend; 2] = [Backend::Ndarray, Backend::Flex];
+
+fn agent(backend: Backend) -> Agent<LinearSoftmaxPolicy, FourierValue> {
+    let dev = backend.train_device();
     let policy = LinearSoftmaxPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
     let value = FourierValue::from_w(W0.to_vec(), basis(), &dev);
     Agent::new(policy, value, OptimizerKind::Sgd, ALPHA_THETA, ALPHA_W, &dev)
 }
 
 fn run(
+    learner: &mut dyn Learner<LinearSoftmaxPolicy, FourierValue>,
+    terminal: bool,
+) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
+    let results: Vec<_> = BACKENDS.iter().map(|&b| run_on(b, learner, terminal)).collect();
+    // The backends agree with each other to rounding (each is checked against the pseudo-code).
+    assert_eq!(results[0].0, results[1].0, "actions differ between backends");
+    for (g, e) in results[0].1.iter().zip(&results[1].1) {
+        assert!((g - e).abs() < 1e-6, "ndarray {g} vs flex {e}");
+    }
+    results.into_iter().next().expect("two backends")
+}
+
+fn run_on(
+    backend: Backend,
     learner: &mut dyn Learner<LinearSoftmaxPolicy, FourierValue>,
     terminal: bool,
 ) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
@@ -127,7 +144,7 @@ fn run(
         t: 0,
         actions: actions.clone(),
     };
-    let mut agent = agent();
+    let mut agent = agent(backend);
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let stats = learner.episode(&mut agent, &mut env, &mut rng);
     let theta = host(agent.policy().theta.val()).into_iter().map(|x| x as f64).collect();

@@ -99,6 +99,14 @@ pub struct Summary {
     pub init_draws: Option<usize>,
     #[serde(default)]
     pub init_filter_steps: Option<u64>,
+    /// Wall seconds (this session) spent acting, in loss forward + backward passes, and in the
+    /// optimiser; the rest of `wall_seconds` is the environment, bookkeeping and files.
+    #[serde(default)]
+    pub seconds_acting: f64,
+    #[serde(default)]
+    pub seconds_forward_backward: f64,
+    #[serde(default)]
+    pub seconds_optimizer: f64,
 }
 
 /// Mean and population standard deviation (the study's `np.std`).
