@@ -354,4 +354,35 @@ mod roundtrip {
         assert!(try_load(b"{\"json\": true}").contains("not a pgrad checkpoint"));
         assert!(load(&dir.path().join("missing.pgrad"), &dev).is_err());
     }
+
+    #[test]
+    fn parameters_that_do_not_fit_their_spec_are_refused() {
+        // A well-formed file whose meta describes another parameterisation (hidden 16 vs 8) or
+        // another environment (Acrobot's 6 inputs vs CartPole's 4).
+        let dir = tempfile::tempdir().expect("tempdir");
+        let dev = Backend::Ndarray.device();
+        let small = RunConfig {
+            hidden: 8,
+            ..config(ParamKind::Mlp, ParamKind::Mlp)
+        };
+        let mut rng = crate::rng::stream(0, crate::rng::Stream::Init, 0);
+        let spec8 = small.model_spec();
+        let (p8, v8) = (spec8.policy(Some(&mut rng), &dev), spec8.value(Some(&mut rng), &dev));
+        let big = config(ParamKind::Mlp, ParamKind::Mlp);
+        let acrobot = RunConfig {
+            env: crate::env::EnvKind::Acrobot,
+            max_steps: 500,
+            ..small.clone()
+        };
+        for (cfg, mentions) in [(&big, "do not fit"), (&acrobot, "do not fit")] {
+            let path = dir.path().join("c.pgrad");
+            std::fs::write(
+                &path,
+                encode(&CheckpointMeta::new(cfg, &cfg.model_spec(), 0), &p8, &v8, None).expect("encode"),
+            )
+            .expect("write");
+            let err = load(&path, &dev).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(err.contains(mentions), "{err}");
+        }
+    }
 }
