@@ -35,6 +35,9 @@ pub struct Agent<P, V> {
     acting: Option<P>,
     opt_policy: ModuleOptimizer,
     opt_value: ModuleOptimizer,
+    /// Plain SGD through [`SgdFromGrads`] (one pass, no optimiser bookkeeping) instead of Burn's
+    /// `Sgd`; the two give bit-identical parameters (tested).
+    pub sgd_direct: bool,
     pub alpha_theta: f64,
     pub alpha_w: f64,
     device: Device,
@@ -63,6 +66,7 @@ impl<P: Policy, V: Value> Agent<P, V> {
             acting: None,
             opt_policy: optimizer.init(),
             opt_value: optimizer.init(),
+            sgd_direct: optimizer == OptimizerKind::Sgd,
             alpha_theta,
             alpha_w,
             device: device.clone(),
@@ -166,10 +170,21 @@ impl<P: Policy, V: Value> Agent<P, V> {
         self.timing.forward_backward += t1 - t0;
         let policy = self.policy.take().expect("policy");
         let value = self.value.take().expect("value");
-        let g_theta = GradientsParams::from_module(&mut grads, &policy);
-        let g_w = GradientsParams::from_module(&mut grads, &value);
-        self.policy = Some(self.opt_policy.step(self.alpha_theta, policy, g_theta));
-        self.value = Some(self.opt_value.step(self.alpha_w, value, g_w));
+        if self.sgd_direct {
+            self.policy = Some(policy.map(&mut SgdFromGrads {
+                grads: &mut grads,
+                lr: self.alpha_theta,
+            }));
+            self.value = Some(value.map(&mut SgdFromGrads {
+                grads: &mut grads,
+                lr: self.alpha_w,
+            }));
+        } else {
+            let g_theta = GradientsParams::from_module(&mut grads, &policy);
+            let g_w = GradientsParams::from_module(&mut grads, &value);
+            self.policy = Some(self.opt_policy.step(self.alpha_theta, policy, g_theta));
+            self.value = Some(self.opt_value.step(self.alpha_w, value, g_w));
+        }
         self.acting = None;
         self.timing.optimizer += t1.elapsed();
     }
@@ -207,6 +222,24 @@ impl<P: Policy, V: Value> Agent<P, V> {
         self.policy().visit(&mut check);
         self.value().visit(&mut check);
         check.0
+    }
+}
+
+/// θ ← θ − lr·∇θ for every parameter with a gradient: Burn's `Sgd` step (no momentum or decay)
+/// without `GradientsParams` and the optimiser's per-parameter state.
+struct SgdFromGrads<'a> {
+    grads: &'a mut burn::tensor::Gradients,
+    lr: f64,
+}
+
+impl burn::module::ModuleMapper for SgdFromGrads<'_> {
+    fn map_float<const D: usize>(&mut self, param: burn::module::Param<Tensor<D>>) -> burn::module::Param<Tensor<D>> {
+        let (id, tensor, mapper) = param.consume();
+        let tensor = match tensor.grad_remove(self.grads) {
+            Some(g) => (tensor.inner() - g.mul_scalar(self.lr)).autodiff().require_grad(),
+            None => tensor,
+        };
+        burn::module::Param::from_mapped_value(id, tensor, mapper)
     }
 }
 

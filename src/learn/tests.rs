@@ -296,3 +296,62 @@ fn logged_losses_and_non_greedy_fraction_match_a_hand_computation() {
     assert!((stats.value_loss - vl / 3.0).abs() < 1e-5);
     assert_eq!(stats.non_greedy_fraction, non_greedy as f64 / 3.0);
 }
+
+/// Every parameter's bits, policy then value.
+fn param_bits<P: crate::param::Policy, V: crate::param::Value>(agent: &Agent<P, V>) -> Vec<u32> {
+    struct Bits(Vec<u32>);
+    impl burn::module::ModuleVisitor for Bits {
+        fn visit_float<const D: usize>(&mut self, p: &burn::module::Param<burn::prelude::Tensor<D>>) {
+            self.0.extend(p.val().into_data().iter::<f32>().map(f32::to_bits));
+        }
+    }
+    let mut b = Bits(Vec::new());
+    burn::module::Module::visit(agent.policy(), &mut b);
+    burn::module::Module::visit(agent.value(), &mut b);
+    b.0
+}
+
+#[test]
+fn direct_sgd_is_bit_identical_to_burns_sgd() {
+    let cfg = crate::config::RunConfig {
+        policy: crate::config::ParamKind::Mlp,
+        value: crate::config::ParamKind::Mlp,
+        ..crate::run::checkpoint::tests_config()
+    };
+    let spec = cfg.model_spec();
+    for backend in BACKENDS {
+        for (algo, update) in [
+            (crate::config::Algo::ActorCritic, UpdateMode::Step),
+            (crate::config::Algo::Reinforce, UpdateMode::Episode),
+        ] {
+            let mut bits = Vec::new();
+            for direct in [true, false] {
+                let dev = backend.train_device();
+                let mut rng = crate::rng::stream(1, crate::rng::Stream::Init, 0);
+                let (p, v) = (spec.policy(Some(&mut rng), &dev), spec.value(Some(&mut rng), &dev));
+                let mut agent = Agent::new(p, v, OptimizerKind::Sgd, 0.01, 0.02, &dev);
+                agent.sgd_direct = direct;
+                let mut env = crate::env::EnvKind::Cartpole.make(200);
+                let cfg = crate::config::RunConfig {
+                    algo,
+                    update,
+                    ..cfg.clone()
+                };
+                let mut learner: Box<dyn Learner<_, _>> = match algo {
+                    crate::config::Algo::ActorCritic => Box::new(cfg.actor_critic()),
+                    crate::config::Algo::Reinforce => Box::new(cfg.reinforce()),
+                };
+                for e in 0..3 {
+                    learner.episode(
+                        &mut agent,
+                        env.as_mut(),
+                        &mut crate::rng::stream(1, crate::rng::Stream::Episode, e),
+                    );
+                }
+                bits.push(param_bits(&agent));
+            }
+            assert!(!bits[0].is_empty());
+            assert_eq!(bits[0], bits[1], "{backend:?} {algo:?}");
+        }
+    }
+}
