@@ -66,7 +66,7 @@ def torch_workload(name, episodes, seed):
                 s = torch.as_tensor(obs, dtype=torch.float32)
                 logits = policy(s)
                 probs = torch.softmax(logits, -1)
-                a = int(rng.choice(2, p=probs.detach().numpy().astype(np.float64) / float(probs.sum())))
+                a = int(rng.random() >= float(probs[0]))
                 obs2, r, term, trunc, _ = env.step(a)
                 steps += 1
                 v = value(torch.stack([s, torch.as_tensor(obs2, dtype=torch.float32)]))
@@ -87,8 +87,8 @@ def torch_workload(name, episodes, seed):
             while True:
                 s = torch.as_tensor(obs, dtype=torch.float32)
                 with torch.no_grad():
-                    probs = torch.softmax(policy(s), -1).numpy().astype(np.float64)
-                a = int(rng.choice(2, p=probs / probs.sum()))
+                    p0 = float(torch.softmax(policy(s), -1)[0])
+                a = int(rng.random() >= p0)
                 obs, r, term, trunc, _ = env.step(a)
                 steps += 1
                 states.append(s)
