@@ -40,13 +40,20 @@ impl Evaluation {
     }
 }
 
-/// A run folder means its last checkpoint.
-pub fn resolve_checkpoint(path: &Path) -> PathBuf {
-    if path.is_dir() {
+/// The checkpoint file `path` names: a `.pgrad` file, or a run folder's last checkpoint.
+pub fn checkpoint_file(path: &Path) -> Result<PathBuf> {
+    let file = if path.is_dir() {
         path.join(crate::run::CHECKPOINT_FILE)
     } else {
         path.to_path_buf()
+    };
+    if !file.exists() {
+        anyhow::bail!(
+            "no checkpoint at {} (give a run folder or a .pgrad file)",
+            file.display()
+        );
     }
+    Ok(file)
 }
 
 /// π(·|s) from the plain-device policy.
@@ -57,13 +64,7 @@ pub fn probabilities(policy: &AnyPolicy, obs: &[f32], phi: &mut Vec<f32>, device
 }
 
 pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
-    let file = resolve_checkpoint(path);
-    if !file.exists() {
-        anyhow::bail!(
-            "no checkpoint at {} (give a run folder or a .pgrad file)",
-            file.display()
-        );
-    }
+    let file = checkpoint_file(path)?;
     let opts = opts.clone();
     in_pool(move || {
         let device = opts.backend.device();

@@ -37,29 +37,12 @@ pub struct Group {
     pub runs: Vec<Vec<EpisodeRow>>,
 }
 
+/// The run folders under `dirs` that have episodes to draw.
 fn find_run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for d in dirs {
-        if !d.is_dir() {
-            bail!("{} is not a folder", d.display());
-        }
-        if d.join(EPISODES_FILE).exists() {
-            out.push(d.clone());
-            continue;
-        }
-        let parent = if d.join("runs").is_dir() {
-            d.join("runs")
-        } else {
-            d.clone()
-        };
-        let mut children: Vec<PathBuf> = std::fs::read_dir(&parent)
-            .with_context(|| format!("cannot list {}", parent.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.join(EPISODES_FILE).exists() && p.join(CONFIG_FILE).exists())
-            .collect();
-        children.sort();
-        out.extend(children);
-    }
+    let out: Vec<PathBuf> = crate::run::run_dirs(dirs)?
+        .into_iter()
+        .filter(|d| d.join(EPISODES_FILE).exists())
+        .collect();
     if out.is_empty() {
         bail!(
             "no runs (folders with episodes.csv) in {}",
@@ -259,6 +242,43 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
 
 type DrawResult = Result<()>;
 
+/// Each series' band (where it has one) first, then its mean line with a legend entry.
+fn draw_mean_lines<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    series: &[Vec<(f64, f64, f64)>],
+    labels: &[String],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    for (i, s) in series.iter().enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        if s.iter().any(|p| p.1 != p.2) {
+            let mut poly: Vec<(f64, f64)> = s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.2)).collect();
+            poly.extend(s.iter().enumerate().rev().map(|(e, p)| ((e + 1) as f64, p.1)));
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
+                .map_err(err)?;
+        }
+    }
+    for (i, (s, label)) in series.iter().zip(labels).enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
+                c.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+    }
+    Ok(())
+}
+
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
 }
@@ -353,27 +373,7 @@ where
                 .axis_desc_style(("sans-serif", 20))
                 .draw()
                 .map_err(err)?;
-            for (i, s) in series.iter().enumerate() {
-                let c = COLOURS[i % COLOURS.len()];
-                if s.iter().any(|p| p.1 != p.2) {
-                    let mut poly: Vec<(f64, f64)> = s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.2)).collect();
-                    poly.extend(s.iter().enumerate().rev().map(|(e, p)| ((e + 1) as f64, p.1)));
-                    chart
-                        .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
-                        .map_err(err)?;
-                }
-            }
-            for (i, (s, label)) in series.iter().zip(&labels).enumerate() {
-                let c = COLOURS[i % COLOURS.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
-                        c.stroke_width(2),
-                    ))
-                    .map_err(err)?
-                    .label(label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
-            }
+            draw_mean_lines(&mut chart, &series, &labels)?;
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::LowerRight)
@@ -484,25 +484,7 @@ where
                     .axis_desc_style(("sans-serif", 18))
                     .draw()
                     .map_err(err)?;
-                for (i, (s, label)) in series.iter().zip(&labels).enumerate() {
-                    let c = COLOURS[i % COLOURS.len()];
-                    if s.iter().any(|p| p.1 != p.2) {
-                        let mut poly: Vec<(f64, f64)> =
-                            s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.2)).collect();
-                        poly.extend(s.iter().enumerate().rev().map(|(e, p)| ((e + 1) as f64, p.1)));
-                        chart
-                            .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
-                            .map_err(err)?;
-                    }
-                    chart
-                        .draw_series(LineSeries::new(
-                            s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
-                            c.stroke_width(2),
-                        ))
-                        .map_err(err)?
-                        .label(label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
-                }
+                draw_mean_lines(&mut chart, &series, &labels)?;
                 chart
                     .configure_series_labels()
                     .position(SeriesLabelPosition::UpperRight)

@@ -3,7 +3,7 @@
 
 use crate::backend::{in_pool, Backend};
 use crate::env::{Acrobot, EnvKind};
-use crate::evaluate::{probabilities, resolve_checkpoint};
+use crate::evaluate::{checkpoint_file, probabilities};
 use crate::learn::Behaviour;
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
@@ -38,13 +38,7 @@ pub struct RenderOptions {
 
 /// Run one episode of the checkpoint at `path` (a run folder or a .pgrad file).
 pub fn record_episode(path: &Path, opts: &RenderOptions) -> Result<Episode> {
-    let file = resolve_checkpoint(path);
-    if !file.exists() {
-        bail!(
-            "no checkpoint at {} (give a run folder or a .pgrad file)",
-            file.display()
-        );
-    }
+    let file = checkpoint_file(path)?;
     let opts = opts.clone();
     in_pool(move || {
         let device = opts.backend.device();

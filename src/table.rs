@@ -39,28 +39,7 @@ fn read_run(dir: &Path) -> Result<Option<RunResult>> {
 /// The run folders in `dirs`: a run folder itself, a sweep folder (its `runs/`), or a folder of
 /// run folders. Returns the finished runs and the folders of unfinished ones.
 pub fn collect_runs(dirs: &[PathBuf]) -> Result<(Vec<RunResult>, Vec<PathBuf>)> {
-    let mut candidates = Vec::new();
-    for d in dirs {
-        if !d.is_dir() {
-            bail!("{} is not a folder", d.display());
-        }
-        if d.join(CONFIG_FILE).exists() {
-            candidates.push(d.clone());
-            continue;
-        }
-        let parent = if d.join("runs").is_dir() {
-            d.join("runs")
-        } else {
-            d.clone()
-        };
-        let mut children: Vec<PathBuf> = std::fs::read_dir(&parent)
-            .with_context(|| format!("cannot list {}", parent.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.join(CONFIG_FILE).exists())
-            .collect();
-        children.sort();
-        candidates.extend(children);
-    }
+    let candidates = crate::run::run_dirs(dirs)?;
     let mut finished = Vec::new();
     let mut unfinished = Vec::new();
     for dir in candidates {

@@ -9,7 +9,7 @@ use crate::rng::{self, Stream};
 use crate::run::checkpoint::{self, CheckpointMeta};
 use crate::run::fsio::{write_atomic, write_json_atomic};
 use crate::run::record::{mean_std, read_episodes, trailing_mean, EpisodeLog, EpisodeRow, RunStatus, Summary};
-use crate::run::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE, SUMMARY_FILE};
+use crate::run::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE, RUN_FILES, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
 use burn::module::Module;
 use std::path::Path;
@@ -49,13 +49,7 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
     if result.is_err() && read_episodes(&out.join(EPISODES_FILE)).map_or(true, |rows| rows.is_empty()) {
         // Failed before its first episode (e.g. the init filter found no draw): leave no
         // half-made run folder behind.
-        for f in [
-            CONFIG_FILE,
-            EPISODES_FILE,
-            SUMMARY_FILE,
-            CHECKPOINT_FILE,
-            BEST_CHECKPOINT_FILE,
-        ] {
+        for f in RUN_FILES {
             let _ = std::fs::remove_file(out.join(f));
         }
         let _ = std::fs::remove_dir(out);
@@ -97,13 +91,7 @@ fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
                 out.display()
             );
         }
-        for f in [
-            CONFIG_FILE,
-            EPISODES_FILE,
-            SUMMARY_FILE,
-            CHECKPOINT_FILE,
-            BEST_CHECKPOINT_FILE,
-        ] {
+        for f in RUN_FILES {
             let _ = std::fs::remove_file(out.join(f));
         }
     }
