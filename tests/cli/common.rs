@@ -50,3 +50,15 @@ pub fn episodes_without_wall_clock(dir: &Path) -> String {
         .collect::<Vec<_>>()
         .join("\n")
 }
+
+/// `pgrad train --quiet --out DIR EXTRA…`.
+pub fn train_into(dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["train", "--quiet", "--out", dir.to_str().expect("utf-8")];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+/// A run folder's summary.json.
+pub fn summary(dir: &Path) -> pgrad::run::record::Summary {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary")).expect("summary parses")
+}

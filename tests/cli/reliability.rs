@@ -1,16 +1,6 @@
 use crate::common::*;
-use pgrad::run::record::{RunStatus, Summary};
+use pgrad::run::record::RunStatus;
 use std::path::Path;
-
-fn summary(dir: &Path) -> Summary {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary")).expect("summary parses")
-}
-
-fn train(dir: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["train", "--quiet", "--out", dir.to_str().expect("utf-8")];
-    args.extend_from_slice(extra);
-    run(&args)
-}
 
 fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec!["train", "--quiet", "--resume", dir.to_str().expect("utf-8")];
@@ -40,11 +30,11 @@ fn paused_and_resumed_runs_equal_straight_runs() {
     ];
     for (i, cfg) in cases.iter().enumerate() {
         let straight = tmp.path().join(format!("straight{i}"));
-        assert!(train(&straight, cfg).status.success());
+        assert!(train_into(&straight, cfg).status.success());
         let paused = tmp.path().join(format!("paused{i}"));
         let mut first = cfg.to_vec();
         first.extend(["--pause-after", "7"]);
-        let o = train(&paused, &first);
+        let o = train_into(&paused, &first);
         assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
         assert!(stdout(&o).contains("INTERRUPTED after episode 7"), "{}", stdout(&o));
         assert_eq!(summary(&paused).status, RunStatus::Interrupted);
@@ -111,7 +101,7 @@ fn ctrl_c_finishes_the_episode_marks_the_run_and_resume_completes_it() {
     assert_eq!(rows(), s.episodes);
     assert!(resume(&dir, &[]).status.success());
     let straight = tmp.path().join("straight");
-    assert!(train(&straight, &cfg).status.success());
+    assert!(train_into(&straight, &cfg).status.success());
     assert_eq!(
         episodes_without_wall_clock(&dir),
         episodes_without_wall_clock(&straight)
@@ -122,7 +112,7 @@ fn ctrl_c_finishes_the_episode_marks_the_run_and_resume_completes_it() {
 fn a_diverging_run_stops_keeps_finite_parameters_and_says_so() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let dir = tmp.path().join("run");
-    let o = train(
+    let o = train_into(
         &dir,
         &[
             "--param",
@@ -201,7 +191,7 @@ fn a_sweep_resumes_its_interrupted_runs() {
     let one = sw.join("runs").join("M15__at0.001__aw0.001__s0");
     let finished = episodes_without_wall_clock(&one);
     // the same run, interrupted after 9 episodes
-    let o = train(
+    let o = train_into(
         &one,
         &[
             "--episodes",

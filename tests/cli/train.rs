@@ -1,12 +1,6 @@
 use crate::common::*;
 use pgrad::run::record::{read_episodes, Summary};
 
-fn train_into(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["train", "--quiet", "--out", dir.to_str().expect("utf-8")];
-    args.extend_from_slice(extra);
-    run(&args)
-}
-
 #[test]
 fn same_config_and_seed_give_identical_episode_records() {
     let tmp = tempfile::tempdir().expect("tempdir");
