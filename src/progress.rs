@@ -1,11 +1,10 @@
-//! Progress on stderr: an indicatif bar on a terminal, a plain line every tenth of the run when
-//! stderr is a file or pipe (indicatif then prints nothing at all), nothing with `--quiet`.
+//! Progress on stderr: an indicatif bar on a terminal; nothing when stderr is a file or pipe or
+//! with `--quiet`. Messages (divergence) are printed in every case but `--quiet`.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 pub struct Progress {
     bar: Option<ProgressBar>,
-    total: u64,
     quiet: bool,
 }
 
@@ -19,29 +18,15 @@ impl Progress {
             bar
         });
         let bar = bar.filter(|b| !b.is_hidden());
-        Progress { bar, total, quiet }
+        Progress { bar, quiet }
     }
 
     pub fn episode(&self, episode: usize, ret: f64, trailing: Option<f64>, steps: u64, seconds: f64) {
-        if self.quiet {
-            return;
-        }
-        let last100 = trailing.map_or("-".to_string(), |m| format!("{m:.1}"));
-        let sps = steps as f64 / seconds.max(1e-9);
-        match &self.bar {
-            Some(bar) => {
-                bar.set_position(episode as u64);
-                bar.set_message(format!("return {ret:.0}  last-100 {last100}  {sps:.0} steps/s"));
-            }
-            None => {
-                let every = (self.total / 10).max(1);
-                if episode as u64 % every == 0 {
-                    eprintln!(
-                        "episode {episode}/{}: return {ret:.0}, last-100 mean {last100}, {sps:.0} steps/s",
-                        self.total
-                    );
-                }
-            }
+        if let Some(bar) = &self.bar {
+            let last100 = trailing.map_or("-".to_string(), |m| format!("{m:.1}"));
+            let sps = steps as f64 / seconds.max(1e-9);
+            bar.set_position(episode as u64);
+            bar.set_message(format!("return {ret:.0}  last-100 {last100}  {sps:.0} steps/s"));
         }
     }
 
