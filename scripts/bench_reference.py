@@ -25,6 +25,15 @@ GAMMA = 0.99
 CAP = 200
 
 
+def discounted_returns(rewards):
+    """G_t = sum_k gamma^(k-t-1) R_k for every t of an episode."""
+    g, returns = 0.0, []
+    for r in reversed(rewards):
+        g = r + GAMMA * g
+        returns.append(g)
+    return returns[::-1]
+
+
 def make_env(seed):
     env = gym.make("CartPole-v1", max_episode_steps=CAP)
     env.reset(seed=seed)
@@ -96,11 +105,7 @@ def torch_workload(name, episodes, seed):
                 rewards.append(r)
                 if term or trunc:
                     break
-            g, returns = 0.0, []
-            for r in reversed(rewards):
-                g = r + GAMMA * g
-                returns.append(g)
-            returns.reverse()
+            returns = discounted_returns(rewards)
             if name == "reinforce-mlp128-episode":
                 x = torch.stack(states)
                 v = value(x)[:, 0]
@@ -156,11 +161,7 @@ def numpy_linear_reinforce(episodes, seed, order=15):
             steps += 1
             if term or trunc:
                 break
-        g, returns = 0.0, []
-        for r in reversed(rewards):
-            g = r + GAMMA * g
-            returns.append(g)
-        returns.reverse()
+        returns = discounted_returns(rewards)
         for t, (s, a) in enumerate(zip(states, actions)):
             f = phi(s)
             delta = returns[t] - w @ f

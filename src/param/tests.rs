@@ -131,6 +131,26 @@ fn linear_params(l: &burn::nn::Linear) -> [Vec<f64>; 2] {
     [w, b]
 }
 
+/// Burn's gradients of a two-layer net's weight, bias, weight, bias, on the host.
+fn two_layer_grads(l1: &burn::nn::Linear, l2: &burn::nn::Linear, grads: &burn::tensor::Gradients) -> [Vec<f32>; 4] {
+    let bias = |l: &burn::nn::Linear| -> Vec<f32> {
+        l.bias
+            .as_ref()
+            .expect("bias")
+            .grad(grads)
+            .expect("grad")
+            .into_data()
+            .iter::<f32>()
+            .collect()
+    };
+    [
+        host(l1.weight.grad(grads).expect("grad")),
+        bias(l1),
+        host(l2.weight.grad(grads).expect("grad")),
+        bias(l2),
+    ]
+}
+
 /// Central differences of `f` in every coordinate of `params[which]`, against Burn's gradient.
 fn check_fd(params: &[Vec<f64>; 4], burn_grads: &[Vec<f32>; 4], f: impl Fn(&[Vec<f64>; 4]) -> f64) {
     let eps = 1e-6;
@@ -176,28 +196,7 @@ fn mlp_policy_autodiff_agrees_with_finite_differences() {
             .slice([0..1, a..a + 1])
             .sum();
         let grads = lp.backward();
-        let g = [
-            host(pol.l1.weight.grad(&grads).expect("grad")),
-            pol.l1
-                .bias
-                .as_ref()
-                .expect("bias")
-                .grad(&grads)
-                .expect("grad")
-                .into_data()
-                .iter::<f32>()
-                .collect(),
-            host(pol.l2.weight.grad(&grads).expect("grad")),
-            pol.l2
-                .bias
-                .as_ref()
-                .expect("bias")
-                .grad(&grads)
-                .expect("grad")
-                .into_data()
-                .iter::<f32>()
-                .collect(),
-        ];
+        let g = two_layer_grads(&pol.l1, &pol.l2, &grads);
         let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
         check_fd(&params, &g, |p| {
             let logits = mlp_f64(p, d_in, h, na, &s64);
@@ -216,26 +215,7 @@ fn mlp_value_autodiff_agrees_with_finite_differences() {
     let [w2, b2] = linear_params(&v.l2);
     let out = v.value(rows_tensor(&s, 1, d_in, &dev())).sum();
     let grads = out.backward();
-    let g = [
-        host(v.l1.weight.grad(&grads).expect("grad")),
-        v.l1.bias
-            .as_ref()
-            .expect("bias")
-            .grad(&grads)
-            .expect("grad")
-            .into_data()
-            .iter::<f32>()
-            .collect(),
-        host(v.l2.weight.grad(&grads).expect("grad")),
-        v.l2.bias
-            .as_ref()
-            .expect("bias")
-            .grad(&grads)
-            .expect("grad")
-            .into_data()
-            .iter::<f32>()
-            .collect(),
-    ];
+    let g = two_layer_grads(&v.l1, &v.l2, &grads);
     let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
     check_fd(&[w1, b1, w2, b2], &g, |p| mlp_f64(p, d_in, h, 1, &s64)[0]);
 }
