@@ -19,7 +19,7 @@ cargo build --release --quiet
 OUT=$(mktemp -d)
 for r in $(seq "$REPEATS"); do
   echo "round $r/$REPEATS" >&2
-  target/release/pgrad bench --episodes "$EPISODES" --repeats 1 --backend "$BACKENDS" --json > "$OUT/pgrad_$r.json"
+  target/release/pgrad bench --episodes "$EPISODES" --repeats 1 --backend "$BACKENDS" --suite solo --json > "$OUT/pgrad_$r.json"
   for w in ac-mlp64 reinforce-mlp128-episode reinforce-mlp128-step reinforce-linear-step; do
     "$VENV/bin/python" scripts/bench_reference.py "$w" --episodes "$EPISODES"
   done > "$OUT/reference_$r.jsonl"
@@ -29,7 +29,7 @@ import json, statistics, sys, platform, subprocess
 out, repeats, episodes = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 pg, ref = {}, {}
 for r in range(1, repeats + 1):
-    for row in json.load(open(f"{out}/pgrad_{r}.json")):
+    for row in json.load(open(f"{out}/pgrad_{r}.json"))["solo"]:
         pg.setdefault((row["workload"], row["backend"]), []).append(row["steps_per_second"])
     for line in open(f"{out}/reference_{r}.jsonl"):
         row = json.loads(line)

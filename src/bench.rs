@@ -75,24 +75,34 @@ pub struct BenchRow {
 
 /// Run `pgrad train ARGS` as a child; its summary and its peak RSS in KB.
 fn run_child(args: &[&str], out: &Path) -> Result<(Summary, i64)> {
+    let mut all = vec!["train"];
+    all.extend_from_slice(args);
+    all.push("--force");
+    let (_, rss) = run_pgrad(&all, out)?;
+    let text = std::fs::read_to_string(out.join(crate::run::SUMMARY_FILE)).context("benchmark run wrote no summary")?;
+    Ok((serde_json::from_str(&text)?, rss))
+}
+
+/// Run `pgrad ARGS --quiet --out OUT` as a child: its wall seconds and peak RSS in KB.
+fn run_pgrad(args: &[&str], out: &Path) -> Result<(f64, i64)> {
     let exe = std::env::current_exe().context("cannot find the pgrad binary")?;
+    let t0 = std::time::Instant::now();
     let child = std::process::Command::new(exe)
-        .arg("train")
         .args(args)
-        .args(["--quiet", "--force", "--out"])
+        .args(["--quiet", "--out"])
         .arg(out)
         .stdout(std::process::Stdio::null())
         .spawn()
-        .context("cannot start pgrad train")?;
+        .context("cannot start pgrad")?;
     let mut status = 0;
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
     // wait4 reports this child's own peak RSS (getrusage(RUSAGE_CHILDREN) would mix children).
     let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    let seconds = t0.elapsed().as_secs_f64();
     if pid < 0 || !libc::WIFEXITED(status) || libc::WEXITSTATUS(status) != 0 {
-        bail!("pgrad train {} failed", args.join(" "));
+        bail!("pgrad {} failed", args.join(" "));
     }
-    let text = std::fs::read_to_string(out.join(crate::run::SUMMARY_FILE)).context("benchmark run wrote no summary")?;
-    Ok((serde_json::from_str(&text)?, usage.ru_maxrss))
+    Ok((seconds, usage.ru_maxrss))
 }
 
 pub fn bench(episodes: usize, repeats: usize, backends: &[Backend], progress: bool) -> Result<Vec<BenchRow>> {
@@ -157,6 +167,156 @@ pub fn markdown(rows: &[BenchRow]) -> String {
             r.us_optimizer,
             r.us_other,
             r.peak_rss_mb
+        ));
+    }
+    out
+}
+
+/// The vectorised-seeds workloads (CartPole, 200-step cap).
+pub const VECTORISED_WORKLOADS: &[Workload] = &[
+    Workload {
+        name: "actor-critic, MLP 64",
+        args: WORKLOADS[0].args,
+    },
+    Workload {
+        name: "actor-critic, linear M=15",
+        args: &["--algo", "actor-critic"],
+    },
+    Workload {
+        name: "REINFORCE, MLP 128, --update episode",
+        args: WORKLOADS[1].args,
+    },
+];
+
+/// Wall seconds (whole processes, medians over repeats) of one seed and of N seeds run four ways.
+#[derive(Clone, Debug, Serialize)]
+pub struct VectorisedRow {
+    pub workload: String,
+    pub backend: String,
+    pub episodes: usize,
+    pub seeds: usize,
+    pub repeats: usize,
+    /// One seed, `pgrad train`.
+    pub one_seed_s: f64,
+    /// N seeds as one batch on one core: `sweep --vectorise N --jobs 1`.
+    pub vectorised_s: f64,
+    /// N seeds one after another on one core: `sweep --jobs 1`.
+    pub separate_one_core_s: f64,
+    /// N separate runs on every core: `sweep --jobs C`.
+    pub separate_all_cores_s: f64,
+    /// N seeds in C batches on every core: `sweep --vectorise ⌈N/C⌉ --jobs C`.
+    pub vectorised_all_cores_s: f64,
+    pub cores: usize,
+    pub peak_rss_mb_vectorised: f64,
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+pub fn bench_vectorised(
+    episodes: usize,
+    repeats: usize,
+    seeds: usize,
+    backends: &[Backend],
+    progress: bool,
+) -> Result<Vec<VectorisedRow>> {
+    let tmp = std::env::temp_dir().join(format!("pgrad-bench-vec-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).context("cannot create a temporary folder")?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (episodes_text, seeds_text, k_text) = (episodes.to_string(), format!("0..{seeds}"), seeds.to_string());
+    let (cores_text, per_core) = (cores.to_string(), seeds.div_ceil(cores).to_string());
+    let mut rows = Vec::new();
+    for w in VECTORISED_WORKLOADS {
+        for &backend in backends {
+            let mut times: [Vec<f64>; 5] = Default::default();
+            let mut rss = 0;
+            for r in 0..repeats {
+                let base: Vec<&str> = w
+                    .args
+                    .iter()
+                    .copied()
+                    .chain(["--episodes", &episodes_text, "--backend", backend.name()])
+                    .collect();
+                let with = |head: &[&str], tail: &[&str]| -> Vec<String> {
+                    head.iter().chain(&base).chain(tail).map(|s| s.to_string()).collect()
+                };
+                let commands = [
+                    with(&["train"], &["--force"]),
+                    with(
+                        &["sweep"],
+                        &["--seeds", &seeds_text, "--vectorise", &k_text, "--jobs", "1"],
+                    ),
+                    with(&["sweep"], &["--seeds", &seeds_text, "--jobs", "1"]),
+                    with(&["sweep"], &["--seeds", &seeds_text, "--jobs", &cores_text]),
+                    with(
+                        &["sweep"],
+                        &["--seeds", &seeds_text, "--vectorise", &per_core, "--jobs", &cores_text],
+                    ),
+                ];
+                for (i, c) in commands.iter().enumerate() {
+                    let out = tmp.join(format!("r{r}c{i}"));
+                    let args: Vec<&str> = c.iter().map(String::as_str).collect();
+                    let (seconds, kb) = run_pgrad(&args, &out)?;
+                    let _ = std::fs::remove_dir_all(&out);
+                    times[i].push(seconds);
+                    if i == 1 {
+                        rss = rss.max(kb);
+                    }
+                }
+            }
+            let [one, vec1, sep1, sep_all, vec_all] = times.map(median);
+            let row = VectorisedRow {
+                workload: w.name.into(),
+                backend: backend.name().into(),
+                episodes,
+                seeds,
+                repeats,
+                one_seed_s: one,
+                vectorised_s: vec1,
+                separate_one_core_s: sep1,
+                separate_all_cores_s: sep_all,
+                vectorised_all_cores_s: vec_all,
+                cores,
+                peak_rss_mb_vectorised: rss as f64 / 1024.0,
+            };
+            if progress {
+                eprintln!(
+                    "{} [{}]: {seeds} seeds vectorised {:.2} s = {:.1}× one seed",
+                    row.workload,
+                    row.backend,
+                    row.vectorised_s,
+                    row.vectorised_s / row.one_seed_s
+                );
+            }
+            rows.push(row);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+    Ok(rows)
+}
+
+pub fn markdown_vectorised(rows: &[VectorisedRow]) -> String {
+    let Some(first) = rows.first() else {
+        return String::new();
+    };
+    let (n, c) = (first.seeds, first.cores);
+    let mut out = format!(
+        "| workload | backend | 1 seed s | {n} seeds vectorised, 1 core: s (× 1 seed) | {n} separate, 1 core: s | {n} separate, {c} cores: s | {n} vectorised in {c} batches, {c} cores: s | peak RSS MB (vectorised) |\n|---|---|---|---|---|---|---|---|\n"
+    );
+    for r in rows {
+        out.push_str(&format!(
+            "| {} | {} | {:.2} | {:.2} ({:.1}×) | {:.2} | {:.2} | {:.2} | {:.1} |\n",
+            r.workload,
+            r.backend,
+            r.one_seed_s,
+            r.vectorised_s,
+            r.vectorised_s / r.one_seed_s,
+            r.separate_one_core_s,
+            r.separate_all_cores_s,
+            r.vectorised_all_cores_s,
+            r.peak_rss_mb_vectorised
         ));
     }
     out

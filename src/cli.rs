@@ -53,6 +53,19 @@ pub struct BenchArgs {
     /// Print JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
+    /// What to measure: `solo` (one run per workload, time split per step), `vectorised` (one seed
+    /// against --seeds seeds, batched and separate), or both.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "solo,vectorised")]
+    pub suite: Vec<Suite>,
+    /// Seeds of the vectorised suite.
+    #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
+    pub seeds: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Suite {
+    Solo,
+    Vectorised,
 }
 
 /// Everything about a run that a sweep does not vary.
@@ -232,6 +245,10 @@ pub struct SweepArgs {
     /// Run only the K-th of N deterministic slices of the grid, e.g. 2/4.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<Shard>,
+    /// Train the seeds of each configuration K at a time as one batched model (plain SGD only);
+    /// every run's records equal those of the same seed alone. 1 = off.
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    pub vectorise: usize,
     /// Sweep folder [default: sweeps/<env>__<algo>__<param>].
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -15,6 +15,10 @@ pub const MAX_EPISODES: usize = 10_000_000;
 pub const MAX_STEPS_LIMIT: usize = 1_000_000;
 /// Largest coupled Fourier basis: (M + 1)ⁿ features cost that many cosines per value call.
 pub const MAX_FOURIER_FEATURES: usize = 100_000;
+/// Up to this many rows, flex computes a [rows, n]·[n, 1] product with one kernel; above it,
+/// another, whose result for a row depends on the row count (measured in
+/// `../shared/notes/vectorised-runs.md`).
+pub const FLEX_EXACT_ROWS: usize = 256;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -317,6 +321,7 @@ impl RunConfig {
             truncation: self.truncation,
             gamma_t: self.gamma_t,
             behaviour: self.behaviour(),
+            pad_to: (self.backend == Backend::Flex && self.max_steps > FLEX_EXACT_ROWS).then_some(self.max_steps),
         }
     }
 

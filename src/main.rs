@@ -15,6 +15,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    pgrad::malloc::tune();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version print in full; usage errors become one line.
@@ -121,7 +122,7 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     pgrad::train::install_interrupt_handler();
-    let outcome = sweep::run_sweep(&sweep, &out, jobs, args.shard, args.settings.quiet)?;
+    let outcome = sweep::run_sweep(&sweep, &out, jobs, args.shard, args.vectorise, args.settings.quiet)?;
     let (runs, unfinished) = table::collect_runs(std::slice::from_ref(&out))?;
     let rows = table::aggregate(&runs);
     table::write_tables(&rows, &out)?;
@@ -259,11 +260,33 @@ fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
     if args.episodes == 0 || args.repeats == 0 || args.backend.is_empty() {
         bail!("--episodes, --repeats and --backend must be non-empty and at least 1");
     }
-    let rows = pgrad::bench::bench(args.episodes, args.repeats, &args.backend, !args.json)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+    if args.seeds < 2 || args.seeds > pgrad::vectorise::MAX_VECTORISE {
+        bail!(
+            "--seeds must be between 2 and {}, got {}",
+            pgrad::vectorise::MAX_VECTORISE,
+            args.seeds
+        );
+    }
+    let solo = if args.suite.contains(&cli::Suite::Solo) {
+        pgrad::bench::bench(args.episodes, args.repeats, &args.backend, !args.json)?
     } else {
-        println!("{}", pgrad::bench::markdown(&rows));
+        Vec::new()
+    };
+    let vectorised = if args.suite.contains(&cli::Suite::Vectorised) {
+        pgrad::bench::bench_vectorised(args.episodes, args.repeats, args.seeds, &args.backend, !args.json)?
+    } else {
+        Vec::new()
+    };
+    if args.json {
+        let all = serde_json::json!({ "solo": solo, "vectorised": vectorised });
+        println!("{}", serde_json::to_string_pretty(&all)?);
+    } else {
+        if !solo.is_empty() {
+            println!("{}", pgrad::bench::markdown(&solo));
+        }
+        if !vectorised.is_empty() {
+            println!("{}", pgrad::bench::markdown_vectorised(&vectorised));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -230,9 +230,66 @@ pub struct SweepOutcome {
     pub failed: Vec<(PathBuf, String)>,
 }
 
-/// Run `sweep` (or one shard of it) into `out`, `jobs` runs at a time.
-pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, shard: Option<Shard>, quiet: bool) -> Result<SweepOutcome> {
+/// What one worker does next.
+enum Work {
+    /// A fresh run alone.
+    Solo(RunConfig),
+    /// An interrupted run, continued where it stopped (always alone).
+    Resume(RunConfig),
+    /// Fresh runs of one configuration (seeds differ) as one vectorised batch.
+    Batch(Vec<RunConfig>),
+}
+
+/// The work for the unfinished runs of `runs`; seeds of one configuration are batched `vectorise`
+/// at a time. Also the number of finished runs skipped.
+fn plan(runs: Vec<RunConfig>, out: &Path, vectorise: usize) -> (Vec<Work>, usize) {
+    let mut work = Vec::new();
+    let mut skipped = 0;
+    // Batches keep the grid's order: a configuration's batch goes where its first seed was.
+    let mut open: Vec<(String, usize)> = Vec::new();
+    for cfg in runs {
+        let dir = out.join("runs").join(run_name(&cfg));
+        if is_finished(&dir, &cfg) {
+            skipped += 1;
+        } else if is_interrupted(&dir, &cfg) {
+            work.push(Work::Resume(cfg));
+        } else if vectorise <= 1 {
+            work.push(Work::Solo(cfg));
+        } else {
+            let key = crate::vectorise::batch_key(&cfg);
+            match open.iter().position(|(k, _)| *k == key) {
+                Some(p) => {
+                    let i = open[p].1;
+                    let Work::Batch(batch) = &mut work[i] else {
+                        unreachable!("open batches index batches")
+                    };
+                    batch.push(cfg);
+                    if batch.len() == vectorise {
+                        open.remove(p);
+                    }
+                }
+                None => {
+                    open.push((key, work.len()));
+                    work.push(Work::Batch(vec![cfg]));
+                }
+            }
+        }
+    }
+    (work, skipped)
+}
+
+/// Run `sweep` (or one shard of it) into `out`, `jobs` work items at a time; with `vectorise` K > 1,
+/// the seeds of each configuration train K at a time as one batched model.
+pub fn run_sweep(
+    sweep: &Sweep,
+    out: &Path,
+    jobs: usize,
+    shard: Option<Shard>,
+    vectorise: usize,
+    quiet: bool,
+) -> Result<SweepOutcome> {
     sweep.validate()?;
+    crate::vectorise::check(&sweep.base, vectorise)?;
     if out.exists() && !out.is_dir() {
         bail!("output path {} exists and is not a folder", out.display());
     }
@@ -248,71 +305,67 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, shard: Option<Shard>, q
         .with_context(|| format!("cannot create sweep folder {}", out.display()))?;
     write_json_atomic(&record, sweep).with_context(|| format!("cannot write {}", record.display()))?;
 
-    let all = sweep.runs();
-    let mine: Vec<(usize, RunConfig)> = all
+    let mine: Vec<RunConfig> = sweep
+        .runs()
         .into_iter()
         .enumerate()
         .filter(|(i, _)| shard.is_none_or(|s| i % s.n == s.k - 1))
+        .map(|(_, cfg)| cfg)
         .collect();
     let total = mine.len();
+    let (work, skipped) = plan(mine, out, vectorise);
     let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let skipped = AtomicUsize::new(0);
+    let done = AtomicUsize::new(skipped);
     let failed = Mutex::new(Vec::new());
     let started = Instant::now();
+    let session = Session {
+        quiet: true,
+        pause_after: None,
+    };
+    let report = |cfg: &RunConfig, result: Result<Summary>, seconds: f64| {
+        let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+        match result {
+            Ok(s) => {
+                if !quiet {
+                    let tail = match (s.status, s.diverged_at_episode) {
+                        (_, Some(e)) => format!("DIVERGED at episode {e}"),
+                        (RunStatus::Interrupted, _) => format!("interrupted after episode {}", s.episodes),
+                        _ => format!("mean {:.2}, last-100 {:.2}", s.mean_return, s.last100_mean),
+                    };
+                    eprintln!("[{n}/{total}] {}: {tail} ({seconds:.1} s)", run_name(cfg));
+                }
+            }
+            Err(e) => {
+                eprintln!("[{n}/{total}] {}: FAILED: {e:#}", run_name(cfg));
+                let dir = out.join("runs").join(run_name(cfg));
+                failed.lock().expect("lock").push((dir, format!("{e:#}")));
+            }
+        }
+    };
     std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, total.max(1)) {
+        for _ in 0..jobs.clamp(1, work.len().max(1)) {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some((_, cfg)) = mine.get(i) else { break };
+                let Some(item) = work.get(i) else { break };
                 if train::STOP.load(Ordering::SeqCst) {
                     break;
                 }
-                let dir = out.join("runs").join(run_name(cfg));
-                if is_finished(&dir, cfg) {
-                    skipped.fetch_add(1, Ordering::SeqCst);
-                    done.fetch_add(1, Ordering::SeqCst);
-                    continue;
-                }
                 let t0 = Instant::now();
-                let result = if is_interrupted(&dir, cfg) {
-                    train::resume(
-                        &dir,
-                        Session {
-                            quiet: true,
-                            pause_after: None,
-                        },
-                    )
-                } else {
-                    train::train(
+                let dir = |cfg: &RunConfig| out.join("runs").join(run_name(cfg));
+                match item {
+                    Work::Solo(cfg) => report(
                         cfg,
-                        &dir,
-                        true,
-                        Session {
-                            quiet: true,
-                            pause_after: None,
-                        },
-                    )
-                };
-                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                match result {
-                    Ok(s) => {
-                        if !quiet {
-                            let tail = match (s.status, s.diverged_at_episode) {
-                                (_, Some(e)) => format!("DIVERGED at episode {e}"),
-                                (RunStatus::Interrupted, _) => format!("interrupted after episode {}", s.episodes),
-                                _ => format!("mean {:.2}, last-100 {:.2}", s.mean_return, s.last100_mean),
-                            };
-                            eprintln!(
-                                "[{n}/{total}] {}: {tail} ({:.1} s)",
-                                run_name(cfg),
-                                t0.elapsed().as_secs_f64()
-                            );
+                        train::train(cfg, &dir(cfg), true, session),
+                        t0.elapsed().as_secs_f64(),
+                    ),
+                    Work::Resume(cfg) => report(cfg, train::resume(&dir(cfg), session), t0.elapsed().as_secs_f64()),
+                    Work::Batch(cfgs) => {
+                        let dirs: Vec<PathBuf> = cfgs.iter().map(dir).collect();
+                        let results = crate::vectorise::train_group(cfgs, &dirs);
+                        let seconds = t0.elapsed().as_secs_f64();
+                        for (cfg, result) in cfgs.iter().zip(results) {
+                            report(cfg, result, seconds);
                         }
-                    }
-                    Err(e) => {
-                        eprintln!("[{n}/{total}] {}: FAILED: {e:#}", run_name(cfg));
-                        failed.lock().expect("lock").push((dir, format!("{e:#}")));
                     }
                 }
             });
@@ -320,14 +373,13 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, shard: Option<Shard>, q
     });
     if !quiet {
         eprintln!(
-            "sweep: {total} runs ({} already finished) in {:.1} s",
-            skipped.load(Ordering::SeqCst),
+            "sweep: {total} runs ({skipped} already finished) in {:.1} s",
             started.elapsed().as_secs_f64()
         );
     }
     Ok(SweepOutcome {
-        ran: total - skipped.load(Ordering::SeqCst),
-        skipped: skipped.load(Ordering::SeqCst),
+        ran: total - skipped,
+        skipped,
         failed: failed.into_inner().expect("lock"),
     })
 }

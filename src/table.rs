@@ -393,6 +393,7 @@ mod tests {
                 seconds_acting: 0.0,
                 seconds_forward_backward: 0.0,
                 seconds_optimizer: 0.0,
+                vectorised: None,
             },
         }
     }

@@ -3,16 +3,17 @@
 use crate::backend::in_pool;
 use crate::config::{Algo, RunConfig};
 use crate::init_filter::InitReport;
-use crate::learn::{Agent, EpisodeStats, Learner};
-use crate::param::{AnyPolicy, AnyValue};
+use crate::learn::{Agent, EpisodeStats, Learner, Timing};
+use crate::param::{AnyPolicy, AnyValue, ModelSpec};
 use crate::rng::{self, Stream};
-use crate::run::checkpoint::{self, CheckpointMeta};
+use crate::run::checkpoint::{self, CheckpointMeta, OptimizerState};
 use crate::run::fsio::{write_atomic, write_json_atomic};
 use crate::run::record::{mean_std, read_episodes, trailing_mean, EpisodeLog, EpisodeRow, RunStatus, Summary};
 use crate::run::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE, RUN_FILES, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
 use burn::module::Module;
-use std::path::Path;
+use burn::prelude::Device;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -46,15 +47,21 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
     let cfg = cfg.clone();
     let dir = out.to_path_buf();
     let result = in_pool(move || run(&cfg, &dir, session, false));
-    if result.is_err() && read_episodes(&out.join(EPISODES_FILE)).map_or(true, |rows| rows.is_empty()) {
-        // Failed before its first episode (e.g. the init filter found no draw): leave no
-        // half-made run folder behind.
+    if result.is_err() {
+        remove_if_unstarted(out);
+    }
+    result
+}
+
+/// A run that failed before its first episode (e.g. the init filter found no draw) leaves no
+/// half-made run folder behind.
+pub(crate) fn remove_if_unstarted(out: &Path) {
+    if read_episodes(&out.join(EPISODES_FILE)).map_or(true, |rows| rows.is_empty()) {
         for f in RUN_FILES {
             let _ = std::fs::remove_file(out.join(f));
         }
         let _ = std::fs::remove_dir(out);
     }
-    result
 }
 
 /// Continue the interrupted run in `out` exactly where it stopped: the records and parameters
@@ -80,7 +87,7 @@ pub fn resume(out: &Path, session: Session) -> Result<Summary> {
     in_pool(move || run(&cfg, &out, session, true))
 }
 
-fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
+pub(crate) fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
     if out.exists() && !out.is_dir() {
         bail!("output path {} exists and is not a folder", out.display());
     }
@@ -161,7 +168,166 @@ impl Progress {
             seconds_acting: 0.0,
             seconds_forward_backward: 0.0,
             seconds_optimizer: 0.0,
+            vectorised: None,
         }
+    }
+}
+
+/// One run's files while it trains: `episodes.csv` (a flushed row per episode), `summary.json`,
+/// `checkpoint.pgrad` (the last finite parameters) and `best.pgrad`. Solo and vectorised runs
+/// record through it, so their folders are the same.
+pub(crate) struct Recorder {
+    cfg: RunConfig,
+    spec: ModelSpec,
+    out: PathBuf,
+    threshold: f64,
+    progress: Progress,
+    log: EpisodeLog,
+    init: Option<InitReport>,
+    /// The parameters after the last finite episode, so divergence never loses them; encoded
+    /// only when a file needs them (encoding every episode cost ~12% of a short-episode run).
+    last_good: Kept,
+    diverged_at: Option<usize>,
+    started: Instant,
+}
+
+/// A run's parameters at the end of an episode.
+pub(crate) enum Kept {
+    /// A checkpoint file's bytes (a resumed run's starting point).
+    Encoded(Vec<u8>),
+    Modules {
+        policy: AnyPolicy,
+        value: AnyValue,
+        optimizers: OptimizerState,
+        episodes: usize,
+    },
+}
+
+/// What became of a run after an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Recorded {
+    Continue,
+    /// A NaN or infinity: the run is over, its last finite parameters kept.
+    Diverged,
+}
+
+impl Recorder {
+    /// Start a fresh run's records in `out` (its config is already written).
+    pub(crate) fn create(
+        cfg: &RunConfig,
+        out: &Path,
+        init: Option<InitReport>,
+        initial: Kept,
+        started: Instant,
+    ) -> Result<Self> {
+        let path = out.join(EPISODES_FILE);
+        let log = EpisodeLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        let recorder = Recorder {
+            cfg: cfg.clone(),
+            spec: cfg.model_spec(),
+            out: out.to_path_buf(),
+            threshold: cfg.env.solved_threshold(cfg.max_steps),
+            progress: Progress::default(),
+            log,
+            init,
+            last_good: initial,
+            diverged_at: None,
+            started,
+        };
+        recorder.write_summary(RunStatus::Running, Timing::default(), None)?;
+        Ok(recorder)
+    }
+
+    /// Episodes recorded so far.
+    pub(crate) fn episodes(&self) -> usize {
+        self.progress.returns.len()
+    }
+
+    fn wall(&self) -> f64 {
+        self.progress.wall_before + self.started.elapsed().as_secs_f64()
+    }
+
+    /// The checkpoint bytes of the last finite parameters.
+    fn last_good_bytes(&self) -> Result<Vec<u8>> {
+        match &self.last_good {
+            Kept::Encoded(bytes) => Ok(bytes.clone()),
+            Kept::Modules {
+                policy,
+                value,
+                optimizers,
+                episodes,
+            } => {
+                let meta = CheckpointMeta::new(&self.cfg, &self.spec, *episodes);
+                Ok(checkpoint::encode(&meta, policy, value, Some(optimizers))?)
+            }
+        }
+    }
+
+    /// Record one finished episode. `finite`: every parameter is finite after it; `keep` gives
+    /// the parameters and optimiser state now (called only for a finite episode).
+    pub(crate) fn episode(
+        &mut self,
+        stats: &EpisodeStats,
+        finite: bool,
+        keep: impl FnOnce() -> Result<(AnyPolicy, AnyValue, OptimizerState)>,
+    ) -> Result<Recorded> {
+        let improved = self.progress.push(stats.episode_return, stats.length, self.threshold);
+        let episode = self.episodes();
+        let path = self.out.join(EPISODES_FILE);
+        self.log
+            .append(&EpisodeRow::new(episode, stats, self.progress.total_steps, self.wall()))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        if stats.diverged || !finite {
+            self.diverged_at = Some(episode);
+            return Ok(Recorded::Diverged);
+        }
+        let (policy, value, optimizers) = keep()?;
+        self.last_good = Kept::Modules {
+            policy,
+            value,
+            optimizers,
+            episodes: episode,
+        };
+        if improved {
+            write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.last_good_bytes()?)
+                .context("cannot write the best checkpoint")?;
+        }
+        Ok(Recorded::Continue)
+    }
+
+    fn write_summary(&self, status: RunStatus, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
+        let mut summary = self
+            .progress
+            .summary(&self.cfg, status, self.diverged_at, &self.init, self.wall());
+        summary.seconds_acting = timing.act.as_secs_f64();
+        summary.seconds_forward_backward = timing.forward_backward.as_secs_f64();
+        summary.seconds_optimizer = timing.optimizer.as_secs_f64();
+        summary.vectorised = vectorised;
+        write_json_atomic(&self.out.join(SUMMARY_FILE), &summary).context("cannot write summary.json")?;
+        Ok(summary)
+    }
+
+    /// Write the final checkpoint and summary. `interrupted`: stopped by a signal or a pause
+    /// before its last episode; `vectorised`: the size of the batch it trained in.
+    pub(crate) fn finish(self, interrupted: bool, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
+        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.last_good_bytes()?)
+            .context("cannot write the checkpoint")?;
+        let status = match (self.diverged_at, interrupted) {
+            (Some(_), _) => RunStatus::Diverged,
+            (None, true) => RunStatus::Interrupted,
+            (None, false) => RunStatus::Complete,
+        };
+        self.write_summary(status, timing, vectorised)
+    }
+
+    /// The line printed when the run diverges.
+    pub(crate) fn divergence_message(&self) -> String {
+        format!(
+            "run diverged at episode {} (NaN or infinite values) with alpha_theta={} alpha_w={}; the last good parameters are kept",
+            self.diverged_at.unwrap_or(0),
+            self.cfg.alpha_theta,
+            self.cfg.alpha_w
+        )
     }
 }
 
@@ -169,66 +335,20 @@ fn run(cfg: &RunConfig, out: &Path, session: Session, resuming: bool) -> Result<
     let started = Instant::now();
     let device = cfg.backend.train_device();
     let spec = cfg.model_spec();
-    let threshold = cfg.env.solved_threshold(cfg.max_steps);
-    let episodes_path = out.join(EPISODES_FILE);
-    let summary_path = out.join(SUMMARY_FILE);
-    let mut progress = Progress::default();
-
-    let (mut agent, init, mut log) = if resuming {
-        // Parameters, optimiser state and episode counter from the interrupted checkpoint; the
-        // records up to that episode; every later episode draws from its own (seed, episode) stream.
-        let loaded = checkpoint::load(&out.join(CHECKPOINT_FILE), &device)?;
-        let done = loaded.meta.episodes_trained;
-        let mut rows =
-            read_episodes(&episodes_path).with_context(|| format!("cannot read {}", episodes_path.display()))?;
-        if rows.len() < done {
-            bail!(
-                "{} has {} rows but the checkpoint is at episode {done}",
-                episodes_path.display(),
-                rows.len()
-            );
-        }
-        rows.truncate(done);
-        let mut log =
-            EpisodeLog::create(&episodes_path).with_context(|| format!("cannot write {}", episodes_path.display()))?;
-        for r in &rows {
-            log.append(r)?;
-            progress.push(r.episode_return, r.length, threshold);
-        }
-        progress.wall_before = rows.last().map_or(0.0, |r| r.wall_seconds);
-        let previous: Option<Summary> = std::fs::read_to_string(&summary_path)
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok());
-        let init = previous
-            .and_then(|s| s.init_draws.zip(s.init_filter_steps))
-            .map(|(draws, steps)| InitReport { draws, steps });
-        let mut agent = Agent::new(
-            loaded.policy.train(),
-            loaded.value.train(),
-            cfg.optimizer,
-            cfg.alpha_theta,
-            cfg.alpha_w,
-            &device,
-        );
-        if let Some(state) = loaded.optimizers {
-            // Burn restores optimiser state on its default device: make that the run's backend.
-            std::env::set_var("BURN_DEVICE", cfg.backend.name());
-            agent.restore_optimizers(state)?;
-        }
-        (agent, init, log)
+    let (mut agent, mut recorder) = if resuming {
+        resume_state(cfg, out, &device, started)?
     } else {
         let (policy, value, init) = crate::init_filter::initial_modules(cfg, &spec, &device)?;
         let agent = Agent::new(policy, value, cfg.optimizer, cfg.alpha_theta, cfg.alpha_w, &device);
-        let log =
-            EpisodeLog::create(&episodes_path).with_context(|| format!("cannot write {}", episodes_path.display()))?;
-        (agent, init, log)
+        let initial = Kept::Modules {
+            policy: agent.policy().clone(),
+            value: agent.value().clone(),
+            optimizers: agent.optimizer_state()?,
+            episodes: 0,
+        };
+        let recorder = Recorder::create(cfg, out, init, initial, started)?;
+        (agent, recorder)
     };
-    let wall = |p: &Progress| p.wall_before + started.elapsed().as_secs_f64();
-    write_json_atomic(
-        &summary_path,
-        &progress.summary(cfg, RunStatus::Running, None, &init, wall(&progress)),
-    )
-    .context("cannot write summary.json")?;
 
     let mut learner: Box<dyn Learner<AnyPolicy, AnyValue>> = match cfg.algo {
         Algo::Reinforce => Box::new(cfg.reinforce()),
@@ -236,21 +356,8 @@ fn run(cfg: &RunConfig, out: &Path, session: Session, resuming: bool) -> Result<
     };
     let mut env = cfg.env.make(cfg.max_steps);
     let bar = crate::progress::Progress::new(cfg.episodes as u64, session.quiet);
-    let encode = |agent: &Agent<AnyPolicy, AnyValue>, episodes: usize| -> Result<Vec<u8>> {
-        let meta = CheckpointMeta::new(cfg, &spec, episodes);
-        Ok(checkpoint::encode(
-            &meta,
-            agent.policy(),
-            agent.value(),
-            Some(&agent.optimizer_state()?),
-        )?)
-    };
-    // The parameters after the last finite episode, encoded, so divergence never loses them.
-    let mut last_good = encode(&agent, progress.returns.len())?;
-    let mut diverged_at = None;
     let mut interrupted = false;
-
-    let first = progress.returns.len();
+    let first = recorder.episodes();
     for e in first..cfg.episodes {
         if STOP.load(Ordering::SeqCst) || session.pause_after.is_some_and(|n| e - first >= n) {
             interrupted = true;
@@ -258,43 +365,76 @@ fn run(cfg: &RunConfig, out: &Path, session: Session, resuming: bool) -> Result<
         }
         let mut episode_rng = rng::stream(cfg.seed, Stream::Episode, e as u64);
         let stats: EpisodeStats = learner.episode(&mut agent, env.as_mut(), &mut episode_rng);
-        let improved = progress.push(stats.episode_return, stats.length, threshold);
-        let episode = e + 1;
-        log.append(&EpisodeRow::new(episode, &stats, progress.total_steps, wall(&progress)))
-            .with_context(|| format!("cannot write {}", episodes_path.display()))?;
-        if stats.diverged || !agent.is_finite() {
-            diverged_at = Some(episode);
-            bar.println(&format!(
-                "run diverged at episode {episode} (NaN or infinite values) with alpha_theta={} alpha_w={}; the last good parameters are kept",
-                cfg.alpha_theta, cfg.alpha_w
-            ));
+        let finite = agent.is_finite();
+        let recorded = recorder.episode(&stats, finite, || {
+            Ok((agent.policy().clone(), agent.value().clone(), agent.optimizer_state()?))
+        })?;
+        if recorded == Recorded::Diverged {
+            bar.println(&recorder.divergence_message());
             break;
         }
-        last_good = encode(&agent, episode)?;
-        if improved {
-            write_atomic(&out.join(BEST_CHECKPOINT_FILE), &last_good).context("cannot write the best checkpoint")?;
-        }
         bar.episode(
-            episode,
+            e + 1,
             stats.episode_return,
-            trailing_mean(&progress.returns, 100),
-            progress.total_steps,
-            wall(&progress),
+            trailing_mean(&recorder.progress.returns, 100),
+            recorder.progress.total_steps,
+            recorder.wall(),
         );
     }
     bar.finish();
-    write_atomic(&out.join(CHECKPOINT_FILE), &last_good).context("cannot write the checkpoint")?;
-    let status = match (diverged_at, interrupted) {
-        (Some(_), _) => RunStatus::Diverged,
-        (None, true) => RunStatus::Interrupted,
-        (None, false) => RunStatus::Complete,
-    };
-    let mut summary = progress.summary(cfg, status, diverged_at, &init, wall(&progress));
-    summary.seconds_acting = agent.timing.act.as_secs_f64();
-    summary.seconds_forward_backward = agent.timing.forward_backward.as_secs_f64();
-    summary.seconds_optimizer = agent.timing.optimizer.as_secs_f64();
-    write_json_atomic(&summary_path, &summary).context("cannot write summary.json")?;
-    Ok(summary)
+    recorder.finish(interrupted, agent.timing, None)
+}
+
+/// The agent and records of an interrupted run, exactly as they were at its checkpoint.
+fn resume_state(
+    cfg: &RunConfig,
+    out: &Path,
+    device: &Device,
+    started: Instant,
+) -> Result<(Agent<AnyPolicy, AnyValue>, Recorder)> {
+    // Parameters, optimiser state and episode counter from the interrupted checkpoint; the
+    // records up to that episode; every later episode draws from its own (seed, episode) stream.
+    let checkpoint_path = out.join(CHECKPOINT_FILE);
+    let episodes_path = out.join(EPISODES_FILE);
+    let initial =
+        std::fs::read(&checkpoint_path).with_context(|| format!("cannot read {}", checkpoint_path.display()))?;
+    let loaded = checkpoint::load(&checkpoint_path, device)?;
+    let done = loaded.meta.episodes_trained;
+    let mut rows = read_episodes(&episodes_path).with_context(|| format!("cannot read {}", episodes_path.display()))?;
+    if rows.len() < done {
+        bail!(
+            "{} has {} rows but the checkpoint is at episode {done}",
+            episodes_path.display(),
+            rows.len()
+        );
+    }
+    rows.truncate(done);
+    let previous: Option<Summary> = std::fs::read_to_string(out.join(SUMMARY_FILE))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let init = previous
+        .and_then(|s| s.init_draws.zip(s.init_filter_steps))
+        .map(|(draws, steps)| InitReport { draws, steps });
+    let mut recorder = Recorder::create(cfg, out, init, Kept::Encoded(initial), started)?;
+    for r in &rows {
+        recorder.log.append(r)?;
+        recorder.progress.push(r.episode_return, r.length, recorder.threshold);
+    }
+    recorder.progress.wall_before = rows.last().map_or(0.0, |r| r.wall_seconds);
+    let mut agent = Agent::new(
+        loaded.policy.train(),
+        loaded.value.train(),
+        cfg.optimizer,
+        cfg.alpha_theta,
+        cfg.alpha_w,
+        device,
+    );
+    if let Some(state) = loaded.optimizers {
+        // Burn restores optimiser state on its default device: make that the run's backend.
+        std::env::set_var("BURN_DEVICE", cfg.backend.name());
+        agent.restore_optimizers(state)?;
+    }
+    Ok((agent, recorder))
 }
 
 /// The end-of-run paragraph.

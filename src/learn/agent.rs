@@ -171,14 +171,9 @@ impl<P: Policy, V: Value> Agent<P, V> {
         let policy = self.policy.take().expect("policy");
         let value = self.value.take().expect("value");
         if self.sgd_direct {
-            self.policy = Some(policy.map(&mut SgdFromGrads {
-                grads: &mut grads,
-                lr: self.alpha_theta,
-            }));
-            self.value = Some(value.map(&mut SgdFromGrads {
-                grads: &mut grads,
-                lr: self.alpha_w,
-            }));
+            let (policy, value) = sgd_step(policy, value, &mut grads, self.alpha_theta, self.alpha_w);
+            self.policy = Some(policy);
+            self.value = Some(value);
         } else {
             let g_theta = GradientsParams::from_module(&mut grads, &policy);
             let g_w = GradientsParams::from_module(&mut grads, &value);
@@ -191,6 +186,10 @@ impl<P: Policy, V: Value> Agent<P, V> {
 
     /// The optimisers' state (Adam's moments and step counts; nothing for SGD), to resume training.
     pub fn optimizer_state(&self) -> std::io::Result<crate::run::checkpoint::OptimizerState> {
+        if self.sgd_direct {
+            // The direct mapper never touches the optimisers: their state is a fresh Sgd's.
+            return Self::sgd_state();
+        }
         let bytes = |o: &ModuleOptimizer| {
             o.into_bytes()
                 .map(|b| b.to_vec())
@@ -199,6 +198,26 @@ impl<P: Policy, V: Value> Agent<P, V> {
         Ok(crate::run::checkpoint::OptimizerState {
             policy: bytes(&self.opt_policy)?,
             value: bytes(&self.opt_value)?,
+        })
+    }
+
+    /// What [`Agent::optimizer_state`] saves for plain SGD (which keeps no state): the bytes of
+    /// a fresh `Sgd`, so a run trained elsewhere (in a vectorised batch) resumes alone.
+    pub fn sgd_state() -> std::io::Result<crate::run::checkpoint::OptimizerState> {
+        static STATE: std::sync::OnceLock<Result<Vec<u8>, String>> = std::sync::OnceLock::new();
+        let bytes = STATE
+            .get_or_init(|| {
+                OptimizerKind::Sgd
+                    .init()
+                    .into_bytes()
+                    .map(|b| b.to_vec())
+                    .map_err(|e| format!("optimizer state: {e:?}"))
+            })
+            .clone()
+            .map_err(std::io::Error::other)?;
+        Ok(crate::run::checkpoint::OptimizerState {
+            policy: bytes.clone(),
+            value: bytes,
         })
     }
 
@@ -223,6 +242,19 @@ impl<P: Policy, V: Value> Agent<P, V> {
         self.value().visit(&mut check);
         check.0
     }
+}
+
+/// θ ← θ − α_θ∇θ and w ← w − α_w∇w through [`SgdFromGrads`].
+pub(crate) fn sgd_step<P: Module, V: Module>(
+    policy: P,
+    value: V,
+    grads: &mut burn::tensor::Gradients,
+    alpha_theta: f64,
+    alpha_w: f64,
+) -> (P, V) {
+    let policy = policy.map(&mut SgdFromGrads { grads, lr: alpha_theta });
+    let value = value.map(&mut SgdFromGrads { grads, lr: alpha_w });
+    (policy, value)
 }
 
 /// θ ← θ − lr·∇θ for every parameter with a gradient: Burn's `Sgd` step (no momentum or decay)

@@ -7,8 +7,9 @@
 
 mod actor_critic;
 mod agent;
+pub mod batch;
 mod behaviour;
-mod reinforce;
+pub(crate) mod reinforce;
 
 pub use actor_critic::ActorCritic;
 pub use agent::{Agent, OptimizerKind, Timing};

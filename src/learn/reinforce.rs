@@ -57,20 +57,24 @@ pub struct Reinforce {
     /// Keep Algorithm 1's γ^t factor in the θ update (`--no-gamma-t` drops it).
     pub gamma_t: bool,
     pub behaviour: Behaviour,
+    /// `--update episode`: pad the batched update to this many rows (coefficient 0 on padded
+    /// rows). Flex's matrix-vector kernel changes above 256 rows, so a vectorised batch (padded to
+    /// its longest episode) equals a solo run only if both use one fixed length: the episode cap.
+    pub pad_to: Option<usize>,
 }
 
 /// One generated episode, kept on the host.
 #[derive(Default)]
-struct Trajectory {
-    policy_phi: Vec<f32>,
-    value_phi: Vec<f32>,
-    actions: Vec<usize>,
-    rewards: Vec<f64>,
+pub(crate) struct Trajectory {
+    pub(crate) policy_phi: Vec<f32>,
+    pub(crate) value_phi: Vec<f32>,
+    pub(crate) actions: Vec<usize>,
+    pub(crate) rewards: Vec<f64>,
     /// π(A_t|S_t) as it acted, for the logged loss.
-    log_probs: Vec<f64>,
-    last_obs: Vec<f32>,
-    terminated: bool,
-    truncated: bool,
+    pub(crate) log_probs: Vec<f64>,
+    pub(crate) last_obs: Vec<f32>,
+    pub(crate) terminated: bool,
+    pub(crate) truncated: bool,
 }
 
 impl Reinforce {
@@ -150,18 +154,23 @@ impl<P: Policy, V: Value> Learner<P, V> for Reinforce {
                 }
             }
             UpdateMode::Episode => {
-                let (v, v_host) = agent.values(&tr.value_phi, big_t);
-                let mut c_theta = Vec::with_capacity(big_t);
-                let mut c_w = Vec::with_capacity(big_t);
+                let rows = big_t.max(self.pad_to.unwrap_or(0));
+                let (mut policy_phi, mut value_phi, mut actions) = (tr.policy_phi, tr.value_phi, tr.actions);
+                policy_phi.resize(rows * dp, 0.0);
+                value_phi.resize(rows * dv, 0.0);
+                actions.resize(rows, 0);
+                let (v, v_host) = agent.values(&value_phi, rows);
+                let mut c_theta = vec![0.0f32; rows];
+                let mut c_w = vec![0.0f32; rows];
                 for t in 0..big_t {
                     let delta = g[t] - v_host[t] as f64;
                     let c = gamma_t(t) * delta;
                     tally.update(c, tr.log_probs[t], delta);
-                    c_theta.push(c as f32);
-                    c_w.push(delta as f32);
+                    c_theta[t] = c as f32;
+                    c_w[t] = delta as f32;
                 }
                 if !tally.stats.diverged {
-                    agent.ascend(&tr.policy_phi, &tr.actions, &c_theta, v, &c_w);
+                    agent.ascend(&policy_phi, &actions, &c_theta, v, &c_w);
                 }
             }
         }

@@ -170,6 +170,7 @@ fn reinforce(update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinf
         truncation,
         gamma_t,
         behaviour: Behaviour::default(),
+        pad_to: None,
     }
 }
 

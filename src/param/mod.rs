@@ -5,12 +5,14 @@
 //! maps a raw observation to its input features on the host (the identity for MLPs; no gradient
 //! flows through features), then applies its trainable part as Burn tensor ops.
 
+mod batched;
 mod fourier;
 mod init;
 mod linear;
 mod mlp;
 mod spec;
 
+pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
 pub use init::xavier_uniform;
 pub use linear::LinearSoftmaxPolicy;
@@ -44,8 +46,14 @@ pub fn rows_tensor(data: &[f32], rows: usize, cols: usize, device: &Device) -> T
     Tensor::from_data(TensorData::new(data.to_vec(), [rows, cols]), device)
 }
 
+/// A host array of K runs × `rows` feature rows as a [K, rows, cols] tensor.
+pub fn runs_tensor(data: &[f32], runs: usize, rows: usize, cols: usize, device: &Device) -> Tensor<3> {
+    debug_assert_eq!(data.len(), runs * rows * cols);
+    Tensor::from_data(TensorData::new(data.to_vec(), [runs, rows, cols]), device)
+}
+
 /// Every float of a tensor, copied to the host.
-pub fn host(t: Tensor<2>) -> Vec<f32> {
+pub fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().expect("pgrad's tensors are f32")
 }
 

@@ -107,6 +107,10 @@ pub struct Summary {
     pub seconds_forward_backward: f64,
     #[serde(default)]
     pub seconds_optimizer: f64,
+    /// Trained inside a vectorised batch of this many runs (`sweep --vectorise`); the seconds
+    /// above are then the whole batch's, and `wall_seconds` the batch's time until this run left.
+    #[serde(default)]
+    pub vectorised: Option<usize>,
 }
 
 /// Mean and population standard deviation (the study's `np.std`).

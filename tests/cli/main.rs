@@ -9,4 +9,5 @@ mod render;
 mod reproduce;
 mod sweep;
 mod train;
+mod vectorise;
 mod verify_env;

@@ -1,0 +1,276 @@
+//! Vectorised seeds: K runs of one configuration in lock-step, as one batched model.
+//!
+//! Each run is a [`Lane`]: its own environment, its own per-episode random stream, its own
+//! episode counter and tally. Only the parameters are shared storage (`[K, …]` tensors), and no
+//! operation reduces across the run axis: the loss is the *sum* of the K runs' losses, so run k's
+//! gradient is exactly its solo gradient. With plain SGD every run's parameters, actions and
+//! records are bit-identical to the same seed trained alone (tested); a run that finishes or
+//! diverges leaves the batch ([`BatchAgent::retain`]) without touching the others.
+//!
+//! Adam is not offered here: its step counter is per tensor, not per run.
+
+mod actor_critic;
+mod reinforce;
+
+use super::agent::sgd_step;
+use super::{EpisodeStats, Tally, Timing};
+use crate::env::Env;
+use crate::param::{host, retain, runs_tensor, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue};
+use crate::rng::{self, Stream};
+use burn::module::Module;
+use burn::prelude::*;
+use burn::tensor::activation::{log_softmax, softmax};
+use rand::rngs::StdRng;
+use std::time::Instant;
+
+/// One run inside a batch.
+pub struct Lane {
+    /// The caller's name for this run (e.g. its index in a sweep).
+    pub id: usize,
+    pub seed: u64,
+    /// Episodes finished so far; the one in progress draws from stream (seed, Episode, episode).
+    pub episode: usize,
+    pub env: Box<dyn Env>,
+    rng: StdRng,
+    // Actor-critic's state between ticks.
+    in_episode: bool,
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    tally: Tally,
+    i_factor: f64,
+}
+
+impl Lane {
+    pub fn new(id: usize, seed: u64, first_episode: usize, env: Box<dyn Env>) -> Self {
+        Lane {
+            id,
+            seed,
+            episode: first_episode,
+            env,
+            rng: rng::stream(seed, Stream::Episode, first_episode as u64),
+            in_episode: false,
+            obs: Vec::new(),
+            next_obs: Vec::new(),
+            tally: Tally::default(),
+            i_factor: 1.0,
+        }
+    }
+
+    fn next_episode(&mut self) {
+        self.episode += 1;
+        self.rng = rng::stream(self.seed, Stream::Episode, self.episode as u64);
+        self.in_episode = false;
+    }
+}
+
+/// A learner that advances every lane of a batch at once.
+pub trait BatchLearner {
+    /// Advance the batch (actor-critic: one step of every lane; REINFORCE: one episode of every
+    /// lane and its update); the episodes that ended, as (lane position, stats).
+    fn advance(&mut self, agent: &mut BatchAgent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)>;
+}
+
+pub use actor_critic::BatchActorCritic;
+pub use reinforce::BatchReinforce;
+
+/// What the caller wants of a lane after one of its episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Next {
+    Continue,
+    Leave,
+}
+
+/// The batch right after some episodes ended: each lane's parameters, copied out on demand.
+pub struct Snapshot<'a> {
+    agent: &'a BatchAgent,
+}
+
+/// One lane's parameters as solo modules (on the plain device).
+pub struct LaneModules {
+    pub policy: AnyPolicy,
+    pub value: AnyValue,
+    /// Every parameter is finite.
+    pub finite: bool,
+}
+
+impl Snapshot<'_> {
+    /// Where the whole batch's time has gone so far.
+    pub fn timing(&self) -> Timing {
+        self.agent.timing
+    }
+
+    /// The lane at `position`, as solo modules.
+    pub fn lane(&self, position: usize) -> LaneModules {
+        let plain = self.agent.device.clone().without_autodiff();
+        let (policy, finite_policy) = self.agent.policy().lane(position, &plain);
+        let (value, finite_value) = self.agent.value().lane(position, &plain);
+        LaneModules {
+            policy,
+            value,
+            finite: finite_policy && finite_value,
+        }
+    }
+}
+
+/// Run the lanes until each has left: after every episode, `on_episode(lane, stats, snapshot,
+/// position)` decides whether its lane goes on.
+pub fn lockstep(
+    learner: &mut dyn BatchLearner,
+    agent: &mut BatchAgent,
+    mut lanes: Vec<Lane>,
+    mut on_episode: impl FnMut(&Lane, &EpisodeStats, &Snapshot, usize) -> Next,
+) {
+    while !lanes.is_empty() {
+        let ended = learner.advance(agent, &mut lanes);
+        if ended.is_empty() {
+            continue;
+        }
+        let snapshot = agent.snapshot();
+        let mut leave = Vec::new();
+        for (position, stats) in ended {
+            let lane = &mut lanes[position];
+            lane.next_episode();
+            if on_episode(lane, &stats, &snapshot, position) == Next::Leave {
+                leave.push(position);
+            }
+        }
+        drop(snapshot);
+        if !leave.is_empty() {
+            let keep: Vec<usize> = (0..lanes.len()).filter(|p| !leave.contains(p)).collect();
+            let mut p = 0;
+            lanes.retain(|_| {
+                p += 1;
+                !leave.contains(&(p - 1))
+            });
+            if !keep.is_empty() {
+                agent.retain(&keep);
+            }
+        }
+    }
+}
+
+/// K policies and values, stepped together by plain SGD with one α_θ and one α_w.
+pub struct BatchAgent {
+    policy: Option<BatchedPolicy>,
+    value: Option<BatchedValue>,
+    acting: Option<BatchedPolicy>,
+    pub alpha_theta: f64,
+    pub alpha_w: f64,
+    device: Device,
+    pub timing: Timing,
+}
+
+impl BatchAgent {
+    /// Stack the runs' initial modules (all of one spec); `device` must be an autodiff device.
+    pub fn new(policies: &[AnyPolicy], values: &[AnyValue], alpha_theta: f64, alpha_w: f64, device: &Device) -> Self {
+        BatchAgent {
+            policy: Some(BatchedPolicy::stack(policies, device)),
+            value: Some(BatchedValue::stack(values, device)),
+            acting: None,
+            alpha_theta,
+            alpha_w,
+            device: device.clone(),
+            timing: Timing::default(),
+        }
+    }
+
+    pub fn runs(&self) -> usize {
+        self.policy().runs()
+    }
+
+    pub fn policy(&self) -> &BatchedPolicy {
+        self.policy.as_ref().expect("policy is present between updates")
+    }
+
+    pub fn value(&self) -> &BatchedValue {
+        self.value.as_ref().expect("value is present between updates")
+    }
+
+    fn snapshot(&self) -> Snapshot<'_> {
+        Snapshot { agent: self }
+    }
+
+    /// π(·|s) of every run for one state each (`phi`: K feature rows), on the host, run-major.
+    pub fn action_probs(&mut self, phi: &[f32]) -> Vec<f32> {
+        let t0 = Instant::now();
+        let k = self.runs();
+        if self.acting.is_none() {
+            self.acting = Some(self.policy().valid());
+        }
+        let acting = self.acting.as_ref().expect("just set");
+        let plain = self.device.clone().without_autodiff();
+        let x = runs_tensor(phi, k, 1, phi.len() / k, &plain);
+        let probs = host(softmax(acting.logits(x), 2));
+        self.timing.act += t0.elapsed();
+        probs
+    }
+
+    /// v̂ on the autodiff device for `rows` value-feature rows per run, plus a host copy.
+    pub fn values(&mut self, phi: &[f32], rows: usize) -> (Tensor<3>, Vec<f32>) {
+        let t0 = Instant::now();
+        let k = self.runs();
+        let v = self
+            .value()
+            .value(runs_tensor(phi, k, rows, phi.len() / (k * rows), &self.device));
+        let host_v = host(v.clone());
+        self.timing.forward_backward += t0.elapsed();
+        (v, host_v)
+    }
+
+    /// v̂ of one value-feature row per run, without building a graph.
+    pub fn values_untracked(&mut self, phi: &[f32]) -> Vec<f32> {
+        let k = self.runs();
+        let plain = self.device.clone().without_autodiff();
+        host(
+            self.value()
+                .valid()
+                .value(runs_tensor(phi, k, 1, phi.len() / k, &plain)),
+        )
+    }
+
+    /// Each run's step on J = Σ_t c_θ[t] ln π(A_t|S_t) + Σ_t c_w[t] v̂(S_t) (see
+    /// [`super::Agent::ascend`]), over `rows` rows per run; `v` holds v̂ for the same rows. A run
+    /// whose coefficients are all 0 is left unchanged.
+    pub fn ascend(
+        &mut self,
+        policy_phi: &[f32],
+        rows: usize,
+        actions: &[usize],
+        c_theta: &[f32],
+        v: Tensor<3>,
+        c_w: &[f32],
+    ) {
+        let t0 = Instant::now();
+        let k = self.runs();
+        debug_assert_eq!(actions.len(), k * rows);
+        let x = runs_tensor(policy_phi, k, rows, policy_phi.len() / (k * rows), &self.device);
+        let log_pi = log_softmax(self.policy().logits(x), 2);
+        let idx: Vec<i64> = actions.iter().map(|&a| a as i64).collect();
+        let idx = Tensor::<3, Int>::from_data(TensorData::new(idx, [k, rows, 1]), &self.device);
+        let neg = |c: &[f32]| runs_tensor(&c.iter().map(|x| -x).collect::<Vec<_>>(), k, rows, 1, &self.device);
+        // Summed over runs, never averaged: run k's gradient is its own loss's gradient.
+        let loss = (log_pi.gather(2, idx) * neg(c_theta)).sum() + (v * neg(c_w)).sum();
+        let mut grads = loss.backward();
+        let t1 = Instant::now();
+        self.timing.forward_backward += t1 - t0;
+        let policy = self.policy.take().expect("policy");
+        let value = self.value.take().expect("value");
+        let (policy, value) = sgd_step(policy, value, &mut grads, self.alpha_theta, self.alpha_w);
+        self.policy = Some(policy);
+        self.value = Some(value);
+        self.acting = None;
+        self.timing.optimizer += t1.elapsed();
+    }
+
+    /// Keep only the runs at positions `keep`.
+    pub fn retain(&mut self, keep: &[usize]) {
+        let policy = self.policy.take().expect("policy");
+        let value = self.value.take().expect("value");
+        self.policy = Some(retain(policy, keep, &self.device));
+        self.value = Some(retain(value, keep, &self.device));
+        self.acting = None;
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,163 @@
+//! `sweep --vectorise K`: the same run folders, records and tables as a plain sweep.
+
+use crate::common::*;
+use std::path::Path;
+
+fn sweep(out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["sweep", "--quiet", "--out", out.to_str().expect("utf-8")];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+fn run_dirs(sweep: &Path) -> Vec<std::path::PathBuf> {
+    let mut dirs: Vec<_> = std::fs::read_dir(sweep.join("runs"))
+        .expect("runs")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    dirs.sort();
+    dirs
+}
+
+/// Every run of `a` has the records of the same run in `b`; both tables are the same.
+fn assert_same_runs(a: &Path, b: &Path) {
+    let (da, db) = (run_dirs(a), run_dirs(b));
+    assert_eq!(
+        da.iter().map(|d| d.file_name()).collect::<Vec<_>>(),
+        db.iter().map(|d| d.file_name()).collect::<Vec<_>>()
+    );
+    for (x, y) in da.iter().zip(&db) {
+        assert_eq!(
+            episodes_without_wall_clock(x),
+            episodes_without_wall_clock(y),
+            "{}",
+            x.display()
+        );
+        let (sx, sy) = (summary(x), summary(y));
+        assert_eq!(
+            (
+                sx.status,
+                sx.episodes,
+                sx.mean_return,
+                sx.best100_mean,
+                sx.diverged_at_episode
+            ),
+            (
+                sy.status,
+                sy.episodes,
+                sy.mean_return,
+                sy.best100_mean,
+                sy.diverged_at_episode
+            )
+        );
+        assert_eq!(
+            stdout(&run(&[
+                "evaluate",
+                x.join("checkpoint.pgrad").to_str().expect("utf-8"),
+                "--episodes",
+                "3"
+            ]))
+            .split_once(':')
+            .map(|p| p.1.to_string()),
+            stdout(&run(&[
+                "evaluate",
+                y.join("checkpoint.pgrad").to_str().expect("utf-8"),
+                "--episodes",
+                "3"
+            ]))
+            .split_once(':')
+            .map(|p| p.1.to_string()),
+            "the checkpoints of {} act differently",
+            x.display()
+        );
+    }
+    assert_eq!(
+        std::fs::read_to_string(a.join("table.csv")).expect("table"),
+        std::fs::read_to_string(b.join("table.csv")).expect("table")
+    );
+}
+
+#[test]
+fn a_vectorised_sweep_writes_the_records_of_a_plain_sweep() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    // Actor-critic, linear, two configurations × three seeds: batches of 2 (the third seed of
+    // each configuration forms a batch of its own).
+    let grid = [
+        "--algo",
+        "actor-critic",
+        "--episodes",
+        "15",
+        "--alpha-theta",
+        "0.01,2^-4",
+        "--seeds",
+        "0..3",
+    ];
+    let plain = tmp.path().join("plain");
+    let o = sweep(&plain, &[&grid[..], &["--jobs", "2"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let vec = tmp.path().join("vec");
+    let o = sweep(&vec, &[&grid[..], &["--jobs", "2", "--vectorise", "2"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("6 runs in the table (6 run now"), "{}", stdout(&o));
+    assert_same_runs(&vec, &plain);
+    let sizes: Vec<Option<usize>> = run_dirs(&vec).iter().map(|d| summary(d).vectorised).collect();
+    assert_eq!(sizes.iter().filter(|s| **s == Some(2)).count(), 4, "{sizes:?}");
+    assert_eq!(sizes.iter().filter(|s| **s == Some(1)).count(), 2, "{sizes:?}");
+    // Finished runs are skipped, vectorised or not.
+    let o = sweep(&vec, &[&grid[..], &["--vectorise", "3"]].concat());
+    assert!(stdout(&o).contains("(0 run now, 6 already finished)"), "{}", stdout(&o));
+}
+
+#[test]
+fn vectorised_reinforce_mlp_on_flex_equals_the_runs_alone() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let settings = [
+        "--param",
+        "mlp",
+        "--hidden",
+        "32",
+        "--update",
+        "episode",
+        "--truncation",
+        "bootstrap",
+        "--max-steps",
+        "60",
+        "--episodes",
+        "10",
+        "--backend",
+        "flex",
+        "--alpha-theta",
+        "2^-8",
+        "--alpha-w",
+        "2^-8",
+    ];
+    let vec = tmp.path().join("vec");
+    let o = sweep(
+        &vec,
+        &[&settings[..], &["--seeds", "0..3", "--vectorise", "3", "--jobs", "1"]].concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (seed, dir) in run_dirs(&vec).iter().enumerate() {
+        let alone = tmp.path().join(format!("alone{seed}"));
+        let o = train_into(&alone, &[&settings[..], &["--seed", &seed.to_string()]].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            episodes_without_wall_clock(dir),
+            episodes_without_wall_clock(&alone),
+            "seed {seed}"
+        );
+        assert_eq!(summary(dir).vectorised, Some(3));
+    }
+}
+
+#[test]
+fn vectorise_refuses_what_it_cannot_batch() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("s");
+    assert_input_error(&sweep(&out, &["--vectorise", "0"]), "--vectorise must be between 1");
+    assert_input_error(
+        &sweep(&out, &["--vectorise", "4", "--optimizer", "adam", "--seeds", "0..4"]),
+        "--optimizer sgd",
+    );
+    assert_input_error(&sweep(&out, &["--vectorise", "-3"]), "vectorise");
+    assert!(!out.exists(), "nothing is written for a refused sweep");
+}
