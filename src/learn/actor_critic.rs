@@ -28,11 +28,14 @@ impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
         let mut obs = Vec::with_capacity(env.observation_dim());
         let mut next_obs = Vec::with_capacity(env.observation_dim());
         let mut policy_phi = Vec::new();
-        // Value features of [S; S'], one forward for both.
+        // Value features of [S; S'], one forward for both; S' of one step is S of the next, so
+        // its features (a Fourier basis is dozens of cosines) are computed once.
         let mut value_phi = Vec::new();
+        let (mut s_phi, mut next_phi) = (Vec::new(), Vec::new());
         let mut i_factor = 1.0f64;
         env.reset(rng);
         env.observe(&mut obs);
+        agent.value().features(&obs, &mut s_phi);
         loop {
             policy_phi.clear();
             agent.policy().features(&obs, &mut policy_phi);
@@ -42,9 +45,11 @@ impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
             env.observe(&mut next_obs);
             tally.act(&probs, action, step.reward);
 
+            next_phi.clear();
+            agent.value().features(&next_obs, &mut next_phi);
             value_phi.clear();
-            agent.value().features(&obs, &mut value_phi);
-            agent.value().features(&next_obs, &mut value_phi);
+            value_phi.extend_from_slice(&s_phi);
+            value_phi.extend_from_slice(&next_phi);
             let (v, v_host) = agent.values(&value_phi, 2);
             let v_next = if step.terminated { 0.0 } else { v_host[1] as f64 };
             let delta = step.reward + self.gamma * v_next - v_host[0] as f64;
@@ -66,6 +71,7 @@ impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
                 return tally.finish(step.terminated, step.truncated);
             }
             std::mem::swap(&mut obs, &mut next_obs);
+            std::mem::swap(&mut s_phi, &mut next_phi);
         }
     }
 }

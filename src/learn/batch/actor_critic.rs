@@ -23,6 +23,8 @@ impl BatchLearner for BatchActorCritic {
             if !lane.in_episode {
                 lane.env.reset(&mut lane.rng);
                 lane.env.observe(&mut lane.obs);
+                lane.s_phi.clear();
+                agent.value().features(&lane.obs, &mut lane.s_phi);
                 lane.tally = Tally::default();
                 lane.i_factor = 1.0;
                 lane.in_episode = true;
@@ -42,8 +44,11 @@ impl BatchLearner for BatchActorCritic {
             let step = lane.env.step(action);
             lane.env.observe(&mut lane.next_obs);
             lane.tally.act(p, action, step.reward);
-            agent.value().features(&lane.obs, &mut value_phi);
-            agent.value().features(&lane.next_obs, &mut value_phi);
+            // S' of this step is S of the next: its features are computed once.
+            lane.next_phi.clear();
+            agent.value().features(&lane.next_obs, &mut lane.next_phi);
+            value_phi.extend_from_slice(&lane.s_phi);
+            value_phi.extend_from_slice(&lane.next_phi);
             actions.push(action);
             steps.push(step);
         }
@@ -80,6 +85,7 @@ impl BatchLearner for BatchActorCritic {
                 lane.in_episode = false;
             } else {
                 std::mem::swap(&mut lane.obs, &mut lane.next_obs);
+                std::mem::swap(&mut lane.s_phi, &mut lane.next_phi);
             }
         }
         ended

@@ -36,6 +36,9 @@ pub struct Lane {
     in_episode: bool,
     obs: Vec<f32>,
     next_obs: Vec<f32>,
+    /// Value features of `obs` and `next_obs`.
+    s_phi: Vec<f32>,
+    next_phi: Vec<f32>,
     tally: Tally,
     i_factor: f64,
 }
@@ -51,6 +54,8 @@ impl Lane {
             in_episode: false,
             obs: Vec::new(),
             next_obs: Vec::new(),
+            s_phi: Vec::new(),
+            next_phi: Vec::new(),
             tally: Tally::default(),
             i_factor: 1.0,
         }
