@@ -123,7 +123,16 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
     };
     pgrad::train::install_interrupt_handler();
     let outcome = sweep::run_sweep(&sweep, &out, jobs, args.shard, args.vectorise, args.settings.quiet)?;
-    let (runs, unfinished) = table::collect_runs(std::slice::from_ref(&out))?;
+    let stopped = pgrad::train::STOP.load(std::sync::atomic::Ordering::SeqCst);
+    let (runs, unfinished) = match table::collect_runs(std::slice::from_ref(&out)) {
+        Ok(found) => found,
+        // Interrupted before any run finished: nothing to tabulate yet, and that is no error.
+        Err(_) if stopped => {
+            println!("interrupted before any run finished: run the same sweep again to resume it");
+            return Ok(exit_code());
+        }
+        Err(e) => return Err(e),
+    };
     let rows = table::aggregate(&runs);
     table::write_tables(&rows, &out)?;
     println!("{}", table::markdown(&rows));

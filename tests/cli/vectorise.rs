@@ -161,3 +161,74 @@ fn vectorise_refuses_what_it_cannot_batch() {
     assert_input_error(&sweep(&out, &["--vectorise", "-3"]), "vectorise");
     assert!(!out.exists(), "nothing is written for a refused sweep");
 }
+
+#[test]
+fn an_interrupted_vectorised_sweep_resumes_to_the_records_of_runs_alone() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let settings = [
+        "--algo",
+        "actor-critic",
+        "--param",
+        "mlp",
+        "--hidden",
+        "16",
+        "--alpha-theta",
+        "2^-8",
+        "--alpha-w",
+        "2^-8",
+        "--episodes",
+        "400",
+    ];
+    let sw = tmp.path().join("sweep");
+    let mut child = pgrad()
+        .args(["sweep", "--quiet", "--seeds", "0..3", "--vectorise", "3", "--out"])
+        .arg(&sw)
+        .args(settings)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let rows = |dir: &Path| {
+        std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
+    };
+    let first = || {
+        std::fs::read_dir(sw.join("runs"))
+            .ok()
+            .and_then(|mut d| d.next())
+            .map(|e| e.expect("entry").path())
+    };
+    let t0 = std::time::Instant::now();
+    while first().is_none_or(|d| rows(&d) < 20) && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    // SIGINT, as Ctrl-C sends it: every run finishes its episode and leaves the batch.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    assert_eq!(child.wait().expect("wait").code(), Some(130));
+    for dir in run_dirs(&sw) {
+        let s = summary(&dir);
+        assert_eq!(
+            s.status,
+            pgrad::run::record::RunStatus::Interrupted,
+            "{}",
+            dir.display()
+        );
+        assert!(s.episodes < 400);
+        assert_eq!(rows(&dir), s.episodes, "every row on disk is whole");
+    }
+    // The same sweep again resumes each run alone, to the records of the runs never interrupted.
+    let o = sweep(&sw, &[&settings[..], &["--seeds", "0..3", "--vectorise", "3"]].concat());
+    assert!(stdout(&o).contains("(3 run now, 0 already finished)"), "{}", stdout(&o));
+    for (seed, dir) in run_dirs(&sw).iter().enumerate() {
+        assert_eq!(summary(dir).status, pgrad::run::record::RunStatus::Complete);
+        let alone = tmp.path().join(format!("alone{seed}"));
+        assert!(
+            train_into(&alone, &[&settings[..], &["--seed", &seed.to_string()]].concat())
+                .status
+                .success()
+        );
+        assert_eq!(
+            episodes_without_wall_clock(dir),
+            episodes_without_wall_clock(&alone),
+            "seed {seed}"
+        );
+    }
+}
