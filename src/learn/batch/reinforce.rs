@@ -33,14 +33,13 @@ impl BatchReinforce {
         for lane in lanes.iter_mut() {
             lane.env.reset(&mut lane.rng);
         }
-        let mut obs = Vec::new();
         let mut phi = Vec::new();
         while acting.iter().any(|&a| a) {
             phi.clear();
-            for lane in lanes.iter() {
+            for lane in lanes.iter_mut() {
                 // A lane that has finished still fills its row; its output is not used.
-                lane.env.observe(&mut obs);
-                agent.policy().features(&obs, &mut phi);
+                lane.env.observe(&mut lane.obs);
+                agent.policy().features(&lane.obs, &mut phi);
             }
             let probs = agent.action_probs(&phi);
             let n_actions = probs.len() / k;
@@ -50,12 +49,11 @@ impl BatchReinforce {
                 }
                 let ep = &mut eps[i];
                 let p = &probs[i * n_actions..(i + 1) * n_actions];
-                lane.env.observe(&mut obs);
                 let action = self.0.behaviour.choose(p, lane.rng.random::<f64>());
                 let step = lane.env.step(action);
                 ep.tally.act(p, action, step.reward);
                 ep.tr.policy_phi.extend_from_slice(&phi[i * dp..(i + 1) * dp]);
-                agent.value().features(&obs, &mut ep.tr.value_phi);
+                agent.value().features(&lane.obs, &mut ep.tr.value_phi);
                 ep.tr.actions.push(action);
                 ep.tr.rewards.push(step.reward);
                 ep.tr.log_probs.push((p[action] as f64).ln());
