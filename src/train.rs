@@ -212,17 +212,19 @@ pub(crate) enum Recorded {
 }
 
 impl Recorder {
-    /// Start a fresh run's records in `out` (its config is already written).
+    /// Start a run's records in `out` (its config is already written): `earlier` holds the rows
+    /// of a resumed run's previous sessions (empty for a fresh run), written again first.
     pub(crate) fn create(
         cfg: &RunConfig,
         out: &Path,
         init: Option<InitReport>,
         initial: Kept,
         started: Instant,
+        earlier: &[EpisodeRow],
     ) -> Result<Self> {
         let path = out.join(EPISODES_FILE);
         let log = EpisodeLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
-        let recorder = Recorder {
+        let mut recorder = Recorder {
             cfg: cfg.clone(),
             spec: cfg.model_spec(),
             out: out.to_path_buf(),
@@ -234,6 +236,14 @@ impl Recorder {
             diverged_at: None,
             started,
         };
+        for r in earlier {
+            recorder
+                .log
+                .append(r)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            recorder.progress.push(r.episode_return, r.length, recorder.threshold);
+        }
+        recorder.progress.wall_before = earlier.last().map_or(0.0, |r| r.wall_seconds);
         recorder.write_summary(RunStatus::Running, Timing::default(), None)?;
         Ok(recorder)
     }
@@ -346,7 +356,7 @@ fn run(cfg: &RunConfig, out: &Path, session: Session, resuming: bool) -> Result<
             optimizers: agent.optimizer_state()?,
             episodes: 0,
         };
-        let recorder = Recorder::create(cfg, out, init, initial, started)?;
+        let recorder = Recorder::create(cfg, out, init, initial, started, &[])?;
         (agent, recorder)
     };
 
@@ -415,12 +425,7 @@ fn resume_state(
     let init = previous
         .and_then(|s| s.init_draws.zip(s.init_filter_steps))
         .map(|(draws, steps)| InitReport { draws, steps });
-    let mut recorder = Recorder::create(cfg, out, init, Kept::Encoded(initial), started)?;
-    for r in &rows {
-        recorder.log.append(r)?;
-        recorder.progress.push(r.episode_return, r.length, recorder.threshold);
-    }
-    recorder.progress.wall_before = rows.last().map_or(0.0, |r| r.wall_seconds);
+    let recorder = Recorder::create(cfg, out, init, Kept::Encoded(initial), started, &rows)?;
     let mut agent = Agent::new(
         loaded.policy.train(),
         loaded.value.train(),

@@ -59,7 +59,7 @@ fn start(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant) -> Resu
         optimizers: Agent::<AnyPolicy, AnyValue>::sgd_state()?,
         episodes: 0,
     };
-    let recorder = Recorder::create(cfg, dir, init, initial, started)?;
+    let recorder = Recorder::create(cfg, dir, init, initial, started, &[])?;
     Ok((policy, value, recorder))
 }
 
