@@ -39,7 +39,9 @@ impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
         loop {
             policy_phi.clear();
             agent.policy().features(&obs, &mut policy_phi);
-            let probs = agent.action_probs(&policy_phi);
+            // The update's policy forward pass, taken before the step: its softmax acts.
+            let logits = agent.policy_logits(&policy_phi, 1);
+            let probs = logits.probs(0);
             let action = self.behaviour.choose(&probs, rng.random::<f64>());
             let step = env.step(action);
             env.observe(&mut next_obs);
@@ -59,13 +61,7 @@ impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
                 return tally.finish(step.terminated, step.truncated);
             }
             // S' gets no gradient: semi-gradient TD.
-            agent.ascend(
-                &policy_phi,
-                &[action],
-                &[c as f32],
-                v.slice([0..1, 0..1]),
-                &[delta as f32],
-            );
+            agent.ascend(logits, &[action], &[c as f32], v.slice([0..1, 0..1]), &[delta as f32]);
             i_factor *= self.gamma;
             if step.terminated || step.truncated {
                 return tally.finish(step.terminated, step.truncated);

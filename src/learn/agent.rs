@@ -1,9 +1,9 @@
 //! A policy and a value with their optimisers: the one place parameters change.
 
-use crate::param::{host, rows_tensor, Policy, Value};
+use super::neg_score_weights;
+use crate::param::{host, rows_tensor, softmax, HostPolicy, Policy, Value};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig};
 use burn::prelude::*;
-use burn::tensor::activation::{log_softmax, softmax};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -30,9 +30,9 @@ pub struct Agent<P, V> {
     // Options only so that the optimisers can take the modules by value; both are always Some.
     policy: Option<P>,
     value: Option<V>,
-    /// The plain-device copy of the policy used to act (4–5× cheaper than the autodiff module),
-    /// refreshed lazily after each update.
-    acting: Option<P>,
+    /// θ on the host, to act from (a tensor forward per step costs several µs of per-op
+    /// overhead); copied lazily after each update.
+    acting: Option<HostPolicy>,
     opt_policy: ModuleOptimizer,
     opt_value: ModuleOptimizer,
     /// Plain SGD through [`SgdFromGrads`] (one pass, no optimiser bookkeeping) instead of Burn's
@@ -46,10 +46,24 @@ pub struct Agent<P, V> {
     pub timing: Timing,
 }
 
+/// A policy forward pass on the autodiff device and its host copy (row-major [rows, n_actions]).
+pub struct Logits<const D: usize> {
+    pub z: Tensor<D>,
+    pub host: Vec<f32>,
+}
+
+impl<const D: usize> Logits<D> {
+    /// π(·|S) of row `row`.
+    pub fn probs(&self, row: usize) -> Vec<f32> {
+        let n = self.z.dims()[D - 1];
+        softmax(&self.host[row * n..(row + 1) * n])
+    }
+}
+
 /// Accumulated wall time of the three kinds of work an agent does.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Timing {
-    /// π(·|s) for acting: the plain-device forward and the copy to the host.
+    /// π(·|s) for acting: copying θ to the host after an update, and the host forward.
     pub act: Duration,
     /// Loss forward passes and `backward()`.
     pub forward_backward: Duration,
@@ -92,17 +106,31 @@ impl<P: Policy, V: Value> Agent<P, V> {
         (self.policy.expect("policy"), self.value.expect("value"))
     }
 
-    /// π(·|s) for the policy features `phi` of one state, on the host.
+    /// π(·|s) for the policy features `phi` of one state, from the host copy of θ.
     pub fn action_probs(&mut self, phi: &[f32]) -> Vec<f32> {
         let t0 = Instant::now();
-        if self.acting.is_none() {
-            self.acting = Some(self.policy().valid());
-        }
-        let acting = self.acting.as_ref().expect("just set");
-        let device = self.device.clone().without_autodiff();
-        let probs = host(softmax(acting.logits(rows_tensor(phi, 1, phi.len(), &device)), 1));
+        let probs = self.host_policy().probs(phi);
         self.timing.act += t0.elapsed();
         probs
+    }
+
+    fn host_policy(&mut self) -> &HostPolicy {
+        if self.acting.is_none() {
+            self.acting = Some(self.policy().to_host());
+        }
+        self.acting.as_ref().expect("just set")
+    }
+
+    /// h(S_t, ·, θ) on the autodiff device for `rows` states' policy features (flat), with a host
+    /// copy: the forward pass of the policy-gradient term, whose softmax can also choose the action.
+    pub fn policy_logits(&mut self, phi: &[f32], rows: usize) -> Logits<2> {
+        let t0 = Instant::now();
+        let z = self
+            .policy()
+            .logits(rows_tensor(phi, rows, phi.len() / rows, &self.device));
+        let host = host(z.clone());
+        self.timing.forward_backward += t0.elapsed();
+        Logits { z, host }
     }
 
     /// v̂ on the autodiff device for `rows` observations' value features (flat), plus a host copy.
@@ -136,28 +164,19 @@ impl<P: Policy, V: Value> Agent<P, V> {
     ///
     /// J = Σ_t c_θ[t] · ln π(A_t|S_t, θ) + Σ_t c_w[t] · v̂(S_t, w),
     ///
-    /// where `v` holds v̂(S_t, w) for the same rows (computed by [`Agent::values`]; δ is a constant
-    /// taken from its host copy, so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂). θ ← θ + α_θ ∇_θ J and
-    /// w ← w + α_w ∇_w J, done as descent on −J.
-    pub fn ascend(&mut self, policy_phi: &[f32], actions: &[usize], c_theta: &[f32], v: Tensor<2>, c_w: &[f32]) {
+    /// where `logits` and `v` hold h(S_t, ·, θ) and v̂(S_t, w) for the same rows (from
+    /// [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the host copy,
+    /// so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂, the first term through [`neg_score_weights`]).
+    /// θ ← θ + α_θ ∇_θ J and w ← w + α_w ∇_w J, done as descent on −J.
+    pub fn ascend(&mut self, logits: Logits<2>, actions: &[usize], c_theta: &[f32], v: Tensor<2>, c_w: &[f32]) {
         let t0 = Instant::now();
-        let rows = actions.len();
-        debug_assert_eq!(c_theta.len(), rows);
+        let [rows, n_actions] = logits.z.dims();
+        debug_assert_eq!(actions.len(), rows);
         debug_assert_eq!(c_w.len(), v.dims()[0]);
-        let log_pi = log_softmax(
-            self.policy()
-                .logits(rows_tensor(policy_phi, rows, policy_phi.len() / rows, &self.device)),
-            1,
-        );
-        let loss = if rows == 1 {
-            let a = actions[0];
-            log_pi.slice([0..1, a..a + 1]).mul_scalar(-c_theta[0]).sum() + v.mul_scalar(-c_w[0]).sum()
-        } else {
-            let idx: Vec<i64> = actions.iter().map(|&a| a as i64).collect();
-            let idx = Tensor::<2, Int>::from_data(TensorData::new(idx, [rows, 1]), &self.device);
-            let neg = |c: &[f32]| rows_tensor(&c.iter().map(|x| -x).collect::<Vec<_>>(), c.len(), 1, &self.device);
-            (log_pi.gather(1, idx) * neg(c_theta)).sum() + (v * neg(c_w)).sum()
-        };
+        let g = neg_score_weights(&logits.host, n_actions, actions, c_theta);
+        let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
+        let loss = (logits.z * rows_tensor(&g, rows, n_actions, &self.device)).sum()
+            + (v * rows_tensor(&neg_c_w, neg_c_w.len(), 1, &self.device)).sum();
         self.timing.forward_backward += t0.elapsed();
         self.descend(loss);
     }
@@ -235,10 +254,12 @@ impl<P: Policy, V: Value> Agent<P, V> {
         restore(&mut self.opt_value, state.value)
     }
 
-    /// Every parameter is finite.
-    pub fn is_finite(&self) -> bool {
+    /// Every parameter is finite (the policy's host copy serves the next episode's acting too).
+    pub fn is_finite(&mut self) -> bool {
+        if !self.host_policy().is_finite() {
+            return false;
+        }
         let mut check = FiniteCheck(true);
-        self.policy().visit(&mut check);
         self.value().visit(&mut check);
         check.0
     }

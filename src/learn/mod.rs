@@ -3,18 +3,21 @@
 //! Both change parameters through one path, [`Agent::descend`]: one loss, one `backward()`, the
 //! gradients split per module, each module stepped by its own optimiser with its own step size
 //! (α_θ for the policy, α_w for the value). Gradient *ascent* on the policy-gradient objective is
-//! done by minimising its negation, never by a negative step size.
+//! done by minimising its negation, never by a negative step size. Both act from a host copy of
+//! θ or from the logits of the update's own forward pass, never from an extra tensor forward.
 
 mod actor_critic;
 mod agent;
 pub mod batch;
 mod behaviour;
 pub(crate) mod reinforce;
+mod score;
 
 pub use actor_critic::ActorCritic;
 pub use agent::{Agent, OptimizerKind, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
+pub use score::neg_score_weights;
 
 use crate::env::Env;
 use crate::param::{Policy, Value};

@@ -144,13 +144,8 @@ impl<P: Policy, V: Value> Learner<P, V> for Reinforce {
                     if tally.stats.diverged {
                         break;
                     }
-                    agent.ascend(
-                        &tr.policy_phi[t * dp..(t + 1) * dp],
-                        &tr.actions[t..t + 1],
-                        &[c as f32],
-                        v,
-                        &[delta as f32],
-                    );
+                    let logits = agent.policy_logits(&tr.policy_phi[t * dp..(t + 1) * dp], 1);
+                    agent.ascend(logits, &tr.actions[t..t + 1], &[c as f32], v, &[delta as f32]);
                 }
             }
             UpdateMode::Episode => {
@@ -170,7 +165,8 @@ impl<P: Policy, V: Value> Learner<P, V> for Reinforce {
                     c_w[t] = delta as f32;
                 }
                 if !tally.stats.diverged {
-                    agent.ascend(&policy_phi, &actions, &c_theta, v, &c_w);
+                    let logits = agent.policy_logits(&policy_phi, rows);
+                    agent.ascend(logits, &actions, &c_theta, v, &c_w);
                 }
             }
         }

@@ -7,7 +7,7 @@
 //! [`BatchedPolicy::stack`] (their initial weights were drawn on the host from their own seeds) and
 //! leave by [`retain`]; [`BatchedPolicy::lane`] copies one run back out as a solo module.
 
-use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy, PolicyMlp, ValueMlp};
+use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, HostPolicy, LinearSoftmaxPolicy, PolicyMlp, ValueMlp};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -171,6 +171,41 @@ impl BatchedPolicy {
         match self {
             BatchedPolicy::Mlp(m) => m.forward(phi),
             BatchedPolicy::Linear(l) => phi.matmul(l.theta.val().transpose()),
+        }
+    }
+
+    /// Every run's θ on the host (run order), to act from until the next update: one copy per
+    /// parameter tensor for the whole batch.
+    pub fn to_host(&self) -> Vec<HostPolicy> {
+        match self {
+            BatchedPolicy::Mlp(m) => {
+                let [k, d_in, hidden] = m.l1.w.dims();
+                let n_actions = m.l2.w.dims()[2];
+                let (w1, b1) = (floats(m.l1.w.val()), floats(m.l1.b.val()));
+                let (w2, b2) = (floats(m.l2.w.val()), floats(m.l2.b.val()));
+                (0..k)
+                    .map(|r| HostPolicy::Mlp {
+                        w1: w1[r * d_in * hidden..(r + 1) * d_in * hidden].to_vec(),
+                        b1: b1[r * hidden..(r + 1) * hidden].to_vec(),
+                        w2: w2[r * hidden * n_actions..(r + 1) * hidden * n_actions].to_vec(),
+                        b2: b2[r * n_actions..(r + 1) * n_actions].to_vec(),
+                        d_in,
+                        hidden,
+                        n_actions,
+                    })
+                    .collect()
+            }
+            BatchedPolicy::Linear(l) => {
+                let [k, n_actions, d] = l.theta.dims();
+                let theta = floats(l.theta.val());
+                (0..k)
+                    .map(|r| HostPolicy::Linear {
+                        theta: theta[r * n_actions * d..(r + 1) * n_actions * d].to_vec(),
+                        n_actions,
+                        d,
+                    })
+                    .collect()
+            }
         }
     }
 

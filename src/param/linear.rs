@@ -3,7 +3,7 @@
 //! φ(s, a) places the feature vector x(s) in the block of action a, so θᵀφ(s, a) = θ_a · x(s) with θ
 //! stored as an [n_actions, feature_dim] matrix, and ∇ ln π(a|s) = φ(s, a) − Σ_b π(b|s) φ(s, b).
 
-use super::Policy;
+use super::{host, HostPolicy, Policy};
 use burn::module::{Module, Param};
 use burn::prelude::*;
 
@@ -49,5 +49,13 @@ impl Policy for LinearSoftmaxPolicy {
     }
     fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
         phi.matmul(self.theta.val().transpose())
+    }
+    fn to_host(&self) -> HostPolicy {
+        let [n_actions, d] = self.theta.dims();
+        HostPolicy::Linear {
+            theta: host(self.theta.val()),
+            n_actions,
+            d,
+        }
     }
 }

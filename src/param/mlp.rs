@@ -1,6 +1,6 @@
 //! One-hidden-layer ReLU networks: the study's neural policy and value.
 
-use super::{xavier_uniform, Policy, Value};
+use super::{host, xavier_uniform, HostPolicy, Policy, Value};
 use burn::module::{Module, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -52,6 +52,23 @@ impl Policy for PolicyMlp {
     }
     fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
         self.l2.forward(relu(self.l1.forward(phi)))
+    }
+    fn to_host(&self) -> HostPolicy {
+        let [d_in, hidden] = self.l1.weight.dims();
+        let n_actions = self.l2.weight.dims()[1];
+        let bias = |l: &Linear, n: usize| match &l.bias {
+            Some(b) => host(b.val()),
+            None => vec![0.0; n],
+        };
+        HostPolicy::Mlp {
+            w1: host(self.l1.weight.val()),
+            b1: bias(&self.l1, hidden),
+            w2: host(self.l2.weight.val()),
+            b2: bias(&self.l2, n_actions),
+            d_in,
+            hidden,
+            n_actions,
+        }
     }
 }
 

@@ -7,6 +7,7 @@
 
 mod batched;
 mod fourier;
+mod host;
 mod init;
 mod linear;
 mod mlp;
@@ -14,6 +15,7 @@ mod spec;
 
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
+pub use host::{softmax, HostPolicy};
 pub use init::xavier_uniform;
 pub use linear::LinearSoftmaxPolicy;
 pub use mlp::{PolicyMlp, ValueMlp};
@@ -30,6 +32,8 @@ pub trait Policy: Module {
     fn features(&self, obs: &[f32], out: &mut Vec<f32>);
     /// Action preferences h(s, ·, θ) for a batch of feature rows: [B, feature_dim] → [B, n_actions].
     fn logits(&self, phi: Tensor<2>) -> Tensor<2>;
+    /// θ copied to the host, to act from until the next update.
+    fn to_host(&self) -> HostPolicy;
 }
 
 /// A differentiable state-value estimate v̂(s, w).

@@ -1,6 +1,6 @@
 //! What is needed to rebuild a policy and a value: saved in every checkpoint.
 
-use super::{FourierBasis, FourierValue, LinearSoftmaxPolicy, Policy, PolicyMlp, Value, ValueMlp};
+use super::{FourierBasis, FourierValue, HostPolicy, LinearSoftmaxPolicy, Policy, PolicyMlp, Value, ValueMlp};
 use burn::module::Module;
 use burn::prelude::*;
 use rand::rngs::StdRng;
@@ -85,6 +85,12 @@ impl Policy for AnyPolicy {
         match self {
             AnyPolicy::Mlp(p) => p.logits(phi),
             AnyPolicy::Linear(p) => p.logits(phi),
+        }
+    }
+    fn to_host(&self) -> HostPolicy {
+        match self {
+            AnyPolicy::Mlp(p) => p.to_host(),
+            AnyPolicy::Linear(p) => p.to_host(),
         }
     }
 }

@@ -31,8 +31,10 @@ impl BatchLearner for BatchActorCritic {
             }
             agent.policy().features(&lane.obs, &mut policy_phi);
         }
-        let probs = agent.action_probs(&policy_phi);
-        let n_actions = probs.len() / k;
+        // The update's policy forward pass, taken before the step: its softmax acts.
+        let logits = agent.policy_logits(&policy_phi, 1);
+        let n_actions = logits.host.len() / k;
+        let probs: Vec<f32> = (0..k).flat_map(|i| logits.probs(i)).collect();
 
         let mut actions = Vec::with_capacity(k);
         let mut steps = Vec::with_capacity(k);
@@ -73,7 +75,7 @@ impl BatchLearner for BatchActorCritic {
             }
         }
         // S' gets no gradient: semi-gradient TD.
-        agent.ascend(&policy_phi, 1, &actions, &c_theta, v.slice([0..k, 0..1, 0..1]), &c_w);
+        agent.ascend(logits, &actions, &c_theta, v.slice([0..k, 0..1, 0..1]), &c_w);
 
         let mut ended = Vec::new();
         for (i, lane) in lanes.iter_mut().enumerate() {

@@ -12,14 +12,13 @@
 mod actor_critic;
 mod reinforce;
 
-use super::agent::sgd_step;
-use super::{EpisodeStats, Tally, Timing};
+use super::agent::{sgd_step, Logits};
+use super::{neg_score_weights, EpisodeStats, Tally, Timing};
 use crate::env::Env;
-use crate::param::{host, retain, runs_tensor, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue};
+use crate::param::{host, retain, runs_tensor, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy};
 use crate::rng::{self, Stream};
 use burn::module::Module;
 use burn::prelude::*;
-use burn::tensor::activation::{log_softmax, softmax};
 use rand::rngs::StdRng;
 use std::time::Instant;
 
@@ -158,7 +157,8 @@ pub fn lockstep(
 pub struct BatchAgent {
     policy: Option<BatchedPolicy>,
     value: Option<BatchedValue>,
-    acting: Option<BatchedPolicy>,
+    /// Every run's θ on the host, to act from; copied lazily after each update.
+    acting: Option<Vec<HostPolicy>>,
     pub alpha_theta: f64,
     pub alpha_w: f64,
     device: Device,
@@ -195,19 +195,34 @@ impl BatchAgent {
         Snapshot { agent: self }
     }
 
-    /// π(·|s) of every run for one state each (`phi`: K feature rows), on the host, run-major.
+    /// π(·|s) of every run for one state each (`phi`: K feature rows), from the host copies of
+    /// θ, run-major.
     pub fn action_probs(&mut self, phi: &[f32]) -> Vec<f32> {
         let t0 = Instant::now();
-        let k = self.runs();
         if self.acting.is_none() {
-            self.acting = Some(self.policy().valid());
+            self.acting = Some(self.policy().to_host());
         }
         let acting = self.acting.as_ref().expect("just set");
-        let plain = self.device.clone().without_autodiff();
-        let x = runs_tensor(phi, k, 1, phi.len() / k, &plain);
-        let probs = host(softmax(acting.logits(x), 2));
+        let d = phi.len() / acting.len();
+        let probs = acting
+            .iter()
+            .enumerate()
+            .flat_map(|(k, pi)| pi.probs(&phi[k * d..(k + 1) * d]))
+            .collect();
         self.timing.act += t0.elapsed();
         probs
+    }
+
+    /// h(S, ·, θ_k) on the autodiff device for `rows` policy-feature rows per run, with a host
+    /// copy (run-major).
+    pub fn policy_logits(&mut self, phi: &[f32], rows: usize) -> Logits<3> {
+        let t0 = Instant::now();
+        let k = self.runs();
+        let x = runs_tensor(phi, k, rows, phi.len() / (k * rows), &self.device);
+        let z = self.policy().logits(x);
+        let host = host(z.clone());
+        self.timing.forward_backward += t0.elapsed();
+        Logits { z, host }
     }
 
     /// v̂ on the autodiff device for `rows` value-feature rows per run, plus a host copy.
@@ -236,25 +251,15 @@ impl BatchAgent {
     /// Each run's step on J = Σ_t c_θ[t] ln π(A_t|S_t) + Σ_t c_w[t] v̂(S_t) (see
     /// [`super::Agent::ascend`]), over `rows` rows per run; `v` holds v̂ for the same rows. A run
     /// whose coefficients are all 0 is left unchanged.
-    pub fn ascend(
-        &mut self,
-        policy_phi: &[f32],
-        rows: usize,
-        actions: &[usize],
-        c_theta: &[f32],
-        v: Tensor<3>,
-        c_w: &[f32],
-    ) {
+    pub fn ascend(&mut self, logits: Logits<3>, actions: &[usize], c_theta: &[f32], v: Tensor<3>, c_w: &[f32]) {
         let t0 = Instant::now();
-        let k = self.runs();
+        let [k, rows, n_actions] = logits.z.dims();
         debug_assert_eq!(actions.len(), k * rows);
-        let x = runs_tensor(policy_phi, k, rows, policy_phi.len() / (k * rows), &self.device);
-        let log_pi = log_softmax(self.policy().logits(x), 2);
-        let idx: Vec<i64> = actions.iter().map(|&a| a as i64).collect();
-        let idx = Tensor::<3, Int>::from_data(TensorData::new(idx, [k, rows, 1]), &self.device);
-        let neg = |c: &[f32]| runs_tensor(&c.iter().map(|x| -x).collect::<Vec<_>>(), k, rows, 1, &self.device);
+        let g = neg_score_weights(&logits.host, n_actions, actions, c_theta);
+        let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
         // Summed over runs, never averaged: run k's gradient is its own loss's gradient.
-        let loss = (log_pi.gather(2, idx) * neg(c_theta)).sum() + (v * neg(c_w)).sum();
+        let loss = (logits.z * runs_tensor(&g, k, rows, n_actions, &self.device)).sum()
+            + (v * runs_tensor(&neg_c_w, k, rows, 1, &self.device)).sum();
         let mut grads = loss.backward();
         let t1 = Instant::now();
         self.timing.forward_backward += t1 - t0;

@@ -141,7 +141,8 @@ impl BatchLearner for BatchReinforce {
                     }
                 }
                 if eps.iter().any(|ep| !ep.tally.stats.diverged) {
-                    agent.ascend(&policy_phi, rows, &actions, &c_theta, v, &c_w);
+                    let logits = agent.policy_logits(&policy_phi, rows);
+                    agent.ascend(logits, &actions, &c_theta, v, &c_w);
                 }
             }
             UpdateMode::Step => {
@@ -177,7 +178,8 @@ impl BatchLearner for BatchReinforce {
                             c_w[i] = delta as f32;
                         }
                     }
-                    agent.ascend(&policy_phi, 1, &actions, &c_theta, v, &c_w);
+                    let logits = agent.policy_logits(&policy_phi, 1);
+                    agent.ascend(logits, &actions, &c_theta, v, &c_w);
                 }
             }
         }
