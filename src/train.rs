@@ -187,11 +187,16 @@ pub(crate) struct Recorder {
     /// The parameters after the last finite episode, so divergence never loses them; encoded
     /// only when a file needs them (encoding every episode cost ~12% of a short-episode run).
     last_good: Kept,
+    /// The parameters at the best 100-episode mean so far, if it improved in this session:
+    /// `best.pgrad` is written when the run ends (writing it at every improvement cost ~20% of a
+    /// short-episode run).
+    best: Option<Kept>,
     diverged_at: Option<usize>,
     started: Instant,
 }
 
 /// A run's parameters at the end of an episode.
+#[derive(Clone)]
 pub(crate) enum Kept {
     /// A checkpoint file's bytes (a resumed run's starting point).
     Encoded(Vec<u8>),
@@ -233,6 +238,7 @@ impl Recorder {
             log,
             init,
             last_good: initial,
+            best: None,
             diverged_at: None,
             started,
         };
@@ -257,9 +263,9 @@ impl Recorder {
         self.progress.wall_before + self.started.elapsed().as_secs_f64()
     }
 
-    /// The checkpoint bytes of the last finite parameters.
-    fn last_good_bytes(&self) -> Result<Vec<u8>> {
-        match &self.last_good {
+    /// The checkpoint bytes of kept parameters.
+    fn bytes(&self, kept: &Kept) -> Result<Vec<u8>> {
+        match kept {
             Kept::Encoded(bytes) => Ok(bytes.clone()),
             Kept::Modules {
                 policy,
@@ -299,8 +305,7 @@ impl Recorder {
             episodes: episode,
         };
         if improved {
-            write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.last_good_bytes()?)
-                .context("cannot write the best checkpoint")?;
+            self.best = Some(self.last_good.clone());
         }
         Ok(Recorded::Continue)
     }
@@ -320,8 +325,12 @@ impl Recorder {
     /// Write the final checkpoint and summary. `interrupted`: stopped by a signal or a pause
     /// before its last episode; `vectorised`: the size of the batch it trained in.
     pub(crate) fn finish(self, interrupted: bool, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
-        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.last_good_bytes()?)
+        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.bytes(&self.last_good)?)
             .context("cannot write the checkpoint")?;
+        if let Some(best) = &self.best {
+            write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.bytes(best)?)
+                .context("cannot write the best checkpoint")?;
+        }
         let status = match (self.diverged_at, interrupted) {
             (Some(_), _) => RunStatus::Diverged,
             (None, true) => RunStatus::Interrupted,

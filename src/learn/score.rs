@@ -37,3 +37,63 @@ pub fn neg_score_weights(logits: &[f32], n_actions: usize, actions: &[usize], c:
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::Backend;
+    use crate::param::{host, rows_tensor, Policy, PolicyMlp};
+    use burn::prelude::*;
+    use burn::tensor::activation::log_softmax;
+    use rand::SeedableRng;
+
+    /// ∇θ of Σ_t g_tᵀ h(S_t) equals ∇θ of Σ_t c_t ln π(A_t|S_t) computed through Burn's
+    /// log_softmax and gather, for every parameter of an MLP with three actions.
+    #[test]
+    fn logit_weights_give_the_gradient_of_c_ln_pi() {
+        for backend in [Backend::Ndarray, Backend::Flex] {
+            let dev = backend.train_device();
+            let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+            let pol = PolicyMlp::new(4, 32, 3, Some(&mut rng), &dev);
+            let phi = [0.1f32, -0.5, 0.3, 0.9, -1.2, 0.4, 0.05, 0.7, 0.6, -0.2, -0.9, 0.0];
+            let (actions, c) = ([2usize, 0, 1], [0.7f32, -1.3, 2.1]);
+            let grads_of = |loss: Tensor<1>| {
+                let grads = loss.backward();
+                [
+                    host(pol.l1.weight.grad(&grads).expect("grad")),
+                    host(pol.l2.weight.grad(&grads).expect("grad")),
+                    host(pol.l1.bias.as_ref().expect("bias").grad(&grads).expect("grad")),
+                ]
+            };
+            let z = pol.logits(rows_tensor(&phi, 3, 4, &dev));
+            let g = neg_score_weights(&host(z.clone()), 3, &actions, &c);
+            let fused = grads_of((z * rows_tensor(&g, 3, 3, &dev)).sum());
+
+            let log_pi = log_softmax(pol.logits(rows_tensor(&phi, 3, 4, &dev)), 1);
+            let idx = Tensor::<2, Int>::from_data(TensorData::new(vec![2i64, 0, 1], [3, 1]), &dev);
+            let neg_c = rows_tensor(&c.map(|x| -x), 3, 1, &dev);
+            let reference = grads_of((log_pi.gather(1, idx) * neg_c).sum());
+
+            for (f, r) in fused.iter().zip(&reference) {
+                let scale = r.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+                assert!(scale > 1e-3, "{backend:?}: the gradient is not trivially zero");
+                for (a, b) in f.iter().zip(r) {
+                    assert!((a - b).abs() <= 1e-5 * scale, "{backend:?}: {a} vs {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn weights_are_c_times_pi_minus_one_hot_and_keep_a_near_greedy_gradient() {
+        // π = softmax(0, ln 3) = (1/4, 3/4); action 0, c = 2: −c(e_0 − π) = (−1.5, 1.5).
+        let g = neg_score_weights(&[0.0, 3f32.ln()], 2, &[0], &[2.0]);
+        assert!((g[0] + 1.5).abs() < 1e-6 && (g[1] - 1.5).abs() < 1e-6, "{g:?}");
+        // π(0) = 1 − 9.4e-14: in f32, 1 − π(0) would be 0 and the gradient lost.
+        let g = neg_score_weights(&[30.0, 0.0], 2, &[0], &[1.0]);
+        let expected = (-30f64).exp() / (1.0 + (-30f64).exp());
+        assert!(((-g[0] as f64) - expected).abs() < 1e-6 * expected, "{g:?}");
+        // A row with c = 0 is padding: all zeros even where the logits are not finite.
+        assert_eq!(neg_score_weights(&[f32::NAN, 1.0], 2, &[1], &[0.0]), vec![0.0, 0.0]);
+    }
+}

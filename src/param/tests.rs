@@ -327,3 +327,48 @@ fn angle_pairs_turn_cos_sin_observations_into_angles() {
     assert!((z[1] - (b + 3.2) / 6.4).abs() < 1e-6, "{z:?}");
     assert!((z[2] - 0.7).abs() < 1e-9, "{z:?}");
 }
+
+/// The host copy acts with the module's own function (not its bits): logits within 1e-6, on
+/// both backends, for the MLP (non-zero biases, ReLU units on both sides of 0) and the linear policy.
+#[test]
+fn host_policy_computes_the_modules_logits() {
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        let dev = backend.train_device();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let mlp = PolicyMlp::new(4, 128, 2, Some(&mut rng), &dev);
+        let mlp = PolicyMlp {
+            l1: burn::nn::Linear {
+                weight: mlp.l1.weight.clone(),
+                bias: Some(burn::module::Param::from_data(
+                    TensorData::new((0..128).map(|i| 0.1 * (i as f32).sin()).collect::<Vec<_>>(), [128]),
+                    &dev,
+                )),
+            },
+            ..mlp
+        };
+        let linear = LinearSoftmaxPolicy::from_theta(
+            vec![0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.0, 0.7, -0.1, 0.9],
+            2,
+            4,
+            true,
+            &dev,
+        );
+        let policies = [AnyPolicy::Mlp(mlp), AnyPolicy::Linear(linear)];
+        for pol in &policies {
+            let on_host = pol.to_host();
+            for s in [[0.03f32, -0.4, 0.1, 0.7], [1.5, 2.0, -0.2, -3.0], [0.0; 4]] {
+                let mut phi = Vec::new();
+                pol.features(&s, &mut phi);
+                let burn = host(pol.logits(rows_tensor(&phi, 1, phi.len(), &dev)));
+                let ours = on_host.logits(&phi);
+                assert_eq!(ours.len(), burn.len());
+                for (a, b) in ours.iter().zip(&burn) {
+                    assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0), "{backend:?}: {a} vs {b}");
+                }
+                let p = on_host.probs(&phi);
+                assert!((p.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+            }
+        }
+        assert!(policies.iter().all(|p| p.to_host().is_finite()));
+    }
+}
