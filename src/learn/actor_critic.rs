@@ -60,8 +60,8 @@ impl<P: Policy, V: Value> Learner<P, V> for ActorCritic {
             if tally.stats.diverged {
                 return tally.finish(step.terminated, step.truncated);
             }
-            // S' gets no gradient: semi-gradient TD.
-            agent.ascend(logits, &[action], &[c as f32], v.slice([0..1, 0..1]), &[delta as f32]);
+            // S' gets no gradient (coefficient 0): semi-gradient TD.
+            agent.ascend(logits, &[action], &[c as f32], v, &[delta as f32, 0.0]);
             i_factor *= self.gamma;
             if step.terminated || step.truncated {
                 return tally.finish(step.terminated, step.truncated);

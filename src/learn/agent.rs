@@ -164,7 +164,7 @@ impl<P: Policy, V: Value> Agent<P, V> {
     ///
     /// J = Σ_t c_θ[t] · ln π(A_t|S_t, θ) + Σ_t c_w[t] · v̂(S_t, w),
     ///
-    /// where `logits` and `v` hold h(S_t, ·, θ) and v̂(S_t, w) for the same rows (from
+    /// where `logits` and `v` hold h(S_t, ·, θ) and v̂(S_t, w) for their rows (from
     /// [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the host copy,
     /// so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂, the first term through [`neg_score_weights`]).
     /// θ ← θ + α_θ ∇_θ J and w ← w + α_w ∇_w J, done as descent on −J.
@@ -175,14 +175,22 @@ impl<P: Policy, V: Value> Agent<P, V> {
         debug_assert_eq!(c_w.len(), v.dims()[0]);
         let g = neg_score_weights(&logits.host, n_actions, actions, c_theta);
         let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
-        let loss = (logits.z * rows_tensor(&g, rows, n_actions, &self.device)).sum()
-            + (v * rows_tensor(&neg_c_w, neg_c_w.len(), 1, &self.device)).sum();
-        self.timing.forward_backward += t0.elapsed();
-        self.descend(loss);
+        // Weighted sums as [1, n] · [n, 1] products: one graph node each instead of mul + sum
+        // (Burn's cost is per node; a per-step update has few numbers and many nodes).
+        let value_term = rows_tensor(&neg_c_w, 1, neg_c_w.len(), &self.device).matmul(v);
+        if rows == 1 {
+            let policy_term = logits.z.matmul(rows_tensor(&g, n_actions, 1, &self.device));
+            self.timing.forward_backward += t0.elapsed();
+            self.descend(policy_term + value_term);
+        } else {
+            let policy_term = (logits.z * rows_tensor(&g, rows, n_actions, &self.device)).sum();
+            self.timing.forward_backward += t0.elapsed();
+            self.descend(policy_term + value_term.reshape([1]));
+        }
     }
 
     /// loss → one backward → each module's gradients → each module's optimiser step.
-    pub fn descend(&mut self, loss: Tensor<1>) {
+    pub fn descend<const D: usize>(&mut self, loss: Tensor<D>) {
         let t0 = Instant::now();
         let mut grads = loss.backward();
         let t1 = Instant::now();

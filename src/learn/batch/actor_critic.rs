@@ -57,7 +57,7 @@ impl BatchLearner for BatchActorCritic {
         let (v, v_host) = agent.values(&value_phi, 2);
 
         let mut c_theta = Vec::with_capacity(k);
-        let mut c_w = Vec::with_capacity(k);
+        let mut c_w = Vec::with_capacity(2 * k);
         for (i, lane) in lanes.iter_mut().enumerate() {
             let step = &steps[i];
             let v_next = if step.terminated { 0.0 } else { v_host[2 * i + 1] as f64 };
@@ -68,14 +68,14 @@ impl BatchLearner for BatchActorCritic {
             if lane.tally.stats.diverged {
                 // The run ends here, unchanged by this step, as it would alone.
                 c_theta.push(0.0);
-                c_w.push(0.0);
+                c_w.extend([0.0, 0.0]);
             } else {
                 c_theta.push(c as f32);
-                c_w.push(delta as f32);
+                c_w.extend([delta as f32, 0.0]);
             }
         }
-        // S' gets no gradient: semi-gradient TD.
-        agent.ascend(logits, &actions, &c_theta, v.slice([0..k, 0..1, 0..1]), &c_w);
+        // S' gets no gradient (coefficient 0): semi-gradient TD.
+        agent.ascend(logits, &actions, &c_theta, v, &c_w);
 
         let mut ended = Vec::new();
         for (i, lane) in lanes.iter_mut().enumerate() {

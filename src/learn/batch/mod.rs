@@ -249,17 +249,24 @@ impl BatchAgent {
     }
 
     /// Each run's step on J = Σ_t c_θ[t] ln π(A_t|S_t) + Σ_t c_w[t] v̂(S_t) (see
-    /// [`super::Agent::ascend`]), over `rows` rows per run; `v` holds v̂ for the same rows. A run
-    /// whose coefficients are all 0 is left unchanged.
+    /// [`super::Agent::ascend`]); `logits` and `v` hold each run's rows, `c_w` one coefficient per
+    /// row of `v`. A run whose coefficients are all 0 is left unchanged.
     pub fn ascend(&mut self, logits: Logits<3>, actions: &[usize], c_theta: &[f32], v: Tensor<3>, c_w: &[f32]) {
         let t0 = Instant::now();
         let [k, rows, n_actions] = logits.z.dims();
         debug_assert_eq!(actions.len(), k * rows);
         let g = neg_score_weights(&logits.host, n_actions, actions, c_theta);
         let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
-        // Summed over runs, never averaged: run k's gradient is its own loss's gradient.
-        let loss = (logits.z * runs_tensor(&g, k, rows, n_actions, &self.device)).sum()
-            + (v * runs_tensor(&neg_c_w, k, rows, 1, &self.device)).sum();
+        // As alone: weighted sums as [1, n] · [n, 1] products per run. Summed over runs, never
+        // averaged: run k's gradient is its own loss's gradient.
+        let value_rows = v.dims()[1];
+        let value_term = runs_tensor(&neg_c_w, k, 1, value_rows, &self.device).matmul(v);
+        let loss = if rows == 1 {
+            let policy_term = logits.z.matmul(runs_tensor(&g, k, n_actions, 1, &self.device));
+            (policy_term + value_term).sum()
+        } else {
+            (logits.z * runs_tensor(&g, k, rows, n_actions, &self.device)).sum() + value_term.sum()
+        };
         let mut grads = loss.backward();
         let t1 = Instant::now();
         self.timing.forward_backward += t1 - t0;
