@@ -37,6 +37,9 @@ pub enum Command {
     VerifyEnv(VerifyArgs),
     /// Measure training speed (env steps/s, time per step, peak memory) on fixed workloads.
     Bench(BenchArgs),
+    /// One work item of a parallel sweep, ordered as JSON on stdin (started by `pgrad sweep`).
+    #[command(hide = true)]
+    SweepWorker,
 }
 
 #[derive(clap::Args, Debug)]

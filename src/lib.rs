@@ -23,3 +23,4 @@ pub mod sweep;
 pub mod table;
 pub mod train;
 pub mod vectorise;
+pub mod workers;

@@ -34,6 +34,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cmd_render(&args),
         Command::VerifyEnv(args) => cmd_verify(&args),
         Command::Bench(args) => cmd_bench(&args),
+        Command::SweepWorker => pgrad::workers::serve().map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -1,5 +1,9 @@
 //! `pgrad sweep`: a grid of runs, in parallel, each in its own one-thread pool.
 //!
+//! With `--jobs` above 1 each work item runs in a child process ([`crate::workers`]): Burn's
+//! autodiff graph registry is one mutex-guarded map per process, and two training threads
+//! sharing it ran 1.6–1.7× faster than one instead of 2× (two processes: 2×).
+//!
 //! A run's result depends only on its config and seed: inside a sweep it writes exactly the
 //! `episodes.csv` it writes alone. Runs are ordered deterministically, so `--shard K/N` slices are
 //! disjoint and together cover the grid, and a re-run skips every run whose folder is finished.
@@ -179,8 +183,13 @@ impl Sweep {
         if n > MAX_SWEEP_RUNS {
             bail!("the grid expands to {n} runs, more than the limit of {MAX_SWEEP_RUNS}");
         }
+        let mut names = std::collections::HashSet::new();
         for cfg in self.runs() {
             cfg.validate()?;
+            let name = run_name(&cfg);
+            if !names.insert(name.clone()) {
+                bail!("the grid holds the run {name} twice: a value is repeated on one of its axes");
+            }
         }
         Ok(())
     }
@@ -231,7 +240,8 @@ pub struct SweepOutcome {
 }
 
 /// What one worker does next.
-enum Work {
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub enum Work {
     /// A fresh run alone.
     Solo(RunConfig),
     /// An interrupted run, continued where it stopped (always alone).
@@ -318,10 +328,8 @@ pub fn run_sweep(
     let done = AtomicUsize::new(skipped);
     let failed = Mutex::new(Vec::new());
     let started = Instant::now();
-    let session = Session {
-        quiet: true,
-        pause_after: None,
-    };
+    let in_children = jobs > 1 && work.len() > 1;
+    let children = crate::workers::Children::default();
     let report = |cfg: &RunConfig, result: Result<Summary>, seconds: f64| {
         let n = done.fetch_add(1, Ordering::SeqCst) + 1;
         match result {
@@ -343,33 +351,34 @@ pub fn run_sweep(
         }
     };
     std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, work.len().max(1)) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some(item) = work.get(i) else { break };
-                if train::STOP.load(Ordering::SeqCst) {
-                    break;
-                }
-                let t0 = Instant::now();
-                let dir = |cfg: &RunConfig| out.join("runs").join(run_name(cfg));
-                match item {
-                    Work::Solo(cfg) => report(
-                        cfg,
-                        train::train(cfg, &dir(cfg), true, session),
-                        t0.elapsed().as_secs_f64(),
-                    ),
-                    Work::Resume(cfg) => report(cfg, train::resume(&dir(cfg), session), t0.elapsed().as_secs_f64()),
-                    Work::Batch(cfgs) => {
-                        let dirs: Vec<PathBuf> = cfgs.iter().map(dir).collect();
-                        let results = crate::vectorise::train_group(cfgs, &dirs);
-                        let seconds = t0.elapsed().as_secs_f64();
-                        for (cfg, result) in cfgs.iter().zip(results) {
-                            report(cfg, result, seconds);
-                        }
-                    }
-                }
-            });
+        if in_children {
+            scope.spawn(|| children.forward_stop());
         }
+        let workers: Vec<_> = (0..jobs.clamp(1, work.len().max(1)))
+            .map(|_| {
+                scope.spawn(|| loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(item) = work.get(i) else { break };
+                    if train::STOP.load(Ordering::SeqCst) {
+                        break;
+                    }
+                    let t0 = Instant::now();
+                    let results = if in_children {
+                        children.run(item, out)
+                    } else {
+                        execute(item, out)
+                    };
+                    let seconds = t0.elapsed().as_secs_f64();
+                    for (cfg, result) in results {
+                        report(&cfg, result, seconds);
+                    }
+                })
+            })
+            .collect();
+        for w in workers {
+            let _ = w.join();
+        }
+        children.close();
     });
     if !quiet {
         eprintln!(
@@ -382,6 +391,24 @@ pub fn run_sweep(
         skipped,
         failed: failed.into_inner().expect("lock"),
     })
+}
+
+/// Run one work item in this process: each of its runs and what became of it.
+pub fn execute(item: &Work, out: &Path) -> Vec<(RunConfig, Result<Summary>)> {
+    let session = Session {
+        quiet: true,
+        pause_after: None,
+    };
+    let dir = |cfg: &RunConfig| out.join("runs").join(run_name(cfg));
+    match item {
+        Work::Solo(cfg) => vec![(cfg.clone(), train::train(cfg, &dir(cfg), true, session))],
+        Work::Resume(cfg) => vec![(cfg.clone(), train::resume(&dir(cfg), session))],
+        Work::Batch(cfgs) => {
+            let dirs: Vec<PathBuf> = cfgs.iter().map(dir).collect();
+            let results = crate::vectorise::train_group(cfgs, &dirs);
+            cfgs.iter().cloned().zip(results).collect()
+        }
+    }
 }
 
 #[cfg(test)]

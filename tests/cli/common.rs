@@ -62,3 +62,12 @@ pub fn train_into(dir: &Path, extra: &[&str]) -> Output {
 pub fn summary(dir: &Path) -> pgrad::run::record::Summary {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary")).expect("summary parses")
 }
+
+/// The run folders of a sweep folder, sorted (none while it has no `runs/` yet).
+pub fn run_dirs(sweep: &Path) -> Vec<PathBuf> {
+    let mut dirs: Vec<_> = std::fs::read_dir(sweep.join("runs"))
+        .map(|d| d.map(|e| e.expect("entry").path()).collect())
+        .unwrap_or_default();
+    dirs.sort();
+    dirs
+}

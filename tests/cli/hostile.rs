@@ -93,6 +93,8 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "limit of 10000",
         ),
         (vec!["sweep", "--out", o, "--seeds", "5..5"], "empty"),
+        (vec!["sweep", "--out", o, "--seeds", "0,1,0"], "twice"),
+        (vec!["sweep", "--out", o, "--alpha-w", "0.01,2^-2,0.25"], "twice"),
         (vec!["sweep", "--out", o, "--grid", o], "cannot read grid file"),
         (vec!["sweep", "--out", o, "--grid", &bad_toml], "grid file"),
         (vec!["sweep", "--out", o, "--jobs", "0"], "--jobs"),

@@ -209,3 +209,72 @@ fn a_sweep_resumes_its_interrupted_runs() {
     assert_eq!(summary(&one).status, RunStatus::Complete);
     assert_eq!(episodes_without_wall_clock(&one), finished);
 }
+
+#[test]
+fn ctrl_c_reaches_every_run_of_a_parallel_sweep_and_the_sweep_resumes_them() {
+    // --jobs 2 runs each work item in a child process: the parent forwards the stop.
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let sw = tmp.path().join("sweep");
+    let cfg = [
+        "--episodes",
+        "3000",
+        "--param",
+        "mlp",
+        "--update",
+        "episode",
+        "--optimizer",
+        "adam",
+        "--alpha-w",
+        "1e-2",
+    ];
+    let mut child = pgrad()
+        .args(["sweep", "--quiet", "--jobs", "2", "--alpha-theta", "3e-3,1e-3", "--out"])
+        .arg(&sw)
+        .args(cfg)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let rows = |dir: &Path| {
+        std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
+    };
+    let t0 = std::time::Instant::now();
+    while (run_dirs(&sw).len() < 2 || run_dirs(&sw).iter().any(|d| rows(d) < 20)) && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    assert_eq!(child.wait().expect("wait").code(), Some(130));
+    let dirs = run_dirs(&sw);
+    assert_eq!(dirs.len(), 2);
+    for dir in &dirs {
+        let s = summary(dir);
+        assert_eq!(s.status, RunStatus::Interrupted, "{}", dir.display());
+        assert_eq!(rows(dir), s.episodes, "every row on disk is whole");
+    }
+    let o = run(&[
+        &[
+            "sweep",
+            "--quiet",
+            "--alpha-theta",
+            "3e-3,1e-3",
+            "--out",
+            sw.to_str().expect("utf-8"),
+        ][..],
+        &cfg,
+    ]
+    .concat());
+    assert!(stdout(&o).contains("(2 run now, 0 already finished)"), "{}", stdout(&o));
+    for (dir, alpha_theta) in dirs.iter().zip(["1e-3", "3e-3"]) {
+        let alone = tmp.path().join(format!("alone{alpha_theta}"));
+        assert!(
+            train_into(&alone, &[&cfg[..], &["--alpha-theta", alpha_theta]].concat())
+                .status
+                .success()
+        );
+        assert_eq!(
+            episodes_without_wall_clock(dir),
+            episodes_without_wall_clock(&alone),
+            "{}",
+            dir.display()
+        );
+    }
+}

@@ -9,15 +9,6 @@ fn sweep(out: &Path, extra: &[&str]) -> std::process::Output {
     run(&args)
 }
 
-fn run_dirs(sweep: &Path) -> Vec<std::path::PathBuf> {
-    let mut dirs: Vec<_> = std::fs::read_dir(sweep.join("runs"))
-        .expect("runs")
-        .map(|e| e.expect("entry").path())
-        .collect();
-    dirs.sort();
-    dirs
-}
-
 /// Every run of `a` has the records of the same run in `b`; both tables are the same.
 fn assert_same_runs(a: &Path, b: &Path) {
     let (da, db) = (run_dirs(a), run_dirs(b));
