@@ -3,12 +3,11 @@
 use crate::backend::{in_pool, Backend};
 use crate::env::EnvKind;
 use crate::learn::Behaviour;
-use crate::param::{host, rows_tensor, AnyPolicy, Policy};
+use crate::param::{AnyPolicy, HostPolicy, Policy};
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
 use crate::run::record::mean_std;
 use anyhow::{Context, Result};
-use burn::tensor::activation::softmax;
 use rand::RngExt;
 use std::path::{Path, PathBuf};
 
@@ -56,11 +55,11 @@ pub fn checkpoint_file(path: &Path) -> Result<PathBuf> {
     Ok(file)
 }
 
-/// π(·|s) from the plain-device policy.
-pub fn probabilities(policy: &AnyPolicy, obs: &[f32], phi: &mut Vec<f32>, device: &burn::prelude::Device) -> Vec<f32> {
+/// π(·|s): the policy's features, then its host copy `acting` (as the learners act).
+pub fn probabilities(policy: &AnyPolicy, acting: &HostPolicy, obs: &[f32], phi: &mut Vec<f32>) -> Vec<f32> {
     phi.clear();
     policy.features(obs, phi);
-    host(softmax(policy.logits(rows_tensor(phi, 1, phi.len(), device)), 1))
+    acting.probs(phi)
 }
 
 pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
@@ -82,6 +81,7 @@ pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
         };
         let (mut obs, mut phi) = (Vec::new(), Vec::new());
         let mut returns = Vec::with_capacity(opts.episodes);
+        let acting = loaded.policy.to_host();
         let mut lengths = Vec::with_capacity(opts.episodes);
         for e in 0..opts.episodes {
             let mut rng = rng::stream(opts.seed, Stream::Evaluation, e as u64);
@@ -89,7 +89,7 @@ pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
             let mut ret = 0.0;
             loop {
                 env.observe(&mut obs);
-                let probs = probabilities(&loaded.policy, &obs, &mut phi, &device);
+                let probs = probabilities(&loaded.policy, &acting, &obs, &mut phi);
                 let step = env.step(behaviour.choose(&probs, rng.random::<f64>()));
                 ret += step.reward;
                 if step.terminated || step.truncated {

@@ -4,10 +4,10 @@
 
 use crate::config::RunConfig;
 use crate::learn::Behaviour;
+use crate::param::Policy;
 use crate::param::{AnyPolicy, AnyValue, ModelSpec};
 use crate::rng::{self, Stream};
 use anyhow::{bail, Result};
-use burn::module::Module;
 use burn::prelude::Device;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -41,13 +41,12 @@ pub fn initial_modules(
     let minimum = cfg.env.minimum_return(cfg.max_steps);
     let mut env = cfg.env.make(cfg.max_steps);
     let behaviour = Behaviour::default();
-    let plain = device.clone().without_autodiff();
     let mut report = InitReport::default();
     let (mut obs, mut phi) = (Vec::new(), Vec::new());
     for d in 0..cfg.init_filter_tries {
         let (policy, value) = draw(d);
         report.draws = d + 1;
-        let acting = policy.valid();
+        let acting = policy.to_host();
         let mut all_minimal = true;
         for e in 0..k {
             let mut ep_rng = rng::stream(cfg.seed, Stream::InitFilter, (d * k + e) as u64);
@@ -55,7 +54,7 @@ pub fn initial_modules(
             let mut ret = 0.0;
             loop {
                 env.observe(&mut obs);
-                let probs = crate::evaluate::probabilities(&acting, &obs, &mut phi, &plain);
+                let probs = crate::evaluate::probabilities(&policy, &acting, &obs, &mut phi);
                 let step = env.step(behaviour.choose(&probs, ep_rng.random::<f64>()));
                 ret += step.reward;
                 if step.terminated || step.truncated {

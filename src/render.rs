@@ -5,6 +5,7 @@ use crate::backend::{in_pool, Backend};
 use crate::env::{Acrobot, EnvKind};
 use crate::evaluate::{checkpoint_file, probabilities};
 use crate::learn::Behaviour;
+use crate::param::Policy;
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
 use crate::run::fsio::write_atomic;
@@ -61,9 +62,10 @@ pub fn record_episode(path: &Path, opts: &RenderOptions) -> Result<Episode> {
             truncated: false,
         };
         let (mut obs, mut phi) = (Vec::new(), Vec::new());
+        let acting = loaded.policy.to_host();
         loop {
             env.observe(&mut obs);
-            let probs = probabilities(&loaded.policy, &obs, &mut phi, &device);
+            let probs = probabilities(&loaded.policy, &acting, &obs, &mut phi);
             let a = behaviour.choose(&probs, rng.random::<f64>());
             let step = env.step(a);
             ep.actions.push(a);
