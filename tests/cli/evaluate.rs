@@ -87,3 +87,26 @@ fn evaluate_rejects_bad_checkpoints_with_one_line() {
         "episodes",
     );
 }
+
+#[test]
+fn stochastic_evaluation_does_not_depend_on_the_backend_it_loads_on() {
+    // π is evaluated from the checkpoint's host copy, as the learners act.
+    for model in ["models/acrobot-ac-linear.pgrad", "models/cartpole-reinforce-mlp.pgrad"] {
+        let on = |backend| {
+            evaluate(
+                &repo(model),
+                &EvalOptions {
+                    backend,
+                    ..opts(5, false)
+                },
+            )
+            .expect("evaluates")
+            .returns
+        };
+        assert_eq!(
+            on(pgrad::backend::Backend::Ndarray),
+            on(pgrad::backend::Backend::Flex),
+            "{model}"
+        );
+    }
+}
