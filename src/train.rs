@@ -4,7 +4,7 @@ use crate::backend::in_pool;
 use crate::config::{Algo, RunConfig};
 use crate::init_filter::InitReport;
 use crate::learn::{Agent, EpisodeStats, Learner, Timing};
-use crate::param::{AnyPolicy, AnyValue, ModelSpec};
+use crate::param::{AnyPolicy, AnyValue, HostPolicy, HostValue, ModelSpec};
 use crate::rng::{self, Stream};
 use crate::run::checkpoint::{self, CheckpointMeta, OptimizerState};
 use crate::run::fsio::{write_atomic, write_json_atomic};
@@ -206,6 +206,12 @@ pub(crate) enum Kept {
         optimizers: OptimizerState,
         episodes: usize,
     },
+    /// A vectorised run's parameters, copied out of its batch (plain SGD: no optimiser state).
+    Host {
+        policy: HostPolicy,
+        value: HostValue,
+        episodes: usize,
+    },
 }
 
 /// What became of a run after an episode.
@@ -276,16 +282,31 @@ impl Recorder {
                 let meta = CheckpointMeta::new(&self.cfg, &self.spec, *episodes);
                 Ok(checkpoint::encode(&meta, policy, value, Some(optimizers))?)
             }
+            Kept::Host {
+                policy,
+                value,
+                episodes,
+            } => {
+                let meta = CheckpointMeta::new(&self.cfg, &self.spec, *episodes);
+                let device = self.cfg.backend.device();
+                let sgd = Agent::<AnyPolicy, AnyValue>::sgd_state()?;
+                Ok(checkpoint::encode(
+                    &meta,
+                    &policy.to_module(&device),
+                    &value.to_module(&device),
+                    Some(&sgd),
+                )?)
+            }
         }
     }
 
     /// Record one finished episode. `finite`: every parameter is finite after it; `keep` gives
-    /// the parameters and optimiser state now (called only for a finite episode).
+    /// the parameters (and optimiser state) after `episodes` episodes (called only if finite).
     pub(crate) fn episode(
         &mut self,
         stats: &EpisodeStats,
         finite: bool,
-        keep: impl FnOnce() -> Result<(AnyPolicy, AnyValue, OptimizerState)>,
+        keep: impl FnOnce(usize) -> Result<Kept>,
     ) -> Result<Recorded> {
         let improved = self.progress.push(stats.episode_return, stats.length, self.threshold);
         let episode = self.episodes();
@@ -297,13 +318,7 @@ impl Recorder {
             self.diverged_at = Some(episode);
             return Ok(Recorded::Diverged);
         }
-        let (policy, value, optimizers) = keep()?;
-        self.last_good = Kept::Modules {
-            policy,
-            value,
-            optimizers,
-            episodes: episode,
-        };
+        self.last_good = keep(episode)?;
         if improved {
             self.best = Some(self.last_good.clone());
         }
@@ -385,8 +400,13 @@ fn run(cfg: &RunConfig, out: &Path, session: Session, resuming: bool) -> Result<
         let mut episode_rng = rng::stream(cfg.seed, Stream::Episode, e as u64);
         let stats: EpisodeStats = learner.episode(&mut agent, env.as_mut(), &mut episode_rng);
         let finite = agent.is_finite();
-        let recorded = recorder.episode(&stats, finite, || {
-            Ok((agent.policy().clone(), agent.value().clone(), agent.optimizer_state()?))
+        let recorded = recorder.episode(&stats, finite, |episodes| {
+            Ok(Kept::Modules {
+                policy: agent.policy().clone(),
+                value: agent.value().clone(),
+                optimizers: agent.optimizer_state()?,
+                episodes,
+            })
         })?;
         if recorded == Recorded::Diverged {
             bar.println(&recorder.divergence_message());

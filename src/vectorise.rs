@@ -108,10 +108,13 @@ fn group(cfgs: &[RunConfig], dirs: &[PathBuf]) -> Vec<Result<Summary>> {
             |lane, stats, snapshot, position| {
                 let id = lane.id;
                 let recorder = recorders[id].as_mut().expect("a lane has its recorder until it leaves");
-                let modules = snapshot.lane(position);
-                let recorded = recorder.episode(stats, modules.finite, || {
-                    let sgd = Agent::<AnyPolicy, AnyValue>::sgd_state()?;
-                    Ok((modules.policy, modules.value, sgd))
+                let params = snapshot.lane(position);
+                let recorded = recorder.episode(stats, params.finite, |episodes| {
+                    Ok(Kept::Host {
+                        policy: params.policy,
+                        value: params.value,
+                        episodes,
+                    })
                 });
                 let interrupted = match recorded {
                     Err(e) => {

@@ -5,9 +5,10 @@
 //! per-matrix kernels, with the same shapes, as the run alone: stacking K solo modules and
 //! training them together changes no bit of any run (tested in `learn::batch`). Runs join by
 //! [`BatchedPolicy::stack`] (their initial weights were drawn on the host from their own seeds) and
-//! leave by [`retain`]; [`BatchedPolicy::lane`] copies one run back out as a solo module.
+//! leave by [`retain`]; [`BatchedPolicy::lane_host`] and [`BatchedPolicy::to_host`] copy one run or
+//! every run back out, as host parameters.
 
-use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, HostPolicy, LinearSoftmaxPolicy, PolicyMlp, ValueMlp};
+use super::{AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -42,18 +43,6 @@ impl BatchedLinear {
             b: Param::from_data(TensorData::new(b, [k, 1, d_out]), device),
         }
     }
-
-    /// Run k's layer as a solo `Linear`; `finite` is cleared if any of its parameters is not.
-    fn lane(&self, k: usize, finite: &mut bool, device: &Device) -> Linear {
-        let [_, d_in, d_out] = self.w.dims();
-        Linear {
-            weight: Param::from_data(TensorData::new(lane_floats(&self.w, k, finite), [d_in, d_out]), device),
-            bias: Some(Param::from_data(
-                TensorData::new(lane_floats(&self.b, k, finite), [d_out]),
-                device,
-            )),
-        }
-    }
 }
 
 /// K one-hidden-layer ReLU networks.
@@ -68,6 +57,39 @@ impl BatchedMlp {
         self.l2.forward(relu(self.l1.forward(x)))
     }
 
+    /// Run k's network on the host (only its slices are copied).
+    fn lane_host(&self, k: usize) -> HostMlp {
+        let [_, d_in, hidden] = self.l1.w.dims();
+        HostMlp {
+            w1: lane_floats(&self.l1.w, k),
+            b1: lane_floats(&self.l1.b, k),
+            w2: lane_floats(&self.l2.w, k),
+            b2: lane_floats(&self.l2.b, k),
+            d_in,
+            hidden,
+            d_out: self.l2.w.dims()[2],
+        }
+    }
+
+    /// Every run's network on the host: one copy per parameter tensor for the batch.
+    fn to_host(&self) -> Vec<HostMlp> {
+        let [k, d_in, hidden] = self.l1.w.dims();
+        let d_out = self.l2.w.dims()[2];
+        let (w1, b1) = (floats(self.l1.w.val()), floats(self.l1.b.val()));
+        let (w2, b2) = (floats(self.l2.w.val()), floats(self.l2.b.val()));
+        (0..k)
+            .map(|r| HostMlp {
+                w1: w1[r * d_in * hidden..(r + 1) * d_in * hidden].to_vec(),
+                b1: b1[r * hidden..(r + 1) * hidden].to_vec(),
+                w2: w2[r * hidden * d_out..(r + 1) * hidden * d_out].to_vec(),
+                b2: b2[r * d_out..(r + 1) * d_out].to_vec(),
+                d_in,
+                hidden,
+                d_out,
+            })
+            .collect()
+    }
+
     fn stack(nets: &[(&Linear, &Linear)], device: &Device) -> Self {
         let l1: Vec<&Linear> = nets.iter().map(|n| n.0).collect();
         let l2: Vec<&Linear> = nets.iter().map(|n| n.1).collect();
@@ -75,10 +97,6 @@ impl BatchedMlp {
             l1: BatchedLinear::stack(&l1, device),
             l2: BatchedLinear::stack(&l2, device),
         }
-    }
-
-    fn lane(&self, k: usize, finite: &mut bool, device: &Device) -> (Linear, Linear) {
-        (self.l1.lane(k, finite, device), self.l2.lane(k, finite, device))
     }
 }
 
@@ -174,27 +192,28 @@ impl BatchedPolicy {
         }
     }
 
+    /// Run k's θ on the host (only its slices are copied).
+    pub fn lane_host(&self, k: usize) -> HostPolicy {
+        match self {
+            BatchedPolicy::Mlp(m) => HostPolicy::Mlp(m.lane_host(k)),
+            BatchedPolicy::Linear(l) => {
+                let [_, n_actions, d] = l.theta.dims();
+                HostPolicy::Linear {
+                    theta: lane_floats(&l.theta, k),
+                    n_actions,
+                    d,
+                    obs_dim: l.obs_dim,
+                    bias: l.bias,
+                }
+            }
+        }
+    }
+
     /// Every run's θ on the host (run order), to act from until the next update: one copy per
     /// parameter tensor for the whole batch.
     pub fn to_host(&self) -> Vec<HostPolicy> {
         match self {
-            BatchedPolicy::Mlp(m) => {
-                let [k, d_in, hidden] = m.l1.w.dims();
-                let n_actions = m.l2.w.dims()[2];
-                let (w1, b1) = (floats(m.l1.w.val()), floats(m.l1.b.val()));
-                let (w2, b2) = (floats(m.l2.w.val()), floats(m.l2.b.val()));
-                (0..k)
-                    .map(|r| HostPolicy::Mlp {
-                        w1: w1[r * d_in * hidden..(r + 1) * d_in * hidden].to_vec(),
-                        b1: b1[r * hidden..(r + 1) * hidden].to_vec(),
-                        w2: w2[r * hidden * n_actions..(r + 1) * hidden * n_actions].to_vec(),
-                        b2: b2[r * n_actions..(r + 1) * n_actions].to_vec(),
-                        d_in,
-                        hidden,
-                        n_actions,
-                    })
-                    .collect()
-            }
+            BatchedPolicy::Mlp(m) => m.to_host().into_iter().map(HostPolicy::Mlp).collect(),
             BatchedPolicy::Linear(l) => {
                 let [k, n_actions, d] = l.theta.dims();
                 let theta = floats(l.theta.val());
@@ -203,28 +222,12 @@ impl BatchedPolicy {
                         theta: theta[r * n_actions * d..(r + 1) * n_actions * d].to_vec(),
                         n_actions,
                         d,
+                        obs_dim: l.obs_dim,
+                        bias: l.bias,
                     })
                     .collect()
             }
         }
-    }
-
-    /// Run k's policy as a solo module, and whether all its parameters are finite.
-    pub fn lane(&self, k: usize, device: &Device) -> (AnyPolicy, bool) {
-        let mut finite = true;
-        let policy = match self {
-            BatchedPolicy::Mlp(m) => {
-                let (l1, l2) = m.lane(k, &mut finite, device);
-                let obs_dim = l1.weight.dims()[0];
-                AnyPolicy::Mlp(PolicyMlp { l1, l2, obs_dim })
-            }
-            BatchedPolicy::Linear(l) => {
-                let [_, a, _] = l.theta.dims();
-                let theta = lane_floats(&l.theta, k, &mut finite);
-                AnyPolicy::Linear(LinearSoftmaxPolicy::from_theta(theta, a, l.obs_dim, l.bias, device))
-            }
-        };
-        (policy, finite)
     }
 }
 
@@ -280,21 +283,32 @@ impl BatchedValue {
         }
     }
 
-    /// Run k's value as a solo module, and whether all its parameters are finite.
-    pub fn lane(&self, k: usize, device: &Device) -> (AnyValue, bool) {
-        let mut finite = true;
-        let value = match self {
-            BatchedValue::Mlp(m) => {
-                let (l1, l2) = m.lane(k, &mut finite, device);
-                let obs_dim = l1.weight.dims()[0];
-                AnyValue::Mlp(ValueMlp { l1, l2, obs_dim })
-            }
+    /// Run k's w on the host (only its slices are copied).
+    pub fn lane_host(&self, k: usize) -> HostValue {
+        match self {
+            BatchedValue::Mlp(m) => HostValue::Mlp(m.lane_host(k)),
+            BatchedValue::Fourier(f) => HostValue::Fourier {
+                w: lane_floats(&f.w, k),
+                basis: f.basis.clone(),
+            },
+        }
+    }
+
+    /// Every run's w on the host (run order): one copy per parameter tensor for the batch.
+    pub fn to_host(&self) -> Vec<HostValue> {
+        match self {
+            BatchedValue::Mlp(m) => m.to_host().into_iter().map(HostValue::Mlp).collect(),
             BatchedValue::Fourier(f) => {
-                let w = lane_floats(&f.w, k, &mut finite);
-                AnyValue::Fourier(FourierValue::from_w(w, f.basis.clone(), device))
+                let [k, d, _] = f.w.dims();
+                let w = floats(f.w.val());
+                (0..k)
+                    .map(|r| HostValue::Fourier {
+                        w: w[r * d..(r + 1) * d].to_vec(),
+                        basis: f.basis.clone(),
+                    })
+                    .collect()
             }
-        };
-        (value, finite)
+        }
     }
 }
 
@@ -326,9 +340,7 @@ fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     super::host(t)
 }
 
-/// Run k's slice of a batched parameter, on the host (only that slice is copied).
-fn lane_floats(p: &Param<Tensor<3>>, k: usize, finite: &mut bool) -> Vec<f32> {
-    let v = floats(p.val().slice([k..k + 1]));
-    *finite &= v.iter().all(|x| x.is_finite());
-    v
+/// Run k's slice of a batched parameter, on the host.
+fn lane_floats(p: &Param<Tensor<3>>, k: usize) -> Vec<f32> {
+    floats(p.val().slice([k..k + 1]))
 }

@@ -56,6 +56,8 @@ impl Policy for LinearSoftmaxPolicy {
             theta: host(self.theta.val()),
             n_actions,
             d,
+            obs_dim: self.obs_dim,
+            bias: self.bias,
         }
     }
 }

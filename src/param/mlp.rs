@@ -1,6 +1,6 @@
 //! One-hidden-layer ReLU networks: the study's neural policy and value.
 
-use super::{host, xavier_uniform, HostPolicy, Policy, Value};
+use super::{host, xavier_uniform, HostMlp, HostPolicy, Policy, Value};
 use burn::module::{Module, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -60,15 +60,15 @@ impl Policy for PolicyMlp {
             Some(b) => host(b.val()),
             None => vec![0.0; n],
         };
-        HostPolicy::Mlp {
+        HostPolicy::Mlp(HostMlp {
             w1: host(self.l1.weight.val()),
             b1: bias(&self.l1, hidden),
             w2: host(self.l2.weight.val()),
             b2: bias(&self.l2, n_actions),
             d_in,
             hidden,
-            n_actions,
-        }
+            d_out: n_actions,
+        })
     }
 }
 

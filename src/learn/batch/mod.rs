@@ -15,7 +15,9 @@ mod reinforce;
 use super::agent::{sgd_step, Logits};
 use super::{neg_score_weights, EpisodeStats, Tally, Timing};
 use crate::env::Env;
-use crate::param::{host, retain, runs_tensor, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy};
+use crate::param::{
+    host, retain, runs_tensor, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue,
+};
 use crate::rng::{self, Stream};
 use burn::module::Module;
 use burn::prelude::*;
@@ -84,15 +86,18 @@ pub enum Next {
     Leave,
 }
 
-/// The batch right after some episodes ended: each lane's parameters, copied out on demand.
+/// The batch right after some episodes ended: the lanes' parameters, copied out on demand.
 pub struct Snapshot<'a> {
     agent: &'a BatchAgent,
+    /// Every lane's parameters, when most lanes ended at once (REINFORCE's rounds): one copy of
+    /// each batched tensor is then cheaper than one slice per lane and tensor.
+    all: Option<(Vec<HostPolicy>, Vec<HostValue>)>,
 }
 
-/// One lane's parameters as solo modules (on the plain device).
-pub struct LaneModules {
-    pub policy: AnyPolicy,
-    pub value: AnyValue,
+/// One lane's parameters, on the host.
+pub struct LaneParams {
+    pub policy: HostPolicy,
+    pub value: HostValue,
     /// Every parameter is finite.
     pub finite: bool,
 }
@@ -103,16 +108,17 @@ impl Snapshot<'_> {
         self.agent.timing
     }
 
-    /// The lane at `position`, as solo modules.
-    pub fn lane(&self, position: usize) -> LaneModules {
-        let plain = self.agent.device.clone().without_autodiff();
-        let (policy, finite_policy) = self.agent.policy().lane(position, &plain);
-        let (value, finite_value) = self.agent.value().lane(position, &plain);
-        LaneModules {
-            policy,
-            value,
-            finite: finite_policy && finite_value,
-        }
+    /// The lane at `position`.
+    pub fn lane(&self, position: usize) -> LaneParams {
+        let (policy, value) = match &self.all {
+            Some((policies, values)) => (policies[position].clone(), values[position].clone()),
+            None => (
+                self.agent.policy().lane_host(position),
+                self.agent.value().lane_host(position),
+            ),
+        };
+        let finite = policy.is_finite() && value.is_finite();
+        LaneParams { policy, value, finite }
     }
 }
 
@@ -129,7 +135,7 @@ pub fn lockstep(
         if ended.is_empty() {
             continue;
         }
-        let snapshot = agent.snapshot();
+        let snapshot = agent.snapshot(ended.len());
         let mut leave = Vec::new();
         for (position, stats) in ended {
             let lane = &mut lanes[position];
@@ -191,8 +197,18 @@ impl BatchAgent {
         self.value.as_ref().expect("value is present between updates")
     }
 
-    fn snapshot(&self) -> Snapshot<'_> {
-        Snapshot { agent: self }
+    /// The parameters after `ended` of the lanes' episodes ended; a whole-batch copy of the
+    /// policies also serves the next acting.
+    fn snapshot(&mut self, ended: usize) -> Snapshot<'_> {
+        let all = if 2 * ended >= self.runs() {
+            if self.acting.is_none() {
+                self.acting = Some(self.policy().to_host());
+            }
+            Some((self.acting.clone().expect("just set"), self.value().to_host()))
+        } else {
+            None
+        };
+        Snapshot { agent: self, all }
     }
 
     /// π(·|s) of every run for one state each (`phi`: K feature rows), from the host copies of
