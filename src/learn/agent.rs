@@ -178,7 +178,11 @@ impl<P: Policy, V: Value> Agent<P, V> {
         let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
         // Weighted sums as [1, n] · [n, 1] products: one graph node each instead of mul + sum
         // (Burn's cost is per node; a per-step update has few numbers and many nodes).
-        let value_term = rows_tensor(&neg_c_w, 1, neg_c_w.len(), &self.device).matmul(v);
+        let value_term = match neg_c_w[..] {
+            // One row (REINFORCE per step): the same product, without a constant tensor.
+            [c] => v.mul_scalar(c),
+            _ => rows_tensor(&neg_c_w, 1, neg_c_w.len(), &self.device).matmul(v),
+        };
         if rows == 1 {
             let policy_term = logits.z.matmul(rows_tensor(&g, n_actions, 1, &self.device));
             self.timing.forward_backward += t0.elapsed();
