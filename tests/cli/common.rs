@@ -71,3 +71,8 @@ pub fn run_dirs(sweep: &Path) -> Vec<PathBuf> {
     dirs.sort();
     dirs
 }
+
+/// Whole rows in a run folder's `episodes.csv` so far (0 before it exists).
+pub fn episode_rows(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
+}

@@ -85,7 +85,7 @@ fn ctrl_c_finishes_the_episode_marks_the_run_and_resume_completes_it() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .expect("spawn");
-    let rows = || std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1));
+    let rows = || episode_rows(&dir);
     let t0 = std::time::Instant::now();
     while rows() < 20 && t0.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(5));
@@ -234,9 +234,7 @@ fn ctrl_c_reaches_every_run_of_a_parallel_sweep_and_the_sweep_resumes_them() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .expect("spawn");
-    let rows = |dir: &Path| {
-        std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
-    };
+    let rows = episode_rows;
     let t0 = std::time::Instant::now();
     while (run_dirs(&sw).len() < 2 || run_dirs(&sw).iter().any(|d| rows(d) < 20)) && t0.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(5));

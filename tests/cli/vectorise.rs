@@ -178,9 +178,7 @@ fn an_interrupted_vectorised_sweep_resumes_to_the_records_of_runs_alone() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .expect("spawn");
-    let rows = |dir: &Path| {
-        std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
-    };
+    let rows = episode_rows;
     let first = || {
         std::fs::read_dir(sw.join("runs"))
             .ok()
