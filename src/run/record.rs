@@ -78,7 +78,10 @@ pub enum RunStatus {
 pub struct Summary {
     pub status: RunStatus,
     pub episodes: usize,
+    /// NaN (JSON `null`) before the first episode, as in a `running` summary.
+    #[serde(deserialize_with = "nan_if_null")]
     pub mean_return: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub std_return: f64,
     pub last100_mean: f64,
     pub solved_threshold: f64,
@@ -113,6 +116,12 @@ pub struct Summary {
     pub vectorised: Option<usize>,
 }
 
+/// JSON has no NaN (serde_json writes `null`): read `null` back as NaN, so that every summary
+/// pgrad writes can be read again (a killed run's `running` summary has a mean of no episodes).
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 /// Mean and population standard deviation (the study's `np.std`).
 pub fn mean_std(xs: &[f64]) -> (f64, f64) {
     if xs.is_empty() {
@@ -138,6 +147,40 @@ mod tests {
         let (m, s) = mean_std(&[1.0, 2.0, 3.0, 4.0]);
         assert_eq!(m, 2.5);
         assert!((s - 1.25f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_summary_of_no_episodes_reads_back() {
+        let (mean_return, std_return) = mean_std(&[]);
+        let summary = Summary {
+            status: RunStatus::Running,
+            episodes: 0,
+            mean_return,
+            std_return,
+            last100_mean: 0.0,
+            solved_threshold: 195.0,
+            solved_at_episode: None,
+            best100_mean: None,
+            best100_episode: None,
+            diverged_at_episode: None,
+            alpha_theta: 0.01,
+            alpha_w: 0.001,
+            total_steps: 0,
+            wall_seconds: 0.0,
+            steps_per_second: 0.0,
+            pgrad_version: "test".into(),
+            init_draws: None,
+            init_filter_steps: None,
+            seconds_acting: 0.0,
+            seconds_forward_backward: 0.0,
+            seconds_optimizer: 0.0,
+            vectorised: None,
+        };
+        let text = serde_json::to_string(&summary).expect("serialises");
+        assert!(text.contains("\"mean_return\":null"), "{text}");
+        let back: Summary = serde_json::from_str(&text).expect("reads back");
+        assert!(back.mean_return.is_nan() && back.std_return.is_nan());
+        assert_eq!(back.status, RunStatus::Running);
     }
 
     #[test]
