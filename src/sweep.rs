@@ -289,7 +289,8 @@ fn plan(runs: Vec<RunConfig>, out: &Path, vectorise: usize) -> (Vec<Work>, usize
 }
 
 /// Run `sweep` (or one shard of it) into `out`, `jobs` work items at a time; with `vectorise` K > 1,
-/// the seeds of each configuration train K at a time as one batched model.
+/// the seeds of each configuration train K at a time as one batched model. With `jobs` > 1 the
+/// items run in children started as `<this executable> sweep-worker`: call it from `pgrad`.
 pub fn run_sweep(
     sweep: &Sweep,
     out: &Path,
