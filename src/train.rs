@@ -501,3 +501,21 @@ pub fn describe(summary: &Summary, out: &Path) -> String {
         out.display()
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The `running` summary written before the first episode (all that a killed run leaves)
+    /// has a mean of no episodes, which JSON writes as `null`: it must read back.
+    #[test]
+    fn the_summary_of_no_episodes_reads_back() {
+        let cfg = crate::run::checkpoint::tests_config();
+        let summary = Progress::default().summary(&cfg, RunStatus::Running, None, &None, 0.0);
+        let text = serde_json::to_string(&summary).expect("serialises");
+        assert!(text.contains("\"mean_return\":null"), "{text}");
+        let back: Summary = serde_json::from_str(&text).expect("reads back");
+        assert!(back.mean_return.is_nan() && back.std_return.is_nan());
+        assert_eq!(back.status, RunStatus::Running);
+    }
+}

@@ -150,40 +150,6 @@ mod tests {
     }
 
     #[test]
-    fn a_summary_of_no_episodes_reads_back() {
-        let (mean_return, std_return) = mean_std(&[]);
-        let summary = Summary {
-            status: RunStatus::Running,
-            episodes: 0,
-            mean_return,
-            std_return,
-            last100_mean: 0.0,
-            solved_threshold: 195.0,
-            solved_at_episode: None,
-            best100_mean: None,
-            best100_episode: None,
-            diverged_at_episode: None,
-            alpha_theta: 0.01,
-            alpha_w: 0.001,
-            total_steps: 0,
-            wall_seconds: 0.0,
-            steps_per_second: 0.0,
-            pgrad_version: "test".into(),
-            init_draws: None,
-            init_filter_steps: None,
-            seconds_acting: 0.0,
-            seconds_forward_backward: 0.0,
-            seconds_optimizer: 0.0,
-            vectorised: None,
-        };
-        let text = serde_json::to_string(&summary).expect("serialises");
-        assert!(text.contains("\"mean_return\":null"), "{text}");
-        let back: Summary = serde_json::from_str(&text).expect("reads back");
-        assert!(back.mean_return.is_nan() && back.std_return.is_nan());
-        assert_eq!(back.status, RunStatus::Running);
-    }
-
-    #[test]
     fn trailing_mean_needs_a_full_window() {
         assert_eq!(trailing_mean(&[1.0, 2.0], 3), None);
         assert_eq!(trailing_mean(&[1.0, 2.0, 3.0, 5.0], 3), Some(10.0 / 3.0));
