@@ -2,7 +2,7 @@
 
 use crate::backend::Backend;
 use crate::env::EnvKind;
-use crate::learn::{ActorCritic, Behaviour, OptimizerKind, Reinforce, Truncation, UpdateMode};
+use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, Reinforce, Truncation, UpdateMode};
 use crate::param::{FourierBasis, FourierKind, ModelSpec, PolicySpec, ValueSpec};
 use serde::{Deserialize, Serialize};
 
@@ -314,22 +314,39 @@ impl RunConfig {
         }
     }
 
+    /// The one place an algorithm is chosen: the learner this config trains with.
+    pub fn learner(&self) -> Box<dyn Learner> {
+        match self.algo {
+            Algo::Reinforce => Box::new(self.reinforce()),
+            Algo::ActorCritic => Box::new(ActorCritic),
+        }
+    }
+
     pub fn reinforce(&self) -> Reinforce {
         Reinforce {
-            gamma: self.gamma,
             update: self.update,
             truncation: self.truncation,
             gamma_t: self.gamma_t,
-            behaviour: self.behaviour(),
             pad_to: (self.backend == Backend::Flex && self.max_steps > FLEX_EXACT_ROWS).then_some(self.max_steps),
         }
     }
 
-    pub fn actor_critic(&self) -> ActorCritic {
-        ActorCritic {
-            gamma: self.gamma,
-            behaviour: self.behaviour(),
-        }
+    /// What runs of one batch share: everything but the settings a lane carries for itself
+    /// (its seed, step sizes, γ, confidence threshold, episode count and initialisation filter).
+    /// Runs with equal keys have parameters of one shape and one learner.
+    pub fn batch_key(&self) -> String {
+        let shared = RunConfig {
+            seed: 0,
+            alpha_theta: 1.0,
+            alpha_w: 1.0,
+            gamma: 1.0,
+            confidence_threshold: None,
+            episodes: 1,
+            init_filter: None,
+            init_filter_tries: 1,
+            ..self.clone()
+        };
+        serde_json::to_string(&shared).unwrap_or_default()
     }
 }
 

@@ -2,13 +2,12 @@
 
 use crate::backend::{in_pool, Backend};
 use crate::env::EnvKind;
+use crate::learn::rollout::{rollout, Actor};
 use crate::learn::Behaviour;
-use crate::param::{AnyPolicy, HostPolicy, Policy};
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
 use crate::run::record::mean_std;
 use anyhow::{Context, Result};
-use rand::RngExt;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Debug)]
@@ -55,13 +54,6 @@ pub fn checkpoint_file(path: &Path) -> Result<PathBuf> {
     Ok(file)
 }
 
-/// π(·|s): the policy's features, then its host copy `acting` (as the learners act).
-pub fn probabilities(policy: &AnyPolicy, acting: &HostPolicy, obs: &[f32], phi: &mut Vec<f32>) -> Vec<f32> {
-    phi.clear();
-    policy.features(obs, phi);
-    acting.probs(phi)
-}
-
 pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
     let file = checkpoint_file(path)?;
     let opts = opts.clone();
@@ -79,24 +71,13 @@ pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
             confidence_threshold: None,
             greedy: opts.greedy,
         };
-        let (mut obs, mut phi) = (Vec::new(), Vec::new());
+        let mut actor = Actor::new(&loaded.policy);
         let mut returns = Vec::with_capacity(opts.episodes);
-        let acting = loaded.policy.to_host();
         let mut lengths = Vec::with_capacity(opts.episodes);
         for e in 0..opts.episodes {
             let mut rng = rng::stream(opts.seed, Stream::Evaluation, e as u64);
             env.reset(&mut rng);
-            let mut ret = 0.0;
-            loop {
-                env.observe(&mut obs);
-                let probs = probabilities(&loaded.policy, &acting, &obs, &mut phi);
-                let step = env.step(behaviour.choose(&probs, rng.random::<f64>()));
-                ret += step.reward;
-                if step.terminated || step.truncated {
-                    break;
-                }
-            }
-            returns.push(ret);
+            returns.push(rollout(env.as_mut(), &mut actor, behaviour, &mut rng, |_, _, _, _| {}));
             lengths.push(env.elapsed_steps());
         }
         let (mean, std) = mean_std(&returns);

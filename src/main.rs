@@ -34,7 +34,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cmd_render(&args),
         Command::VerifyEnv(args) => cmd_verify(&args),
         Command::Bench(args) => cmd_bench(&args),
-        Command::SweepWorker => pgrad::workers::serve().map(|()| ExitCode::SUCCESS),
+        Command::SweepWorker => pgrad::sweep::worker::serve().map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
@@ -69,7 +69,7 @@ fn one_line(e: &anyhow::Error) -> String {
 
 /// 130 (128 + SIGINT) when Ctrl-C or SIGTERM stopped the work, as shells expect.
 fn exit_code() -> ExitCode {
-    if pgrad::train::STOP.load(std::sync::atomic::Ordering::SeqCst) {
+    if pgrad::stop::requested() {
         ExitCode::from(130)
     } else {
         ExitCode::SUCCESS
@@ -81,7 +81,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
         quiet: args.settings.quiet,
         pause_after: args.pause_after,
     };
-    pgrad::train::install_interrupt_handler();
+    pgrad::stop::install_handler();
     let (summary, out) = match &args.resume {
         Some(dir) => (pgrad::train::resume(dir, session)?, dir.clone()),
         None => {
@@ -122,9 +122,9 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    pgrad::train::install_interrupt_handler();
+    pgrad::stop::install_handler();
     let outcome = sweep::run_sweep(&sweep, &out, jobs, args.shard, args.vectorise, args.settings.quiet)?;
-    let stopped = pgrad::train::STOP.load(std::sync::atomic::Ordering::SeqCst);
+    let stopped = pgrad::stop::requested();
     let (runs, unfinished) = match table::collect_runs(std::slice::from_ref(&out)) {
         Ok(found) => found,
         // Interrupted before any run finished: nothing to tabulate yet, and that is no error.
@@ -158,7 +158,7 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
             outcome.failed[0].1
         );
     }
-    if pgrad::train::STOP.load(std::sync::atomic::Ordering::SeqCst) {
+    if pgrad::stop::requested() {
         println!("interrupted: run the same sweep again to resume it");
     }
     Ok(exit_code())
@@ -270,10 +270,10 @@ fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
     if args.episodes == 0 || args.repeats == 0 || args.backend.is_empty() {
         bail!("--episodes, --repeats and --backend must be non-empty and at least 1");
     }
-    if args.seeds < 2 || args.seeds > pgrad::vectorise::MAX_VECTORISE {
+    if args.seeds < 2 || args.seeds > pgrad::sweep::MAX_VECTORISE {
         bail!(
             "--seeds must be between 2 and {}, got {}",
-            pgrad::vectorise::MAX_VECTORISE,
+            pgrad::sweep::MAX_VECTORISE,
             args.seeds
         );
     }

@@ -3,16 +3,15 @@
 
 use crate::backend::{in_pool, Backend};
 use crate::env::{Acrobot, EnvKind};
-use crate::evaluate::{checkpoint_file, probabilities};
+use crate::evaluate::checkpoint_file;
+use crate::learn::rollout::{rollout, Actor};
 use crate::learn::Behaviour;
-use crate::param::Policy;
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
 use crate::run::fsio::write_atomic;
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use rand::RngExt;
 use std::path::Path;
 
 /// One simulated episode: T + 1 states and T actions.
@@ -61,23 +60,16 @@ pub fn record_episode(path: &Path, opts: &RenderOptions) -> Result<Episode> {
             terminated: false,
             truncated: false,
         };
-        let (mut obs, mut phi) = (Vec::new(), Vec::new());
-        let acting = loaded.policy.to_host();
-        loop {
-            env.observe(&mut obs);
-            let probs = probabilities(&loaded.policy, &acting, &obs, &mut phi);
-            let a = behaviour.choose(&probs, rng.random::<f64>());
-            let step = env.step(a);
+        let mut actor = Actor::new(&loaded.policy);
+        rollout(env.as_mut(), &mut actor, behaviour, &mut rng, |env, probs, a, step| {
             ep.actions.push(a);
             ep.probs.push(probs[a]);
             ep.rewards.push(step.reward);
             ep.states.push(env.state());
-            if step.terminated || step.truncated {
-                ep.terminated = step.terminated;
-                ep.truncated = step.truncated;
-                return Ok(ep);
-            }
-        }
+            ep.terminated = step.terminated;
+            ep.truncated = step.truncated;
+        });
+        Ok(ep)
     })
 }
 

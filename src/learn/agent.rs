@@ -1,63 +1,73 @@
-//! A policy and a value with their optimisers: the one place parameters change.
+//! The lanes' policies and values with their optimisers: the one place parameters change.
+//!
+//! A batch of K lanes keeps its parameters as `[K, …]` tensors ([`BatchedPolicy`],
+//! [`BatchedValue`]); a run alone (K = 1) keeps its own modules, whose dense layers are one fused
+//! autodiff node each (a batched layer is a matmul plus a broadcast add, 5–10% slower per step
+//! at K = 1). Both give the same bits for a lane, so the learners never see the difference: every
+//! method here takes and returns lane-major rows.
 
 use super::neg_score_weights;
-use crate::param::{host, rows_tensor, softmax, HostPolicy, Policy, Value};
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig};
+use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
+use crate::param::{
+    host, retain, rows_tensor, runs_tensor, softmax, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy,
+    HostValue, Policy, Value,
+};
+use burn::module::Module;
+use burn::optim::{GradientsParams, ModuleOptimizer, SgdConfig};
 use burn::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum OptimizerKind {
-    /// Plain stochastic gradient steps, as in the study's pseudo-code.
-    #[default]
+/// The parameters of the lanes.
+enum Params {
+    /// K = 1: the run's own modules, on [rows, …] tensors.
+    One { policy: AnyPolicy, value: AnyValue },
+    /// K > 1: every parameter with a leading lane axis.
+    Lanes { policy: BatchedPolicy, value: BatchedValue },
+}
+
+/// How parameters move after `backward()`.
+enum Optim {
+    /// Plain SGD through [`SgdFromGrads`], a step size per lane.
     Sgd,
-    /// Adam with β = (0.9, 0.999) and ε = 1e-8 (PyTorch's defaults; Burn's own ε is 1e-5).
-    Adam,
+    /// Burn's optimisers (Adam; or its `Sgd`, to test [`SgdFromGrads`] against), for K = 1.
+    Burn {
+        policy: ModuleOptimizer,
+        value: ModuleOptimizer,
+    },
 }
 
-impl OptimizerKind {
-    fn init(self) -> ModuleOptimizer {
-        match self {
-            OptimizerKind::Sgd => SgdConfig::new().init(),
-            OptimizerKind::Adam => AdamConfig::new().with_epsilon(1e-8).init(),
-        }
-    }
+/// A forward pass on the autodiff device: [rows, n] alone, [K, rows, n] in a batch.
+pub enum Out {
+    One(Tensor<2>),
+    Lanes(Tensor<3>),
 }
 
-pub struct Agent<P, V> {
-    // Options only so that the optimisers can take the modules by value; both are always Some.
-    policy: Option<P>,
-    value: Option<V>,
-    /// θ on the host, to act from (a tensor forward per step costs several µs of per-op
-    /// overhead); copied lazily after each update.
-    acting: Option<HostPolicy>,
-    opt_policy: ModuleOptimizer,
-    opt_value: ModuleOptimizer,
-    /// Plain SGD through [`SgdFromGrads`] (one pass, no optimiser bookkeeping) instead of Burn's
-    /// `Sgd`; the two give bit-identical parameters (tested).
-    pub sgd_direct: bool,
-    pub alpha_theta: f64,
-    pub alpha_w: f64,
-    device: Device,
-    scratch: Vec<f32>,
-    /// Where the time goes, for `pgrad bench` and `summary.json` (never affects results).
-    pub timing: Timing,
-}
-
-/// A policy forward pass on the autodiff device and its host copy (row-major [rows, n_actions]).
-pub struct Logits<const D: usize> {
-    pub z: Tensor<D>,
+/// A policy forward pass and its host copy (lane-major rows of n_actions).
+pub struct Logits {
+    pub z: Out,
     pub host: Vec<f32>,
+    pub n_actions: usize,
 }
 
-impl<const D: usize> Logits<D> {
-    /// π(·|S) of row `row`.
+impl Logits {
+    /// π(·|S) of row `row` (lane-major).
     pub fn probs(&self, row: usize) -> Vec<f32> {
-        let n = self.z.dims()[D - 1];
+        let n = self.n_actions;
         softmax(&self.host[row * n..(row + 1) * n])
     }
+}
+
+/// One lane's parameters copied out after an episode.
+#[derive(Clone)]
+pub enum LaneParams {
+    /// A run alone: its modules and its optimisers' state.
+    Modules {
+        policy: AnyPolicy,
+        value: AnyValue,
+        optimizers: OptimizerState,
+    },
+    /// A lane of a batch (plain SGD: no optimiser state), made into modules only for a file.
+    Host { policy: HostPolicy, value: HostValue },
 }
 
 /// Accumulated wall time of the three kinds of work an agent does.
@@ -72,190 +82,356 @@ pub struct Timing {
     pub optimizer: Duration,
 }
 
-impl<P: Policy, V: Value> Agent<P, V> {
-    /// `policy` and `value` must live on an autodiff device.
-    pub fn new(policy: P, value: V, optimizer: OptimizerKind, alpha_theta: f64, alpha_w: f64, device: &Device) -> Self {
+pub struct Agent {
+    // An Option only so that the optimisers can take the modules by value; always Some.
+    params: Option<Params>,
+    /// Every lane's θ on the host, to act from (a tensor forward per step costs several µs of
+    /// per-op overhead); copied lazily after each update.
+    acting: Option<Vec<HostPolicy>>,
+    /// Every lane's w on the host, when a snapshot copied the whole batch.
+    values_copy: Option<Vec<HostValue>>,
+    optim: Optim,
+    alpha_theta: LaneRates,
+    alpha_w: LaneRates,
+    device: Device,
+    /// Where the time goes, for `pgrad bench` and `summary.json` (never affects results).
+    pub timing: Timing,
+}
+
+impl Agent {
+    /// The lanes' initial modules (all of one spec, on an autodiff `device`) and step sizes.
+    pub fn new(
+        policies: Vec<AnyPolicy>,
+        values: Vec<AnyValue>,
+        optimizer: OptimizerKind,
+        alpha_theta: Vec<f64>,
+        alpha_w: Vec<f64>,
+        device: &Device,
+    ) -> Self {
+        assert!(!policies.is_empty() && policies.len() == values.len() && values.len() == alpha_theta.len());
+        assert_eq!(alpha_theta.len(), alpha_w.len());
+        let params = if policies.len() == 1 {
+            let (policy, value) = (policies.into_iter().next(), values.into_iter().next());
+            Params::One {
+                policy: policy.expect("one"),
+                value: value.expect("one"),
+            }
+        } else {
+            assert!(optimizer == OptimizerKind::Sgd, "a batch of lanes steps by plain SGD");
+            Params::Lanes {
+                policy: BatchedPolicy::stack(&policies, device),
+                value: BatchedValue::stack(&values, device),
+            }
+        };
+        let optim = match optimizer {
+            OptimizerKind::Sgd => Optim::Sgd,
+            OptimizerKind::Adam => Optim::Burn {
+                policy: optimizer.init(),
+                value: optimizer.init(),
+            },
+        };
         Agent {
-            policy: Some(policy),
-            value: Some(value),
+            params: Some(params),
             acting: None,
-            opt_policy: optimizer.init(),
-            opt_value: optimizer.init(),
-            sgd_direct: optimizer == OptimizerKind::Sgd,
-            alpha_theta,
-            alpha_w,
+            values_copy: None,
+            optim,
+            alpha_theta: LaneRates(alpha_theta),
+            alpha_w: LaneRates(alpha_w),
             device: device.clone(),
-            scratch: Vec::new(),
             timing: Timing::default(),
         }
     }
 
-    pub fn policy(&self) -> &P {
-        self.policy.as_ref().expect("policy is present between updates")
+    /// A run alone with one policy and value.
+    pub fn one(
+        policy: AnyPolicy,
+        value: AnyValue,
+        optimizer: OptimizerKind,
+        alpha_theta: f64,
+        alpha_w: f64,
+        device: &Device,
+    ) -> Self {
+        Agent::new(
+            vec![policy],
+            vec![value],
+            optimizer,
+            vec![alpha_theta],
+            vec![alpha_w],
+            device,
+        )
     }
 
-    pub fn value(&self) -> &V {
-        self.value.as_ref().expect("value is present between updates")
+    /// Step by Burn's own `Sgd` instead of [`SgdFromGrads`] (to test that they agree).
+    pub fn use_burn_sgd(&mut self) {
+        self.optim = Optim::Burn {
+            policy: SgdConfig::new().init(),
+            value: SgdConfig::new().init(),
+        };
+    }
+
+    fn params(&self) -> &Params {
+        self.params.as_ref().expect("parameters are present between updates")
+    }
+
+    /// Lanes in the batch.
+    pub fn lanes(&self) -> usize {
+        match self.params() {
+            Params::One { .. } => 1,
+            Params::Lanes { policy, .. } => policy.runs(),
+        }
+    }
+
+    /// The modules of a run alone.
+    pub fn modules(&self) -> Option<(&AnyPolicy, &AnyValue)> {
+        match self.params() {
+            Params::One { policy, value } => Some((policy, value)),
+            Params::Lanes { .. } => None,
+        }
     }
 
     pub fn device(&self) -> &Device {
         &self.device
     }
 
-    /// The trained modules, moved out.
-    pub fn into_modules(self) -> (P, V) {
-        (self.policy.expect("policy"), self.value.expect("value"))
+    /// Append the policy features of one observation to `out`.
+    pub fn policy_features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        match self.params() {
+            Params::One { policy, .. } => policy.features(obs, out),
+            Params::Lanes { policy, .. } => policy.features(obs, out),
+        }
     }
 
-    /// π(·|s) for the policy features `phi` of one state, from the host copy of θ.
+    /// Append the value features of one observation to `out`.
+    pub fn value_features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        match self.params() {
+            Params::One { value, .. } => value.features(obs, out),
+            Params::Lanes { value, .. } => value.features(obs, out),
+        }
+    }
+
+    pub fn policy_feature_dim(&self) -> usize {
+        match self.params() {
+            Params::One { policy, .. } => policy.feature_dim(),
+            Params::Lanes { policy, .. } => policy.feature_dim(),
+        }
+    }
+
+    pub fn value_feature_dim(&self) -> usize {
+        match self.params() {
+            Params::One { value, .. } => value.feature_dim(),
+            Params::Lanes { value, .. } => value.feature_dim(),
+        }
+    }
+
+    fn host_policies(&mut self) -> &[HostPolicy] {
+        if self.acting.is_none() {
+            self.acting = Some(match self.params() {
+                Params::One { policy, .. } => vec![policy.to_host()],
+                Params::Lanes { policy, .. } => policy.to_host(),
+            });
+        }
+        self.acting.as_deref().expect("just set")
+    }
+
+    /// π(·|s) of every lane for one state each (`phi`: K feature rows), from the host copies of
+    /// θ, lane-major.
     pub fn action_probs(&mut self, phi: &[f32]) -> Vec<f32> {
         let t0 = Instant::now();
-        let probs = self.host_policy().probs(phi);
+        let acting = self.host_policies();
+        let d = phi.len() / acting.len();
+        let probs = if acting.len() == 1 {
+            acting[0].probs(phi)
+        } else {
+            acting
+                .iter()
+                .enumerate()
+                .flat_map(|(k, pi)| pi.probs(&phi[k * d..(k + 1) * d]))
+                .collect()
+        };
         self.timing.act += t0.elapsed();
         probs
     }
 
-    fn host_policy(&mut self) -> &HostPolicy {
-        if self.acting.is_none() {
-            self.acting = Some(self.policy().to_host());
-        }
-        self.acting.as_ref().expect("just set")
+    /// The policy's (`policy`) or the value's forward pass on the autodiff device for `rows`
+    /// feature rows per lane (lane-major), and its host copy.
+    fn forward(&self, phi: &[f32], rows: usize, policy: bool) -> (Out, Vec<f32>) {
+        let out = match self.params() {
+            Params::One { policy: p, value: v } => {
+                let x = rows_tensor(phi, rows, phi.len() / rows, &self.device);
+                Out::One(if policy { p.logits(x) } else { v.value(x) })
+            }
+            Params::Lanes { policy: p, value: v } => {
+                let k = p.runs();
+                let x = runs_tensor(phi, k, rows, phi.len() / (k * rows), &self.device);
+                Out::Lanes(if policy { p.logits(x) } else { v.value(x) })
+            }
+        };
+        let host = match &out {
+            Out::One(t) => host(t.clone()),
+            Out::Lanes(t) => host(t.clone()),
+        };
+        (out, host)
     }
 
-    /// h(S_t, ·, θ) on the autodiff device for `rows` states' policy features (flat), with a host
-    /// copy: the forward pass of the policy-gradient term, whose softmax can also choose the action.
-    pub fn policy_logits(&mut self, phi: &[f32], rows: usize) -> Logits<2> {
+    /// h(S_t, ·, θ) on the autodiff device for `rows` policy-feature rows per lane (lane-major),
+    /// with a host copy: the forward pass of the policy-gradient term, whose softmax can also
+    /// choose the action.
+    pub fn policy_logits(&mut self, phi: &[f32], rows: usize) -> Logits {
         let t0 = Instant::now();
-        let z = self
-            .policy()
-            .logits(rows_tensor(phi, rows, phi.len() / rows, &self.device));
-        let host = host(z.clone());
+        let (z, host) = self.forward(phi, rows, true);
+        let n_actions = host.len() / (self.lanes() * rows);
         self.timing.forward_backward += t0.elapsed();
-        Logits { z, host }
+        Logits { z, host, n_actions }
     }
 
-    /// v̂ on the autodiff device for `rows` observations' value features (flat), plus a host copy.
-    pub fn values(&mut self, phi: &[f32], rows: usize) -> (Tensor<2>, Vec<f32>) {
+    /// v̂ on the autodiff device for `rows` value-feature rows per lane, plus a host copy.
+    pub fn values(&mut self, phi: &[f32], rows: usize) -> (Out, Vec<f32>) {
         let t0 = Instant::now();
-        let out = self.values_untimed(phi, rows);
+        let out = self.forward(phi, rows, false);
         self.timing.forward_backward += t0.elapsed();
         out
     }
 
-    fn values_untimed(&self, phi: &[f32], rows: usize) -> (Tensor<2>, Vec<f32>) {
-        let v = self
-            .value()
-            .value(rows_tensor(phi, rows, phi.len() / rows, &self.device));
-        let host_v = host(v.clone());
-        (v, host_v)
+    /// v̂ of one value-feature row per lane, without building a graph.
+    pub fn values_untracked(&self, phi: &[f32]) -> Vec<f32> {
+        let plain = self.device.clone().without_autodiff();
+        match self.params() {
+            Params::One { value, .. } => host(value.valid().value(rows_tensor(phi, 1, phi.len(), &plain))),
+            Params::Lanes { value, .. } => {
+                let k = value.runs();
+                host(value.valid().value(runs_tensor(phi, k, 1, phi.len() / k, &plain)))
+            }
+        }
     }
 
-    /// v̂ of one observation, without building a graph.
-    pub fn value_of(&mut self, obs: &[f32]) -> f64 {
-        self.scratch.clear();
-        let mut phi = std::mem::take(&mut self.scratch);
-        self.value().features(obs, &mut phi);
-        let device = self.device.clone().without_autodiff();
-        let v = host(self.value().valid().value(rows_tensor(&phi, 1, phi.len(), &device)))[0];
-        self.scratch = phi;
-        v as f64
-    }
-
-    /// One gradient step on the semi-gradient policy-gradient objective
+    /// Each lane's step on the semi-gradient policy-gradient objective
     ///
     /// J = Σ_t c_θ[t] · ln π(A_t|S_t, θ) + Σ_t c_w[t] · v̂(S_t, w),
     ///
-    /// where `logits` and `v` hold h(S_t, ·, θ) and v̂(S_t, w) for their rows (from
+    /// where `logits` and `v` hold h(S_t, ·, θ) and v̂(S_t, w) for each lane's rows (from
     /// [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the host copy,
     /// so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂, the first term through [`neg_score_weights`]).
-    /// θ ← θ + α_θ ∇_θ J and w ← w + α_w ∇_w J, done as descent on −J.
-    pub fn ascend(&mut self, logits: Logits<2>, actions: &[usize], c_theta: &[f32], v: Tensor<2>, c_w: &[f32]) {
+    /// θ ← θ + α_θ ∇_θ J and w ← w + α_w ∇_w J, done as descent on −J. The lanes' losses are
+    /// summed, never averaged: lane k's gradient is its own loss's. A lane whose coefficients
+    /// are all 0 is left unchanged (plain SGD).
+    pub fn ascend(&mut self, logits: Logits, actions: &[usize], c_theta: &[f32], v: Out, c_w: &[f32]) {
         let t0 = Instant::now();
-        let [rows, n_actions] = logits.z.dims();
-        debug_assert_eq!(actions.len(), rows);
-        debug_assert_eq!(c_w.len(), v.dims()[0]);
+        let n_actions = logits.n_actions;
         let g = neg_score_weights(&logits.host, n_actions, actions, c_theta);
         let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
+        let device = &self.device.clone();
         // Weighted sums as [1, n] · [n, 1] products: one graph node each instead of mul + sum
         // (Burn's cost is per node; a per-step update has few numbers and many nodes).
-        let value_term = match neg_c_w[..] {
-            // One row (REINFORCE per step): the same product, without a constant tensor.
-            [c] => v.mul_scalar(c),
-            _ => rows_tensor(&neg_c_w, 1, neg_c_w.len(), &self.device).matmul(v),
-        };
-        if rows == 1 {
-            let policy_term = logits.z.matmul(rows_tensor(&g, n_actions, 1, &self.device));
-            self.timing.forward_backward += t0.elapsed();
-            self.descend(policy_term + value_term);
-        } else {
-            let policy_term = (logits.z * rows_tensor(&g, rows, n_actions, &self.device)).sum();
-            self.timing.forward_backward += t0.elapsed();
-            self.descend(policy_term + value_term.reshape([1]));
+        match (logits.z, v) {
+            (Out::One(z), Out::One(v)) => {
+                let rows = z.dims()[0];
+                let value_term = match neg_c_w[..] {
+                    // One row (REINFORCE per step): the same product, without a constant tensor.
+                    [c] => v.mul_scalar(c),
+                    _ => rows_tensor(&neg_c_w, 1, neg_c_w.len(), device).matmul(v),
+                };
+                if rows == 1 {
+                    let policy_term = z.matmul(rows_tensor(&g, n_actions, 1, device));
+                    self.timing.forward_backward += t0.elapsed();
+                    self.descend(policy_term + value_term);
+                } else {
+                    let policy_term = (z * rows_tensor(&g, rows, n_actions, device)).sum();
+                    self.timing.forward_backward += t0.elapsed();
+                    self.descend(policy_term + value_term.reshape([1]));
+                }
+            }
+            (Out::Lanes(z), Out::Lanes(v)) => {
+                let [k, rows, _] = z.dims();
+                let value_rows = v.dims()[1];
+                let value_term = runs_tensor(&neg_c_w, k, 1, value_rows, device).matmul(v);
+                let loss = if rows == 1 {
+                    let policy_term = z.matmul(runs_tensor(&g, k, n_actions, 1, device));
+                    (policy_term + value_term).sum()
+                } else {
+                    (z * runs_tensor(&g, k, rows, n_actions, device)).sum() + value_term.sum()
+                };
+                self.timing.forward_backward += t0.elapsed();
+                self.descend(loss);
+            }
+            _ => unreachable!("the logits and values of one agent have one layout"),
         }
     }
 
     /// loss → one backward → each module's gradients → each module's optimiser step.
-    pub fn descend<const D: usize>(&mut self, loss: Tensor<D>) {
+    fn descend<const D: usize>(&mut self, loss: Tensor<D>) {
         let t0 = Instant::now();
         let mut grads = loss.backward();
         let t1 = Instant::now();
         self.timing.forward_backward += t1 - t0;
-        let policy = self.policy.take().expect("policy");
-        let value = self.value.take().expect("value");
-        if self.sgd_direct {
-            let (policy, value) = sgd_step(policy, value, &mut grads, self.alpha_theta, self.alpha_w);
-            self.policy = Some(policy);
-            self.value = Some(value);
-        } else {
-            let g_theta = GradientsParams::from_module(&mut grads, &policy);
-            let g_w = GradientsParams::from_module(&mut grads, &value);
-            self.policy = Some(self.opt_policy.step(self.alpha_theta, policy, g_theta));
-            self.value = Some(self.opt_value.step(self.alpha_w, value, g_w));
-        }
+        let (alpha_theta, alpha_w) = (&self.alpha_theta, &self.alpha_w);
+        self.params = Some(match (self.params.take().expect("params"), &mut self.optim) {
+            (Params::One { policy, value }, Optim::Sgd) => Params::One {
+                policy: policy.map(&mut SgdFromGrads {
+                    grads: &mut grads,
+                    lr: alpha_theta,
+                }),
+                value: value.map(&mut SgdFromGrads {
+                    grads: &mut grads,
+                    lr: alpha_w,
+                }),
+            },
+            (Params::Lanes { policy, value }, Optim::Sgd) => Params::Lanes {
+                policy: policy.map(&mut SgdFromGrads {
+                    grads: &mut grads,
+                    lr: alpha_theta,
+                }),
+                value: value.map(&mut SgdFromGrads {
+                    grads: &mut grads,
+                    lr: alpha_w,
+                }),
+            },
+            (
+                Params::One { policy, value },
+                Optim::Burn {
+                    policy: o_p,
+                    value: o_v,
+                },
+            ) => {
+                let g_theta = GradientsParams::from_module(&mut grads, &policy);
+                let g_w = GradientsParams::from_module(&mut grads, &value);
+                Params::One {
+                    policy: o_p.step(alpha_theta.0[0], policy, g_theta),
+                    value: o_v.step(alpha_w.0[0], value, g_w),
+                }
+            }
+            (Params::Lanes { .. }, Optim::Burn { .. }) => unreachable!("a batch steps by plain SGD"),
+        });
         self.acting = None;
+        self.values_copy = None;
         self.timing.optimizer += t1.elapsed();
     }
 
     /// The optimisers' state (Adam's moments and step counts; nothing for SGD), to resume training.
-    pub fn optimizer_state(&self) -> std::io::Result<crate::run::checkpoint::OptimizerState> {
-        if self.sgd_direct {
-            // The direct mapper never touches the optimisers: their state is a fresh Sgd's.
-            return Self::sgd_state();
+    pub fn optimizer_state(&self) -> std::io::Result<OptimizerState> {
+        match &self.optim {
+            // The direct mapper keeps no state: a fresh Sgd's.
+            Optim::Sgd => OptimizerState::sgd(),
+            Optim::Burn { policy, value } => {
+                let bytes = |o: &ModuleOptimizer| {
+                    o.into_bytes()
+                        .map(|b| b.to_vec())
+                        .map_err(|e| std::io::Error::other(format!("optimizer state: {e:?}")))
+                };
+                Ok(OptimizerState {
+                    policy: bytes(policy)?,
+                    value: bytes(value)?,
+                })
+            }
         }
-        let bytes = |o: &ModuleOptimizer| {
-            o.into_bytes()
-                .map(|b| b.to_vec())
-                .map_err(|e| std::io::Error::other(format!("optimizer state: {e:?}")))
-        };
-        Ok(crate::run::checkpoint::OptimizerState {
-            policy: bytes(&self.opt_policy)?,
-            value: bytes(&self.opt_value)?,
-        })
-    }
-
-    /// What [`Agent::optimizer_state`] saves for plain SGD (which keeps no state): the bytes of
-    /// a fresh `Sgd`, so a run trained elsewhere (in a vectorised batch) resumes alone.
-    pub fn sgd_state() -> std::io::Result<crate::run::checkpoint::OptimizerState> {
-        static STATE: std::sync::OnceLock<Result<Vec<u8>, String>> = std::sync::OnceLock::new();
-        let bytes = STATE
-            .get_or_init(|| {
-                OptimizerKind::Sgd
-                    .init()
-                    .into_bytes()
-                    .map(|b| b.to_vec())
-                    .map_err(|e| format!("optimizer state: {e:?}"))
-            })
-            .clone()
-            .map_err(std::io::Error::other)?;
-        Ok(crate::run::checkpoint::OptimizerState {
-            policy: bytes.clone(),
-            value: bytes,
-        })
     }
 
     /// Restore what [`Agent::optimizer_state`] saved; the modules must be the ones it was saved
-    /// with (loading a checkpoint keeps their parameter ids).
-    pub fn restore_optimizers(&mut self, state: crate::run::checkpoint::OptimizerState) -> anyhow::Result<()> {
+    /// with (loading a checkpoint keeps their parameter ids). Burn restores optimiser state on
+    /// the device the bytes name, so `device` must be the run's.
+    pub fn restore_optimizers(&mut self, state: OptimizerState) -> anyhow::Result<()> {
+        let Optim::Burn { policy, value } = &mut self.optim else {
+            return Ok(());
+        };
         let restore = |slot: &mut ModuleOptimizer, bytes: Vec<u8>| -> anyhow::Result<()> {
             let old = std::mem::replace(slot, SgdConfig::new().init());
             *slot = old
@@ -263,49 +439,72 @@ impl<P: Policy, V: Value> Agent<P, V> {
                 .map_err(|e| anyhow::anyhow!("cannot restore the optimizer state: {e:?}"))?;
             Ok(())
         };
-        restore(&mut self.opt_policy, state.policy)?;
-        restore(&mut self.opt_value, state.value)
+        restore(policy, state.policy)?;
+        restore(value, state.value)
     }
 
-    /// Every parameter is finite (the policy's host copy serves the next episode's acting too).
-    pub fn is_finite(&mut self) -> bool {
-        if !self.host_policy().is_finite() {
+    /// Every parameter of a run alone is finite (the policy's host copy serves the next
+    /// episode's acting too).
+    fn one_is_finite(&mut self) -> bool {
+        if !self.host_policies()[0].is_finite() {
             return false;
         }
         let mut check = FiniteCheck(true);
-        self.value().visit(&mut check);
+        if let Params::One { value, .. } = self.params() {
+            value.visit(&mut check);
+        }
         check.0
     }
-}
 
-/// θ ← θ − α_θ∇θ and w ← w − α_w∇w through [`SgdFromGrads`].
-pub(crate) fn sgd_step<P: Module, V: Module>(
-    policy: P,
-    value: V,
-    grads: &mut burn::tensor::Gradients,
-    alpha_theta: f64,
-    alpha_w: f64,
-) -> (P, V) {
-    let policy = policy.map(&mut SgdFromGrads { grads, lr: alpha_theta });
-    let value = value.map(&mut SgdFromGrads { grads, lr: alpha_w });
-    (policy, value)
-}
+    /// Before the lanes that ended an episode are copied out: when most of a batch ended at once
+    /// (REINFORCE's rounds), one copy of each batched tensor is cheaper than a slice per lane.
+    pub(crate) fn prepare_snapshot(&mut self, ended: usize) {
+        if let Params::Lanes { value, .. } = self.params() {
+            if 2 * ended >= value.runs() {
+                let values = value.to_host();
+                self.host_policies();
+                self.values_copy = Some(values);
+            }
+        }
+    }
 
-/// θ ← θ − lr·∇θ for every parameter with a gradient: Burn's `Sgd` step (no momentum or decay)
-/// without `GradientsParams` and the optimiser's per-parameter state.
-struct SgdFromGrads<'a> {
-    grads: &'a mut burn::tensor::Gradients,
-    lr: f64,
-}
-
-impl burn::module::ModuleMapper for SgdFromGrads<'_> {
-    fn map_float<const D: usize>(&mut self, param: burn::module::Param<Tensor<D>>) -> burn::module::Param<Tensor<D>> {
-        let (id, tensor, mapper) = param.consume();
-        let tensor = match tensor.grad_remove(self.grads) {
-            Some(g) => (tensor.inner() - g.mul_scalar(self.lr)).autodiff().require_grad(),
-            None => tensor,
+    /// The parameters of the lane at `position`, and whether every one is finite.
+    pub fn lane_params(&mut self, position: usize) -> std::io::Result<(LaneParams, bool)> {
+        if let Params::One { .. } = self.params() {
+            let finite = self.one_is_finite();
+            let optimizers = self.optimizer_state()?;
+            let (policy, value) = self.modules().expect("one");
+            let params = LaneParams::Modules {
+                policy: policy.clone(),
+                value: value.clone(),
+                optimizers,
+            };
+            return Ok((params, finite));
+        }
+        let (policy, value) = match (&self.acting, &self.values_copy) {
+            (Some(policies), Some(values)) => (policies[position].clone(), values[position].clone()),
+            _ => match self.params() {
+                Params::Lanes { policy, value } => (policy.lane_host(position), value.lane_host(position)),
+                Params::One { .. } => unreachable!("handled above"),
+            },
         };
-        burn::module::Param::from_mapped_value(id, tensor, mapper)
+        let finite = policy.is_finite() && value.is_finite();
+        Ok((LaneParams::Host { policy, value }, finite))
+    }
+
+    /// Keep only the lanes at positions `keep` (a batch stays a batch, even of one).
+    pub fn retain(&mut self, keep: &[usize]) {
+        self.params = Some(match self.params.take().expect("params") {
+            Params::Lanes { policy, value } => Params::Lanes {
+                policy: retain(policy, keep, &self.device),
+                value: retain(value, keep, &self.device),
+            },
+            one => one,
+        });
+        self.alpha_theta.retain(keep);
+        self.alpha_w.retain(keep);
+        self.acting = None;
+        self.values_copy = None;
     }
 }
 

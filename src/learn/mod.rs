@@ -1,27 +1,29 @@
-//! Learners: REINFORCE with baseline (Algorithm 1) and one-step actor-critic (Algorithm 2).
+//! Learners: REINFORCE with baseline (Algorithm 1) and one-step actor-critic (Algorithm 2),
+//! each written once over lanes ([`lanes`]): a run alone is a batch of one.
 //!
-//! Both change parameters through one path, [`Agent::descend`]: one loss, one `backward()`, the
+//! Both change parameters through one path, [`Agent::ascend`]: one loss, one `backward()`, the
 //! gradients split per module, each module stepped by its own optimiser with its own step size
-//! (α_θ for the policy, α_w for the value). Gradient *ascent* on the policy-gradient objective is
-//! done by minimising its negation, never by a negative step size. Both act from a host copy of
-//! θ or from the logits of the update's own forward pass, never from an extra tensor forward.
+//! (α_θ for the policy, α_w for the value, per lane). Gradient *ascent* on the policy-gradient
+//! objective is done by minimising its negation, never by a negative step size. Both act from a
+//! host copy of θ or from the logits of the update's own forward pass, never from an extra
+//! tensor forward.
 
 mod actor_critic;
 mod agent;
-pub mod batch;
 mod behaviour;
-pub(crate) mod reinforce;
+pub mod lanes;
+mod optim;
+mod reinforce;
+pub mod rollout;
 mod score;
 
 pub use actor_critic::ActorCritic;
-pub use agent::{Agent, OptimizerKind, Timing};
+pub use agent::{Agent, LaneParams, Logits, Out, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
+pub use lanes::{lockstep, Lane, Next, Snapshot};
+pub use optim::{OptimizerKind, OptimizerState};
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
 pub use score::neg_score_weights;
-
-use crate::env::Env;
-use crate::param::{Policy, Value};
-use rand::rngs::StdRng;
 
 /// What one training episode did, for `episodes.csv`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -79,9 +81,11 @@ impl Tally {
     }
 }
 
-/// A learning algorithm: runs one episode in `env`, updating `agent` as it goes or at the end.
-pub trait Learner<P: Policy, V: Value> {
-    fn episode(&mut self, agent: &mut Agent<P, V>, env: &mut dyn Env, rng: &mut StdRng) -> EpisodeStats;
+/// A learning algorithm over lanes.
+pub trait Learner {
+    /// Advance every lane (REINFORCE: one episode of each and its update; actor-critic: one step
+    /// of each and its update); the episodes that ended, as (lane position, stats).
+    fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)>;
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! REINFORCE with baseline (the study's Algorithm 1; Sutton & Barto §13.4).
+//! REINFORCE with baseline (the study's Algorithm 1; Sutton & Barto §13.4), for every lane.
 //!
 //! ```text
 //! Generate an episode S_0, A_0, R_1, …, S_{T−1}, A_{T−1}, R_T following π(·|·, θ)
@@ -8,11 +8,14 @@
 //!     w ← w + α_w δ ∇v̂(S_t, w)
 //!     θ ← θ + α_θ γ^t δ ∇ln π(A_t|S_t, θ)
 //! ```
+//!
+//! Every lane generates one episode (acting in lock-step; a lane whose episode ended waits),
+//! then the lanes update together: `--update step` makes the pseudo-code's update at each t in
+//! turn (δ with the current w), `--update episode` one update on the sum over t at the episode's
+//! parameters. Time is padded to the longest episode (or to `pad_to`); padded rows have
+//! coefficient 0.
 
-use super::{Agent, Behaviour, EpisodeStats, Learner, Tally};
-use crate::env::Env;
-use crate::param::{Policy, Value};
-use rand::rngs::StdRng;
+use super::{Agent, EpisodeStats, Lane, Learner, Tally};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
@@ -51,125 +54,220 @@ pub fn returns(rewards: &[f64], gamma: f64, bootstrap: f64) -> Vec<f64> {
 
 #[derive(Clone, Debug)]
 pub struct Reinforce {
-    pub gamma: f64,
     pub update: UpdateMode,
     pub truncation: Truncation,
     /// Keep Algorithm 1's γ^t factor in the θ update (`--no-gamma-t` drops it).
     pub gamma_t: bool,
-    pub behaviour: Behaviour,
-    /// `--update episode`: pad the batched update to this many rows (coefficient 0 on padded
-    /// rows). Flex's matrix-vector kernel changes above 256 rows, so a vectorised batch (padded to
-    /// its longest episode) equals a solo run only if both use one fixed length: the episode cap.
+    /// `--update episode`: pad the update to this many rows (coefficient 0 on padded rows).
+    /// Flex's matrix-vector kernel changes above 256 rows, so a batch (padded to its longest
+    /// episode) equals a run alone only if both use one fixed length: the episode cap.
     pub pad_to: Option<usize>,
 }
 
-/// One generated episode, kept on the host.
+/// One lane's generated episode, kept on the host.
 #[derive(Default)]
-pub(crate) struct Trajectory {
-    pub(crate) policy_phi: Vec<f32>,
-    pub(crate) value_phi: Vec<f32>,
-    pub(crate) actions: Vec<usize>,
-    pub(crate) rewards: Vec<f64>,
-    /// π(A_t|S_t) as it acted, for the logged loss.
-    pub(crate) log_probs: Vec<f64>,
-    pub(crate) last_obs: Vec<f32>,
-    pub(crate) terminated: bool,
-    pub(crate) truncated: bool,
+struct Trajectory {
+    policy_phi: Vec<f32>,
+    value_phi: Vec<f32>,
+    actions: Vec<usize>,
+    rewards: Vec<f64>,
+    /// ln π(A_t|S_t) as it acted, for the logged loss.
+    log_probs: Vec<f64>,
+    last_obs: Vec<f32>,
+    terminated: bool,
+    truncated: bool,
+    tally: Tally,
+    /// No update for this lane any more (it diverged).
+    stopped: bool,
+}
+
+impl Trajectory {
+    fn len(&self) -> usize {
+        self.actions.len()
+    }
 }
 
 impl Reinforce {
-    fn generate<P: Policy, V: Value>(
-        &self,
-        agent: &mut Agent<P, V>,
-        env: &mut dyn Env,
-        rng: &mut StdRng,
-        tally: &mut Tally,
-    ) -> Trajectory {
-        let mut tr = Trajectory::default();
-        let mut obs = Vec::with_capacity(env.observation_dim());
+    /// Generate an episode S_0, A_0, R_1, … following π(·|·, θ) in every lane.
+    fn generate(&self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<Trajectory> {
+        let k = lanes.len();
+        let dp = agent.policy_feature_dim();
+        let mut eps: Vec<Trajectory> = (0..k).map(|_| Trajectory::default()).collect();
+        let mut acting = vec![true; k];
+        for lane in lanes.iter_mut() {
+            lane.env.reset(&mut lane.rng);
+        }
         let mut phi = Vec::new();
-        env.reset(rng);
-        loop {
-            env.observe(&mut obs);
+        while acting.iter().any(|&a| a) {
             phi.clear();
-            agent.policy().features(&obs, &mut phi);
-            let probs = agent.action_probs(&phi);
-            let action = self.behaviour.choose(&probs, rng.random::<f64>());
-            let step = env.step(action);
-            tally.act(&probs, action, step.reward);
-            tr.policy_phi.extend_from_slice(&phi);
-            agent.value().features(&obs, &mut tr.value_phi);
-            tr.actions.push(action);
-            tr.rewards.push(step.reward);
-            tr.log_probs.push((probs[action] as f64).ln());
-            if step.terminated || step.truncated || tally.stats.diverged {
-                tr.terminated = step.terminated;
-                tr.truncated = step.truncated;
-                env.observe(&mut tr.last_obs);
-                return tr;
+            for lane in lanes.iter_mut() {
+                // A lane that has finished still fills its row; its output is not used.
+                lane.env.observe(&mut lane.obs);
+                agent.policy_features(&lane.obs, &mut phi);
             }
+            let probs = agent.action_probs(&phi);
+            let n_actions = probs.len() / k;
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                if !acting[i] {
+                    continue;
+                }
+                let ep = &mut eps[i];
+                let p = &probs[i * n_actions..(i + 1) * n_actions];
+                let action = lane.behaviour.choose(p, lane.rng.random::<f64>());
+                let step = lane.env.step(action);
+                ep.tally.act(p, action, step.reward);
+                ep.policy_phi.extend_from_slice(&phi[i * dp..(i + 1) * dp]);
+                agent.value_features(&lane.obs, &mut ep.value_phi);
+                ep.actions.push(action);
+                ep.rewards.push(step.reward);
+                ep.log_probs.push((p[action] as f64).ln());
+                if step.terminated || step.truncated || ep.tally.stats.diverged {
+                    ep.terminated = step.terminated;
+                    ep.truncated = step.truncated;
+                    ep.stopped = ep.tally.stats.diverged;
+                    lane.env.observe(&mut ep.last_obs);
+                    acting[i] = false;
+                }
+            }
+        }
+        eps
+    }
+
+    /// G_t of every lane (with the partial-episode bootstrap where it applies).
+    fn lane_returns(&self, agent: &Agent, lanes: &[Lane], eps: &[Trajectory]) -> Vec<Vec<f64>> {
+        let needs_bootstrap =
+            |ep: &Trajectory| self.truncation == Truncation::Bootstrap && ep.truncated && !ep.terminated && !ep.stopped;
+        let bootstrap = if eps.iter().any(needs_bootstrap) {
+            let mut phi = Vec::new();
+            for ep in eps {
+                agent.value_features(&ep.last_obs, &mut phi);
+            }
+            agent.values_untracked(&phi)
+        } else {
+            vec![0.0; eps.len()]
+        };
+        eps.iter()
+            .zip(lanes)
+            .zip(bootstrap)
+            .map(|((ep, lane), b)| {
+                let b = if needs_bootstrap(ep) { b as f64 } else { 0.0 };
+                returns(&ep.rewards, lane.gamma, b)
+            })
+            .collect()
+    }
+
+    /// γ^t, or 1 with `--no-gamma-t`.
+    fn gamma_t(&self, gamma: f64, t: usize) -> f64 {
+        if self.gamma_t {
+            gamma.powi(t as i32)
+        } else {
+            1.0
+        }
+    }
+
+    /// `--update episode`: one step on Σ_k Σ_{t<T_k} [δ_kt v̂(S_t, w_k) + γ^t δ_kt ln π(A_t|S_t, θ_k)].
+    fn update_per_episode(&self, agent: &mut Agent, lanes: &[Lane], eps: &mut [Trajectory], g: &[Vec<f64>]) {
+        let k = eps.len();
+        let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
+        let longest = eps.iter().map(Trajectory::len).max().unwrap_or(0);
+        let rows = longest.max(self.pad_to.unwrap_or(0));
+        let mut policy_phi = vec![0.0f32; k * rows * dp];
+        let mut value_phi = vec![0.0f32; k * rows * dv];
+        let mut actions = vec![0usize; k * rows];
+        for (i, ep) in eps.iter().enumerate() {
+            let n = ep.len();
+            policy_phi[i * rows * dp..(i * rows + n) * dp].copy_from_slice(&ep.policy_phi);
+            value_phi[i * rows * dv..(i * rows + n) * dv].copy_from_slice(&ep.value_phi);
+            actions[i * rows..i * rows + n].copy_from_slice(&ep.actions);
+        }
+        let (v, v_host) = agent.values(&value_phi, rows);
+        let mut c_theta = vec![0.0f32; k * rows];
+        let mut c_w = vec![0.0f32; k * rows];
+        for (i, ep) in eps.iter_mut().enumerate() {
+            if ep.stopped {
+                continue;
+            }
+            for t in 0..ep.len() {
+                let delta = g[i][t] - v_host[i * rows + t] as f64;
+                let c = self.gamma_t(lanes[i].gamma, t) * delta;
+                ep.tally.update(c, ep.log_probs[t], delta);
+                c_theta[i * rows + t] = c as f32;
+                c_w[i * rows + t] = delta as f32;
+            }
+            if ep.tally.stats.diverged {
+                c_theta[i * rows..(i + 1) * rows].fill(0.0);
+                c_w[i * rows..(i + 1) * rows].fill(0.0);
+            }
+        }
+        if eps.iter().any(|ep| !ep.tally.stats.diverged) {
+            let logits = agent.policy_logits(&policy_phi, rows);
+            agent.ascend(logits, &actions, &c_theta, v, &c_w);
+        }
+    }
+
+    /// `--update step`: for t = 0 … max T_k − 1, one step on the lanes' terms at t.
+    fn update_per_step(&self, agent: &mut Agent, lanes: &[Lane], eps: &mut [Trajectory], g: &[Vec<f64>]) {
+        let k = eps.len();
+        let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
+        let longest = eps.iter().map(Trajectory::len).max().unwrap_or(0);
+        let (mut policy_phi, mut value_phi, mut actions) = (Vec::new(), Vec::new(), Vec::new());
+        for t in 0..longest {
+            let live = |ep: &Trajectory| !ep.stopped && t < ep.len();
+            if !eps.iter().any(live) {
+                break;
+            }
+            policy_phi.clear();
+            policy_phi.resize(k * dp, 0.0f32);
+            value_phi.clear();
+            value_phi.resize(k * dv, 0.0f32);
+            actions.clear();
+            actions.resize(k, 0usize);
+            for (i, ep) in eps.iter().enumerate() {
+                if live(ep) {
+                    policy_phi[i * dp..(i + 1) * dp].copy_from_slice(&ep.policy_phi[t * dp..(t + 1) * dp]);
+                    value_phi[i * dv..(i + 1) * dv].copy_from_slice(&ep.value_phi[t * dv..(t + 1) * dv]);
+                    actions[i] = ep.actions[t];
+                }
+            }
+            let (v, v_host) = agent.values(&value_phi, 1);
+            let mut c_theta = vec![0.0f32; k];
+            let mut c_w = vec![0.0f32; k];
+            let mut any = false;
+            for (i, ep) in eps.iter_mut().enumerate() {
+                if !live(ep) {
+                    continue;
+                }
+                let delta = g[i][t] - v_host[i] as f64;
+                let c = self.gamma_t(lanes[i].gamma, t) * delta;
+                ep.tally.update(c, ep.log_probs[t], delta);
+                if ep.tally.stats.diverged {
+                    ep.stopped = true;
+                } else {
+                    c_theta[i] = c as f32;
+                    c_w[i] = delta as f32;
+                    any = true;
+                }
+            }
+            if !any {
+                break;
+            }
+            let logits = agent.policy_logits(&policy_phi, 1);
+            agent.ascend(logits, &actions, &c_theta, v, &c_w);
         }
     }
 }
 
-impl<P: Policy, V: Value> Learner<P, V> for Reinforce {
-    fn episode(&mut self, agent: &mut Agent<P, V>, env: &mut dyn Env, rng: &mut StdRng) -> EpisodeStats {
-        let mut tally = Tally::default();
-        let tr = self.generate(agent, env, rng, &mut tally);
-        if tally.stats.diverged {
-            return tally.finish(tr.terminated, tr.truncated);
-        }
-        let bootstrap = match self.truncation {
-            Truncation::Bootstrap if tr.truncated && !tr.terminated => agent.value_of(&tr.last_obs),
-            _ => 0.0,
-        };
-        let g = returns(&tr.rewards, self.gamma, bootstrap);
-        let big_t = tr.actions.len();
-        let dv = tr.value_phi.len() / big_t;
-        let dp = tr.policy_phi.len() / big_t;
-        let gamma_t = |t: usize| {
-            if self.gamma_t {
-                self.gamma.powi(t as i32)
-            } else {
-                1.0
-            }
-        };
+impl Learner for Reinforce {
+    fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
+        let mut eps = self.generate(agent, lanes);
+        let g = self.lane_returns(agent, lanes, &eps);
         match self.update {
-            UpdateMode::Step => {
-                for t in 0..big_t {
-                    let (v, v_host) = agent.values(&tr.value_phi[t * dv..(t + 1) * dv], 1);
-                    let delta = g[t] - v_host[0] as f64;
-                    let c = gamma_t(t) * delta;
-                    tally.update(c, tr.log_probs[t], delta);
-                    if tally.stats.diverged {
-                        break;
-                    }
-                    let logits = agent.policy_logits(&tr.policy_phi[t * dp..(t + 1) * dp], 1);
-                    agent.ascend(logits, &tr.actions[t..t + 1], &[c as f32], v, &[delta as f32]);
-                }
-            }
-            UpdateMode::Episode => {
-                let rows = big_t.max(self.pad_to.unwrap_or(0));
-                let (mut policy_phi, mut value_phi, mut actions) = (tr.policy_phi, tr.value_phi, tr.actions);
-                policy_phi.resize(rows * dp, 0.0);
-                value_phi.resize(rows * dv, 0.0);
-                actions.resize(rows, 0);
-                let (v, v_host) = agent.values(&value_phi, rows);
-                let mut c_theta = vec![0.0f32; rows];
-                let mut c_w = vec![0.0f32; rows];
-                for t in 0..big_t {
-                    let delta = g[t] - v_host[t] as f64;
-                    let c = gamma_t(t) * delta;
-                    tally.update(c, tr.log_probs[t], delta);
-                    c_theta[t] = c as f32;
-                    c_w[t] = delta as f32;
-                }
-                if !tally.stats.diverged {
-                    let logits = agent.policy_logits(&policy_phi, rows);
-                    agent.ascend(logits, &actions, &c_theta, v, &c_w);
-                }
-            }
+            UpdateMode::Episode => self.update_per_episode(agent, lanes, &mut eps, &g),
+            UpdateMode::Step => self.update_per_step(agent, lanes, &mut eps, &g),
         }
-        tally.finish(tr.terminated, tr.truncated)
+        eps.into_iter()
+            .enumerate()
+            .map(|(i, ep)| (i, ep.tally.finish(ep.terminated, ep.truncated)))
+            .collect()
     }
 }

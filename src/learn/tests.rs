@@ -2,8 +2,9 @@
 
 use super::*;
 use crate::backend::Backend;
+use crate::env::Env;
 use crate::env::{EnvKind, Step};
-use crate::param::{host, FourierBasis, FourierValue, LinearSoftmaxPolicy};
+use crate::param::{host, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy};
 use rand::SeedableRng;
 use std::sync::{Arc, Mutex};
 
@@ -111,17 +112,21 @@ impl Hand {
 /// Every test runs on both CPU backends.
 const BACKENDS: [Backend; 2] = [Backend::Ndarray, Backend::Flex];
 
-fn agent(backend: Backend) -> Agent<LinearSoftmaxPolicy, FourierValue> {
+fn agent(backend: Backend) -> Agent {
     let dev = backend.train_device();
     let policy = LinearSoftmaxPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
     let value = FourierValue::from_w(W0.to_vec(), basis(), &dev);
-    Agent::new(policy, value, OptimizerKind::Sgd, ALPHA_THETA, ALPHA_W, &dev)
+    Agent::one(
+        AnyPolicy::Linear(policy),
+        AnyValue::Fourier(value),
+        OptimizerKind::Sgd,
+        ALPHA_THETA,
+        ALPHA_W,
+        &dev,
+    )
 }
 
-fn run(
-    learner: &mut dyn Learner<LinearSoftmaxPolicy, FourierValue>,
-    terminal: bool,
-) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
+fn run(learner: &mut dyn Learner, terminal: bool) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
     let results: Vec<_> = BACKENDS.iter().map(|&b| run_on(b, learner, terminal)).collect();
     // The backends agree with each other to rounding (each is checked against the pseudo-code).
     assert_eq!(results[0].0, results[1].0, "actions differ between backends");
@@ -133,11 +138,11 @@ fn run(
 
 fn run_on(
     backend: Backend,
-    learner: &mut dyn Learner<LinearSoftmaxPolicy, FourierValue>,
+    learner: &mut dyn Learner,
     terminal: bool,
 ) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
     let actions = Arc::new(Mutex::new(Vec::new()));
-    let mut env = ScriptedEnv {
+    let env = ScriptedEnv {
         obs: OBS.to_vec(),
         rewards: REWARDS.to_vec(),
         terminal,
@@ -145,10 +150,14 @@ fn run_on(
         actions: actions.clone(),
     };
     let mut agent = agent(backend);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-    let stats = learner.episode(&mut agent, &mut env, &mut rng);
-    let theta = host(agent.policy().theta.val()).into_iter().map(|x| x as f64).collect();
-    let w = host(agent.value().w.val()).into_iter().map(|x| x as f64).collect();
+    let mut lane =
+        Lane::new(0, 0, 0, Box::new(env), GAMMA, Behaviour::default()).with_rng(rand::rngs::StdRng::seed_from_u64(11));
+    let stats = lanes::episode(learner, &mut agent, &mut lane);
+    let Some((AnyPolicy::Linear(policy), AnyValue::Fourier(value))) = agent.modules() else {
+        panic!("a linear agent alone");
+    };
+    let theta = host(policy.theta.val()).into_iter().map(|x| x as f64).collect();
+    let w = host(value.w.val()).into_iter().map(|x| x as f64).collect();
     let actions = actions.lock().expect("lock").clone();
     (actions, theta, w, stats)
 }
@@ -165,11 +174,9 @@ fn assert_close(got: &[f64], expected: &[f64], what: &str) {
 
 fn reinforce(update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinforce {
     Reinforce {
-        gamma: GAMMA,
         update,
         truncation,
         gamma_t,
-        behaviour: Behaviour::default(),
         pad_to: None,
     }
 }
@@ -247,11 +254,7 @@ fn reinforce_ignore_truncation_and_no_gamma_t() {
 #[test]
 fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
     for terminal in [true, false] {
-        let mut learner = ActorCritic {
-            gamma: GAMMA,
-            behaviour: Behaviour::default(),
-        };
-        let (actions, theta, w, stats) = run(&mut learner, terminal);
+        let (actions, theta, w, stats) = run(&mut ActorCritic, terminal);
         let mut hand = Hand::new();
         let mut i = 1.0;
         for t in 0..3 {
@@ -296,63 +299,4 @@ fn logged_losses_and_non_greedy_fraction_match_a_hand_computation() {
     );
     assert!((stats.value_loss - vl / 3.0).abs() < 1e-5);
     assert_eq!(stats.non_greedy_fraction, non_greedy as f64 / 3.0);
-}
-
-/// Every parameter's bits, policy then value.
-fn param_bits<P: crate::param::Policy, V: crate::param::Value>(agent: &Agent<P, V>) -> Vec<u32> {
-    struct Bits(Vec<u32>);
-    impl burn::module::ModuleVisitor for Bits {
-        fn visit_float<const D: usize>(&mut self, p: &burn::module::Param<burn::prelude::Tensor<D>>) {
-            self.0.extend(p.val().into_data().iter::<f32>().map(f32::to_bits));
-        }
-    }
-    let mut b = Bits(Vec::new());
-    burn::module::Module::visit(agent.policy(), &mut b);
-    burn::module::Module::visit(agent.value(), &mut b);
-    b.0
-}
-
-#[test]
-fn direct_sgd_is_bit_identical_to_burns_sgd() {
-    let cfg = crate::config::RunConfig {
-        policy: crate::config::ParamKind::Mlp,
-        value: crate::config::ParamKind::Mlp,
-        ..crate::run::checkpoint::tests_config()
-    };
-    let spec = cfg.model_spec();
-    for backend in BACKENDS {
-        for (algo, update) in [
-            (crate::config::Algo::ActorCritic, UpdateMode::Step),
-            (crate::config::Algo::Reinforce, UpdateMode::Episode),
-        ] {
-            let mut bits = Vec::new();
-            for direct in [true, false] {
-                let dev = backend.train_device();
-                let mut rng = crate::rng::stream(1, crate::rng::Stream::Init, 0);
-                let (p, v) = (spec.policy(Some(&mut rng), &dev), spec.value(Some(&mut rng), &dev));
-                let mut agent = Agent::new(p, v, OptimizerKind::Sgd, 0.01, 0.02, &dev);
-                agent.sgd_direct = direct;
-                let mut env = crate::env::EnvKind::Cartpole.make(200);
-                let cfg = crate::config::RunConfig {
-                    algo,
-                    update,
-                    ..cfg.clone()
-                };
-                let mut learner: Box<dyn Learner<_, _>> = match algo {
-                    crate::config::Algo::ActorCritic => Box::new(cfg.actor_critic()),
-                    crate::config::Algo::Reinforce => Box::new(cfg.reinforce()),
-                };
-                for e in 0..3 {
-                    learner.episode(
-                        &mut agent,
-                        env.as_mut(),
-                        &mut crate::rng::stream(1, crate::rng::Stream::Episode, e),
-                    );
-                }
-                bits.push(param_bits(&agent));
-            }
-            assert!(!bits[0].is_empty());
-            assert_eq!(bits[0], bits[1], "{backend:?} {algo:?}");
-        }
-    }
 }

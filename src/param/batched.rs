@@ -261,6 +261,13 @@ impl BatchedValue {
         }
     }
 
+    pub fn runs(&self) -> usize {
+        match self {
+            BatchedValue::Mlp(m) => m.l1.w.dims()[0],
+            BatchedValue::Fourier(f) => f.w.dims()[0],
+        }
+    }
+
     pub fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         match self {
             BatchedValue::Mlp(_) => out.extend_from_slice(obs),

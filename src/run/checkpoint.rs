@@ -6,6 +6,7 @@
 //! before it. A truncated or altered file fails the checksum instead of loading half a model.
 
 use crate::config::RunConfig;
+use crate::learn::OptimizerState;
 use crate::param::{AnyPolicy, AnyValue, ModelSpec};
 use burn::module::Module;
 use burn::prelude::Device;
@@ -65,13 +66,6 @@ fn module_bytes<M: Module>(m: &M) -> std::io::Result<Vec<u8>> {
         .into_bytes()
         .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
     Ok(bytes.to_vec())
-}
-
-/// The two optimisers' state (Adam's moments; empty for SGD), in burnpack bytes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OptimizerState {
-    pub policy: Vec<u8>,
-    pub value: Vec<u8>,
 }
 
 /// The checkpoint file's bytes for these modules (and, to resume training, their optimisers).
@@ -301,28 +295,17 @@ mod roundtrip {
             let policy = spec.policy(Some(&mut rng), &train_dev);
             let value = spec.value(Some(&mut rng), &train_dev);
             // Make the linear parts non-zero so the test means something.
-            let mut agent = crate::learn::Agent::new(policy, value, OptimizerKind::Sgd, 0.1, 0.1, &train_dev);
-            let mut env = crate::env::EnvKind::Cartpole.make(200);
-            let mut learner = cfg.reinforce();
-            crate::learn::Learner::episode(
-                &mut learner,
-                &mut agent,
-                env.as_mut(),
-                &mut crate::rng::stream(1, crate::rng::Stream::Episode, 0),
-            );
+            let mut agent = crate::learn::Agent::one(policy, value, OptimizerKind::Sgd, 0.1, 0.1, &train_dev);
+            let mut lane = crate::learn::Lane::new(0, 1, 0, cfg.env.make(200), cfg.gamma, cfg.behaviour());
+            crate::learn::lanes::episode(cfg.learner().as_mut(), &mut agent, &mut lane);
+            let (policy, value) = agent.modules().expect("a run alone");
             let path = dir.path().join("c.pgrad");
-            let bytes = encode(
-                &CheckpointMeta::new(&cfg, &spec, 1),
-                agent.policy(),
-                agent.value(),
-                None,
-            )
-            .expect("encode");
+            let bytes = encode(&CheckpointMeta::new(&cfg, &spec, 1), policy, value, None).expect("encode");
             std::fs::write(&path, &bytes).expect("write");
             let plain = Backend::Ndarray.device();
             let loaded = load(&path, &plain).expect("load");
             assert_eq!(loaded.meta.config, cfg);
-            let before = outputs(&agent.policy().valid(), &agent.value().valid(), &plain);
+            let before = outputs(&policy.valid(), &value.valid(), &plain);
             assert_eq!(before, outputs(&loaded.policy, &loaded.value, &plain), "{p:?}/{v:?}");
         }
     }

@@ -7,6 +7,9 @@
 pub mod checkpoint;
 pub mod fsio;
 pub mod record;
+mod recorder;
+
+pub use recorder::{Kept, Recorded, Recorder};
 
 pub const CONFIG_FILE: &str = "config.json";
 pub const EPISODES_FILE: &str = "episodes.csv";
@@ -22,8 +25,61 @@ pub const RUN_FILES: [&str; 5] = [
     BEST_CHECKPOINT_FILE,
 ];
 
+use crate::config::RunConfig;
 use anyhow::{bail, Context, Result};
-use std::path::PathBuf;
+use record::{read_episodes, RunStatus, Summary};
+use std::path::{Path, PathBuf};
+
+/// Make `out` ready for a new run: created, and emptied of an old run's files with `force`
+/// (without it, a folder holding a run is an error: finished results are never overwritten).
+pub fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        bail!("output path {} exists and is not a folder", out.display());
+    }
+    if out.join(CONFIG_FILE).exists() || out.join(EPISODES_FILE).exists() {
+        if !force {
+            bail!(
+                "{} already holds a run; choose another --out or pass --force to replace it",
+                out.display()
+            );
+        }
+        for f in RUN_FILES {
+            let _ = std::fs::remove_file(out.join(f));
+        }
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create run folder {}", out.display()))?;
+    Ok(())
+}
+
+/// A run that failed before its first episode (e.g. the init filter found no draw) leaves no
+/// half-made run folder behind.
+pub fn remove_if_unstarted(out: &Path) {
+    if read_episodes(&out.join(EPISODES_FILE)).map_or(true, |rows| rows.is_empty()) {
+        for f in RUN_FILES {
+            let _ = std::fs::remove_file(out.join(f));
+        }
+        let _ = std::fs::remove_dir(out);
+    }
+}
+
+/// The status a run folder's summary records, if it has one.
+pub fn status(dir: &Path) -> Option<RunStatus> {
+    let text = std::fs::read_to_string(dir.join(SUMMARY_FILE)).ok()?;
+    serde_json::from_str::<Summary>(&text).ok().map(|s| s.status)
+}
+
+/// The summary a run folder holds, if it can be read.
+pub fn read_summary(dir: &Path) -> Option<Summary> {
+    let text = std::fs::read_to_string(dir.join(SUMMARY_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// The config a run folder was trained with.
+pub fn read_config(dir: &Path) -> Result<RunConfig> {
+    let path = dir.join(CONFIG_FILE);
+    let text = std::fs::read_to_string(&path).with_context(|| format!("{} holds no run", dir.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a pgrad config", path.display()))
+}
 
 /// The run folders (those with a `config.json`) named by `dirs`: a run folder itself, a sweep
 /// folder (its `runs/`), or a folder of run folders; in order, children sorted by name.

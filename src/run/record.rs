@@ -64,6 +64,15 @@ pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRow>, csv::Error> {
     csv::Reader::from_path(path)?.deserialize().collect()
 }
 
+/// What the initialisation filter did, for `summary.json` and tables.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct InitReport {
+    /// Parameter draws made; 1 means the first draw (the unfiltered run's) was kept.
+    pub draws: usize,
+    /// Environment steps spent in the filter's evaluation episodes.
+    pub steps: u64,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RunStatus {

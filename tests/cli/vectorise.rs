@@ -70,8 +70,8 @@ fn assert_same_runs(a: &Path, b: &Path) {
 #[test]
 fn a_vectorised_sweep_writes_the_records_of_a_plain_sweep() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    // Actor-critic, linear, two configurations × three seeds: batches of 2 (the third seed of
-    // each configuration forms a batch of its own).
+    // Actor-critic, linear, two step sizes × three seeds: one parameter shape, so batches of 2 in
+    // grid order, the middle one mixing the two step sizes.
     let grid = [
         "--algo",
         "actor-critic",
@@ -91,8 +91,7 @@ fn a_vectorised_sweep_writes_the_records_of_a_plain_sweep() {
     assert!(stdout(&o).contains("6 runs in the table (6 run now"), "{}", stdout(&o));
     assert_same_runs(&vec, &plain);
     let sizes: Vec<Option<usize>> = run_dirs(&vec).iter().map(|d| summary(d).vectorised).collect();
-    assert_eq!(sizes.iter().filter(|s| **s == Some(2)).count(), 4, "{sizes:?}");
-    assert_eq!(sizes.iter().filter(|s| **s == Some(1)).count(), 2, "{sizes:?}");
+    assert_eq!(sizes, vec![Some(2); 6], "{sizes:?}");
     // Finished runs are skipped, vectorised or not.
     let o = sweep(&vec, &[&grid[..], &["--vectorise", "3"]].concat());
     assert!(stdout(&o).contains("(0 run now, 6 already finished)"), "{}", stdout(&o));

@@ -3,23 +3,13 @@
 //! without reaching the goal), and report how many draws it took.
 
 use crate::config::RunConfig;
+use crate::learn::rollout::{rollout, Actor};
 use crate::learn::Behaviour;
-use crate::param::Policy;
 use crate::param::{AnyPolicy, AnyValue, ModelSpec};
 use crate::rng::{self, Stream};
+use crate::run::record::InitReport;
 use anyhow::{bail, Result};
 use burn::prelude::Device;
-use rand::RngExt;
-use serde::{Deserialize, Serialize};
-
-/// What the filter did, for `summary.json` and tables.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct InitReport {
-    /// Parameter draws made; 1 means the first draw (the unfiltered run's) was kept.
-    pub draws: usize,
-    /// Environment steps spent in the filter's evaluation episodes.
-    pub steps: u64,
-}
 
 /// The initial policy and value of a run: draw 0 without a filter, else the first draw whose
 /// `k` stochastic evaluation episodes do not all return the minimum.
@@ -42,29 +32,20 @@ pub fn initial_modules(
     let mut env = cfg.env.make(cfg.max_steps);
     let behaviour = Behaviour::default();
     let mut report = InitReport::default();
-    let (mut obs, mut phi) = (Vec::new(), Vec::new());
     for d in 0..cfg.init_filter_tries {
         let (policy, value) = draw(d);
         report.draws = d + 1;
-        let acting = policy.to_host();
+        let mut actor = Actor::new(&policy);
         let mut all_minimal = true;
         for e in 0..k {
             let mut ep_rng = rng::stream(cfg.seed, Stream::InitFilter, (d * k + e) as u64);
             env.reset(&mut ep_rng);
-            let mut ret = 0.0;
-            loop {
-                env.observe(&mut obs);
-                let probs = crate::evaluate::probabilities(&policy, &acting, &obs, &mut phi);
-                let step = env.step(behaviour.choose(&probs, ep_rng.random::<f64>()));
-                ret += step.reward;
-                if step.terminated || step.truncated {
-                    break;
-                }
-            }
+            let ret = rollout(env.as_mut(), &mut actor, behaviour, &mut ep_rng, |_, _, _, _| {});
             report.steps += env.elapsed_steps() as u64;
             all_minimal &= ret <= minimum;
         }
         if !all_minimal {
+            drop(actor);
             return Ok((policy, value, Some(report)));
         }
     }

@@ -6,10 +6,9 @@
 //! reaches only the parent, which forwards SIGINT once to each child: each finishes its episode,
 //! writes its checkpoint and reports itself interrupted, as a run in a thread would.
 
+use super::{execute, Work};
 use crate::config::RunConfig;
 use crate::run::record::Summary;
-use crate::sweep::{execute, Work};
-use crate::train::STOP;
 use anyhow::{anyhow, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
@@ -42,7 +41,7 @@ pub fn serve() -> Result<()> {
         .read_to_string(&mut text)
         .context("sweep-worker: cannot read its order")?;
     let order: Order = serde_json::from_str(&text).context("sweep-worker: not a work order")?;
-    crate::train::install_interrupt_handler();
+    crate::stop::install_handler();
     let mut stdout = std::io::stdout().lock();
     for (config, result) in execute(&order.work, &order.out) {
         let (summary, error) = match result {
@@ -127,7 +126,7 @@ impl Children {
     /// child, once each (also to children started after the request).
     pub fn forward_stop(&self) {
         while !self.closed.load(Ordering::SeqCst) {
-            if STOP.load(Ordering::SeqCst) {
+            if crate::stop::requested() {
                 for (pid, sent) in self.pids.lock().expect("lock").iter_mut() {
                     if !*sent {
                         // SAFETY: kill(2) has no memory effects; the pid is a child not yet reaped.

@@ -1,0 +1,150 @@
+//! Runs as lanes: a run alone is a batch of one.
+//!
+//! Each run is a [`Lane`]: its own environment, its own per-episode random stream, its own
+//! episode counter, discount and behaviour. Only the parameters are shared storage (the
+//! [`Agent`]'s `[K, …]` tensors, each lane with its own step sizes), and no operation reduces
+//! across lanes: the loss is the *sum* of the lanes' losses, so lane k's gradient is exactly its
+//! own. Every lane's parameters, actions and records are therefore bit-identical to the same run
+//! trained alone (tested); a lane that finishes or diverges leaves ([`lockstep`]) without
+//! touching the others.
+
+use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, Tally, Timing};
+use crate::env::Env;
+use crate::rng::{self, Stream};
+use rand::rngs::StdRng;
+
+/// One run inside a batch.
+pub struct Lane {
+    /// The caller's name for this run (e.g. its index in a sweep).
+    pub id: usize,
+    pub seed: u64,
+    /// Episodes finished so far; the one in progress draws from stream (seed, Episode, episode).
+    pub episode: usize,
+    pub env: Box<dyn Env>,
+    /// γ of this run.
+    pub gamma: f64,
+    /// How this run draws its actions from π.
+    pub behaviour: Behaviour,
+    pub(crate) rng: StdRng,
+    // A per-step learner's state between ticks.
+    pub(crate) in_episode: bool,
+    pub(crate) obs: Vec<f32>,
+    pub(crate) next_obs: Vec<f32>,
+    /// Value features of `obs` and `next_obs`.
+    pub(crate) s_phi: Vec<f32>,
+    pub(crate) next_phi: Vec<f32>,
+    pub(crate) tally: Tally,
+    /// The I of Algorithm 2: γ^t.
+    pub(crate) i_factor: f64,
+}
+
+impl Lane {
+    pub fn new(
+        id: usize,
+        seed: u64,
+        first_episode: usize,
+        env: Box<dyn Env>,
+        gamma: f64,
+        behaviour: Behaviour,
+    ) -> Self {
+        Lane {
+            id,
+            seed,
+            episode: first_episode,
+            env,
+            gamma,
+            behaviour,
+            rng: rng::stream(seed, Stream::Episode, first_episode as u64),
+            in_episode: false,
+            obs: Vec::new(),
+            next_obs: Vec::new(),
+            s_phi: Vec::new(),
+            next_phi: Vec::new(),
+            tally: Tally::default(),
+            i_factor: 1.0,
+        }
+    }
+
+    /// The lane's next episode draws from `rng` instead of its keyed stream (for tests that
+    /// script an episode).
+    pub fn with_rng(mut self, rng: StdRng) -> Self {
+        self.rng = rng;
+        self
+    }
+
+    fn next_episode(&mut self) {
+        self.episode += 1;
+        self.rng = rng::stream(self.seed, Stream::Episode, self.episode as u64);
+        self.in_episode = false;
+    }
+}
+
+/// What the caller wants of a lane after one of its episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Next {
+    Continue,
+    Leave,
+}
+
+/// The batch right after some episodes ended: the lanes' parameters, copied out on demand.
+pub struct Snapshot<'a> {
+    agent: &'a mut Agent,
+}
+
+impl Snapshot<'_> {
+    /// Where the whole batch's time has gone so far.
+    pub fn timing(&self) -> Timing {
+        self.agent.timing
+    }
+
+    /// The parameters of the lane at `position`, and whether every one is finite.
+    pub fn lane(&mut self, position: usize) -> std::io::Result<(LaneParams, bool)> {
+        self.agent.lane_params(position)
+    }
+}
+
+/// Run the lanes until each has left: after every episode, `on_episode(lane, stats, snapshot,
+/// position)` decides whether its lane goes on.
+pub fn lockstep(
+    learner: &mut dyn Learner,
+    agent: &mut Agent,
+    mut lanes: Vec<Lane>,
+    mut on_episode: impl FnMut(&Lane, &EpisodeStats, &mut Snapshot, usize) -> Next,
+) {
+    while !lanes.is_empty() {
+        let ended = learner.advance(agent, &mut lanes);
+        if ended.is_empty() {
+            continue;
+        }
+        agent.prepare_snapshot(ended.len());
+        let mut snapshot = Snapshot { agent };
+        let mut leave = Vec::new();
+        for (position, stats) in ended {
+            let lane = &mut lanes[position];
+            lane.next_episode();
+            if on_episode(lane, &stats, &mut snapshot, position) == Next::Leave {
+                leave.push(position);
+            }
+        }
+        if !leave.is_empty() {
+            let keep: Vec<usize> = (0..lanes.len()).filter(|p| !leave.contains(p)).collect();
+            let mut p = 0;
+            lanes.retain(|_| {
+                p += 1;
+                !leave.contains(&(p - 1))
+            });
+            if !keep.is_empty() {
+                agent.retain(&keep);
+            }
+        }
+    }
+}
+
+/// One episode of a single lane (tests and small tools): `advance` until it ends.
+pub fn episode(learner: &mut dyn Learner, agent: &mut Agent, lane: &mut Lane) -> EpisodeStats {
+    loop {
+        if let Some((_, stats)) = learner.advance(agent, std::slice::from_mut(lane)).pop() {
+            return stats;
+        }
+    }
+}

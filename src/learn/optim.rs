@@ -1,0 +1,121 @@
+//! Optimisers: which one a run uses, its state in a checkpoint, and plain SGD with a step size
+//! per lane.
+
+use burn::module::{ModuleMapper, Param};
+use burn::optim::{AdamConfig, ModuleOptimizer, SgdConfig};
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum OptimizerKind {
+    /// Plain stochastic gradient steps, as in the study's pseudo-code.
+    #[default]
+    Sgd,
+    /// Adam with β = (0.9, 0.999) and ε = 1e-8 (PyTorch's defaults; Burn's own ε is 1e-5).
+    Adam,
+}
+
+impl OptimizerKind {
+    pub(crate) fn init(self) -> ModuleOptimizer {
+        match self {
+            OptimizerKind::Sgd => SgdConfig::new().init(),
+            OptimizerKind::Adam => AdamConfig::new().with_epsilon(1e-8).init(),
+        }
+    }
+}
+
+/// The two optimisers' state (Adam's moments; empty for SGD), in burnpack bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizerState {
+    pub policy: Vec<u8>,
+    pub value: Vec<u8>,
+}
+
+impl OptimizerState {
+    /// The state of an optimiser that has made no step yet.
+    pub fn fresh(kind: OptimizerKind) -> std::io::Result<Self> {
+        match kind {
+            OptimizerKind::Sgd => Self::sgd(),
+            OptimizerKind::Adam => {
+                let bytes = kind
+                    .init()
+                    .into_bytes()
+                    .map(|b| b.to_vec())
+                    .map_err(|e| std::io::Error::other(format!("optimizer state: {e:?}")))?;
+                Ok(OptimizerState {
+                    policy: bytes.clone(),
+                    value: bytes,
+                })
+            }
+        }
+    }
+
+    /// What plain SGD (which keeps no state) saves: the bytes of a fresh `Sgd`, so that a run
+    /// trained in a batch resumes alone.
+    pub fn sgd() -> std::io::Result<Self> {
+        static STATE: std::sync::OnceLock<Result<Vec<u8>, String>> = std::sync::OnceLock::new();
+        let bytes = STATE
+            .get_or_init(|| {
+                OptimizerKind::Sgd
+                    .init()
+                    .into_bytes()
+                    .map(|b| b.to_vec())
+                    .map_err(|e| format!("optimizer state: {e:?}"))
+            })
+            .clone()
+            .map_err(std::io::Error::other)?;
+        Ok(OptimizerState {
+            policy: bytes.clone(),
+            value: bytes,
+        })
+    }
+}
+
+/// The step size of each lane, in lane order.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct LaneRates(pub(crate) Vec<f64>);
+
+impl LaneRates {
+    /// One number when every lane has the same step size.
+    fn uniform(&self) -> Option<f64> {
+        let first = *self.0.first()?;
+        self.0.iter().all(|&a| a.to_bits() == first.to_bits()).then_some(first)
+    }
+
+    pub(crate) fn retain(&mut self, keep: &[usize]) {
+        self.0 = keep.iter().map(|&k| self.0[k]).collect();
+    }
+}
+
+/// θ ← θ − lr·∇θ for every parameter with a gradient: Burn's `Sgd` step (no momentum or decay)
+/// without `GradientsParams` and the optimiser's per-parameter state (bit-identical, tested).
+/// Lane k's slice (the leading axis of a batched parameter) moves by its own rate; `lr·g` is
+/// then a product with a [K, 1, …] tensor, the same f32 product per element as `mul_scalar`.
+pub(crate) struct SgdFromGrads<'a> {
+    pub(crate) grads: &'a mut burn::tensor::Gradients,
+    pub(crate) lr: &'a LaneRates,
+}
+
+impl ModuleMapper for SgdFromGrads<'_> {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let (id, tensor, mapper) = param.consume();
+        let tensor = match tensor.grad_remove(self.grads) {
+            Some(g) => {
+                let step = match self.lr.uniform() {
+                    Some(lr) => g.mul_scalar(lr),
+                    None => {
+                        let mut shape = [1usize; D];
+                        shape[0] = self.lr.0.len();
+                        let rates: Vec<f32> = self.lr.0.iter().map(|&a| a as f32).collect();
+                        let device = g.device();
+                        g.mul(Tensor::from_data(TensorData::new(rates, shape), &device))
+                    }
+                };
+                (tensor.inner() - step).autodiff().require_grad()
+            }
+            None => tensor,
+        };
+        Param::from_mapped_value(id, tensor, mapper)
+    }
+}

@@ -1,0 +1,283 @@
+//! One run's records while it trains: `episodes.csv`, `summary.json` and the checkpoints.
+
+use super::checkpoint::{self, CheckpointMeta};
+use super::fsio::{write_atomic, write_json_atomic};
+use super::record::{mean_std, trailing_mean, EpisodeLog, EpisodeRow, InitReport, RunStatus, Summary};
+use super::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, EPISODES_FILE, SUMMARY_FILE};
+use crate::config::RunConfig;
+use crate::learn::{EpisodeStats, LaneParams, OptimizerState, Timing};
+use crate::param::ModelSpec;
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What the loop accumulates; rebuilt from `episodes.csv` on resume.
+#[derive(Default)]
+struct Progress {
+    returns: Vec<f64>,
+    total_steps: u64,
+    solved_at: Option<usize>,
+    best: Option<(f64, usize)>,
+    /// Wall seconds of earlier sessions of this run.
+    wall_before: f64,
+}
+
+impl Progress {
+    /// Record one episode's return; true when the 100-episode mean reached a new best.
+    fn push(&mut self, ret: f64, steps: usize, threshold: f64) -> bool {
+        self.returns.push(ret);
+        self.total_steps += steps as u64;
+        let episode = self.returns.len();
+        let Some(m) = trailing_mean(&self.returns, 100) else {
+            return false;
+        };
+        if self.solved_at.is_none() && m >= threshold {
+            self.solved_at = Some(episode);
+        }
+        let improved = self.best.is_none_or(|(b, _)| m > b);
+        if improved {
+            self.best = Some((m, episode));
+        }
+        improved
+    }
+
+    fn summary(
+        &self,
+        cfg: &RunConfig,
+        status: RunStatus,
+        diverged_at: Option<usize>,
+        init: &Option<InitReport>,
+        wall: f64,
+    ) -> Summary {
+        let (mean_return, std_return) = mean_std(&self.returns);
+        let tail = &self.returns[self.returns.len().saturating_sub(100)..];
+        Summary {
+            status,
+            episodes: self.returns.len(),
+            mean_return,
+            std_return,
+            last100_mean: tail.iter().sum::<f64>() / tail.len().max(1) as f64,
+            solved_threshold: cfg.env.solved_threshold(cfg.max_steps),
+            solved_at_episode: self.solved_at,
+            best100_mean: self.best.map(|b| b.0),
+            best100_episode: self.best.map(|b| b.1),
+            diverged_at_episode: diverged_at,
+            alpha_theta: cfg.alpha_theta,
+            alpha_w: cfg.alpha_w,
+            total_steps: self.total_steps,
+            wall_seconds: wall,
+            steps_per_second: self.total_steps as f64 / wall.max(1e-9),
+            pgrad_version: env!("CARGO_PKG_VERSION").into(),
+            init_draws: init.as_ref().map(|r| r.draws),
+            init_filter_steps: init.as_ref().map(|r| r.steps),
+            seconds_acting: 0.0,
+            seconds_forward_backward: 0.0,
+            seconds_optimizer: 0.0,
+            vectorised: None,
+        }
+    }
+}
+
+/// One run's files while it trains: `episodes.csv` (a flushed row per episode), `summary.json`,
+/// `checkpoint.pgrad` (the last finite parameters) and `best.pgrad`. Solo and vectorised runs
+/// record through it, so their folders are the same.
+pub struct Recorder {
+    cfg: RunConfig,
+    spec: ModelSpec,
+    out: PathBuf,
+    threshold: f64,
+    progress: Progress,
+    log: EpisodeLog,
+    init: Option<InitReport>,
+    /// The parameters after the last finite episode, so divergence never loses them; encoded
+    /// only when a file needs them (encoding every episode cost ~12% of a short-episode run).
+    last_good: Kept,
+    /// The parameters at the best 100-episode mean so far, if it improved in this session:
+    /// `best.pgrad` is written when the run ends (writing it at every improvement cost ~20% of a
+    /// short-episode run).
+    best: Option<Kept>,
+    diverged_at: Option<usize>,
+    started: Instant,
+}
+
+/// A run's parameters at the end of an episode.
+#[derive(Clone)]
+pub enum Kept {
+    /// A checkpoint file's bytes (a resumed run's starting point).
+    Encoded(Vec<u8>),
+    /// Parameters from the agent, after `episodes` episodes.
+    Params { params: LaneParams, episodes: usize },
+}
+
+/// What became of a run after an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recorded {
+    Continue,
+    /// A NaN or infinity: the run is over, its last finite parameters kept.
+    Diverged,
+}
+
+impl Recorder {
+    /// Start a run's records in `out` (its config is already written): `earlier` holds the rows
+    /// of a resumed run's previous sessions (empty for a fresh run), written again first.
+    pub fn create(
+        cfg: &RunConfig,
+        out: &Path,
+        init: Option<InitReport>,
+        initial: Kept,
+        started: Instant,
+        earlier: &[EpisodeRow],
+    ) -> Result<Self> {
+        let path = out.join(EPISODES_FILE);
+        let log = EpisodeLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        let mut recorder = Recorder {
+            cfg: cfg.clone(),
+            spec: cfg.model_spec(),
+            out: out.to_path_buf(),
+            threshold: cfg.env.solved_threshold(cfg.max_steps),
+            progress: Progress::default(),
+            log,
+            init,
+            last_good: initial,
+            best: None,
+            diverged_at: None,
+            started,
+        };
+        for r in earlier {
+            recorder
+                .log
+                .append(r)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            recorder.progress.push(r.episode_return, r.length, recorder.threshold);
+        }
+        recorder.progress.wall_before = earlier.last().map_or(0.0, |r| r.wall_seconds);
+        recorder.write_summary(RunStatus::Running, Timing::default(), None)?;
+        Ok(recorder)
+    }
+
+    /// Episodes recorded so far.
+    pub fn episodes(&self) -> usize {
+        self.progress.returns.len()
+    }
+
+    /// The mean return of the last 100 episodes, once there are 100.
+    pub fn last100(&self) -> Option<f64> {
+        trailing_mean(&self.progress.returns, 100)
+    }
+
+    pub fn total_steps(&self) -> u64 {
+        self.progress.total_steps
+    }
+
+    /// Wall seconds of this run so far, over all its sessions.
+    pub fn wall(&self) -> f64 {
+        self.progress.wall_before + self.started.elapsed().as_secs_f64()
+    }
+
+    /// The checkpoint bytes of kept parameters.
+    fn bytes(&self, kept: &Kept) -> Result<Vec<u8>> {
+        let (params, episodes) = match kept {
+            Kept::Encoded(bytes) => return Ok(bytes.clone()),
+            Kept::Params { params, episodes } => (params, *episodes),
+        };
+        let meta = CheckpointMeta::new(&self.cfg, &self.spec, episodes);
+        Ok(match params {
+            LaneParams::Modules {
+                policy,
+                value,
+                optimizers,
+            } => checkpoint::encode(&meta, policy, value, Some(optimizers))?,
+            LaneParams::Host { policy, value } => {
+                let device = self.cfg.backend.device();
+                checkpoint::encode(
+                    &meta,
+                    &policy.to_module(&device),
+                    &value.to_module(&device),
+                    Some(&OptimizerState::sgd()?),
+                )?
+            }
+        })
+    }
+
+    /// Record one finished episode. `finite`: every parameter is finite after it; `keep` gives
+    /// the parameters (and optimiser state) after `episodes` episodes (called only if finite).
+    pub fn episode(
+        &mut self,
+        stats: &EpisodeStats,
+        finite: bool,
+        keep: impl FnOnce(usize) -> Result<Kept>,
+    ) -> Result<Recorded> {
+        let improved = self.progress.push(stats.episode_return, stats.length, self.threshold);
+        let episode = self.episodes();
+        let path = self.out.join(EPISODES_FILE);
+        self.log
+            .append(&EpisodeRow::new(episode, stats, self.progress.total_steps, self.wall()))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        if stats.diverged || !finite {
+            self.diverged_at = Some(episode);
+            return Ok(Recorded::Diverged);
+        }
+        self.last_good = keep(episode)?;
+        if improved {
+            self.best = Some(self.last_good.clone());
+        }
+        Ok(Recorded::Continue)
+    }
+
+    fn write_summary(&self, status: RunStatus, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
+        let mut summary = self
+            .progress
+            .summary(&self.cfg, status, self.diverged_at, &self.init, self.wall());
+        summary.seconds_acting = timing.act.as_secs_f64();
+        summary.seconds_forward_backward = timing.forward_backward.as_secs_f64();
+        summary.seconds_optimizer = timing.optimizer.as_secs_f64();
+        summary.vectorised = vectorised;
+        write_json_atomic(&self.out.join(SUMMARY_FILE), &summary).context("cannot write summary.json")?;
+        Ok(summary)
+    }
+
+    /// Write the final checkpoint and summary. `interrupted`: stopped by a signal or a pause
+    /// before its last episode; `vectorised`: the size of the batch it trained in.
+    pub fn finish(self, interrupted: bool, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
+        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.bytes(&self.last_good)?)
+            .context("cannot write the checkpoint")?;
+        if let Some(best) = &self.best {
+            write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.bytes(best)?)
+                .context("cannot write the best checkpoint")?;
+        }
+        let status = match (self.diverged_at, interrupted) {
+            (Some(_), _) => RunStatus::Diverged,
+            (None, true) => RunStatus::Interrupted,
+            (None, false) => RunStatus::Complete,
+        };
+        self.write_summary(status, timing, vectorised)
+    }
+
+    /// The line printed when the run diverges.
+    pub fn divergence_message(&self) -> String {
+        format!(
+            "run diverged at episode {} (NaN or infinite values) with alpha_theta={} alpha_w={}; the last good parameters are kept",
+            self.diverged_at.unwrap_or(0),
+            self.cfg.alpha_theta,
+            self.cfg.alpha_w
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The `running` summary written before the first episode (all that a killed run leaves)
+    /// has a mean of no episodes, which JSON writes as `null`: it must read back.
+    #[test]
+    fn the_summary_of_no_episodes_reads_back() {
+        let cfg = super::super::checkpoint::tests_config();
+        let summary = Progress::default().summary(&cfg, RunStatus::Running, None, &None, 0.0);
+        let text = serde_json::to_string(&summary).expect("serialises");
+        assert!(text.contains("\"mean_return\":null"), "{text}");
+        let back: Summary = serde_json::from_str(&text).expect("reads back");
+        assert!(back.mean_return.is_nan() && back.std_return.is_nan());
+        assert_eq!(back.status, RunStatus::Running);
+    }
+}

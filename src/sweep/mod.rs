@@ -1,0 +1,221 @@
+//! `pgrad sweep`: a grid of runs, in parallel, each in its own one-thread pool.
+//!
+//! With `--jobs` above 1 each work item runs in a child process ([`crate::workers`]): Burn's
+//! autodiff graph registry is one mutex-guarded map per process, and two training threads
+//! sharing it ran 1.6–1.7× faster than one instead of 2× (two processes: 2×).
+//!
+//! A run's result depends only on its config and seed: inside a sweep it writes exactly the
+//! `episodes.csv` it writes alone. Runs are ordered deterministically, so `--shard K/N` slices are
+//! disjoint and together cover the grid, and a re-run skips every run whose folder is finished.
+
+mod grid;
+mod plan;
+pub mod worker;
+
+pub use grid::{parse_seeds, parse_shard, read_grid, run_name, Grid, Shard};
+pub use plan::{check_vectorise, Work, MAX_VECTORISE};
+
+use crate::config::RunConfig;
+use crate::run::fsio::write_json_atomic;
+use crate::run::record::{RunStatus, Summary};
+use crate::train::{self, Session};
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Largest number of runs one sweep may expand to.
+pub const MAX_SWEEP_RUNS: usize = 10_000;
+
+/// What `sweep.json` records: the base config and the grid, fully resolved.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    pub base: RunConfig,
+    pub grid: Grid,
+}
+
+impl Sweep {
+    /// Every (config, seed), in a fixed order: M, then α_θ, α_w, hidden, and seed innermost.
+    pub fn runs(&self) -> Vec<RunConfig> {
+        let hidden = if self.grid.hidden.is_empty() {
+            vec![self.base.hidden]
+        } else {
+            self.grid.hidden.clone()
+        };
+        let mut runs = Vec::new();
+        for &m in &self.grid.fourier_order {
+            for &at in &self.grid.alpha_theta {
+                for &aw in &self.grid.alpha_w {
+                    for &h in &hidden {
+                        for &seed in &self.grid.seeds {
+                            runs.push(RunConfig {
+                                fourier_order: m,
+                                alpha_theta: at,
+                                alpha_w: aw,
+                                hidden: h,
+                                seed,
+                                ..self.base.clone()
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        runs
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let n = self.grid.fourier_order.len()
+            * self.grid.alpha_theta.len()
+            * self.grid.alpha_w.len()
+            * self.grid.hidden.len().max(1)
+            * self.grid.seeds.len();
+        if n == 0 {
+            bail!("the grid expands to no run (an axis is empty)");
+        }
+        if n > MAX_SWEEP_RUNS {
+            bail!("the grid expands to {n} runs, more than the limit of {MAX_SWEEP_RUNS}");
+        }
+        let mut names = std::collections::HashSet::new();
+        for cfg in self.runs() {
+            cfg.validate()?;
+            let name = run_name(&cfg);
+            if !names.insert(name.clone()) {
+                bail!("the grid holds the run {name} twice: a value is repeated on one of its axes");
+            }
+        }
+        Ok(())
+    }
+}
+
+pub struct SweepOutcome {
+    pub ran: usize,
+    pub skipped: usize,
+    pub failed: Vec<(PathBuf, String)>,
+}
+
+/// Run `sweep` (or one shard of it) into `out`, `jobs` work items at a time; with `vectorise` K > 1,
+/// the fresh runs whose parameters share one shape train K at a time as one batch. With `jobs` > 1 the
+/// items run in children started as `<this executable> sweep-worker`: call it from `pgrad`.
+pub fn run_sweep(
+    sweep: &Sweep,
+    out: &Path,
+    jobs: usize,
+    shard: Option<Shard>,
+    vectorise: usize,
+    quiet: bool,
+) -> Result<SweepOutcome> {
+    sweep.validate()?;
+    check_vectorise(&sweep.base, vectorise)?;
+    if out.exists() && !out.is_dir() {
+        bail!("output path {} exists and is not a folder", out.display());
+    }
+    let record = out.join("sweep.json");
+    if let Ok(text) = std::fs::read_to_string(&record) {
+        let old: Sweep =
+            serde_json::from_str(&text).with_context(|| format!("{} is not a sweep record", record.display()))?;
+        if &old != sweep {
+            bail!("{} holds a different sweep; choose another --out", out.display());
+        }
+    }
+    std::fs::create_dir_all(out.join("runs"))
+        .with_context(|| format!("cannot create sweep folder {}", out.display()))?;
+    write_json_atomic(&record, sweep).with_context(|| format!("cannot write {}", record.display()))?;
+
+    let mine: Vec<RunConfig> = sweep
+        .runs()
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|s| i % s.n == s.k - 1))
+        .map(|(_, cfg)| cfg)
+        .collect();
+    let total = mine.len();
+    let (work, skipped) = plan::plan(mine, out, vectorise);
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(skipped);
+    let failed = Mutex::new(Vec::new());
+    let started = Instant::now();
+    let in_children = jobs > 1 && work.len() > 1;
+    let children = worker::Children::default();
+    let report = |cfg: &RunConfig, result: Result<Summary>, seconds: f64| {
+        let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+        match result {
+            Ok(s) => {
+                if !quiet {
+                    let tail = match (s.status, s.diverged_at_episode) {
+                        (_, Some(e)) => format!("DIVERGED at episode {e}"),
+                        (RunStatus::Interrupted, _) => format!("interrupted after episode {}", s.episodes),
+                        _ => format!("mean {:.2}, last-100 {:.2}", s.mean_return, s.last100_mean),
+                    };
+                    eprintln!("[{n}/{total}] {}: {tail} ({seconds:.1} s)", run_name(cfg));
+                }
+            }
+            Err(e) => {
+                eprintln!("[{n}/{total}] {}: FAILED: {e:#}", run_name(cfg));
+                let dir = out.join("runs").join(run_name(cfg));
+                failed.lock().expect("lock").push((dir, format!("{e:#}")));
+            }
+        }
+    };
+    std::thread::scope(|scope| {
+        if in_children {
+            scope.spawn(|| children.forward_stop());
+        }
+        let workers: Vec<_> = (0..jobs.clamp(1, work.len().max(1)))
+            .map(|_| {
+                scope.spawn(|| loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(item) = work.get(i) else { break };
+                    if crate::stop::requested() {
+                        break;
+                    }
+                    let t0 = Instant::now();
+                    let results = if in_children {
+                        children.run(item, out)
+                    } else {
+                        execute(item, out)
+                    };
+                    let seconds = t0.elapsed().as_secs_f64();
+                    for (cfg, result) in results {
+                        report(&cfg, result, seconds);
+                    }
+                })
+            })
+            .collect();
+        for w in workers {
+            let _ = w.join();
+        }
+        children.close();
+    });
+    if !quiet {
+        eprintln!(
+            "sweep: {total} runs ({skipped} already finished) in {:.1} s",
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(SweepOutcome {
+        ran: total - skipped,
+        skipped,
+        failed: failed.into_inner().expect("lock"),
+    })
+}
+
+/// Run one work item in this process: each of its runs and what became of it.
+pub fn execute(item: &Work, out: &Path) -> Vec<(RunConfig, Result<Summary>)> {
+    let session = Session {
+        quiet: true,
+        pause_after: None,
+    };
+    let dir = |cfg: &RunConfig| out.join("runs").join(run_name(cfg));
+    match item {
+        Work::Solo(cfg) => vec![(cfg.clone(), train::train(cfg, &dir(cfg), true, session))],
+        Work::Resume(cfg) => vec![(cfg.clone(), train::resume(&dir(cfg), session))],
+        Work::Batch(cfgs) => {
+            let dirs: Vec<PathBuf> = cfgs.iter().map(dir).collect();
+            let results = train::train_batch(cfgs, &dirs);
+            cfgs.iter().cloned().zip(results).collect()
+        }
+    }
+}

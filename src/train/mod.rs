@@ -1,0 +1,339 @@
+//! The run loop over lanes: a run alone is a batch of one. Episodes, records, progress,
+//! divergence, checkpoints, interruption and resume.
+
+mod init_filter;
+
+use crate::backend::in_pool;
+use crate::config::RunConfig;
+use crate::learn::{lockstep, Agent, Lane, Next, OptimizerState};
+use crate::param::{AnyPolicy, AnyValue};
+use crate::run::checkpoint;
+use crate::run::fsio::write_json_atomic;
+use crate::run::record::{read_episodes, InitReport, RunStatus, Summary};
+use crate::run::{
+    prepare_run_dir, read_config, read_summary, remove_if_unstarted, Kept, Recorded, Recorder, CHECKPOINT_FILE,
+    CONFIG_FILE, EPISODES_FILE,
+};
+use anyhow::{bail, Context, Result};
+use burn::module::Module;
+use burn::prelude::Device;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub use init_filter::initial_modules;
+
+/// How this session of a run behaves (nothing here changes its results).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Session {
+    /// Nothing on stderr but errors.
+    pub quiet: bool,
+    /// Stop after this many episodes of this session, exactly as if interrupted (for schedulers
+    /// that grant time slots; continue with `--resume`).
+    pub pause_after: Option<usize>,
+}
+
+/// Train `cfg` into the run folder `out` (created; must not hold another run unless `force`).
+pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Result<Summary> {
+    cfg.validate()?;
+    prepare_run_dir(out, force)?;
+    let cfg = cfg.clone();
+    let dir = out.to_path_buf();
+    let mut results = in_pool(move || {
+        let started = Instant::now();
+        let device = cfg.backend.train_device();
+        let prepared = fresh(&cfg, &dir, &device, started);
+        train_lanes(vec![prepared], session, false)
+    });
+    let result = results
+        .pop()
+        .unwrap_or_else(|| Err(anyhow::anyhow!("the run did not start")));
+    if result.is_err() {
+        remove_if_unstarted(out);
+    }
+    result
+}
+
+/// Continue the interrupted run in `out` exactly where it stopped: the records and parameters
+/// of the resumed run equal those of a run that was never interrupted.
+pub fn resume(out: &Path, session: Session) -> Result<Summary> {
+    let cfg = read_config(out).with_context(|| format!("{} holds no run to resume", out.display()))?;
+    cfg.validate()?;
+    match crate::run::status(out) {
+        Some(RunStatus::Interrupted) => {}
+        Some(RunStatus::Complete) => bail!("{} is complete: nothing to resume", out.display()),
+        Some(RunStatus::Diverged) => bail!("{} diverged: resuming would diverge again", out.display()),
+        Some(RunStatus::Running) | None => {
+            bail!(
+                "{} was not interrupted cleanly (no interrupted checkpoint); train it again with --force",
+                out.display()
+            )
+        }
+    }
+    let out = out.to_path_buf();
+    let mut results = in_pool(move || {
+        let started = Instant::now();
+        let device = cfg.backend.train_device();
+        let prepared = resumed(&cfg, &out, &device, started);
+        train_lanes(vec![prepared], session, false)
+    });
+    results
+        .pop()
+        .unwrap_or_else(|| Err(anyhow::anyhow!("the run did not start")))
+}
+
+/// Train fresh runs `cfgs` into `dirs` (replacing what they hold) as the lanes of one batch, one
+/// result per run in the same order. Their parameters must have one shape (see
+/// [`RunConfig::batch_key`]); each lane's records equal those of its run alone.
+pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf]) -> Vec<Result<Summary>> {
+    in_pool(|| {
+        let started = Instant::now();
+        let Some(first) = cfgs.first() else {
+            return Vec::new();
+        };
+        if let Some(other) = cfgs.iter().find(|c| c.batch_key() != first.batch_key()) {
+            let e = format!(
+                "one batch holds runs of one parameter shape; seed {} differs in more than its step sizes, γ, threshold and seed",
+                other.seed
+            );
+            return cfgs.iter().map(|_| Err(anyhow::anyhow!("{e}"))).collect();
+        }
+        let device = first.backend.train_device();
+        let prepared = cfgs
+            .iter()
+            .zip(dirs)
+            .map(|(cfg, dir)| {
+                cfg.validate()?;
+                prepare_run_dir(dir, true)?;
+                fresh(cfg, dir, &device, started).inspect_err(|_| remove_if_unstarted(dir))
+            })
+            .collect();
+        let quiet = Session {
+            quiet: true,
+            pause_after: None,
+        };
+        train_lanes(prepared, quiet, true)
+    })
+}
+
+/// A run ready to train: its config, initial parameters and open records.
+struct Prepared {
+    cfg: RunConfig,
+    policy: AnyPolicy,
+    value: AnyValue,
+    /// Optimiser state to restore (a resumed run).
+    optimizers: Option<OptimizerState>,
+    recorder: Recorder,
+}
+
+/// Write the config, draw the initial parameters and open the records of a new run.
+fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant) -> Result<Prepared> {
+    write_json_atomic(&dir.join(CONFIG_FILE), cfg)
+        .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))?;
+    let spec = cfg.model_spec();
+    let (policy, value, init) = initial_modules(cfg, &spec, device)?;
+    let optimizers = OptimizerState::fresh(cfg.optimizer)?;
+    let initial = Kept::Params {
+        params: crate::learn::LaneParams::Modules {
+            policy: policy.clone(),
+            value: value.clone(),
+            optimizers,
+        },
+        episodes: 0,
+    };
+    let recorder = Recorder::create(cfg, dir, init, initial, started, &[])?;
+    Ok(Prepared {
+        cfg: cfg.clone(),
+        policy,
+        value,
+        optimizers: None,
+        recorder,
+    })
+}
+
+/// The parameters, optimiser state and records of an interrupted run, exactly as they were at
+/// its checkpoint; every later episode draws from its own (seed, episode) stream.
+fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant) -> Result<Prepared> {
+    let checkpoint_path = out.join(CHECKPOINT_FILE);
+    let episodes_path = out.join(EPISODES_FILE);
+    let initial =
+        std::fs::read(&checkpoint_path).with_context(|| format!("cannot read {}", checkpoint_path.display()))?;
+    let loaded = checkpoint::load(&checkpoint_path, device)?;
+    let done = loaded.meta.episodes_trained;
+    let mut rows = read_episodes(&episodes_path).with_context(|| format!("cannot read {}", episodes_path.display()))?;
+    if rows.len() < done {
+        bail!(
+            "{} has {} rows but the checkpoint is at episode {done}",
+            episodes_path.display(),
+            rows.len()
+        );
+    }
+    rows.truncate(done);
+    let init = read_summary(out)
+        .and_then(|s| s.init_draws.zip(s.init_filter_steps))
+        .map(|(draws, steps)| InitReport { draws, steps });
+    let recorder = Recorder::create(cfg, out, init, Kept::Encoded(initial), started, &rows)?;
+    Ok(Prepared {
+        cfg: cfg.clone(),
+        policy: loaded.policy.train(),
+        value: loaded.value.train(),
+        optimizers: loaded.optimizers,
+        recorder,
+    })
+}
+
+/// Train prepared runs as the lanes of one batch (one run: a run alone, with a progress bar
+/// unless quiet), one result per run in order. The summaries of a `batch`'s runs record its size.
+fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -> Vec<Result<Summary>> {
+    let n = prepared.len();
+    let mut results: Vec<Option<Result<Summary>>> = (0..n).map(|_| None).collect();
+    let mut cfgs: Vec<Option<RunConfig>> = vec![None; n];
+    let mut recorders: Vec<Option<Recorder>> = (0..n).map(|_| None).collect();
+    let (mut policies, mut values, mut alpha_theta, mut alpha_w) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut lanes = Vec::new();
+    let mut restore = None;
+    for (i, p) in prepared.into_iter().enumerate() {
+        let p = match p {
+            Ok(p) => p,
+            Err(e) => {
+                results[i] = Some(Err(e));
+                continue;
+            }
+        };
+        let cfg = &p.cfg;
+        lanes.push(Lane::new(
+            i,
+            cfg.seed,
+            p.recorder.episodes(),
+            cfg.env.make(cfg.max_steps),
+            cfg.gamma,
+            cfg.behaviour(),
+        ));
+        policies.push(p.policy);
+        values.push(p.value);
+        alpha_theta.push(cfg.alpha_theta);
+        alpha_w.push(cfg.alpha_w);
+        restore = p.optimizers;
+        recorders[i] = Some(p.recorder);
+        cfgs[i] = Some(p.cfg);
+    }
+    let Some(cfg) = lanes.first().and_then(|l| cfgs[l.id].clone()) else {
+        return finished(results);
+    };
+    let device = cfg.backend.train_device();
+    let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device);
+    if let Some(state) = restore {
+        if let Err(e) = agent.restore_optimizers(state) {
+            return vec![Err(e)];
+        }
+    }
+    let vectorised = batch.then_some(lanes.len());
+    let bar = crate::progress::Progress::new(cfg.episodes as u64, session.quiet || lanes.len() > 1);
+    let first: Vec<usize> = lanes.iter().map(|l| l.episode).collect();
+    let ids: Vec<usize> = lanes.iter().map(|l| l.id).collect();
+    // Stop after an episode when a stop was asked for or this session's episodes are done.
+    let stop = |lane: &Lane, first: usize| {
+        crate::stop::requested() || session.pause_after.is_some_and(|n| lane.episode - first >= n)
+    };
+    let lanes = if lanes.iter().zip(&first).any(|(l, &f)| stop(l, f)) {
+        // Asked to stop before the first episode: nothing is trained.
+        for id in ids {
+            let recorder = recorders[id].take().expect("present");
+            results[id] = Some(recorder.finish(true, agent.timing, vectorised));
+        }
+        Vec::new()
+    } else {
+        lanes
+    };
+    let mut first_of = vec![0; n];
+    for (lane, f) in lanes.iter().zip(first) {
+        first_of[lane.id] = f;
+    }
+    lockstep(
+        cfg.learner().as_mut(),
+        &mut agent,
+        lanes,
+        |lane, stats, snapshot, position| {
+            let id = lane.id;
+            let recorder = recorders[id].as_mut().expect("a lane has its recorder until it leaves");
+            let recorded = snapshot
+                .lane(position)
+                .map_err(anyhow::Error::from)
+                .and_then(|(params, finite)| {
+                    recorder.episode(stats, finite, |episodes| Ok(Kept::Params { params, episodes }))
+                });
+            let interrupted = match recorded {
+                Err(e) => {
+                    results[id] = Some(Err(e));
+                    recorders[id] = None;
+                    return Next::Leave;
+                }
+                Ok(Recorded::Diverged) => {
+                    bar.println(&recorder.divergence_message());
+                    false
+                }
+                Ok(Recorded::Continue) => {
+                    bar.episode(
+                        lane.episode,
+                        stats.episode_return,
+                        recorder.last100(),
+                        recorder.total_steps(),
+                        recorder.wall(),
+                    );
+                    if lane.episode == cfgs[id].as_ref().expect("live").episodes {
+                        false
+                    } else if stop(lane, first_of[id]) {
+                        true
+                    } else {
+                        return Next::Continue;
+                    }
+                }
+            };
+            let recorder = recorders[id].take().expect("present");
+            results[id] = Some(recorder.finish(interrupted, snapshot.timing(), vectorised));
+            Next::Leave
+        },
+    );
+    bar.finish();
+    finished(results)
+}
+
+fn finished(results: Vec<Option<Result<Summary>>>) -> Vec<Result<Summary>> {
+    results
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(anyhow::anyhow!("the run did not finish"))))
+        .collect()
+}
+
+/// The end-of-run paragraph.
+pub fn describe(summary: &Summary, out: &Path) -> String {
+    let solved = match summary.solved_at_episode {
+        Some(e) => format!("solved at episode {e} (last-100 mean ≥ {})", summary.solved_threshold),
+        None => format!("not solved (threshold: last-100 mean ≥ {})", summary.solved_threshold),
+    };
+    let status = match (summary.status, summary.diverged_at_episode) {
+        (RunStatus::Diverged, Some(e)) => format!(" DIVERGED at episode {e}."),
+        (RunStatus::Interrupted, _) => format!(
+            " INTERRUPTED after episode {}; continue with `pgrad train --resume {}`.",
+            summary.episodes,
+            out.display()
+        ),
+        _ => String::new(),
+    };
+    format!(
+        "{} episodes: return {:.2} ± {:.2} (mean ± std over all episodes), last-100 mean {:.2}; {}.{} \
+         {} steps in {:.1} s ({:.0} steps/s). Run folder: {}",
+        summary.episodes,
+        summary.mean_return,
+        summary.std_return,
+        summary.last100_mean,
+        solved,
+        status,
+        summary.total_steps,
+        summary.wall_seconds,
+        summary.steps_per_second,
+        out.display()
+    )
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,277 @@
+//! The contract of lanes: every lane's episode records equal, bit for bit, those of the same
+//! config and seed trained alone (a batch of one) — for both learners, both parameterisations
+//! and both backends, with lanes that differ in step sizes, γ, confidence threshold and seed,
+//! also when another lane diverges, and on flex with episodes longer than 256 steps.
+
+use super::*;
+use crate::backend::{in_pool, Backend};
+use crate::config::{Algo, ParamKind};
+use crate::env::EnvKind;
+use crate::learn::{EpisodeStats, OptimizerKind, UpdateMode};
+use crate::rng::{self, Stream};
+use burn::prelude::TensorData;
+
+/// The initial modules of `seed`; `corrupt` makes the run diverge within its first episodes.
+fn initial(cfg: &RunConfig, seed: u64, corrupt: bool, device: &Device) -> (AnyPolicy, AnyValue) {
+    let spec = cfg.model_spec();
+    let mut init = rng::stream(seed, Stream::Init, 0);
+    let policy = spec.policy(Some(&mut init), device);
+    let value = spec.value(Some(&mut init), device);
+    if !corrupt {
+        return (policy, value);
+    }
+    // MLP: a value off by 1e36, δ ≈ −1e36 drives the networks to overflow within a few episodes.
+    // Linear (whose SGD would recover): an infinite weight, δ is NaN at once. Built from host
+    // data, so these are fresh parameters, not a graph hanging off the old ones.
+    let value = match value {
+        AnyValue::Mlp(mut m) => {
+            m.l2.bias = Some(burn::module::Param::from_data(
+                TensorData::new(vec![1e36f32], [1]),
+                device,
+            ));
+            AnyValue::Mlp(m)
+        }
+        AnyValue::Fourier(f) => {
+            let mut w = vec![0.0f32; f.basis.dim()];
+            w[0] = f32::INFINITY;
+            AnyValue::Fourier(crate::param::FourierValue::from_w(w, f.basis.clone(), device))
+        }
+    };
+    (policy, value)
+}
+
+/// What `pgrad train` records per episode (wall clock aside), as text so that NaN equals NaN.
+fn record(stats: &EpisodeStats) -> String {
+    format!("{stats:?}")
+}
+
+/// The lanes `cfgs` (lane i corrupted if `corrupt == Some(i)`) trained together until each
+/// has run its episodes or diverged: each lane's records.
+fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<String>> {
+    let device = cfgs[0].backend.train_device();
+    let (policies, values): (Vec<_>, Vec<_>) = cfgs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| initial(c, c.seed, corrupt == Some(i), &device))
+        .unzip();
+    let alpha_theta = cfgs.iter().map(|c| c.alpha_theta).collect();
+    let alpha_w = cfgs.iter().map(|c| c.alpha_w).collect();
+    let mut agent = Agent::new(policies, values, OptimizerKind::Sgd, alpha_theta, alpha_w, &device);
+    if burn_sgd {
+        agent.use_burn_sgd();
+    }
+    let lanes = cfgs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Lane::new(i, c.seed, 0, c.env.make(c.max_steps), c.gamma, c.behaviour()))
+        .collect();
+    let mut out = vec![Vec::new(); cfgs.len()];
+    lockstep(
+        cfgs[0].learner().as_mut(),
+        &mut agent,
+        lanes,
+        |lane, stats, snapshot, position| {
+            out[lane.id].push(record(stats));
+            let (_, finite) = snapshot.lane(position).expect("parameters copy out");
+            if stats.diverged || !finite || lane.episode == cfgs[lane.id].episodes {
+                Next::Leave
+            } else {
+                Next::Continue
+            }
+        },
+    );
+    out
+}
+
+fn alone(cfg: &RunConfig, corrupt: bool) -> Vec<String> {
+    lanes(std::slice::from_ref(cfg), corrupt.then_some(0), false).remove(0)
+}
+
+/// Four lanes of one shape: lane 1 diverges, lane 2 has its own step sizes and γ, lane 3 its
+/// own confidence threshold and episode count. Every lane equals its run alone, and the others
+/// run to the end.
+fn check(cfg: RunConfig) {
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        let base = RunConfig { backend, ..cfg.clone() };
+        let cfgs = [
+            RunConfig {
+                seed: 11,
+                ..base.clone()
+            },
+            RunConfig {
+                seed: 12,
+                ..base.clone()
+            },
+            RunConfig {
+                seed: 13,
+                alpha_theta: base.alpha_theta * 2.0,
+                alpha_w: base.alpha_w / 2.0,
+                gamma: 0.9,
+                ..base.clone()
+            },
+            RunConfig {
+                seed: 14,
+                confidence_threshold: Some(0.6),
+                episodes: base.episodes - 3,
+                ..base.clone()
+            },
+        ];
+        let (together, apart) = in_pool(|| {
+            let together = lanes(&cfgs, Some(1), false);
+            let apart: Vec<Vec<String>> = cfgs.iter().enumerate().map(|(i, c)| alone(c, i == 1)).collect();
+            (together, apart)
+        });
+        for (i, c) in cfgs.iter().enumerate() {
+            assert_eq!(
+                together[i], apart[i],
+                "{backend:?} lane {i}: the lane differs from the run alone"
+            );
+            if i == 1 {
+                assert!(
+                    together[i].len() < c.episodes,
+                    "lane {i} must diverge: {:?}",
+                    together[i]
+                );
+            } else {
+                assert_eq!(together[i].len(), c.episodes, "lane {i} must run every episode");
+            }
+        }
+        assert_ne!(together[0], together[3], "different seeds must differ");
+        let same_seed = RunConfig {
+            seed: 11,
+            ..cfgs[2].clone()
+        };
+        assert_ne!(alone(&same_seed, false), together[0], "step sizes and γ must matter");
+    }
+}
+
+fn config(algo: Algo, param: ParamKind) -> RunConfig {
+    RunConfig {
+        algo,
+        policy: param,
+        value: param,
+        hidden: 32,
+        alpha_theta: 2f64.powi(-8),
+        alpha_w: 2f64.powi(-8),
+        episodes: 12,
+        ..crate::run::checkpoint::tests_config()
+    }
+}
+
+#[test]
+fn lanes_of_actor_critic_mlp_equals_solo_runs() {
+    check(config(Algo::ActorCritic, ParamKind::Mlp));
+}
+
+#[test]
+fn lanes_of_actor_critic_linear_equals_solo_runs() {
+    check(RunConfig {
+        confidence_threshold: Some(0.9),
+        alpha_theta: 0.05,
+        alpha_w: 0.01,
+        ..config(Algo::ActorCritic, ParamKind::Linear)
+    });
+}
+
+#[test]
+fn lanes_of_reinforce_mlp_episode_updates_equal_runs_alone() {
+    check(RunConfig {
+        update: UpdateMode::Episode,
+        truncation: crate::learn::Truncation::Bootstrap,
+        max_steps: 40,
+        ..config(Algo::Reinforce, ParamKind::Mlp)
+    });
+}
+
+#[test]
+fn lanes_of_reinforce_linear_step_updates_equal_runs_alone() {
+    check(RunConfig {
+        alpha_theta: 0.05,
+        alpha_w: 0.01,
+        ..config(Algo::Reinforce, ParamKind::Linear)
+    });
+}
+
+#[test]
+fn lanes_of_reinforce_on_flex_equals_solo_runs_past_256_steps() {
+    // Acrobot's early episodes run to the 500-step cap: batches pad to 500 rows, and so must the
+    // solo run, or flex's kernel for [rows, 128]·[128, 1] differs between the two.
+    let cfg = RunConfig {
+        env: EnvKind::Acrobot,
+        max_steps: 500,
+        update: UpdateMode::Episode,
+        episodes: 3,
+        backend: Backend::Flex,
+        ..config(Algo::Reinforce, ParamKind::Mlp)
+    };
+    assert_eq!(cfg.reinforce().pad_to, Some(500));
+    let cfgs: Vec<RunConfig> = [1u64, 2, 3]
+        .iter()
+        .map(|&seed| RunConfig { seed, ..cfg.clone() })
+        .collect();
+    let together = lanes(&cfgs, None, false);
+    for (i, c) in cfgs.iter().enumerate() {
+        assert_eq!(together[i], alone(c, false), "seed {}", c.seed);
+    }
+    assert!(
+        together.iter().flatten().any(|r| r.contains("length: 500")),
+        "an episode must pass 256 steps"
+    );
+}
+
+/// Every parameter's bits, policy then value, of a run alone.
+fn param_bits(agent: &Agent) -> Vec<u32> {
+    struct Bits(Vec<u32>);
+    impl burn::module::ModuleVisitor for Bits {
+        fn visit_float<const D: usize>(&mut self, p: &burn::module::Param<burn::prelude::Tensor<D>>) {
+            self.0.extend(p.val().into_data().iter::<f32>().map(f32::to_bits));
+        }
+    }
+    let mut b = Bits(Vec::new());
+    let (policy, value) = agent.modules().expect("a run alone");
+    policy.visit(&mut b);
+    value.visit(&mut b);
+    b.0
+}
+
+#[test]
+fn direct_sgd_is_bit_identical_to_burns_sgd() {
+    let cfg = RunConfig {
+        policy: ParamKind::Mlp,
+        value: ParamKind::Mlp,
+        ..crate::run::checkpoint::tests_config()
+    };
+    let spec = cfg.model_spec();
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        for (algo, update) in [
+            (Algo::ActorCritic, UpdateMode::Step),
+            (Algo::Reinforce, UpdateMode::Episode),
+        ] {
+            let cfg = RunConfig {
+                algo,
+                update,
+                backend,
+                ..cfg.clone()
+            };
+            let mut bits = Vec::new();
+            for burn_sgd in [false, true] {
+                let dev = backend.train_device();
+                let mut rng = rng::stream(1, Stream::Init, 0);
+                let (p, v) = (spec.policy(Some(&mut rng), &dev), spec.value(Some(&mut rng), &dev));
+                let mut agent = Agent::one(p, v, OptimizerKind::Sgd, 0.01, 0.02, &dev);
+                if burn_sgd {
+                    agent.use_burn_sgd();
+                }
+                let mut lane = Lane::new(0, 1, 0, cfg.env.make(200), cfg.gamma, cfg.behaviour());
+                let mut learner = cfg.learner();
+                for e in 0..3 {
+                    lane = lane.with_rng(rng::stream(1, Stream::Episode, e));
+                    crate::learn::lanes::episode(learner.as_mut(), &mut agent, &mut lane);
+                }
+                bits.push(param_bits(&agent));
+            }
+            assert!(!bits[0].is_empty());
+            assert_eq!(bits[0], bits[1], "{backend:?} {algo:?}");
+        }
+    }
+}
