@@ -67,7 +67,7 @@ impl Learner for ActorCritic {
         // δ ← R + γ v̂(S', w) − v̂(S, w)
         let mut c_theta = Vec::with_capacity(k);
         let mut c_w = Vec::with_capacity(2 * k);
-        let mut any = false;
+        let mut moves = vec![false; k];
         for (i, lane) in lanes.iter_mut().enumerate() {
             let step = &steps[i];
             let v_next = if step.terminated { 0.0 } else { v_host[2 * i + 1] as f64 };
@@ -82,13 +82,13 @@ impl Learner for ActorCritic {
             } else {
                 c_theta.push(c as f32);
                 c_w.extend([delta as f32, 0.0]);
-                any = true;
+                moves[i] = true;
             }
         }
         // w ← w + α_w δ ∇v̂(S, w);  θ ← θ + α_θ I δ ∇ln π(A|S, θ).
         // S' gets no gradient (coefficient 0): semi-gradient TD.
-        if any {
-            agent.ascend(logits, &actions, &c_theta, v, &c_w);
+        if moves.iter().any(|&m| m) {
+            agent.ascend(logits, &actions, &c_theta, v, &c_w, &moves);
         }
 
         // I ← γ I;  S ← S'

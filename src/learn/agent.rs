@@ -6,6 +6,7 @@
 //! at K = 1). Both give the same bits for a lane, so the learners never see the difference: every
 //! method here takes and returns lane-major rows.
 
+use super::adam::LaneAdam;
 use super::neg_score_weights;
 use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
 use crate::param::{
@@ -29,7 +30,10 @@ enum Params {
 enum Optim {
     /// Plain SGD through [`SgdFromGrads`], a step size per lane.
     Sgd,
-    /// Burn's optimisers (Adam; or its `Sgd`, to test [`SgdFromGrads`] against), for K = 1.
+    /// Adam with its state per lane.
+    Adam(LaneAdam),
+    /// Burn's optimisers, for K = 1: its `Sgd` (to test [`SgdFromGrads`] against), or its `Adam`
+    /// for a run resumed from a checkpoint written before Adam kept its state per lane.
     Burn {
         policy: ModuleOptimizer,
         value: ModuleOptimizer,
@@ -66,8 +70,21 @@ pub enum LaneParams {
         value: AnyValue,
         optimizers: OptimizerState,
     },
-    /// A lane of a batch (plain SGD: no optimiser state), made into modules only for a file.
-    Host { policy: HostPolicy, value: HostValue },
+    /// A lane of a batch, made into modules only for a file.
+    Host {
+        policy: HostPolicy,
+        value: HostValue,
+        /// Adam's state of the lane (none for plain SGD).
+        adam: Option<HostAdam>,
+    },
+}
+
+/// One lane's Adam state on the host: its updates and its moments.
+#[derive(Clone)]
+pub struct HostAdam {
+    pub steps: u64,
+    pub m: (HostPolicy, HostValue),
+    pub v: (HostPolicy, HostValue),
 }
 
 /// Accumulated wall time of the three kinds of work an agent does.
@@ -117,7 +134,6 @@ impl Agent {
                 value: value.expect("one"),
             }
         } else {
-            assert!(optimizer == OptimizerKind::Sgd, "a batch of lanes steps by plain SGD");
             Params::Lanes {
                 policy: BatchedPolicy::stack(&policies, device),
                 value: BatchedValue::stack(&values, device),
@@ -125,10 +141,7 @@ impl Agent {
         };
         let optim = match optimizer {
             OptimizerKind::Sgd => Optim::Sgd,
-            OptimizerKind::Adam => Optim::Burn {
-                policy: optimizer.init(),
-                value: optimizer.init(),
-            },
+            OptimizerKind::Adam => Optim::Adam(LaneAdam::new(alpha_theta.len())),
         };
         Agent {
             params: Some(params),
@@ -312,9 +325,10 @@ impl Agent {
     /// [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the host copy,
     /// so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂, the first term through [`neg_score_weights`]).
     /// θ ← θ + α_θ ∇_θ J and w ← w + α_w ∇_w J, done as descent on −J. The lanes' losses are
-    /// summed, never averaged: lane k's gradient is its own loss's. A lane whose coefficients
-    /// are all 0 is left unchanged (plain SGD).
-    pub fn ascend(&mut self, logits: Logits, actions: &[usize], c_theta: &[f32], v: Out, c_w: &[f32]) {
+    /// summed, never averaged: lane k's gradient is its own loss's. Only the lanes with
+    /// `live[k]` move (the others' coefficients must be 0); a waiting lane's optimiser state
+    /// stays as it was.
+    pub fn ascend(&mut self, logits: Logits, actions: &[usize], c_theta: &[f32], v: Out, c_w: &[f32], live: &[bool]) {
         let t0 = Instant::now();
         let n_actions = logits.n_actions;
         let g = neg_score_weights(&logits.host, n_actions, actions, c_theta);
@@ -333,11 +347,11 @@ impl Agent {
                 if rows == 1 {
                     let policy_term = z.matmul(rows_tensor(&g, n_actions, 1, device));
                     self.timing.forward_backward += t0.elapsed();
-                    self.descend(policy_term + value_term);
+                    self.descend(policy_term + value_term, live);
                 } else {
                     let policy_term = (z * rows_tensor(&g, rows, n_actions, device)).sum();
                     self.timing.forward_backward += t0.elapsed();
-                    self.descend(policy_term + value_term.reshape([1]));
+                    self.descend(policy_term + value_term.reshape([1]), live);
                 }
             }
             (Out::Lanes(z), Out::Lanes(v)) => {
@@ -351,14 +365,14 @@ impl Agent {
                     (z * runs_tensor(&g, k, rows, n_actions, device)).sum() + value_term.sum()
                 };
                 self.timing.forward_backward += t0.elapsed();
-                self.descend(loss);
+                self.descend(loss, live);
             }
             _ => unreachable!("the logits and values of one agent have one layout"),
         }
     }
 
     /// loss → one backward → each module's gradients → each module's optimiser step.
-    fn descend<const D: usize>(&mut self, loss: Tensor<D>) {
+    fn descend<const D: usize>(&mut self, loss: Tensor<D>, live: &[bool]) {
         let t0 = Instant::now();
         let mut grads = loss.backward();
         let t1 = Instant::now();
@@ -399,8 +413,19 @@ impl Agent {
                     value: o_v.step(alpha_w.0[0], value, g_w),
                 }
             }
-            (Params::Lanes { .. }, Optim::Burn { .. }) => unreachable!("a batch steps by plain SGD"),
+            (Params::One { policy, value }, Optim::Adam(adam)) => Params::One {
+                policy: adam.step(policy, &mut grads, alpha_theta, live),
+                value: adam.step(value, &mut grads, alpha_w, live),
+            },
+            (Params::Lanes { policy, value }, Optim::Adam(adam)) => Params::Lanes {
+                policy: adam.step(policy, &mut grads, alpha_theta, live),
+                value: adam.step(value, &mut grads, alpha_w, live),
+            },
+            (Params::Lanes { .. }, Optim::Burn { .. }) => unreachable!("Burn's optimisers serve a run alone"),
         });
+        if let Optim::Adam(adam) = &mut self.optim {
+            adam.advance(live);
+        }
         self.acting = None;
         self.values_copy = None;
         self.timing.optimizer += t1.elapsed();
@@ -411,13 +436,24 @@ impl Agent {
         match &self.optim {
             // The direct mapper keeps no state: a fresh Sgd's.
             Optim::Sgd => OptimizerState::sgd(),
+            Optim::Adam(adam) => {
+                let Params::One { policy, value } = self.params() else {
+                    return Err(std::io::Error::other("a batch's Adam state is saved per lane"));
+                };
+                let ((m_policy, v_policy), (m_value, v_value)) = (adam.moments_of(policy), adam.moments_of(value));
+                Ok(OptimizerState::Adam {
+                    steps: adam.steps[0],
+                    m: (m_policy, m_value),
+                    v: (v_policy, v_value),
+                })
+            }
             Optim::Burn { policy, value } => {
                 let bytes = |o: &ModuleOptimizer| {
                     o.into_bytes()
                         .map(|b| b.to_vec())
                         .map_err(|e| std::io::Error::other(format!("optimizer state: {e:?}")))
                 };
-                Ok(OptimizerState {
+                Ok(OptimizerState::Burn {
                     policy: bytes(policy)?,
                     value: bytes(value)?,
                 })
@@ -425,22 +461,36 @@ impl Agent {
         }
     }
 
-    /// Restore what [`Agent::optimizer_state`] saved; the modules must be the ones it was saved
-    /// with (loading a checkpoint keeps their parameter ids). Burn restores optimiser state on
-    /// the device the bytes name, so `device` must be the run's.
-    pub fn restore_optimizers(&mut self, state: OptimizerState) -> anyhow::Result<()> {
-        let Optim::Burn { policy, value } = &mut self.optim else {
-            return Ok(());
+    /// Restore what [`Agent::optimizer_state`] saved into a run alone of the same `kind`; the
+    /// modules must be the ones it was saved with.
+    pub fn restore_optimizers(&mut self, kind: OptimizerKind, state: OptimizerState) -> anyhow::Result<()> {
+        let Params::One { policy, value } = self.params() else {
+            anyhow::bail!("optimiser state is restored into a run alone");
         };
-        let restore = |slot: &mut ModuleOptimizer, bytes: Vec<u8>| -> anyhow::Result<()> {
-            let old = std::mem::replace(slot, SgdConfig::new().init());
-            *slot = old
-                .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
-                .map_err(|e| anyhow::anyhow!("cannot restore the optimizer state: {e:?}"))?;
-            Ok(())
-        };
-        restore(policy, state.policy)?;
-        restore(value, state.value)
+        match (kind, state) {
+            (OptimizerKind::Sgd, _) => Ok(()),
+            (OptimizerKind::Adam, OptimizerState::Adam { steps, m, v }) => {
+                let mut adam = LaneAdam::new(1);
+                adam.steps[0] = steps;
+                adam.restore(policy, &m.0, &v.0);
+                adam.restore(value, &m.1, &v.1);
+                self.optim = Optim::Adam(adam);
+                Ok(())
+            }
+            // A checkpoint written before Adam kept its state per lane: Burn's own Adam goes on.
+            (OptimizerKind::Adam, OptimizerState::Burn { policy, value }) => {
+                let restore = |bytes: Vec<u8>| -> anyhow::Result<ModuleOptimizer> {
+                    kind.init()
+                        .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
+                        .map_err(|e| anyhow::anyhow!("cannot restore the optimizer state: {e:?}"))
+                };
+                self.optim = Optim::Burn {
+                    policy: restore(policy)?,
+                    value: restore(value)?,
+                };
+                Ok(())
+            }
+        }
     }
 
     /// Every parameter of a run alone is finite (the policy's host copy serves the next
@@ -489,7 +539,18 @@ impl Agent {
             },
         };
         let finite = policy.is_finite() && value.is_finite();
-        Ok((LaneParams::Host { policy, value }, finite))
+        let adam = match (&self.optim, self.params()) {
+            (Optim::Adam(adam), Params::Lanes { policy: p, value: v }) => {
+                let ((m_p, v_p), (m_v, v_v)) = (adam.moments_of(p), adam.moments_of(v));
+                Some(HostAdam {
+                    steps: adam.steps[position],
+                    m: (m_p.lane_host(position), m_v.lane_host(position)),
+                    v: (v_p.lane_host(position), v_v.lane_host(position)),
+                })
+            }
+            _ => None,
+        };
+        Ok((LaneParams::Host { policy, value, adam }, finite))
     }
 
     /// Keep only the lanes at positions `keep` (a batch stays a batch, even of one).
@@ -503,6 +564,9 @@ impl Agent {
         });
         self.alpha_theta.retain(keep);
         self.alpha_w.retain(keep);
+        if let Optim::Adam(adam) = &mut self.optim {
+            adam.retain(keep, &self.device.clone().without_autodiff());
+        }
         self.acting = None;
         self.values_copy = None;
     }

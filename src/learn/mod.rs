@@ -9,6 +9,7 @@
 //! tensor forward.
 
 mod actor_critic;
+mod adam;
 mod agent;
 mod behaviour;
 pub mod lanes;
@@ -18,7 +19,7 @@ pub mod rollout;
 mod score;
 
 pub use actor_critic::ActorCritic;
-pub use agent::{Agent, LaneParams, Logits, Out, Timing};
+pub use agent::{Agent, HostAdam, LaneParams, Logits, Out, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use lanes::{lockstep, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};

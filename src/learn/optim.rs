@@ -1,6 +1,8 @@
 //! Optimisers: which one a run uses, its state in a checkpoint, and plain SGD with a step size
 //! per lane.
 
+use super::adam::LaneAdam;
+use crate::param::{AnyPolicy, AnyValue};
 use burn::module::{ModuleMapper, Param};
 use burn::optim::{AdamConfig, ModuleOptimizer, SgdConfig};
 use burn::prelude::*;
@@ -17,6 +19,7 @@ pub enum OptimizerKind {
 }
 
 impl OptimizerKind {
+    /// Burn's optimiser of this kind.
     pub(crate) fn init(self) -> ModuleOptimizer {
         match self {
             OptimizerKind::Sgd => SgdConfig::new().init(),
@@ -25,27 +28,31 @@ impl OptimizerKind {
     }
 }
 
-/// The two optimisers' state (Adam's moments; empty for SGD), in burnpack bytes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OptimizerState {
-    pub policy: Vec<u8>,
-    pub value: Vec<u8>,
+/// What an optimiser keeps between updates, to resume a run exactly.
+#[derive(Clone, Debug)]
+pub enum OptimizerState {
+    /// Burn's optimiser records in burnpack bytes: a fresh `Sgd`'s for plain SGD (which keeps
+    /// nothing), or Burn's `Adam` in checkpoints written before Adam kept its state per lane.
+    Burn { policy: Vec<u8>, value: Vec<u8> },
+    /// Adam: the updates made, and the first and second moments shaped as the modules.
+    Adam {
+        steps: u64,
+        m: (AnyPolicy, AnyValue),
+        v: (AnyPolicy, AnyValue),
+    },
 }
 
 impl OptimizerState {
-    /// The state of an optimiser that has made no step yet.
-    pub fn fresh(kind: OptimizerKind) -> std::io::Result<Self> {
+    /// The state of an optimiser that has made no step yet; `shapes` gives the modules' shapes.
+    pub fn fresh(kind: OptimizerKind, policy: &AnyPolicy, value: &AnyValue) -> std::io::Result<Self> {
         match kind {
             OptimizerKind::Sgd => Self::sgd(),
             OptimizerKind::Adam => {
-                let bytes = kind
-                    .init()
-                    .into_bytes()
-                    .map(|b| b.to_vec())
-                    .map_err(|e| std::io::Error::other(format!("optimizer state: {e:?}")))?;
-                Ok(OptimizerState {
-                    policy: bytes.clone(),
-                    value: bytes,
+                let adam = LaneAdam::new(1);
+                Ok(OptimizerState::Adam {
+                    steps: 0,
+                    m: (adam.moments_of(policy).0, adam.moments_of(value).0),
+                    v: (adam.moments_of(policy).1, adam.moments_of(value).1),
                 })
             }
         }
@@ -65,7 +72,7 @@ impl OptimizerState {
             })
             .clone()
             .map_err(std::io::Error::other)?;
-        Ok(OptimizerState {
+        Ok(OptimizerState::Burn {
             policy: bytes.clone(),
             value: bytes,
         })

@@ -199,9 +199,10 @@ impl Reinforce {
                 c_w[i * rows..(i + 1) * rows].fill(0.0);
             }
         }
-        if eps.iter().any(|ep| !ep.tally.stats.diverged) {
+        let live: Vec<bool> = eps.iter().map(|ep| !ep.tally.stats.diverged).collect();
+        if live.iter().any(|&l| l) {
             let logits = agent.policy_logits(&policy_phi, rows);
-            agent.ascend(logits, &actions, &c_theta, v, &c_w);
+            agent.ascend(logits, &actions, &c_theta, v, &c_w, &live);
         }
     }
 
@@ -232,7 +233,7 @@ impl Reinforce {
             let (v, v_host) = agent.values(&value_phi, 1);
             let mut c_theta = vec![0.0f32; k];
             let mut c_w = vec![0.0f32; k];
-            let mut any = false;
+            let mut moves = vec![false; k];
             for (i, ep) in eps.iter_mut().enumerate() {
                 if !live(ep) {
                     continue;
@@ -245,14 +246,14 @@ impl Reinforce {
                 } else {
                     c_theta[i] = c as f32;
                     c_w[i] = delta as f32;
-                    any = true;
+                    moves[i] = true;
                 }
             }
-            if !any {
+            if !moves.iter().any(|&m| m) {
                 break;
             }
             let logits = agent.policy_logits(&policy_phi, 1);
-            agent.ascend(logits, &actions, &c_theta, v, &c_w);
+            agent.ascend(logits, &actions, &c_theta, v, &c_w, &moves);
         }
     }
 }

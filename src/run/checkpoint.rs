@@ -68,6 +68,12 @@ fn module_bytes<M: Module>(m: &M) -> std::io::Result<Vec<u8>> {
     Ok(bytes.to_vec())
 }
 
+/// The `adam.json` section: Adam's updates so far (its moments are modules of their own).
+#[derive(Serialize, Deserialize)]
+struct AdamSteps {
+    steps: u64,
+}
+
 /// The checkpoint file's bytes for these modules (and, to resume training, their optimisers).
 pub fn encode(
     meta: &CheckpointMeta,
@@ -82,9 +88,20 @@ pub fn encode(
         ("policy.bpk", module_bytes(policy)?),
         ("value.bpk", module_bytes(value)?),
     ];
-    if let Some(o) = optimizers {
-        sections.push(("optimizer_policy.bpk", o.policy.clone()));
-        sections.push(("optimizer_value.bpk", o.value.clone()));
+    match optimizers {
+        None => {}
+        Some(OptimizerState::Burn { policy, value }) => {
+            sections.push(("optimizer_policy.bpk", policy.clone()));
+            sections.push(("optimizer_value.bpk", value.clone()));
+        }
+        Some(OptimizerState::Adam { steps, m, v }) => {
+            let steps = serde_json::to_vec(&AdamSteps { steps: *steps }).map_err(std::io::Error::other)?;
+            sections.push(("adam.json", steps));
+            sections.push(("adam_m_policy.bpk", module_bytes(&m.0)?));
+            sections.push(("adam_m_value.bpk", module_bytes(&m.1)?));
+            sections.push(("adam_v_policy.bpk", module_bytes(&v.0)?));
+            sections.push(("adam_v_value.bpk", module_bytes(&v.1)?));
+        }
     }
     for (name, data) in sections {
         out.extend_from_slice(&(name.len() as u16).to_le_bytes());
@@ -200,9 +217,33 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
         .value(None, device)
         .try_load_record(record("value.bpk")?)
         .map_err(mismatch)?;
-    let optimizers = match (get("optimizer_policy.bpk"), get("optimizer_value.bpk")) {
-        (Ok(policy), Ok(value)) => Some(OptimizerState { policy, value }),
-        _ => None,
+    let optimizers = if let Ok(steps) = get("adam.json") {
+        let steps: AdamSteps = serde_json::from_slice(&steps).map_err(|e| CheckpointError::Corrupt {
+            path: p.clone(),
+            detail: format!("adam.json: {e}"),
+        })?;
+        let policy_like = |name: &str| -> Result<AnyPolicy, CheckpointError> {
+            meta.model
+                .policy(None, device)
+                .try_load_record(record(name)?)
+                .map_err(mismatch)
+        };
+        let value_like = |name: &str| -> Result<AnyValue, CheckpointError> {
+            meta.model
+                .value(None, device)
+                .try_load_record(record(name)?)
+                .map_err(mismatch)
+        };
+        Some(OptimizerState::Adam {
+            steps: steps.steps,
+            m: (policy_like("adam_m_policy.bpk")?, value_like("adam_m_value.bpk")?),
+            v: (policy_like("adam_v_policy.bpk")?, value_like("adam_v_value.bpk")?),
+        })
+    } else {
+        match (get("optimizer_policy.bpk"), get("optimizer_value.bpk")) {
+            (Ok(policy), Ok(value)) => Some(OptimizerState::Burn { policy, value }),
+            _ => None,
+        }
     };
     Ok(Loaded {
         meta,

@@ -187,13 +187,21 @@ impl Recorder {
                 value,
                 optimizers,
             } => checkpoint::encode(&meta, policy, value, Some(optimizers))?,
-            LaneParams::Host { policy, value } => {
+            LaneParams::Host { policy, value, adam } => {
                 let device = self.cfg.backend.device();
+                let optimizers = match adam {
+                    None => OptimizerState::sgd()?,
+                    Some(a) => OptimizerState::Adam {
+                        steps: a.steps,
+                        m: (a.m.0.to_module(&device), a.m.1.to_module(&device)),
+                        v: (a.v.0.to_module(&device), a.v.1.to_module(&device)),
+                    },
+                };
                 checkpoint::encode(
                     &meta,
                     &policy.to_module(&device),
                     &value.to_module(&device),
-                    Some(&OptimizerState::sgd()?),
+                    Some(&optimizers),
                 )?
             }
         })

@@ -108,7 +108,7 @@ pub fn run_sweep(
     quiet: bool,
 ) -> Result<SweepOutcome> {
     sweep.validate()?;
-    check_vectorise(&sweep.base, vectorise)?;
+    check_vectorise(vectorise)?;
     if out.exists() && !out.is_dir() {
         bail!("output path {} exists and is not a folder", out.display());
     }

@@ -12,13 +12,10 @@ use std::path::Path;
 /// Largest batch `--vectorise` accepts.
 pub const MAX_VECTORISE: usize = 1024;
 
-/// Why runs of `cfg` cannot be trained in batches of `k`, if they cannot.
-pub fn check_vectorise(cfg: &RunConfig, k: usize) -> Result<()> {
+/// Why batches of `k` runs cannot be, if they cannot.
+pub fn check_vectorise(k: usize) -> Result<()> {
     if k == 0 || k > MAX_VECTORISE {
         bail!("--vectorise must be between 1 and {MAX_VECTORISE}, got {k}");
-    }
-    if k > 1 && cfg.optimizer != crate::learn::OptimizerKind::Sgd {
-        bail!("--vectorise needs --optimizer sgd: Adam's step counter is per tensor, not per run");
     }
     Ok(())
 }

@@ -131,7 +131,7 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant) -> Resu
         .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))?;
     let spec = cfg.model_spec();
     let (policy, value, init) = initial_modules(cfg, &spec, device)?;
-    let optimizers = OptimizerState::fresh(cfg.optimizer)?;
+    let optimizers = OptimizerState::fresh(cfg.optimizer, &policy, &value)?;
     let initial = Kept::Params {
         params: crate::learn::LaneParams::Modules {
             policy: policy.clone(),
@@ -222,7 +222,7 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     let device = cfg.backend.train_device();
     let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device);
     if let Some(state) = restore {
-        if let Err(e) = agent.restore_optimizers(state) {
+        if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {
             return vec![Err(e)];
         }
     }

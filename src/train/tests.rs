@@ -23,12 +23,15 @@ fn initial(cfg: &RunConfig, seed: u64, corrupt: bool, device: &Device) -> (AnyPo
     // MLP: a value off by 1e36, δ ≈ −1e36 drives the networks to overflow within a few episodes.
     // Linear (whose SGD would recover): an infinite weight, δ is NaN at once. Built from host
     // data, so these are fresh parameters, not a graph hanging off the old ones.
+    // Adam's steps are bounded whatever the gradient: for it, an infinite bias (δ is NaN at once).
+    let bias = if cfg.optimizer == OptimizerKind::Adam {
+        f32::INFINITY
+    } else {
+        1e36
+    };
     let value = match value {
         AnyValue::Mlp(mut m) => {
-            m.l2.bias = Some(burn::module::Param::from_data(
-                TensorData::new(vec![1e36f32], [1]),
-                device,
-            ));
+            m.l2.bias = Some(burn::module::Param::from_data(TensorData::new(vec![bias], [1]), device));
             AnyValue::Mlp(m)
         }
         AnyValue::Fourier(f) => {
@@ -56,7 +59,7 @@ fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<
         .unzip();
     let alpha_theta = cfgs.iter().map(|c| c.alpha_theta).collect();
     let alpha_w = cfgs.iter().map(|c| c.alpha_w).collect();
-    let mut agent = Agent::new(policies, values, OptimizerKind::Sgd, alpha_theta, alpha_w, &device);
+    let mut agent = Agent::new(policies, values, cfgs[0].optimizer, alpha_theta, alpha_w, &device);
     if burn_sgd {
         agent.use_burn_sgd();
     }
@@ -189,6 +192,28 @@ fn lanes_of_reinforce_linear_step_updates_equal_runs_alone() {
         alpha_theta: 0.05,
         alpha_w: 0.01,
         ..config(Algo::Reinforce, ParamKind::Linear)
+    });
+}
+
+/// Adam keeps its moments and step count per lane: lanes whose episodes end early wait for the
+/// longest (per-step REINFORCE) without moving, and each equals its run alone.
+#[test]
+fn lanes_of_reinforce_linear_step_updates_with_adam_equal_runs_alone() {
+    check(RunConfig {
+        optimizer: OptimizerKind::Adam,
+        alpha_theta: 2f64.powi(-7),
+        alpha_w: 2f64.powi(-6),
+        ..config(Algo::Reinforce, ParamKind::Linear)
+    });
+}
+
+#[test]
+fn lanes_of_actor_critic_mlp_with_adam_equal_runs_alone() {
+    check(RunConfig {
+        optimizer: OptimizerKind::Adam,
+        alpha_theta: 2f64.powi(-10),
+        alpha_w: 2f64.powi(-9),
+        ..config(Algo::ActorCritic, ParamKind::Mlp)
     });
 }
 

@@ -276,3 +276,42 @@ fn ctrl_c_reaches_every_run_of_a_parallel_sweep_and_the_sweep_resumes_them() {
         );
     }
 }
+
+/// A run paused by an earlier pgrad, whose checkpoint holds Burn's own Adam state (before Adam
+/// kept its state per lane), resumes to the records of a straight run of today's pgrad.
+#[test]
+fn an_adam_checkpoint_of_burns_optimizer_resumes_exactly() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let paused = tmp.path().join("paused");
+    std::fs::create_dir(&paused).expect("mkdir");
+    let saved = repo("tests/data/adam-run-before-lane-adam");
+    for f in ["checkpoint.pgrad", "config.json", "episodes.csv", "summary.json"] {
+        std::fs::copy(saved.join(f), paused.join(f)).expect("copy");
+    }
+    assert_eq!(summary(&paused).episodes, 7);
+    let o = resume(&paused, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let straight = tmp.path().join("straight");
+    let settings = [
+        "--param",
+        "mlp",
+        "--hidden",
+        "16",
+        "--update",
+        "episode",
+        "--optimizer",
+        "adam",
+        "--alpha-theta",
+        "3e-3",
+        "--alpha-w",
+        "1e-2",
+        "--episodes",
+        "30",
+    ];
+    assert!(train_into(&straight, &settings).status.success());
+    assert_eq!(
+        episodes_without_wall_clock(&paused),
+        episodes_without_wall_clock(&straight)
+    );
+    assert_eq!(summary(&paused).episodes, 30);
+}

@@ -144,18 +144,16 @@ fn vectorise_refuses_what_it_cannot_batch() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let out = tmp.path().join("s");
     assert_input_error(&sweep(&out, &["--vectorise", "0"]), "--vectorise must be between 1");
-    assert_input_error(
-        &sweep(&out, &["--vectorise", "4", "--optimizer", "adam", "--seeds", "0..4"]),
-        "--optimizer sgd",
-    );
+    assert_input_error(&sweep(&out, &["--vectorise", "1025"]), "--vectorise must be between 1");
     assert_input_error(&sweep(&out, &["--vectorise", "-3"]), "vectorise");
     assert!(!out.exists(), "nothing is written for a refused sweep");
 }
 
+/// Plain SGD (actor-critic) and Adam (REINFORCE per step, whose lanes wait for the longest
+/// episode, its moments saved per lane and resumed alone).
 #[test]
 fn an_interrupted_vectorised_sweep_resumes_to_the_records_of_runs_alone() {
-    let tmp = tempfile::tempdir().expect("tempdir");
-    let settings = [
+    let sgd: &[&str] = &[
         "--algo",
         "actor-critic",
         "--param",
@@ -169,6 +167,25 @@ fn an_interrupted_vectorised_sweep_resumes_to_the_records_of_runs_alone() {
         "--episodes",
         "400",
     ];
+    let adam: &[&str] = &[
+        "--optimizer",
+        "adam",
+        "--alpha-theta",
+        "2^-7",
+        "--alpha-w",
+        "2^-6",
+        "--fourier-order",
+        "5",
+        "--episodes",
+        "400",
+    ];
+    for settings in [sgd, adam] {
+        interrupt_and_resume(settings);
+    }
+}
+
+fn interrupt_and_resume(settings: &[&str]) {
+    let tmp = tempfile::tempdir().expect("tempdir");
     let sw = tmp.path().join("sweep");
     let mut child = pgrad()
         .args(["sweep", "--quiet", "--seeds", "0..3", "--vectorise", "3", "--out"])
@@ -203,16 +220,14 @@ fn an_interrupted_vectorised_sweep_resumes_to_the_records_of_runs_alone() {
         assert_eq!(rows(&dir), s.episodes, "every row on disk is whole");
     }
     // The same sweep again resumes each run alone, to the records of the runs never interrupted.
-    let o = sweep(&sw, &[&settings[..], &["--seeds", "0..3", "--vectorise", "3"]].concat());
+    let o = sweep(&sw, &[settings, &["--seeds", "0..3", "--vectorise", "3"]].concat());
     assert!(stdout(&o).contains("(3 run now, 0 already finished)"), "{}", stdout(&o));
     for (seed, dir) in run_dirs(&sw).iter().enumerate() {
         assert_eq!(summary(dir).status, pgrad::run::record::RunStatus::Complete);
         let alone = tmp.path().join(format!("alone{seed}"));
-        assert!(
-            train_into(&alone, &[&settings[..], &["--seed", &seed.to_string()]].concat())
-                .status
-                .success()
-        );
+        assert!(train_into(&alone, &[settings, &["--seed", &seed.to_string()]].concat())
+            .status
+            .success());
         assert_eq!(
             episodes_without_wall_clock(dir),
             episodes_without_wall_clock(&alone),
