@@ -20,22 +20,42 @@ use rand::RngExt;
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ActorCritic;
 
+/// One lane's episode in progress.
+struct Episode {
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    /// Value features of S and S' (S' of one step is S of the next: a Fourier basis is dozens
+    /// of cosines, computed once).
+    s_phi: Vec<f32>,
+    next_phi: Vec<f32>,
+    tally: Tally,
+    /// I = γ^t.
+    i_factor: f64,
+}
+
 impl Learner for ActorCritic {
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
         let k = lanes.len();
         let mut policy_phi = Vec::new();
+        let mut eps: Vec<Episode> = Vec::with_capacity(k);
         for lane in lanes.iter_mut() {
-            if !lane.in_episode {
+            let ep = lane.take_state().unwrap_or_else(|| {
                 // S ← first state; I ← 1
+                let mut ep = Episode {
+                    obs: Vec::new(),
+                    next_obs: Vec::new(),
+                    s_phi: Vec::new(),
+                    next_phi: Vec::new(),
+                    tally: Tally::default(),
+                    i_factor: 1.0,
+                };
                 lane.env.reset(&mut lane.rng);
-                lane.env.observe(&mut lane.obs);
-                lane.s_phi.clear();
-                agent.value_features(&lane.obs, &mut lane.s_phi);
-                lane.tally = Tally::default();
-                lane.i_factor = 1.0;
-                lane.in_episode = true;
-            }
-            agent.policy_features(&lane.obs, &mut policy_phi);
+                lane.env.observe(&mut ep.obs);
+                agent.value_features(&ep.obs, &mut ep.s_phi);
+                ep
+            });
+            agent.policy_features(&ep.obs, &mut policy_phi);
+            eps.push(ep);
         }
         // The update's policy forward pass, taken before the step: its softmax acts.
         let logits = agent.policy_logits(&policy_phi, 1);
@@ -47,18 +67,16 @@ impl Learner for ActorCritic {
         let mut steps = Vec::with_capacity(k);
         // Value features of [S; S'] for every lane: one forward for all of them.
         let mut value_phi = Vec::new();
-        for (i, lane) in lanes.iter_mut().enumerate() {
+        for (i, (lane, ep)) in lanes.iter_mut().zip(eps.iter_mut()).enumerate() {
             let p = &probs[i * n_actions..(i + 1) * n_actions];
             let action = lane.behaviour.choose(p, lane.rng.random::<f64>());
             let step = lane.env.step(action);
-            lane.env.observe(&mut lane.next_obs);
-            lane.tally.act(p, action, step.reward);
-            // S' of this step is S of the next: its features (a Fourier basis is dozens of
-            // cosines) are computed once.
-            lane.next_phi.clear();
-            agent.value_features(&lane.next_obs, &mut lane.next_phi);
-            value_phi.extend_from_slice(&lane.s_phi);
-            value_phi.extend_from_slice(&lane.next_phi);
+            lane.env.observe(&mut ep.next_obs);
+            ep.tally.act(p, action, step.reward);
+            ep.next_phi.clear();
+            agent.value_features(&ep.next_obs, &mut ep.next_phi);
+            value_phi.extend_from_slice(&ep.s_phi);
+            value_phi.extend_from_slice(&ep.next_phi);
             actions.push(action);
             steps.push(step);
         }
@@ -68,14 +86,14 @@ impl Learner for ActorCritic {
         let mut c_theta = Vec::with_capacity(k);
         let mut c_w = Vec::with_capacity(2 * k);
         let mut moves = vec![false; k];
-        for (i, lane) in lanes.iter_mut().enumerate() {
+        for (i, (lane, ep)) in lanes.iter().zip(eps.iter_mut()).enumerate() {
             let step = &steps[i];
             let v_next = if step.terminated { 0.0 } else { v_host[2 * i + 1] as f64 };
             let delta = step.reward + lane.gamma * v_next - v_host[2 * i] as f64;
-            let c = lane.i_factor * delta;
+            let c = ep.i_factor * delta;
             let p = probs[i * n_actions + actions[i]];
-            lane.tally.update(c, (p as f64).ln(), delta);
-            if lane.tally.stats.diverged {
+            ep.tally.update(c, (p as f64).ln(), delta);
+            if ep.tally.stats.diverged {
                 // The run ends here, unchanged by this step.
                 c_theta.push(0.0);
                 c_w.extend([0.0, 0.0]);
@@ -93,16 +111,15 @@ impl Learner for ActorCritic {
 
         // I ← γ I;  S ← S'
         let mut ended = Vec::new();
-        for (i, lane) in lanes.iter_mut().enumerate() {
+        for (i, (lane, mut ep)) in lanes.iter_mut().zip(eps).enumerate() {
             let step = &steps[i];
-            lane.i_factor *= lane.gamma;
-            if step.terminated || step.truncated || lane.tally.stats.diverged {
-                let tally = std::mem::take(&mut lane.tally);
-                ended.push((i, tally.finish(step.terminated, step.truncated)));
-                lane.in_episode = false;
+            ep.i_factor *= lane.gamma;
+            if step.terminated || step.truncated || ep.tally.stats.diverged {
+                ended.push((i, ep.tally.finish(step.terminated, step.truncated)));
             } else {
-                std::mem::swap(&mut lane.obs, &mut lane.next_obs);
-                std::mem::swap(&mut lane.s_phi, &mut lane.next_phi);
+                std::mem::swap(&mut ep.obs, &mut ep.next_obs);
+                std::mem::swap(&mut ep.s_phi, &mut ep.next_phi);
+                lane.keep_state(ep);
             }
         }
         ended

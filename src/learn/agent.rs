@@ -103,8 +103,8 @@ pub struct Agent {
     // An Option only so that the optimisers can take the modules by value; always Some.
     params: Option<Params>,
     /// Every lane's θ on the host, to act from (a tensor forward per step costs several µs of
-    /// per-op overhead); copied lazily after each update.
-    acting: Option<Vec<HostPolicy>>,
+    /// per-op overhead); a lane's copy is made when it is first needed after an update.
+    acting: Vec<Option<HostPolicy>>,
     /// Every lane's w on the host, when a snapshot copied the whole batch.
     values_copy: Option<Vec<HostValue>>,
     optim: Optim,
@@ -145,7 +145,7 @@ impl Agent {
         };
         Agent {
             params: Some(params),
-            acting: None,
+            acting: vec![None; alpha_theta.len()],
             values_copy: None,
             optim,
             alpha_theta: LaneRates(alpha_theta),
@@ -236,14 +236,37 @@ impl Agent {
         }
     }
 
-    fn host_policies(&mut self) -> &[HostPolicy] {
-        if self.acting.is_none() {
-            self.acting = Some(match self.params() {
+    /// Every lane's host copy of θ: one copy of each batched tensor when none is there yet.
+    fn host_policies(&mut self) -> &[Option<HostPolicy>] {
+        if self.acting.iter().all(Option::is_none) {
+            let all = match self.params() {
                 Params::One { policy, .. } => vec![policy.to_host()],
                 Params::Lanes { policy, .. } => policy.to_host(),
+            };
+            self.acting = all.into_iter().map(Some).collect();
+        }
+        for k in 0..self.acting.len() {
+            self.host_policy(k);
+        }
+        &self.acting
+    }
+
+    /// Copy every lane's θ to the host now (every lane is about to act).
+    pub fn copy_policies_out(&mut self) {
+        let t0 = Instant::now();
+        self.host_policies();
+        self.timing.act += t0.elapsed();
+    }
+
+    /// The host copy of lane `k`'s θ (only its slices are copied).
+    fn host_policy(&mut self, k: usize) -> &HostPolicy {
+        if self.acting[k].is_none() {
+            self.acting[k] = Some(match self.params() {
+                Params::One { policy, .. } => policy.to_host(),
+                Params::Lanes { policy, .. } => policy.lane_host(k),
             });
         }
-        self.acting.as_deref().expect("just set")
+        self.acting[k].as_ref().expect("just set")
     }
 
     /// π(·|s) of every lane for one state each (`phi`: K feature rows), from the host copies of
@@ -252,15 +275,19 @@ impl Agent {
         let t0 = Instant::now();
         let acting = self.host_policies();
         let d = phi.len() / acting.len();
-        let probs = if acting.len() == 1 {
-            acting[0].probs(phi)
-        } else {
-            acting
-                .iter()
-                .enumerate()
-                .flat_map(|(k, pi)| pi.probs(&phi[k * d..(k + 1) * d]))
-                .collect()
-        };
+        let probs = acting
+            .iter()
+            .enumerate()
+            .flat_map(|(k, pi)| pi.as_ref().expect("filled").probs(&phi[k * d..(k + 1) * d]))
+            .collect();
+        self.timing.act += t0.elapsed();
+        probs
+    }
+
+    /// π(·|s) of lane `k` for the features `phi` of one state, from its host copy of θ.
+    pub fn lane_action_probs(&mut self, k: usize, phi: &[f32]) -> Vec<f32> {
+        let t0 = Instant::now();
+        let probs = self.host_policy(k).probs(phi);
         self.timing.act += t0.elapsed();
         probs
     }
@@ -426,7 +453,7 @@ impl Agent {
         if let Optim::Adam(adam) = &mut self.optim {
             adam.advance(live);
         }
-        self.acting = None;
+        self.acting.iter_mut().for_each(|a| *a = None);
         self.values_copy = None;
         self.timing.optimizer += t1.elapsed();
     }
@@ -496,7 +523,7 @@ impl Agent {
     /// Every parameter of a run alone is finite (the policy's host copy serves the next
     /// episode's acting too).
     fn one_is_finite(&mut self) -> bool {
-        if !self.host_policies()[0].is_finite() {
+        if !self.host_policy(0).is_finite() {
             return false;
         }
         let mut check = FiniteCheck(true);
@@ -531,12 +558,11 @@ impl Agent {
             };
             return Ok((params, finite));
         }
-        let (policy, value) = match (&self.acting, &self.values_copy) {
-            (Some(policies), Some(values)) => (policies[position].clone(), values[position].clone()),
-            _ => match self.params() {
-                Params::Lanes { policy, value } => (policy.lane_host(position), value.lane_host(position)),
-                Params::One { .. } => unreachable!("handled above"),
-            },
+        let policy = self.host_policy(position).clone();
+        let value = match (&self.values_copy, self.params()) {
+            (Some(values), _) => values[position].clone(),
+            (None, Params::Lanes { value, .. }) => value.lane_host(position),
+            (None, Params::One { .. }) => unreachable!("handled above"),
         };
         let finite = policy.is_finite() && value.is_finite();
         let adam = match (&self.optim, self.params()) {
@@ -564,10 +590,10 @@ impl Agent {
         });
         self.alpha_theta.retain(keep);
         self.alpha_w.retain(keep);
+        self.acting = keep.iter().map(|&k| self.acting[k].take()).collect();
         if let Optim::Adam(adam) = &mut self.optim {
             adam.retain(keep, &self.device.clone().without_autodiff());
         }
-        self.acting = None;
         self.values_copy = None;
     }
 }

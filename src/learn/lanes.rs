@@ -8,7 +8,8 @@
 //! trained alone (tested); a lane that finishes or diverges leaves ([`lockstep`]) without
 //! touching the others.
 
-use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, Tally, Timing};
+use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, Timing};
+use std::any::Any;
 use crate::env::Env;
 use crate::rng::{self, Stream};
 use rand::rngs::StdRng;
@@ -26,16 +27,8 @@ pub struct Lane {
     /// How this run draws its actions from π.
     pub behaviour: Behaviour,
     pub(crate) rng: StdRng,
-    // A per-step learner's state between ticks.
-    pub(crate) in_episode: bool,
-    pub(crate) obs: Vec<f32>,
-    pub(crate) next_obs: Vec<f32>,
-    /// Value features of `obs` and `next_obs`.
-    pub(crate) s_phi: Vec<f32>,
-    pub(crate) next_phi: Vec<f32>,
-    pub(crate) tally: Tally,
-    /// The I of Algorithm 2: γ^t.
-    pub(crate) i_factor: f64,
+    /// The learner's state of the episode in progress (its own type); `None` between episodes.
+    pub(crate) state: Option<Box<dyn Any + Send>>,
 }
 
 impl Lane {
@@ -55,13 +48,7 @@ impl Lane {
             gamma,
             behaviour,
             rng: rng::stream(seed, Stream::Episode, first_episode as u64),
-            in_episode: false,
-            obs: Vec::new(),
-            next_obs: Vec::new(),
-            s_phi: Vec::new(),
-            next_phi: Vec::new(),
-            tally: Tally::default(),
-            i_factor: 1.0,
+            state: None,
         }
     }
 
@@ -75,7 +62,17 @@ impl Lane {
     fn next_episode(&mut self) {
         self.episode += 1;
         self.rng = rng::stream(self.seed, Stream::Episode, self.episode as u64);
-        self.in_episode = false;
+        self.state = None;
+    }
+
+    /// The learner's state of the episode in progress, taken out for one tick.
+    pub(crate) fn take_state<T: Any + Send>(&mut self) -> Option<T> {
+        self.state.take().and_then(|s| s.downcast::<T>().ok()).map(|s| *s)
+    }
+
+    /// Keep the learner's state until the next tick.
+    pub(crate) fn keep_state<T: Any + Send>(&mut self, state: T) {
+        self.state = Some(Box::new(state));
     }
 }
 

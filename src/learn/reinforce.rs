@@ -9,11 +9,12 @@
 //!     θ ← θ + α_θ γ^t δ ∇ln π(A_t|S_t, θ)
 //! ```
 //!
-//! Every lane generates one episode (acting in lock-step; a lane whose episode ended waits),
-//! then the lanes update together: `--update step` makes the pseudo-code's update at each t in
-//! turn (δ with the current w), `--update episode` one update on the sum over t at the episode's
-//! parameters. Time is padded to the longest episode (or to `pad_to`); padded rows have
-//! coefficient 0.
+//! Each lane generates its episodes on its own, acting from the host copy of its θ. With
+//! `--update episode` the lanes then make one update together (the sum over t at the episode's
+//! parameters, time padded to the longest episode or to `pad_to`, padded rows with coefficient
+//! 0). With `--update step` (the pseudo-code literally) every call makes one update of every lane
+//! at the next t of its own episode: a lane whose episode's updates are done generates its next
+//! episode at once, so no lane waits for another's longer episode.
 
 use super::{Agent, EpisodeStats, Lane, Learner, Tally};
 use rand::RngExt;
@@ -64,7 +65,7 @@ pub struct Reinforce {
     pub pad_to: Option<usize>,
 }
 
-/// One lane's generated episode, kept on the host.
+/// One lane's generated episode, kept on the host, and how far its updates have come.
 #[derive(Default)]
 struct Trajectory {
     policy_phi: Vec<f32>,
@@ -79,81 +80,75 @@ struct Trajectory {
     tally: Tally,
     /// No update for this lane any more (it diverged).
     stopped: bool,
+    /// G_t, once computed.
+    g: Vec<f64>,
+    /// The next t to update (`--update step`).
+    t: usize,
 }
 
 impl Trajectory {
     fn len(&self) -> usize {
         self.actions.len()
     }
+
+    fn finish(self) -> EpisodeStats {
+        self.tally.finish(self.terminated, self.truncated)
+    }
 }
 
 impl Reinforce {
-    /// Generate an episode S_0, A_0, R_1, … following π(·|·, θ) in every lane.
-    fn generate(&self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<Trajectory> {
-        let k = lanes.len();
-        let dp = agent.policy_feature_dim();
-        let mut eps: Vec<Trajectory> = (0..k).map(|_| Trajectory::default()).collect();
-        let mut acting = vec![true; k];
-        for lane in lanes.iter_mut() {
-            lane.env.reset(&mut lane.rng);
-        }
-        let mut phi = Vec::new();
-        while acting.iter().any(|&a| a) {
+    /// Generate an episode S_0, A_0, R_1, … following π(·|·, θ) in the lane at `position`.
+    fn generate(agent: &mut Agent, position: usize, lane: &mut Lane) -> Trajectory {
+        let mut ep = Trajectory::default();
+        let (mut obs, mut phi) = (Vec::new(), Vec::new());
+        lane.env.reset(&mut lane.rng);
+        loop {
+            lane.env.observe(&mut obs);
             phi.clear();
-            for lane in lanes.iter_mut() {
-                // A lane that has finished still fills its row; its output is not used.
-                lane.env.observe(&mut lane.obs);
-                agent.policy_features(&lane.obs, &mut phi);
-            }
-            let probs = agent.action_probs(&phi);
-            let n_actions = probs.len() / k;
-            for (i, lane) in lanes.iter_mut().enumerate() {
-                if !acting[i] {
-                    continue;
-                }
-                let ep = &mut eps[i];
-                let p = &probs[i * n_actions..(i + 1) * n_actions];
-                let action = lane.behaviour.choose(p, lane.rng.random::<f64>());
-                let step = lane.env.step(action);
-                ep.tally.act(p, action, step.reward);
-                ep.policy_phi.extend_from_slice(&phi[i * dp..(i + 1) * dp]);
-                agent.value_features(&lane.obs, &mut ep.value_phi);
-                ep.actions.push(action);
-                ep.rewards.push(step.reward);
-                ep.log_probs.push((p[action] as f64).ln());
-                if step.terminated || step.truncated || ep.tally.stats.diverged {
-                    ep.terminated = step.terminated;
-                    ep.truncated = step.truncated;
-                    ep.stopped = ep.tally.stats.diverged;
-                    lane.env.observe(&mut ep.last_obs);
-                    acting[i] = false;
-                }
+            agent.policy_features(&obs, &mut phi);
+            let p = agent.lane_action_probs(position, &phi);
+            let action = lane.behaviour.choose(&p, lane.rng.random::<f64>());
+            let step = lane.env.step(action);
+            ep.tally.act(&p, action, step.reward);
+            ep.policy_phi.extend_from_slice(&phi);
+            agent.value_features(&obs, &mut ep.value_phi);
+            ep.actions.push(action);
+            ep.rewards.push(step.reward);
+            ep.log_probs.push((p[action] as f64).ln());
+            if step.terminated || step.truncated || ep.tally.stats.diverged {
+                ep.terminated = step.terminated;
+                ep.truncated = step.truncated;
+                ep.stopped = ep.tally.stats.diverged;
+                lane.env.observe(&mut ep.last_obs);
+                return ep;
             }
         }
-        eps
     }
 
-    /// G_t of every lane (with the partial-episode bootstrap where it applies).
-    fn lane_returns(&self, agent: &Agent, lanes: &[Lane], eps: &[Trajectory]) -> Vec<Vec<f64>> {
-        let needs_bootstrap =
-            |ep: &Trajectory| self.truncation == Truncation::Bootstrap && ep.truncated && !ep.terminated && !ep.stopped;
-        let bootstrap = if eps.iter().any(needs_bootstrap) {
-            let mut phi = Vec::new();
-            for ep in eps {
-                agent.value_features(&ep.last_obs, &mut phi);
+    /// G_t of the episodes `fresh` (positions into `eps`), with the partial-episode bootstrap
+    /// where it applies.
+    fn returns_of(&self, agent: &Agent, lanes: &[Lane], eps: &mut [Trajectory], fresh: &[usize]) {
+        let needs_bootstrap = |ep: &Trajectory| {
+            self.truncation == Truncation::Bootstrap && ep.truncated && !ep.terminated && !ep.stopped
+        };
+        let bootstrap = if fresh.iter().any(|&i| needs_bootstrap(&eps[i])) {
+            // One untracked forward for every lane (rows of the others are left at zero).
+            let dv = agent.value_feature_dim();
+            let mut phi = vec![0.0f32; eps.len() * dv];
+            let mut row = Vec::with_capacity(dv);
+            for &i in fresh {
+                row.clear();
+                agent.value_features(&eps[i].last_obs, &mut row);
+                phi[i * dv..(i + 1) * dv].copy_from_slice(&row);
             }
             agent.values_untracked(&phi)
         } else {
             vec![0.0; eps.len()]
         };
-        eps.iter()
-            .zip(lanes)
-            .zip(bootstrap)
-            .map(|((ep, lane), b)| {
-                let b = if needs_bootstrap(ep) { b as f64 } else { 0.0 };
-                returns(&ep.rewards, lane.gamma, b)
-            })
-            .collect()
+        for &i in fresh {
+            let b = if needs_bootstrap(&eps[i]) { bootstrap[i] as f64 } else { 0.0 };
+            eps[i].g = returns(&eps[i].rewards, lanes[i].gamma, b);
+        }
     }
 
     /// γ^t, or 1 with `--no-gamma-t`.
@@ -165,9 +160,19 @@ impl Reinforce {
         }
     }
 
-    /// `--update episode`: one step on Σ_k Σ_{t<T_k} [δ_kt v̂(S_t, w_k) + γ^t δ_kt ln π(A_t|S_t, θ_k)].
-    fn update_per_episode(&self, agent: &mut Agent, lanes: &[Lane], eps: &mut [Trajectory], g: &[Vec<f64>]) {
-        let k = eps.len();
+    /// `--update episode`: every lane generates an episode, then one step on
+    /// Σ_k Σ_{t<T_k} [δ_kt v̂(S_t, w_k) + γ^t δ_kt ln π(A_t|S_t, θ_k)].
+    fn advance_per_episode(&self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
+        let k = lanes.len();
+        // Every lane acts now: one copy of θ for the whole batch.
+        agent.copy_policies_out();
+        let mut eps: Vec<Trajectory> = lanes
+            .iter_mut()
+            .enumerate()
+            .map(|(i, lane)| Self::generate(agent, i, lane))
+            .collect();
+        let all: Vec<usize> = (0..k).collect();
+        self.returns_of(agent, lanes, &mut eps, &all);
         let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
         let longest = eps.iter().map(Trajectory::len).max().unwrap_or(0);
         let rows = longest.max(self.pad_to.unwrap_or(0));
@@ -188,7 +193,8 @@ impl Reinforce {
                 continue;
             }
             for t in 0..ep.len() {
-                let delta = g[i][t] - v_host[i * rows + t] as f64;
+                // δ ← G − v̂(S_t, w)
+                let delta = ep.g[t] - v_host[i * rows + t] as f64;
                 let c = self.gamma_t(lanes[i].gamma, t) * delta;
                 ep.tally.update(c, ep.log_probs[t], delta);
                 c_theta[i * rows + t] = c as f32;
@@ -199,76 +205,87 @@ impl Reinforce {
                 c_w[i * rows..(i + 1) * rows].fill(0.0);
             }
         }
+        // w ← w + α_w Σ_t δ ∇v̂(S_t, w);  θ ← θ + α_θ Σ_t γ^t δ ∇ln π(A_t|S_t, θ)
         let live: Vec<bool> = eps.iter().map(|ep| !ep.tally.stats.diverged).collect();
         if live.iter().any(|&l| l) {
             let logits = agent.policy_logits(&policy_phi, rows);
             agent.ascend(logits, &actions, &c_theta, v, &c_w, &live);
         }
+        eps.into_iter().map(Trajectory::finish).enumerate().collect()
     }
 
-    /// `--update step`: for t = 0 … max T_k − 1, one step on the lanes' terms at t.
-    fn update_per_step(&self, agent: &mut Agent, lanes: &[Lane], eps: &mut [Trajectory], g: &[Vec<f64>]) {
-        let k = eps.len();
+    /// `--update step`: one update of every lane at the next t of its episode (a lane that has
+    /// none generates its next episode first).
+    fn advance_per_step(&self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
+        let k = lanes.len();
+        let mut ended = Vec::new();
+        let mut eps: Vec<Trajectory> = Vec::with_capacity(k);
+        let mut fresh = Vec::new();
+        for (i, lane) in lanes.iter_mut().enumerate() {
+            match lane.take_state::<Trajectory>() {
+                Some(ep) => eps.push(ep),
+                None => {
+                    fresh.push(i);
+                    eps.push(Self::generate(agent, i, lane));
+                }
+            }
+        }
+        self.returns_of(agent, lanes, &mut eps, &fresh);
         let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
-        let longest = eps.iter().map(Trajectory::len).max().unwrap_or(0);
-        let (mut policy_phi, mut value_phi, mut actions) = (Vec::new(), Vec::new(), Vec::new());
-        for t in 0..longest {
-            let live = |ep: &Trajectory| !ep.stopped && t < ep.len();
-            if !eps.iter().any(live) {
-                break;
+        let mut policy_phi = vec![0.0f32; k * dp];
+        let mut value_phi = vec![0.0f32; k * dv];
+        let mut actions = vec![0usize; k];
+        for (i, ep) in eps.iter().enumerate() {
+            if !ep.stopped {
+                let t = ep.t;
+                policy_phi[i * dp..(i + 1) * dp].copy_from_slice(&ep.policy_phi[t * dp..(t + 1) * dp]);
+                value_phi[i * dv..(i + 1) * dv].copy_from_slice(&ep.value_phi[t * dv..(t + 1) * dv]);
+                actions[i] = ep.actions[t];
             }
-            policy_phi.clear();
-            policy_phi.resize(k * dp, 0.0f32);
-            value_phi.clear();
-            value_phi.resize(k * dv, 0.0f32);
-            actions.clear();
-            actions.resize(k, 0usize);
-            for (i, ep) in eps.iter().enumerate() {
-                if live(ep) {
-                    policy_phi[i * dp..(i + 1) * dp].copy_from_slice(&ep.policy_phi[t * dp..(t + 1) * dp]);
-                    value_phi[i * dv..(i + 1) * dv].copy_from_slice(&ep.value_phi[t * dv..(t + 1) * dv]);
-                    actions[i] = ep.actions[t];
-                }
+        }
+        let (v, v_host) = agent.values(&value_phi, 1);
+        let mut c_theta = vec![0.0f32; k];
+        let mut c_w = vec![0.0f32; k];
+        let mut moves = vec![false; k];
+        for (i, ep) in eps.iter_mut().enumerate() {
+            if ep.stopped {
+                continue;
             }
-            let (v, v_host) = agent.values(&value_phi, 1);
-            let mut c_theta = vec![0.0f32; k];
-            let mut c_w = vec![0.0f32; k];
-            let mut moves = vec![false; k];
-            for (i, ep) in eps.iter_mut().enumerate() {
-                if !live(ep) {
-                    continue;
-                }
-                let delta = g[i][t] - v_host[i] as f64;
-                let c = self.gamma_t(lanes[i].gamma, t) * delta;
-                ep.tally.update(c, ep.log_probs[t], delta);
-                if ep.tally.stats.diverged {
-                    ep.stopped = true;
-                } else {
-                    c_theta[i] = c as f32;
-                    c_w[i] = delta as f32;
-                    moves[i] = true;
-                }
+            // δ ← G − v̂(S_t, w)
+            let t = ep.t;
+            let delta = ep.g[t] - v_host[i] as f64;
+            let c = self.gamma_t(lanes[i].gamma, t) * delta;
+            ep.tally.update(c, ep.log_probs[t], delta);
+            if ep.tally.stats.diverged {
+                ep.stopped = true;
+            } else {
+                c_theta[i] = c as f32;
+                c_w[i] = delta as f32;
+                moves[i] = true;
             }
-            if !moves.iter().any(|&m| m) {
-                break;
-            }
+        }
+        // w ← w + α_w δ ∇v̂(S_t, w);  θ ← θ + α_θ γ^t δ ∇ln π(A_t|S_t, θ)
+        if moves.iter().any(|&m| m) {
             let logits = agent.policy_logits(&policy_phi, 1);
             agent.ascend(logits, &actions, &c_theta, v, &c_w, &moves);
         }
+        for (i, (lane, mut ep)) in lanes.iter_mut().zip(eps).enumerate() {
+            ep.t += 1;
+            if ep.stopped || ep.t == ep.len() {
+                ended.push((i, ep.finish()));
+            } else {
+                lane.keep_state(ep);
+            }
+        }
+        ended
     }
 }
 
 impl Learner for Reinforce {
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
-        let mut eps = self.generate(agent, lanes);
-        let g = self.lane_returns(agent, lanes, &eps);
         match self.update {
-            UpdateMode::Episode => self.update_per_episode(agent, lanes, &mut eps, &g),
-            UpdateMode::Step => self.update_per_step(agent, lanes, &mut eps, &g),
+            UpdateMode::Episode => self.advance_per_episode(agent, lanes),
+            UpdateMode::Step => self.advance_per_step(agent, lanes),
         }
-        eps.into_iter()
-            .enumerate()
-            .map(|(i, ep)| (i, ep.tally.finish(ep.terminated, ep.truncated)))
-            .collect()
     }
 }
