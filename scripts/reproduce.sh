@@ -35,7 +35,9 @@ log() { echo "[$(( $(date +%s) - START ))s] $*" >&2; }
 sweep() { # sweep NAME ARGS...: a pgrad sweep into $WORK/NAME
   local name=$1; shift
   log "sweep $name: $*"
-  "$PGRAD" sweep --quiet --jobs "$JOBS" --seeds "$SEEDS" --out "$WORK/$name" "$@" > "$WORK/$name.table.txt"
+  # Runs whose parameters share one shape train as batches, one per job (their records are the
+  # same as alone).
+  "$PGRAD" sweep --quiet --jobs "$JOBS" --vectorise auto --seeds "$SEEDS" --out "$WORK/$name" "$@" > "$WORK/$name.table.txt"
 }
 plot() { # plot OUTFILE ARGS...
   local out=$1; shift

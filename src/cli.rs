@@ -5,7 +5,7 @@ use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig,
 use pgrad::env::EnvKind;
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
 use pgrad::param::FourierKind;
-use pgrad::sweep::{parse_seeds, parse_shard, Grid, Shard};
+use pgrad::sweep::{parse_seeds, parse_shard, parse_vectorise, Grid, Shard, Vectorise};
 use std::path::PathBuf;
 
 #[derive(clap::Parser, Debug)]
@@ -248,10 +248,11 @@ pub struct SweepArgs {
     /// Run only the K-th of N deterministic slices of the grid, e.g. 2/4.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<Shard>,
-    /// Train the seeds of each configuration K at a time as one batched model (plain SGD only);
-    /// every run's records equal those of the same seed alone. 1 = off.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
-    pub vectorise: usize,
+    /// Train up to K fresh runs whose parameters share one shape as one batched model, or `auto`
+    /// (each shape's runs dealt into --jobs batches); every run's records equal those of the run
+    /// alone. 1 = off.
+    #[arg(long, value_parser = parse_vectorise, default_value = "1", allow_negative_numbers = true)]
+    pub vectorise: Vectorise,
     /// Sweep folder [default: sweeps/<env>__<algo>__<param>].
     #[arg(long)]
     pub out: Option<PathBuf>,

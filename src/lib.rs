@@ -11,7 +11,6 @@ pub mod config;
 pub mod env;
 pub mod evaluate;
 pub mod learn;
-pub mod malloc;
 pub mod param;
 pub mod plot;
 pub mod progress;

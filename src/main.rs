@@ -3,6 +3,12 @@
 
 mod cli;
 
+/// mimalloc: every update makes many small allocations (Burn's per-op bookkeeping, ndarray's
+/// per-matrix views in a batched product); with it, per-step workloads ran 10–21% faster than
+/// with glibc's malloc (BENCHMARKS.md), and no result changes.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use cli::{BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
@@ -15,7 +21,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    pgrad::malloc::tune();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version print in full; usage errors become one line.

@@ -382,17 +382,14 @@ impl Agent {
                 }
             }
             (Out::Lanes(z), Out::Lanes(v)) => {
+                // Elementwise products, not K tiny matrix products per term: only the loss's
+                // gradients matter, and ∂/∂z and ∂/∂v are exactly g and −c_w either way.
                 let [k, rows, _] = z.dims();
                 let value_rows = v.dims()[1];
-                let value_term = runs_tensor(&neg_c_w, k, 1, value_rows, device).matmul(v);
-                let loss = if rows == 1 {
-                    let policy_term = z.matmul(runs_tensor(&g, k, n_actions, 1, device));
-                    (policy_term + value_term).sum()
-                } else {
-                    (z * runs_tensor(&g, k, rows, n_actions, device)).sum() + value_term.sum()
-                };
+                let value_term = (v * runs_tensor(&neg_c_w, k, value_rows, 1, device)).sum();
+                let policy_term = (z * runs_tensor(&g, k, rows, n_actions, device)).sum();
                 self.timing.forward_backward += t0.elapsed();
-                self.descend(loss, live);
+                self.descend(policy_term + value_term, live);
             }
             _ => unreachable!("the logits and values of one agent have one layout"),
         }

@@ -9,10 +9,10 @@
 //! touching the others.
 
 use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, Timing};
-use std::any::Any;
 use crate::env::Env;
 use crate::rng::{self, Stream};
 use rand::rngs::StdRng;
+use std::any::Any;
 
 /// One run inside a batch.
 pub struct Lane {

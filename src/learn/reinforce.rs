@@ -128,9 +128,8 @@ impl Reinforce {
     /// G_t of the episodes `fresh` (positions into `eps`), with the partial-episode bootstrap
     /// where it applies.
     fn returns_of(&self, agent: &Agent, lanes: &[Lane], eps: &mut [Trajectory], fresh: &[usize]) {
-        let needs_bootstrap = |ep: &Trajectory| {
-            self.truncation == Truncation::Bootstrap && ep.truncated && !ep.terminated && !ep.stopped
-        };
+        let needs_bootstrap =
+            |ep: &Trajectory| self.truncation == Truncation::Bootstrap && ep.truncated && !ep.terminated && !ep.stopped;
         let bootstrap = if fresh.iter().any(|&i| needs_bootstrap(&eps[i])) {
             // One untracked forward for every lane (rows of the others are left at zero).
             let dv = agent.value_feature_dim();
@@ -146,7 +145,11 @@ impl Reinforce {
             vec![0.0; eps.len()]
         };
         for &i in fresh {
-            let b = if needs_bootstrap(&eps[i]) { bootstrap[i] as f64 } else { 0.0 };
+            let b = if needs_bootstrap(&eps[i]) {
+                bootstrap[i] as f64
+            } else {
+                0.0
+            };
             eps[i].g = returns(&eps[i].rewards, lanes[i].gamma, b);
         }
     }

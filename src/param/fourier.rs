@@ -97,9 +97,7 @@ impl FourierBasis {
             FourierKind::Uncoupled => {
                 out.push(1.0);
                 for zi in z {
-                    for k in 1..=self.order {
-                        out.push((k as f64 * pi * zi).cos() as f32);
-                    }
+                    cosines(zi, self.order, out);
                 }
             }
             FourierKind::Coupled => {
@@ -120,6 +118,46 @@ impl FourierBasis {
             }
         }
     }
+}
+
+/// A bound on |ĉ_k − cos(k·π·z)| for the rotation below, k ≤ 128 (with a wide margin: each
+/// rotation adds a few units in the last place of 1, about 1e-15, and the rounded arguments of
+/// the direct formula differ from k·π·z by at most 128·π·2⁻⁵², about 1e-13).
+const ROTATION_ERROR: f64 = 1e-12;
+
+/// cos(k·π·z) for k = 1 … `order`, each exactly as `(k as f64 * PI * z).cos() as f32` gives it,
+/// appended to `out`. The cosine is the cost of a Fourier feature (~20 ns), so ĉ_k comes from
+/// rotating (cos, sin)(π·z) k times (a few multiplications); when ĉ_k ± [`ROTATION_ERROR`] does
+/// not round to one f32, the direct formula decides. Its f32 rounding is then the one the direct
+/// formula gives, bit for bit (tested on millions of arguments).
+fn cosines(z: f64, order: usize, out: &mut Vec<f32>) {
+    let pi = std::f64::consts::PI;
+    let (s1, c1) = (pi * z).sin_cos();
+    let (mut c, mut s) = (c1, s1);
+    for k in 1..=order {
+        if k > 1 {
+            (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
+        }
+        out.push(match rounds_alone(c, ROTATION_ERROR) {
+            Some(r) => r,
+            None => (k as f64 * pi * z).cos() as f32,
+        });
+    }
+}
+
+/// The f32 that every number within `err` of `x` rounds to, if they all round to one.
+fn rounds_alone(x: f64, err: f64) -> Option<f32> {
+    let r = x as f32;
+    if r == 0.0 || !r.is_finite() {
+        return None;
+    }
+    let bits = r.to_bits();
+    let (a, b) = (f32::from_bits(bits + 1) as f64, f32::from_bits(bits - 1) as f64);
+    let rd = r as f64;
+    // Half-way points to the neighbours: exact in f64.
+    let (m1, m2) = ((rd + a) / 2.0, (rd + b) / 2.0);
+    let (lo, hi) = (m1.min(m2), m1.max(m2));
+    (x - err > lo && x + err < hi).then_some(r)
 }
 
 #[derive(Module, Debug)]
@@ -158,5 +196,43 @@ impl Value for FourierValue {
     }
     fn value(&self, phi: Tensor<2>) -> Tensor<2> {
         phi.matmul(self.w.val())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The rotated cosines are the direct formula's f32s, bit for bit, for every order up to
+    /// the largest accepted, on random scaled inputs and on the edges of [0, 1].
+    #[test]
+    fn rotated_cosines_equal_the_direct_formula_bit_for_bit() {
+        let pi = std::f64::consts::PI;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let order = crate::config::MAX_FOURIER_ORDER;
+        let mut zs: Vec<f64> = vec![0.0, 1.0, 0.5, 0.25, 1.0 / 3.0, 1e-9, 1.0 - 1e-9];
+        zs.extend((0..100_000).map(|_| rng.random::<f64>()));
+        // Scaled f32 observations, as features see them.
+        zs.extend((0..100_000).map(|_| ((rng.random::<f32>() * 4.8 - 2.4) as f64 + 2.4) / 4.8));
+        let mut out = Vec::new();
+        for &z in &zs {
+            out.clear();
+            cosines(z, order, &mut out);
+            for (k, got) in (1..=order).zip(&out) {
+                let direct = (k as f64 * pi * z).cos() as f32;
+                assert_eq!(got.to_bits(), direct.to_bits(), "k = {k}, z = {z:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_f32_rounding_boundary_within_the_error_is_left_to_the_direct_formula() {
+        let r = 0.75f32;
+        let half_way = (r as f64 + f32::from_bits(r.to_bits() + 1) as f64) / 2.0;
+        assert_eq!(rounds_alone(0.75, 1e-12), Some(0.75));
+        assert_eq!(rounds_alone(half_way - 1e-13, 1e-12), None);
+        assert_eq!(rounds_alone(half_way - 1e-11, 1e-12), Some(0.75));
+        assert_eq!(rounds_alone(0.0, 1e-12), None);
     }
 }

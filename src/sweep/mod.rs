@@ -13,7 +13,7 @@ mod plan;
 pub mod worker;
 
 pub use grid::{parse_seeds, parse_shard, read_grid, run_name, Grid, Shard};
-pub use plan::{check_vectorise, Work, MAX_VECTORISE};
+pub use plan::{parse_vectorise, Vectorise, Work, MAX_VECTORISE};
 
 use crate::config::RunConfig;
 use crate::run::fsio::write_json_atomic;
@@ -104,11 +104,10 @@ pub fn run_sweep(
     out: &Path,
     jobs: usize,
     shard: Option<Shard>,
-    vectorise: usize,
+    vectorise: Vectorise,
     quiet: bool,
 ) -> Result<SweepOutcome> {
     sweep.validate()?;
-    check_vectorise(vectorise)?;
     if out.exists() && !out.is_dir() {
         bail!("output path {} exists and is not a folder", out.display());
     }
@@ -132,7 +131,7 @@ pub fn run_sweep(
         .map(|(_, cfg)| cfg)
         .collect();
     let total = mine.len();
-    let (work, skipped) = plan::plan(mine, out, vectorise);
+    let (work, skipped) = plan::plan(mine, out, vectorise, jobs);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(skipped);
     let failed = Mutex::new(Vec::new());

@@ -5,19 +5,33 @@ use super::grid::run_name;
 use crate::config::RunConfig;
 use crate::run::record::RunStatus;
 use crate::run::CONFIG_FILE;
-use anyhow::{bail, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Largest batch `--vectorise` accepts.
 pub const MAX_VECTORISE: usize = 1024;
 
-/// Why batches of `k` runs cannot be, if they cannot.
-pub fn check_vectorise(k: usize) -> Result<()> {
-    if k == 0 || k > MAX_VECTORISE {
-        bail!("--vectorise must be between 1 and {MAX_VECTORISE}, got {k}");
+/// How a sweep batches its fresh runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Vectorise {
+    /// Up to K runs of one parameter shape per batch, in grid order (1: every run alone).
+    Fixed(usize),
+    /// As few batches as keep every job busy: the runs of one shape dealt round-robin into
+    /// `jobs` batches (so each batch holds a like mix of the grid's settings).
+    Auto,
+}
+
+/// `--vectorise K` (1 to 1024) or `--vectorise auto`.
+pub fn parse_vectorise(s: &str) -> Result<Vectorise, String> {
+    if s.trim() == "auto" {
+        return Ok(Vectorise::Auto);
     }
-    Ok(())
+    match s.trim().parse::<usize>() {
+        Ok(k) if (1..=MAX_VECTORISE).contains(&k) => Ok(Vectorise::Fixed(k)),
+        _ => Err(format!(
+            "--vectorise must be between 1 and {MAX_VECTORISE}, or auto, got {s}"
+        )),
+    }
 }
 
 fn same_config(dir: &Path, cfg: &RunConfig) -> bool {
@@ -48,38 +62,40 @@ pub enum Work {
     Batch(Vec<RunConfig>),
 }
 
-/// The work for the unfinished runs of `runs`; fresh runs of one batch key are batched
-/// `vectorise` at a time, in grid order. Also the number of finished runs skipped.
-pub(super) fn plan(runs: Vec<RunConfig>, out: &Path, vectorise: usize) -> (Vec<Work>, usize) {
+/// The work for the unfinished runs of `runs`, for `jobs` workers: interrupted runs resume alone,
+/// fresh runs are batched by parameter shape as `vectorise` says. Also the number of finished
+/// runs skipped.
+pub(super) fn plan(runs: Vec<RunConfig>, out: &Path, vectorise: Vectorise, jobs: usize) -> (Vec<Work>, usize) {
     let mut work = Vec::new();
     let mut skipped = 0;
-    // Batches keep the grid's order: a configuration's batch goes where its first seed was.
-    let mut open: Vec<(String, usize)> = Vec::new();
+    // Fresh runs by batch key, keys in the order of their first run.
+    let mut fresh: Vec<(String, Vec<RunConfig>)> = Vec::new();
     for cfg in runs {
         let dir = out.join("runs").join(run_name(&cfg));
         if is_finished(&dir, &cfg) {
             skipped += 1;
         } else if is_interrupted(&dir, &cfg) {
             work.push(Work::Resume(cfg));
-        } else if vectorise <= 1 {
+        } else if vectorise == Vectorise::Fixed(1) {
             work.push(Work::Solo(cfg));
         } else {
             let key = cfg.batch_key();
-            match open.iter().position(|(k, _)| *k == key) {
-                Some(p) => {
-                    let i = open[p].1;
-                    let Work::Batch(batch) = &mut work[i] else {
-                        unreachable!("open batches index batches")
-                    };
-                    batch.push(cfg);
-                    if batch.len() == vectorise {
-                        open.remove(p);
-                    }
+            match fresh.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, group)) => group.push(cfg),
+                None => fresh.push((key, vec![cfg])),
+            }
+        }
+    }
+    for (_, group) in fresh {
+        match vectorise {
+            Vectorise::Fixed(k) => work.extend(group.chunks(k).map(|c| Work::Batch(c.to_vec()))),
+            Vectorise::Auto => {
+                let batches = jobs.max(1).max(group.len().div_ceil(MAX_VECTORISE)).min(group.len());
+                let mut dealt = vec![Vec::new(); batches];
+                for (i, cfg) in group.into_iter().enumerate() {
+                    dealt[i % batches].push(cfg);
                 }
-                None => {
-                    open.push((key, work.len()));
-                    work.push(Work::Batch(vec![cfg]));
-                }
+                work.extend(dealt.into_iter().map(Work::Batch));
             }
         }
     }
