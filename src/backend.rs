@@ -6,7 +6,7 @@
 use burn::prelude::Device;
 use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Backend {
     /// burn-ndarray (the default), run inside a one-thread rayon pool.
@@ -14,6 +14,10 @@ pub enum Backend {
     Ndarray,
     /// burn-flex, Burn's pure-Rust CPU backend.
     Flex,
+}
+
+impl crate::choices::Choices for Backend {
+    const ALL: &'static [Self] = &[Backend::Ndarray, Backend::Flex];
 }
 
 impl Backend {

@@ -1,12 +1,29 @@
 //! Command-line definitions; turns flags into configs.
 
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pgrad::backend::Backend;
+use pgrad::choices::Choices;
 use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig, ValueInput};
 use pgrad::env::EnvKind;
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
 use pgrad::param::FourierKind;
-use pgrad::sweep::{parse_seeds, parse_shard, parse_vectorise, Grid, Shard, Vectorise};
+use pgrad::sweep::{parse_seeds, parse_shard, parse_vectorise, Grid, Shard, Sweep, Vectorise};
 use std::path::PathBuf;
+
+/// A flag that takes one of a setting's names (those `config.json` uses).
+fn choice<T: Choices + Send + Sync>() -> impl TypedValueParser<Value = T> {
+    // Names made once per flag at start-up; clap keeps them for the process.
+    let names: Vec<&'static str> = T::ALL
+        .iter()
+        .map(|v| &*Box::leak(v.choice_name().into_boxed_str()))
+        .collect();
+    PossibleValuesParser::new(names).map(|name| {
+        *T::ALL
+            .iter()
+            .find(|v| v.choice_name() == name)
+            .expect("clap accepts only the listed names")
+    })
+}
 
 #[derive(clap::Parser, Debug)]
 #[command(
@@ -51,7 +68,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
     pub repeats: usize,
     /// Backends to measure, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "ndarray,flex")]
+    #[arg(long, value_parser = choice::<Backend>(), value_delimiter = ',', default_value = "ndarray,flex")]
     pub backend: Vec<Backend>,
     /// Print JSON instead of a markdown table.
     #[arg(long)]
@@ -74,29 +91,29 @@ pub enum Suite {
 /// Everything about a run that a sweep does not vary.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SettingsArgs {
-    #[arg(long, value_enum, default_value_t = EnvKind::Cartpole)]
+    #[arg(long, value_parser = choice::<EnvKind>(), default_value = "cartpole")]
     pub env: EnvKind,
-    #[arg(long, value_enum, default_value_t = Algo::Reinforce)]
+    #[arg(long, value_parser = choice::<Algo>(), default_value = "reinforce")]
     pub algo: Algo,
     /// Parameterisation of both policy and value.
-    #[arg(long, value_enum, default_value_t = ParamKind::Linear)]
+    #[arg(long, value_parser = choice::<ParamKind>(), default_value = "linear")]
     pub param: ParamKind,
     /// Policy parameterisation (overrides --param).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = choice::<ParamKind>())]
     pub policy: Option<ParamKind>,
     /// Value parameterisation (overrides --param).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = choice::<ParamKind>())]
     pub value: Option<ParamKind>,
     /// Features of the linear policy.
-    #[arg(long, value_enum, default_value_t = PolicyFeatures::Obs)]
+    #[arg(long, value_parser = choice::<PolicyFeatures>(), default_value = "obs")]
     pub policy_features: PolicyFeatures,
     /// Fourier basis of the linear value: the study's uncoupled one, or the full coupled basis
     /// with per-feature step sizes α/‖c‖.
-    #[arg(long, value_enum, default_value_t = FourierKind::Uncoupled)]
+    #[arg(long, value_parser = choice::<FourierKind>(), default_value = "uncoupled")]
     pub fourier_basis: FourierKind,
     /// What the Fourier basis reads: the observation, or the raw state (Acrobot: the two angles
     /// and velocities instead of cos/sin pairs).
-    #[arg(long, value_enum, default_value_t = ValueInput::Obs)]
+    #[arg(long, value_parser = choice::<ValueInput>(), default_value = "obs")]
     pub value_input: ValueInput,
     /// Discount γ in [0, 1].
     #[arg(long, default_value_t = 0.99, allow_negative_numbers = true)]
@@ -107,16 +124,16 @@ pub struct SettingsArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub max_steps: Option<usize>,
     /// REINFORCE: sequential per-step updates (the pseudo-code) or one batched update per episode.
-    #[arg(long, value_enum, default_value_t = UpdateMode::Step)]
+    #[arg(long, value_parser = choice::<UpdateMode>(), default_value = "step")]
     pub update: UpdateMode,
     /// REINFORCE: bootstrap the return of a time-limited episode with v̂(S_T), or use the plain
     /// Monte-Carlo return as the study did.
-    #[arg(long, value_enum, default_value_t = Truncation::Ignore)]
+    #[arg(long, value_parser = choice::<Truncation>(), default_value = "ignore")]
     pub truncation: Truncation,
     /// REINFORCE: drop Algorithm 1's γ^t factor from the θ update.
     #[arg(long)]
     pub no_gamma_t: bool,
-    #[arg(long, value_enum, default_value_t = OptimizerKind::Sgd)]
+    #[arg(long, value_parser = choice::<OptimizerKind>(), default_value = "sgd")]
     pub optimizer: OptimizerKind,
     /// Act greedily when max_a π(a|s) ≥ p (the study's exploration experiment); p in (0, 1].
     #[arg(long, allow_negative_numbers = true)]
@@ -128,7 +145,7 @@ pub struct SettingsArgs {
     /// Draws the initialisation filter may make before the run fails.
     #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
     pub init_filter_tries: usize,
-    #[arg(long, value_enum, default_value_t = Backend::Ndarray)]
+    #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
     /// No progress output.
     #[arg(long)]
@@ -259,6 +276,21 @@ pub struct SweepArgs {
 }
 
 impl SweepArgs {
+    /// The sweep these flags ask for: the grid, and the base config of everything else (its
+    /// grid settings are the grid's first values).
+    pub fn sweep(&self, file: Option<Grid>) -> Sweep {
+        let grid = self.grid(file);
+        let first = |v: &Vec<f64>| v.first().copied().unwrap_or(f64::NAN);
+        let base = self.settings.config(
+            first(&grid.alpha_theta),
+            first(&grid.alpha_w),
+            grid.fourier_order.first().copied().unwrap_or(0),
+            grid.hidden.first().copied(),
+            0,
+        );
+        Sweep { base, grid }
+    }
+
     /// The grid from the flags, falling back to the grid file, then to the train defaults.
     pub fn grid(&self, file: Option<Grid>) -> Grid {
         let file = file.unwrap_or_default();
@@ -354,7 +386,7 @@ pub struct EvaluateArgs {
     /// Also write per-episode returns to this CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = Backend::Ndarray)]
+    #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
 }
 
@@ -382,13 +414,13 @@ pub struct RenderArgs {
     /// Also write the episode (states, actions, rewards, π(a|s)) in verify-env's columns.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = Backend::Ndarray)]
+    #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
 }
 
 #[derive(clap::Args, Debug)]
 pub struct VerifyArgs {
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = choice::<EnvKind>())]
     pub env: EnvKind,
     /// CSV of recorded transitions (see scripts/record_gym.py).
     pub file: PathBuf,

@@ -1,6 +1,7 @@
 //! The resolved configuration of a run, saved as `config.json` beside every run.
 
 use crate::backend::Backend;
+use crate::choices::Choices;
 use crate::env::EnvKind;
 use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, Reinforce, Truncation, UpdateMode};
 use crate::param::{FourierBasis, FourierKind, ModelSpec, PolicySpec, ValueSpec};
@@ -20,7 +21,7 @@ pub const MAX_FOURIER_FEATURES: usize = 100_000;
 /// `../shared/notes/vectorised-runs.md`).
 pub const FLEX_EXACT_ROWS: usize = 256;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Algo {
     /// REINFORCE with baseline (Algorithm 1).
@@ -38,7 +39,7 @@ impl Algo {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ParamKind {
     /// Policy: linear softmax on one-hot state-action features. Value: linear in a Fourier basis.
@@ -56,21 +57,19 @@ impl ParamKind {
     }
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum PolicyFeatures {
     /// The raw observation (the study's choice).
     #[default]
     #[serde(rename = "obs")]
-    #[value(name = "obs")]
     Obs,
     /// [1, observation]: a per-action bias.
     #[serde(rename = "obs+bias")]
-    #[value(name = "obs+bias")]
     ObsBias,
 }
 
 /// What the linear value's Fourier basis reads.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ValueInput {
     /// The observation (the study's choice).
@@ -78,6 +77,22 @@ pub enum ValueInput {
     Obs,
     /// The raw physical state: Acrobot's angles from their (cos, sin) pairs, and its velocities.
     State,
+}
+
+impl Choices for Algo {
+    const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic];
+}
+
+impl Choices for ParamKind {
+    const ALL: &'static [Self] = &[ParamKind::Linear, ParamKind::Mlp];
+}
+
+impl Choices for PolicyFeatures {
+    const ALL: &'static [Self] = &[PolicyFeatures::Obs, PolicyFeatures::ObsBias];
+}
+
+impl Choices for ValueInput {
+    const ALL: &'static [Self] = &[ValueInput::Obs, ValueInput::State];
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -170,10 +185,9 @@ fn default_init_filter_tries() -> usize {
 impl RunConfig {
     /// The study's hidden sizes: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic.
     pub fn default_hidden(algo: Algo, env: EnvKind) -> usize {
-        match (algo, env) {
-            (Algo::Reinforce, _) => 128,
-            (Algo::ActorCritic, EnvKind::Cartpole) => 64,
-            (Algo::ActorCritic, EnvKind::Acrobot) => 100,
+        match algo {
+            Algo::Reinforce => 128,
+            Algo::ActorCritic => env.spec().actor_critic_hidden,
         }
     }
 
@@ -214,15 +228,15 @@ impl RunConfig {
                 self.max_steps,
             ));
         }
-        let uses_mlp = self.policy == ParamKind::Mlp || self.value == ParamKind::Mlp;
-        if uses_mlp && (self.hidden == 0 || self.hidden > MAX_HIDDEN) {
+        // Out of range is an error whether or not an MLP uses the value.
+        if self.hidden == 0 || self.hidden > MAX_HIDDEN {
             return Err(out_of_range(
                 "hidden",
                 format!("between 1 and {MAX_HIDDEN}"),
                 self.hidden,
             ));
         }
-        if self.value == ParamKind::Linear && (self.fourier_order == 0 || self.fourier_order > MAX_FOURIER_ORDER) {
+        if self.fourier_order == 0 || self.fourier_order > MAX_FOURIER_ORDER {
             return Err(out_of_range(
                 "fourier-order",
                 format!("between 1 and {MAX_FOURIER_ORDER} (higher frequencies alias the state's scale)"),

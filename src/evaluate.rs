@@ -36,6 +36,16 @@ impl Evaluation {
     pub fn solved(&self) -> bool {
         self.mean >= self.solved_threshold
     }
+
+    /// `episode,return,length`, one row per episode, written whole or not at all.
+    pub fn write_csv(&self, path: &Path) -> Result<()> {
+        let mut text = String::from("episode,return,length\n");
+        for (i, (r, l)) in self.returns.iter().zip(&self.lengths).enumerate() {
+            text.push_str(&format!("{},{r},{l}\n", i + 1));
+        }
+        crate::run::fsio::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))
+    }
 }
 
 /// The checkpoint file `path` names: a `.pgrad` file, or a run folder's last checkpoint.

@@ -7,6 +7,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod choices;
 pub mod config;
 pub mod env;
 pub mod evaluate;

@@ -108,20 +108,8 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
 
 fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
     let file = args.grid.as_deref().map(sweep::read_grid).transpose()?;
-    let grid = args.grid(file);
-    let first = |v: &Vec<f64>| v.first().copied().unwrap_or(f64::NAN);
-    let base = args.settings.config(
-        first(&grid.alpha_theta),
-        first(&grid.alpha_w),
-        grid.fourier_order.first().copied().unwrap_or(0),
-        grid.hidden.first().copied(),
-        0,
-    );
-    let sweep = sweep::Sweep { base, grid };
-    let out = args.out.clone().unwrap_or_else(|| {
-        let name = sweep.base.default_run_name();
-        PathBuf::from("sweeps").join(name.rsplit_once("__s").map_or(name.as_str(), |(head, _)| head))
-    });
+    let sweep = args.sweep(file);
+    let out = args.out.clone().unwrap_or_else(|| sweep.default_folder());
     let jobs = match args.jobs {
         Some(0) => bail!("--jobs must be at least 1"),
         Some(j) => j,
@@ -218,11 +206,7 @@ fn cmd_evaluate(args: &EvaluateArgs) -> Result<ExitCode> {
     };
     let ev = evaluate(&args.path, &opts)?;
     if let Some(csv_path) = &args.csv {
-        let mut text = String::from("episode,return,length\n");
-        for (i, (r, l)) in ev.returns.iter().zip(&ev.lengths).enumerate() {
-            text.push_str(&format!("{},{r},{l}\n", i + 1));
-        }
-        write_atomic(csv_path, text.as_bytes()).with_context(|| format!("cannot write {}", csv_path.display()))?;
+        ev.write_csv(csv_path)?;
     }
     println!(
         "{}: {} {} episodes on {} (cap {}): return {:.2} ± {:.2}; {} (threshold {})",

@@ -2,7 +2,8 @@
 //! drawn from the environment's own state, so what is drawn is what was simulated.
 
 use crate::backend::{in_pool, Backend};
-use crate::env::{Acrobot, EnvKind};
+use crate::env::scene::{Rgb, Shape};
+use crate::env::EnvKind;
 use crate::evaluate::checkpoint_file;
 use crate::learn::rollout::{rollout, Actor};
 use crate::learn::Behaviour;
@@ -95,13 +96,7 @@ pub fn episode_csv(ep: &Episode) -> String {
 }
 
 fn action_name(env: EnvKind, a: usize) -> &'static str {
-    match (env, a) {
-        (EnvKind::Cartpole, 0) => "push left",
-        (EnvKind::Cartpole, _) => "push right",
-        (EnvKind::Acrobot, 0) => "torque −1",
-        (EnvKind::Acrobot, 1) => "torque 0",
-        (EnvKind::Acrobot, _) => "torque +1",
-    }
+    env.spec().action_names.get(a).copied().unwrap_or("?")
 }
 
 fn caption(ep: &Episode, t: usize) -> String {
@@ -128,88 +123,53 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
 }
 
-/// Draw state `t` of the episode on `area`.
+/// Draw state `t` of the episode on `area`: the environment's scene of it, under the caption.
 fn draw_frame<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ep: &Episode, t: usize, font: u32) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE).map_err(err)?;
-    let s = &ep.states[t];
-    match ep.env {
-        EnvKind::Cartpole => {
-            let mut chart = ChartBuilder::on(area)
-                .caption(caption(ep, t), ("sans-serif", font))
-                .margin(10)
-                .build_cartesian_2d(-3.0f64..3.0, -0.6f64..1.6)
-                .map_err(err)?;
-            let (x, theta) = (s[0], s[2]);
-            chart
+    let scene = (ep.env.spec().scene)(&ep.states[t]);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption(ep, t), ("sans-serif", font))
+        .margin(10)
+        .build_cartesian_2d(scene.x.0..scene.x.1, scene.y.0..scene.y.1)
+        .map_err(err)?;
+    let rgb = |(r, g, b): Rgb| RGBColor(r, g, b);
+    for shape in scene.shapes {
+        match shape {
+            Shape::Line {
+                points,
+                colour,
+                width,
+                dashes: None,
+            } => chart
                 .draw_series(std::iter::once(PathElement::new(
-                    vec![(-3.0, 0.0), (3.0, 0.0)],
-                    BLACK.stroke_width(2),
+                    points,
+                    rgb(colour).stroke_width(width),
                 )))
-                .map_err(err)?;
-            for lim in [-2.4, 2.4] {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(lim, -0.4), (lim, 1.4)],
-                        6,
-                        4,
-                        RED.stroke_width(2),
-                    ))
-                    .map_err(err)?;
-            }
-            let (w, h) = (0.5, 0.3);
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x - w / 2.0, -h / 2.0), (x + w / 2.0, h / 2.0)],
-                    BLACK.filled(),
-                )))
-                .map_err(err)?;
-            // The pole is 2 × the half-length 0.5; θ > 0 leans it to the right.
-            let pivot = (x, h / 2.0);
-            let tip = (x + theta.sin(), h / 2.0 + theta.cos());
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![pivot, tip],
-                    RGBColor(202, 152, 101).stroke_width(8),
-                )))
-                .map_err(err)?;
-            chart
-                .draw_series(std::iter::once(Circle::new(pivot, 5, RGBColor(129, 132, 203).filled())))
-                .map_err(err)?;
-        }
-        EnvKind::Acrobot => {
-            let mut chart = ChartBuilder::on(area)
-                .caption(caption(ep, t), ("sans-serif", font))
-                .margin(10)
-                .build_cartesian_2d(-2.6f64..2.6, -2.3f64..2.3)
-                .map_err(err)?;
-            let (t1, t2) = (s[0], s[1]);
-            let p1 = (t1.sin(), -t1.cos());
-            let p2 = (p1.0 + (t1 + t2).sin(), p1.1 - (t1 + t2).cos());
-            debug_assert!((p2.1 - Acrobot::tip_height(s)).abs() < 1e-9);
-            chart
+                .map(|_| ()),
+            Shape::Line {
+                points,
+                colour,
+                width,
+                dashes: Some((dash, gap)),
+            } => chart
                 .draw_series(DashedLineSeries::new(
-                    vec![(-2.6, 1.0), (2.6, 1.0)],
-                    8,
-                    5,
-                    RED.stroke_width(2),
+                    points,
+                    dash,
+                    gap,
+                    rgb(colour).stroke_width(width),
                 ))
-                .map_err(err)?;
-            let link = RGBColor(0, 204, 204).stroke_width(10);
-            chart
-                .draw_series(std::iter::once(PathElement::new(vec![(0.0, 0.0), p1], link)))
-                .map_err(err)?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(vec![p1, p2], link)))
-                .map_err(err)?;
-            for (p, r) in [((0.0, 0.0), 7), (p1, 7)] {
-                chart
-                    .draw_series(std::iter::once(Circle::new(p, r, RGBColor(204, 204, 0).filled())))
-                    .map_err(err)?;
-            }
+                .map(|_| ()),
+            Shape::Rect { from, to, colour } => chart
+                .draw_series(std::iter::once(Rectangle::new([from, to], rgb(colour).filled())))
+                .map(|_| ()),
+            Shape::Dot { at, radius, colour } => chart
+                .draw_series(std::iter::once(Circle::new(at, radius, rgb(colour).filled())))
+                .map(|_| ()),
         }
+        .map_err(err)?;
     }
     Ok(())
 }

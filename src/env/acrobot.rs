@@ -1,6 +1,7 @@
 //! Acrobot, step for step equal to Gymnasium's `Acrobot-v1` ("book" dynamics, one RK4 step).
 
-use super::{Env, EnvKind, Step};
+use super::scene::{Scene, Shape, RED};
+use super::{Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 use std::f64::consts::PI;
@@ -16,6 +17,69 @@ const G: f64 = 9.8;
 pub const MAX_VEL_1: f64 = 4.0 * PI;
 pub const MAX_VEL_2: f64 = 9.0 * PI;
 const AVAIL_TORQUE: [f64; 3] = [-1.0, 0.0, 1.0];
+
+pub const SPEC: EnvSpec = EnvSpec {
+    kind: EnvKind::Acrobot,
+    name: "acrobot",
+    // Gymnasium's Acrobot-v1 cap.
+    default_max_steps: 500,
+    solved_threshold: |_| -100.0,
+    // Every step −1 and cut by the cap.
+    minimum_return: |max_steps| -(max_steps as f64),
+    state_names: &["theta1", "theta2", "theta1_dot", "theta2_dot"],
+    action_names: &["torque −1", "torque 0", "torque +1"],
+    observation_bounds,
+    // The raw state: the two angles from their (cos, sin) pairs, bounds ±π, and the velocities.
+    state_input: || {
+        let (v1, v2) = (MAX_VEL_1 as f32, MAX_VEL_2 as f32);
+        let pi = std::f32::consts::PI;
+        (vec![[0, 1], [2, 3]], vec![-pi, -pi, -v1, -v2], vec![pi, pi, v1, v2])
+    },
+    actor_critic_hidden: 100,
+    make: |max_steps| Box::new(Acrobot::new(max_steps)),
+    scene,
+};
+
+/// cos θ1, sin θ1, cos θ2, sin θ2 in [−1, 1]; the velocities within their limits.
+fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
+    let (v1, v2) = (MAX_VEL_1 as f32, MAX_VEL_2 as f32);
+    (vec![-1.0, -1.0, -1.0, -1.0, -v1, -v2], vec![1.0, 1.0, 1.0, 1.0, v1, v2])
+}
+
+/// The two links hanging from the pivot, and the goal height one link above it.
+fn scene(s: &[f64]) -> Scene {
+    let (t1, t2) = (s[0], s[1]);
+    let p1 = (t1.sin(), -t1.cos());
+    let p2 = (p1.0 + (t1 + t2).sin(), p1.1 - (t1 + t2).cos());
+    debug_assert!((p2.1 - Acrobot::tip_height(s)).abs() < 1e-9);
+    let link = |from, to| Shape::Line {
+        points: vec![from, to],
+        colour: (0, 204, 204),
+        width: 10,
+        dashes: None,
+    };
+    let joint = |at| Shape::Dot {
+        at,
+        radius: 7,
+        colour: (204, 204, 0),
+    };
+    Scene {
+        x: (-2.6, 2.6),
+        y: (-2.3, 2.3),
+        shapes: vec![
+            Shape::Line {
+                points: vec![(-2.6, 1.0), (2.6, 1.0)],
+                colour: RED,
+                width: 2,
+                dashes: Some((8, 5)),
+            },
+            link((0.0, 0.0), p1),
+            link(p1, p2),
+            joint((0.0, 0.0)),
+            joint(p1),
+        ],
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct Acrobot {

@@ -1,6 +1,7 @@
 //! CartPole, step for step equal to Gymnasium's `CartPole-v1` (Euler integrator).
 
-use super::{Env, EnvKind, Step};
+use super::scene::{Scene, Shape, BLACK, RED};
+use super::{Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -16,6 +17,81 @@ const TAU: f64 = 0.02;
 pub const X_THRESHOLD: f64 = 2.4;
 /// 12 degrees, computed as Gymnasium does (`12 * 2 * math.pi / 360`).
 pub const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
+
+pub const SPEC: EnvSpec = EnvSpec {
+    kind: EnvKind::Cartpole,
+    name: "cartpole",
+    // The study's cap (Gymnasium's v1 uses 500).
+    default_max_steps: 200,
+    // Gym's CartPole-v0 (200 steps) is solved at 195, v1 (500 steps) at 475: 97.5 % of the cap.
+    solved_threshold: |max_steps| 0.975 * max_steps as f64,
+    minimum_return: |_| 1.0,
+    state_names: &["x", "x_dot", "theta", "theta_dot"],
+    action_names: &["push left", "push right"],
+    observation_bounds,
+    state_input: || {
+        let (lower, upper) = observation_bounds();
+        (Vec::new(), lower, upper)
+    },
+    actor_critic_hidden: 64,
+    make: |max_steps| Box::new(CartPole::new(max_steps)),
+    scene,
+};
+
+/// Bounds of each observation entry for min-max scaling. The velocities are unbounded: ±3 and
+/// ±3.5 cover what a balancing policy visits, and values beyond are clamped.
+fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
+    (
+        vec![-2.4, -3.0, -THETA_THRESHOLD as f32, -3.5],
+        vec![2.4, 3.0, THETA_THRESHOLD as f32, 3.5],
+    )
+}
+
+/// The cart on its track between the limits, the pole leaning by θ.
+fn scene(s: &[f64]) -> Scene {
+    let (x, theta) = (s[0], s[2]);
+    let (w, h) = (0.5, 0.3);
+    // The pole is 2 × the half-length 0.5; θ > 0 leans it to the right.
+    let pivot = (x, h / 2.0);
+    let tip = (x + theta.sin(), h / 2.0 + theta.cos());
+    let mut shapes = vec![Shape::Line {
+        points: vec![(-3.0, 0.0), (3.0, 0.0)],
+        colour: BLACK,
+        width: 2,
+        dashes: None,
+    }];
+    for lim in [-X_THRESHOLD, X_THRESHOLD] {
+        shapes.push(Shape::Line {
+            points: vec![(lim, -0.4), (lim, 1.4)],
+            colour: RED,
+            width: 2,
+            dashes: Some((6, 4)),
+        });
+    }
+    shapes.extend([
+        Shape::Rect {
+            from: (x - w / 2.0, -h / 2.0),
+            to: (x + w / 2.0, h / 2.0),
+            colour: BLACK,
+        },
+        Shape::Line {
+            points: vec![pivot, tip],
+            colour: (202, 152, 101),
+            width: 8,
+            dashes: None,
+        },
+        Shape::Dot {
+            at: pivot,
+            radius: 5,
+            colour: (129, 132, 203),
+        },
+    ]);
+    Scene {
+        x: (-3.0, 3.0),
+        y: (-0.6, 1.6),
+        shapes,
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct CartPole {

@@ -5,10 +5,12 @@
 
 mod acrobot;
 mod cartpole;
+pub mod scene;
 pub mod verify;
 
 pub use acrobot::Acrobot;
 pub use cartpole::CartPole;
+pub use scene::Scene;
 
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
@@ -44,98 +46,84 @@ pub trait Env: Send {
 }
 
 /// Which environment, with its episode cap: the part of a config that builds one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EnvKind {
     Cartpole,
     Acrobot,
 }
 
-impl EnvKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            EnvKind::Cartpole => "cartpole",
-            EnvKind::Acrobot => "acrobot",
-        }
-    }
-
-    /// The episode cap used when none is given: the study's 200 for CartPole, Gymnasium's 500 for
-    /// Acrobot.
-    pub fn default_max_steps(self) -> usize {
-        match self {
-            EnvKind::Cartpole => 200,
-            EnvKind::Acrobot => 500,
-        }
-    }
-
-    /// The mean return over the last 100 episodes at which the task counts as solved.
-    pub fn solved_threshold(self, max_steps: usize) -> f64 {
-        match self {
-            // Gym's CartPole-v0 (200 steps) is solved at 195, v1 (500 steps) at 475: 97.5 % of the cap.
-            EnvKind::Cartpole => 0.975 * max_steps as f64,
-            EnvKind::Acrobot => -100.0,
-        }
-    }
-
-    /// The lowest return an episode can have (every step penalised and cut by the cap), if any.
-    pub fn minimum_return(self, max_steps: usize) -> f64 {
-        match self {
-            EnvKind::Cartpole => 1.0,
-            EnvKind::Acrobot => -(max_steps as f64),
-        }
-    }
-
+/// Everything pgrad knows of an environment besides its dynamics; one per environment, in its
+/// file. A new environment is its file, its variant of [`EnvKind`] and one arm of
+/// [`EnvKind::spec`].
+pub struct EnvSpec {
+    pub kind: EnvKind,
+    pub name: &'static str,
+    /// The episode cap used when none is given.
+    pub default_max_steps: usize,
+    /// The mean return over the last 100 episodes at which the task counts as solved, for a cap.
+    pub solved_threshold: fn(usize) -> f64,
+    /// The lowest return an episode can have under a cap (every step penalised and cut by it).
+    pub minimum_return: fn(usize) -> f64,
     /// Names of the raw physical state variables, as `verify-env` and `render --csv` use them.
-    pub fn state_names(self) -> &'static [&'static str] {
-        match self {
-            EnvKind::Cartpole => &["x", "x_dot", "theta", "theta_dot"],
-            EnvKind::Acrobot => &["theta1", "theta2", "theta1_dot", "theta2_dot"],
-        }
-    }
-
-    /// Bounds of each observation entry used for min-max scaling. CartPole's velocities are
-    /// unbounded: ±3 and ±3.5 cover what a balancing policy visits, and values beyond are clamped.
-    pub fn observation_bounds(self) -> (Vec<f32>, Vec<f32>) {
-        match self {
-            EnvKind::Cartpole => (
-                vec![-2.4, -3.0, -cartpole::THETA_THRESHOLD as f32, -3.5],
-                vec![2.4, 3.0, cartpole::THETA_THRESHOLD as f32, 3.5],
-            ),
-            EnvKind::Acrobot => (
-                vec![
-                    -1.0,
-                    -1.0,
-                    -1.0,
-                    -1.0,
-                    -acrobot::MAX_VEL_1 as f32,
-                    -acrobot::MAX_VEL_2 as f32,
-                ],
-                vec![1.0, 1.0, 1.0, 1.0, acrobot::MAX_VEL_1 as f32, acrobot::MAX_VEL_2 as f32],
-            ),
-        }
-    }
-
+    pub state_names: &'static [&'static str],
+    /// What each action does, for captions.
+    pub action_names: &'static [&'static str],
+    /// Bounds of each observation entry, for min-max scaling.
+    pub observation_bounds: fn() -> (Vec<f32>, Vec<f32>),
     /// The raw physical state as a function of the observation, for a Fourier basis over it:
     /// (cos, sin) index pairs to turn back into angles, and the bounds of the resulting inputs.
-    pub fn state_input(self) -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>) {
+    pub state_input: fn() -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>),
+    /// The study's actor-critic hidden size on this environment.
+    pub actor_critic_hidden: usize,
+    pub make: fn(usize) -> Box<dyn Env>,
+    /// A frame showing a raw state.
+    pub scene: fn(&[f64]) -> Scene,
+}
+
+impl crate::choices::Choices for EnvKind {
+    const ALL: &'static [Self] = &[EnvKind::Cartpole, EnvKind::Acrobot];
+}
+
+impl EnvKind {
+    /// The one place an environment is looked up.
+    pub fn spec(self) -> &'static EnvSpec {
         match self {
-            EnvKind::Cartpole => {
-                let (lower, upper) = self.observation_bounds();
-                (Vec::new(), lower, upper)
-            }
-            EnvKind::Acrobot => {
-                let pi = std::f32::consts::PI;
-                let (v1, v2) = (acrobot::MAX_VEL_1 as f32, acrobot::MAX_VEL_2 as f32);
-                (vec![[0, 1], [2, 3]], vec![-pi, -pi, -v1, -v2], vec![pi, pi, v1, v2])
-            }
+            EnvKind::Cartpole => &cartpole::SPEC,
+            EnvKind::Acrobot => &acrobot::SPEC,
         }
+    }
+
+    pub fn name(self) -> &'static str {
+        self.spec().name
+    }
+
+    pub fn default_max_steps(self) -> usize {
+        self.spec().default_max_steps
+    }
+
+    pub fn solved_threshold(self, max_steps: usize) -> f64 {
+        (self.spec().solved_threshold)(max_steps)
+    }
+
+    pub fn minimum_return(self, max_steps: usize) -> f64 {
+        (self.spec().minimum_return)(max_steps)
+    }
+
+    pub fn state_names(self) -> &'static [&'static str] {
+        self.spec().state_names
+    }
+
+    pub fn observation_bounds(self) -> (Vec<f32>, Vec<f32>) {
+        (self.spec().observation_bounds)()
+    }
+
+    pub fn state_input(self) -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>) {
+        (self.spec().state_input)()
     }
 
     pub fn make(self, max_steps: usize) -> Box<dyn Env> {
-        match self {
-            EnvKind::Cartpole => Box::new(CartPole::new(max_steps)),
-            EnvKind::Acrobot => Box::new(Acrobot::new(max_steps)),
-        }
+        (self.spec().make)(max_steps)
     }
 }
 

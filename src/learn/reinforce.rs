@@ -20,7 +20,7 @@ use super::{Agent, EpisodeStats, Lane, Learner, Tally};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum UpdateMode {
     /// The pseudo-code literally: for each t in turn, update w and θ (δ uses the current w).
@@ -30,7 +30,7 @@ pub enum UpdateMode {
     Episode,
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Truncation {
     /// Partial-episode bootstrap (Pardo et al. 2018): a time-limit cut is not a terminal state,
@@ -40,6 +40,14 @@ pub enum Truncation {
     /// study's CartPole setting it is the more stable of the two, see the README).
     #[default]
     Ignore,
+}
+
+impl crate::choices::Choices for UpdateMode {
+    const ALL: &'static [Self] = &[UpdateMode::Step, UpdateMode::Episode];
+}
+
+impl crate::choices::Choices for Truncation {
+    const ALL: &'static [Self] = &[Truncation::Ignore, Truncation::Bootstrap];
 }
 
 /// G_t = Σ_{k=t+1}^{T} γ^{k−t−1} R_k + γ^{T−t}·`bootstrap`, for t = 0 … T−1.

@@ -15,7 +15,7 @@ use burn::module::{Module, Param};
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FourierKind {
     /// [1, cos(kπx̃ᵢ) for k = 1..M, each input i]: 1 + M·n features (the study's).
@@ -23,6 +23,10 @@ pub enum FourierKind {
     Uncoupled,
     /// cos(π c·x̃) for every c ∈ {0..M}ⁿ, with step size α/‖c‖: (M + 1)ⁿ features.
     Coupled,
+}
+
+impl crate::choices::Choices for FourierKind {
+    const ALL: &'static [Self] = &[FourierKind::Uncoupled, FourierKind::Coupled];
 }
 
 /// The feature map; it travels with the module (and in the checkpoint's spec) so that a

@@ -37,6 +37,12 @@ pub struct Sweep {
 }
 
 impl Sweep {
+    /// `sweeps/<env>__<algo>__<param>`: the run name of the base config without its seed.
+    pub fn default_folder(&self) -> PathBuf {
+        let name = self.base.default_run_name();
+        PathBuf::from("sweeps").join(name.rsplit_once("__s").map_or(name.as_str(), |(head, _)| head))
+    }
+
     /// Every (config, seed), in a fixed order: M, then α_θ, α_w, hidden, and seed innermost.
     pub fn runs(&self) -> Vec<RunConfig> {
         let hidden = if self.grid.hidden.is_empty() {

@@ -67,6 +67,12 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "coupled features",
         ),
         (vec!["train", "--out", o, "--param", "mlp", "--hidden", "0"], "--hidden"),
+        // Out of range is an error even where the setting does not apply.
+        (vec!["train", "--out", o, "--hidden", "0"], "--hidden"),
+        (
+            vec!["train", "--out", o, "--param", "mlp", "--fourier-order", "0"],
+            "--fourier-order",
+        ),
         (
             vec!["train", "--out", o, "--confidence-threshold", "0"],
             "--confidence-threshold",
