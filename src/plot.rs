@@ -2,10 +2,9 @@
 //! fraction of non-greedy actions on two axes) and loss curves. PNG or SVG, drawn with plotters
 //! and an embedded font, so a bare machine without fonts draws the same picture.
 
-use crate::config::RunConfig;
+use crate::config::{RunConfig, Setting, SETTINGS};
 use crate::run::record::{read_episodes, EpisodeRow};
 use crate::run::{CONFIG_FILE, EPISODES_FILE};
-use crate::table::step_size;
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -129,31 +128,12 @@ pub fn mean_and_band(series: &[Vec<f64>], band: Band) -> Vec<(f64, f64, f64)> {
 
 /// Legend labels: the settings in which the groups differ (all of them for a single group).
 pub fn labels(groups: &[Group]) -> Vec<String> {
+    let legend: Vec<&Setting> = SETTINGS.iter().filter(|s| s.legend.is_some()).collect();
     let fields = |c: &RunConfig| -> Vec<(&'static str, String)> {
-        vec![
-            ("", c.env.to_string()),
-            ("", c.algo.name().to_string()),
-            ("policy ", c.policy.name().to_string()),
-            ("value ", c.value.name().to_string()),
-            (
-                "M=",
-                if c.value == crate::config::ParamKind::Linear {
-                    c.fourier_order.to_string()
-                } else {
-                    "–".into()
-                },
-            ),
-            ("α_θ=", step_size(c.alpha_theta)),
-            ("α_w=", step_size(c.alpha_w)),
-            ("hidden ", c.hidden.to_string()),
-            ("update ", format!("{:?}", c.update).to_lowercase()),
-            ("truncation ", format!("{:?}", c.truncation).to_lowercase()),
-            ("", format!("{:?}", c.optimizer).to_lowercase()),
-            (
-                "threshold ",
-                c.confidence_threshold.map_or("none".into(), |p| p.to_string()),
-            ),
-        ]
+        legend
+            .iter()
+            .map(|s| (s.legend.unwrap_or(""), (s.shown)(c).unwrap_or_else(|| "–".into())))
+            .collect()
     };
     let all: Vec<Vec<(&str, String)>> = groups.iter().map(|g| fields(&g.config)).collect();
     let n_fields = all[0].len();
@@ -161,7 +141,7 @@ pub fn labels(groups: &[Group]) -> Vec<String> {
         .filter(|&k| all.iter().any(|f| f[k].1 != all[0][k].1))
         .collect();
     let shown: Vec<usize> = if groups.len() == 1 {
-        vec![0, 1, 2, 3, 5, 6]
+        (0..n_fields).filter(|&k| legend[k].always).collect()
     } else {
         varying
     };

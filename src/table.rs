@@ -1,7 +1,7 @@
 //! Tables of runs: one row per configuration, aggregated over seeds (the study's Tables 1 and 2,
 //! with the spread across seeds the study could not show).
 
-use crate::config::{ParamKind, RunConfig};
+use crate::config::{step_size, ParamKind, RunConfig, SETTINGS};
 use crate::run::fsio::write_atomic;
 use crate::run::record::{RunStatus, Summary};
 use crate::run::{CONFIG_FILE, SUMMARY_FILE};
@@ -95,24 +95,10 @@ pub struct TableRow {
 
 /// The settings outside the table's own columns, for telling merged tables' rows apart.
 fn other_settings(c: &RunConfig) -> Vec<(&'static str, String)> {
-    let lower = |s: String| s.to_lowercase();
-    vec![
-        ("episodes", c.episodes.to_string()),
-        ("cap", c.max_steps.to_string()),
-        ("γ", c.gamma.to_string()),
-        ("update", lower(format!("{:?}", c.update))),
-        ("truncation", lower(format!("{:?}", c.truncation))),
-        ("γ^t", if c.gamma_t { "on".into() } else { "off".into() }),
-        ("optimizer", lower(format!("{:?}", c.optimizer))),
-        ("basis", lower(format!("{:?}", c.fourier_basis))),
-        ("value input", lower(format!("{:?}", c.value_input))),
-        ("policy features", lower(format!("{:?}", c.policy_features))),
-        (
-            "threshold",
-            c.confidence_threshold.map_or("none".into(), |p| p.to_string()),
-        ),
-        ("backend", c.backend.name().into()),
-    ]
+    SETTINGS
+        .iter()
+        .filter_map(|s| Some((s.table?, (s.shown)(c).unwrap_or_else(|| "–".into()))))
+        .collect()
 }
 
 fn mean(xs: &[f64]) -> f64 {
@@ -319,16 +305,6 @@ pub fn markdown(rows: &[TableRow]) -> String {
         out.push_str(&format!("| {} |\n", cells.join(" | ")));
     }
     out
-}
-
-/// `2^-12` for powers of two below one, the plain number otherwise.
-pub fn step_size(x: f64) -> String {
-    let e = x.log2();
-    if x < 1.0 && (e - e.round()).abs() < 1e-12 && e.round() <= -5.0 {
-        format!("2^{}", e.round() as i64)
-    } else {
-        format!("{x}")
-    }
 }
 
 /// Write `table.csv` and `table.md` into `dir`.

@@ -1,6 +1,6 @@
 //! A sweep's grid: its axes (from flags or a TOML/JSON file), seed lists, shards and run names.
 
-use crate::config::{parse_step_size, ParamKind, RunConfig};
+use crate::config::parse_step_size;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -118,25 +118,11 @@ pub fn read_grid(path: &Path) -> Result<Grid> {
     Ok(grid)
 }
 
-/// The folder name of a run inside a sweep: the grid values that matter for it, and the seed.
-pub fn run_name(cfg: &RunConfig) -> String {
-    let mut parts = Vec::new();
-    if cfg.value == ParamKind::Linear {
-        parts.push(format!("M{}", cfg.fourier_order));
-    }
-    parts.push(format!("at{}", cfg.alpha_theta));
-    parts.push(format!("aw{}", cfg.alpha_w));
-    if cfg.policy == ParamKind::Mlp || cfg.value == ParamKind::Mlp {
-        parts.push(format!("h{}", cfg.hidden));
-    }
-    parts.push(format!("s{}", cfg.seed));
-    parts.join("__")
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::Sweep;
     use super::*;
+    use crate::config::run_name;
 
     #[test]
     fn seeds_parse_as_lists_and_exclusive_ranges() {

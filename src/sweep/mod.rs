@@ -12,7 +12,8 @@ mod grid;
 mod plan;
 pub mod worker;
 
-pub use grid::{parse_seeds, parse_shard, read_grid, run_name, Grid, Shard};
+pub use crate::config::run_name;
+pub use grid::{parse_seeds, parse_shard, read_grid, Grid, Shard};
 pub use plan::{parse_vectorise, Vectorise, Work, MAX_VECTORISE};
 
 use crate::config::RunConfig;

@@ -1,8 +1,7 @@
 //! What a sweep still has to do: skip finished runs, resume interrupted ones, and batch the
 //! fresh runs whose parameters share one shape.
 
-use super::grid::run_name;
-use crate::config::RunConfig;
+use crate::config::{run_name, RunConfig};
 use crate::run::record::RunStatus;
 use crate::run::CONFIG_FILE;
 use serde::{Deserialize, Serialize};

@@ -1,5 +1,9 @@
 //! The resolved configuration of a run, saved as `config.json` beside every run.
 
+mod settings;
+
+pub use settings::{run_name, step_size, Setting, SETTINGS};
+
 use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;

@@ -1,0 +1,227 @@
+//! The settings that tell runs apart, once: table captions and "other settings", plot legends
+//! and the run-folder names of a sweep all read this list, in its order.
+
+use super::{ParamKind, RunConfig};
+
+/// One setting of a run and where it shows.
+pub struct Setting {
+    /// Its name in a table's caption or "other settings" column (`None`: not shown there; M,
+    /// the step sizes and hidden are columns of their own).
+    pub table: Option<&'static str>,
+    /// Its prefix in a plot legend (`None`: not in legends).
+    pub legend: Option<&'static str>,
+    /// In the legend even of a single configuration.
+    pub always: bool,
+    /// Its prefix in a run's folder name inside a sweep (`None`: not in names).
+    pub folder: Option<&'static str>,
+    /// The value as tables and legends show it; `None` where it does not apply.
+    pub shown: fn(&RunConfig) -> Option<String>,
+    /// The value in a folder name; `None` where it does not apply.
+    pub in_folder: fn(&RunConfig) -> Option<String>,
+}
+
+const NONE: fn(&RunConfig) -> Option<String> = |_| None;
+
+fn lower<T: std::fmt::Debug>(v: T) -> Option<String> {
+    Some(format!("{v:?}").to_lowercase())
+}
+
+fn linear_value(c: &RunConfig) -> bool {
+    c.value == ParamKind::Linear
+}
+
+fn uses_mlp(c: &RunConfig) -> bool {
+    c.policy == ParamKind::Mlp || c.value == ParamKind::Mlp
+}
+
+/// Every setting, in the order tables, legends and folder names list them.
+pub const SETTINGS: &[Setting] = &[
+    Setting {
+        table: None,
+        legend: Some(""),
+        always: true,
+        folder: None,
+        shown: |c| Some(c.env.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: None,
+        legend: Some(""),
+        always: true,
+        folder: None,
+        shown: |c| Some(c.algo.name().to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: None,
+        legend: Some("policy "),
+        always: true,
+        folder: None,
+        shown: |c| Some(c.policy.name().to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: None,
+        legend: Some("value "),
+        always: true,
+        folder: None,
+        shown: |c| Some(c.value.name().to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: None,
+        legend: Some("M="),
+        always: false,
+        folder: Some("M"),
+        shown: |c| linear_value(c).then(|| c.fourier_order.to_string()),
+        in_folder: |c| linear_value(c).then(|| c.fourier_order.to_string()),
+    },
+    Setting {
+        table: None,
+        legend: Some("α_θ="),
+        always: true,
+        folder: Some("at"),
+        shown: |c| Some(step_size(c.alpha_theta)),
+        in_folder: |c| Some(c.alpha_theta.to_string()),
+    },
+    Setting {
+        table: None,
+        legend: Some("α_w="),
+        always: true,
+        folder: Some("aw"),
+        shown: |c| Some(step_size(c.alpha_w)),
+        in_folder: |c| Some(c.alpha_w.to_string()),
+    },
+    Setting {
+        table: None,
+        legend: Some("hidden "),
+        always: false,
+        folder: Some("h"),
+        shown: |c| Some(c.hidden.to_string()),
+        in_folder: |c| uses_mlp(c).then(|| c.hidden.to_string()),
+    },
+    Setting {
+        table: Some("episodes"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| Some(c.episodes.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("cap"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| Some(c.max_steps.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("γ"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| Some(c.gamma.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("update"),
+        legend: Some("update "),
+        always: false,
+        folder: None,
+        shown: |c| lower(c.update),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("truncation"),
+        legend: Some("truncation "),
+        always: false,
+        folder: None,
+        shown: |c| lower(c.truncation),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("γ^t"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| Some(if c.gamma_t { "on" } else { "off" }.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("optimizer"),
+        legend: Some(""),
+        always: false,
+        folder: None,
+        shown: |c| lower(c.optimizer),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("basis"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| lower(c.fourier_basis),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("value input"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| lower(c.value_input),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("policy features"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| lower(c.policy_features),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("threshold"),
+        legend: Some("threshold "),
+        always: false,
+        folder: None,
+        shown: |c| Some(c.confidence_threshold.map_or("none".into(), |p| p.to_string())),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("backend"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| Some(c.backend.name().to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: None,
+        legend: None,
+        always: false,
+        folder: Some("s"),
+        shown: |c| Some(c.seed.to_string()),
+        in_folder: |c| Some(c.seed.to_string()),
+    },
+];
+
+/// The folder name of a run inside a sweep: the settings of the grid that apply to it, and the
+/// seed (`M15__at0.01__aw0.001__s0`).
+pub fn run_name(cfg: &RunConfig) -> String {
+    SETTINGS
+        .iter()
+        .filter_map(|s| Some(format!("{}{}", s.folder?, (s.in_folder)(cfg)?)))
+        .collect::<Vec<_>>()
+        .join("__")
+}
+
+/// `2^-12` for powers of two below one, the plain number otherwise.
+pub fn step_size(x: f64) -> String {
+    let e = x.log2();
+    if x < 1.0 && (e - e.round()).abs() < 1e-12 && e.round() <= -5.0 {
+        format!("2^{}", e.round() as i64)
+    } else {
+        format!("{x}")
+    }
+}
