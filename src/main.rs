@@ -4,7 +4,7 @@
 mod cli;
 
 /// mimalloc: every update makes many small allocations (Burn's per-op bookkeeping, ndarray's
-/// per-matrix views in a batched product); with it, per-step workloads ran 10–21% faster than
+/// per-matrix views in a batched product); with it, per-step workloads ran 9–22% faster than
 /// with glibc's malloc (BENCHMARKS.md), and no result changes.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
