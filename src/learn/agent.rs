@@ -402,50 +402,29 @@ impl Agent {
         let t1 = Instant::now();
         self.timing.forward_backward += t1 - t0;
         let (alpha_theta, alpha_w) = (&self.alpha_theta, &self.alpha_w);
-        self.params = Some(match (self.params.take().expect("params"), &mut self.optim) {
-            (Params::One { policy, value }, Optim::Sgd) => Params::One {
-                policy: policy.map(&mut SgdFromGrads {
-                    grads: &mut grads,
-                    lr: alpha_theta,
-                }),
-                value: value.map(&mut SgdFromGrads {
-                    grads: &mut grads,
-                    lr: alpha_w,
-                }),
-            },
-            (Params::Lanes { policy, value }, Optim::Sgd) => Params::Lanes {
-                policy: policy.map(&mut SgdFromGrads {
-                    grads: &mut grads,
-                    lr: alpha_theta,
-                }),
-                value: value.map(&mut SgdFromGrads {
-                    grads: &mut grads,
-                    lr: alpha_w,
-                }),
-            },
-            (
-                Params::One { policy, value },
+        let optim = &mut self.optim;
+        self.params = Some(match self.params.take().expect("params") {
+            Params::One { policy, value } => match optim {
                 Optim::Burn {
                     policy: o_p,
                     value: o_v,
-                },
-            ) => {
-                let g_theta = GradientsParams::from_module(&mut grads, &policy);
-                let g_w = GradientsParams::from_module(&mut grads, &value);
-                Params::One {
-                    policy: o_p.step(alpha_theta.0[0], policy, g_theta),
-                    value: o_v.step(alpha_w.0[0], value, g_w),
+                } => {
+                    let g_theta = GradientsParams::from_module(&mut grads, &policy);
+                    let g_w = GradientsParams::from_module(&mut grads, &value);
+                    Params::One {
+                        policy: o_p.step(alpha_theta.0[0], policy, g_theta),
+                        value: o_v.step(alpha_w.0[0], value, g_w),
+                    }
                 }
-            }
-            (Params::One { policy, value }, Optim::Adam(adam)) => Params::One {
-                policy: adam.step(policy, &mut grads, alpha_theta, live),
-                value: adam.step(value, &mut grads, alpha_w, live),
+                _ => Params::One {
+                    policy: step(optim, policy, &mut grads, alpha_theta, live),
+                    value: step(optim, value, &mut grads, alpha_w, live),
+                },
             },
-            (Params::Lanes { policy, value }, Optim::Adam(adam)) => Params::Lanes {
-                policy: adam.step(policy, &mut grads, alpha_theta, live),
-                value: adam.step(value, &mut grads, alpha_w, live),
+            Params::Lanes { policy, value } => Params::Lanes {
+                policy: step(optim, policy, &mut grads, alpha_theta, live),
+                value: step(optim, value, &mut grads, alpha_w, live),
             },
-            (Params::Lanes { .. }, Optim::Burn { .. }) => unreachable!("Burn's optimisers serve a run alone"),
         });
         if let Optim::Adam(adam) = &mut self.optim {
             adam.advance(live);
@@ -592,6 +571,21 @@ impl Agent {
             adam.retain(keep, &self.device.clone().without_autodiff());
         }
         self.values_copy = None;
+    }
+}
+
+/// One module's step by plain SGD or by Adam, each lane at its own rate.
+fn step<M: Module>(
+    optim: &mut Optim,
+    module: M,
+    grads: &mut burn::tensor::Gradients,
+    lr: &LaneRates,
+    live: &[bool],
+) -> M {
+    match optim {
+        Optim::Sgd => module.map(&mut SgdFromGrads { grads, lr }),
+        Optim::Adam(adam) => adam.step(module, grads, lr, live),
+        Optim::Burn { .. } => unreachable!("Burn's optimisers step a run alone's modules whole"),
     }
 }
 
