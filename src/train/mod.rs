@@ -190,6 +190,7 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     let mut recorders: Vec<Option<Recorder>> = (0..n).map(|_| None).collect();
     let (mut policies, mut values, mut alpha_theta, mut alpha_w) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut lanes = Vec::new();
+    // A resumed run's optimiser state (a resumed run trains alone).
     let mut restore = None;
     for (i, p) in prepared.into_iter().enumerate() {
         let p = match p {
@@ -223,31 +224,30 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device);
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {
-            return vec![Err(e)];
+            for lane in &lanes {
+                results[lane.id] = Some(Err(anyhow::anyhow!("{e:#}")));
+            }
+            return finished(results);
         }
     }
     let vectorised = batch.then_some(lanes.len());
     let bar = crate::progress::Progress::new(cfg.episodes as u64, session.quiet || lanes.len() > 1);
-    let first: Vec<usize> = lanes.iter().map(|l| l.episode).collect();
-    let ids: Vec<usize> = lanes.iter().map(|l| l.id).collect();
-    // Stop after an episode when a stop was asked for or this session's episodes are done.
-    let stop = |lane: &Lane, first: usize| {
-        crate::stop::requested() || session.pause_after.is_some_and(|n| lane.episode - first >= n)
-    };
-    let lanes = if lanes.iter().zip(&first).any(|(l, &f)| stop(l, f)) {
+    // Each lane's episodes before this session, and whether to stop after `done` of this one.
+    let mut before = vec![0; n];
+    for lane in &lanes {
+        before[lane.id] = lane.episode;
+    }
+    let stop = |done: usize| crate::stop::requested() || session.pause_after.is_some_and(|n| done >= n);
+    let lanes = if stop(0) {
         // Asked to stop before the first episode: nothing is trained.
-        for id in ids {
-            let recorder = recorders[id].take().expect("present");
-            results[id] = Some(recorder.finish(true, agent.timing, vectorised));
+        for lane in &lanes {
+            let recorder = recorders[lane.id].take().expect("present");
+            results[lane.id] = Some(recorder.finish(true, agent.timing, vectorised));
         }
         Vec::new()
     } else {
         lanes
     };
-    let mut first_of = vec![0; n];
-    for (lane, f) in lanes.iter().zip(first) {
-        first_of[lane.id] = f;
-    }
     lockstep(
         cfg.learner().as_mut(),
         &mut agent,
@@ -281,7 +281,7 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                     );
                     if lane.episode == cfgs[id].as_ref().expect("live").episodes {
                         false
-                    } else if stop(lane, first_of[id]) {
+                    } else if stop(lane.episode - before[id]) {
                         true
                     } else {
                         return Next::Continue;
