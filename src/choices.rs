@@ -40,5 +40,6 @@ mod tests {
         check::<crate::learn::Truncation>();
         check::<crate::param::FourierKind>();
         check::<crate::backend::Backend>();
+        check::<crate::config::StudyChoice>();
     }
 }

@@ -3,7 +3,7 @@
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pgrad::backend::Backend;
 use pgrad::choices::Choices;
-use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig, ValueInput};
+use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig, Study, StudyChoice, ValueInput};
 use pgrad::env::EnvKind;
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
 use pgrad::param::FourierKind;
@@ -147,6 +147,10 @@ pub struct SettingsArgs {
     pub init_filter_tries: usize,
     #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
+    /// The study's own implementation choices to make, comma-separated (each off by default: the
+    /// book): shifted-return, flipped-critic, fraction-over-t-minus1.
+    #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',')]
+    pub study: Vec<StudyChoice>,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
@@ -186,6 +190,7 @@ impl SettingsArgs {
             episodes: self.episodes,
             seed,
             backend: self.backend,
+            study: Study::with(&self.study).for_algo(self.algo),
         }
     }
 }

@@ -244,7 +244,8 @@ pub fn markdown(rows: &[TableRow]) -> String {
         caption.push(format!("policy {} / value {}", r0.policy, r0.value));
     }
     for (k, (name, value)) in others[0].iter().enumerate() {
-        if !varying.contains(&k) {
+        // A setting that applies to no row (e.g. the study's choices of book runs) goes unsaid.
+        if !varying.contains(&k) && value != "–" {
             caption.push(format!("{name} {value}"));
         }
     }

@@ -1,8 +1,10 @@
 //! The resolved configuration of a run, saved as `config.json` beside every run.
 
 mod settings;
+mod study;
 
 pub use settings::{run_name, step_size, Setting, SETTINGS};
+pub use study::{Study, StudyChoice};
 
 use crate::backend::Backend;
 use crate::choices::Choices;
@@ -180,6 +182,10 @@ pub struct RunConfig {
     pub episodes: usize,
     pub seed: u64,
     pub backend: Backend,
+    /// The study's implementation choices this run makes (none: the book; left out of
+    /// `config.json` then, so book runs' files are as before).
+    #[serde(default, skip_serializing_if = "Study::is_book")]
+    pub study: Study,
 }
 
 fn default_init_filter_tries() -> usize {
@@ -282,6 +288,13 @@ impl RunConfig {
                 self.init_filter_tries,
             ));
         }
+        if self.study.shifted_return && self.truncation == Truncation::Bootstrap {
+            return Err(out_of_range(
+                "study",
+                "without shifted-return when --truncation bootstrap (the study's return has no bootstrap)",
+                "shifted-return",
+            ));
+        }
         if let Some(p) = self.confidence_threshold {
             if !(p > 0.0 && p <= 1.0) {
                 return Err(out_of_range("confidence-threshold", "in (0, 1]", p));
@@ -336,7 +349,9 @@ impl RunConfig {
     pub fn learner(&self) -> Box<dyn Learner> {
         match self.algo {
             Algo::Reinforce => Box::new(self.reinforce()),
-            Algo::ActorCritic => Box::new(ActorCritic),
+            Algo::ActorCritic => Box::new(ActorCritic {
+                flipped_critic: self.study.flipped_critic,
+            }),
         }
     }
 
@@ -345,6 +360,7 @@ impl RunConfig {
             update: self.update,
             truncation: self.truncation,
             gamma_t: self.gamma_t,
+            shifted_return: self.study.shifted_return,
             pad_to: (self.backend == Backend::Flex && self.max_steps > FLEX_EXACT_ROWS).then_some(self.max_steps),
         }
     }

@@ -189,6 +189,14 @@ pub const SETTINGS: &[Setting] = &[
         in_folder: NONE,
     },
     Setting {
+        table: Some("study"),
+        legend: Some("study "),
+        always: false,
+        folder: None,
+        shown: |c| (!c.study.is_book()).then(|| c.study.names().join("+")),
+        in_folder: NONE,
+    },
+    Setting {
         table: Some("backend"),
         legend: None,
         always: false,

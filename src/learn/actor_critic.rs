@@ -18,7 +18,10 @@ use super::{Agent, EpisodeStats, Lane, Learner, Tally};
 use rand::RngExt;
 
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ActorCritic;
+pub struct ActorCritic {
+    /// The study's slip: the critic descends +δ·v̂(S), w ← w − α_w δ ∇v̂(S, w).
+    pub flipped_critic: bool,
+}
 
 /// One lane's episode in progress.
 struct Episode {
@@ -98,8 +101,9 @@ impl Learner for ActorCritic {
                 c_theta.push(0.0);
                 c_w.extend([0.0, 0.0]);
             } else {
+                let c_v = if self.flipped_critic { -delta } else { delta };
                 c_theta.push(c as f32);
-                c_w.extend([delta as f32, 0.0]);
+                c_w.extend([c_v as f32, 0.0]);
                 moves[i] = true;
             }
         }

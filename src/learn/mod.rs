@@ -23,7 +23,7 @@ pub use agent::{Agent, HostAdam, LaneParams, Logits, Out, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use lanes::{lockstep, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};
-pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
+pub use reinforce::{returns, shifted_returns, Reinforce, Truncation, UpdateMode};
 pub use score::neg_score_weights;
 
 /// What one training episode did, for `episodes.csv`.
@@ -39,6 +39,8 @@ pub struct EpisodeStats {
     pub value_loss: f64,
     /// Fraction of actions that were not an argmax of π(·|S_t).
     pub non_greedy_fraction: f64,
+    /// How many actions were not an argmax of π(·|S_t).
+    pub non_greedy: usize,
     /// A δ, probability or parameter was NaN or infinite: the run cannot go on.
     pub diverged: bool,
 }
@@ -76,6 +78,7 @@ impl Tally {
         self.stats.policy_loss /= n;
         self.stats.value_loss /= n;
         self.stats.non_greedy_fraction = self.non_greedy as f64 / self.stats.length.max(1) as f64;
+        self.stats.non_greedy = self.non_greedy;
         self.stats.terminated = terminated;
         self.stats.truncated = truncated;
         self.stats

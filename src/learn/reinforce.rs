@@ -61,12 +61,27 @@ pub fn returns(rewards: &[f64], gamma: f64, bootstrap: f64) -> Vec<f64> {
     g
 }
 
+/// The study's return: G_t = Σ_{k=0}^{T−t−2} γ^{k−t−1} r_{t+1+k} for t = 0 … T−1, with r_j the
+/// reward of step j (0-based). G_{T−1} is an empty sum.
+pub fn shifted_returns(rewards: &[f64], gamma: f64) -> Vec<f64> {
+    let big_t = rewards.len();
+    (0..big_t)
+        .map(|t| {
+            (0..(big_t - t).saturating_sub(1))
+                .map(|k| gamma.powi(k as i32 - t as i32 - 1) * rewards[t + 1 + k])
+                .sum()
+        })
+        .collect()
+}
+
 #[derive(Clone, Debug)]
 pub struct Reinforce {
     pub update: UpdateMode,
     pub truncation: Truncation,
     /// Keep Algorithm 1's γ^t factor in the θ update (`--no-gamma-t` drops it).
     pub gamma_t: bool,
+    /// The study's return instead of G_t ([`shifted_returns`]).
+    pub shifted_return: bool,
     /// `--update episode`: pad the update to this many rows (coefficient 0 on padded rows).
     /// Flex's matrix-vector kernel changes above 256 rows, so a batch (padded to its longest
     /// episode) equals a run alone only if both use one fixed length: the episode cap.
@@ -158,7 +173,11 @@ impl Reinforce {
             } else {
                 0.0
             };
-            eps[i].g = returns(&eps[i].rewards, lanes[i].gamma, b);
+            eps[i].g = if self.shifted_return {
+                shifted_returns(&eps[i].rewards, lanes[i].gamma)
+            } else {
+                returns(&eps[i].rewards, lanes[i].gamma, b)
+            };
         }
     }
 

@@ -177,15 +177,20 @@ fn reinforce(update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinf
         update,
         truncation,
         gamma_t,
+        shifted_return: false,
         pad_to: None,
     }
 }
 
 /// Algorithm 1, by hand, for the actions the learner took.
 fn hand_reinforce(actions: &[usize], update: UpdateMode, bootstrap: bool, gamma_t: bool) -> Hand {
+    let b = if bootstrap { Hand::new().v(&OBS[3]) } else { 0.0 };
+    hand_reinforce_with(actions, update, &returns(&REWARDS, GAMMA, b), gamma_t)
+}
+
+/// Algorithm 1 by hand with the returns `g`.
+fn hand_reinforce_with(actions: &[usize], update: UpdateMode, g: &[f64], gamma_t: bool) -> Hand {
     let mut hand = Hand::new();
-    let b = if bootstrap { hand.v(&OBS[3]) } else { 0.0 };
-    let g = returns(&REWARDS, GAMMA, b);
     let start = Hand::new();
     for t in 0..3 {
         // step mode: δ and ∇ at the current parameters; episode mode: at the episode's start
@@ -202,6 +207,15 @@ fn hand_reinforce(actions: &[usize], update: UpdateMode, bootstrap: bool, gamma_
         }
     }
     hand
+}
+
+/// The study's return on a hand-made 3-step episode: r = (1, 2, 4), γ = 0.5, so
+/// G_0 = γ^{−1}·2 + γ^0·4 = 8, G_1 = γ^{−2}·4 = 16, G_2 = 0 (the book's: 3, 4, 4).
+#[test]
+fn the_shifted_return_of_a_three_step_episode() {
+    assert_eq!(shifted_returns(&[1.0, 2.0, 4.0], 0.5), vec![8.0, 16.0, 0.0]);
+    assert_eq!(shifted_returns(&[], 0.5), Vec::<f64>::new());
+    assert_eq!(returns(&[1.0, 2.0, 4.0], 0.5, 0.0), vec![3.0, 4.0, 4.0]);
 }
 
 #[test]
@@ -254,7 +268,7 @@ fn reinforce_ignore_truncation_and_no_gamma_t() {
 #[test]
 fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
     for terminal in [true, false] {
-        let (actions, theta, w, stats) = run(&mut ActorCritic, terminal);
+        let (actions, theta, w, stats) = run(&mut ActorCritic::default(), terminal);
         let mut hand = Hand::new();
         let mut i = 1.0;
         for t in 0..3 {
@@ -276,6 +290,46 @@ fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
         assert_close(&w, &hand.w, "w");
         assert_eq!(stats.length, 3);
     }
+}
+
+/// The study's return switched on alone: Algorithm 1 with G_t replaced by the shifted sum.
+#[test]
+fn reinforce_with_the_shifted_return_is_algorithm_1_with_that_return() {
+    for update in [UpdateMode::Step, UpdateMode::Episode] {
+        let mut learner = Reinforce {
+            shifted_return: true,
+            ..reinforce(update, Truncation::Ignore, true)
+        };
+        let (actions, theta, w, _) = run(&mut learner, false);
+        let hand = hand_reinforce_with(&actions, update, &shifted_returns(&REWARDS, GAMMA), true);
+        assert_close(&theta, &hand.theta, "θ");
+        assert_close(&w, &hand.w, "w");
+        let book = hand_reinforce(&actions, update, false, true);
+        assert!((book.w[0] - hand.w[0]).abs() > 1e-4, "the return must matter");
+    }
+}
+
+/// The study's critic: w ← w − α_w δ ∇v̂(S, w); the actor as in Algorithm 2 with that δ.
+#[test]
+fn actor_critic_with_the_flipped_critic_moves_w_away_from_its_target() {
+    let (actions, theta, w, _) = run(&mut ActorCritic { flipped_critic: true }, true);
+    let mut hand = Hand::new();
+    let mut i = 1.0;
+    for t in 0..3 {
+        let v_next = if t == 2 { 0.0 } else { hand.v(&OBS[t + 1]) };
+        let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
+        let phi = Hand::phi(&OBS[t]);
+        let glp = hand.grad_log_pi(&OBS[t], actions[t]);
+        for (wk, pk) in hand.w.iter_mut().zip(&phi) {
+            *wk -= ALPHA_W * delta * pk;
+        }
+        for (tk, gk) in hand.theta.iter_mut().zip(&glp) {
+            *tk += ALPHA_THETA * i * delta * gk;
+        }
+        i *= GAMMA;
+    }
+    assert_close(&theta, &hand.theta, "θ");
+    assert_close(&w, &hand.w, "w");
 }
 
 #[test]

@@ -305,6 +305,7 @@ mod roundtrip {
             episodes: 1,
             seed: 3,
             backend: Backend::Ndarray,
+            study: Default::default(),
         }
     }
 

@@ -24,7 +24,20 @@ pub struct EpisodeRow {
 }
 
 impl EpisodeRow {
-    pub fn new(episode: usize, s: &EpisodeStats, cumulative_steps: u64, wall_seconds: f64) -> Self {
+    /// The row of episode `episode`; `over_t_minus_1`: the study's non-greedy fraction, over the
+    /// last step index T − 1 instead of the T actions.
+    pub fn new(
+        episode: usize,
+        s: &EpisodeStats,
+        cumulative_steps: u64,
+        wall_seconds: f64,
+        over_t_minus_1: bool,
+    ) -> Self {
+        let non_greedy_fraction = if over_t_minus_1 {
+            s.non_greedy as f64 / s.length.saturating_sub(1).max(1) as f64
+        } else {
+            s.non_greedy_fraction
+        };
         EpisodeRow {
             episode,
             episode_return: s.episode_return,
@@ -33,7 +46,7 @@ impl EpisodeRow {
             truncated: s.truncated as u8,
             policy_loss: s.policy_loss,
             value_loss: s.value_loss,
-            non_greedy_fraction: s.non_greedy_fraction,
+            non_greedy_fraction,
             cumulative_steps,
             // Millisecond resolution is plenty and keeps the file readable.
             wall_seconds: (wall_seconds * 1000.0).round() / 1000.0,
@@ -156,6 +169,26 @@ mod tests {
         let (m, s) = mean_std(&[1.0, 2.0, 3.0, 4.0]);
         assert_eq!(m, 2.5);
         assert!((s - 1.25f64.sqrt()).abs() < 1e-15);
+    }
+
+    /// The study divided the non-greedy count by the last step index T − 1, not by T.
+    #[test]
+    fn the_non_greedy_fraction_over_t_or_over_t_minus_1() {
+        let stats = EpisodeStats {
+            length: 3,
+            non_greedy: 2,
+            non_greedy_fraction: 2.0 / 3.0,
+            ..EpisodeStats::default()
+        };
+        assert_eq!(EpisodeRow::new(1, &stats, 3, 0.0, false).non_greedy_fraction, 2.0 / 3.0);
+        assert_eq!(EpisodeRow::new(1, &stats, 3, 0.0, true).non_greedy_fraction, 1.0);
+        let one = EpisodeStats {
+            length: 1,
+            non_greedy: 1,
+            non_greedy_fraction: 1.0,
+            ..EpisodeStats::default()
+        };
+        assert_eq!(EpisodeRow::new(1, &one, 1, 0.0, true).non_greedy_fraction, 1.0);
     }
 
     #[test]

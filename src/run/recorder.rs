@@ -219,7 +219,13 @@ impl Recorder {
         let episode = self.episodes();
         let path = self.out.join(EPISODES_FILE);
         self.log
-            .append(&EpisodeRow::new(episode, stats, self.progress.total_steps, self.wall()))
+            .append(&EpisodeRow::new(
+                episode,
+                stats,
+                self.progress.total_steps,
+                self.wall(),
+                self.cfg.study.fraction_over_t_minus_1,
+            ))
             .with_context(|| format!("cannot write {}", path.display()))?;
         if stats.diverged || !finite {
             self.diverged_at = Some(episode);

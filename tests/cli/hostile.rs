@@ -67,6 +67,19 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "coupled features",
         ),
         (vec!["train", "--out", o, "--param", "mlp", "--hidden", "0"], "--hidden"),
+        (vec!["train", "--out", o, "--study", "bogus"], "--study"),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--study",
+                "shifted-return",
+                "--truncation",
+                "bootstrap",
+            ],
+            "shifted-return",
+        ),
         // Out of range is an error even where the setting does not apply.
         (vec!["train", "--out", o, "--hidden", "0"], "--hidden"),
         (

@@ -196,3 +196,33 @@ fn init_filter_redraws_deterministically_and_reports_the_draws() {
         "a run that failed before its first episode leaves nothing"
     );
 }
+
+/// A study choice is recorded in config.json and changes the records; a book run's config.json
+/// has no "study" entry, and a choice that does not apply to the algorithm is left out.
+#[test]
+fn study_choices_are_recorded_and_change_the_run() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (book, study, other) = (
+        tmp.path().join("book"),
+        tmp.path().join("study"),
+        tmp.path().join("other"),
+    );
+    assert!(train_into(&book, &["--episodes", "20"]).status.success());
+    assert!(train_into(&study, &["--episodes", "20", "--study", "shifted-return"])
+        .status
+        .success());
+    assert!(train_into(&other, &["--episodes", "20", "--study", "flipped-critic"])
+        .status
+        .success());
+    let config = |d: &std::path::Path| std::fs::read_to_string(d.join("config.json")).expect("config");
+    assert!(!config(&book).contains("\"study\""), "{}", config(&book));
+    assert!(
+        config(&study).contains("\"shifted_return\": true"),
+        "{}",
+        config(&study)
+    );
+    // flipped-critic is actor-critic's: a REINFORCE run leaves it out and equals the book run.
+    assert!(!config(&other).contains("\"study\""), "{}", config(&other));
+    assert_eq!(episodes_without_wall_clock(&other), episodes_without_wall_clock(&book));
+    assert_ne!(episodes_without_wall_clock(&study), episodes_without_wall_clock(&book));
+}

@@ -1,0 +1,102 @@
+//! The study's own implementation choices (`../shared/notes/study-implementation.md`), each a
+//! named setting that is off by default: pgrad's default is Sutton & Barto's box, and each choice
+//! can be switched on alone to measure what it did to the study's numbers.
+
+use crate::choices::Choices;
+use serde::{Deserialize, Serialize};
+
+/// One of the study's implementation choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StudyChoice {
+    /// REINFORCE: the study's return G_t = Σ_{k=0}^{T−t−2} γ^{k−t−1} r_{t+1+k} (without the
+    /// step's own reward, its exponent shifted by −(t+1)).
+    ShiftedReturn,
+    /// Actor-critic: the critic descends +δ·v̂(S), so w moves away from its TD target.
+    FlippedCritic,
+    /// The non-greedy fraction divided by T − 1 (the last step index) instead of T.
+    FractionOverTMinus1,
+}
+
+impl Choices for StudyChoice {
+    const ALL: &'static [Self] = &[
+        StudyChoice::ShiftedReturn,
+        StudyChoice::FlippedCritic,
+        StudyChoice::FractionOverTMinus1,
+    ];
+}
+
+impl std::ops::BitOr for Study {
+    type Output = Study;
+
+    /// The choices of either.
+    fn bitor(self, other: Study) -> Study {
+        Study {
+            shifted_return: self.shifted_return || other.shifted_return,
+            flipped_critic: self.flipped_critic || other.flipped_critic,
+            fraction_over_t_minus_1: self.fraction_over_t_minus_1 || other.fraction_over_t_minus_1,
+        }
+    }
+}
+
+/// Which of the study's choices a run makes; all off is the book.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Study {
+    pub shifted_return: bool,
+    pub flipped_critic: bool,
+    pub fraction_over_t_minus_1: bool,
+}
+
+impl Study {
+    /// Every choice off: the book's boxes.
+    pub fn is_book(&self) -> bool {
+        *self == Study::default()
+    }
+
+    /// Only the choices that apply to `algo` (a choice that does not apply is left out of the
+    /// resolved config).
+    pub fn for_algo(mut self, algo: super::Algo) -> Self {
+        self.shifted_return &= algo == super::Algo::Reinforce;
+        self.flipped_critic &= algo == super::Algo::ActorCritic;
+        self
+    }
+
+    /// The names of the choices switched on, in [`StudyChoice`]'s order.
+    pub fn names(&self) -> Vec<String> {
+        StudyChoice::ALL
+            .iter()
+            .filter(|&&c| *self == (Study::with(&[c]) | *self))
+            .map(|c| c.choice_name())
+            .collect()
+    }
+
+    /// The choices `list` names switched on.
+    pub fn with(list: &[StudyChoice]) -> Self {
+        let mut s = Study::default();
+        for c in list {
+            match c {
+                StudyChoice::ShiftedReturn => s.shifted_return = true,
+                StudyChoice::FlippedCritic => s.flipped_critic = true,
+                StudyChoice::FractionOverTMinus1 => s.fraction_over_t_minus_1 = true,
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn choices_switch_on_alone() {
+        assert!(Study::default().is_book());
+        let s = Study::with(&[StudyChoice::FlippedCritic]);
+        assert!(s.flipped_critic && !s.shifted_return && !s.fraction_over_t_minus_1);
+        assert!(!s.is_book());
+        assert_eq!(s.names(), vec!["flipped-critic"]);
+        let both = Study::with(&[StudyChoice::FractionOverTMinus1, StudyChoice::ShiftedReturn]);
+        assert_eq!(both.names(), vec!["shifted-return", "fraction-over-t-minus1"]);
+    }
+}
