@@ -265,27 +265,33 @@ fn reinforce_ignore_truncation_and_no_gamma_t() {
     assert!((other.theta[0] - hand.theta[0]).abs() > 1e-4);
 }
 
+/// Algorithm 2, by hand, for the actions the learner took; `critic` = −1 flips the w update.
+fn hand_actor_critic(actions: &[usize], terminal: bool, critic: f64) -> Hand {
+    let mut hand = Hand::new();
+    let mut i = 1.0;
+    for t in 0..3 {
+        let last = t == 2;
+        // v̂(S') = 0 only when S' is terminal
+        let v_next = if last && terminal { 0.0 } else { hand.v(&OBS[t + 1]) };
+        let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
+        let phi = Hand::phi(&OBS[t]);
+        let glp = hand.grad_log_pi(&OBS[t], actions[t]);
+        for (wk, pk) in hand.w.iter_mut().zip(&phi) {
+            *wk += critic * ALPHA_W * delta * pk;
+        }
+        for (tk, gk) in hand.theta.iter_mut().zip(&glp) {
+            *tk += ALPHA_THETA * i * delta * gk;
+        }
+        i *= GAMMA;
+    }
+    hand
+}
+
 #[test]
 fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
     for terminal in [true, false] {
         let (actions, theta, w, stats) = run(&mut ActorCritic::default(), terminal);
-        let mut hand = Hand::new();
-        let mut i = 1.0;
-        for t in 0..3 {
-            let last = t == 2;
-            // v̂(S') = 0 only when S' is terminal
-            let v_next = if last && terminal { 0.0 } else { hand.v(&OBS[t + 1]) };
-            let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
-            let phi = Hand::phi(&OBS[t]);
-            let glp = hand.grad_log_pi(&OBS[t], actions[t]);
-            for (wk, pk) in hand.w.iter_mut().zip(&phi) {
-                *wk += ALPHA_W * delta * pk;
-            }
-            for (tk, gk) in hand.theta.iter_mut().zip(&glp) {
-                *tk += ALPHA_THETA * i * delta * gk;
-            }
-            i *= GAMMA;
-        }
+        let hand = hand_actor_critic(&actions, terminal, 1.0);
         assert_close(&theta, &hand.theta, "θ");
         assert_close(&w, &hand.w, "w");
         assert_eq!(stats.length, 3);
@@ -313,23 +319,11 @@ fn reinforce_with_the_shifted_return_is_algorithm_1_with_that_return() {
 #[test]
 fn actor_critic_with_the_flipped_critic_moves_w_away_from_its_target() {
     let (actions, theta, w, _) = run(&mut ActorCritic { flipped_critic: true }, true);
-    let mut hand = Hand::new();
-    let mut i = 1.0;
-    for t in 0..3 {
-        let v_next = if t == 2 { 0.0 } else { hand.v(&OBS[t + 1]) };
-        let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
-        let phi = Hand::phi(&OBS[t]);
-        let glp = hand.grad_log_pi(&OBS[t], actions[t]);
-        for (wk, pk) in hand.w.iter_mut().zip(&phi) {
-            *wk -= ALPHA_W * delta * pk;
-        }
-        for (tk, gk) in hand.theta.iter_mut().zip(&glp) {
-            *tk += ALPHA_THETA * i * delta * gk;
-        }
-        i *= GAMMA;
-    }
+    let hand = hand_actor_critic(&actions, true, -1.0);
     assert_close(&theta, &hand.theta, "θ");
     assert_close(&w, &hand.w, "w");
+    let book = hand_actor_critic(&actions, true, 1.0);
+    assert!((book.w[0] - hand.w[0]).abs() > 1e-4, "the sign must matter");
 }
 
 #[test]
