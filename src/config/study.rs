@@ -14,6 +14,8 @@ pub enum StudyChoice {
     ShiftedReturn,
     /// Actor-critic: the critic descends +δ·v̂(S), so w moves away from its TD target.
     FlippedCritic,
+    /// The linear policy ascends the taken action's logit, c·∇h(S, A, θ), instead of c·∇ln π.
+    LogitAscent,
     /// The non-greedy fraction divided by T − 1 (the last step index) instead of T.
     FractionOverTMinus1,
 }
@@ -22,6 +24,7 @@ impl Choices for StudyChoice {
     const ALL: &'static [Self] = &[
         StudyChoice::ShiftedReturn,
         StudyChoice::FlippedCritic,
+        StudyChoice::LogitAscent,
         StudyChoice::FractionOverTMinus1,
     ];
 }
@@ -34,6 +37,7 @@ impl std::ops::BitOr for Study {
         Study {
             shifted_return: self.shifted_return || other.shifted_return,
             flipped_critic: self.flipped_critic || other.flipped_critic,
+            logit_ascent: self.logit_ascent || other.logit_ascent,
             fraction_over_t_minus_1: self.fraction_over_t_minus_1 || other.fraction_over_t_minus_1,
         }
     }
@@ -45,6 +49,7 @@ impl std::ops::BitOr for Study {
 pub struct Study {
     pub shifted_return: bool,
     pub flipped_critic: bool,
+    pub logit_ascent: bool,
     pub fraction_over_t_minus_1: bool,
 }
 
@@ -54,11 +59,12 @@ impl Study {
         *self == Study::default()
     }
 
-    /// Only the choices that apply to `algo` (a choice that does not apply is left out of the
-    /// resolved config).
-    pub fn for_algo(mut self, algo: super::Algo) -> Self {
+    /// Only the choices that apply to `algo` and the `policy` parameterisation (a choice that
+    /// does not apply is left out of the resolved config).
+    pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind) -> Self {
         self.shifted_return &= algo == super::Algo::Reinforce;
         self.flipped_critic &= algo == super::Algo::ActorCritic;
+        self.logit_ascent &= policy == super::ParamKind::Linear;
         self
     }
 
@@ -78,6 +84,7 @@ impl Study {
             match c {
                 StudyChoice::ShiftedReturn => s.shifted_return = true,
                 StudyChoice::FlippedCritic => s.flipped_critic = true,
+                StudyChoice::LogitAscent => s.logit_ascent = true,
                 StudyChoice::FractionOverTMinus1 => s.fraction_over_t_minus_1 = true,
             }
         }

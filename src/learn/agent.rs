@@ -7,8 +7,8 @@
 //! method here takes and returns lane-major rows.
 
 use super::adam::LaneAdam;
-use super::neg_score_weights;
 use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
+use super::{neg_logit_weights, neg_score_weights};
 use crate::param::{
     host, retain, rows_tensor, runs_tensor, softmax, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy,
     HostValue, Policy, Value,
@@ -111,6 +111,8 @@ pub struct Agent {
     alpha_theta: LaneRates,
     alpha_w: LaneRates,
     device: Device,
+    /// Ascend the taken action's logit instead of ln π (the study's linear policy).
+    logit_ascent: bool,
     /// Where the time goes, for `pgrad bench` and `summary.json` (never affects results).
     pub timing: Timing,
 }
@@ -151,6 +153,7 @@ impl Agent {
             alpha_theta: LaneRates(alpha_theta),
             alpha_w: LaneRates(alpha_w),
             device: device.clone(),
+            logit_ascent: false,
             timing: Timing::default(),
         }
     }
@@ -172,6 +175,13 @@ impl Agent {
             vec![alpha_w],
             device,
         )
+    }
+
+    /// The study's linear-policy update: ascend c·h(S, A, θ), the taken action's logit, instead of
+    /// c·ln π(A|S, θ).
+    pub fn with_logit_ascent(mut self, on: bool) -> Self {
+        self.logit_ascent = on;
+        self
     }
 
     /// Step by Burn's own `Sgd` instead of [`SgdFromGrads`] (to test that they agree).
@@ -358,7 +368,11 @@ impl Agent {
     pub fn ascend(&mut self, logits: Logits, actions: &[usize], c_theta: &[f32], v: Out, c_w: &[f32], live: &[bool]) {
         let t0 = Instant::now();
         let n_actions = logits.n_actions;
-        let g = neg_score_weights(&logits.host, n_actions, actions, c_theta);
+        let g = if self.logit_ascent {
+            neg_logit_weights(n_actions, actions, c_theta)
+        } else {
+            neg_score_weights(&logits.host, n_actions, actions, c_theta)
+        };
         let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
         let device = &self.device.clone();
         // Weighted sums as [1, n] · [n, 1] products: one graph node each instead of mul + sum

@@ -24,7 +24,7 @@ pub use behaviour::{is_non_greedy, Behaviour};
 pub use lanes::{lockstep, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};
 pub use reinforce::{returns, shifted_returns, Reinforce, Truncation, UpdateMode};
-pub use score::neg_score_weights;
+pub use score::{neg_logit_weights, neg_score_weights};
 
 /// What one training episode did, for `episodes.csv`.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -38,6 +38,17 @@ pub fn neg_score_weights(logits: &[f32], n_actions: usize, actions: &[usize], c:
     out
 }
 
+/// −g_t for the study's linear-policy update, which ascends c_t·h(S_t, A_t, θ): g_t = c_t e_{A_t}.
+/// (Its code subtracted a scalar from every component of φ(S, A), a shift common to all logits;
+/// what is left raises the taken action's logit alone.)
+pub fn neg_logit_weights(n_actions: usize, actions: &[usize], c: &[f32]) -> Vec<f32> {
+    let mut out = vec![0.0f32; actions.len() * n_actions];
+    for (t, (&a, &c_t)) in actions.iter().zip(c).enumerate() {
+        out[t * n_actions + a] = -c_t;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -265,8 +265,9 @@ fn reinforce_ignore_truncation_and_no_gamma_t() {
     assert!((other.theta[0] - hand.theta[0]).abs() > 1e-4);
 }
 
-/// Algorithm 2, by hand, for the actions the learner took; `critic` = −1 flips the w update.
-fn hand_actor_critic(actions: &[usize], terminal: bool, critic: f64) -> Hand {
+/// Algorithm 2, by hand, for the actions the learner took; `critic` = −1 flips the w update, and
+/// `logit` puts the gradient of the taken action's logit, φ(S, A), where ∇ln π stands.
+fn hand_actor_critic_with(actions: &[usize], terminal: bool, critic: f64, logit: bool) -> Hand {
     let mut hand = Hand::new();
     let mut i = 1.0;
     for t in 0..3 {
@@ -275,7 +276,15 @@ fn hand_actor_critic(actions: &[usize], terminal: bool, critic: f64) -> Hand {
         let v_next = if last && terminal { 0.0 } else { hand.v(&OBS[t + 1]) };
         let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
         let phi = Hand::phi(&OBS[t]);
-        let glp = hand.grad_log_pi(&OBS[t], actions[t]);
+        let glp = if logit {
+            let mut g = vec![0.0; 4];
+            for j in 0..2 {
+                g[2 * actions[t] + j] = OBS[t][j] as f64;
+            }
+            g
+        } else {
+            hand.grad_log_pi(&OBS[t], actions[t])
+        };
         for (wk, pk) in hand.w.iter_mut().zip(&phi) {
             *wk += critic * ALPHA_W * delta * pk;
         }
@@ -285,6 +294,10 @@ fn hand_actor_critic(actions: &[usize], terminal: bool, critic: f64) -> Hand {
         i *= GAMMA;
     }
     hand
+}
+
+fn hand_actor_critic(actions: &[usize], terminal: bool, critic: f64) -> Hand {
+    hand_actor_critic_with(actions, terminal, critic, false)
 }
 
 #[test]
@@ -324,6 +337,37 @@ fn actor_critic_with_the_flipped_critic_moves_w_away_from_its_target() {
     assert_close(&w, &hand.w, "w");
     let book = hand_actor_critic(&actions, true, 1.0);
     assert!((book.w[0] - hand.w[0]).abs() > 1e-4, "the sign must matter");
+}
+
+/// The study's linear policy: θ_A ← θ_A + α_θ I δ x(S) for the taken action A only (the
+/// gradient of its logit), every other row unchanged.
+#[test]
+fn the_logit_ascent_update_raises_only_the_taken_actions_logit() {
+    for backend in BACKENDS {
+        let actions = Arc::new(Mutex::new(Vec::new()));
+        let env = ScriptedEnv {
+            obs: OBS.to_vec(),
+            rewards: REWARDS.to_vec(),
+            terminal: true,
+            t: 0,
+            actions: actions.clone(),
+        };
+        let mut agent = agent(backend).with_logit_ascent(true);
+        let mut lane = Lane::new(0, 0, 0, Box::new(env), GAMMA, Behaviour::default())
+            .with_rng(rand::rngs::StdRng::seed_from_u64(11));
+        lanes::episode(&mut ActorCritic::default(), &mut agent, &mut lane);
+        let Some((AnyPolicy::Linear(policy), AnyValue::Fourier(value))) = agent.modules() else {
+            panic!("a linear agent alone");
+        };
+        let theta: Vec<f64> = host(policy.theta.val()).into_iter().map(|x| x as f64).collect();
+        let w: Vec<f64> = host(value.w.val()).into_iter().map(|x| x as f64).collect();
+        let actions = actions.lock().expect("lock").clone();
+        let hand = hand_actor_critic_with(&actions, true, 1.0, true);
+        assert_close(&theta, &hand.theta, "θ");
+        assert_close(&w, &hand.w, "w");
+        let book = hand_actor_critic(&actions, true, 1.0);
+        assert!((book.theta[0] - hand.theta[0]).abs() > 1e-5 || (book.theta[2] - hand.theta[2]).abs() > 1e-5);
+    }
 }
 
 #[test]

@@ -221,7 +221,8 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         return finished(results);
     };
     let device = cfg.backend.train_device();
-    let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device);
+    let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device)
+        .with_logit_ascent(cfg.study.logit_ascent);
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {
             for lane in &lanes {
