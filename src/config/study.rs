@@ -16,6 +16,9 @@ pub enum StudyChoice {
     FlippedCritic,
     /// The linear policy ascends the taken action's logit, c·∇h(S, A, θ), instead of c·∇ln π.
     LogitAscent,
+    /// Actor-critic: both step sizes follow lr₀ (1 + cos(π n / T_max)) / 2 after n environment
+    /// steps, T_max = the run's episodes (a cosine cycle stepped per step, not per episode).
+    CosineLr,
     /// The non-greedy fraction divided by T − 1 (the last step index) instead of T.
     FractionOverTMinus1,
 }
@@ -25,6 +28,7 @@ impl Choices for StudyChoice {
         StudyChoice::ShiftedReturn,
         StudyChoice::FlippedCritic,
         StudyChoice::LogitAscent,
+        StudyChoice::CosineLr,
         StudyChoice::FractionOverTMinus1,
     ];
 }
@@ -38,6 +42,7 @@ impl std::ops::BitOr for Study {
             shifted_return: self.shifted_return || other.shifted_return,
             flipped_critic: self.flipped_critic || other.flipped_critic,
             logit_ascent: self.logit_ascent || other.logit_ascent,
+            cosine_lr: self.cosine_lr || other.cosine_lr,
             fraction_over_t_minus_1: self.fraction_over_t_minus_1 || other.fraction_over_t_minus_1,
         }
     }
@@ -50,6 +55,7 @@ pub struct Study {
     pub shifted_return: bool,
     pub flipped_critic: bool,
     pub logit_ascent: bool,
+    pub cosine_lr: bool,
     pub fraction_over_t_minus_1: bool,
 }
 
@@ -64,6 +70,7 @@ impl Study {
     pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind) -> Self {
         self.shifted_return &= algo == super::Algo::Reinforce;
         self.flipped_critic &= algo == super::Algo::ActorCritic;
+        self.cosine_lr &= algo == super::Algo::ActorCritic;
         self.logit_ascent &= policy == super::ParamKind::Linear;
         self
     }
@@ -85,6 +92,7 @@ impl Study {
                 StudyChoice::ShiftedReturn => s.shifted_return = true,
                 StudyChoice::FlippedCritic => s.flipped_critic = true,
                 StudyChoice::LogitAscent => s.logit_ascent = true,
+                StudyChoice::CosineLr => s.cosine_lr = true,
                 StudyChoice::FractionOverTMinus1 => s.fraction_over_t_minus_1 = true,
             }
         }

@@ -110,7 +110,13 @@ impl Learner for ActorCritic {
         // w ← w + α_w δ ∇v̂(S, w);  θ ← θ + α_θ I δ ∇ln π(A|S, θ).
         // S' gets no gradient (coefficient 0): semi-gradient TD.
         if moves.iter().any(|&m| m) {
+            if lanes.iter().any(|l| l.cosine_period.is_some()) {
+                agent.scale_rates_once(lanes.iter().map(Lane::rate_scale).collect());
+            }
             agent.ascend(logits, &actions, &c_theta, v, &c_w, &moves);
+        }
+        for lane in lanes.iter_mut() {
+            lane.steps += 1;
         }
 
         // I ← γ I;  S ← S'

@@ -113,6 +113,8 @@ pub struct Agent {
     device: Device,
     /// Ascend the taken action's logit instead of ln π (the study's linear policy).
     logit_ascent: bool,
+    /// Multiples of each lane's step sizes for the next update only (the study's cosine cycle).
+    rate_scales: Option<Vec<f64>>,
     /// Where the time goes, for `pgrad bench` and `summary.json` (never affects results).
     pub timing: Timing,
 }
@@ -154,6 +156,7 @@ impl Agent {
             alpha_w: LaneRates(alpha_w),
             device: device.clone(),
             logit_ascent: false,
+            rate_scales: None,
             timing: Timing::default(),
         }
     }
@@ -182,6 +185,11 @@ impl Agent {
     pub fn with_logit_ascent(mut self, on: bool) -> Self {
         self.logit_ascent = on;
         self
+    }
+
+    /// Lane k's step sizes are multiplied by `scales[k]` in the next update only.
+    pub fn scale_rates_once(&mut self, scales: Vec<f64>) {
+        self.rate_scales = Some(scales);
     }
 
     /// Step by Burn's own `Sgd` instead of [`SgdFromGrads`] (to test that they agree).
@@ -415,7 +423,14 @@ impl Agent {
         let mut grads = loss.backward();
         let t1 = Instant::now();
         self.timing.forward_backward += t1 - t0;
-        let (alpha_theta, alpha_w) = (&self.alpha_theta, &self.alpha_w);
+        let scaled = self.rate_scales.take().map(|scales| {
+            let by = |rates: &LaneRates| LaneRates(rates.0.iter().zip(&scales).map(|(a, s)| a * s).collect());
+            (by(&self.alpha_theta), by(&self.alpha_w))
+        });
+        let (alpha_theta, alpha_w) = match &scaled {
+            Some((t, w)) => (t, w),
+            None => (&self.alpha_theta, &self.alpha_w),
+        };
         let optim = &mut self.optim;
         self.params = Some(match self.params.take().expect("params") {
             Params::One { policy, value } => match optim {

@@ -26,6 +26,10 @@ pub struct Lane {
     pub gamma: f64,
     /// How this run draws its actions from π.
     pub behaviour: Behaviour,
+    /// Environment steps taken before the current one, over all episodes.
+    pub steps: u64,
+    /// The study's per-step cosine learning-rate cycle, T_max (`None`: the step sizes as given).
+    pub cosine_period: Option<u64>,
     pub(crate) rng: StdRng,
     /// The learner's state of the episode in progress (its own type); `None` between episodes.
     pub(crate) state: Option<Box<dyn Any + Send>>,
@@ -47,9 +51,25 @@ impl Lane {
             env,
             gamma,
             behaviour,
+            steps: 0,
+            cosine_period: None,
             rng: rng::stream(seed, Stream::Episode, first_episode as u64),
             state: None,
         }
+    }
+
+    /// A lane that has taken `steps` environment steps before (a resumed run), with the study's
+    /// cosine cycle of period `cosine_period` if any.
+    pub fn with_steps(mut self, steps: u64, cosine_period: Option<u64>) -> Self {
+        self.steps = steps;
+        self.cosine_period = cosine_period;
+        self
+    }
+
+    /// The multiple of its step sizes this lane takes now: (1 + cos(π n / T_max)) / 2 after n
+    /// steps with the study's cycle, else 1.
+    pub fn rate_scale(&self) -> f64 {
+        self.cosine_period.map_or(1.0, |t_max| cosine_scale(self.steps, t_max))
     }
 
     /// The lane's next episode draws from `rng` instead of its keyed stream (for tests that
@@ -74,6 +94,12 @@ impl Lane {
     pub(crate) fn keep_state<T: Any + Send>(&mut self, state: T) {
         self.state = Some(Box::new(state));
     }
+}
+
+/// The study's learning-rate cycle, lr(n) = lr₀ (1 + cos(π n / T_max)) / 2 after n steps: 1 at
+/// n = 0, 0 at T_max, 1 again at 2·T_max (PyTorch's `CosineAnnealingLR` stepped past its period).
+pub fn cosine_scale(n: u64, t_max: u64) -> f64 {
+    (1.0 + (std::f64::consts::PI * n as f64 / t_max.max(1) as f64).cos()) / 2.0
 }
 
 /// What the caller wants of a lane after one of its episodes.

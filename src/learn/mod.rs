@@ -21,7 +21,7 @@ mod score;
 pub use actor_critic::ActorCritic;
 pub use agent::{Agent, HostAdam, LaneParams, Logits, Out, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
-pub use lanes::{lockstep, Lane, Next, Snapshot};
+pub use lanes::{cosine_scale, lockstep, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};
 pub use reinforce::{returns, shifted_returns, Reinforce, Truncation, UpdateMode};
 pub use score::{neg_logit_weights, neg_score_weights};

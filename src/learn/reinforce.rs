@@ -132,6 +132,7 @@ impl Reinforce {
             let p = agent.lane_action_probs(position, &phi);
             let action = lane.behaviour.choose(&p, lane.rng.random::<f64>());
             let step = lane.env.step(action);
+            lane.steps += 1;
             ep.tally.act(&p, action, step.reward);
             ep.policy_phi.extend_from_slice(&phi);
             agent.value_features(&obs, &mut ep.value_phi);

@@ -218,6 +218,16 @@ fn the_shifted_return_of_a_three_step_episode() {
     assert_eq!(returns(&[1.0, 2.0, 4.0], 0.5, 0.0), vec![3.0, 4.0, 4.0]);
 }
 
+/// The study's cosine cycle at n = 0, T_max/2, T_max and 2·T_max.
+#[test]
+fn the_cosine_cycle_at_its_landmarks() {
+    assert_eq!(cosine_scale(0, 500), 1.0);
+    assert_eq!(cosine_scale(250, 500), 0.5);
+    assert_eq!(cosine_scale(500, 500), 0.0);
+    assert_eq!(cosine_scale(1000, 500), 1.0);
+    assert!((cosine_scale(125, 500) - (1.0 + 0.5f64.sqrt()) / 2.0).abs() < 1e-15);
+}
+
 #[test]
 fn returns_of_a_three_step_episode() {
     assert_eq!(returns(&[1.0, 2.0, 3.0], 0.5, 0.0), vec![2.75, 3.5, 3.0]);

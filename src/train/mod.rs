@@ -201,14 +201,18 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
             }
         };
         let cfg = &p.cfg;
-        lanes.push(Lane::new(
-            i,
-            cfg.seed,
-            p.recorder.episodes(),
-            cfg.env.make(cfg.max_steps),
-            cfg.gamma,
-            cfg.behaviour(),
-        ));
+        let cosine_period = cfg.study.cosine_lr.then_some(cfg.episodes as u64);
+        lanes.push(
+            Lane::new(
+                i,
+                cfg.seed,
+                p.recorder.episodes(),
+                cfg.env.make(cfg.max_steps),
+                cfg.gamma,
+                cfg.behaviour(),
+            )
+            .with_steps(p.recorder.total_steps(), cosine_period),
+        );
         policies.push(p.policy);
         values.push(p.value);
         alpha_theta.push(cfg.alpha_theta);

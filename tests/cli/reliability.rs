@@ -11,8 +11,19 @@ fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
 #[test]
 fn paused_and_resumed_runs_equal_straight_runs() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let cases: [&[&str]; 2] = [
+    let cases: [&[&str]; 3] = [
         &["--episodes", "60"],
+        // The study's cosine cycle runs on over the steps of earlier sessions.
+        &[
+            "--episodes",
+            "30",
+            "--algo",
+            "actor-critic",
+            "--study",
+            "cosine-lr",
+            "--alpha-theta",
+            "0.05",
+        ],
         &[
             "--episodes",
             "40",

@@ -225,4 +225,12 @@ fn study_choices_are_recorded_and_change_the_run() {
     assert!(!config(&other).contains("\"study\""), "{}", config(&other));
     assert_eq!(episodes_without_wall_clock(&other), episodes_without_wall_clock(&book));
     assert_ne!(episodes_without_wall_clock(&study), episodes_without_wall_clock(&book));
+    let (ac, cosine) = (tmp.path().join("ac"), tmp.path().join("cosine"));
+    let ac_args = ["--episodes", "20", "--algo", "actor-critic", "--alpha-theta", "0.05"];
+    assert!(train_into(&ac, &ac_args).status.success());
+    assert!(train_into(&cosine, &[&ac_args[..], &["--study", "cosine-lr"]].concat())
+        .status
+        .success());
+    assert!(config(&cosine).contains("\"cosine_lr\": true"), "{}", config(&cosine));
+    assert_ne!(episodes_without_wall_clock(&cosine), episodes_without_wall_clock(&ac));
 }
