@@ -148,7 +148,8 @@ pub struct SettingsArgs {
     #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
     /// The study's own implementation choices to make, comma-separated (each off by default: the
-    /// book): shifted-return, flipped-critic, logit-ascent, cosine-lr, fraction-over-t-minus1.
+    /// book): shifted-return, flipped-critic, logit-ascent, cosine-lr, torch-init,
+    /// fraction-over-t-minus1.
     #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',')]
     pub study: Vec<StudyChoice>,
     /// No progress output.
@@ -190,7 +191,11 @@ impl SettingsArgs {
             episodes: self.episodes,
             seed,
             backend: self.backend,
-            study: Study::with(&self.study).for_run(self.algo, self.policy.unwrap_or(self.param)),
+            study: Study::with(&self.study).for_run(
+                self.algo,
+                self.policy.unwrap_or(self.param),
+                self.value.unwrap_or(self.param),
+            ),
         }
     }
 }

@@ -10,7 +10,7 @@ use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;
 use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, Reinforce, Truncation, UpdateMode};
-use crate::param::{FourierBasis, FourierKind, ModelSpec, PolicySpec, ValueSpec};
+use crate::param::{FourierBasis, FourierKind, Init, ModelSpec, PolicySpec, ValueSpec};
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -306,13 +306,19 @@ impl RunConfig {
     pub fn model_spec(&self) -> ModelSpec {
         let env = self.env.make(1);
         let policy = match self.policy {
-            ParamKind::Mlp => PolicySpec::Mlp { hidden: self.hidden },
+            ParamKind::Mlp => PolicySpec::Mlp {
+                hidden: self.hidden,
+                init: self.network_init(),
+            },
             ParamKind::Linear => PolicySpec::Linear {
                 bias: self.policy_features == PolicyFeatures::ObsBias,
             },
         };
         let value = match self.value {
-            ParamKind::Mlp => ValueSpec::Mlp { hidden: self.hidden },
+            ParamKind::Mlp => ValueSpec::Mlp {
+                hidden: self.hidden,
+                init: self.network_init(),
+            },
             ParamKind::Linear => {
                 let (angle_pairs, lower, upper) = match self.value_input {
                     ValueInput::Obs => {
@@ -335,6 +341,15 @@ impl RunConfig {
             n_actions: env.n_actions(),
             policy,
             value,
+        }
+    }
+
+    /// How the networks start: Xavier-uniform with zero biases, or PyTorch's default.
+    fn network_init(&self) -> Init {
+        if self.study.torch_init {
+            Init::Torch
+        } else {
+            Init::Xavier
         }
     }
 

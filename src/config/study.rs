@@ -19,6 +19,9 @@ pub enum StudyChoice {
     /// Actor-critic: both step sizes follow lr₀ (1 + cos(π n / T_max)) / 2 after n environment
     /// steps, T_max = the run's episodes (a cosine cycle stepped per step, not per episode).
     CosineLr,
+    /// REINFORCE's networks start as PyTorch's `nn.Linear` does, weights and biases
+    /// U(±1/√fan_in), instead of Xavier-uniform weights and zero biases.
+    TorchInit,
     /// The non-greedy fraction divided by T − 1 (the last step index) instead of T.
     FractionOverTMinus1,
 }
@@ -29,6 +32,7 @@ impl Choices for StudyChoice {
         StudyChoice::FlippedCritic,
         StudyChoice::LogitAscent,
         StudyChoice::CosineLr,
+        StudyChoice::TorchInit,
         StudyChoice::FractionOverTMinus1,
     ];
 }
@@ -43,6 +47,7 @@ impl std::ops::BitOr for Study {
             flipped_critic: self.flipped_critic || other.flipped_critic,
             logit_ascent: self.logit_ascent || other.logit_ascent,
             cosine_lr: self.cosine_lr || other.cosine_lr,
+            torch_init: self.torch_init || other.torch_init,
             fraction_over_t_minus_1: self.fraction_over_t_minus_1 || other.fraction_over_t_minus_1,
         }
     }
@@ -56,6 +61,7 @@ pub struct Study {
     pub flipped_critic: bool,
     pub logit_ascent: bool,
     pub cosine_lr: bool,
+    pub torch_init: bool,
     pub fraction_over_t_minus_1: bool,
 }
 
@@ -65,9 +71,11 @@ impl Study {
         *self == Study::default()
     }
 
-    /// Only the choices that apply to `algo` and the `policy` parameterisation (a choice that
-    /// does not apply is left out of the resolved config).
-    pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind) -> Self {
+    /// Only the choices that apply to `algo` and the `policy` and `value` parameterisations (a
+    /// choice that does not apply is left out of the resolved config).
+    pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind, value: super::ParamKind) -> Self {
+        let mlp = policy == super::ParamKind::Mlp || value == super::ParamKind::Mlp;
+        self.torch_init &= algo == super::Algo::Reinforce && mlp;
         self.shifted_return &= algo == super::Algo::Reinforce;
         self.flipped_critic &= algo == super::Algo::ActorCritic;
         self.cosine_lr &= algo == super::Algo::ActorCritic;
@@ -93,6 +101,7 @@ impl Study {
                 StudyChoice::FlippedCritic => s.flipped_critic = true,
                 StudyChoice::LogitAscent => s.logit_ascent = true,
                 StudyChoice::CosineLr => s.cosine_lr = true,
+                StudyChoice::TorchInit => s.torch_init = true,
                 StudyChoice::FractionOverTMinus1 => s.fraction_over_t_minus_1 = true,
             }
         }

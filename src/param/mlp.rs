@@ -1,31 +1,54 @@
 //! One-hidden-layer ReLU networks: the study's neural policy and value.
 
-use super::{host, xavier_uniform, HostMlp, HostPolicy, Policy, Value};
+use super::init::torch_uniform;
+use super::{host, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
 use burn::module::{Module, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
 use burn::tensor::activation::relu;
 use rand::rngs::StdRng;
 
-/// A `Linear` layer with the given weights ([d_in, d_out], row-major) and zero bias.
-fn linear(weights: Vec<f32>, d_in: usize, d_out: usize, device: &Device) -> Linear {
+/// A `Linear` layer with the given weights ([d_in, d_out], row-major) and bias.
+fn linear(weights: Vec<f32>, bias: Vec<f32>, d_in: usize, d_out: usize, device: &Device) -> Linear {
     Linear {
         weight: Param::from_data(TensorData::new(weights, [d_in, d_out]), device),
-        bias: Some(Param::from_data(TensorData::new(vec![0.0f32; d_out], [d_out]), device)),
+        bias: Some(Param::from_data(TensorData::new(bias, [d_out]), device)),
     }
 }
 
-/// Xavier-uniform weights (layer 1 first, row-major) and zero biases, or all zeros without an RNG
-/// (a shell to load a checkpoint into).
-fn two_layers(d_in: usize, hidden: usize, d_out: usize, rng: Option<&mut StdRng>, device: &Device) -> (Linear, Linear) {
-    let (w1, w2) = match rng {
-        Some(rng) => {
+/// The two layers drawn from `rng` as `init` says (layer 1 first, weights row-major, then its
+/// bias), or all zeros without an RNG (a shell to load a checkpoint into).
+pub(crate) fn two_layers(
+    d_in: usize,
+    hidden: usize,
+    d_out: usize,
+    init: Init,
+    rng: Option<&mut StdRng>,
+    device: &Device,
+) -> (Linear, Linear) {
+    let ((w1, b1), (w2, b2)) = match (rng, init) {
+        (Some(rng), Init::Xavier) => {
             let w1 = xavier_uniform(rng, d_in, hidden);
-            (w1, xavier_uniform(rng, hidden, d_out))
+            (
+                (w1, vec![0.0; hidden]),
+                (xavier_uniform(rng, hidden, d_out), vec![0.0; d_out]),
+            )
         }
-        None => (vec![0.0; d_in * hidden], vec![0.0; hidden * d_out]),
+        (Some(rng), Init::Torch) => {
+            let w1 = torch_uniform(rng, d_in, d_in * hidden);
+            let b1 = torch_uniform(rng, d_in, hidden);
+            let w2 = torch_uniform(rng, hidden, hidden * d_out);
+            ((w1, b1), (w2, torch_uniform(rng, hidden, d_out)))
+        }
+        (None, _) => (
+            (vec![0.0; d_in * hidden], vec![0.0; hidden]),
+            (vec![0.0; hidden * d_out], vec![0.0; d_out]),
+        ),
     };
-    (linear(w1, d_in, hidden, device), linear(w2, hidden, d_out, device))
+    (
+        linear(w1, b1, d_in, hidden, device),
+        linear(w2, b2, hidden, d_out, device),
+    )
 }
 
 /// obs → Linear(hidden) → ReLU → Linear(n_actions); softmax is applied by the learner.
@@ -37,8 +60,15 @@ pub struct PolicyMlp {
 }
 
 impl PolicyMlp {
-    pub fn new(obs_dim: usize, hidden: usize, n_actions: usize, rng: Option<&mut StdRng>, device: &Device) -> Self {
-        let (l1, l2) = two_layers(obs_dim, hidden, n_actions, rng, device);
+    pub fn new(
+        obs_dim: usize,
+        hidden: usize,
+        n_actions: usize,
+        init: Init,
+        rng: Option<&mut StdRng>,
+        device: &Device,
+    ) -> Self {
+        let (l1, l2) = two_layers(obs_dim, hidden, n_actions, init, rng, device);
         PolicyMlp { l1, l2, obs_dim }
     }
 }
@@ -81,8 +111,8 @@ pub struct ValueMlp {
 }
 
 impl ValueMlp {
-    pub fn new(obs_dim: usize, hidden: usize, rng: Option<&mut StdRng>, device: &Device) -> Self {
-        let (l1, l2) = two_layers(obs_dim, hidden, 1, rng, device);
+    pub fn new(obs_dim: usize, hidden: usize, init: Init, rng: Option<&mut StdRng>, device: &Device) -> Self {
+        let (l1, l2) = two_layers(obs_dim, hidden, 1, init, rng, device);
         ValueMlp { l1, l2, obs_dim }
     }
 }

@@ -16,7 +16,7 @@ mod spec;
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
 pub use host::{softmax, HostMlp, HostPolicy, HostValue};
-pub use init::xavier_uniform;
+pub use init::{xavier_uniform, Init};
 pub use linear::LinearSoftmaxPolicy;
 pub use mlp::{PolicyMlp, ValueMlp};
 pub use spec::{AnyPolicy, AnyValue, ModelSpec, PolicySpec, ValueSpec};

@@ -1,6 +1,6 @@
 //! What is needed to rebuild a policy and a value: saved in every checkpoint.
 
-use super::{FourierBasis, FourierValue, HostPolicy, LinearSoftmaxPolicy, Policy, PolicyMlp, Value, ValueMlp};
+use super::{FourierBasis, FourierValue, HostPolicy, Init, LinearSoftmaxPolicy, Policy, PolicyMlp, Value, ValueMlp};
 use burn::module::Module;
 use burn::prelude::*;
 use rand::rngs::StdRng;
@@ -9,8 +9,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum PolicySpec {
-    /// One hidden ReLU layer, Xavier-uniform weights, zero biases.
-    Mlp { hidden: usize },
+    /// One hidden ReLU layer, initialised as `init` says (Xavier-uniform weights and zero biases
+    /// unless told otherwise; left out of the file then).
+    Mlp {
+        hidden: usize,
+        #[serde(default, skip_serializing_if = "Init::is_xavier")]
+        init: Init,
+    },
     /// Softmax over θ_a · x(s); x(s) = obs, or [1, obs] with `bias`. θ starts at 0.
     Linear { bias: bool },
 }
@@ -20,6 +25,8 @@ pub enum PolicySpec {
 pub enum ValueSpec {
     Mlp {
         hidden: usize,
+        #[serde(default, skip_serializing_if = "Init::is_xavier")]
+        init: Init,
     },
     /// wᵀφ(s) over the uncoupled Fourier basis; w starts at 0.
     Fourier(FourierBasis),
@@ -51,8 +58,8 @@ impl ModelSpec {
     /// shapes to load a checkpoint into.
     pub fn policy(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyPolicy {
         match self.policy {
-            PolicySpec::Mlp { hidden } => {
-                AnyPolicy::Mlp(PolicyMlp::new(self.obs_dim, hidden, self.n_actions, rng, device))
+            PolicySpec::Mlp { hidden, init } => {
+                AnyPolicy::Mlp(PolicyMlp::new(self.obs_dim, hidden, self.n_actions, init, rng, device))
             }
             PolicySpec::Linear { bias } => {
                 AnyPolicy::Linear(LinearSoftmaxPolicy::zeros(self.obs_dim, self.n_actions, bias, device))
@@ -62,7 +69,7 @@ impl ModelSpec {
 
     pub fn value(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyValue {
         match &self.value {
-            ValueSpec::Mlp { hidden } => AnyValue::Mlp(ValueMlp::new(self.obs_dim, *hidden, rng, device)),
+            ValueSpec::Mlp { hidden, init } => AnyValue::Mlp(ValueMlp::new(self.obs_dim, *hidden, *init, rng, device)),
             ValueSpec::Fourier(basis) => AnyValue::Fourier(FourierValue::zeros(basis.clone(), device)),
         }
     }

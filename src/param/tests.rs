@@ -174,7 +174,7 @@ fn check_fd(params: &[Vec<f64>; 4], burn_grads: &[Vec<f32>; 4], f: impl Fn(&[Vec
 fn mlp_policy_autodiff_agrees_with_finite_differences() {
     let (d_in, h, na) = (4, 16, 2);
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-    let pol = PolicyMlp::new(d_in, h, na, Some(&mut rng), &dev());
+    let pol = PolicyMlp::new(d_in, h, na, Init::Xavier, Some(&mut rng), &dev());
     let s = [0.03f32, -0.4, 0.1, 0.7];
     let [w1, b1] = linear_params(&pol.l1);
     let [w2, b2] = linear_params(&pol.l2);
@@ -209,7 +209,7 @@ fn mlp_policy_autodiff_agrees_with_finite_differences() {
 fn mlp_value_autodiff_agrees_with_finite_differences() {
     let (d_in, h) = (6, 12);
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-    let v = ValueMlp::new(d_in, h, Some(&mut rng), &dev());
+    let v = ValueMlp::new(d_in, h, Init::Xavier, Some(&mut rng), &dev());
     let s = [0.9f32, 0.1, -0.3, 0.95, 2.0, -5.0];
     let [w1, b1] = linear_params(&v.l1);
     let [w2, b2] = linear_params(&v.l2);
@@ -220,11 +220,38 @@ fn mlp_value_autodiff_agrees_with_finite_differences() {
     check_fd(&[w1, b1, w2, b2], &g, |p| mlp_f64(p, d_in, h, 1, &s64)[0]);
 }
 
+/// The study's REINFORCE networks: weights and biases U(±1/√fan_in), reproducible by seed.
+#[test]
+fn torch_init_draws_weights_and_biases_within_one_over_root_fan_in() {
+    let make = |seed| {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        PolicyMlp::new(4, 128, 2, Init::Torch, Some(&mut rng), &dev())
+    };
+    let (a, b) = (make(1), make(1));
+    let all = |m: &PolicyMlp| {
+        let bias = |l: &burn::nn::Linear| host(l.bias.as_ref().expect("bias").val());
+        [
+            host(m.l1.weight.val()),
+            bias(&m.l1),
+            host(m.l2.weight.val()),
+            bias(&m.l2),
+        ]
+    };
+    assert_eq!(all(&a), all(&b));
+    for (values, fan_in) in all(&a).iter().zip([4.0f32, 4.0, 128.0, 128.0]) {
+        let bound = 1.0 / fan_in.sqrt();
+        assert!(values.iter().all(|x| x.abs() <= bound));
+        assert!(values.iter().fold(0.0f32, |m, x| m.max(x.abs())) > 0.5 * bound);
+    }
+    // Unlike Xavier's, the biases are not zero.
+    assert!(all(&a)[1].iter().all(|&x| x != 0.0));
+}
+
 #[test]
 fn mlp_init_is_xavier_uniform_with_zero_biases_and_reproducible() {
     let make = |seed| {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-        PolicyMlp::new(4, 128, 2, Some(&mut rng), &dev())
+        PolicyMlp::new(4, 128, 2, Init::Xavier, Some(&mut rng), &dev())
     };
     let (a, b, c) = (make(1), make(1), make(2));
     let wa = host(a.l1.weight.val());
@@ -335,7 +362,7 @@ fn host_policy_computes_the_modules_logits() {
     for backend in [Backend::Ndarray, Backend::Flex] {
         let dev = backend.train_device();
         let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-        let mlp = PolicyMlp::new(4, 128, 2, Some(&mut rng), &dev);
+        let mlp = PolicyMlp::new(4, 128, 2, Init::Xavier, Some(&mut rng), &dev);
         let mlp = PolicyMlp {
             l1: burn::nn::Linear {
                 weight: mlp.l1.weight.clone(),
