@@ -148,7 +148,7 @@ pub struct SettingsArgs {
     #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
     /// The study's own implementation choices to make, comma-separated (each off by default: the
-    /// book): shifted-return, flipped-critic, logit-ascent, cosine-lr, torch-init,
+    /// book): shifted-return, flipped-critic, logit-ascent, cosine-lr, torch-init, study-fourier,
     /// fraction-over-t-minus1.
     #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',')]
     pub study: Vec<StudyChoice>,

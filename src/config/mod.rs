@@ -288,6 +288,15 @@ impl RunConfig {
                 self.init_filter_tries,
             ));
         }
+        if self.study.study_fourier
+            && (self.value_input != ValueInput::Obs || self.fourier_basis != FourierKind::Uncoupled)
+        {
+            return Err(out_of_range(
+                "study",
+                "without study-fourier unless the basis is the uncoupled one over observations",
+                "study-fourier",
+            ));
+        }
         if self.study.shifted_return && self.truncation == Truncation::Bootstrap {
             return Err(out_of_range(
                 "study",
@@ -320,7 +329,12 @@ impl RunConfig {
                 init: self.network_init(),
             },
             ParamKind::Linear => {
+                let from_zero = self.study.study_fourier;
                 let (angle_pairs, lower, upper) = match self.value_input {
+                    ValueInput::Obs if from_zero => {
+                        let (lower, upper) = self.env.observation_space();
+                        (Vec::new(), lower, upper)
+                    }
                     ValueInput::Obs => {
                         let (lower, upper) = self.env.observation_bounds();
                         (Vec::new(), lower, upper)
@@ -333,6 +347,7 @@ impl RunConfig {
                     upper,
                     coupling: self.fourier_basis,
                     angle_pairs,
+                    from_zero,
                 })
             }
         };

@@ -22,6 +22,10 @@ pub enum StudyChoice {
     /// REINFORCE's networks start as PyTorch's `nn.Linear` does, weights and biases
     /// U(±1/√fan_in), instead of Xavier-uniform weights and zero biases.
     TorchInit,
+    /// The linear value's Fourier basis as the study's: frequencies 0 … M−1 per observation
+    /// entry, min-max scaled by the observation space's bounds (CartPole's velocities at float32's
+    /// maximum, so their features are constant).
+    StudyFourier,
     /// The non-greedy fraction divided by T − 1 (the last step index) instead of T.
     FractionOverTMinus1,
 }
@@ -33,6 +37,7 @@ impl Choices for StudyChoice {
         StudyChoice::LogitAscent,
         StudyChoice::CosineLr,
         StudyChoice::TorchInit,
+        StudyChoice::StudyFourier,
         StudyChoice::FractionOverTMinus1,
     ];
 }
@@ -48,6 +53,7 @@ impl std::ops::BitOr for Study {
             logit_ascent: self.logit_ascent || other.logit_ascent,
             cosine_lr: self.cosine_lr || other.cosine_lr,
             torch_init: self.torch_init || other.torch_init,
+            study_fourier: self.study_fourier || other.study_fourier,
             fraction_over_t_minus_1: self.fraction_over_t_minus_1 || other.fraction_over_t_minus_1,
         }
     }
@@ -62,6 +68,7 @@ pub struct Study {
     pub logit_ascent: bool,
     pub cosine_lr: bool,
     pub torch_init: bool,
+    pub study_fourier: bool,
     pub fraction_over_t_minus_1: bool,
 }
 
@@ -76,6 +83,7 @@ impl Study {
     pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind, value: super::ParamKind) -> Self {
         let mlp = policy == super::ParamKind::Mlp || value == super::ParamKind::Mlp;
         self.torch_init &= algo == super::Algo::Reinforce && mlp;
+        self.study_fourier &= value == super::ParamKind::Linear;
         self.shifted_return &= algo == super::Algo::Reinforce;
         self.flipped_critic &= algo == super::Algo::ActorCritic;
         self.cosine_lr &= algo == super::Algo::ActorCritic;
@@ -102,6 +110,7 @@ impl Study {
                 StudyChoice::LogitAscent => s.logit_ascent = true,
                 StudyChoice::CosineLr => s.cosine_lr = true,
                 StudyChoice::TorchInit => s.torch_init = true,
+                StudyChoice::StudyFourier => s.study_fourier = true,
                 StudyChoice::FractionOverTMinus1 => s.fraction_over_t_minus_1 = true,
             }
         }

@@ -29,6 +29,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     state_names: &["theta1", "theta2", "theta1_dot", "theta2_dot"],
     action_names: &["torque −1", "torque 0", "torque +1"],
     observation_bounds,
+    observation_space: observation_bounds,
     // The raw state: the two angles from their (cos, sin) pairs, bounds ±π, and the velocities.
     state_input: || {
         let (v1, v2) = (MAX_VEL_1 as f32, MAX_VEL_2 as f32);

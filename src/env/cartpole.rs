@@ -29,6 +29,16 @@ pub const SPEC: EnvSpec = EnvSpec {
     state_names: &["x", "x_dot", "theta", "theta_dot"],
     action_names: &["push left", "push right"],
     observation_bounds,
+    // gym 0.21: x within 2 × 2.4, θ within 2 × 12°, the velocities at float32's maximum.
+    observation_space: || {
+        let high = vec![
+            2.0 * X_THRESHOLD as f32,
+            f32::MAX,
+            2.0 * THETA_THRESHOLD as f32,
+            f32::MAX,
+        ];
+        (high.iter().map(|h| -h).collect(), high)
+    },
     state_input: || {
         let (lower, upper) = observation_bounds();
         (Vec::new(), lower, upper)

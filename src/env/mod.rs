@@ -71,6 +71,8 @@ pub struct EnvSpec {
     pub action_names: &'static [&'static str],
     /// Bounds of each observation entry, for min-max scaling.
     pub observation_bounds: fn() -> (Vec<f32>, Vec<f32>),
+    /// The observation space's bounds as gym 0.21 declared them (the study scaled by these).
+    pub observation_space: fn() -> (Vec<f32>, Vec<f32>),
     /// The raw physical state as a function of the observation, for a Fourier basis over it:
     /// (cos, sin) index pairs to turn back into angles, and the bounds of the resulting inputs.
     pub state_input: fn() -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>),
@@ -116,6 +118,10 @@ impl EnvKind {
 
     pub fn observation_bounds(self) -> (Vec<f32>, Vec<f32>) {
         (self.spec().observation_bounds)()
+    }
+
+    pub fn observation_space(self) -> (Vec<f32>, Vec<f32>) {
+        (self.spec().observation_space)()
     }
 
     pub fn state_input(self) -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>) {

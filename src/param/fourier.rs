@@ -44,6 +44,11 @@ pub struct FourierBasis {
     /// the angle a = atan2(sin, cos), placed where the cosine was. Empty: the observation itself.
     #[serde(default)]
     pub angle_pairs: Vec<[usize; 2]>,
+    /// The study's basis: frequencies 0 … M−1 per input (its constant feature per input, no
+    /// separate one), the inputs min-max scaled in f32 as its NumPy arrays were (a bound of
+    /// ±f32::MAX overflows the range to infinity and scales its input to 0).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub from_zero: bool,
 }
 
 impl FourierBasis {
@@ -54,6 +59,7 @@ impl FourierBasis {
             upper,
             coupling: FourierKind::Uncoupled,
             angle_pairs: Vec::new(),
+            from_zero: false,
         }
     }
 
@@ -64,6 +70,7 @@ impl FourierBasis {
 
     pub fn dim(&self) -> usize {
         match self.coupling {
+            FourierKind::Uncoupled if self.from_zero => self.order * self.inputs(),
             FourierKind::Uncoupled => 1 + self.order * self.inputs(),
             FourierKind::Coupled => (self.order + 1).saturating_pow(self.inputs() as u32),
         }
@@ -94,6 +101,15 @@ impl FourierBasis {
     }
 
     pub fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        if self.from_zero {
+            for (i, &x) in obs.iter().enumerate() {
+                let (lo, hi) = (self.lower[i], self.upper[i]);
+                let z = ((x - lo) / (hi - lo)).clamp(0.0, 1.0) as f64;
+                out.push(1.0);
+                cosines(z, self.order.saturating_sub(1), out);
+            }
+            return;
+        }
         let z = self.scale(obs);
         debug_assert_eq!(z.len(), self.inputs());
         let pi = std::f64::consts::PI;

@@ -282,6 +282,7 @@ fn coupled_basis_is_every_integer_vector_scaled_for_alpha_over_norm() {
         upper: vec![1.0, 1.0],
         coupling: FourierKind::Coupled,
         angle_pairs: vec![],
+        from_zero: false,
     };
     assert_eq!(basis.dim(), 9);
     let mut phi = Vec::new();
@@ -314,6 +315,7 @@ fn coupled_features_give_sgd_the_per_feature_step_alpha_over_norm() {
         upper: vec![1.0, 1.0],
         coupling: FourierKind::Coupled,
         angle_pairs: vec![],
+        from_zero: false,
     };
     let (s, s2) = ([0.2f32, -0.4], [0.5f32, 0.1]);
     let pi = std::f64::consts::PI;
@@ -345,6 +347,7 @@ fn angle_pairs_turn_cos_sin_observations_into_angles() {
         upper: vec![3.2, 3.2, 10.0],
         coupling: FourierKind::Uncoupled,
         angle_pairs: vec![[0, 1], [2, 3]],
+        from_zero: false,
     };
     let (a, b) = (2.5f64, -1.0f64);
     let obs = [a.cos() as f32, a.sin() as f32, b.cos() as f32, b.sin() as f32, 4.0];

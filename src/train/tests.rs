@@ -300,3 +300,39 @@ fn direct_sgd_is_bit_identical_to_burns_sgd() {
         }
     }
 }
+
+/// The study's Fourier basis on CartPole: M features per observation entry starting with the
+/// constant, and the velocities (bounds at float32's maximum) leave every feature unchanged.
+#[test]
+fn the_studys_fourier_features_are_constant_in_cartpoles_velocities() {
+    let cfg = RunConfig {
+        fourier_order: 5,
+        study: crate::config::Study {
+            study_fourier: true,
+            ..Default::default()
+        },
+        ..crate::run::checkpoint::tests_config()
+    };
+    cfg.validate().expect("valid");
+    let crate::param::ValueSpec::Fourier(basis) = cfg.model_spec().value else {
+        panic!("a linear value");
+    };
+    assert_eq!(basis.dim(), 5 * 4);
+    let features = |obs: [f32; 4]| {
+        let mut out = Vec::new();
+        basis.features(&obs, &mut out);
+        out
+    };
+    let a = features([0.3, -1.7, 0.05, 2.4]);
+    assert_eq!(a.len(), 20);
+    assert_eq!(a, features([0.3, 0.9, 0.05, -0.6]), "the velocities must not matter");
+    assert_ne!(a, features([-0.3, -1.7, 0.05, 2.4]), "the position must");
+    for block in a.chunks(5) {
+        assert_eq!(block[0], 1.0, "frequency 0 first");
+    }
+    // x̃ = (0.3 + 4.8) / 9.6 in f32, then cos(m π x̃) for m = 1: the study's bounds, not pgrad's.
+    let z = ((0.3f32 + 4.8) / 9.6) as f64;
+    assert_eq!(a[1], (std::f64::consts::PI * z).cos() as f32);
+    // The velocity blocks are those of x̃ = 0: all ones.
+    assert!(a[5..10].iter().chain(&a[15..20]).all(|&f| f == 1.0));
+}
