@@ -1,6 +1,6 @@
 //! `pgrad sweep`: a grid of runs, in parallel, each in its own one-thread pool.
 //!
-//! With `--jobs` above 1 each work item runs in a child process ([`crate::workers`]): Burn's
+//! With `--jobs` above 1 each work item runs in a child process ([`worker`]): Burn's
 //! autodiff graph registry is one mutex-guarded map per process, and two training threads
 //! sharing it ran 1.6–1.7× faster than one instead of 2× (two processes: 2×).
 //!
