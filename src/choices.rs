@@ -41,5 +41,6 @@ mod tests {
         check::<crate::param::FourierKind>();
         check::<crate::backend::Backend>();
         check::<crate::config::StudyChoice>();
+        check::<crate::config::Profile>();
     }
 }

@@ -3,7 +3,10 @@
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pgrad::backend::Backend;
 use pgrad::choices::Choices;
-use pgrad::config::{parse_step_size, Algo, ParamKind, PolicyFeatures, RunConfig, Study, StudyChoice, ValueInput};
+use pgrad::config::{
+    parse_step_size, Algo, ParamKind, PolicyFeatures, Profile, ProfileDefaults, RunConfig, Study, StudyChoice,
+    ValueInput,
+};
 use pgrad::env::EnvKind;
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
 use pgrad::param::FourierKind;
@@ -133,8 +136,9 @@ pub struct SettingsArgs {
     /// REINFORCE: drop Algorithm 1's γ^t factor from the θ update.
     #[arg(long)]
     pub no_gamma_t: bool,
-    #[arg(long, value_parser = choice::<OptimizerKind>(), default_value = "sgd")]
-    pub optimizer: OptimizerKind,
+    /// [default: sgd; with --profile study, adam for networks]
+    #[arg(long, value_parser = choice::<OptimizerKind>())]
+    pub optimizer: Option<OptimizerKind>,
     /// Act greedily when max_a π(a|s) ≥ p (the study's exploration experiment); p in (0, 1].
     #[arg(long, allow_negative_numbers = true)]
     pub confidence_threshold: Option<f64>,
@@ -152,29 +156,46 @@ pub struct SettingsArgs {
     /// fraction-over-t-minus1.
     #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',')]
     pub study: Vec<StudyChoice>,
+    /// Defaults as the book's boxes (`book`) or as the study's code ran (`study`: every study
+    /// choice that applies, Adam for networks, actor-critic hidden 64, M = 5 for REINFORCE and 3
+    /// for actor-critic); flags given win.
+    #[arg(long, value_parser = choice::<Profile>(), default_value = "book")]
+    pub profile: Profile,
+    /// Study choices to leave off under --profile study, comma-separated (to measure each alone).
+    #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',')]
+    pub without: Vec<StudyChoice>,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
 }
 
 impl SettingsArgs {
-    /// The config with these settings and the given grid values.
+    /// What the profile sets for these settings.
+    pub fn profile_defaults(&self) -> ProfileDefaults {
+        let (policy, value) = (self.policy.unwrap_or(self.param), self.value.unwrap_or(self.param));
+        self.profile.defaults(self.algo, self.env, policy, value)
+    }
+
+    /// The config with these settings and the given grid values (`None`: the profile's).
     pub fn config(
         &self,
         alpha_theta: f64,
         alpha_w: f64,
-        fourier_order: usize,
+        fourier_order: Option<usize>,
         hidden: Option<usize>,
         seed: u64,
     ) -> RunConfig {
+        let profile = self.profile_defaults();
+        let (policy, value) = (self.policy.unwrap_or(self.param), self.value.unwrap_or(self.param));
+        let study = (profile.study.without(&self.without) | Study::with(&self.study)).for_run(self.algo, policy, value);
         RunConfig {
             env: self.env,
             max_steps: self.max_steps.unwrap_or_else(|| self.env.default_max_steps()),
             algo: self.algo,
             policy: self.policy.unwrap_or(self.param),
             value: self.value.unwrap_or(self.param),
-            hidden: hidden.unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
-            fourier_order,
+            hidden: hidden.unwrap_or(profile.hidden),
+            fourier_order: fourier_order.unwrap_or(profile.fourier_order),
             fourier_basis: self.fourier_basis,
             value_input: self.value_input,
             policy_features: self.policy_features,
@@ -184,18 +205,14 @@ impl SettingsArgs {
             update: self.update,
             truncation: self.truncation,
             gamma_t: !self.no_gamma_t,
-            optimizer: self.optimizer,
+            optimizer: self.optimizer.unwrap_or(profile.optimizer),
             confidence_threshold: self.confidence_threshold,
             init_filter: self.init_filter,
             init_filter_tries: self.init_filter_tries,
             episodes: self.episodes,
             seed,
             backend: self.backend,
-            study: Study::with(&self.study).for_run(
-                self.algo,
-                self.policy.unwrap_or(self.param),
-                self.value.unwrap_or(self.param),
-            ),
+            study,
         }
     }
 }
@@ -207,9 +224,10 @@ pub struct TrainArgs {
     /// Hidden units of the MLPs [default: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
     #[arg(long, allow_negative_numbers = true)]
     pub hidden: Option<usize>,
-    /// Fourier order M of the linear value.
-    #[arg(long, default_value_t = 15, allow_negative_numbers = true)]
-    pub fourier_order: usize,
+    /// Fourier order M of the linear value [default: 15; with --profile study, 5 for REINFORCE
+    /// and 3 for actor-critic].
+    #[arg(long, allow_negative_numbers = true)]
+    pub fourier_order: Option<usize>,
     /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12).
     #[arg(long, value_parser = parse_step_size, default_value = "0.01", allow_negative_numbers = true)]
     pub alpha_theta: f64,
@@ -294,7 +312,7 @@ impl SweepArgs {
         let base = self.settings.config(
             first(&grid.alpha_theta),
             first(&grid.alpha_w),
-            grid.fourier_order.first().copied().unwrap_or(0),
+            grid.fourier_order.first().copied(),
             grid.hidden.first().copied(),
             0,
         );
@@ -321,7 +339,7 @@ impl SweepArgs {
             } else if !file.fourier_order.is_empty() {
                 file.fourier_order
             } else {
-                vec![15]
+                vec![self.settings.profile_defaults().fourier_order]
             },
             hidden: if !self.hidden.is_empty() {
                 self.hidden.clone()

@@ -4,7 +4,7 @@ mod settings;
 mod study;
 
 pub use settings::{run_name, step_size, Setting, SETTINGS};
-pub use study::{Study, StudyChoice};
+pub use study::{Profile, ProfileDefaults, Study, StudyChoice};
 
 use crate::backend::Backend;
 use crate::choices::Choices;

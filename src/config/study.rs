@@ -118,6 +118,86 @@ impl Study {
     }
 }
 
+/// A set of defaults: the book's boxes, or everything the study's code did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Profile {
+    #[default]
+    Book,
+    Study,
+}
+
+impl Choices for Profile {
+    const ALL: &'static [Self] = &[Profile::Book, Profile::Study];
+}
+
+/// What a profile sets for a run of `algo` with these parameterisations; flags given on the
+/// command line win over it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProfileDefaults {
+    pub study: Study,
+    pub optimizer: crate::learn::OptimizerKind,
+    pub hidden: usize,
+    pub fourier_order: usize,
+}
+
+impl Profile {
+    pub fn defaults(
+        self,
+        algo: super::Algo,
+        env: crate::env::EnvKind,
+        policy: super::ParamKind,
+        value: super::ParamKind,
+    ) -> ProfileDefaults {
+        use super::{Algo, ParamKind};
+        let network = policy == ParamKind::Mlp || value == ParamKind::Mlp;
+        match self {
+            Profile::Book => ProfileDefaults {
+                study: Study::default(),
+                optimizer: crate::learn::OptimizerKind::Sgd,
+                hidden: super::RunConfig::default_hidden(algo, env),
+                fourier_order: 15,
+            },
+            // Every network with Adam; actor-critic's networks 64 wide on both environments; M = 5
+            // for REINFORCE's value and 3 for actor-critic's.
+            Profile::Study => ProfileDefaults {
+                study: Study::with(StudyChoice::ALL).for_run(algo, policy, value),
+                optimizer: if network {
+                    crate::learn::OptimizerKind::Adam
+                } else {
+                    crate::learn::OptimizerKind::Sgd
+                },
+                hidden: match algo {
+                    Algo::Reinforce => 128,
+                    Algo::ActorCritic => 64,
+                },
+                fourier_order: match algo {
+                    Algo::Reinforce => 5,
+                    Algo::ActorCritic => 3,
+                },
+            },
+        }
+    }
+}
+
+impl Study {
+    /// These choices without those `list` names.
+    pub fn without(mut self, list: &[StudyChoice]) -> Self {
+        for c in list {
+            match c {
+                StudyChoice::ShiftedReturn => self.shifted_return = false,
+                StudyChoice::FlippedCritic => self.flipped_critic = false,
+                StudyChoice::LogitAscent => self.logit_ascent = false,
+                StudyChoice::CosineLr => self.cosine_lr = false,
+                StudyChoice::TorchInit => self.torch_init = false,
+                StudyChoice::StudyFourier => self.study_fourier = false,
+                StudyChoice::FractionOverTMinus1 => self.fraction_over_t_minus_1 = false,
+            }
+        }
+        self
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -131,5 +211,45 @@ mod tests {
         assert_eq!(s.names(), vec!["flipped-critic"]);
         let both = Study::with(&[StudyChoice::FractionOverTMinus1, StudyChoice::ShiftedReturn]);
         assert_eq!(both.names(), vec!["shifted-return", "fraction-over-t-minus1"]);
+        assert_eq!(
+            both.without(&[StudyChoice::ShiftedReturn]).names(),
+            vec!["fraction-over-t-minus1"]
+        );
+    }
+
+    #[test]
+    fn the_study_profile_turns_on_what_the_study_did_for_each_learner() {
+        use crate::config::{Algo, ParamKind};
+        use crate::env::EnvKind;
+        use crate::learn::OptimizerKind;
+        let book = Profile::Book.defaults(Algo::ActorCritic, EnvKind::Acrobot, ParamKind::Mlp, ParamKind::Mlp);
+        assert!(book.study.is_book());
+        assert_eq!(
+            (book.optimizer, book.hidden, book.fourier_order),
+            (OptimizerKind::Sgd, 100, 15)
+        );
+        let ac = Profile::Study.defaults(Algo::ActorCritic, EnvKind::Acrobot, ParamKind::Mlp, ParamKind::Mlp);
+        assert_eq!((ac.optimizer, ac.hidden), (OptimizerKind::Adam, 64));
+        assert_eq!(
+            ac.study.names(),
+            vec!["flipped-critic", "cosine-lr", "fraction-over-t-minus1"]
+        );
+        let linear = Profile::Study.defaults(Algo::Reinforce, EnvKind::Cartpole, ParamKind::Linear, ParamKind::Linear);
+        assert_eq!((linear.optimizer, linear.fourier_order), (OptimizerKind::Sgd, 5));
+        assert_eq!(
+            linear.study.names(),
+            vec![
+                "shifted-return",
+                "logit-ascent",
+                "study-fourier",
+                "fraction-over-t-minus1"
+            ]
+        );
+        let mlp = Profile::Study.defaults(Algo::Reinforce, EnvKind::Cartpole, ParamKind::Mlp, ParamKind::Mlp);
+        assert_eq!(mlp.optimizer, OptimizerKind::Adam);
+        assert_eq!(
+            mlp.study.names(),
+            vec!["shifted-return", "torch-init", "fraction-over-t-minus1"]
+        );
     }
 }

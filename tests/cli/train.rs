@@ -234,3 +234,70 @@ fn study_choices_are_recorded_and_change_the_run() {
     assert!(config(&cosine).contains("\"cosine_lr\": true"), "{}", config(&cosine));
     assert_ne!(episodes_without_wall_clock(&cosine), episodes_without_wall_clock(&ac));
 }
+
+/// `--profile study` resolves to the study's choices for the learner, Adam for networks, hidden
+/// 64 for actor-critic and M = 5 / 3; explicit flags and `--without` win; `--profile book` is
+/// the default, record for record.
+#[test]
+fn the_study_profile_resolves_and_flags_win() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let config = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).expect("config")).expect("json")
+    };
+    let ac = tmp.path().join("ac");
+    let o = train_into(
+        &ac,
+        &[
+            "--episodes",
+            "2",
+            "--algo",
+            "actor-critic",
+            "--param",
+            "mlp",
+            "--env",
+            "acrobot",
+            "--profile",
+            "study",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c = config(&ac);
+    assert_eq!(
+        (c["optimizer"].as_str(), c["hidden"].as_u64()),
+        (Some("adam"), Some(64))
+    );
+    assert_eq!(c["study"]["cosine_lr"], true);
+    assert_eq!(c["study"]["flipped_critic"], true);
+    assert_eq!(c["study"]["shifted_return"], false, "REINFORCE's choice is left out");
+    let linear = tmp.path().join("linear");
+    let o = train_into(
+        &linear,
+        &[
+            "--episodes",
+            "2",
+            "--profile",
+            "study",
+            "--without",
+            "logit-ascent",
+            "--optimizer",
+            "adam",
+            "--fourier-order",
+            "7",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c = config(&linear);
+    assert_eq!(
+        (c["optimizer"].as_str(), c["fourier_order"].as_u64()),
+        (Some("adam"), Some(7))
+    );
+    assert_eq!(c["study"]["logit_ascent"], false);
+    assert_eq!(c["study"]["study_fourier"], true);
+    let (book, plain) = (tmp.path().join("book"), tmp.path().join("plain"));
+    assert!(train_into(&book, &["--episodes", "20", "--profile", "book"])
+        .status
+        .success());
+    assert!(train_into(&plain, &["--episodes", "20"]).status.success());
+    assert_eq!(config(&book), config(&plain));
+    assert_eq!(episodes_without_wall_clock(&book), episodes_without_wall_clock(&plain));
+}
