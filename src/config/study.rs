@@ -103,18 +103,24 @@ impl Study {
     /// The choices `list` names switched on.
     pub fn with(list: &[StudyChoice]) -> Self {
         let mut s = Study::default();
-        for c in list {
-            match c {
-                StudyChoice::ShiftedReturn => s.shifted_return = true,
-                StudyChoice::FlippedCritic => s.flipped_critic = true,
-                StudyChoice::LogitAscent => s.logit_ascent = true,
-                StudyChoice::CosineLr => s.cosine_lr = true,
-                StudyChoice::TorchInit => s.torch_init = true,
-                StudyChoice::StudyFourier => s.study_fourier = true,
-                StudyChoice::FractionOverTMinus1 => s.fraction_over_t_minus_1 = true,
-            }
+        for &c in list {
+            s.set(c, true);
         }
         s
+    }
+
+    /// Switch `choice` on or off.
+    fn set(&mut self, choice: StudyChoice, on: bool) {
+        let flag = match choice {
+            StudyChoice::ShiftedReturn => &mut self.shifted_return,
+            StudyChoice::FlippedCritic => &mut self.flipped_critic,
+            StudyChoice::LogitAscent => &mut self.logit_ascent,
+            StudyChoice::CosineLr => &mut self.cosine_lr,
+            StudyChoice::TorchInit => &mut self.torch_init,
+            StudyChoice::StudyFourier => &mut self.study_fourier,
+            StudyChoice::FractionOverTMinus1 => &mut self.fraction_over_t_minus_1,
+        };
+        *flag = on;
     }
 }
 
@@ -183,16 +189,8 @@ impl Profile {
 impl Study {
     /// These choices without those `list` names.
     pub fn without(mut self, list: &[StudyChoice]) -> Self {
-        for c in list {
-            match c {
-                StudyChoice::ShiftedReturn => self.shifted_return = false,
-                StudyChoice::FlippedCritic => self.flipped_critic = false,
-                StudyChoice::LogitAscent => self.logit_ascent = false,
-                StudyChoice::CosineLr => self.cosine_lr = false,
-                StudyChoice::TorchInit => self.torch_init = false,
-                StudyChoice::StudyFourier => self.study_fourier = false,
-                StudyChoice::FractionOverTMinus1 => self.fraction_over_t_minus_1 = false,
-            }
+        for &c in list {
+            self.set(c, false);
         }
         self
     }
