@@ -220,10 +220,6 @@ impl Agent {
         }
     }
 
-    pub fn device(&self) -> &Device {
-        &self.device
-    }
-
     /// Append the policy features of one observation to `out`.
     pub fn policy_features(&self, obs: &[f32], out: &mut Vec<f32>) {
         match self.params() {
@@ -285,21 +281,6 @@ impl Agent {
             });
         }
         self.acting[k].as_ref().expect("just set")
-    }
-
-    /// π(·|s) of every lane for one state each (`phi`: K feature rows), from the host copies of
-    /// θ, lane-major.
-    pub fn action_probs(&mut self, phi: &[f32]) -> Vec<f32> {
-        let t0 = Instant::now();
-        let acting = self.host_policies();
-        let d = phi.len() / acting.len();
-        let probs = acting
-            .iter()
-            .enumerate()
-            .flat_map(|(k, pi)| pi.as_ref().expect("filled").probs(&phi[k * d..(k + 1) * d]))
-            .collect();
-        self.timing.act += t0.elapsed();
-        probs
     }
 
     /// π(·|s) of lane `k` for the features `phi` of one state, from its host copy of θ.
