@@ -10,10 +10,10 @@ use super::adam::LaneAdam;
 use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
 use super::{neg_logit_weights, neg_score_weights};
 use crate::param::{
-    host, retain, rows_tensor, runs_tensor, softmax, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy,
-    HostValue, Policy, Value,
+    host, host_param, retain, rows_tensor, runs_tensor, softmax, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue,
+    HostPolicy, HostValue, Policy, ProductOrder, Value,
 };
-use burn::module::Module;
+use burn::module::{Module, Param};
 use burn::optim::{GradientsParams, ModuleOptimizer, SgdConfig};
 use burn::prelude::*;
 use std::time::{Duration, Instant};
@@ -44,6 +44,46 @@ enum Optim {
 pub enum Out {
     One(Tensor<2>),
     Lanes(Tensor<3>),
+    /// A linear module's forward pass, done on the host ([`ProductOrder`]): only its feature
+    /// rows (lane-major) are kept, to form its gradient from.
+    Host {
+        phi: Vec<f32>,
+        rows: usize,
+    },
+}
+
+/// One term of the loss: a [1, 1] product, or a [1] sum (kept apart because every reshape is one
+/// more graph node, and a per-step update is mostly the cost of its nodes).
+enum Term {
+    Product(Tensor<2>),
+    Sum(Tensor<1>),
+}
+
+/// A linear module's weights, alone or with a lane axis.
+enum Weights<'a> {
+    One(&'a Param<Tensor<2>>),
+    Lanes(&'a Param<Tensor<3>>),
+}
+
+impl Weights<'_> {
+    fn host(&self) -> Vec<f32> {
+        match self {
+            Weights::One(w) => host_param(w),
+            Weights::Lanes(w) => host_param(w),
+        }
+    }
+
+    /// Σ q ⊙ W (q in W's shape): a term of the loss whose gradient with respect to W is q, exactly.
+    fn dot(&self, q: Vec<f32>) -> Tensor<1> {
+        fn dot<const D: usize>(w: Tensor<D>, q: Vec<f32>) -> Tensor<1> {
+            let (shape, device) = (w.shape(), w.device());
+            (w * Tensor::from_data(TensorData::new(q, shape), &device)).sum()
+        }
+        match self {
+            Weights::One(w) => dot(w.val(), q),
+            Weights::Lanes(w) => dot(w.val(), q),
+        }
+    }
 }
 
 /// A policy forward pass and its host copy (lane-major rows of n_actions).
@@ -115,6 +155,8 @@ pub struct Agent {
     logit_ascent: bool,
     /// Multiples of each lane's step sizes for the next update only (the study's cosine cycle).
     rate_scales: Option<Vec<f64>>,
+    /// Linear modules' products on the host, where they equal the backend's bit for bit.
+    products: Option<ProductOrder>,
     /// Where the time goes, for `pgrad bench` and `summary.json` (never affects results).
     pub timing: Timing,
 }
@@ -157,6 +199,7 @@ impl Agent {
             device: device.clone(),
             logit_ascent: false,
             rate_scales: None,
+            products: ProductOrder::of(device),
             timing: Timing::default(),
         }
     }
@@ -292,8 +335,19 @@ impl Agent {
     }
 
     /// The policy's (`policy`) or the value's forward pass on the autodiff device for `rows`
-    /// feature rows per lane (lane-major), and its host copy.
+    /// feature rows per lane (lane-major), and its host copy. A linear module's is done on the
+    /// host where that gives the backend's bits ([`ProductOrder`]).
     fn forward(&self, phi: &[f32], rows: usize, policy: bool) -> (Out, Vec<f32>) {
+        if let (Some(order), Some((weights, m))) = (self.products, self.linear_weights(policy)) {
+            let out = order.rows_times(self.lanes(), phi, rows, &weights.host(), m);
+            return (
+                Out::Host {
+                    phi: phi.to_vec(),
+                    rows,
+                },
+                out,
+            );
+        }
         let out = match self.params() {
             Params::One { policy: p, value: v } => {
                 let x = rows_tensor(phi, rows, phi.len() / rows, &self.device);
@@ -308,8 +362,81 @@ impl Agent {
         let host = match &out {
             Out::One(t) => host(t.clone()),
             Out::Lanes(t) => host(t.clone()),
+            Out::Host { .. } => unreachable!("made above"),
         };
         (out, host)
+    }
+
+    /// A linear module's weights (θ [·, n_actions, d] or w [·, d, 1]) and their rows m
+    /// (n_actions, or 1); `None` for a network.
+    fn linear_weights(&self, policy: bool) -> Option<(Weights<'_>, usize)> {
+        match (self.params(), policy) {
+            (
+                Params::One {
+                    policy: AnyPolicy::Linear(l),
+                    ..
+                },
+                true,
+            ) => Some((Weights::One(&l.theta), l.theta.dims()[0])),
+            (
+                Params::Lanes {
+                    policy: BatchedPolicy::Linear(l),
+                    ..
+                },
+                true,
+            ) => Some((Weights::Lanes(&l.theta), l.theta.dims()[1])),
+            (
+                Params::One {
+                    value: AnyValue::Fourier(f),
+                    ..
+                },
+                false,
+            ) => Some((Weights::One(&f.w), 1)),
+            (
+                Params::Lanes {
+                    value: BatchedValue::Fourier(f),
+                    ..
+                },
+                false,
+            ) => Some((Weights::Lanes(&f.w), 1)),
+            _ => None,
+        }
+    }
+
+    /// The term of −J for one module's forward pass `out` with the weights `neg_c` (lane-major
+    /// rows of `m`) on its outputs: its gradient with respect to the outputs is `neg_c`.
+    fn term(&self, out: Out, neg_c: &[f32], m: usize, policy: bool) -> Term {
+        let device = &self.device;
+        match out {
+            Out::One(z) => {
+                let rows = z.dims()[0];
+                // Weighted sums as [1, n] · [n, 1] products: one graph node each instead of
+                // mul + sum (Burn's cost is per node; a per-step update has few numbers and many
+                // nodes).
+                match (rows, m, neg_c) {
+                    // One value row (REINFORCE per step): the same product, without a constant.
+                    (1, 1, &[c]) => Term::Product(z.mul_scalar(c)),
+                    (1, _, _) => Term::Product(z.matmul(rows_tensor(neg_c, m, 1, device))),
+                    (_, 1, _) => Term::Product(rows_tensor(neg_c, 1, rows, device).matmul(z)),
+                    _ => Term::Sum((z * rows_tensor(neg_c, rows, m, device)).sum()),
+                }
+            }
+            // Elementwise products, not K tiny matrix products per term: only the loss's
+            // gradients matter, and ∂/∂z is exactly `neg_c` either way.
+            Out::Lanes(z) => {
+                let [k, rows, _] = z.dims();
+                Term::Sum((z * runs_tensor(neg_c, k, rows, m, device)).sum())
+            }
+            // ∇_W Σ_t neg_c_tᵀ (φ_t Wᵀ) = Σ_t φ_tᵀ neg_c_t, summed as the matmul's backward would.
+            Out::Host { phi, rows } => {
+                let order = self.products.expect("a host forward pass has an order");
+                let q = order.weighted_rows(self.lanes(), &phi, rows, neg_c, m);
+                let (weights, _) = self
+                    .linear_weights(policy)
+                    .expect("a host forward pass is a linear module's");
+                Term::Sum(weights.dot(q))
+            }
+        }
     }
 
     /// h(S_t, ·, θ) on the autodiff device for `rows` policy-feature rows per lane (lane-major),
@@ -363,38 +490,17 @@ impl Agent {
             neg_score_weights(&logits.host, n_actions, actions, c_theta)
         };
         let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
-        let device = &self.device.clone();
-        // Weighted sums as [1, n] · [n, 1] products: one graph node each instead of mul + sum
-        // (Burn's cost is per node; a per-step update has few numbers and many nodes).
-        match (logits.z, v) {
-            (Out::One(z), Out::One(v)) => {
-                let rows = z.dims()[0];
-                let value_term = match neg_c_w[..] {
-                    // One row (REINFORCE per step): the same product, without a constant tensor.
-                    [c] => v.mul_scalar(c),
-                    _ => rows_tensor(&neg_c_w, 1, neg_c_w.len(), device).matmul(v),
-                };
-                if rows == 1 {
-                    let policy_term = z.matmul(rows_tensor(&g, n_actions, 1, device));
-                    self.timing.forward_backward += t0.elapsed();
-                    self.descend(policy_term + value_term, live);
-                } else {
-                    let policy_term = (z * rows_tensor(&g, rows, n_actions, device)).sum();
-                    self.timing.forward_backward += t0.elapsed();
-                    self.descend(policy_term + value_term.reshape([1]), live);
-                }
+        let (policy_term, value_term) = (
+            self.term(logits.z, &g, n_actions, true),
+            self.term(v, &neg_c_w, 1, false),
+        );
+        self.timing.forward_backward += t0.elapsed();
+        match (policy_term, value_term) {
+            (Term::Product(a), Term::Product(b)) => self.descend(a + b, live),
+            (Term::Sum(a), Term::Sum(b)) => self.descend(a + b, live),
+            (Term::Product(a), Term::Sum(b)) | (Term::Sum(b), Term::Product(a)) => {
+                self.descend(a.reshape([1]) + b, live)
             }
-            (Out::Lanes(z), Out::Lanes(v)) => {
-                // Elementwise products, not K tiny matrix products per term: only the loss's
-                // gradients matter, and ∂/∂z and ∂/∂v are exactly g and −c_w either way.
-                let [k, rows, _] = z.dims();
-                let value_rows = v.dims()[1];
-                let value_term = (v * runs_tensor(&neg_c_w, k, value_rows, 1, device)).sum();
-                let policy_term = (z * runs_tensor(&g, k, rows, n_actions, device)).sum();
-                self.timing.forward_backward += t0.elapsed();
-                self.descend(policy_term + value_term, live);
-            }
-            _ => unreachable!("the logits and values of one agent have one layout"),
         }
     }
 

@@ -344,7 +344,7 @@ impl ModuleMapper for Select {
 }
 
 fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    super::host(t)
+    super::host_shared(t)
 }
 
 /// Run k's slice of a batched parameter, on the host.

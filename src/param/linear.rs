@@ -3,7 +3,7 @@
 //! φ(s, a) places the feature vector x(s) in the block of action a, so θᵀφ(s, a) = θ_a · x(s) with θ
 //! stored as an [n_actions, feature_dim] matrix, and ∇ ln π(a|s) = φ(s, a) − Σ_b π(b|s) φ(s, b).
 
-use super::{host, HostPolicy, Policy};
+use super::{host_param, HostPolicy, Policy};
 use burn::module::{Module, Param};
 use burn::prelude::*;
 
@@ -53,7 +53,7 @@ impl Policy for LinearSoftmaxPolicy {
     fn to_host(&self) -> HostPolicy {
         let [n_actions, d] = self.theta.dims();
         HostPolicy::Linear {
-            theta: host(self.theta.val()),
+            theta: host_param(&self.theta),
             n_actions,
             d,
             obs_dim: self.obs_dim,

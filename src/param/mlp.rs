@@ -1,7 +1,7 @@
 //! One-hidden-layer ReLU networks: the study's neural policy and value.
 
 use super::init::torch_uniform;
-use super::{host, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
+use super::{host_param, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
 use burn::module::{Module, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -87,13 +87,13 @@ impl Policy for PolicyMlp {
         let [d_in, hidden] = self.l1.weight.dims();
         let n_actions = self.l2.weight.dims()[1];
         let bias = |l: &Linear, n: usize| match &l.bias {
-            Some(b) => host(b.val()),
+            Some(b) => host_param(b),
             None => vec![0.0; n],
         };
         HostPolicy::Mlp(HostMlp {
-            w1: host(self.l1.weight.val()),
+            w1: host_param(&self.l1.weight),
             b1: bias(&self.l1, hidden),
-            w2: host(self.l2.weight.val()),
+            w2: host_param(&self.l2.weight),
             b2: bias(&self.l2, n_actions),
             d_in,
             hidden,

@@ -11,6 +11,7 @@ mod host;
 mod init;
 mod linear;
 mod mlp;
+mod product;
 mod spec;
 
 pub use batched::{retain, BatchedPolicy, BatchedValue};
@@ -19,9 +20,10 @@ pub use host::{softmax, HostMlp, HostPolicy, HostValue};
 pub use init::{xavier_uniform, Init};
 pub use linear::LinearSoftmaxPolicy;
 pub use mlp::{PolicyMlp, ValueMlp};
+pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, ModelSpec, PolicySpec, ValueSpec};
 
-use burn::module::Module;
+use burn::module::{Module, Param};
 use burn::prelude::*;
 
 /// A differentiable softmax policy π(a|s, θ) = softmax_a h(s, a, θ).
@@ -59,6 +61,19 @@ pub fn runs_tensor(data: &[f32], runs: usize, rows: usize, cols: usize, device: 
 /// Every float of a tensor, copied to the host.
 pub fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().expect("pgrad's tensors are f32")
+}
+
+/// Every float of a tensor that shares its array (a parameter's value, a slice of one), copied
+/// to the host. burn-ndarray copies a shared array out element by element through a
+/// dynamic-rank iterator (~30 ns a float); ×1 first makes an array of its own (the same bits),
+/// which leaves by a plain copy.
+pub fn host_shared<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    host(t.inner().mul_scalar(1.0))
+}
+
+/// Every float of a parameter, copied to the host.
+pub fn host_param<const D: usize>(p: &Param<Tensor<D>>) -> Vec<f32> {
+    host_shared(p.val())
 }
 
 #[cfg(test)]
