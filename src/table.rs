@@ -1,7 +1,7 @@
 //! Tables of runs: one row per configuration, aggregated over seeds (the study's Tables 1 and 2,
 //! with the spread across seeds the study could not show).
 
-use crate::config::{step_size, ParamKind, RunConfig, SETTINGS};
+use crate::config::{step_size, RunConfig, SETTINGS};
 use crate::run::fsio::write_atomic;
 use crate::run::record::{RunStatus, Summary};
 use crate::run::{CONFIG_FILE, SUMMARY_FILE};
@@ -150,15 +150,13 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
                 .iter()
                 .filter_map(|r| r.summary.solved_at_episode.map(|e| e as f64))
                 .collect();
-            let linear_value = config.value == ParamKind::Linear;
-            let uses_mlp = config.policy == ParamKind::Mlp || config.value == ParamKind::Mlp;
             TableRow {
                 env: config.env.to_string(),
                 algo: config.algo.name().into(),
                 policy: config.policy.name().into(),
                 value: config.value.name().into(),
-                fourier_order: linear_value.then_some(config.fourier_order),
-                hidden: uses_mlp.then_some(config.hidden),
+                fourier_order: config.fourier_order.filter(|_| config.linear_value()),
+                hidden: config.hidden.filter(|_| config.uses_mlp()),
                 alpha_theta: config.alpha_theta,
                 alpha_w: config.alpha_w,
                 seeds: g.len(),

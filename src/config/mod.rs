@@ -18,6 +18,8 @@ use serde::{Deserialize, Serialize};
 /// Acrobot basis is already 769 wide.
 pub const MAX_FOURIER_ORDER: usize = 128;
 pub const MAX_HIDDEN: usize = 4096;
+/// The Fourier order of the book profile.
+pub const DEFAULT_FOURIER_ORDER: usize = 15;
 pub const MAX_EPISODES: usize = 10_000_000;
 pub const MAX_STEPS_LIMIT: usize = 1_000_000;
 /// Largest coupled Fourier basis: (M + 1)ⁿ features cost that many cosines per value call.
@@ -153,10 +155,12 @@ pub struct RunConfig {
     pub algo: Algo,
     pub policy: ParamKind,
     pub value: ParamKind,
-    /// Hidden units of the MLP policy and value.
-    pub hidden: usize,
-    /// The study's M: Fourier frequencies per observation entry (linear value).
-    pub fourier_order: usize,
+    /// Hidden units of the MLP policy and value (none without an MLP: see [`RunConfig::resolved`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hidden: Option<usize>,
+    /// The study's M: Fourier frequencies per observation entry (linear value only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fourier_order: Option<usize>,
     #[serde(default)]
     pub fourier_basis: FourierKind,
     #[serde(default)]
@@ -201,6 +205,36 @@ impl RunConfig {
         }
     }
 
+    /// Whether the policy or the value is an MLP (`hidden` applies).
+    pub fn uses_mlp(&self) -> bool {
+        self.policy == ParamKind::Mlp || self.value == ParamKind::Mlp
+    }
+
+    /// Whether the value is linear (the Fourier settings apply).
+    pub fn linear_value(&self) -> bool {
+        self.value == ParamKind::Linear
+    }
+
+    /// The config as it is saved and compared: a setting that does not apply to this run's
+    /// parameterisation (`hidden` without an MLP, `fourier_order` without a linear value) is
+    /// left out, and one that applies but is missing gets its default. Configs saved before
+    /// settings were left out read back through this too, so their runs still match.
+    pub fn resolved(mut self) -> Self {
+        self.hidden = self.uses_mlp().then(|| self.hidden());
+        self.fourier_order = self.linear_value().then(|| self.fourier_order());
+        self
+    }
+
+    /// Hidden units of the MLPs (the default when not given).
+    pub fn hidden(&self) -> usize {
+        self.hidden.unwrap_or_else(|| Self::default_hidden(self.algo, self.env))
+    }
+
+    /// Fourier order M of the linear value (the book's default of 15 when not given).
+    pub fn fourier_order(&self) -> usize {
+        self.fourier_order.unwrap_or(DEFAULT_FOURIER_ORDER)
+    }
+
     /// `runs/<env>__<algo>__<param>__s<seed>`.
     pub fn default_run_name(&self) -> String {
         let param = if self.policy == self.value {
@@ -238,19 +272,16 @@ impl RunConfig {
                 self.max_steps,
             ));
         }
-        // Out of range is an error whether or not an MLP uses the value.
-        if self.hidden == 0 || self.hidden > MAX_HIDDEN {
-            return Err(out_of_range(
-                "hidden",
-                format!("between 1 and {MAX_HIDDEN}"),
-                self.hidden,
-            ));
+        // Out of range is an error whether or not an MLP uses the value (checked before
+        // `resolved` leaves a setting out).
+        if let Some(h) = self.hidden.filter(|&h| h == 0 || h > MAX_HIDDEN) {
+            return Err(out_of_range("hidden", format!("between 1 and {MAX_HIDDEN}"), h));
         }
-        if self.fourier_order == 0 || self.fourier_order > MAX_FOURIER_ORDER {
+        if let Some(m) = self.fourier_order.filter(|&m| m == 0 || m > MAX_FOURIER_ORDER) {
             return Err(out_of_range(
                 "fourier-order",
                 format!("between 1 and {MAX_FOURIER_ORDER} (higher frequencies alias the state's scale)"),
-                self.fourier_order,
+                m,
             ));
         }
         if self.value == ParamKind::Linear {
@@ -263,7 +294,7 @@ impl RunConfig {
                             "small enough for at most {MAX_FOURIER_FEATURES} coupled features ((M + 1)^{} = {n})",
                             basis.inputs()
                         ),
-                        self.fourier_order,
+                        self.fourier_order(),
                     ));
                 }
             }
@@ -316,7 +347,7 @@ impl RunConfig {
         let env = self.env.make(1);
         let policy = match self.policy {
             ParamKind::Mlp => PolicySpec::Mlp {
-                hidden: self.hidden,
+                hidden: self.hidden(),
                 init: self.network_init(),
             },
             ParamKind::Linear => PolicySpec::Linear {
@@ -325,7 +356,7 @@ impl RunConfig {
         };
         let value = match self.value {
             ParamKind::Mlp => ValueSpec::Mlp {
-                hidden: self.hidden,
+                hidden: self.hidden(),
                 init: self.network_init(),
             },
             ParamKind::Linear => {
@@ -342,7 +373,7 @@ impl RunConfig {
                     ValueInput::State => self.env.state_input(),
                 };
                 ValueSpec::Fourier(FourierBasis {
-                    order: self.fourier_order,
+                    order: self.fourier_order(),
                     lower,
                     upper,
                     coupling: self.fourier_basis,
@@ -417,6 +448,100 @@ impl RunConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn linear_config() -> RunConfig {
+        RunConfig {
+            env: EnvKind::Cartpole,
+            max_steps: 200,
+            algo: Algo::Reinforce,
+            policy: ParamKind::Linear,
+            value: ParamKind::Linear,
+            hidden: None,
+            fourier_order: Some(4),
+            fourier_basis: Default::default(),
+            value_input: Default::default(),
+            policy_features: PolicyFeatures::Obs,
+            alpha_theta: 0.01,
+            alpha_w: 0.001,
+            gamma: 0.99,
+            update: UpdateMode::Step,
+            truncation: Truncation::Ignore,
+            gamma_t: true,
+            optimizer: OptimizerKind::Sgd,
+            confidence_threshold: None,
+            init_filter: None,
+            init_filter_tries: 20,
+            episodes: 1,
+            seed: 3,
+            backend: Backend::Ndarray,
+            study: Default::default(),
+        }
+    }
+
+    /// A setting that does not apply is left out of the resolved config (and of config.json);
+    /// one that applies keeps its value, or gets its default.
+    #[test]
+    fn resolving_leaves_out_the_settings_that_do_not_apply() {
+        let linear = RunConfig {
+            policy: ParamKind::Linear,
+            value: ParamKind::Linear,
+            hidden: Some(32),
+            fourier_order: Some(5),
+            ..linear_config()
+        }
+        .resolved();
+        assert_eq!((linear.hidden, linear.fourier_order), (None, Some(5)));
+        let json = serde_json::to_string(&linear).expect("json");
+        assert!(!json.contains("hidden"), "{json}");
+        let mlp = RunConfig {
+            policy: ParamKind::Mlp,
+            value: ParamKind::Mlp,
+            hidden: None,
+            fourier_order: Some(5),
+            ..linear_config()
+        }
+        .resolved();
+        assert_eq!((mlp.hidden, mlp.fourier_order), (Some(128), None));
+        let mixed = RunConfig {
+            policy: ParamKind::Mlp,
+            value: ParamKind::Linear,
+            ..linear_config()
+        }
+        .resolved();
+        assert!(mixed.hidden.is_some() && mixed.fourier_order.is_some());
+    }
+
+    /// A config.json written before settings were left out (a linear run with "hidden": 128)
+    /// reads back as the same resolved config as today's.
+    #[test]
+    fn configs_that_stored_every_setting_read_back_resolved() {
+        let today = RunConfig {
+            policy: ParamKind::Linear,
+            value: ParamKind::Linear,
+            ..linear_config()
+        }
+        .resolved();
+        let mut old: serde_json::Value = serde_json::to_value(&today).expect("json");
+        old["hidden"] = serde_json::json!(128);
+        let read: RunConfig = serde_json::from_value(old).expect("an old config reads");
+        assert_ne!(read, today);
+        assert_eq!(read.resolved(), today);
+    }
+
+    /// Out of range is an error also where the setting does not apply.
+    #[test]
+    fn a_setting_out_of_range_is_an_error_even_where_it_does_not_apply() {
+        let linear = RunConfig {
+            policy: ParamKind::Linear,
+            value: ParamKind::Linear,
+            hidden: Some(0),
+            ..linear_config()
+        };
+        assert!(matches!(
+            linear.validate(),
+            Err(ConfigError::OutOfRange { flag: "hidden", .. })
+        ));
+    }
 
     #[test]
     fn step_sizes_parse_in_the_studys_notations() {

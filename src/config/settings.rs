@@ -1,7 +1,7 @@
 //! The settings that tell runs apart, once: table captions and "other settings", plot legends
 //! and the run-folder names of a sweep all read this list, in its order.
 
-use super::{ParamKind, RunConfig};
+use super::RunConfig;
 
 /// One setting of a run and where it shows.
 pub struct Setting {
@@ -24,14 +24,6 @@ const NONE: fn(&RunConfig) -> Option<String> = |_| None;
 
 fn lower<T: std::fmt::Debug>(v: T) -> Option<String> {
     Some(format!("{v:?}").to_lowercase())
-}
-
-fn linear_value(c: &RunConfig) -> bool {
-    c.value == ParamKind::Linear
-}
-
-fn uses_mlp(c: &RunConfig) -> bool {
-    c.policy == ParamKind::Mlp || c.value == ParamKind::Mlp
 }
 
 /// Every setting, in the order tables, legends and folder names list them.
@@ -73,8 +65,8 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("M="),
         always: false,
         folder: Some("M"),
-        shown: |c| linear_value(c).then(|| c.fourier_order.to_string()),
-        in_folder: |c| linear_value(c).then(|| c.fourier_order.to_string()),
+        shown: |c| c.fourier_order.map(|m| m.to_string()),
+        in_folder: |c| c.fourier_order.map(|m| m.to_string()),
     },
     Setting {
         table: None,
@@ -97,8 +89,8 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("hidden "),
         always: false,
         folder: Some("h"),
-        shown: |c| Some(c.hidden.to_string()),
-        in_folder: |c| uses_mlp(c).then(|| c.hidden.to_string()),
+        shown: |c| c.hidden.map(|h| h.to_string()),
+        in_folder: |c| c.hidden.map(|h| h.to_string()),
     },
     Setting {
         table: Some("episodes"),

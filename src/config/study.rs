@@ -162,7 +162,7 @@ impl Profile {
                 study: Study::default(),
                 optimizer: crate::learn::OptimizerKind::Sgd,
                 hidden: super::RunConfig::default_hidden(algo, env),
-                fourier_order: 15,
+                fourier_order: super::DEFAULT_FOURIER_ORDER,
             },
             // Every network with Adam; actor-critic's networks 64 wide on both environments; M = 5
             // for REINFORCE's value and 3 for actor-critic's.

@@ -46,7 +46,7 @@ impl CheckpointMeta {
         CheckpointMeta {
             format: "pgrad-checkpoint-1".into(),
             pgrad_version: env!("CARGO_PKG_VERSION").into(),
-            config: config.clone(),
+            config: config.clone().resolved(),
             model: model.clone(),
             episodes_trained,
         }
@@ -196,10 +196,13 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
                 detail: format!("no {name} section"),
             })
     };
-    let meta: CheckpointMeta = serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
-        path: p.clone(),
-        detail: format!("meta.json: {e}"),
-    })?;
+    let mut meta: CheckpointMeta =
+        serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
+            path: p.clone(),
+            detail: format!("meta.json: {e}"),
+        })?;
+    // Checkpoints written before settings that do not apply were left out still hold them.
+    meta.config = meta.config.resolved();
     let mismatch = |e: burn::store::RecordError| CheckpointError::Mismatch {
         path: p.clone(),
         detail: format!("{e:?}"),
@@ -287,8 +290,8 @@ mod roundtrip {
             algo: Algo::Reinforce,
             policy,
             value,
-            hidden: 16,
-            fourier_order: 4,
+            hidden: Some(16),
+            fourier_order: Some(4),
             fourier_basis: Default::default(),
             value_input: Default::default(),
             policy_features: PolicyFeatures::ObsBias,
@@ -346,7 +349,7 @@ mod roundtrip {
             std::fs::write(&path, &bytes).expect("write");
             let plain = Backend::Ndarray.device();
             let loaded = load(&path, &plain).expect("load");
-            assert_eq!(loaded.meta.config, cfg);
+            assert_eq!(loaded.meta.config, cfg.clone().resolved());
             let before = outputs(&policy.valid(), &value.valid(), &plain);
             assert_eq!(before, outputs(&loaded.policy, &loaded.value, &plain), "{p:?}/{v:?}");
         }
@@ -387,7 +390,7 @@ mod roundtrip {
         let dir = tempfile::tempdir().expect("tempdir");
         let dev = Backend::Ndarray.device();
         let small = RunConfig {
-            hidden: 8,
+            hidden: Some(8),
             ..config(ParamKind::Mlp, ParamKind::Mlp)
         };
         let mut rng = crate::rng::stream(0, crate::rng::Stream::Init, 0);

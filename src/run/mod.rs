@@ -78,7 +78,9 @@ pub fn read_summary(dir: &Path) -> Option<Summary> {
 pub fn read_config(dir: &Path) -> Result<RunConfig> {
     let path = dir.join(CONFIG_FILE);
     let text = std::fs::read_to_string(&path).with_context(|| format!("{} holds no run", dir.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a pgrad config", path.display()))
+    let cfg: RunConfig =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a pgrad config", path.display()))?;
+    Ok(cfg.resolved())
 }
 
 /// The run folders (those with a `config.json`) named by `dirs`: a run folder itself, a sweep

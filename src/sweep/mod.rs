@@ -44,12 +44,26 @@ impl Sweep {
         PathBuf::from("sweeps").join(name.rsplit_once("__s").map_or(name.as_str(), |(head, _)| head))
     }
 
-    /// Every (config, seed), in a fixed order: M, then α_θ, α_w, hidden, and seed innermost.
+    /// The base config resolved ([`RunConfig::resolved`]); the grid as given.
+    pub fn resolved(self) -> Self {
+        Sweep {
+            base: self.base.resolved(),
+            grid: self.grid,
+        }
+    }
+
+    /// Every (config, seed), in a fixed order: M, then α_θ, α_w, hidden, and seed innermost;
+    /// resolved (a setting that does not apply left out).
     pub fn runs(&self) -> Vec<RunConfig> {
-        let hidden = if self.grid.hidden.is_empty() {
+        self.expanded().into_iter().map(RunConfig::resolved).collect()
+    }
+
+    /// The grid's configs as given (to check every value's range, also where it does not apply).
+    fn expanded(&self) -> Vec<RunConfig> {
+        let hidden: Vec<Option<usize>> = if self.grid.hidden.is_empty() {
             vec![self.base.hidden]
         } else {
-            self.grid.hidden.clone()
+            self.grid.hidden.iter().copied().map(Some).collect()
         };
         let mut runs = Vec::new();
         for &m in &self.grid.fourier_order {
@@ -58,7 +72,7 @@ impl Sweep {
                     for &h in &hidden {
                         for &seed in &self.grid.seeds {
                             runs.push(RunConfig {
-                                fourier_order: m,
+                                fourier_order: Some(m),
                                 alpha_theta: at,
                                 alpha_w: aw,
                                 hidden: h,
@@ -86,9 +100,9 @@ impl Sweep {
             bail!("the grid expands to {n} runs, more than the limit of {MAX_SWEEP_RUNS}");
         }
         let mut names = std::collections::HashSet::new();
-        for cfg in self.runs() {
+        for cfg in self.expanded() {
             cfg.validate()?;
-            let name = run_name(&cfg);
+            let name = run_name(&cfg.resolved());
             if !names.insert(name.clone()) {
                 bail!("the grid holds the run {name} twice: a value is repeated on one of its axes");
             }
@@ -115,6 +129,7 @@ pub fn run_sweep(
     quiet: bool,
 ) -> Result<SweepOutcome> {
     sweep.validate()?;
+    let sweep = &sweep.clone().resolved();
     if out.exists() && !out.is_dir() {
         bail!("output path {} exists and is not a folder", out.display());
     }
@@ -122,7 +137,7 @@ pub fn run_sweep(
     if let Ok(text) = std::fs::read_to_string(&record) {
         let old: Sweep =
             serde_json::from_str(&text).with_context(|| format!("{} is not a sweep record", record.display()))?;
-        if &old != sweep {
+        if &old.resolved() != sweep {
             bail!("{} holds a different sweep; choose another --out", out.display());
         }
     }

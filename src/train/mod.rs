@@ -127,6 +127,7 @@ struct Prepared {
 
 /// Write the config, draw the initial parameters and open the records of a new run.
 fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant) -> Result<Prepared> {
+    let cfg = &cfg.clone().resolved();
     write_json_atomic(&dir.join(CONFIG_FILE), cfg)
         .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))?;
     let spec = cfg.model_spec();

@@ -153,7 +153,7 @@ fn config(algo: Algo, param: ParamKind) -> RunConfig {
         algo,
         policy: param,
         value: param,
-        hidden: 32,
+        hidden: Some(32),
         alpha_theta: 2f64.powi(-8),
         alpha_w: 2f64.powi(-8),
         episodes: 12,
@@ -306,7 +306,7 @@ fn direct_sgd_is_bit_identical_to_burns_sgd() {
 #[test]
 fn the_studys_fourier_features_are_constant_in_cartpoles_velocities() {
     let cfg = RunConfig {
-        fourier_order: 5,
+        fourier_order: Some(5),
         study: crate::config::Study {
             study_fourier: true,
             ..Default::default()

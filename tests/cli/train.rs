@@ -85,8 +85,9 @@ fn a_run_folder_holds_config_records_summary_and_checkpoints() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).expect("config"))
             .expect("config parses");
     assert_eq!(
-        (cfg.episodes, cfg.seed, cfg.max_steps, cfg.fourier_order),
-        (120, 3, 200, 15)
+        (cfg.episodes, cfg.seed, cfg.max_steps, cfg.fourier_order, cfg.hidden),
+        (120, 3, 200, Some(15), None),
+        "a linear run's config.json has no hidden size"
     );
     let rows = read_episodes(&dir.join("episodes.csv")).expect("episodes");
     assert_eq!(rows.len(), 120);
