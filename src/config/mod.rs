@@ -445,37 +445,43 @@ impl RunConfig {
     }
 }
 
+/// A small valid config for tests: CartPole REINFORCE, hidden 16, M = 4, one episode.
+#[cfg(test)]
+pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
+    RunConfig {
+        env: EnvKind::Cartpole,
+        max_steps: 200,
+        algo: Algo::Reinforce,
+        policy,
+        value,
+        hidden: Some(16),
+        fourier_order: Some(4),
+        fourier_basis: Default::default(),
+        value_input: Default::default(),
+        policy_features: PolicyFeatures::ObsBias,
+        alpha_theta: 0.01,
+        alpha_w: 0.001,
+        gamma: 0.99,
+        update: UpdateMode::Step,
+        truncation: Truncation::Ignore,
+        gamma_t: true,
+        optimizer: OptimizerKind::Sgd,
+        confidence_threshold: None,
+        init_filter: None,
+        init_filter_tries: 20,
+        episodes: 1,
+        seed: 3,
+        backend: Backend::Ndarray,
+        study: Default::default(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn linear_config() -> RunConfig {
-        RunConfig {
-            env: EnvKind::Cartpole,
-            max_steps: 200,
-            algo: Algo::Reinforce,
-            policy: ParamKind::Linear,
-            value: ParamKind::Linear,
-            hidden: None,
-            fourier_order: Some(4),
-            fourier_basis: Default::default(),
-            value_input: Default::default(),
-            policy_features: PolicyFeatures::Obs,
-            alpha_theta: 0.01,
-            alpha_w: 0.001,
-            gamma: 0.99,
-            update: UpdateMode::Step,
-            truncation: Truncation::Ignore,
-            gamma_t: true,
-            optimizer: OptimizerKind::Sgd,
-            confidence_threshold: None,
-            init_filter: None,
-            init_filter_tries: 20,
-            episodes: 1,
-            seed: 3,
-            backend: Backend::Ndarray,
-            study: Default::default(),
-        }
+        test_config(ParamKind::Linear, ParamKind::Linear)
     }
 
     /// A setting that does not apply is left out of the resolved config (and of config.json);
@@ -501,7 +507,11 @@ mod tests {
             ..linear_config()
         }
         .resolved();
-        assert_eq!((mlp.hidden, mlp.fourier_order), (Some(128), None));
+        assert_eq!(
+            (mlp.hidden, mlp.fourier_order),
+            (Some(128), None),
+            "the default hidden size"
+        );
         let mixed = RunConfig {
             policy: ParamKind::Mlp,
             value: ParamKind::Linear,

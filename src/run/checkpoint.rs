@@ -278,38 +278,13 @@ pub(crate) fn tests_config() -> RunConfig {
 mod roundtrip {
     use super::*;
     use crate::backend::Backend;
-    use crate::config::{Algo, ParamKind, PolicyFeatures};
-    use crate::learn::{OptimizerKind, Truncation, UpdateMode};
+    use crate::config::ParamKind;
+    use crate::learn::OptimizerKind;
     use crate::param::{host, rows_tensor, Policy, Value};
     use burn::tensor::activation::softmax;
 
     pub(crate) fn config(policy: ParamKind, value: ParamKind) -> RunConfig {
-        RunConfig {
-            env: crate::env::EnvKind::Cartpole,
-            max_steps: 200,
-            algo: Algo::Reinforce,
-            policy,
-            value,
-            hidden: Some(16),
-            fourier_order: Some(4),
-            fourier_basis: Default::default(),
-            value_input: Default::default(),
-            policy_features: PolicyFeatures::ObsBias,
-            alpha_theta: 0.01,
-            alpha_w: 0.001,
-            gamma: 0.99,
-            update: UpdateMode::Step,
-            truncation: Truncation::Ignore,
-            gamma_t: true,
-            optimizer: OptimizerKind::Sgd,
-            confidence_threshold: None,
-            init_filter: None,
-            init_filter_tries: 20,
-            episodes: 1,
-            seed: 3,
-            backend: Backend::Ndarray,
-            study: Default::default(),
-        }
+        crate::config::test_config(policy, value)
     }
 
     fn outputs(policy: &AnyPolicy, value: &AnyValue, device: &Device) -> Vec<u32> {
