@@ -4,7 +4,7 @@
 
 use crate::config::{RunConfig, Setting, SETTINGS};
 use crate::run::record::{read_episodes, EpisodeRow};
-use crate::run::{CONFIG_FILE, EPISODES_FILE};
+use crate::run::{read_config, EPISODES_FILE};
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -58,10 +58,7 @@ fn find_run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
 pub fn load_groups(dirs: &[PathBuf]) -> Result<Vec<Group>> {
     let mut groups: Vec<Group> = Vec::new();
     for dir in find_run_dirs(dirs)? {
-        let text = std::fs::read_to_string(dir.join(CONFIG_FILE))
-            .with_context(|| format!("cannot read {}", dir.join(CONFIG_FILE).display()))?;
-        let cfg: RunConfig = serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a pgrad config", dir.join(CONFIG_FILE).display()))?;
+        let cfg = read_config(&dir)?;
         let rows = read_episodes(&dir.join(EPISODES_FILE))
             .with_context(|| format!("cannot read {}", dir.join(EPISODES_FILE).display()))?;
         if rows.is_empty() {

@@ -4,7 +4,7 @@
 use crate::config::{step_size, RunConfig, SETTINGS};
 use crate::run::fsio::write_atomic;
 use crate::run::record::{RunStatus, Summary};
-use crate::run::{CONFIG_FILE, SUMMARY_FILE};
+use crate::run::{read_config, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -18,10 +18,7 @@ pub struct RunResult {
 }
 
 fn read_run(dir: &Path) -> Result<Option<RunResult>> {
-    let cfg_text = std::fs::read_to_string(dir.join(CONFIG_FILE))
-        .with_context(|| format!("cannot read {}", dir.join(CONFIG_FILE).display()))?;
-    let config: RunConfig = serde_json::from_str(&cfg_text)
-        .with_context(|| format!("{} is not a pgrad config", dir.join(CONFIG_FILE).display()))?;
+    let config = read_config(dir)?;
     let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY_FILE)) else {
         return Ok(None);
     };

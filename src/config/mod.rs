@@ -161,20 +161,27 @@ pub struct RunConfig {
     /// The study's M: Fourier frequencies per observation entry (linear value only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fourier_order: Option<usize>,
-    #[serde(default)]
-    pub fourier_basis: FourierKind,
-    #[serde(default)]
-    pub value_input: ValueInput,
-    pub policy_features: PolicyFeatures,
+    /// Linear value only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fourier_basis: Option<FourierKind>,
+    /// Linear value only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value_input: Option<ValueInput>,
+    /// Linear policy only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy_features: Option<PolicyFeatures>,
     pub alpha_theta: f64,
     pub alpha_w: f64,
     pub gamma: f64,
     /// REINFORCE only.
-    pub update: UpdateMode,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub update: Option<UpdateMode>,
     /// REINFORCE only.
-    pub truncation: Truncation,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truncation: Option<Truncation>,
     /// REINFORCE only: keep Algorithm 1's γ^t factor.
-    pub gamma_t: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma_t: Option<bool>,
     pub optimizer: OptimizerKind,
     pub confidence_threshold: Option<f64>,
     /// The study's Acrobot filter: re-draw initial parameters whose K evaluation episodes all
@@ -220,9 +227,42 @@ impl RunConfig {
     /// left out, and one that applies but is missing gets its default. Configs saved before
     /// settings were left out read back through this too, so their runs still match.
     pub fn resolved(mut self) -> Self {
-        self.hidden = self.uses_mlp().then(|| self.hidden());
-        self.fourier_order = self.linear_value().then(|| self.fourier_order());
+        let (mlp, linear_value) = (self.uses_mlp(), self.linear_value());
+        let (linear_policy, reinforce) = (self.policy == ParamKind::Linear, self.algo == Algo::Reinforce);
+        self.hidden = mlp.then(|| self.hidden());
+        self.fourier_order = linear_value.then(|| self.fourier_order());
+        self.fourier_basis = linear_value.then(|| self.fourier_basis());
+        self.value_input = linear_value.then(|| self.value_input());
+        self.policy_features = linear_policy.then(|| self.policy_features());
+        self.update = reinforce.then(|| self.update());
+        self.truncation = reinforce.then(|| self.truncation());
+        self.gamma_t = reinforce.then(|| self.gamma_t());
         self
+    }
+
+    pub fn fourier_basis(&self) -> FourierKind {
+        self.fourier_basis.unwrap_or_default()
+    }
+
+    pub fn value_input(&self) -> ValueInput {
+        self.value_input.unwrap_or_default()
+    }
+
+    pub fn policy_features(&self) -> PolicyFeatures {
+        self.policy_features.unwrap_or_default()
+    }
+
+    pub fn update(&self) -> UpdateMode {
+        self.update.unwrap_or_default()
+    }
+
+    pub fn truncation(&self) -> Truncation {
+        self.truncation.unwrap_or_default()
+    }
+
+    /// Algorithm 1's γ^t factor (on unless `--no-gamma-t`).
+    pub fn gamma_t(&self) -> bool {
+        self.gamma_t.unwrap_or(true)
     }
 
     /// Hidden units of the MLPs (the default when not given).
@@ -298,7 +338,7 @@ impl RunConfig {
                     ));
                 }
             }
-        } else if self.value_input != ValueInput::Obs || self.fourier_basis != FourierKind::Uncoupled {
+        } else if self.value_input() != ValueInput::Obs || self.fourier_basis() != FourierKind::Uncoupled {
             return Err(out_of_range(
                 "value-input",
                 "obs (the default) unless the value is linear",
@@ -320,7 +360,7 @@ impl RunConfig {
             ));
         }
         if self.study.study_fourier
-            && (self.value_input != ValueInput::Obs || self.fourier_basis != FourierKind::Uncoupled)
+            && (self.value_input() != ValueInput::Obs || self.fourier_basis() != FourierKind::Uncoupled)
         {
             return Err(out_of_range(
                 "study",
@@ -328,7 +368,7 @@ impl RunConfig {
                 "study-fourier",
             ));
         }
-        if self.study.shifted_return && self.truncation == Truncation::Bootstrap {
+        if self.study.shifted_return && self.truncation() == Truncation::Bootstrap {
             return Err(out_of_range(
                 "study",
                 "without shifted-return when --truncation bootstrap (the study's return has no bootstrap)",
@@ -351,7 +391,7 @@ impl RunConfig {
                 init: self.network_init(),
             },
             ParamKind::Linear => PolicySpec::Linear {
-                bias: self.policy_features == PolicyFeatures::ObsBias,
+                bias: self.policy_features() == PolicyFeatures::ObsBias,
             },
         };
         let value = match self.value {
@@ -361,7 +401,7 @@ impl RunConfig {
             },
             ParamKind::Linear => {
                 let from_zero = self.study.study_fourier;
-                let (angle_pairs, lower, upper) = match self.value_input {
+                let (angle_pairs, lower, upper) = match self.value_input() {
                     ValueInput::Obs if from_zero => {
                         let (lower, upper) = self.env.observation_space();
                         (Vec::new(), lower, upper)
@@ -376,7 +416,7 @@ impl RunConfig {
                     order: self.fourier_order(),
                     lower,
                     upper,
-                    coupling: self.fourier_basis,
+                    coupling: self.fourier_basis(),
                     angle_pairs,
                     from_zero,
                 })
@@ -418,9 +458,9 @@ impl RunConfig {
 
     pub fn reinforce(&self) -> Reinforce {
         Reinforce {
-            update: self.update,
-            truncation: self.truncation,
-            gamma_t: self.gamma_t,
+            update: self.update(),
+            truncation: self.truncation(),
+            gamma_t: self.gamma_t(),
             shifted_return: self.study.shifted_return,
             pad_to: (self.backend == Backend::Flex && self.max_steps > FLEX_EXACT_ROWS).then_some(self.max_steps),
         }
@@ -456,15 +496,15 @@ pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
         value,
         hidden: Some(16),
         fourier_order: Some(4),
-        fourier_basis: Default::default(),
-        value_input: Default::default(),
-        policy_features: PolicyFeatures::ObsBias,
+        fourier_basis: None,
+        value_input: None,
+        policy_features: Some(PolicyFeatures::ObsBias),
         alpha_theta: 0.01,
         alpha_w: 0.001,
         gamma: 0.99,
-        update: UpdateMode::Step,
-        truncation: Truncation::Ignore,
-        gamma_t: true,
+        update: Some(UpdateMode::Step),
+        truncation: Some(Truncation::Ignore),
+        gamma_t: Some(true),
         optimizer: OptimizerKind::Sgd,
         confidence_threshold: None,
         init_filter: None,
@@ -519,6 +559,22 @@ mod tests {
         }
         .resolved();
         assert!(mixed.hidden.is_some() && mixed.fourier_order.is_some());
+        assert_eq!(
+            mixed.policy_features, None,
+            "an MLP policy has no policy features setting"
+        );
+        let ac = RunConfig {
+            algo: Algo::ActorCritic,
+            ..linear_config()
+        }
+        .resolved();
+        assert_eq!(
+            (ac.update, ac.truncation, ac.gamma_t),
+            (None, None, None),
+            "REINFORCE-only settings"
+        );
+        let json = serde_json::to_string(&ac).expect("json");
+        assert!(!json.contains("update") && !json.contains("gamma_t"), "{json}");
     }
 
     /// A config.json written before settings were left out (a linear run with "hidden": 128)

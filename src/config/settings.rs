@@ -121,7 +121,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("update "),
         always: false,
         folder: None,
-        shown: |c| lower(c.update),
+        shown: |c| c.update.and_then(lower),
         in_folder: NONE,
     },
     Setting {
@@ -129,7 +129,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("truncation "),
         always: false,
         folder: None,
-        shown: |c| lower(c.truncation),
+        shown: |c| c.truncation.and_then(lower),
         in_folder: NONE,
     },
     Setting {
@@ -137,7 +137,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| Some(if c.gamma_t { "on" } else { "off" }.to_string()),
+        shown: |c| c.gamma_t.map(|on| if on { "on" } else { "off" }.to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -153,7 +153,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| lower(c.fourier_basis),
+        shown: |c| c.fourier_basis.and_then(lower),
         in_folder: NONE,
     },
     Setting {
@@ -161,7 +161,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| lower(c.value_input),
+        shown: |c| c.value_input.and_then(lower),
         in_folder: NONE,
     },
     Setting {
@@ -169,7 +169,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| lower(c.policy_features),
+        shown: |c| c.policy_features.and_then(lower),
         in_folder: NONE,
     },
     Setting {

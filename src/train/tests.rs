@@ -179,8 +179,8 @@ fn lanes_of_actor_critic_linear_equals_solo_runs() {
 #[test]
 fn lanes_of_reinforce_mlp_episode_updates_equal_runs_alone() {
     check(RunConfig {
-        update: UpdateMode::Episode,
-        truncation: crate::learn::Truncation::Bootstrap,
+        update: Some(UpdateMode::Episode),
+        truncation: Some(crate::learn::Truncation::Bootstrap),
         max_steps: 40,
         ..config(Algo::Reinforce, ParamKind::Mlp)
     });
@@ -224,7 +224,7 @@ fn lanes_of_reinforce_on_flex_equals_solo_runs_past_256_steps() {
     let cfg = RunConfig {
         env: EnvKind::Acrobot,
         max_steps: 500,
-        update: UpdateMode::Episode,
+        update: Some(UpdateMode::Episode),
         episodes: 3,
         backend: Backend::Flex,
         ..config(Algo::Reinforce, ParamKind::Mlp)
@@ -274,7 +274,7 @@ fn direct_sgd_is_bit_identical_to_burns_sgd() {
         ] {
             let cfg = RunConfig {
                 algo,
-                update,
+                update: Some(update),
                 backend,
                 ..cfg.clone()
             };
