@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
-# Regenerate every table and figure of the study's section 6 (and pgrad's additions) into results/.
+# Regenerate every table and figure of the study's section 6 twice, and pgrad's additions:
+#   results/book/    Sutton & Barto's boxes (pgrad's defaults) on the study's grids, episode counts
+#                    and step sizes, 5 seeds where the study ran one;
+#   results/study/   the same experiments as the study's code ran them (`--profile study`), Tables 1
+#                    and 2 with 10 seeds beside the study's own numbers, the figures with 5 seeds, and
+#                    an ablation: each of the study's choices off alone.
 #
-#   scripts/reproduce.sh            the full study: the study's grids, episode counts, step sizes and
-#                                   hidden sizes, with 5 seeds where the study used one
-#   scripts/reproduce.sh --quick    the same pipeline with a few episodes and one seed (about a minute)
+#   scripts/reproduce.sh            everything
+#   scripts/reproduce.sh --quick    the same pipeline with a few episodes and one or two seeds
 #
 # Environment: PGRAD (the binary; default: build target/release/pgrad), RESULTS_DIR (default
 # results; for --quick, runs/reproduce-quick/results), WORK_DIR (run folders, default runs/reproduce; not committed), JOBS (default: all cores).
@@ -16,39 +20,83 @@ if [ -z "${PGRAD:-}" ]; then
   cargo build --release --quiet
   PGRAD=target/release/pgrad
 fi
-WORK=${WORK_DIR:-runs/reproduce}
-RESULTS=${RESULTS_DIR:-results}
+WORK_ROOT=${WORK_DIR:-runs/reproduce}
+RESULTS_ROOT=${RESULTS_DIR:-results}
 # A quick run never overwrites the committed results.
-if [ "$QUICK" = 1 ]; then WORK="$WORK-quick"; RESULTS=${RESULTS_DIR:-$WORK/results}; fi
+if [ "$QUICK" = 1 ]; then WORK_ROOT="$WORK_ROOT-quick"; RESULTS_ROOT=${RESULTS_DIR:-$WORK_ROOT/results}; fi
 JOBS=${JOBS:-$(nproc 2>/dev/null || echo 2)}
-mkdir -p "$RESULTS" "$WORK"
 START=$(date +%s)
 
-# Episode counts and seeds: the study's, or tiny ones for --quick.
+# Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
-  E300=8; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SMOOTH=3
+  E300=8; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SEEDS10=0..2; SMOOTH=3
 else
-  E300=300; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SMOOTH=20
+  E300=300; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS10=0..10; SMOOTH=20
 fi
 
+# Which reproduction the functions below write: `part book` or `part study`.
+part() {
+  PART=$1
+  WORK="$WORK_ROOT/$PART"; RESULTS="$RESULTS_ROOT/$PART"
+  if [ "$PART" = study ]; then PROFILE=(--profile study); else PROFILE=(); fi
+  mkdir -p "$RESULTS" "$WORK"
+}
+
 log() { echo "[$(( $(date +%s) - START ))s] $*" >&2; }
-sweep() { # sweep NAME ARGS...: a pgrad sweep into $WORK/NAME
+sweep() { # sweep NAME ARGS...: a pgrad sweep into $WORK/NAME (5 seeds unless ARGS say otherwise)
   local name=$1; shift
-  log "sweep $name: $*"
+  log "$PART: sweep $name: $*"
   # Runs whose parameters share one shape train as batches, one per job (their records are the
   # same as alone).
-  "$PGRAD" sweep --quiet --jobs "$JOBS" --vectorise auto --seeds "$SEEDS" --out "$WORK/$name" "$@" > "$WORK/$name.table.txt"
+  "$PGRAD" sweep --quiet --jobs "$JOBS" --vectorise auto --seeds "${SWEEP_SEEDS:-$SEEDS}" ${PROFILE[@]+"${PROFILE[@]}"} \
+    --out "$WORK/$name" "$@" > "$WORK/$name.table.txt"
 }
 plot() { # plot OUTFILE ARGS...
   local out=$1; shift
   "$PGRAD" plot --out "$RESULTS/$out" "$@" > /dev/null
-  log "figure $out"
+  log "$PART: figure $out"
 }
-table() { # table NAME: copy a sweep's table into results/
+table() { # table NAME: copy a sweep's table into the results
   cp "$WORK/$1/table.md" "$RESULTS/$1.md"
   cp "$WORK/$1/table.csv" "$RESULTS/$1.csv"
 }
+merge() { # merge NAME DIRS...: one table of several sweeps, into the results
+  local name=$1; shift
+  "$PGRAD" table "$@" --out "$WORK/$name" > /dev/null
+  table "$name"
+}
+against_study() { # against_study NAME REFERENCE.csv: the sweep's table beside the study's numbers
+  "$PGRAD" table "$WORK/$1" --reference "$2" --out "$WORK/$1" > /dev/null
+  table "$1"
+  cp "$WORK/$1/comparison.md" "$RESULTS/$1_vs_study.md"
+  cp "$WORK/$1/comparison.csv" "$RESULTS/$1_vs_study.csv"
+}
+ablation() { # ablation NAME BASE-ARGS -- CHOICE...: the profile, then each CHOICE off alone, then the book
+  local name=$1; shift
+  local args=()
+  while [ "$1" != -- ]; do args+=("$1"); shift; done
+  shift
+  local dirs=("$WORK/${name}_profile")
+  sweep "${name}_profile" "${args[@]}"
+  for c in "$@"; do
+    if [ "$c" = adam ]; then
+      sweep "${name}_without_adam" "${args[@]}" --optimizer sgd
+      dirs+=("$WORK/${name}_without_adam")
+    else
+      sweep "${name}_without_$c" "${args[@]}" --without "$c"
+      dirs+=("$WORK/${name}_without_$c")
+    fi
+  done
+  local profile=("${PROFILE[@]}")
+  PROFILE=()
+  sweep "${name}_book" "${args[@]}"
+  PROFILE=("${profile[@]}")
+  dirs+=("$WORK/${name}_book")
+  "$PGRAD" table "${dirs[@]}" --baseline "$WORK/${name}_profile" --out "$WORK/$name" > /dev/null
+  cp "$WORK/$name/ablation.md" "$RESULTS/$name.md"
+}
 
+book() {
 # 6.1.1 CartPole, REINFORCE with baseline: Table 1 (linear) and Figures 3, 4 (neural).
 sweep table1 --env cartpole --algo reinforce --param linear --fourier-order 5,15,30 \
   --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300
@@ -159,6 +207,105 @@ for m in models/*.pgrad; do
   log "render $m"
 done
 
+}
+
+study() {
+# The study's code as it ran: every --profile study choice that applies (the shifted return, the
+# logit-ascent linear policy, its Fourier basis, PyTorch's initialisation for REINFORCE's
+# networks, the cosine cycle and the flipped critic for actor-critic's, the fraction over T − 1),
+# Adam for networks, actor-critic hidden 64, M = 5 / 3 where a table does not set it.
+
+# Tables 1 and 2 with 10 seeds, each of the study's numbers beside pgrad's spread.
+SWEEP_SEEDS=$SEEDS10 sweep table1 --env cartpole --algo reinforce --param linear --fourier-order 5,15,30 \
+  --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300
+against_study table1 scripts/study/table1.csv
+SWEEP_SEEDS=$SEEDS10 sweep table2 --env acrobot --algo reinforce --param linear --fourier-order 10,15 \
+  --alpha-theta 0.1,0.3 --alpha-w 0.01,0.02 --episodes $E300
+against_study table2 scripts/study/table2.csv
+
+# Figures 3, 4 (CartPole) and 11, 12 (Acrobot): the study's REINFORCE networks ran six (α_θ, α_w)
+# pairs, not a grid.
+PAIRS="2^-8,2^-6 2^-10,2^-7 2^-12,2^-9 2^-14,2^-11 2^-16,2^-13 2^-18,2^-15"
+for env in cartpole acrobot; do
+  dirs=(); k=0
+  for pair in $PAIRS; do
+    k=$((k + 1))
+    sweep "reinforce_mlp_${env}_$k" --env $env --algo reinforce --param mlp \
+      --alpha-theta "${pair%,*}" --alpha-w "${pair#*,}" --episodes $E300
+    dirs+=("$WORK/reinforce_mlp_${env}_$k")
+  done
+  if [ $env = cartpole ]; then n=(03 04); else n=(11 12); fi
+  merge "fig${n[0]}_${env}_reinforce_mlp" "${dirs[@]}"
+  plot "fig${n[0]}_${env}_reinforce_mlp_smoothed.png" "${dirs[@]}" --smooth $SMOOTH --band none \
+    --title "Fig. ${n[0]}: $env, REINFORCE, MLP 128, the study's code: step sizes (smoothed, mean of seeds)"
+  plot "fig${n[1]}_${env}_reinforce_mlp_raw.png" "${dirs[@]}" --smooth 1 --band none \
+    --title "Fig. ${n[1]}: $env, REINFORCE, MLP 128, the study's code: step sizes (raw, mean of seeds)"
+done
+
+# Figure 5: linear against neural.
+sweep fig05_linear --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1000
+sweep fig05_mlp --env cartpole --algo reinforce --param mlp --alpha-theta 2^-12 --alpha-w 2^-9 --episodes $E1000
+plot fig05_cartpole_linear_vs_mlp.png "$WORK/fig05_linear" "$WORK/fig05_mlp" --smooth $SMOOTH --band std \
+  --title "Fig. 5: CartPole, REINFORCE, the study's code: linear vs neural"
+
+# Figures 6, 7: exploration, with the study code's confidence threshold of 0.8 (its text says 0.9).
+sweep fig06_exploration --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1500
+sweep fig07_exploration_threshold --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 \
+  --confidence-threshold 0.8 --episodes $E1500
+plot fig06_exploration.png "$WORK/fig06_exploration" --kind exploration --smooth $SMOOTH \
+  --title "Fig. 6: exploration without a confidence threshold, the study's code (mean of seeds)"
+plot fig07_exploration_threshold.png "$WORK/fig07_exploration_threshold" --kind exploration --smooth $SMOOTH \
+  --title "Fig. 7: exploration with confidence threshold 0.8, the study's code (mean of seeds)"
+
+# Figures 8, 9, 10 (CartPole) and 14, 15, 16 (Acrobot): actor-critic, hidden 64 on both.
+sweep fig08_cartpole_ac --env cartpole --algo actor-critic --param mlp \
+  --alpha-theta 2^-10,2^-12,2^-14,2^-16 --alpha-w 2^-10,2^-13 --episodes $E300
+table fig08_cartpole_ac
+plot fig08_cartpole_ac.png "$WORK/fig08_cartpole_ac" --smooth $SMOOTH --band none \
+  --title "Fig. 8: CartPole, actor-critic, MLP 64, the study's code (smoothed, mean of seeds)"
+sweep fig14_acrobot_ac --env acrobot --algo actor-critic --param mlp \
+  --alpha-theta 2^-10,2^-12,2^-14,2^-16 --alpha-w 2^-12 --episodes $E300
+table fig14_acrobot_ac
+plot fig14_acrobot_ac.png "$WORK/fig14_acrobot_ac" --smooth $SMOOTH --band none \
+  --title "Fig. 14: Acrobot, actor-critic, MLP 64, the study's code (smoothed, mean of seeds)"
+# The long runs: Figure 10's code had α_θ 2^-13, α_w 2^-16 (its caption the reverse, as the
+# book's reproduction uses); Acrobot's with the study's filter of -500 initial episodes.
+for long in "09 cartpole 2^-12 2^-12 $E5000" "10 cartpole 2^-13 2^-16 $E5000" \
+  "15 acrobot 2^-12 2^-12 $E1000 --init-filter 5" "16 acrobot 2^-16 2^-13 $E1000 --init-filter 5"; do
+  set -- $long
+  n=$1 env=$2 at=$3 aw=$4 episodes=$5; shift 5
+  sweep "fig${n}_${env}_ac_long" --env $env --algo actor-critic --param mlp --alpha-theta $at --alpha-w $aw \
+    --episodes $episodes "$@"
+  plot "fig${n}_${env}_ac_long.png" "$WORK/fig${n}_${env}_ac_long" --smooth $SMOOTH --band std \
+    --title "Fig. $n: $env, actor-critic, the study's code, α_θ=$at, α_w=$aw, $episodes episodes"
+  plot "fig${n}_${env}_ac_long_losses.png" "$WORK/fig${n}_${env}_ac_long" --kind losses --smooth $SMOOTH --band std \
+    --title "Fig. $n: $env, actor-critic, the study's code, α_θ=$at, α_w=$aw: losses"
+done
+
+# Figure 13: Acrobot, linear against neural.
+sweep fig13_linear --env acrobot --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.1 --alpha-w 0.01 --episodes $E1500
+sweep fig13_mlp --env acrobot --algo reinforce --param mlp --alpha-theta 2^-14 --alpha-w 2^-11 --episodes $E1500
+plot fig13_acrobot_linear_vs_mlp.png "$WORK/fig13_linear" "$WORK/fig13_mlp" --smooth $SMOOTH --band std \
+  --title "Fig. 13: Acrobot, REINFORCE, the study's code: linear vs neural"
+
+# The ablation: each of the study's choices off alone on top of the profile (and the book, all
+# off), for Table 1's best rows (10 seeds) and the CartPole networks (5 seeds).
+SWEEP_SEEDS=$SEEDS10 ablation ablation_table1_m5 --env cartpole --algo reinforce --param linear --fourier-order 5 \
+  --alpha-theta 0.01 --alpha-w 0.02 --episodes $E300 -- shifted-return logit-ascent study-fourier
+SWEEP_SEEDS=$SEEDS10 ablation ablation_table1_m15 --env cartpole --algo reinforce --param linear --fourier-order 15 \
+  --alpha-theta 0.01 --alpha-w 0.001 --episodes $E300 -- shifted-return logit-ascent study-fourier
+ablation ablation_cartpole_reinforce_mlp --env cartpole --algo reinforce --param mlp \
+  --alpha-theta 2^-12 --alpha-w 2^-9 --episodes $E300 -- adam shifted-return torch-init
+ablation ablation_cartpole_ac_mlp --env cartpole --algo actor-critic --param mlp \
+  --alpha-theta 2^-12 --alpha-w 2^-12 --episodes $E300 -- adam cosine-lr flipped-critic
+
+}
+
+# PARTS (default "book study"): which reproductions to run.
+for p in ${PARTS:-book study}; do
+  case $p in book | study) part $p; $p ;; *) echo "PARTS: book and/or study, not $p" >&2; exit 2 ;; esac
+done
+
 WALL=$(( $(date +%s) - START ))
 {
   echo "# Reproduction run"
@@ -166,6 +313,6 @@ WALL=$(( $(date +%s) - START ))
   echo "- command: \`scripts/reproduce.sh$([ "$QUICK" = 1 ] && echo " --quick")\`"
   echo "- finished: $(date -u '+%Y-%m-%d %H:%M UTC'), wall time ${WALL} s on $(nproc 2>/dev/null || echo '?') cores, $JOBS jobs"
   echo "- pgrad: $("$PGRAD" --version)"
-  echo "- seeds: $SEEDS; episodes: $E300 / $E1000 / $E1500 / $E5000 for the study's 300 / 1000 / 1500 / 5000"
-} > "$RESULTS/RUN.md"
-log "done in ${WALL} s; results in $RESULTS/"
+  echo "- seeds: $SEEDS ($SEEDS10 for the study's Tables 1 and 2 under \`--profile study\`); episodes: $E300 / $E1000 / $E1500 / $E5000 for the study's 300 / 1000 / 1500 / 5000"
+} > "$RESULTS_ROOT/RUN.md"
+log "done in ${WALL} s; results in $RESULTS_ROOT/"

@@ -371,6 +371,17 @@ pub struct TableArgs {
     /// Write table.csv and table.md into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// A reference table (CSV: alpha_theta, alpha_w, mean_return, and optionally fourier_order,
+    /// hidden, std_return), e.g. the study's Table 1: each of its rows beside pgrad's row of the
+    /// same configuration, and whether it lies within 3 standard deviations of pgrad's mean over
+    /// seeds (printed, and written as comparison.csv and comparison.md with --out).
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// A run or sweep folder of one configuration: every configuration of the table against it
+    /// (printed, and written as ablation.md with --out), e.g. the study's profile against the
+    /// same runs with one of its choices off.
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -8,6 +8,7 @@
 pub mod backend;
 pub mod bench;
 pub mod choices;
+pub mod compare;
 pub mod config;
 pub mod env;
 pub mod evaluate;

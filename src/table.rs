@@ -76,6 +76,11 @@ pub struct TableRow {
     pub mean_return: f64,
     /// Sample standard deviation across seeds of those means (0 for one seed).
     pub mean_return_std: f64,
+    /// The lowest and highest of the runs' mean returns.
+    #[serde(skip)]
+    pub mean_return_min: f64,
+    #[serde(skip)]
+    pub mean_return_max: f64,
     /// Mean over seeds of each run's standard deviation of the return (the study's "Std Sum Rewards").
     pub std_return: f64,
     pub last100_mean: f64,
@@ -159,6 +164,8 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
                 seeds: g.len(),
                 mean_return: mean(&means),
                 mean_return_std: sample_std(&means),
+                mean_return_min: means.iter().copied().fold(f64::INFINITY, f64::min),
+                mean_return_max: means.iter().copied().fold(f64::NEG_INFINITY, f64::max),
                 std_return: mean(&stds),
                 last100_mean: mean(&last),
                 last100_std: sample_std(&last),
@@ -318,11 +325,11 @@ pub fn write_tables(rows: &[TableRow], dir: &Path) -> Result<()> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::run::record::RunStatus;
 
-    fn run(
+    pub(crate) fn run(
         at: f64,
         seed: u64,
         mean: f64,

@@ -14,6 +14,9 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         .output()
         .expect("bash runs");
     assert!(o.status.success(), "{}", stderr(&o));
+    let (book, study) = (results.join("book"), results.join("study"));
+    let read =
+        |path: std::path::PathBuf| std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("{}", path.display()));
     for table in [
         "table1",
         "table2",
@@ -24,25 +27,57 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         "acrobot_presets",
         "acrobot_init_filter",
     ] {
-        let md = std::fs::read_to_string(results.join(format!("{table}.md"))).unwrap_or_else(|_| panic!("{table}.md"));
+        let md = read(book.join(format!("{table}.md")));
         assert!(md.contains("| Mean Sum Rewards"), "{table}: {md}");
     }
-    // Table 1 is the study's full 3 × 3 × 3 grid.
-    assert_eq!(
-        std::fs::read_to_string(results.join("table1.csv"))
-            .expect("csv")
-            .lines()
-            .count(),
-        28
-    );
-    for fig in 3..=16 {
-        let found = std::fs::read_dir(&results).expect("dir").any(|e| {
-            let n = e.expect("entry").file_name().to_string_lossy().into_owned();
-            n.starts_with(&format!("fig{fig:02}")) && n.ends_with(".png")
-        });
-        assert!(found, "no figure {fig}");
+    for table in [
+        "table1",
+        "table2",
+        "fig03_cartpole_reinforce_mlp",
+        "fig08_cartpole_ac",
+        "fig11_acrobot_reinforce_mlp",
+        "fig14_acrobot_ac",
+    ] {
+        let md = read(study.join(format!("{table}.md")));
+        assert!(md.contains(", study "), "{table} is not under the profile: {md}");
     }
-    assert!(std::fs::read_to_string(results.join("RUN.md"))
-        .expect("RUN.md")
-        .contains("wall time"));
+    // Tables 1 and 2 are the study's full grids, and every one of its numbers has a row beside it.
+    for (table, rows) in [("table1", 27), ("table2", 8)] {
+        for dir in [&book, &study] {
+            assert_eq!(
+                read(dir.join(format!("{table}.csv"))).lines().count(),
+                rows + 1,
+                "{table}"
+            );
+        }
+        let md = read(study.join(format!("{table}_vs_study.md")));
+        assert!(
+            md.contains(&format!(
+                " of the {rows} numbers of {table} lie within 3 standard deviations"
+            )),
+            "{md}"
+        );
+    }
+    for ablation in [
+        "ablation_table1_m5",
+        "ablation_table1_m15",
+        "ablation_cartpole_reinforce_mlp",
+        "ablation_cartpole_ac_mlp",
+    ] {
+        let md = read(study.join(format!("{ablation}.md")));
+        assert!(
+            md.contains("| the baseline |") && md.contains("without ") && md.contains("the book"),
+            "{ablation}: {md}"
+        );
+    }
+    for fig in 3..=16 {
+        for dir in [&book, &study] {
+            let found = std::fs::read_dir(dir).expect("dir").any(|e| {
+                let n = e.expect("entry").file_name().to_string_lossy().into_owned();
+                n.starts_with(&format!("fig{fig:02}")) && n.ends_with(".png")
+            });
+            assert!(found, "no figure {fig} in {}", dir.display());
+        }
+    }
+    assert!(read(results.join("RUN.md")).contains("wall time"));
 }
