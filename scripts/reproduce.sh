@@ -42,32 +42,46 @@ part() {
   mkdir -p "$RESULTS" "$WORK"
 }
 
+# The parts run in two passes. MODE=sweeps: every sweep, JOBS at a time, each on one core with its
+# runs of one parameter shape as one batch (a batch's records are the same as its runs alone; one
+# batch per core costs less CPU than a sweep's runs dealt over the cores). MODE=outputs: the
+# tables and figures, from the finished sweeps.
+MODE=sweeps
+PIDS=()
 log() { echo "[$(( $(date +%s) - START ))s] $*" >&2; }
-sweep() { # sweep NAME ARGS...: a pgrad sweep into $WORK/NAME (5 seeds unless ARGS say otherwise)
+sweep() { # sweep NAME ARGS...: a pgrad sweep into $WORK/NAME (5 seeds unless SWEEP_SEEDS says otherwise)
   local name=$1; shift
+  [ "$MODE" = sweeps ] || return 0
+  while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n; done
   log "$PART: sweep $name: $*"
-  # Runs whose parameters share one shape train as batches, one per job (their records are the
-  # same as alone).
-  "$PGRAD" sweep --quiet --jobs "$JOBS" --vectorise auto --seeds "${SWEEP_SEEDS:-$SEEDS}" ${PROFILE[@]+"${PROFILE[@]}"} \
-    --out "$WORK/$name" "$@" > "$WORK/$name.table.txt"
+  "$PGRAD" sweep --quiet --jobs 1 --vectorise auto --seeds "${SWEEP_SEEDS:-$SEEDS}" ${PROFILE[@]+"${PROFILE[@]}"} \
+    --out "$WORK/$name" "$@" > "$WORK/$name.table.txt" &
+  PIDS+=($!)
+}
+outputs() { [ "$MODE" = outputs ]; }
+pgrad_table() { # pgrad_table ARGS...: `pgrad table` in the outputs pass
+  if outputs; then "$PGRAD" table "$@" > /dev/null; fi
 }
 plot() { # plot OUTFILE ARGS...
+  outputs || return 0
   local out=$1; shift
   "$PGRAD" plot --out "$RESULTS/$out" "$@" > /dev/null
   log "$PART: figure $out"
 }
 table() { # table NAME: copy a sweep's table into the results
+  outputs || return 0
   cp "$WORK/$1/table.md" "$RESULTS/$1.md"
   cp "$WORK/$1/table.csv" "$RESULTS/$1.csv"
 }
 merge() { # merge NAME DIRS...: one table of several sweeps, into the results
   local name=$1; shift
-  "$PGRAD" table "$@" --out "$WORK/$name" > /dev/null
+  pgrad_table "$@" --out "$WORK/$name"
   table "$name"
 }
 against_study() { # against_study NAME REFERENCE.csv: the sweep's table beside the study's numbers
-  "$PGRAD" table "$WORK/$1" --reference "$2" --out "$WORK/$1" > /dev/null
+  pgrad_table "$WORK/$1" --reference "$2" --out "$WORK/$1"
   table "$1"
+  outputs || return 0
   cp "$WORK/$1/comparison.md" "$RESULTS/$1_vs_study.md"
   cp "$WORK/$1/comparison.csv" "$RESULTS/$1_vs_study.csv"
 }
@@ -92,8 +106,8 @@ ablation() { # ablation NAME BASE-ARGS -- CHOICE...: the profile, then each CHOI
   sweep "${name}_book" "${args[@]}"
   PROFILE=("${profile[@]}")
   dirs+=("$WORK/${name}_book")
-  "$PGRAD" table "${dirs[@]}" --baseline "$WORK/${name}_profile" --out "$WORK/$name" > /dev/null
-  cp "$WORK/$name/ablation.md" "$RESULTS/$name.md"
+  pgrad_table "${dirs[@]}" --baseline "$WORK/${name}_profile" --out "$WORK/$name"
+  if outputs; then cp "$WORK/$name/ablation.md" "$RESULTS/$name.md"; fi
 }
 
 book() {
@@ -180,8 +194,8 @@ for pair in "15 2^-12 2^-12" "16 2^-16 2^-13"; do
   plot fig$1_acrobot_ac_long_filter.png "$WORK/fig$1_acrobot_ac_long" "$WORK/fig$1_acrobot_ac_long_filtered" --smooth $SMOOTH \
     --band std --title "Fig. $1: Acrobot, actor-critic, α_θ=$2, α_w=$3: without and with the initialisation filter"
 done
-"$PGRAD" table "$WORK/fig15_acrobot_ac_long" "$WORK/fig15_acrobot_ac_long_filtered" "$WORK/fig16_acrobot_ac_long" \
-  "$WORK/fig16_acrobot_ac_long_filtered" --out "$WORK/acrobot_init_filter" > /dev/null
+pgrad_table "$WORK/fig15_acrobot_ac_long" "$WORK/fig15_acrobot_ac_long_filtered" "$WORK/fig16_acrobot_ac_long" \
+  "$WORK/fig16_acrobot_ac_long_filtered" --out "$WORK/acrobot_init_filter"
 table acrobot_init_filter
 
 # Beyond the study: Acrobot presets that learn (time limits done right), each on every seed.
@@ -194,8 +208,8 @@ sweep acrobot_preset_mlp_reinforce --env acrobot --algo reinforce --param mlp --
   --truncation bootstrap --no-gamma-t --alpha-theta 1e-3 --alpha-w 1e-2 --episodes $E1500
 sweep acrobot_coupled_ac --env acrobot --algo actor-critic --param linear --fourier-basis coupled --value-input state \
   --fourier-order 3 --alpha-theta 3e-3 --alpha-w 3e-3 --episodes $E500
-"$PGRAD" table "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_preset_linear_ac" "$WORK/acrobot_preset_mlp_reinforce" \
-  "$WORK/acrobot_coupled_ac" "$WORK/fig13_linear" --out "$WORK/acrobot_presets" > /dev/null
+pgrad_table "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_preset_linear_ac" "$WORK/acrobot_preset_mlp_reinforce" \
+  "$WORK/acrobot_coupled_ac" "$WORK/fig13_linear" --out "$WORK/acrobot_presets"
 table acrobot_presets
 plot acrobot_presets.png "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_preset_linear_ac" \
   "$WORK/acrobot_preset_mlp_reinforce" "$WORK/fig13_linear" --smooth $SMOOTH --band std \
@@ -203,6 +217,7 @@ plot acrobot_presets.png "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_
 
 # Watch the shipped policies: one greedy episode of each models/ checkpoint.
 for m in models/*.pgrad; do
+  outputs || break
   "$PGRAD" render "$m" --out "$RESULTS/render_$(basename "$m" .pgrad).gif" > /dev/null
   log "render $m"
 done
@@ -225,21 +240,16 @@ against_study table2 scripts/study/table2.csv
 
 # Figures 3, 4 (CartPole) and 11, 12 (Acrobot): the study's REINFORCE networks ran six (α_θ, α_w)
 # pairs, not a grid.
-PAIRS="2^-8,2^-6 2^-10,2^-7 2^-12,2^-9 2^-14,2^-11 2^-16,2^-13 2^-18,2^-15"
 for env in cartpole acrobot; do
-  dirs=(); k=0
-  for pair in $PAIRS; do
-    k=$((k + 1))
-    sweep "reinforce_mlp_${env}_$k" --env $env --algo reinforce --param mlp \
-      --alpha-theta "${pair%,*}" --alpha-w "${pair#*,}" --episodes $E300
-    dirs+=("$WORK/reinforce_mlp_${env}_$k")
-  done
-  if [ $env = cartpole ]; then n=(03 04); else n=(11 12); fi
-  merge "fig${n[0]}_${env}_reinforce_mlp" "${dirs[@]}"
-  plot "fig${n[0]}_${env}_reinforce_mlp_smoothed.png" "${dirs[@]}" --smooth $SMOOTH --band none \
-    --title "Fig. ${n[0]}: $env, REINFORCE, MLP 128, the study's code: step sizes (smoothed, mean of seeds)"
-  plot "fig${n[1]}_${env}_reinforce_mlp_raw.png" "${dirs[@]}" --smooth 1 --band none \
-    --title "Fig. ${n[1]}: $env, REINFORCE, MLP 128, the study's code: step sizes (raw, mean of seeds)"
+  if [ $env = cartpole ]; then n=(03 04) title=(3 4 CartPole); else n=(11 12) title=(11 12 Acrobot); fi
+  name="fig${n[0]}_${env}_reinforce_mlp"
+  sweep "$name" --env $env --algo reinforce --param mlp --paired --episodes $E300 \
+    --alpha-theta 2^-8,2^-10,2^-12,2^-14,2^-16,2^-18 --alpha-w 2^-6,2^-7,2^-9,2^-11,2^-13,2^-15
+  table "$name"
+  plot "fig${n[0]}_${env}_reinforce_mlp_smoothed.png" "$WORK/$name" --smooth $SMOOTH --band none \
+    --title "Fig. ${title[0]}: ${title[2]}, REINFORCE, MLP 128, the study's code: step sizes (smoothed, mean of seeds)"
+  plot "fig${n[1]}_${env}_reinforce_mlp_raw.png" "$WORK/$name" --smooth 1 --band none \
+    --title "Fig. ${title[1]}: ${title[2]}, REINFORCE, MLP 128, the study's code: step sizes (raw, mean of seeds)"
 done
 
 # Figure 5: linear against neural.
@@ -270,16 +280,16 @@ plot fig14_acrobot_ac.png "$WORK/fig14_acrobot_ac" --smooth $SMOOTH --band none 
   --title "Fig. 14: Acrobot, actor-critic, MLP 64, the study's code (smoothed, mean of seeds)"
 # The long runs: Figure 10's code had α_θ 2^-13, α_w 2^-16 (its caption the reverse, as the
 # book's reproduction uses); Acrobot's with the study's filter of -500 initial episodes.
-for long in "09 cartpole 2^-12 2^-12 $E5000" "10 cartpole 2^-13 2^-16 $E5000" \
-  "15 acrobot 2^-12 2^-12 $E1000 --init-filter 5" "16 acrobot 2^-16 2^-13 $E1000 --init-filter 5"; do
+for long in "09 cartpole CartPole 2^-12 2^-12 $E5000" "10 cartpole CartPole 2^-13 2^-16 $E5000" \
+  "15 acrobot Acrobot 2^-12 2^-12 $E1000 --init-filter 5" "16 acrobot Acrobot 2^-16 2^-13 $E1000 --init-filter 5"; do
   set -- $long
-  n=$1 env=$2 at=$3 aw=$4 episodes=$5; shift 5
+  n=$1 env=$2 name=$3 at=$4 aw=$5 episodes=$6; shift 6
   sweep "fig${n}_${env}_ac_long" --env $env --algo actor-critic --param mlp --alpha-theta $at --alpha-w $aw \
     --episodes $episodes "$@"
   plot "fig${n}_${env}_ac_long.png" "$WORK/fig${n}_${env}_ac_long" --smooth $SMOOTH --band std \
-    --title "Fig. $n: $env, actor-critic, the study's code, α_θ=$at, α_w=$aw, $episodes episodes"
+    --title "Fig. $((10#$n)): $name, actor-critic, the study's code, α_θ=$at, α_w=$aw, $episodes episodes"
   plot "fig${n}_${env}_ac_long_losses.png" "$WORK/fig${n}_${env}_ac_long" --kind losses --smooth $SMOOTH --band std \
-    --title "Fig. $n: $env, actor-critic, the study's code, α_θ=$at, α_w=$aw: losses"
+    --title "Fig. $((10#$n)): $name, actor-critic, the study's code, α_θ=$at, α_w=$aw: losses"
 done
 
 # Figure 13: Acrobot, linear against neural.
@@ -301,10 +311,18 @@ ablation ablation_cartpole_ac_mlp --env cartpole --algo actor-critic --param mlp
 
 }
 
-# PARTS (default "book study"): which reproductions to run.
-for p in ${PARTS:-book study}; do
-  case $p in book | study) part $p; $p ;; *) echo "PARTS: book and/or study, not $p" >&2; exit 2 ;; esac
+# PARTS (default "book study"): which reproductions to run. The study's sweeps go first: its
+# longest ones (Acrobot networks with Adam, one update per step) then start early.
+PARTS=${PARTS:-book study}
+for p in $PARTS; do
+  case $p in book | study) ;; *) echo "PARTS: book and/or study, not $p" >&2; exit 2 ;; esac
 done
+for p in study book; do
+  if [[ " $PARTS " == *" $p "* ]]; then part $p; $p; fi
+done
+for pid in ${PIDS[@]+"${PIDS[@]}"}; do wait "$pid"; done
+MODE=outputs
+for p in $PARTS; do part $p; $p; done
 
 WALL=$(( $(date +%s) - START ))
 {

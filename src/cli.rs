@@ -274,6 +274,10 @@ pub struct SweepArgs {
     /// Value step sizes, comma-separated.
     #[arg(long, value_delimiter = ',', value_parser = parse_step_size, allow_negative_numbers = true)]
     pub alpha_w: Vec<f64>,
+    /// Pair the i-th --alpha-theta with the i-th --alpha-w (the study's network grids) instead
+    /// of running every combination.
+    #[arg(long)]
+    pub paired: bool,
     /// Fourier orders M, comma-separated.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub fourier_order: Vec<usize>,
@@ -351,6 +355,7 @@ impl SweepArgs {
                 .clone()
                 .map(|s| s.0)
                 .unwrap_or(if file.seeds.is_empty() { vec![0] } else { file.seeds }),
+            paired: self.paired || file.paired,
         }
     }
 }

@@ -21,6 +21,28 @@ pub struct Grid {
     pub hidden: Vec<usize>,
     #[serde(default, deserialize_with = "seed_list")]
     pub seeds: Vec<u64>,
+    /// The i-th α_θ goes with the i-th α_w (the study's network grids), instead of every
+    /// combination.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub paired: bool,
+}
+
+impl Grid {
+    /// The (α_θ, α_w) pairs of the grid, in order.
+    pub fn step_sizes(&self) -> Vec<(f64, f64)> {
+        if self.paired {
+            self.alpha_theta
+                .iter()
+                .copied()
+                .zip(self.alpha_w.iter().copied())
+                .collect()
+        } else {
+            self.alpha_theta
+                .iter()
+                .flat_map(|&at| self.alpha_w.iter().map(move |&aw| (at, aw)))
+                .collect()
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -133,6 +155,41 @@ mod tests {
         assert!(parse_seeds("").is_err());
     }
 
+    /// `--paired` zips the step sizes: the i-th α_θ with the i-th α_w, in order.
+    #[test]
+    fn a_paired_grid_zips_its_step_sizes() {
+        let grid = Grid {
+            alpha_theta: vec![0.1, 0.2, 0.3],
+            alpha_w: vec![0.01, 0.02, 0.03],
+            paired: true,
+            ..Grid::default()
+        };
+        assert_eq!(grid.step_sizes(), vec![(0.1, 0.01), (0.2, 0.02), (0.3, 0.03)]);
+        let crossed = Grid { paired: false, ..grid };
+        assert_eq!(crossed.step_sizes().len(), 9);
+        let sweep = Sweep {
+            base: crate::run::checkpoint::tests_config(),
+            grid: Grid {
+                alpha_w: vec![0.01],
+                fourier_order: vec![5],
+                seeds: vec![0],
+                ..crossed
+            },
+        };
+        let uneven = Sweep {
+            grid: Grid {
+                paired: true,
+                ..sweep.grid.clone()
+            },
+            ..sweep
+        };
+        assert!(uneven
+            .validate()
+            .expect_err("3 and 1")
+            .to_string()
+            .contains("--paired needs as many"));
+    }
+
     #[test]
     fn shards_are_disjoint_and_cover_the_grid() {
         assert!(parse_shard("3/2").is_err() && parse_shard("0/2").is_err() && parse_shard("1/0").is_err());
@@ -145,6 +202,7 @@ mod tests {
                 fourier_order: vec![5, 15],
                 hidden: vec![],
                 seeds: vec![0, 1],
+                paired: false,
             },
         };
         let all: Vec<String> = sweep.runs().iter().map(run_name).collect();

@@ -67,19 +67,17 @@ impl Sweep {
         };
         let mut runs = Vec::new();
         for &m in &self.grid.fourier_order {
-            for &at in &self.grid.alpha_theta {
-                for &aw in &self.grid.alpha_w {
-                    for &h in &hidden {
-                        for &seed in &self.grid.seeds {
-                            runs.push(RunConfig {
-                                fourier_order: Some(m),
-                                alpha_theta: at,
-                                alpha_w: aw,
-                                hidden: h,
-                                seed,
-                                ..self.base.clone()
-                            });
-                        }
+            for (at, aw) in self.grid.step_sizes() {
+                for &h in &hidden {
+                    for &seed in &self.grid.seeds {
+                        runs.push(RunConfig {
+                            fourier_order: Some(m),
+                            alpha_theta: at,
+                            alpha_w: aw,
+                            hidden: h,
+                            seed,
+                            ..self.base.clone()
+                        });
                     }
                 }
             }
@@ -88,9 +86,15 @@ impl Sweep {
     }
 
     pub fn validate(&self) -> Result<()> {
+        if self.grid.paired && self.grid.alpha_theta.len() != self.grid.alpha_w.len() {
+            bail!(
+                "--paired needs as many α_w as α_θ values, got {} and {}",
+                self.grid.alpha_w.len(),
+                self.grid.alpha_theta.len()
+            );
+        }
         let n = self.grid.fourier_order.len()
-            * self.grid.alpha_theta.len()
-            * self.grid.alpha_w.len()
+            * self.grid.step_sizes().len()
             * self.grid.hidden.len().max(1)
             * self.grid.seeds.len();
         if n == 0 {
