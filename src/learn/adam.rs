@@ -3,8 +3,10 @@
 //!
 //! The arithmetic is Burn's `Adam` (β = (0.9, 0.999), ε = 1e-8, no decay), operation for
 //! operation, so a run alone gives the same bits as with Burn's optimiser (tested), and a lane
-//! of a batch the same bits as alone: per-lane factors are [K, 1, …] tensors whose products are
-//! the same f32 products as Burn's scalar ones.
+//! of a batch the same bits as alone. It is done on the host, element by element in f32 (each
+//! of Burn's tensor ops is one IEEE operation per element, so the order of operations fixes the
+//! bits): a parameter's step is then a copy out, a loop and a copy in, where a dozen tiny tensor
+//! ops per parameter cost most of a per-step update.
 //!
 //! ```text
 //! m ← β₁ m + (1 − β₁) g                 (the first step: m ← (1 − β₁) g)
@@ -14,19 +16,19 @@
 //! ```
 
 use super::optim::LaneRates;
+use crate::param::{host_param, host_shared};
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::prelude::*;
-use std::any::Any;
 use std::collections::HashMap;
 
 const BETA_1: f32 = 0.9;
 const BETA_2: f32 = 0.999;
 const EPSILON: f32 = 1e-8;
 
-/// First and second moments of one parameter (plain-device tensors of its shape).
+/// First and second moments of one parameter, row-major in its shape (lane-major in a batch).
 struct Moments {
-    m: Box<dyn Any + Send>,
-    v: Box<dyn Any + Send>,
+    m: Vec<f32>,
+    v: Vec<f32>,
 }
 
 /// Adam's state for the lanes of one agent.
@@ -74,14 +76,18 @@ impl LaneAdam {
     }
 
     /// Keep only the lanes `keep` (indices into the lane axis of batched parameters).
-    pub(crate) fn retain(&mut self, keep: &[usize], device: &Device) {
+    pub(crate) fn retain(&mut self, keep: &[usize]) {
+        let lanes = self.steps.len();
         self.steps = keep.iter().map(|&k| self.steps[k]).collect();
-        let idx: Vec<i64> = keep.iter().map(|&k| k as i64).collect();
-        let n = idx.len();
-        let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [n]), device);
+        let select = |x: &[f32]| -> Vec<f32> {
+            let per = x.len() / lanes;
+            keep.iter()
+                .flat_map(|&k| x[k * per..(k + 1) * per].iter().copied())
+                .collect()
+        };
         for moments in self.moments.values_mut() {
-            select_lanes::<3>(&mut moments.m, &idx);
-            select_lanes::<3>(&mut moments.v, &idx);
+            moments.m = select(&moments.m);
+            moments.v = select(&moments.v);
         }
     }
 
@@ -112,53 +118,6 @@ impl LaneAdam {
     }
 }
 
-fn select_lanes<const D: usize>(slot: &mut Box<dyn Any + Send>, idx: &Tensor<1, Int>) {
-    if let Some(t) = slot.downcast_ref::<Tensor<D>>() {
-        *slot = Box::new(t.clone().select(0, idx.clone()));
-    }
-}
-
-/// A factor of each lane: one scalar when every lane that moves has the same, else a
-/// [K, 1, …, 1] tensor.
-enum PerLane<const D: usize> {
-    One(f32),
-    Lanes(Tensor<D>),
-}
-
-impl<const D: usize> PerLane<D> {
-    fn new(values: &[f32], live: &[bool], device: &Device) -> Self {
-        let mut moving = values.iter().zip(live).filter(|(_, &l)| l).map(|(v, _)| *v);
-        let first = moving.next().unwrap_or(values[0]);
-        if moving.all(|v| v.to_bits() == first.to_bits()) {
-            return PerLane::One(first);
-        }
-        let mut shape = [1usize; D];
-        shape[0] = values.len();
-        PerLane::Lanes(Tensor::from_data(TensorData::new(values.to_vec(), shape), device))
-    }
-
-    fn times(self, t: Tensor<D>) -> Tensor<D> {
-        match self {
-            PerLane::One(s) => t.mul_scalar(s),
-            PerLane::Lanes(x) => t.mul(x),
-        }
-    }
-
-    fn plus(self, t: Tensor<D>) -> Tensor<D> {
-        match self {
-            PerLane::One(s) => t.add_scalar(s),
-            PerLane::Lanes(x) => t.add(x),
-        }
-    }
-}
-
-/// A boolean tensor of `shape` that is `lanes[k]` over lane k's slice.
-fn lane_mask<const D: usize>(lanes: &[bool], shape: [usize; D], device: &Device) -> Tensor<D, Bool> {
-    let per = shape.iter().product::<usize>() / lanes.len();
-    let data: Vec<bool> = lanes.iter().flat_map(|&l| std::iter::repeat_n(l, per)).collect();
-    Tensor::from_data(TensorData::new(data, shape), device)
-}
-
 struct Step<'a> {
     moments: &'a mut HashMap<ParamId, Moments>,
     grads: &'a mut burn::tensor::Gradients,
@@ -174,64 +133,45 @@ impl ModuleMapper for Step<'_> {
         let Some(g) = tensor.grad_remove(self.grads) else {
             return Param::from_mapped_value(id, tensor, mapper);
         };
-        let device = g.device();
-        let shape = g.dims();
+        let (device, shape) = (g.device(), g.dims());
+        let g = host_shared(g);
+        let mut theta = host_shared(tensor.inner());
         let lanes = self.live.len();
-        let old = self.moments.get(&id).and_then(|s| {
-            Some((
-                s.m.downcast_ref::<Tensor<D>>()?.clone(),
-                s.v.downcast_ref::<Tensor<D>>()?.clone(),
-            ))
+        let per = g.len() / lanes;
+        let old = self.moments.remove(&id);
+        let fresh = old.is_none();
+        let Moments { mut m, mut v } = old.unwrap_or_else(|| Moments {
+            m: vec![0.0; g.len()],
+            v: vec![0.0; g.len()],
         });
-        // Burn's first step sets m = (1 − β₁) g; later ones β₁ m + (1 − β₁) g (the two differ
-        // only in the sign of a zero, which Burn's bits keep).
-        let first_m = g.clone().mul_scalar(1.0 - BETA_1);
-        let first_v = g.clone().square().mul_scalar(1.0 - BETA_2);
-        let (m, v) = match old.clone() {
-            None => (first_m, first_v),
-            Some((m, v)) => {
-                let m_next = m.mul_scalar(BETA_1).add(g.clone().mul_scalar(1.0 - BETA_1));
-                let v_next = v.mul_scalar(BETA_2).add(g.square().mul_scalar(1.0 - BETA_2));
-                if self.first.iter().zip(self.live).any(|(&f, &l)| f && l) {
-                    let mask = lane_mask(self.first, shape, &device);
-                    (
-                        m_next.mask_where(mask.clone(), first_m),
-                        v_next.mask_where(mask, first_v),
-                    )
-                } else {
-                    (m_next, v_next)
-                }
-            }
-        };
-        // The bias corrections in f32, as Burn computes them, for each lane's step t.
-        let (mut factor, mut eps) = (vec![0.0f32; lanes], vec![0.0f32; lanes]);
-        for k in 0..lanes {
+        for k in (0..lanes).filter(|&k| self.live[k]) {
+            // The bias corrections in f32, as Burn computes them, for the lane's step t.
             let t = (self.steps[k] + 1) as i32;
             let bias_sqrt = (1.0 - BETA_2.powi(t)).sqrt();
-            factor[k] = bias_sqrt / (1.0 - BETA_1.powi(t));
-            eps[k] = EPSILON * bias_sqrt;
+            let factor = bias_sqrt / (1.0 - BETA_1.powi(t));
+            let eps = EPSILON * bias_sqrt;
+            let rate = self.lr.0[k] as f32;
+            // Burn's first step sets m = (1 − β₁) g; later ones β₁ m + (1 − β₁) g (the two differ
+            // only in the sign of a zero, which Burn's bits keep).
+            let first = fresh || self.first[k];
+            for i in k * per..(k + 1) * per {
+                let gi = g[i];
+                let square = gi * gi;
+                let (mi, vi) = if first {
+                    (gi * (1.0 - BETA_1), square * (1.0 - BETA_2))
+                } else {
+                    (
+                        m[i] * BETA_1 + gi * (1.0 - BETA_1),
+                        v[i] * BETA_2 + square * (1.0 - BETA_2),
+                    )
+                };
+                let update = mi * factor / (vi.sqrt() + eps);
+                theta[i] -= update * rate;
+                (m[i], v[i]) = (mi, vi);
+            }
         }
-        let lane = |values: &[f32]| PerLane::<D>::new(values, self.live, &device);
-        let denominator = lane(&eps).plus(v.clone().sqrt());
-        let update = lane(&factor).times(m.clone()).div(denominator);
-        let rates: Vec<f32> = self.lr.0.iter().map(|&a| a as f32).collect();
-        let moved = tensor.clone().inner() - lane(&rates).times(update);
-        let (theta, m, v) = if self.live.iter().all(|&l| l) {
-            (moved, m, v)
-        } else {
-            // A waiting lane keeps its parameters and its moments.
-            let mask = lane_mask(self.live, shape, &device);
-            let (old_m, old_v) = old.unwrap_or_else(|| (Tensor::zeros(shape, &device), Tensor::zeros(shape, &device)));
-            let theta = tensor.inner().mask_where(mask.clone(), moved);
-            (theta, old_m.mask_where(mask.clone(), m), old_v.mask_where(mask, v))
-        };
-        self.moments.insert(
-            id,
-            Moments {
-                m: Box::new(m),
-                v: Box::new(v),
-            },
-        );
+        self.moments.insert(id, Moments { m, v });
+        let theta = Tensor::<D>::from_data(TensorData::new(theta, shape), &device);
         Param::from_mapped_value(id, theta.autodiff().require_grad(), mapper)
     }
 }
@@ -245,24 +185,23 @@ struct Replace<'a> {
 impl ModuleMapper for Replace<'_> {
     fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
         let (id, tensor, mapper) = param.consume();
-        let moment = self.moments.get(&id).and_then(|s| {
-            let slot = if self.second { &s.v } else { &s.m };
-            slot.downcast_ref::<Tensor<D>>().cloned()
-        });
-        let value = match moment {
-            Some(t) => t,
-            None => Tensor::zeros(tensor.dims(), &tensor.device().without_autodiff()),
+        let device = tensor.device().without_autodiff();
+        let value = match self.moments.get(&id) {
+            Some(s) => {
+                let data = if self.second { &s.v } else { &s.m };
+                Tensor::from_data(TensorData::new(data.clone(), tensor.dims()), &device)
+            }
+            None => Tensor::zeros(tensor.dims(), &device),
         };
         Param::from_mapped_value(id, value, mapper)
     }
 }
 
-/// Every parameter's id and plain-device value.
-struct Collect(Vec<(ParamId, Box<dyn Any + Send>)>);
+/// Every parameter's id and values on the host.
+struct Collect(Vec<(ParamId, Vec<f32>)>);
 
 impl ModuleVisitor for Collect {
     fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        let value: Tensor<D> = param.val().inner();
-        self.0.push((param.id, Box::new(value)));
+        self.0.push((param.id, host_param(param)));
     }
 }

@@ -684,7 +684,7 @@ impl Agent {
         self.alpha_w.retain(keep);
         self.acting = keep.iter().map(|&k| self.acting[k].take()).collect();
         if let Optim::Adam(adam) = &mut self.optim {
-            adam.retain(keep, &self.device.clone().without_autodiff());
+            adam.retain(keep);
         }
         self.values_copy = None;
     }
