@@ -230,6 +230,12 @@ study() {
 # networks, the cosine cycle and the flipped critic for actor-critic's, the fraction over T − 1),
 # Adam for networks, actor-critic hidden 64, M = 5 / 3 where a table does not set it.
 
+# Figure 13: Acrobot, linear against neural (first: its network's sweep is the longest).
+sweep fig13_linear --env acrobot --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.1 --alpha-w 0.01 --episodes $E1500
+sweep fig13_mlp --env acrobot --algo reinforce --param mlp --alpha-theta 2^-14 --alpha-w 2^-11 --episodes $E1500
+plot fig13_acrobot_linear_vs_mlp.png "$WORK/fig13_linear" "$WORK/fig13_mlp" --smooth $SMOOTH --band std \
+  --title "Fig. 13: Acrobot, REINFORCE, the study's code: linear vs neural"
+
 # Tables 1 and 2 with 10 seeds, each of the study's numbers beside pgrad's spread.
 SWEEP_SEEDS=$SEEDS10 sweep table1 --env cartpole --algo reinforce --param linear --fourier-order 5,15,30 \
   --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300
@@ -291,12 +297,6 @@ for long in "09 cartpole CartPole 2^-12 2^-12 $E5000" "10 cartpole CartPole 2^-1
   plot "fig${n}_${env}_ac_long_losses.png" "$WORK/fig${n}_${env}_ac_long" --kind losses --smooth $SMOOTH --band std \
     --title "Fig. $((10#$n)): $name, actor-critic, the study's code, α_θ=$at, α_w=$aw: losses"
 done
-
-# Figure 13: Acrobot, linear against neural.
-sweep fig13_linear --env acrobot --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.1 --alpha-w 0.01 --episodes $E1500
-sweep fig13_mlp --env acrobot --algo reinforce --param mlp --alpha-theta 2^-14 --alpha-w 2^-11 --episodes $E1500
-plot fig13_acrobot_linear_vs_mlp.png "$WORK/fig13_linear" "$WORK/fig13_mlp" --smooth $SMOOTH --band std \
-  --title "Fig. 13: Acrobot, REINFORCE, the study's code: linear vs neural"
 
 # The ablation: each of the study's choices off alone on top of the profile (and the book, all
 # off), for Table 1's best rows (10 seeds) and the CartPole networks (5 seeds).

@@ -16,7 +16,7 @@
 //! ```
 
 use super::optim::LaneRates;
-use crate::param::{host_param, host_shared};
+use crate::param::{host, host_param, host_shared};
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::prelude::*;
 use std::collections::HashMap;
@@ -134,7 +134,7 @@ impl ModuleMapper for Step<'_> {
             return Param::from_mapped_value(id, tensor, mapper);
         };
         let (device, shape) = (g.device(), g.dims());
-        let g = host_shared(g);
+        let g = host(g);
         let mut theta = host_shared(tensor.inner());
         let lanes = self.live.len();
         let per = g.len() / lanes;
@@ -154,21 +154,24 @@ impl ModuleMapper for Step<'_> {
             // Burn's first step sets m = (1 − β₁) g; later ones β₁ m + (1 − β₁) g (the two differ
             // only in the sign of a zero, which Burn's bits keep).
             let first = fresh || self.first[k];
-            for i in k * per..(k + 1) * per {
-                let gi = g[i];
+            let lane = k * per..(k + 1) * per;
+            let (g, theta) = (&g[lane.clone()], &mut theta[lane.clone()]);
+            let (m, v) = (&mut m[lane.clone()], &mut v[lane]);
+            let step = |(((theta, m), v), &gi): (((&mut f32, &mut f32), &mut f32), &f32)| {
                 let square = gi * gi;
-                let (mi, vi) = if first {
-                    (gi * (1.0 - BETA_1), square * (1.0 - BETA_2))
+                if first {
+                    (*m, *v) = (gi * (1.0 - BETA_1), square * (1.0 - BETA_2));
                 } else {
-                    (
-                        m[i] * BETA_1 + gi * (1.0 - BETA_1),
-                        v[i] * BETA_2 + square * (1.0 - BETA_2),
-                    )
-                };
-                let update = mi * factor / (vi.sqrt() + eps);
-                theta[i] -= update * rate;
-                (m[i], v[i]) = (mi, vi);
-            }
+                    (*m, *v) = (*m * BETA_1 + gi * (1.0 - BETA_1), *v * BETA_2 + square * (1.0 - BETA_2));
+                }
+                *theta -= *m * factor / (v.sqrt() + eps) * rate;
+            };
+            theta
+                .iter_mut()
+                .zip(m.iter_mut())
+                .zip(v.iter_mut())
+                .zip(g)
+                .for_each(step);
         }
         self.moments.insert(id, Moments { m, v });
         let theta = Tensor::<D>::from_data(TensorData::new(theta, shape), &device);
