@@ -30,6 +30,18 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         .to_str()
         .expect("utf-8")
         .to_string();
+    // A finished run (outside the watched folder) for `table --reference` and `--baseline`.
+    let runs = tempfile::tempdir().expect("tempdir");
+    let finished = runs.path().join("run").to_str().expect("utf-8").to_string();
+    let trained = run(&["train", "--quiet", "--out", &finished, "--episodes", "2"]);
+    assert!(trained.status.success(), "{}", stderr(&trained));
+    let no_match = write(
+        "no_match.csv",
+        b"fourier_order,alpha_theta,alpha_w,mean_return\n15,0.5,0.001,20\n",
+    );
+    let no_rows = write("no_rows.csv", b"alpha_theta,alpha_w,mean_return\n");
+    let wrong_columns = write("wrong.csv", b"a,b\n1,2\n");
+    let table_out = t("table_out");
 
     let o = never.as_str();
     let cases: Vec<(Vec<&str>, &str)> = vec![
@@ -131,6 +143,39 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "--tolerance",
         ),
         (vec!["table", &no_runs], "no finished runs"),
+        (
+            vec!["table", &finished, "--reference", o, "--out", &table_out],
+            "cannot read",
+        ),
+        (
+            vec!["table", &finished, "--reference", &no_match, "--out", &table_out],
+            "no run matches",
+        ),
+        (
+            vec!["table", &finished, "--reference", &no_rows, "--out", &table_out],
+            "has no rows",
+        ),
+        (
+            vec!["table", &finished, "--reference", &wrong_columns, "--out", &table_out],
+            "not a reference table",
+        ),
+        (
+            vec!["table", &finished, "--baseline", &no_runs, "--out", &table_out],
+            "no finished runs",
+        ),
+        (
+            vec![
+                "sweep",
+                "--out",
+                o,
+                "--alpha-theta",
+                "0.1,0.2",
+                "--alpha-w",
+                "0.01",
+                "--paired",
+            ],
+            "--paired needs",
+        ),
         (vec!["table", o], "not a folder"),
         (vec!["plot", &no_runs, "--out", &png], "no runs"),
         (vec!["plot", &no_runs, "--out", &png, "--smooth", "0"], "--smooth"),
