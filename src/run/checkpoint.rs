@@ -302,7 +302,7 @@ mod roundtrip {
 
     #[test]
     fn save_then_load_gives_bit_identical_probabilities_and_values() {
-        let dir = tempfile::tempdir().expect("tempdir");
+        let dir = crate::run::fsio::ScratchDir::new().expect("tempdir");
         for (p, v) in [
             (ParamKind::Mlp, ParamKind::Mlp),
             (ParamKind::Linear, ParamKind::Linear),
@@ -332,7 +332,7 @@ mod roundtrip {
 
     #[test]
     fn damaged_files_are_refused_with_a_reason() {
-        let dir = tempfile::tempdir().expect("tempdir");
+        let dir = crate::run::fsio::ScratchDir::new().expect("tempdir");
         let cfg = config(ParamKind::Mlp, ParamKind::Linear);
         let spec = cfg.model_spec();
         let dev = Backend::Ndarray.device();
@@ -362,7 +362,7 @@ mod roundtrip {
     fn parameters_that_do_not_fit_their_spec_are_refused() {
         // A well-formed file whose meta describes another parameterisation (hidden 16 vs 8) or
         // another environment (Acrobot's 6 inputs vs CartPole's 4).
-        let dir = tempfile::tempdir().expect("tempdir");
+        let dir = crate::run::fsio::ScratchDir::new().expect("tempdir");
         let dev = Backend::Ndarray.device();
         let small = RunConfig {
             hidden: Some(8),

@@ -20,7 +20,7 @@ fn shipped_cartpole_checkpoint_balances_greedily() {
 
 #[test]
 fn evaluate_reads_a_run_folder_and_writes_a_csv() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let dir = tmp.path().join("run");
     assert!(run(&[
         "train",
@@ -55,7 +55,7 @@ fn evaluate_reads_a_run_folder_and_writes_a_csv() {
 
 #[test]
 fn evaluate_rejects_bad_checkpoints_with_one_line() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let shipped = std::fs::read(repo("models/cartpole-reinforce-linear.pgrad")).expect("model");
     let write = |name: &str, bytes: &[u8]| {
         let p = tmp.path().join(name);

@@ -5,7 +5,7 @@ use crate::common::*;
 
 #[test]
 fn every_bad_input_is_one_clear_line_and_writes_nothing() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let t = |name: &str| tmp.path().join(name).to_str().expect("utf-8").to_string();
     let write = |name: &str, bytes: &[u8]| {
         std::fs::write(tmp.path().join(name), bytes).expect("write");
@@ -31,7 +31,7 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         .expect("utf-8")
         .to_string();
     // A finished run (outside the watched folder) for `table --reference` and `--baseline`.
-    let runs = tempfile::tempdir().expect("tempdir");
+    let runs = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let finished = runs.path().join("run").to_str().expect("utf-8").to_string();
     let trained = run(&["train", "--quiet", "--out", &finished, "--episodes", "2"]);
     assert!(trained.status.success(), "{}", stderr(&trained));

@@ -10,7 +10,7 @@ fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
 
 #[test]
 fn paused_and_resumed_runs_equal_straight_runs() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let cases: [&[&str]; 3] = [
         &["--episodes", "60"],
         // The study's cosine cycle runs on over the steps of earlier sessions.
@@ -72,7 +72,7 @@ fn paused_and_resumed_runs_equal_straight_runs() {
 
 #[test]
 fn ctrl_c_finishes_the_episode_marks_the_run_and_resume_completes_it() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let cfg = [
         "--episodes",
         "3000",
@@ -121,7 +121,7 @@ fn ctrl_c_finishes_the_episode_marks_the_run_and_resume_completes_it() {
 
 #[test]
 fn a_diverging_run_stops_keeps_finite_parameters_and_says_so() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let dir = tmp.path().join("run");
     let o = train_into(
         &dir,
@@ -186,7 +186,7 @@ fn a_diverging_run_stops_keeps_finite_parameters_and_says_so() {
 
 #[test]
 fn a_sweep_resumes_its_interrupted_runs() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let sw = tmp.path().join("sweep");
     let args = [
         "sweep",
@@ -224,7 +224,7 @@ fn a_sweep_resumes_its_interrupted_runs() {
 #[test]
 fn ctrl_c_reaches_every_run_of_a_parallel_sweep_and_the_sweep_resumes_them() {
     // --jobs 2 runs each work item in a child process: the parent forwards the stop.
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let sw = tmp.path().join("sweep");
     let cfg = [
         "--episodes",
@@ -292,7 +292,7 @@ fn ctrl_c_reaches_every_run_of_a_parallel_sweep_and_the_sweep_resumes_them() {
 /// kept its state per lane), resumes to the records of a straight run of today's pgrad.
 #[test]
 fn an_adam_checkpoint_of_burns_optimizer_resumes_exactly() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let paused = tmp.path().join("paused");
     std::fs::create_dir(&paused).expect("mkdir");
     let saved = repo("tests/data/adam-run-before-lane-adam");

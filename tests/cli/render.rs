@@ -38,7 +38,7 @@ fn gif_frames(bytes: &[u8]) -> usize {
 
 #[test]
 fn render_writes_one_frame_per_state_and_a_replayable_csv() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     for (model, env) in [
         ("models/acrobot-reinforce-mlp.pgrad", "acrobot"),
         ("models/cartpole-reinforce-linear.pgrad", "cartpole"),

@@ -2,7 +2,7 @@ use crate::common::*;
 
 #[test]
 fn reproduce_quick_regenerates_every_table_and_figure() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let results = tmp.path().join("results");
     let o = std::process::Command::new("bash")
         .arg(repo("scripts/reproduce.sh"))

@@ -19,7 +19,7 @@ fn sweep(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
 
 #[test]
 fn a_run_inside_a_parallel_sweep_equals_the_same_run_alone() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let sw = tmp.path().join("sweep");
     let o = sweep(
         &sw,
@@ -89,7 +89,7 @@ fn a_run_inside_a_parallel_sweep_equals_the_same_run_alone() {
 
 #[test]
 fn shards_merge_into_the_table_of_the_whole_sweep() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let (whole, a, b) = (tmp.path().join("whole"), tmp.path().join("a"), tmp.path().join("b"));
     assert!(sweep(&whole, &["--jobs", "1"]).status.success());
     assert!(sweep(&a, &["--shard", "1/2"]).status.success());
@@ -118,7 +118,7 @@ fn shards_merge_into_the_table_of_the_whole_sweep() {
 
 #[test]
 fn bad_sweeps_and_tables_are_one_line_errors() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let out = tmp.path().join("s");
     let o = out.to_str().expect("utf-8");
     assert_input_error(&run(&["sweep", "--shard", "3/2", "--out", o]), "shard");
@@ -155,7 +155,7 @@ fn bad_sweeps_and_tables_are_one_line_errors() {
 
 #[test]
 fn grid_files_drive_a_sweep() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let grid = tmp.path().join("grid.json");
     std::fs::write(
         &grid,
@@ -192,7 +192,7 @@ fn grid_files_drive_a_sweep() {
 
 #[test]
 fn plots_are_written_as_png_and_svg() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let sw = tmp.path().join("sweep");
     assert!(sweep(&sw, &[]).status.success());
     for (kind, file) in [("curves", "c.png"), ("exploration", "e.svg"), ("losses", "l.png")] {

@@ -3,7 +3,7 @@ use pgrad::run::record::{read_episodes, Summary};
 
 #[test]
 fn same_config_and_seed_give_identical_episode_records() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let cases: [&[&str]; 4] = [
         &["--episodes", "40"],
         &[
@@ -76,7 +76,7 @@ fn same_config_and_seed_give_identical_episode_records() {
 
 #[test]
 fn a_run_folder_holds_config_records_summary_and_checkpoints() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let dir = tmp.path().join("run");
     let o = train_into(&dir, &["--episodes", "120", "--seed", "3"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -121,7 +121,7 @@ fn a_run_folder_holds_config_records_summary_and_checkpoints() {
 
 #[test]
 fn default_training_learns_cartpole_in_300_episodes() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let dir = tmp.path().join("run");
     let o = train_into(&dir, &["--episodes", "300"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -139,7 +139,7 @@ fn default_training_learns_cartpole_in_300_episodes() {
 
 #[test]
 fn bad_training_flags_are_one_line_errors() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let out = tmp.path().join("never");
     let o = out.to_str().expect("utf-8");
     let cases: [(&[&str], &str); 8] = [
@@ -163,7 +163,7 @@ fn bad_training_flags_are_one_line_errors() {
 
 #[test]
 fn init_filter_redraws_deterministically_and_reports_the_draws() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let args = ["--env", "acrobot", "--param", "mlp", "--episodes", "2", "--seed", "0"];
     let draws = |dir: &std::path::Path| -> (Option<usize>, Option<u64>) {
         let s: Summary = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
@@ -202,7 +202,7 @@ fn init_filter_redraws_deterministically_and_reports_the_draws() {
 /// has no "study" entry, and a choice that does not apply to the algorithm is left out.
 #[test]
 fn study_choices_are_recorded_and_change_the_run() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let (book, study, other) = (
         tmp.path().join("book"),
         tmp.path().join("study"),
@@ -241,7 +241,7 @@ fn study_choices_are_recorded_and_change_the_run() {
 /// the default, record for record.
 #[test]
 fn the_study_profile_resolves_and_flags_win() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let config = |d: &std::path::Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).expect("config")).expect("json")
     };

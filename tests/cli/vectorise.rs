@@ -69,7 +69,7 @@ fn assert_same_runs(a: &Path, b: &Path) {
 
 #[test]
 fn a_vectorised_sweep_writes_the_records_of_a_plain_sweep() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     // Actor-critic, linear, two step sizes × three seeds: one parameter shape, so batches of 2 in
     // grid order, the middle one mixing the two step sizes.
     let grid = [
@@ -99,7 +99,7 @@ fn a_vectorised_sweep_writes_the_records_of_a_plain_sweep() {
 
 #[test]
 fn vectorised_reinforce_mlp_on_flex_equals_the_runs_alone() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let settings = [
         "--param",
         "mlp",
@@ -141,7 +141,7 @@ fn vectorised_reinforce_mlp_on_flex_equals_the_runs_alone() {
 
 #[test]
 fn vectorise_refuses_what_it_cannot_batch() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let out = tmp.path().join("s");
     assert_input_error(&sweep(&out, &["--vectorise", "0"]), "--vectorise must be between 1");
     assert_input_error(&sweep(&out, &["--vectorise", "1025"]), "--vectorise must be between 1");
@@ -185,7 +185,7 @@ fn an_interrupted_vectorised_sweep_resumes_to_the_records_of_runs_alone() {
 }
 
 fn interrupt_and_resume(settings: &[&str]) {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let sw = tmp.path().join("sweep");
     let mut child = pgrad()
         .args(["sweep", "--quiet", "--seeds", "0..3", "--vectorise", "3", "--out"])

@@ -34,7 +34,7 @@ fn verify_env_command_passes_on_the_committed_files() {
 
 #[test]
 fn verify_env_fails_on_a_perturbed_file() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let text = std::fs::read_to_string(repo("tests/data/gym_acrobot_v1.csv")).expect("data");
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     // Nudge theta2 of one mid-episode row by 1e-6: its predecessor's successor no longer matches.
@@ -64,7 +64,7 @@ fn verify_env_fails_on_a_perturbed_file() {
 
 #[test]
 fn verify_env_rejects_bad_files_with_one_line() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let write = |name: &str, text: &str| {
         let p = dir.path().join(name);
         std::fs::write(&p, text).expect("write");
@@ -110,7 +110,7 @@ fn verify_env_rejects_bad_files_with_one_line() {
 
 #[test]
 fn verify_env_accepts_any_column_order_extra_columns_and_word_flags() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let text = std::fs::read_to_string(repo("tests/data/gym_cartpole_v1.csv")).expect("data");
     let mut out = String::new();
     for (i, line) in text.lines().enumerate() {
