@@ -7,7 +7,7 @@
 //! edge by chance.
 
 use crate::config::{RunConfig, SETTINGS};
-use crate::table::TableRow;
+use crate::table::{Key, TableRow};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -136,14 +136,7 @@ pub fn markdown(compared: &[Compared], reference_name: &str) -> String {
          over seeds (a run's mean return over its episodes; the standard deviation is across seeds).\n\n",
         compared.len()
     );
-    let mut head = Vec::new();
-    if show_m {
-        head.push("M");
-    }
-    head.extend(["α_θ", "α_w"]);
-    if show_h {
-        head.push("hidden");
-    }
+    let mut head = Key::head(show_m, show_h);
     head.extend([
         "study: mean (std within its run)",
         "pgrad: mean ± std over seeds",
@@ -155,15 +148,13 @@ pub fn markdown(compared: &[Compared], reference_name: &str) -> String {
     ]);
     out.push_str(&format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len())));
     for c in compared {
-        let mut cells = Vec::new();
-        if show_m {
-            cells.push(c.fourier_order.map_or("–".into(), |m| m.to_string()));
-        }
-        cells.push(crate::config::step_size(c.alpha_theta));
-        cells.push(crate::config::step_size(c.alpha_w));
-        if show_h {
-            cells.push(c.hidden.map_or("–".into(), |h| h.to_string()));
-        }
+        let key = Key {
+            fourier_order: c.fourier_order,
+            alpha_theta: c.alpha_theta,
+            alpha_w: c.alpha_w,
+            hidden: c.hidden,
+        };
+        let mut cells = key.cells(show_m, show_h);
         cells.push(match c.reference_std {
             Some(s) => format!("{:.2} ({s:.2})", c.reference_mean),
             None => format!("{:.2}", c.reference_mean),

@@ -190,6 +190,51 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
     rows
 }
 
+/// The columns that name a configuration of one sweep: M, the step sizes, hidden.
+pub(crate) struct Key {
+    pub fourier_order: Option<usize>,
+    pub alpha_theta: f64,
+    pub alpha_w: f64,
+    pub hidden: Option<usize>,
+}
+
+impl Key {
+    pub(crate) fn of(r: &TableRow) -> Self {
+        Key {
+            fourier_order: r.fourier_order,
+            alpha_theta: r.alpha_theta,
+            alpha_w: r.alpha_w,
+            hidden: r.hidden,
+        }
+    }
+
+    /// Their headings, M and hidden only where some row has them.
+    pub(crate) fn head(show_m: bool, show_h: bool) -> Vec<&'static str> {
+        let mut head = Vec::new();
+        if show_m {
+            head.push("M");
+        }
+        head.extend(["α_θ", "α_w"]);
+        if show_h {
+            head.push("hidden");
+        }
+        head
+    }
+
+    pub(crate) fn cells(&self, show_m: bool, show_h: bool) -> Vec<String> {
+        let mut cells = Vec::new();
+        if show_m {
+            cells.push(self.fourier_order.map_or("–".into(), |m| m.to_string()));
+        }
+        cells.push(step_size(self.alpha_theta));
+        cells.push(step_size(self.alpha_w));
+        if show_h {
+            cells.push(self.hidden.map_or("–".into(), |h| h.to_string()));
+        }
+        cells
+    }
+}
+
 /// The table as markdown; columns that are the same on every row are named in the caption.
 pub fn markdown(rows: &[TableRow]) -> String {
     let differs = |f: &dyn Fn(&TableRow) -> String| rows.iter().any(|r| f(r) != f(&rows[0]));
@@ -208,13 +253,7 @@ pub fn markdown(rows: &[TableRow]) -> String {
     if show_param {
         head.push("policy/value");
     }
-    if show_m {
-        head.push("M");
-    }
-    head.extend(["α_θ", "α_w"]);
-    if show_h {
-        head.push("hidden");
-    }
+    head.extend(Key::head(show_m, show_h));
     head.extend([
         "last-100 mean",
         "solved",
@@ -271,14 +310,7 @@ pub fn markdown(rows: &[TableRow]) -> String {
         if show_param {
             cells.push(format!("{}/{}", r.policy, r.value));
         }
-        if show_m {
-            cells.push(r.fourier_order.map_or("–".into(), |m| m.to_string()));
-        }
-        cells.push(step_size(r.alpha_theta));
-        cells.push(step_size(r.alpha_w));
-        if show_h {
-            cells.push(r.hidden.map_or("–".into(), |h| h.to_string()));
-        }
+        cells.extend(Key::of(r).cells(show_m, show_h));
         cells.push(format!("{:.2} ± {:.2}", r.last100_mean, r.last100_std));
         cells.push(format!("{:.0}%", 100.0 * r.solved_fraction));
         cells.push(r.median_solved_at.map_or("–".into(), |e| format!("{e}")));
