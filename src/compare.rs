@@ -170,21 +170,77 @@ pub fn markdown(compared: &[Compared], reference_name: &str) -> String {
     out
 }
 
-/// Write `comparison.csv` and `comparison.md` into `dir`.
-pub fn write(compared: &[Compared], reference_name: &str, dir: &Path) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for c in compared {
-        w.serialize(c).context("cannot encode the comparison")?;
+/// What `pgrad table` adds to a table: the comparison with a reference table
+/// (`comparison.csv`, `comparison.md`) and the ablation against a baseline (`ablation.md`).
+#[derive(Default)]
+pub struct Extras {
+    /// The comparison as CSV rows and as markdown.
+    comparison: Option<(Vec<Compared>, String)>,
+    ablation: Option<String>,
+}
+
+impl Extras {
+    /// Read and match the reference table at `reference` and the one configuration under
+    /// `baseline` against `rows`.
+    pub fn new(rows: &[TableRow], reference: Option<&Path>, baseline: Option<&Path>) -> Result<Self> {
+        let mut extras = Extras::default();
+        if let Some(path) = reference {
+            let compared = compare(rows, &read_reference(path)?)?;
+            let name = path
+                .file_stem()
+                .map_or("reference".into(), |s| s.to_string_lossy().to_string());
+            let text = markdown(&compared, &name);
+            extras.comparison = Some((compared, text));
+        }
+        if let Some(dir) = baseline {
+            let (runs, _) = crate::table::collect_runs(std::slice::from_ref(&dir.to_path_buf()))?;
+            let base = crate::table::aggregate(&runs);
+            let [baseline] = &base[..] else {
+                bail!(
+                    "--baseline {} holds {} configurations, not one",
+                    dir.display(),
+                    base.len()
+                );
+            };
+            let name = dir
+                .file_name()
+                .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().to_string());
+            extras.ablation = Some(ablation_markdown(rows, baseline, &name));
+        }
+        Ok(extras)
     }
-    let bytes = w.into_inner().context("cannot encode the comparison")?;
-    crate::run::fsio::write_atomic(&dir.join("comparison.csv"), &bytes)
-        .with_context(|| format!("cannot write {}", dir.join("comparison.csv").display()))?;
-    crate::run::fsio::write_atomic(
-        &dir.join("comparison.md"),
-        markdown(compared, reference_name).as_bytes(),
-    )
-    .with_context(|| format!("cannot write {}", dir.join("comparison.md").display()))?;
-    Ok(())
+
+    /// Write the files into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let write = |name: &str, bytes: &[u8]| {
+            crate::run::fsio::write_atomic(&dir.join(name), bytes)
+                .with_context(|| format!("cannot write {}", dir.join(name).display()))
+        };
+        if let Some((compared, text)) = &self.comparison {
+            let mut w = csv::Writer::from_writer(Vec::new());
+            for c in compared {
+                w.serialize(c).context("cannot encode the comparison")?;
+            }
+            write(
+                "comparison.csv",
+                &w.into_inner().context("cannot encode the comparison")?,
+            )?;
+            write("comparison.md", text.as_bytes())?;
+        }
+        if let Some(text) = &self.ablation {
+            write("ablation.md", text.as_bytes())?;
+        }
+        Ok(())
+    }
+
+    pub fn print(&self) {
+        for text in [self.comparison.as_ref().map(|c| &c.1), self.ablation.as_ref()]
+            .into_iter()
+            .flatten()
+        {
+            println!("{text}");
+        }
+    }
 }
 
 /// What sets `row` apart from `baseline`: the study's choices it leaves out or adds, and any

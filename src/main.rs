@@ -160,53 +160,16 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
 fn cmd_table(args: &TableArgs) -> Result<ExitCode> {
     let (runs, unfinished) = table::collect_runs(&args.dirs)?;
     let rows = table::aggregate(&runs);
-    // A reference that cannot be read or matched is an error before anything is written.
-    let compared = match &args.reference {
-        Some(path) => {
-            let reference = pgrad::compare::read_reference(path)?;
-            let name = path
-                .file_stem()
-                .map_or("reference".into(), |s| s.to_string_lossy().to_string());
-            Some((pgrad::compare::compare(&rows, &reference)?, name))
-        }
-        None => None,
-    };
-    let ablation = match &args.baseline {
-        Some(dir) => {
-            let (base_runs, _) = table::collect_runs(std::slice::from_ref(dir))?;
-            let base = table::aggregate(&base_runs);
-            let [baseline] = &base[..] else {
-                anyhow::bail!(
-                    "--baseline {} holds {} configurations, not one",
-                    dir.display(),
-                    base.len()
-                );
-            };
-            let name = dir
-                .file_name()
-                .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().to_string());
-            Some(pgrad::compare::ablation_markdown(&rows, baseline, &name))
-        }
-        None => None,
-    };
+    // A reference or baseline that cannot be read or matched is an error before anything is
+    // written.
+    let extras = pgrad::compare::Extras::new(&rows, args.reference.as_deref(), args.baseline.as_deref())?;
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
         table::write_tables(&rows, out)?;
-        if let Some((compared, name)) = &compared {
-            pgrad::compare::write(compared, name, out)?;
-        }
-        if let Some(text) = &ablation {
-            pgrad::run::fsio::write_atomic(&out.join("ablation.md"), text.as_bytes())
-                .with_context(|| format!("cannot write {}", out.join("ablation.md").display()))?;
-        }
+        extras.write(out)?;
     }
     println!("{}", table::markdown(&rows));
-    if let Some((compared, name)) = &compared {
-        println!("{}", pgrad::compare::markdown(compared, name));
-    }
-    if let Some(text) = &ablation {
-        println!("{text}");
-    }
+    extras.print();
     println!("{} finished runs in {} configurations", runs.len(), rows.len());
     if !unfinished.is_empty() {
         println!("{} unfinished run folders left out", unfinished.len());
