@@ -110,6 +110,23 @@ ablation() { # ablation NAME BASE-ARGS -- CHOICE...: the profile, then each CHOI
   if outputs; then cp "$WORK/$name/ablation.md" "$RESULTS/$name.md"; fi
 }
 
+linear_vs_mlp() { # linear_vs_mlp TITLE: Figure 5, the study's best linear and neural REINFORCE
+  sweep fig05_linear --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1000
+  sweep fig05_mlp --env cartpole --algo reinforce --param mlp --alpha-theta 2^-12 --alpha-w 2^-9 --episodes $E1000
+  plot fig05_cartpole_linear_vs_mlp.png "$WORK/fig05_linear" "$WORK/fig05_mlp" --smooth $SMOOTH --band std --title "$1"
+}
+exploration() { # exploration THRESHOLD TITLE-SUFFIX: Figures 6 and 7
+  local args=(--env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1500)
+  sweep fig06_exploration "${args[@]}"
+  sweep fig07_exploration_threshold "${args[@]}" --confidence-threshold "$1"
+  plot fig06_exploration.png "$WORK/fig06_exploration" --kind exploration --smooth $SMOOTH \
+    --title "Fig. 6: exploration without a confidence threshold$2 (mean of seeds)"
+  plot fig07_exploration_threshold.png "$WORK/fig07_exploration_threshold" --kind exploration --smooth $SMOOTH \
+    --title "Fig. 7: exploration with confidence threshold $1$2 (mean of seeds)"
+  plot fig06_07_exploration_returns.png "$WORK/fig06_exploration" "$WORK/fig07_exploration_threshold" --smooth $SMOOTH --band std \
+    --title "Figs. 6, 7: return with and without the confidence threshold$2"
+}
+
 book() {
 # 6.1.1 CartPole, REINFORCE with baseline: Table 1 (linear) and Figures 3, 4 (neural).
 sweep table1 --env cartpole --algo reinforce --param linear --fourier-order 5,15,30 \
@@ -124,21 +141,10 @@ plot fig04_cartpole_reinforce_mlp_raw.png "$WORK/fig03_cartpole_reinforce_mlp" -
   --title "Fig. 4: CartPole, REINFORCE with baseline, MLP 128: step sizes (raw, mean of seeds)"
 
 # 6.1.2 Linear vs neural (Figure 5).
-sweep fig05_linear --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1000
-sweep fig05_mlp --env cartpole --algo reinforce --param mlp --alpha-theta 2^-12 --alpha-w 2^-9 --episodes $E1000
-plot fig05_cartpole_linear_vs_mlp.png "$WORK/fig05_linear" "$WORK/fig05_mlp" --smooth $SMOOTH --band std \
-  --title "Fig. 5: CartPole, REINFORCE with baseline: linear vs neural"
+linear_vs_mlp "Fig. 5: CartPole, REINFORCE with baseline: linear vs neural"
 
 # 6.1.3 Exploration (Figures 6, 7).
-sweep fig06_exploration --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1500
-sweep fig07_exploration_threshold --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 \
-  --confidence-threshold 0.9 --episodes $E1500
-plot fig06_exploration.png "$WORK/fig06_exploration" --kind exploration --smooth $SMOOTH \
-  --title "Fig. 6: exploration without a confidence threshold (mean of seeds)"
-plot fig07_exploration_threshold.png "$WORK/fig07_exploration_threshold" --kind exploration --smooth $SMOOTH \
-  --title "Fig. 7: exploration with confidence threshold 0.9 (mean of seeds)"
-plot fig06_07_exploration_returns.png "$WORK/fig06_exploration" "$WORK/fig07_exploration_threshold" --smooth $SMOOTH --band std \
-  --title "Figs. 6, 7: return with and without the confidence threshold"
+exploration 0.9 ""
 
 # 6.2 CartPole, one-step actor-critic (Figures 8, 9, 10).
 sweep fig08_cartpole_ac --env cartpole --algo actor-critic --param mlp \
@@ -259,19 +265,10 @@ for env in cartpole acrobot; do
 done
 
 # Figure 5: linear against neural.
-sweep fig05_linear --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1000
-sweep fig05_mlp --env cartpole --algo reinforce --param mlp --alpha-theta 2^-12 --alpha-w 2^-9 --episodes $E1000
-plot fig05_cartpole_linear_vs_mlp.png "$WORK/fig05_linear" "$WORK/fig05_mlp" --smooth $SMOOTH --band std \
-  --title "Fig. 5: CartPole, REINFORCE, the study's code: linear vs neural"
+linear_vs_mlp "Fig. 5: CartPole, REINFORCE, the study's code: linear vs neural"
 
 # Figures 6, 7: exploration, with the study code's confidence threshold of 0.8 (its text says 0.9).
-sweep fig06_exploration --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 --episodes $E1500
-sweep fig07_exploration_threshold --env cartpole --algo reinforce --param linear --fourier-order 15 --alpha-theta 0.01 --alpha-w 0.001 \
-  --confidence-threshold 0.8 --episodes $E1500
-plot fig06_exploration.png "$WORK/fig06_exploration" --kind exploration --smooth $SMOOTH \
-  --title "Fig. 6: exploration without a confidence threshold, the study's code (mean of seeds)"
-plot fig07_exploration_threshold.png "$WORK/fig07_exploration_threshold" --kind exploration --smooth $SMOOTH \
-  --title "Fig. 7: exploration with confidence threshold 0.8, the study's code (mean of seeds)"
+exploration 0.8 ", the study's code"
 
 # Figures 8, 9, 10 (CartPole) and 14, 15, 16 (Acrobot): actor-critic, hidden 64 on both.
 sweep fig08_cartpole_ac --env cartpole --algo actor-critic --param mlp \
