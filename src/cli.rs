@@ -4,8 +4,8 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pgrad::backend::Backend;
 use pgrad::choices::Choices;
 use pgrad::config::{
-    parse_step_size, Algo, ParamKind, PolicyFeatures, Profile, ProfileDefaults, RunConfig, Study, StudyChoice,
-    ValueInput,
+    parse_step_size, Algo, Baseline, ParamKind, PolicyFeatures, Profile, ProfileDefaults, RunConfig, Study,
+    StudyChoice, ValueInput,
 };
 use pgrad::env::EnvKind;
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
@@ -107,9 +107,17 @@ pub struct SettingsArgs {
     /// Value parameterisation (overrides --param).
     #[arg(long, value_parser = choice::<ParamKind>())]
     pub value: Option<ParamKind>,
+    /// REINFORCE: with the learned value as baseline (Algorithm 1), or none (the box before it:
+    /// no value module, no α_w, no value loss).
+    #[arg(long, value_parser = choice::<Baseline>(), default_value = "value")]
+    pub baseline: Baseline,
     /// Features of the linear policy.
     #[arg(long, value_parser = choice::<PolicyFeatures>(), default_value = "obs")]
     pub policy_features: PolicyFeatures,
+    /// θ of the linear policy at the start, comma-separated, row-major [action, feature]
+    /// [default: 0] (the book's short-corridor figures: 1.47,-1.47, π(right) ≈ 0.05).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub initial_theta: Option<Vec<f64>>,
     /// Fourier basis of the linear value: the study's uncoupled one, or the full coupled basis
     /// with per-feature step sizes α/‖c‖.
     #[arg(long, value_parser = choice::<FourierKind>(), default_value = "uncoupled")]
@@ -118,9 +126,9 @@ pub struct SettingsArgs {
     /// and velocities instead of cos/sin pairs).
     #[arg(long, value_parser = choice::<ValueInput>(), default_value = "obs")]
     pub value_input: ValueInput,
-    /// Discount γ in [0, 1].
-    #[arg(long, default_value_t = 0.99, allow_negative_numbers = true)]
-    pub gamma: f64,
+    /// Discount γ in [0, 1] [default: 0.99; 1 on the short corridor, as in the book].
+    #[arg(long, allow_negative_numbers = true)]
+    pub gamma: Option<f64>,
     #[arg(long, default_value_t = 500, allow_negative_numbers = true)]
     pub episodes: usize,
     /// Episode cap (a time limit: truncation, not termination) [default: 200 CartPole, 500 Acrobot].
@@ -139,6 +147,10 @@ pub struct SettingsArgs {
     /// [default: sgd; with --profile study, adam for networks]
     #[arg(long, value_parser = choice::<OptimizerKind>())]
     pub optimizer: Option<OptimizerKind>,
+    /// Floor π at ε for acting and in ∇ln π, as the book's authors' short-corridor code does
+    /// (0.05 there); ε in (0, 1/actions).
+    #[arg(long, allow_negative_numbers = true)]
+    pub pi_floor: Option<f64>,
     /// Act greedily when max_a π(a|s) ≥ p (the study's exploration experiment); p in (0, 1].
     #[arg(long, allow_negative_numbers = true)]
     pub confidence_threshold: Option<f64>,
@@ -170,10 +182,27 @@ pub struct SettingsArgs {
 }
 
 impl SettingsArgs {
+    fn policy_kind(&self) -> ParamKind {
+        self.policy.unwrap_or(self.param)
+    }
+
+    /// None without a baseline.
+    fn value_kind(&self) -> Option<ParamKind> {
+        (self.baseline == Baseline::Value).then(|| self.value.unwrap_or(self.param))
+    }
+
+    /// A flag that cannot go with the others, as one line.
+    pub fn check(&self) -> Result<(), String> {
+        if self.baseline == Baseline::None && self.value.is_some() {
+            return Err("--value and --baseline none do not go together: without a baseline there is no value".into());
+        }
+        Ok(())
+    }
+
     /// What the profile sets for these settings.
     pub fn profile_defaults(&self) -> ProfileDefaults {
-        let (policy, value) = (self.policy.unwrap_or(self.param), self.value.unwrap_or(self.param));
-        self.profile.defaults(self.algo, self.env, policy, value)
+        self.profile
+            .defaults(self.algo, self.env, self.policy_kind(), self.value_kind())
     }
 
     /// The config with these settings and the given grid values (`None`: the profile's).
@@ -186,26 +215,28 @@ impl SettingsArgs {
         seed: u64,
     ) -> RunConfig {
         let profile = self.profile_defaults();
-        let (policy, value) = (self.policy.unwrap_or(self.param), self.value.unwrap_or(self.param));
+        let (policy, value) = (self.policy_kind(), self.value_kind());
         let study = (profile.study.without(&self.without) | Study::with(&self.study)).for_run(self.algo, policy, value);
         RunConfig {
             env: self.env,
             max_steps: self.max_steps.unwrap_or_else(|| self.env.default_max_steps()),
             algo: self.algo,
-            policy: self.policy.unwrap_or(self.param),
-            value: self.value.unwrap_or(self.param),
+            policy,
+            value,
             hidden: Some(hidden.unwrap_or(profile.hidden)),
             fourier_order: Some(fourier_order.unwrap_or(profile.fourier_order)),
             fourier_basis: Some(self.fourier_basis),
             value_input: Some(self.value_input),
             policy_features: Some(self.policy_features),
+            initial_theta: self.initial_theta.clone(),
             alpha_theta,
-            alpha_w,
-            gamma: self.gamma,
+            alpha_w: value.map(|_| alpha_w),
+            gamma: self.gamma.unwrap_or_else(|| self.env.default_gamma()),
             update: Some(self.update),
             truncation: Some(self.truncation),
             gamma_t: Some(!self.no_gamma_t),
             optimizer: self.optimizer.unwrap_or(profile.optimizer),
+            pi_floor: self.pi_floor,
             confidence_threshold: self.confidence_threshold,
             init_filter: self.init_filter,
             init_filter_tries: self.init_filter_tries,

@@ -22,7 +22,9 @@ pub struct ReferenceRow {
     #[serde(default)]
     pub fourier_order: Option<usize>,
     pub alpha_theta: f64,
-    pub alpha_w: f64,
+    /// Empty or absent: a run without a value.
+    #[serde(default)]
+    pub alpha_w: Option<f64>,
     #[serde(default)]
     pub hidden: Option<usize>,
     pub mean_return: f64,
@@ -35,7 +37,7 @@ pub struct ReferenceRow {
 pub struct Compared {
     pub fourier_order: Option<usize>,
     pub alpha_theta: f64,
-    pub alpha_w: f64,
+    pub alpha_w: Option<f64>,
     pub hidden: Option<usize>,
     pub reference_mean: f64,
     pub reference_std: Option<f64>,
@@ -79,7 +81,10 @@ pub fn compare(rows: &[TableRow], reference: &[ReferenceRow]) -> Result<Vec<Comp
                 .iter()
                 .filter(|t| {
                     same_step(t.alpha_theta, r.alpha_theta)
-                        && same_step(t.alpha_w, r.alpha_w)
+                        && match (t.alpha_w, r.alpha_w) {
+                            (Some(a), Some(b)) => same_step(a, b),
+                            (a, b) => a.is_none() && b.is_none(),
+                        }
                         && r.fourier_order.is_none_or(|m| t.fourier_order == Some(m))
                         && r.hidden.is_none_or(|h| t.hidden == Some(h))
                 })
@@ -87,13 +92,13 @@ pub fn compare(rows: &[TableRow], reference: &[ReferenceRow]) -> Result<Vec<Comp
             let t = match matches[..] {
                 [t] => t,
                 [] => bail!(
-                    "no run matches the reference row M {:?}, α_θ {}, α_w {}",
+                    "no run matches the reference row M {:?}, α_θ {}, α_w {:?}",
                     r.fourier_order,
                     r.alpha_theta,
                     r.alpha_w
                 ),
                 _ => bail!(
-                    "{} configurations match the reference row M {:?}, α_θ {}, α_w {}: give more of its settings",
+                    "{} configurations match the reference row M {:?}, α_θ {}, α_w {:?}: give more of its settings",
                     matches.len(),
                     r.fourier_order,
                     r.alpha_theta,
@@ -332,7 +337,7 @@ mod tests {
         ReferenceRow {
             fourier_order: Some(4),
             alpha_theta: at,
-            alpha_w: 0.001,
+            alpha_w: Some(0.001),
             hidden: None,
             mean_return: mean,
             std_return: None,

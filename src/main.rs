@@ -90,6 +90,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
     let (summary, out) = match &args.resume {
         Some(dir) => (pgrad::train::resume(dir, session)?, dir.clone()),
         None => {
+            args.settings.check().map_err(anyhow::Error::msg)?;
             let cfg = args.config();
             cfg.validate()?;
             let out = args
@@ -107,6 +108,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
 }
 
 fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
+    args.settings.check().map_err(anyhow::Error::msg)?;
     let file = args.grid.as_deref().map(sweep::read_grid).transpose()?;
     let sweep = args.sweep(file);
     let out = args.out.clone().unwrap_or_else(|| sweep.default_folder());

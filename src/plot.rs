@@ -433,11 +433,21 @@ where
                     "policy loss",
                     (|r: &EpisodeRow| r.policy_loss) as fn(&EpisodeRow) -> f64,
                 ),
-                (&bottom, "value loss", |r: &EpisodeRow| r.value_loss),
+                (&bottom, "value loss", |r: &EpisodeRow| r.value_loss.unwrap_or(f64::NAN)),
             ] {
+                // A group without a value (REINFORCE without baseline) has no value-loss line,
+                // rather than a line of zeros.
+                let has = |g: &&Group| name == "policy loss" || g.runs.iter().flatten().any(|r| r.value_loss.is_some());
                 let series: Vec<_> = groups
                     .iter()
+                    .filter(has)
                     .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, f), opts.band))
+                    .collect();
+                let labels: Vec<String> = groups
+                    .iter()
+                    .zip(&labels)
+                    .filter(|(g, _)| has(g))
+                    .map(|(_, l)| l.clone())
                     .collect();
                 let (lo, hi) = y_range(&series);
                 let caption = if name == "policy loss" {

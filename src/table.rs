@@ -70,7 +70,8 @@ pub struct TableRow {
     pub fourier_order: Option<usize>,
     pub hidden: Option<usize>,
     pub alpha_theta: f64,
-    pub alpha_w: f64,
+    /// None without a value.
+    pub alpha_w: Option<f64>,
     pub seeds: usize,
     /// Mean over seeds of each run's mean return per episode (the study's "Mean Sum Rewards").
     pub mean_return: f64,
@@ -156,7 +157,7 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
                 env: config.env.to_string(),
                 algo: config.algo.name().into(),
                 policy: config.policy.name().into(),
-                value: config.value.name().into(),
+                value: config.value.map_or("none", |v| v.name()).into(),
                 fourier_order: config.fourier_order.filter(|_| config.linear_value()),
                 hidden: config.hidden.filter(|_| config.uses_mlp()),
                 alpha_theta: config.alpha_theta,
@@ -194,7 +195,7 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
 pub(crate) struct Key {
     pub fourier_order: Option<usize>,
     pub alpha_theta: f64,
-    pub alpha_w: f64,
+    pub alpha_w: Option<f64>,
     pub hidden: Option<usize>,
 }
 
@@ -227,7 +228,7 @@ impl Key {
             cells.push(self.fourier_order.map_or("–".into(), |m| m.to_string()));
         }
         cells.push(step_size(self.alpha_theta));
-        cells.push(step_size(self.alpha_w));
+        cells.push(self.alpha_w.map_or("—".into(), step_size));
         if show_h {
             cells.push(self.hidden.map_or("–".into(), |h| h.to_string()));
         }
@@ -394,7 +395,7 @@ pub(crate) mod tests {
                 best100_episode: None,
                 diverged_at_episode: diverged,
                 alpha_theta: at,
-                alpha_w: 0.001,
+                alpha_w: Some(0.001),
                 total_steps: 0,
                 wall_seconds: 1.0,
                 steps_per_second: 1.0,

@@ -87,6 +87,20 @@ pub enum ValueInput {
     State,
 }
 
+/// REINFORCE's baseline: the learned v̂ of Algorithm 1, or none (the book's box before it).
+/// Not a field of the config: without a baseline the config has no value (`value` is absent).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Baseline {
+    None,
+    #[default]
+    Value,
+}
+
+impl Choices for Baseline {
+    const ALL: &'static [Self] = &[Baseline::Value, Baseline::None];
+}
+
 impl Choices for Algo {
     const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic];
 }
@@ -154,7 +168,10 @@ pub struct RunConfig {
     pub max_steps: usize,
     pub algo: Algo,
     pub policy: ParamKind,
-    pub value: ParamKind,
+    /// The value's parameterisation; none for REINFORCE without baseline (`--baseline none`):
+    /// then there is no value module, no α_w and no value loss.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<ParamKind>,
     /// Hidden units of the MLP policy and value (none without an MLP: see [`RunConfig::resolved`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hidden: Option<usize>,
@@ -170,8 +187,14 @@ pub struct RunConfig {
     /// Linear policy only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub policy_features: Option<PolicyFeatures>,
+    /// Linear policy only: θ at the start, row-major [action, feature] (default 0; the book's
+    /// short-corridor figures start at 1.47, −1.47, π(right) ≈ 0.05).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_theta: Option<Vec<f64>>,
     pub alpha_theta: f64,
-    pub alpha_w: f64,
+    /// None without a value module.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_w: Option<f64>,
     pub gamma: f64,
     /// REINFORCE only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -183,6 +206,10 @@ pub struct RunConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gamma_t: Option<bool>,
     pub optimizer: OptimizerKind,
+    /// Act from, and form ∇ln π with, π floored at this ε (the book's authors' short-corridor
+    /// code, ε = 0.05); none: the softmax itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pi_floor: Option<f64>,
     pub confidence_threshold: Option<f64>,
     /// The study's Acrobot filter: re-draw initial parameters whose K evaluation episodes all
     /// return the minimum.
@@ -214,12 +241,22 @@ impl RunConfig {
 
     /// Whether the policy or the value is an MLP (`hidden` applies).
     pub fn uses_mlp(&self) -> bool {
-        self.policy == ParamKind::Mlp || self.value == ParamKind::Mlp
+        self.policy == ParamKind::Mlp || self.value == Some(ParamKind::Mlp)
     }
 
     /// Whether the value is linear (the Fourier settings apply).
     pub fn linear_value(&self) -> bool {
-        self.value == ParamKind::Linear
+        self.value == Some(ParamKind::Linear)
+    }
+
+    /// Whether there is a value module: a baseline (REINFORCE) or a critic (actor-critic).
+    pub fn has_value(&self) -> bool {
+        self.value.is_some()
+    }
+
+    /// α_w, or 0 without a value module (whose optimiser then has nothing to step).
+    pub fn alpha_w(&self) -> f64 {
+        self.alpha_w.unwrap_or(0.0)
     }
 
     /// The config as it is saved and compared: a setting that does not apply to this run's
@@ -234,9 +271,13 @@ impl RunConfig {
         self.fourier_basis = linear_value.then(|| self.fourier_basis());
         self.value_input = linear_value.then(|| self.value_input());
         self.policy_features = linear_policy.then(|| self.policy_features());
+        self.initial_theta = self.initial_theta.filter(|_| linear_policy);
         self.update = reinforce.then(|| self.update());
         self.truncation = reinforce.then(|| self.truncation());
         self.gamma_t = reinforce.then(|| self.gamma_t());
+        if self.value.is_none() {
+            self.alpha_w = None;
+        }
         self
     }
 
@@ -277,10 +318,10 @@ impl RunConfig {
 
     /// `runs/<env>__<algo>__<param>__s<seed>`.
     pub fn default_run_name(&self) -> String {
-        let param = if self.policy == self.value {
-            self.policy.name().to_string()
-        } else {
-            format!("{}-{}", self.policy.name(), self.value.name())
+        let param = match self.value {
+            Some(value) if value == self.policy => self.policy.name().to_string(),
+            Some(value) => format!("{}-{}", self.policy.name(), value.name()),
+            None => format!("{}-nobaseline", self.policy.name()),
         };
         format!("{}__{}__{}__s{}", self.env, self.algo.name(), param, self.seed)
     }
@@ -294,7 +335,23 @@ impl RunConfig {
             }
         };
         step("alpha-theta", self.alpha_theta)?;
-        step("alpha-w", self.alpha_w)?;
+        if let Some(alpha_w) = self.alpha_w {
+            step("alpha-w", alpha_w)?;
+        }
+        if self.value.is_none() && self.algo != Algo::Reinforce {
+            return Err(out_of_range(
+                "baseline",
+                "value for actor-critic (its critic is the value)",
+                "none",
+            ));
+        }
+        if self.value.is_none() && self.truncation() == Truncation::Bootstrap {
+            return Err(out_of_range(
+                "truncation",
+                "ignore without a baseline (the bootstrap is the value's)",
+                "bootstrap",
+            ));
+        }
         if !(0.0..=1.0).contains(&self.gamma) {
             return Err(out_of_range("gamma", "in [0, 1]", self.gamma));
         }
@@ -324,7 +381,7 @@ impl RunConfig {
                 m,
             ));
         }
-        if self.value == ParamKind::Linear {
+        if self.linear_value() {
             if let ValueSpec::Fourier(basis) = &self.model_spec().value {
                 let n = basis.dim();
                 if n > MAX_FOURIER_FEATURES {
@@ -375,6 +432,34 @@ impl RunConfig {
                 "shifted-return",
             ));
         }
+        if let Some(theta) = &self.initial_theta {
+            let spec = self.model_spec();
+            let d = spec.obs_dim + (self.policy_features() == PolicyFeatures::ObsBias) as usize;
+            if self.policy != ParamKind::Linear {
+                return Err(out_of_range(
+                    "initial-theta",
+                    "given only with a linear policy",
+                    "an MLP policy",
+                ));
+            }
+            if theta.len() != spec.n_actions * d || theta.iter().any(|x| !x.is_finite()) {
+                return Err(out_of_range(
+                    "initial-theta",
+                    format!(
+                        "{} finite numbers ({} actions × {d} features)",
+                        spec.n_actions * d,
+                        spec.n_actions
+                    ),
+                    format!("{theta:?}"),
+                ));
+            }
+        }
+        if let Some(eps) = self.pi_floor {
+            let n = self.env.make(1).n_actions() as f64;
+            if !(eps > 0.0 && eps < 1.0 / n) {
+                return Err(out_of_range("pi-floor", format!("in (0, 1/{n}) for {n} actions"), eps));
+            }
+        }
         if let Some(p) = self.confidence_threshold {
             if !(p > 0.0 && p <= 1.0) {
                 return Err(out_of_range("confidence-threshold", "in (0, 1]", p));
@@ -392,14 +477,19 @@ impl RunConfig {
             },
             ParamKind::Linear => PolicySpec::Linear {
                 bias: self.policy_features() == PolicyFeatures::ObsBias,
+                theta0: self
+                    .initial_theta
+                    .as_ref()
+                    .map(|t| t.iter().map(|&x| x as f32).collect()),
             },
         };
         let value = match self.value {
-            ParamKind::Mlp => ValueSpec::Mlp {
+            None => ValueSpec::None,
+            Some(ParamKind::Mlp) => ValueSpec::Mlp {
                 hidden: self.hidden(),
                 init: self.network_init(),
             },
-            ParamKind::Linear => {
+            Some(ParamKind::Linear) => {
                 let from_zero = self.study.study_fourier;
                 let (angle_pairs, lower, upper) = match self.value_input() {
                     ValueInput::Obs if from_zero => {
@@ -458,6 +548,7 @@ impl RunConfig {
 
     pub fn reinforce(&self) -> Reinforce {
         Reinforce {
+            baseline: self.has_value(),
             update: self.update(),
             truncation: self.truncation(),
             gamma_t: self.gamma_t(),
@@ -473,7 +564,7 @@ impl RunConfig {
         let shared = RunConfig {
             seed: 0,
             alpha_theta: 1.0,
-            alpha_w: 1.0,
+            alpha_w: self.alpha_w.map(|_| 1.0),
             gamma: 1.0,
             confidence_threshold: None,
             episodes: 1,
@@ -493,19 +584,21 @@ pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
         max_steps: 200,
         algo: Algo::Reinforce,
         policy,
-        value,
+        value: Some(value),
         hidden: Some(16),
         fourier_order: Some(4),
         fourier_basis: None,
         value_input: None,
         policy_features: Some(PolicyFeatures::ObsBias),
+        initial_theta: None,
         alpha_theta: 0.01,
-        alpha_w: 0.001,
+        alpha_w: Some(0.001),
         gamma: 0.99,
         update: Some(UpdateMode::Step),
         truncation: Some(Truncation::Ignore),
         gamma_t: Some(true),
         optimizer: OptimizerKind::Sgd,
+        pi_floor: None,
         confidence_threshold: None,
         init_filter: None,
         init_filter_tries: 20,
@@ -530,7 +623,7 @@ mod tests {
     fn resolving_leaves_out_the_settings_that_do_not_apply() {
         let linear = RunConfig {
             policy: ParamKind::Linear,
-            value: ParamKind::Linear,
+            value: Some(ParamKind::Linear),
             hidden: Some(32),
             fourier_order: Some(5),
             ..linear_config()
@@ -541,7 +634,7 @@ mod tests {
         assert!(!json.contains("hidden"), "{json}");
         let mlp = RunConfig {
             policy: ParamKind::Mlp,
-            value: ParamKind::Mlp,
+            value: Some(ParamKind::Mlp),
             hidden: None,
             fourier_order: Some(5),
             ..linear_config()
@@ -554,7 +647,7 @@ mod tests {
         );
         let mixed = RunConfig {
             policy: ParamKind::Mlp,
-            value: ParamKind::Linear,
+            value: Some(ParamKind::Linear),
             ..linear_config()
         }
         .resolved();
@@ -583,7 +676,7 @@ mod tests {
     fn configs_that_stored_every_setting_read_back_resolved() {
         let today = RunConfig {
             policy: ParamKind::Linear,
-            value: ParamKind::Linear,
+            value: Some(ParamKind::Linear),
             ..linear_config()
         }
         .resolved();
@@ -599,7 +692,7 @@ mod tests {
     fn a_setting_out_of_range_is_an_error_even_where_it_does_not_apply() {
         let linear = RunConfig {
             policy: ParamKind::Linear,
-            value: ParamKind::Linear,
+            value: Some(ParamKind::Linear),
             hidden: Some(0),
             ..linear_config()
         };

@@ -57,7 +57,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("value "),
         always: true,
         folder: None,
-        shown: |c| Some(c.value.name().to_string()),
+        shown: |c| Some(c.value.map_or("none", |v| v.name()).to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -81,8 +81,8 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("α_w="),
         always: true,
         folder: Some("aw"),
-        shown: |c| Some(step_size(c.alpha_w)),
-        in_folder: |c| Some(c.alpha_w.to_string()),
+        shown: |c| c.alpha_w.map(step_size),
+        in_folder: |c| c.alpha_w.map(|a| a.to_string()),
     },
     Setting {
         table: None,
@@ -170,6 +170,26 @@ pub const SETTINGS: &[Setting] = &[
         always: false,
         folder: None,
         shown: |c| c.policy_features.and_then(lower),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("θ₀"),
+        legend: Some("θ₀ "),
+        always: false,
+        folder: None,
+        shown: |c| {
+            c.initial_theta
+                .as_ref()
+                .map(|t| t.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","))
+        },
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("π floor"),
+        legend: Some("π floor "),
+        always: false,
+        folder: None,
+        shown: |c| c.pi_floor.map(|e| e.to_string()),
         in_folder: NONE,
     },
     Setting {

@@ -80,10 +80,10 @@ impl Study {
 
     /// Only the choices that apply to `algo` and the `policy` and `value` parameterisations (a
     /// choice that does not apply is left out of the resolved config).
-    pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind, value: super::ParamKind) -> Self {
-        let mlp = policy == super::ParamKind::Mlp || value == super::ParamKind::Mlp;
+    pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind, value: Option<super::ParamKind>) -> Self {
+        let mlp = policy == super::ParamKind::Mlp || value == Some(super::ParamKind::Mlp);
         self.torch_init &= algo == super::Algo::Reinforce && mlp;
-        self.study_fourier &= value == super::ParamKind::Linear;
+        self.study_fourier &= value == Some(super::ParamKind::Linear);
         self.shifted_return &= algo == super::Algo::Reinforce;
         self.flipped_critic &= algo == super::Algo::ActorCritic;
         self.cosine_lr &= algo == super::Algo::ActorCritic;
@@ -153,10 +153,10 @@ impl Profile {
         algo: super::Algo,
         env: crate::env::EnvKind,
         policy: super::ParamKind,
-        value: super::ParamKind,
+        value: Option<super::ParamKind>,
     ) -> ProfileDefaults {
         use super::{Algo, ParamKind};
-        let network = policy == ParamKind::Mlp || value == ParamKind::Mlp;
+        let network = policy == ParamKind::Mlp || value == Some(ParamKind::Mlp);
         match self {
             Profile::Book => ProfileDefaults {
                 study: Study::default(),
@@ -220,19 +220,34 @@ mod tests {
         use crate::config::{Algo, ParamKind};
         use crate::env::EnvKind;
         use crate::learn::OptimizerKind;
-        let book = Profile::Book.defaults(Algo::ActorCritic, EnvKind::Acrobot, ParamKind::Mlp, ParamKind::Mlp);
+        let book = Profile::Book.defaults(
+            Algo::ActorCritic,
+            EnvKind::Acrobot,
+            ParamKind::Mlp,
+            Some(ParamKind::Mlp),
+        );
         assert!(book.study.is_book());
         assert_eq!(
             (book.optimizer, book.hidden, book.fourier_order),
             (OptimizerKind::Sgd, 100, 15)
         );
-        let ac = Profile::Study.defaults(Algo::ActorCritic, EnvKind::Acrobot, ParamKind::Mlp, ParamKind::Mlp);
+        let ac = Profile::Study.defaults(
+            Algo::ActorCritic,
+            EnvKind::Acrobot,
+            ParamKind::Mlp,
+            Some(ParamKind::Mlp),
+        );
         assert_eq!((ac.optimizer, ac.hidden), (OptimizerKind::Adam, 64));
         assert_eq!(
             ac.study.names(),
             vec!["flipped-critic", "cosine-lr", "fraction-over-t-minus1"]
         );
-        let linear = Profile::Study.defaults(Algo::Reinforce, EnvKind::Cartpole, ParamKind::Linear, ParamKind::Linear);
+        let linear = Profile::Study.defaults(
+            Algo::Reinforce,
+            EnvKind::Cartpole,
+            ParamKind::Linear,
+            Some(ParamKind::Linear),
+        );
         assert_eq!((linear.optimizer, linear.fourier_order), (OptimizerKind::Sgd, 5));
         assert_eq!(
             linear.study.names(),
@@ -243,7 +258,7 @@ mod tests {
                 "fraction-over-t-minus1"
             ]
         );
-        let mlp = Profile::Study.defaults(Algo::Reinforce, EnvKind::Cartpole, ParamKind::Mlp, ParamKind::Mlp);
+        let mlp = Profile::Study.defaults(Algo::Reinforce, EnvKind::Cartpole, ParamKind::Mlp, Some(ParamKind::Mlp));
         assert_eq!(mlp.optimizer, OptimizerKind::Adam);
         assert_eq!(
             mlp.study.names(),

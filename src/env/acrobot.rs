@@ -23,6 +23,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     name: "acrobot",
     // Gymnasium's Acrobot-v1 cap.
     default_max_steps: 500,
+    default_gamma: 0.99,
     solved_threshold: |_| -100.0,
     // Every step −1 and cut by the cap.
     minimum_return: |max_steps| -(max_steps as f64),

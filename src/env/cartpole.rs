@@ -23,6 +23,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     name: "cartpole",
     // The study's cap (Gymnasium's v1 uses 500).
     default_max_steps: 200,
+    default_gamma: 0.99,
     // Gym's CartPole-v0 (200 steps) is solved at 195, v1 (500 steps) at 475: 97.5 % of the cap.
     solved_threshold: |max_steps| 0.975 * max_steps as f64,
     minimum_return: |_| 1.0,

@@ -1,4 +1,5 @@
-//! Environments: Gymnasium-exact CartPole-v1 and Acrobot-v1.
+//! Environments: Gymnasium-exact CartPole-v1 and Acrobot-v1, and the book's short corridor
+//! (Example 13.1).
 //!
 //! An environment knows nothing of learning. Physical state is f64, as in Gymnasium; observations
 //! are handed out as f32, the precision the networks use.
@@ -6,11 +7,13 @@
 mod acrobot;
 mod cartpole;
 pub mod scene;
+pub mod short_corridor;
 pub mod verify;
 
 pub use acrobot::Acrobot;
 pub use cartpole::CartPole;
 pub use scene::Scene;
+pub use short_corridor::ShortCorridor;
 
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
@@ -51,6 +54,7 @@ pub trait Env: Send {
 pub enum EnvKind {
     Cartpole,
     Acrobot,
+    ShortCorridor,
 }
 
 /// Everything pgrad knows of an environment besides its dynamics; one per environment, in its
@@ -61,6 +65,8 @@ pub struct EnvSpec {
     pub name: &'static str,
     /// The episode cap used when none is given.
     pub default_max_steps: usize,
+    /// The discount used when none is given.
+    pub default_gamma: f64,
     /// The mean return over the last 100 episodes at which the task counts as solved, for a cap.
     pub solved_threshold: fn(usize) -> f64,
     /// The lowest return an episode can have under a cap (every step penalised and cut by it).
@@ -84,7 +90,7 @@ pub struct EnvSpec {
 }
 
 impl crate::choices::Choices for EnvKind {
-    const ALL: &'static [Self] = &[EnvKind::Cartpole, EnvKind::Acrobot];
+    const ALL: &'static [Self] = &[EnvKind::Cartpole, EnvKind::Acrobot, EnvKind::ShortCorridor];
 }
 
 impl EnvKind {
@@ -93,6 +99,7 @@ impl EnvKind {
         match self {
             EnvKind::Cartpole => &cartpole::SPEC,
             EnvKind::Acrobot => &acrobot::SPEC,
+            EnvKind::ShortCorridor => &short_corridor::SPEC,
         }
     }
 
@@ -102,6 +109,10 @@ impl EnvKind {
 
     pub fn default_max_steps(self) -> usize {
         self.spec().default_max_steps
+    }
+
+    pub fn default_gamma(self) -> f64 {
+        self.spec().default_gamma
     }
 
     pub fn solved_threshold(self, max_steps: usize) -> f64 {

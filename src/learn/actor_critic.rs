@@ -95,7 +95,7 @@ impl Learner for ActorCritic {
             let delta = step.reward + lane.gamma * v_next - v_host[2 * i] as f64;
             let c = ep.i_factor * delta;
             let p = probs[i * n_actions + actions[i]];
-            ep.tally.update(c, (p as f64).ln(), delta);
+            ep.tally.update(c, (p as f64).ln(), Some(delta));
             if ep.tally.stats.diverged {
                 // The run ends here, unchanged by this step.
                 c_theta.push(0.0);
@@ -113,7 +113,7 @@ impl Learner for ActorCritic {
             if lanes.iter().any(|l| l.cosine_period.is_some()) {
                 agent.scale_rates_once(lanes.iter().map(Lane::rate_scale).collect());
             }
-            agent.ascend(logits, &actions, &c_theta, v, &c_w, &moves);
+            agent.ascend(logits, &actions, &c_theta, Some((v, &c_w)), &moves);
         }
         for lane in lanes.iter_mut() {
             lane.steps += 1;

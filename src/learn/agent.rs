@@ -8,6 +8,7 @@
 
 use super::adam::LaneAdam;
 use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
+use super::score::acting_probs;
 use super::{neg_logit_weights, neg_score_weights};
 use crate::param::{
     host, host_param, retain, rows_tensor, runs_tensor, softmax, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue,
@@ -91,13 +92,15 @@ pub struct Logits {
     pub z: Out,
     pub host: Vec<f32>,
     pub n_actions: usize,
+    /// The floor on π the agent acts with.
+    pi_floor: Option<f64>,
 }
 
 impl Logits {
-    /// π(·|S) of row `row` (lane-major).
+    /// π(·|S) of row `row` (lane-major), as the agent acts from it.
     pub fn probs(&self, row: usize) -> Vec<f32> {
         let n = self.n_actions;
-        softmax(&self.host[row * n..(row + 1) * n])
+        acting_probs(softmax(&self.host[row * n..(row + 1) * n]), self.pi_floor)
     }
 }
 
@@ -153,6 +156,8 @@ pub struct Agent {
     device: Device,
     /// Ascend the taken action's logit instead of ln π (the study's linear policy).
     logit_ascent: bool,
+    /// Act from, and form the score with, π floored at this ε (the book's authors' code).
+    pi_floor: Option<f64>,
     /// Multiples of each lane's step sizes for the next update only (the study's cosine cycle).
     rate_scales: Option<Vec<f64>>,
     /// Linear modules' products on the host, where they equal the backend's bit for bit.
@@ -198,6 +203,7 @@ impl Agent {
             alpha_w: LaneRates(alpha_w),
             device: device.clone(),
             logit_ascent: false,
+            pi_floor: None,
             rate_scales: None,
             products: ProductOrder::of(device),
             timing: Timing::default(),
@@ -227,6 +233,12 @@ impl Agent {
     /// c·ln π(A|S, θ).
     pub fn with_logit_ascent(mut self, on: bool) -> Self {
         self.logit_ascent = on;
+        self
+    }
+
+    /// Floor π at ε for acting and in the score ([`super::score::floor`]).
+    pub fn with_pi_floor(mut self, floor: Option<f64>) -> Self {
+        self.pi_floor = floor;
         self
     }
 
@@ -329,7 +341,8 @@ impl Agent {
     /// π(·|s) of lane `k` for the features `phi` of one state, from its host copy of θ.
     pub fn lane_action_probs(&mut self, k: usize, phi: &[f32]) -> Vec<f32> {
         let t0 = Instant::now();
-        let probs = self.host_policy(k).probs(phi);
+        let floor = self.pi_floor;
+        let probs = acting_probs(self.host_policy(k).probs(phi), floor);
         self.timing.act += t0.elapsed();
         probs
     }
@@ -447,7 +460,12 @@ impl Agent {
         let (z, host) = self.forward(phi, rows, true);
         let n_actions = host.len() / (self.lanes() * rows);
         self.timing.forward_backward += t0.elapsed();
-        Logits { z, host, n_actions }
+        Logits {
+            z,
+            host,
+            n_actions,
+            pi_floor: self.pi_floor,
+        }
     }
 
     /// v̂ on the autodiff device for `rows` value-feature rows per lane, plus a host copy.
@@ -464,7 +482,7 @@ impl Agent {
         match self.params() {
             Params::One { value, .. } => host(value.valid().value(rows_tensor(phi, 1, phi.len(), &plain))),
             Params::Lanes { value, .. } => {
-                let k = value.runs();
+                let k = self.lanes();
                 host(value.valid().value(runs_tensor(phi, k, 1, phi.len() / k, &plain)))
             }
         }
@@ -474,31 +492,41 @@ impl Agent {
     ///
     /// J = Σ_t c_θ[t] · ln π(A_t|S_t, θ) + Σ_t c_w[t] · v̂(S_t, w),
     ///
-    /// where `logits` and `v` hold h(S_t, ·, θ) and v̂(S_t, w) for each lane's rows (from
-    /// [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the host copy,
-    /// so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂, the first term through [`neg_score_weights`]).
+    /// where `logits` and `value`'s forward pass hold h(S_t, ·, θ) and v̂(S_t, w) for each lane's
+    /// rows (from [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the
+    /// host copy, so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂, the first term through [`neg_score_weights`]).
+    /// Without a value term (`None`: REINFORCE without baseline) J is its first sum alone.
     /// θ ← θ + α_θ ∇_θ J and w ← w + α_w ∇_w J, done as descent on −J. The lanes' losses are
     /// summed, never averaged: lane k's gradient is its own loss's. Only the lanes with
     /// `live[k]` move (the others' coefficients must be 0); a waiting lane's optimiser state
     /// stays as it was.
-    pub fn ascend(&mut self, logits: Logits, actions: &[usize], c_theta: &[f32], v: Out, c_w: &[f32], live: &[bool]) {
+    pub fn ascend(
+        &mut self,
+        logits: Logits,
+        actions: &[usize],
+        c_theta: &[f32],
+        value: Option<(Out, &[f32])>,
+        live: &[bool],
+    ) {
         let t0 = Instant::now();
         let n_actions = logits.n_actions;
         let g = if self.logit_ascent {
             neg_logit_weights(n_actions, actions, c_theta)
         } else {
-            neg_score_weights(&logits.host, n_actions, actions, c_theta)
+            neg_score_weights(&logits.host, n_actions, actions, c_theta, self.pi_floor)
         };
-        let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
-        let (policy_term, value_term) = (
-            self.term(logits.z, &g, n_actions, true),
-            self.term(v, &neg_c_w, 1, false),
-        );
+        let policy_term = self.term(logits.z, &g, n_actions, true);
+        let value_term = value.map(|(v, c_w)| {
+            let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
+            self.term(v, &neg_c_w, 1, false)
+        });
         self.timing.forward_backward += t0.elapsed();
         match (policy_term, value_term) {
-            (Term::Product(a), Term::Product(b)) => self.descend(a + b, live),
-            (Term::Sum(a), Term::Sum(b)) => self.descend(a + b, live),
-            (Term::Product(a), Term::Sum(b)) | (Term::Sum(b), Term::Product(a)) => {
+            (Term::Product(a), None) => self.descend(a, live),
+            (Term::Sum(a), None) => self.descend(a, live),
+            (Term::Product(a), Some(Term::Product(b))) => self.descend(a + b, live),
+            (Term::Sum(a), Some(Term::Sum(b))) => self.descend(a + b, live),
+            (Term::Product(a), Some(Term::Sum(b))) | (Term::Sum(b), Some(Term::Product(a))) => {
                 self.descend(a.reshape([1]) + b, live)
             }
         }
@@ -628,9 +656,9 @@ impl Agent {
     /// Before the lanes that ended an episode are copied out: when most of a batch ended at once
     /// (REINFORCE's rounds), one copy of each batched tensor is cheaper than a slice per lane.
     pub(crate) fn prepare_snapshot(&mut self, ended: usize) {
-        if let Params::Lanes { value, .. } = self.params() {
-            if 2 * ended >= value.runs() {
-                let values = value.to_host();
+        if let Params::Lanes { policy, value } = self.params() {
+            if 2 * ended >= policy.runs() {
+                let values = value.to_host(policy.runs());
                 self.host_policies();
                 self.values_copy = Some(values);
             }

@@ -35,8 +35,8 @@ pub struct EpisodeStats {
     pub truncated: bool,
     /// Mean over the episode's updates of −c·ln π(A_t|S_t) (c = γ^t δ or I δ), with π as it acted.
     pub policy_loss: f64,
-    /// Mean over the episode's updates of ½δ².
-    pub value_loss: f64,
+    /// Mean over the episode's updates of ½δ²; none without a value.
+    pub value_loss: Option<f64>,
     /// Fraction of actions that were not an argmax of π(·|S_t).
     pub non_greedy_fraction: f64,
     /// How many actions were not an argmax of π(·|S_t).
@@ -63,12 +63,15 @@ impl Tally {
         }
     }
 
-    /// One update term: coefficient `c` of ln π(A|S), its log-probability, and the error δ.
-    pub(crate) fn update(&mut self, c: f64, log_prob: f64, delta: f64) {
+    /// One update term: coefficient `c` of ln π(A|S), its log-probability, and the value's
+    /// error δ (none without a value).
+    pub(crate) fn update(&mut self, c: f64, log_prob: f64, delta: Option<f64>) {
         self.updates += 1;
         self.stats.policy_loss += -c * log_prob;
-        self.stats.value_loss += 0.5 * delta * delta;
-        if !delta.is_finite() {
+        if let Some(delta) = delta {
+            self.stats.value_loss = Some(self.stats.value_loss.unwrap_or(0.0) + 0.5 * delta * delta);
+        }
+        if !c.is_finite() || delta.is_some_and(|d| !d.is_finite()) {
             self.stats.diverged = true;
         }
     }
@@ -76,7 +79,7 @@ impl Tally {
     pub(crate) fn finish(mut self, terminated: bool, truncated: bool) -> EpisodeStats {
         let n = self.updates.max(1) as f64;
         self.stats.policy_loss /= n;
-        self.stats.value_loss /= n;
+        self.stats.value_loss = self.stats.value_loss.map(|v| v / n);
         self.stats.non_greedy_fraction = self.non_greedy as f64 / self.stats.length.max(1) as f64;
         self.stats.non_greedy = self.non_greedy;
         self.stats.terminated = terminated;

@@ -1,4 +1,5 @@
-//! REINFORCE with baseline (the study's Algorithm 1; Sutton & Barto §13.4), for every lane.
+//! REINFORCE with baseline (the study's Algorithm 1; Sutton & Barto §13.4), and without (the
+//! book's box before it, §13.3), for every lane.
 //!
 //! ```text
 //! Generate an episode S_0, A_0, R_1, …, S_{T−1}, A_{T−1}, R_T following π(·|·, θ)
@@ -8,6 +9,8 @@
 //!     w ← w + α_w δ ∇v̂(S_t, w)
 //!     θ ← θ + α_θ γ^t δ ∇ln π(A_t|S_t, θ)
 //! ```
+//!
+//! Without a baseline there is no w: θ ← θ + α_θ γ^t G ∇ln π(A_t|S_t, θ) (δ is G itself).
 //!
 //! Each lane generates its episodes on its own, acting from the host copy of its θ. With
 //! `--update episode` the lanes then make one update together (the sum over t at the episode's
@@ -76,6 +79,8 @@ pub fn shifted_returns(rewards: &[f64], gamma: f64) -> Vec<f64> {
 
 #[derive(Clone, Debug)]
 pub struct Reinforce {
+    /// Subtract the learned v̂(S_t, w) from G (Algorithm 1); without it there is no value.
+    pub baseline: bool,
     pub update: UpdateMode,
     pub truncation: Truncation,
     /// Keep Algorithm 1's γ^t factor in the θ update (`--no-gamma-t` drops it).
@@ -216,7 +221,7 @@ impl Reinforce {
             value_phi[i * rows * dv..(i * rows + n) * dv].copy_from_slice(&ep.value_phi);
             actions[i * rows..i * rows + n].copy_from_slice(&ep.actions);
         }
-        let (v, v_host) = agent.values(&value_phi, rows);
+        let v = self.baseline.then(|| agent.values(&value_phi, rows));
         let mut c_theta = vec![0.0f32; k * rows];
         let mut c_w = vec![0.0f32; k * rows];
         for (i, ep) in eps.iter_mut().enumerate() {
@@ -225,9 +230,10 @@ impl Reinforce {
             }
             for t in 0..ep.len() {
                 // δ ← G − v̂(S_t, w)
-                let delta = ep.g[t] - v_host[i * rows + t] as f64;
+                let v_hat = v.as_ref().map(|(_, host)| host[i * rows + t] as f64);
+                let delta = v_hat.map_or(ep.g[t], |v_hat| ep.g[t] - v_hat);
                 let c = self.gamma_t(lanes[i].gamma, t) * delta;
-                ep.tally.update(c, ep.log_probs[t], delta);
+                ep.tally.update(c, ep.log_probs[t], v_hat.map(|_| delta));
                 c_theta[i * rows + t] = c as f32;
                 c_w[i * rows + t] = delta as f32;
             }
@@ -240,7 +246,7 @@ impl Reinforce {
         let live: Vec<bool> = eps.iter().map(|ep| !ep.tally.stats.diverged).collect();
         if live.iter().any(|&l| l) {
             let logits = agent.policy_logits(&policy_phi, rows);
-            agent.ascend(logits, &actions, &c_theta, v, &c_w, &live);
+            agent.ascend(logits, &actions, &c_theta, v.map(|(v, _)| (v, &c_w[..])), &live);
         }
         eps.into_iter().map(Trajectory::finish).enumerate().collect()
     }
@@ -274,7 +280,7 @@ impl Reinforce {
                 actions[i] = ep.actions[t];
             }
         }
-        let (v, v_host) = agent.values(&value_phi, 1);
+        let v = self.baseline.then(|| agent.values(&value_phi, 1));
         let mut c_theta = vec![0.0f32; k];
         let mut c_w = vec![0.0f32; k];
         let mut moves = vec![false; k];
@@ -284,9 +290,10 @@ impl Reinforce {
             }
             // δ ← G − v̂(S_t, w)
             let t = ep.t;
-            let delta = ep.g[t] - v_host[i] as f64;
+            let v_hat = v.as_ref().map(|(_, host)| host[i] as f64);
+            let delta = v_hat.map_or(ep.g[t], |v_hat| ep.g[t] - v_hat);
             let c = self.gamma_t(lanes[i].gamma, t) * delta;
-            ep.tally.update(c, ep.log_probs[t], delta);
+            ep.tally.update(c, ep.log_probs[t], v_hat.map(|_| delta));
             if ep.tally.stats.diverged {
                 ep.stopped = true;
             } else {
@@ -298,7 +305,7 @@ impl Reinforce {
         // w ← w + α_w δ ∇v̂(S_t, w);  θ ← θ + α_θ γ^t δ ∇ln π(A_t|S_t, θ)
         if moves.iter().any(|&m| m) {
             let logits = agent.policy_logits(&policy_phi, 1);
-            agent.ascend(logits, &actions, &c_theta, v, &c_w, &moves);
+            agent.ascend(logits, &actions, &c_theta, v.map(|(v, _)| (v, &c_w[..])), &moves);
         }
         for (i, (lane, mut ep)) in lanes.iter_mut().zip(eps).enumerate() {
             ep.t += 1;

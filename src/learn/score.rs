@@ -9,7 +9,16 @@
 /// −g_t for every row (the loss is −J), row-major [rows, n_actions], from the logits of the
 /// forward pass. π is computed in f64, and 1 − π(a|s) as Σ_{b≠a} π(b|s), so a near-greedy
 /// policy keeps its small gradient. A row with c_t = 0 (padding, a run that stopped) is zero.
-pub fn neg_score_weights(logits: &[f32], n_actions: usize, actions: &[usize], c: &[f32]) -> Vec<f32> {
+///
+/// With a `floor` ε, π is first floored ([`floor`]) and the weights use the floored π, as the
+/// book's authors' short-corridor code does.
+pub fn neg_score_weights(
+    logits: &[f32],
+    n_actions: usize,
+    actions: &[usize],
+    c: &[f32],
+    floor_at: Option<f64>,
+) -> Vec<f32> {
     debug_assert_eq!(logits.len(), actions.len() * n_actions);
     debug_assert_eq!(c.len(), actions.len());
     let mut out = vec![0.0f32; logits.len()];
@@ -24,6 +33,11 @@ pub fn neg_score_weights(logits: &[f32], n_actions: usize, actions: &[usize], c:
             *p = (zj as f64 - max).exp();
         }
         let sum: f64 = pi.iter().sum();
+        if let Some(eps) = floor_at {
+            pi.iter_mut().for_each(|p| *p /= sum);
+            floor(&mut pi, eps);
+        }
+        let sum = if floor_at.is_some() { 1.0 } else { sum };
         let c_t = c_t as f64;
         let mut others = 0.0;
         for (j, p) in pi.iter().enumerate() {
@@ -36,6 +50,28 @@ pub fn neg_score_weights(logits: &[f32], n_actions: usize, actions: &[usize], c:
         out[t * n_actions + a] = (-c_t * others) as f32;
     }
     out
+}
+
+/// π floored at ε, as the book's authors' short-corridor code keeps its policy from becoming
+/// deterministic (so that every episode ends): each probability below ε is raised to ε, and the
+/// mass this takes comes from the most likely action. With two actions: (ε, 1 − ε).
+pub fn floor(pi: &mut [f64], eps: f64) {
+    let lift: f64 = pi.iter().map(|&p| (eps - p).max(0.0)).sum();
+    if lift > 0.0 {
+        let top = (0..pi.len()).fold(0, |best, j| if pi[j] > pi[best] { j } else { best });
+        pi.iter_mut().for_each(|p| *p = p.max(eps));
+        pi[top] -= lift;
+    }
+}
+
+/// π as an agent acts from it: floored at ε where a floor is set ([`floor`]).
+pub fn acting_probs(mut probs: Vec<f32>, floor_at: Option<f64>) -> Vec<f32> {
+    if let Some(eps) = floor_at {
+        let mut pi: Vec<f64> = probs.iter().map(|&p| p as f64).collect();
+        floor(&mut pi, eps);
+        probs = pi.into_iter().map(|p| p as f32).collect();
+    }
+    probs
 }
 
 /// −g_t for the study's linear-policy update, which ascends c_t·h(S_t, A_t, θ): g_t = c_t e_{A_t}.
@@ -77,7 +113,7 @@ mod tests {
                 ]
             };
             let z = pol.logits(rows_tensor(&phi, 3, 4, &dev));
-            let g = neg_score_weights(&host(z.clone()), 3, &actions, &c);
+            let g = neg_score_weights(&host(z.clone()), 3, &actions, &c, None);
             let fused = grads_of((z * rows_tensor(&g, 3, 3, &dev)).sum());
 
             let log_pi = log_softmax(pol.logits(rows_tensor(&phi, 3, 4, &dev)), 1);
@@ -98,13 +134,34 @@ mod tests {
     #[test]
     fn weights_are_c_times_pi_minus_one_hot_and_keep_a_near_greedy_gradient() {
         // π = softmax(0, ln 3) = (1/4, 3/4); action 0, c = 2: −c(e_0 − π) = (−1.5, 1.5).
-        let g = neg_score_weights(&[0.0, 3f32.ln()], 2, &[0], &[2.0]);
+        let g = neg_score_weights(&[0.0, 3f32.ln()], 2, &[0], &[2.0], None);
         assert!((g[0] + 1.5).abs() < 1e-6 && (g[1] - 1.5).abs() < 1e-6, "{g:?}");
         // π(0) = 1 − 9.4e-14: in f32, 1 − π(0) would be 0 and the gradient lost.
-        let g = neg_score_weights(&[30.0, 0.0], 2, &[0], &[1.0]);
+        let g = neg_score_weights(&[30.0, 0.0], 2, &[0], &[1.0], None);
         let expected = (-30f64).exp() / (1.0 + (-30f64).exp());
         assert!(((-g[0] as f64) - expected).abs() < 1e-6 * expected, "{g:?}");
         // A row with c = 0 is padding: all zeros even where the logits are not finite.
-        assert_eq!(neg_score_weights(&[f32::NAN, 1.0], 2, &[1], &[0.0]), vec![0.0, 0.0]);
+        assert_eq!(
+            neg_score_weights(&[f32::NAN, 1.0], 2, &[1], &[0.0], None),
+            vec![0.0, 0.0]
+        );
+    }
+
+    /// The authors' floor: (0.01, 0.99) → (0.05, 0.95); above the floor nothing moves; with
+    /// three actions the lifted mass comes from the most likely one.
+    #[test]
+    fn the_floor_lifts_small_probabilities_from_the_largest() {
+        let mut two = [0.01, 0.99];
+        floor(&mut two, 0.05);
+        assert_eq!(two, [0.05, 0.95]);
+        let mut fine = [0.3, 0.7];
+        floor(&mut fine, 0.05);
+        assert_eq!(fine, [0.3, 0.7]);
+        let mut three = [0.01, 0.29, 0.7];
+        floor(&mut three, 0.05);
+        assert!((three[0] - 0.05).abs() < 1e-15 && three[1] == 0.29 && (three[2] - 0.66).abs() < 1e-15);
+        // The score uses the floored π: g = c (π' − e_a) for the taken action a.
+        let g = neg_score_weights(&[30.0, 0.0], 2, &[0], &[1.0], Some(0.05));
+        assert_eq!(g, vec![-0.05, 0.05]);
     }
 }

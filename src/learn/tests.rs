@@ -4,7 +4,7 @@ use super::*;
 use crate::backend::Backend;
 use crate::env::Env;
 use crate::env::{EnvKind, Step};
-use crate::param::{host, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy};
+use crate::param::{host, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy, NoValue};
 use rand::SeedableRng;
 use std::sync::{Arc, Mutex};
 
@@ -136,11 +136,8 @@ fn run(learner: &mut dyn Learner, terminal: bool) -> (Vec<usize>, Vec<f64>, Vec<
     results.into_iter().next().expect("two backends")
 }
 
-fn run_on(
-    backend: Backend,
-    learner: &mut dyn Learner,
-    terminal: bool,
-) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
+/// A lane on the scripted episode, and the actions it will be given.
+fn scripted_lane(terminal: bool) -> (Lane, Arc<Mutex<Vec<usize>>>) {
     let actions = Arc::new(Mutex::new(Vec::new()));
     let env = ScriptedEnv {
         obs: OBS.to_vec(),
@@ -149,9 +146,18 @@ fn run_on(
         t: 0,
         actions: actions.clone(),
     };
-    let mut agent = agent(backend);
-    let mut lane =
+    let lane =
         Lane::new(0, 0, 0, Box::new(env), GAMMA, Behaviour::default()).with_rng(rand::rngs::StdRng::seed_from_u64(11));
+    (lane, actions)
+}
+
+fn run_on(
+    backend: Backend,
+    learner: &mut dyn Learner,
+    terminal: bool,
+) -> (Vec<usize>, Vec<f64>, Vec<f64>, EpisodeStats) {
+    let (mut lane, actions) = scripted_lane(terminal);
+    let mut agent = agent(backend);
     let stats = lanes::episode(learner, &mut agent, &mut lane);
     let Some((AnyPolicy::Linear(policy), AnyValue::Fourier(value))) = agent.modules() else {
         panic!("a linear agent alone");
@@ -174,6 +180,7 @@ fn assert_close(got: &[f64], expected: &[f64], what: &str) {
 
 fn reinforce(update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinforce {
     Reinforce {
+        baseline: true,
         update,
         truncation,
         gamma_t,
@@ -354,17 +361,8 @@ fn actor_critic_with_the_flipped_critic_moves_w_away_from_its_target() {
 #[test]
 fn the_logit_ascent_update_raises_only_the_taken_actions_logit() {
     for backend in BACKENDS {
-        let actions = Arc::new(Mutex::new(Vec::new()));
-        let env = ScriptedEnv {
-            obs: OBS.to_vec(),
-            rewards: REWARDS.to_vec(),
-            terminal: true,
-            t: 0,
-            actions: actions.clone(),
-        };
+        let (mut lane, actions) = scripted_lane(true);
         let mut agent = agent(backend).with_logit_ascent(true);
-        let mut lane = Lane::new(0, 0, 0, Box::new(env), GAMMA, Behaviour::default())
-            .with_rng(rand::rngs::StdRng::seed_from_u64(11));
         lanes::episode(&mut ActorCritic::default(), &mut agent, &mut lane);
         let Some((AnyPolicy::Linear(policy), AnyValue::Fourier(value))) = agent.modules() else {
             panic!("a linear agent alone");
@@ -399,6 +397,58 @@ fn logged_losses_and_non_greedy_fraction_match_a_hand_computation() {
         stats.policy_loss,
         pl / 3.0
     );
-    assert!((stats.value_loss - vl / 3.0).abs() < 1e-5);
+    assert!((stats.value_loss.expect("a value") - vl / 3.0).abs() < 1e-5);
     assert_eq!(stats.non_greedy_fraction, non_greedy as f64 / 3.0);
+}
+
+/// The book's box before Algorithm 1, by hand: θ ← θ + α_θ γ^t G ∇ln π(A_t|S_t, θ), with no w
+/// at all; the episode's stats have no value loss.
+#[test]
+fn reinforce_without_baseline_equals_the_box_by_hand() {
+    for backend in BACKENDS {
+        for update in [UpdateMode::Step, UpdateMode::Episode] {
+            let dev = backend.train_device();
+            let (mut lane, actions) = scripted_lane(true);
+            let policy = LinearSoftmaxPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
+            let mut agent = Agent::one(
+                AnyPolicy::Linear(policy),
+                AnyValue::None(NoValue { obs_dim: 2 }),
+                OptimizerKind::Sgd,
+                ALPHA_THETA,
+                0.0,
+                &dev,
+            );
+            let mut learner = Reinforce {
+                baseline: false,
+                ..reinforce(update, Truncation::Ignore, true)
+            };
+            let stats = lanes::episode(&mut learner, &mut agent, &mut lane);
+            let Some((AnyPolicy::Linear(policy), AnyValue::None(_))) = agent.modules() else {
+                panic!("a linear policy without a value");
+            };
+            let theta: Vec<f64> = host(policy.theta.val()).into_iter().map(|x| x as f64).collect();
+            let actions = actions.lock().expect("lock").clone();
+            let g = returns(&REWARDS, GAMMA, 0.0);
+            let (mut hand, start) = (Hand::new(), Hand::new());
+            let mut policy_loss = 0.0;
+            for t in 0..3 {
+                let at = if update == UpdateMode::Step { &hand } else { &start };
+                let glp = at.grad_log_pi(&OBS[t], actions[t]);
+                policy_loss += -GAMMA.powi(t as i32) * g[t] * start.pi(&OBS[t])[actions[t]].ln();
+                let step: Vec<f64> = glp
+                    .iter()
+                    .map(|gk| ALPHA_THETA * GAMMA.powi(t as i32) * g[t] * gk)
+                    .collect();
+                hand.theta.iter_mut().zip(step).for_each(|(tk, s)| *tk += s);
+            }
+            assert_close(&theta, &hand.theta, "θ");
+            assert_eq!(stats.value_loss, None, "no value, no value loss");
+            if update == UpdateMode::Episode {
+                assert!((stats.policy_loss - policy_loss / 3.0).abs() < 1e-5);
+            }
+            // With the baseline the same episode moves θ otherwise.
+            let with = hand_reinforce(&actions, update, false, true);
+            assert!((with.theta[0] - hand.theta[0]).abs() > 1e-4, "the baseline must matter");
+        }
+    }
 }

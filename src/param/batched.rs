@@ -8,7 +8,7 @@
 //! leave by [`retain`]; [`BatchedPolicy::lane_host`] and [`BatchedPolicy::to_host`] copy one run or
 //! every run back out, as host parameters.
 
-use super::{AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue};
+use super::{AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue, NoValue};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -126,6 +126,8 @@ pub enum BatchedPolicy {
 pub enum BatchedValue {
     Mlp(BatchedMlp),
     Fourier(BatchedFourierValue),
+    /// No lane has a value (nothing to stack: its lanes are counted by the policy).
+    None(NoValue),
 }
 
 impl BatchedPolicy {
@@ -239,7 +241,7 @@ impl BatchedValue {
                     .iter()
                     .map(|v| match v {
                         AnyValue::Mlp(m) => (&m.l1, &m.l2),
-                        AnyValue::Fourier(_) => panic!("one batch holds one parameterisation"),
+                        _ => panic!("one batch holds one parameterisation"),
                     })
                     .collect();
                 BatchedValue::Mlp(BatchedMlp::stack(&nets, device))
@@ -250,7 +252,7 @@ impl BatchedValue {
                     .iter()
                     .flat_map(|v| match v {
                         AnyValue::Fourier(f) => floats(f.w.val()),
-                        AnyValue::Mlp(_) => panic!("one batch holds one parameterisation"),
+                        _ => panic!("one batch holds one parameterisation"),
                     })
                     .collect();
                 BatchedValue::Fourier(BatchedFourierValue {
@@ -258,13 +260,7 @@ impl BatchedValue {
                     basis: first.basis.clone(),
                 })
             }
-        }
-    }
-
-    pub fn runs(&self) -> usize {
-        match self {
-            BatchedValue::Mlp(m) => m.l1.w.dims()[0],
-            BatchedValue::Fourier(f) => f.w.dims()[0],
+            AnyValue::None(none) => BatchedValue::None(*none),
         }
     }
 
@@ -272,6 +268,7 @@ impl BatchedValue {
         match self {
             BatchedValue::Mlp(_) => out.extend_from_slice(obs),
             BatchedValue::Fourier(f) => f.basis.features(obs, out),
+            BatchedValue::None(_) => {}
         }
     }
 
@@ -279,6 +276,7 @@ impl BatchedValue {
         match self {
             BatchedValue::Mlp(m) => m.l1.w.dims()[1],
             BatchedValue::Fourier(f) => f.basis.dim(),
+            BatchedValue::None(_) => 0,
         }
     }
 
@@ -287,6 +285,11 @@ impl BatchedValue {
         match self {
             BatchedValue::Mlp(m) => m.forward(phi),
             BatchedValue::Fourier(f) => phi.matmul(f.w.val()),
+            // Never asked for: a learner without a value reads no v̂.
+            BatchedValue::None(_) => {
+                let [k, b, _] = phi.dims();
+                Tensor::zeros([k, b, 1], &phi.device())
+            }
         }
     }
 
@@ -298,12 +301,14 @@ impl BatchedValue {
                 w: lane_floats(&f.w, k),
                 basis: f.basis.clone(),
             },
+            BatchedValue::None(none) => HostValue::None(*none),
         }
     }
 
     /// Every run's w on the host (run order): one copy per parameter tensor for the batch.
-    pub fn to_host(&self) -> Vec<HostValue> {
+    pub fn to_host(&self, runs: usize) -> Vec<HostValue> {
         match self {
+            BatchedValue::None(none) => vec![HostValue::None(*none); runs],
             BatchedValue::Mlp(m) => m.to_host().into_iter().map(HostValue::Mlp).collect(),
             BatchedValue::Fourier(f) => {
                 let [k, d, _] = f.w.dims();

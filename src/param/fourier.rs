@@ -63,9 +63,11 @@ impl FourierBasis {
         }
     }
 
-    /// Number of basis inputs n.
+    /// Number of basis inputs n: those whose bounds differ. An input with equal bounds is a
+    /// constant (the short corridor's aliased observation); its cosines would be constants too,
+    /// each one more copy of the constant feature, so it has none.
     pub fn inputs(&self) -> usize {
-        self.lower.len()
+        self.lower.iter().zip(&self.upper).filter(|(lo, hi)| lo != hi).count()
     }
 
     pub fn dim(&self) -> usize {
@@ -96,6 +98,7 @@ impl FourierBasis {
         self.input(obs)
             .into_iter()
             .zip(self.lower.iter().zip(&self.upper))
+            .filter(|(_, (lo, hi))| lo != hi)
             .map(|(x, (&lo, &hi))| ((x - lo as f64) / (hi as f64 - lo as f64)).clamp(0.0, 1.0))
             .collect()
     }
@@ -104,6 +107,9 @@ impl FourierBasis {
         if self.from_zero {
             for (i, &x) in obs.iter().enumerate() {
                 let (lo, hi) = (self.lower[i], self.upper[i]);
+                if lo == hi {
+                    continue;
+                }
                 let z = ((x - lo) / (hi - lo)).clamp(0.0, 1.0) as f64;
                 out.push(1.0);
                 cosines(z, self.order.saturating_sub(1), out);

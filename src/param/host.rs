@@ -7,7 +7,7 @@
 //! A vectorised batch also keeps each run's last finite parameters as host copies, made into
 //! modules only when a file needs them.
 
-use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy, PolicyMlp, ValueMlp};
+use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy, NoValue, PolicyMlp, ValueMlp};
 use burn::module::Param;
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -142,6 +142,7 @@ impl HostPolicy {
 pub enum HostValue {
     Mlp(HostMlp),
     Fourier { w: Vec<f32>, basis: FourierBasis },
+    None(NoValue),
 }
 
 impl HostValue {
@@ -149,6 +150,7 @@ impl HostValue {
         match self {
             HostValue::Mlp(mlp) => mlp.is_finite(),
             HostValue::Fourier { w, .. } => w.iter().all(|x| x.is_finite()),
+            HostValue::None(_) => true,
         }
     }
 
@@ -166,6 +168,7 @@ impl HostValue {
             HostValue::Fourier { w, basis } => {
                 AnyValue::Fourier(FourierValue::from_w(w.clone(), basis.clone(), device))
             }
+            HostValue::None(none) => AnyValue::None(*none),
         }
     }
 }

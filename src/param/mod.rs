@@ -11,6 +11,7 @@ mod host;
 mod init;
 mod linear;
 mod mlp;
+mod no_value;
 mod product;
 mod spec;
 
@@ -20,6 +21,7 @@ pub use host::{softmax, HostMlp, HostPolicy, HostValue};
 pub use init::{xavier_uniform, Init};
 pub use linear::LinearSoftmaxPolicy;
 pub use mlp::{PolicyMlp, ValueMlp};
+pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, ModelSpec, PolicySpec, ValueSpec};
 

@@ -1,6 +1,8 @@
 //! What is needed to rebuild a policy and a value: saved in every checkpoint.
 
-use super::{FourierBasis, FourierValue, HostPolicy, Init, LinearSoftmaxPolicy, Policy, PolicyMlp, Value, ValueMlp};
+use super::{
+    FourierBasis, FourierValue, HostPolicy, Init, LinearSoftmaxPolicy, NoValue, Policy, PolicyMlp, Value, ValueMlp,
+};
 use burn::module::Module;
 use burn::prelude::*;
 use rand::rngs::StdRng;
@@ -16,8 +18,13 @@ pub enum PolicySpec {
         #[serde(default, skip_serializing_if = "Init::is_xavier")]
         init: Init,
     },
-    /// Softmax over θ_a · x(s); x(s) = obs, or [1, obs] with `bias`. θ starts at 0.
-    Linear { bias: bool },
+    /// Softmax over θ_a · x(s); x(s) = obs, or [1, obs] with `bias`. θ starts at 0, or at
+    /// `theta0` (row-major [n_actions, d]).
+    Linear {
+        bias: bool,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        theta0: Option<Vec<f32>>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,6 +37,8 @@ pub enum ValueSpec {
     },
     /// wᵀφ(s) over the uncoupled Fourier basis; w starts at 0.
     Fourier(FourierBasis),
+    /// No value at all (REINFORCE without baseline).
+    None,
 }
 
 /// Input and output sizes plus the two parameterisations.
@@ -51,6 +60,7 @@ pub enum AnyPolicy {
 pub enum AnyValue {
     Mlp(ValueMlp),
     Fourier(FourierValue),
+    None(NoValue),
 }
 
 impl ModelSpec {
@@ -61,9 +71,19 @@ impl ModelSpec {
             PolicySpec::Mlp { hidden, init } => {
                 AnyPolicy::Mlp(PolicyMlp::new(self.obs_dim, hidden, self.n_actions, init, rng, device))
             }
-            PolicySpec::Linear { bias } => {
+            PolicySpec::Linear { bias, theta0: None } => {
                 AnyPolicy::Linear(LinearSoftmaxPolicy::zeros(self.obs_dim, self.n_actions, bias, device))
             }
+            PolicySpec::Linear {
+                bias,
+                theta0: Some(ref theta),
+            } => AnyPolicy::Linear(LinearSoftmaxPolicy::from_theta(
+                theta.clone(),
+                self.n_actions,
+                self.obs_dim,
+                bias,
+                device,
+            )),
         }
     }
 
@@ -71,6 +91,7 @@ impl ModelSpec {
         match &self.value {
             ValueSpec::Mlp { hidden, init } => AnyValue::Mlp(ValueMlp::new(self.obs_dim, *hidden, *init, rng, device)),
             ValueSpec::Fourier(basis) => AnyValue::Fourier(FourierValue::zeros(basis.clone(), device)),
+            ValueSpec::None => AnyValue::None(NoValue { obs_dim: self.obs_dim }),
         }
     }
 }
@@ -107,18 +128,22 @@ impl Value for AnyValue {
         match self {
             AnyValue::Mlp(v) => v.feature_dim(),
             AnyValue::Fourier(v) => v.feature_dim(),
+            AnyValue::None(_) => 0,
         }
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         match self {
             AnyValue::Mlp(v) => v.features(obs, out),
             AnyValue::Fourier(v) => v.features(obs, out),
+            AnyValue::None(_) => {}
         }
     }
     fn value(&self, phi: Tensor<2>) -> Tensor<2> {
         match self {
             AnyValue::Mlp(v) => v.value(phi),
             AnyValue::Fourier(v) => v.value(phi),
+            // Never asked for: a learner without a value reads no v̂.
+            AnyValue::None(_) => Tensor::zeros([phi.dims()[0], 1], &phi.device()),
         }
     }
 }

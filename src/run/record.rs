@@ -17,7 +17,9 @@ pub struct EpisodeRow {
     pub terminated: u8,
     pub truncated: u8,
     pub policy_loss: f64,
-    pub value_loss: f64,
+    /// Absent (no column) without a value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value_loss: Option<f64>,
     pub non_greedy_fraction: f64,
     pub cumulative_steps: u64,
     pub wall_seconds: f64,
@@ -113,7 +115,9 @@ pub struct Summary {
     pub best100_episode: Option<usize>,
     pub diverged_at_episode: Option<usize>,
     pub alpha_theta: f64,
-    pub alpha_w: f64,
+    /// None without a value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_w: Option<f64>,
     pub total_steps: u64,
     pub wall_seconds: f64,
     pub steps_per_second: f64,

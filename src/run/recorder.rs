@@ -270,10 +270,10 @@ impl Recorder {
     /// The line printed when the run diverges.
     pub fn divergence_message(&self) -> String {
         format!(
-            "run diverged at episode {} (NaN or infinite values) with alpha_theta={} alpha_w={}; the last good parameters are kept",
+            "run diverged at episode {} (NaN or infinite values) with alpha_theta={}{}; the last good parameters are kept",
             self.diverged_at.unwrap_or(0),
             self.cfg.alpha_theta,
-            self.cfg.alpha_w
+            self.cfg.alpha_w.map(|a| format!(" alpha_w={a}")).unwrap_or_default()
         )
     }
 }

@@ -73,7 +73,7 @@ impl Sweep {
                         runs.push(RunConfig {
                             fourier_order: Some(m),
                             alpha_theta: at,
-                            alpha_w: aw,
+                            alpha_w: self.base.alpha_w.map(|_| aw),
                             hidden: h,
                             seed,
                             ..self.base.clone()
@@ -102,6 +102,9 @@ impl Sweep {
         }
         if n > MAX_SWEEP_RUNS {
             bail!("the grid expands to {n} runs, more than the limit of {MAX_SWEEP_RUNS}");
+        }
+        if !self.base.has_value() && self.grid.alpha_w.len() > 1 {
+            bail!("--alpha-w has nothing to set without a baseline: give one value or none");
         }
         let mut names = std::collections::HashSet::new();
         for cfg in self.expanded() {

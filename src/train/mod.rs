@@ -217,7 +217,7 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         policies.push(p.policy);
         values.push(p.value);
         alpha_theta.push(cfg.alpha_theta);
-        alpha_w.push(cfg.alpha_w);
+        alpha_w.push(cfg.alpha_w());
         restore = p.optimizers;
         recorders[i] = Some(p.recorder);
         cfgs[i] = Some(p.cfg);
@@ -227,7 +227,8 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     };
     let device = cfg.backend.train_device();
     let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device)
-        .with_logit_ascent(cfg.study.logit_ascent);
+        .with_logit_ascent(cfg.study.logit_ascent)
+        .with_pi_floor(cfg.pi_floor);
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {
             for lane in &lanes {

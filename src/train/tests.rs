@@ -39,6 +39,7 @@ fn initial(cfg: &RunConfig, seed: u64, corrupt: bool, device: &Device) -> (AnyPo
             w[0] = f32::INFINITY;
             AnyValue::Fourier(crate::param::FourierValue::from_w(w, f.basis.clone(), device))
         }
+        none @ AnyValue::None(_) => none,
     };
     (policy, value)
 }
@@ -58,7 +59,7 @@ fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<
         .map(|(i, c)| initial(c, c.seed, corrupt == Some(i), &device))
         .unzip();
     let alpha_theta = cfgs.iter().map(|c| c.alpha_theta).collect();
-    let alpha_w = cfgs.iter().map(|c| c.alpha_w).collect();
+    let alpha_w = cfgs.iter().map(|c| c.alpha_w()).collect();
     let mut agent = Agent::new(policies, values, cfgs[0].optimizer, alpha_theta, alpha_w, &device);
     if burn_sgd {
         agent.use_burn_sgd();
@@ -108,7 +109,7 @@ fn check(cfg: RunConfig) {
             RunConfig {
                 seed: 13,
                 alpha_theta: base.alpha_theta * 2.0,
-                alpha_w: base.alpha_w / 2.0,
+                alpha_w: base.alpha_w.map(|a| a / 2.0),
                 gamma: 0.9,
                 ..base.clone()
             },
@@ -152,10 +153,10 @@ fn config(algo: Algo, param: ParamKind) -> RunConfig {
     RunConfig {
         algo,
         policy: param,
-        value: param,
+        value: Some(param),
         hidden: Some(32),
         alpha_theta: 2f64.powi(-8),
-        alpha_w: 2f64.powi(-8),
+        alpha_w: Some(2f64.powi(-8)),
         episodes: 12,
         ..crate::run::checkpoint::tests_config()
     }
@@ -171,7 +172,7 @@ fn lanes_of_actor_critic_linear_equals_solo_runs() {
     check(RunConfig {
         confidence_threshold: Some(0.9),
         alpha_theta: 0.05,
-        alpha_w: 0.01,
+        alpha_w: Some(0.01),
         ..config(Algo::ActorCritic, ParamKind::Linear)
     });
 }
@@ -190,7 +191,7 @@ fn lanes_of_reinforce_mlp_episode_updates_equal_runs_alone() {
 fn lanes_of_reinforce_linear_step_updates_equal_runs_alone() {
     check(RunConfig {
         alpha_theta: 0.05,
-        alpha_w: 0.01,
+        alpha_w: Some(0.01),
         ..config(Algo::Reinforce, ParamKind::Linear)
     });
 }
@@ -202,7 +203,7 @@ fn lanes_of_reinforce_linear_step_updates_with_adam_equal_runs_alone() {
     check(RunConfig {
         optimizer: OptimizerKind::Adam,
         alpha_theta: 2f64.powi(-7),
-        alpha_w: 2f64.powi(-6),
+        alpha_w: Some(2f64.powi(-6)),
         ..config(Algo::Reinforce, ParamKind::Linear)
     });
 }
@@ -212,7 +213,7 @@ fn lanes_of_actor_critic_mlp_with_adam_equal_runs_alone() {
     check(RunConfig {
         optimizer: OptimizerKind::Adam,
         alpha_theta: 2f64.powi(-10),
-        alpha_w: 2f64.powi(-9),
+        alpha_w: Some(2f64.powi(-9)),
         ..config(Algo::ActorCritic, ParamKind::Mlp)
     });
 }
@@ -263,7 +264,7 @@ fn param_bits(agent: &Agent) -> Vec<u32> {
 fn direct_sgd_is_bit_identical_to_burns_sgd() {
     let cfg = RunConfig {
         policy: ParamKind::Mlp,
-        value: ParamKind::Mlp,
+        value: Some(ParamKind::Mlp),
         ..crate::run::checkpoint::tests_config()
     };
     let spec = cfg.model_spec();

@@ -142,7 +142,7 @@ fn a_diverging_run_stops_keeps_finite_parameters_and_says_so() {
     assert_eq!(s.status, RunStatus::Diverged);
     let at = s.diverged_at_episode.expect("diverged_at_episode");
     assert!(at < 200 && s.episodes == at);
-    assert_eq!((s.alpha_theta, s.alpha_w), (1e4, 1e4));
+    assert_eq!((s.alpha_theta, s.alpha_w), (1e4, Some(1e4)));
     // the kept checkpoint is the last finite one: it loads and acts
     let ev = pgrad::evaluate::evaluate(
         &dir,
