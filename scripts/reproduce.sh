@@ -29,9 +29,9 @@ START=$(date +%s)
 
 # Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
-  E300=8; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SEEDS10=0..2; SMOOTH=3
+  E300=8; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3
 else
-  E300=300; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS10=0..10; SMOOTH=20
+  E300=300; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20
 fi
 
 # Which reproduction the functions below write: `part book` or `part study`.
@@ -220,6 +220,50 @@ table acrobot_presets
 plot acrobot_presets.png "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_preset_linear_ac" \
   "$WORK/acrobot_preset_mlp_reinforce" "$WORK/fig13_linear" --smooth $SMOOTH --band std \
   --title "Acrobot: pgrad's presets against the study's linear REINFORCE"
+
+# Sutton & Barto's own Figures 13.1 and 13.2: the short corridor (Example 13.1), 100 runs of 1000
+# episodes, θ started at π(right) ≈ 0.05 and π floored at 0.05, as the book's authors' code does;
+# beside the reference numbers of scripts/book/short_corridor_reference.py (that code's procedure
+# with the book's rewards and step sizes, 1000 runs).
+SC=(--env short-corridor --algo reinforce --initial-theta 1.47,-1.47 --pi-floor 0.05 --episodes $E1000)
+for a in 12 13 14; do
+  SWEEP_SEEDS=$SEEDS100 sweep fig13_1_short_corridor_a$a "${SC[@]}" --baseline none --alpha-theta 2^-$a
+done
+SWEEP_SEEDS=$SEEDS100 sweep fig13_2_short_corridor_baseline "${SC[@]}" --alpha-theta 2^-9 --alpha-w 2^-6
+plot fig13_1_short_corridor.png "$WORK/fig13_1_short_corridor_a12" "$WORK/fig13_1_short_corridor_a13" \
+  "$WORK/fig13_1_short_corridor_a14" --smooth 1 --band none --hline "-11.6=v*(s0) = -11.6" \
+  --title "Sutton & Barto Fig. 13.1: REINFORCE on the short corridor (mean of 100 runs)"
+plot fig13_2_short_corridor_baseline.png "$WORK/fig13_2_short_corridor_baseline" "$WORK/fig13_1_short_corridor_a13" \
+  --smooth 1 --band none --hline "-11.6=v*(s0) = -11.6" \
+  --title "Sutton & Barto Fig. 13.2: REINFORCE with and without baseline (mean of 100 runs)"
+short_corridor_md() { # each curve's last-100 and first-200 means beside the reference
+  outputs || return 0
+  local ref=scripts/book/short_corridor_reference.csv i=1
+  {
+    echo "# Sutton & Barto, Figures 13.1 and 13.2: pgrad beside the reference"
+    echo
+    echo "Reference: the book's authors' short-corridor procedure with the book's rewards and step sizes ($(sed -n 2p $ref | cut -d, -f5) runs, \`scripts/book/short_corridor_reference.py\`). pgrad: $(ls -d "$WORK"/fig13_2_short_corridor_baseline/runs/*/ | wc -l) runs, $E1000 episodes. Means over runs of each run's mean return over its last 100 (first 200) episodes; ± the standard error over runs."
+    echo
+    echo "| figure | curve | pgrad last-100 | reference last-100 | pgrad − reference | within 0.5 | pgrad first-200 | reference first-200 |"
+    echo "|---|---|---|---|---|---|---|---|"
+    for dir in fig13_1_short_corridor_a12 fig13_1_short_corridor_a13 fig13_1_short_corridor_a14 fig13_2_short_corridor_baseline; do
+      i=$((i + 1))
+      # The last-100 means from the sweep's table (their mean and std over runs).
+      local row; row=$(sed -n 2p "$WORK/$dir/table.csv")
+      awk -F, -v ref="$(sed -n ${i}p $ref)" -v row="$row" -v first="$(first_mean "$WORK/$dir" 200)" 'BEGIN {
+        split(ref, r, ","); split(row, t, ",")
+        se = t[14] / sqrt(t[9]); d = t[13] - r[6]
+        printf "| %s | %s | %.2f ± %.2f | %.2f ± %.2f | %+.2f | %s | %.2f | %.2f |\n", r[1], r[2], t[13], se, r[6], r[7], d, (d <= 0.5 && d >= -0.5) ? "yes" : "no", first, r[8]
+      }'
+    done
+  } > "$RESULTS/fig13_short_corridor_vs_reference.md"
+}
+first_mean() { # first_mean DIR N: the mean return of the first N episodes, over every run in DIR
+  awk -F, -v n="$2" 'FNR > 1 && FNR <= n + 1 { s += $2; c++ } END { printf "%.2f", c ? s / c : 0 }' "$1"/runs/*/episodes.csv
+}
+short_corridor_md
+merge fig13_short_corridor "$WORK/fig13_1_short_corridor_a12" "$WORK/fig13_1_short_corridor_a13" \
+  "$WORK/fig13_1_short_corridor_a14" "$WORK/fig13_2_short_corridor_baseline"
 
 # Watch the shipped policies: one greedy episode of each models/ checkpoint.
 for m in models/*.pgrad; do

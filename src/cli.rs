@@ -439,6 +439,10 @@ pub struct PlotArgs {
     /// Figure title [default: from the runs].
     #[arg(long)]
     pub title: Option<String>,
+    /// A horizontal reference line on the return axis, VALUE or VALUE=LABEL (e.g.
+    /// "-11.6=v*(s0)"); repeatable. Curves only.
+    #[arg(long, value_parser = pgrad::plot::parse_hline, allow_hyphen_values = true)]
+    pub hline: Vec<(f64, String)>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -189,6 +189,7 @@ fn cmd_plot(args: &PlotArgs) -> Result<ExitCode> {
         smooth: args.smooth,
         band: args.band,
         title: args.title.clone(),
+        hlines: args.hline.clone(),
     };
     plot::plot(&groups, &opts, &args.out)?;
     println!(

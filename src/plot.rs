@@ -182,6 +182,21 @@ pub struct PlotOptions {
     pub smooth: usize,
     pub band: Band,
     pub title: Option<String>,
+    /// Horizontal reference lines on the return axis (value, legend label), e.g. v*(s₀).
+    pub hlines: Vec<(f64, String)>,
+}
+
+/// `VALUE` or `VALUE=LABEL` (e.g. `-11.6=v*(s0)`), for `--hline`.
+pub fn parse_hline(s: &str) -> std::result::Result<(f64, String), String> {
+    let (value, label) = s.split_once('=').unwrap_or((s, s));
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("cannot read {value:?} as a number (e.g. -11.6 or -11.6=label)"))?;
+    if !v.is_finite() {
+        return Err(format!("{value:?} is not a finite number"));
+    }
+    Ok((v, label.trim().to_string()))
 }
 
 pub fn register_font() -> Result<()> {
@@ -328,7 +343,8 @@ where
                 .iter()
                 .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), opts.band))
                 .collect();
-            let (lo, hi) = y_range(&series);
+            let lines: Vec<Vec<(f64, f64, f64)>> = opts.hlines.iter().map(|&(v, _)| vec![(v, v, v)]).collect();
+            let (lo, hi) = y_range(&[&series[..], &lines[..]].concat());
             let mut chart = ChartBuilder::on(root)
                 .caption(&title, ("sans-serif", 30))
                 .margin(20)
@@ -351,6 +367,14 @@ where
                 .draw()
                 .map_err(err)?;
             draw_mean_lines(&mut chart, &series, &labels)?;
+            for (v, label) in &opts.hlines {
+                let line = DashedLineSeries::new([(1.0, *v), (episodes.max(2.0), *v)], 8, 5, BLACK.stroke_width(2));
+                chart
+                    .draw_series(line)
+                    .map_err(err)?
+                    .label(label.as_str())
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
+            }
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::LowerRight)

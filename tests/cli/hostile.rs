@@ -108,6 +108,33 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         ),
         (vec!["train", "--out", o, "--seed", "abc"], "--seed"),
         (vec!["train", "--out", o, "--seed", "1.5"], "--seed"),
+        // Without a baseline there is no value: no critic, no --value, no bootstrap from v̂.
+        (
+            vec!["train", "--out", o, "--baseline", "none", "--algo", "actor-critic"],
+            "--baseline",
+        ),
+        (
+            vec!["train", "--out", o, "--baseline", "none", "--value", "mlp"],
+            "--value",
+        ),
+        (
+            vec!["train", "--out", o, "--baseline", "none", "--truncation", "bootstrap"],
+            "--truncation",
+        ),
+        (vec!["train", "--out", o, "--baseline", "zero"], "--baseline"),
+        (
+            vec!["sweep", "--out", o, "--baseline", "none", "--alpha-w", "0.1,0.2"],
+            "--alpha-w",
+        ),
+        (vec!["train", "--out", o, "--pi-floor", "0.5"], "--pi-floor"),
+        (vec!["train", "--out", o, "--pi-floor", "0"], "--pi-floor"),
+        (vec!["train", "--out", o, "--initial-theta", "1,2,3"], "--initial-theta"),
+        (
+            vec!["train", "--out", o, "--param", "mlp", "--initial-theta", "1,2"],
+            "--initial-theta",
+        ),
+        (vec!["train", "--out", o, "--initial-theta", "1,x"], "--initial-theta"),
+        (vec!["plot", o, "--out", o, "--hline", "low"], "--hline"),
         (vec!["train", "--out", o, "--max-steps", "0"], "--max-steps"),
         (vec!["train", "--out", o, "--init-filter", "0"], "--init-filter"),
         (

@@ -302,3 +302,49 @@ fn the_study_profile_resolves_and_flags_win() {
     assert_eq!(config(&book), config(&plain));
     assert_eq!(episodes_without_wall_clock(&book), episodes_without_wall_clock(&plain));
 }
+
+/// The command: the short corridor, REINFORCE without baseline. No value anywhere in the
+/// run's files, and from the book's start (π(right) ≈ 0.05, v ≈ −82) it learns.
+#[test]
+fn reinforce_without_baseline_on_the_short_corridor_has_no_value_and_learns() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("sc");
+    let args = [
+        "--env",
+        "short-corridor",
+        "--algo",
+        "reinforce",
+        "--baseline",
+        "none",
+        "--alpha-theta",
+        "2^-12",
+        "--initial-theta",
+        "1.47,-1.47",
+        "--pi-floor",
+        "0.05",
+        "--episodes",
+        "400",
+    ];
+    let o = train_into(&dir, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let config = std::fs::read_to_string(dir.join("config.json")).expect("config.json");
+    assert!(!config.contains("\"value\"") && !config.contains("alpha_w"), "{config}");
+    assert!(config.contains("\"gamma\": 1.0"), "the book's γ = 1: {config}");
+    let csv = std::fs::read_to_string(dir.join("episodes.csv")).expect("episodes.csv");
+    assert!(!csv.lines().next().expect("header").contains("value_loss"), "{csv}");
+    let s = summary(&dir);
+    assert_eq!(s.alpha_w, None);
+    let rows = read_episodes(&dir.join("episodes.csv")).expect("rows");
+    let mean = |r: &[pgrad::run::record::EpisodeRow]| r.iter().map(|e| e.episode_return).sum::<f64>() / r.len() as f64;
+    let (first, last) = (mean(&rows[..20]), mean(&rows[300..]));
+    assert!(first < -40.0 && last > -20.0, "first 20: {first}, last 100: {last}");
+    // The checkpoint (an empty value record) loads and acts.
+    let ev = run(&[
+        "evaluate",
+        dir.to_str().expect("utf-8"),
+        "--stochastic",
+        "--episodes",
+        "5",
+    ]);
+    assert!(ev.status.success(), "{}", stderr(&ev));
+}
