@@ -144,6 +144,12 @@ pub struct SettingsArgs {
     /// REINFORCE: drop Algorithm 1's γ^t factor from the θ update.
     #[arg(long)]
     pub no_gamma_t: bool,
+    /// Actor-critic: decay λ^θ of the policy's eligibility trace, in [0, 1] [default: 0, one-step].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lambda_theta: Option<f64>,
+    /// Actor-critic: decay λ^w of the value's eligibility trace, in [0, 1] [default: 0, one-step].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lambda_w: Option<f64>,
     /// [default: sgd; with --profile study, adam for networks]
     #[arg(long, value_parser = choice::<OptimizerKind>())]
     pub optimizer: Option<OptimizerKind>,
@@ -235,6 +241,8 @@ impl SettingsArgs {
             update: Some(self.update),
             truncation: Some(self.truncation),
             gamma_t: Some(!self.no_gamma_t),
+            lambda_theta: self.lambda_theta,
+            lambda_w: self.lambda_w,
             optimizer: self.optimizer.unwrap_or(profile.optimizer),
             pi_floor: self.pi_floor,
             confidence_threshold: self.confidence_threshold,

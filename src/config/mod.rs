@@ -205,6 +205,12 @@ pub struct RunConfig {
     /// REINFORCE only: keep Algorithm 1's γ^t factor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gamma_t: Option<bool>,
+    /// Actor-critic only: the decay λ^θ of the policy's eligibility trace (0: one-step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_theta: Option<f64>,
+    /// Actor-critic only: the decay λ^w of the value's eligibility trace (0: one-step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_w: Option<f64>,
     pub optimizer: OptimizerKind,
     /// Act from, and form ∇ln π with, π floored at this ε (the book's authors' short-corridor
     /// code, ε = 0.05); none: the softmax itself.
@@ -278,6 +284,8 @@ impl RunConfig {
         self.update = reinforce.then(|| self.update());
         self.truncation = reinforce.then(|| self.truncation());
         self.gamma_t = reinforce.then(|| self.gamma_t());
+        self.lambda_theta = (!reinforce).then(|| self.lambda_theta.unwrap_or(0.0));
+        self.lambda_w = (!reinforce).then(|| self.lambda_w.unwrap_or(0.0));
         if self.value.is_none() {
             self.alpha_w = None;
         }
@@ -457,6 +465,11 @@ impl RunConfig {
                 ));
             }
         }
+        for (flag, lambda) in [("lambda-theta", self.lambda_theta), ("lambda-w", self.lambda_w)] {
+            if let Some(l) = lambda.filter(|l| !(0.0..=1.0).contains(l)) {
+                return Err(out_of_range(flag, "in [0, 1]", l));
+            }
+        }
         if let Some(eps) = self.pi_floor {
             let n = self.env.make(1).n_actions() as f64;
             if !(eps > 0.0 && eps < 1.0 / n) {
@@ -545,6 +558,8 @@ impl RunConfig {
             Algo::Reinforce => Box::new(self.reinforce()),
             Algo::ActorCritic => Box::new(ActorCritic {
                 flipped_critic: self.study.flipped_critic,
+                lambda_theta: self.lambda_theta.unwrap_or(0.0),
+                lambda_w: self.lambda_w.unwrap_or(0.0),
             }),
         }
     }
@@ -600,6 +615,8 @@ pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
         update: Some(UpdateMode::Step),
         truncation: Some(Truncation::Ignore),
         gamma_t: Some(true),
+        lambda_theta: None,
+        lambda_w: None,
         optimizer: OptimizerKind::Sgd,
         pi_floor: None,
         confidence_threshold: None,

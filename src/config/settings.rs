@@ -141,6 +141,22 @@ pub const SETTINGS: &[Setting] = &[
         in_folder: NONE,
     },
     Setting {
+        table: Some("λ_θ"),
+        legend: Some("λ_θ="),
+        always: false,
+        folder: None,
+        shown: |c| c.lambda_theta.map(|l| l.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("λ_w"),
+        legend: Some("λ_w="),
+        always: false,
+        folder: None,
+        shown: |c| c.lambda_w.map(|l| l.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
         table: Some("optimizer"),
         legend: Some(""),
         always: false,

@@ -1,26 +1,44 @@
-//! One-step actor-critic (the study's Algorithm 2; Sutton & Barto §13.5), for every lane.
+//! One-step actor-critic (the study's Algorithm 2; Sutton & Barto §13.5) and actor-critic with
+//! eligibility traces (the box after it, episodic), for every lane.
 //!
 //! ```text
-//! S ← first state; I ← 1
+//! S ← first state; I ← 1;  z^θ ← 0; z^w ← 0
 //! while S is not terminal (and the time limit has not cut the episode):
 //!     A ~ π(·|S, θ);  take A, observe R, S'
 //!     δ ← R + γ v̂(S', w) − v̂(S, w)          (v̂(S', w) = 0 only if S' is terminal)
-//!     w ← w + α_w δ ∇v̂(S, w)
-//!     θ ← θ + α_θ I δ ∇ln π(A|S, θ)
+//!     one-step (λ^θ = λ^w = 0):             with traces:
+//!     w ← w + α_w δ ∇v̂(S, w)                z^w ← γ λ^w z^w + ∇v̂(S, w);    w ← w + α_w δ z^w
+//!     θ ← θ + α_θ I δ ∇ln π(A|S, θ)         z^θ ← γ λ^θ z^θ + I ∇ln π(A|S, θ); θ ← θ + α_θ δ z^θ
 //!     I ← γ I;  S ← S'
 //! ```
+//!
+//! With λ^θ = λ^w = 0 a trace holds only its step's own gradient, and δ z is then the
+//! one-step update: that case takes the one-step path (its bits: δ·(I ∇ln π) from a separate
+//! gradient would round otherwise than ∇(I δ ln π)). With traces, each step takes one backward
+//! pass for ∇(I ln π) and ∇v̂ ([`Agent::gradient`]), the traces live on the host with the
+//! lane's episode, and the update δ z goes through the one optimiser path
+//! ([`Agent::ascend_along`]).
 //!
 //! One call of [`Learner::advance`] is one pass of the loop in every lane: each lane takes one
 //! step and makes its one update (one update on the sum of the lanes' terms; lane k's terms move
 //! only θ_k and w_k), and a lane whose episode ended starts its next one on the following call.
 
-use super::{Agent, EpisodeStats, Lane, Learner, Tally};
+use super::{Agent, EpisodeStats, Lane, LaneVectors, Learner, Tally};
 use rand::RngExt;
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ActorCritic {
     /// The study's slip: the critic descends +δ·v̂(S), w ← w − α_w δ ∇v̂(S, w).
     pub flipped_critic: bool,
+    /// Trace decays λ^θ and λ^w, in [0, 1]; both 0: one-step actor-critic.
+    pub lambda_theta: f64,
+    pub lambda_w: f64,
+}
+
+impl ActorCritic {
+    fn traced(&self) -> bool {
+        self.lambda_theta != 0.0 || self.lambda_w != 0.0
+    }
 }
 
 /// One lane's episode in progress.
@@ -34,6 +52,47 @@ struct Episode {
     tally: Tally,
     /// I = γ^t.
     i_factor: f64,
+    /// z^θ and z^w (with traces); none before the episode's first step: z = 0.
+    z: Option<LaneVectors>,
+}
+
+impl ActorCritic {
+    /// z^w ← γ λ^w z^w + ∇v̂(S, w);  z^θ ← γ λ^θ z^θ + I ∇ln π(A|S, θ), from each lane's
+    /// gradients `e`; then each lane's direction δ z (the critic's −δ z^w with the study's
+    /// flipped critic), zero for a lane that does not move.
+    fn trace(
+        &self,
+        lanes: &[Lane],
+        eps: &mut [Episode],
+        e: Vec<LaneVectors>,
+        deltas: &[f64],
+        moves: &[bool],
+    ) -> Vec<LaneVectors> {
+        let mut directions = Vec::with_capacity(lanes.len());
+        for (i, (ep, e)) in eps.iter_mut().zip(e).enumerate() {
+            let z = match ep.z.take() {
+                None => e,
+                Some(mut z) => {
+                    let gamma = lanes[i].gamma;
+                    z.theta.decay_add((gamma * self.lambda_theta) as f32, &e.theta);
+                    z.w.decay_add((gamma * self.lambda_w) as f32, &e.w);
+                    z
+                }
+            };
+            let (delta, delta_w) = if moves[i] {
+                let d = deltas[i] as f32;
+                (d, if self.flipped_critic { -d } else { d })
+            } else {
+                (0.0, 0.0)
+            };
+            directions.push(LaneVectors {
+                theta: z.theta.scaled(delta),
+                w: z.w.scaled(delta_w),
+            });
+            ep.z = Some(z);
+        }
+        directions
+    }
 }
 
 impl Learner for ActorCritic {
@@ -51,6 +110,7 @@ impl Learner for ActorCritic {
                     next_phi: Vec::new(),
                     tally: Tally::default(),
                     i_factor: 1.0,
+                    z: None,
                 };
                 lane.env.reset(&mut lane.rng);
                 lane.env.observe(&mut ep.obs);
@@ -86,9 +146,11 @@ impl Learner for ActorCritic {
         let (v, v_host) = agent.values(&value_phi, 2);
 
         // δ ← R + γ v̂(S', w) − v̂(S, w)
+        let mut deltas = vec![0.0f64; k];
         let mut c_theta = Vec::with_capacity(k);
         let mut c_w = Vec::with_capacity(2 * k);
         let mut moves = vec![false; k];
+        let traced = self.traced();
         for (i, (lane, ep)) in lanes.iter().zip(eps.iter_mut()).enumerate() {
             let step = &steps[i];
             let v_next = if step.terminated { 0.0 } else { v_host[2 * i + 1] as f64 };
@@ -100,6 +162,12 @@ impl Learner for ActorCritic {
                 // The run ends here, unchanged by this step.
                 c_theta.push(0.0);
                 c_w.extend([0.0, 0.0]);
+            } else if traced {
+                // The gradients of I ln π(A|S) and v̂(S): each trace's new term.
+                deltas[i] = delta;
+                c_theta.push(ep.i_factor as f32);
+                c_w.extend([1.0, 0.0]);
+                moves[i] = true;
             } else {
                 let c_v = if self.flipped_critic { -delta } else { delta };
                 c_theta.push(c as f32);
@@ -113,7 +181,13 @@ impl Learner for ActorCritic {
             if lanes.iter().any(|l| l.cosine_period.is_some()) {
                 agent.scale_rates_once(lanes.iter().map(Lane::rate_scale).collect());
             }
-            agent.ascend(logits, &actions, &c_theta, Some((v, &c_w)), &moves);
+            if traced {
+                let e = agent.gradient(logits, &actions, &c_theta, Some((v, &c_w)));
+                let directions = self.trace(lanes, &mut eps, e, &deltas, &moves);
+                agent.ascend_along(&directions, &moves);
+            } else {
+                agent.ascend(logits, &actions, &c_theta, Some((v, &c_w)), &moves);
+            }
         }
         for lane in lanes.iter_mut() {
             lane.steps += 1;
@@ -134,4 +208,14 @@ impl Learner for ActorCritic {
         }
         ended
     }
+}
+
+/// The traces z^θ, z^w of the lane's episode in progress (none between episodes or before its
+/// first step), for tests.
+#[cfg(test)]
+pub(crate) fn traces_of(lane: &mut Lane) -> Option<LaneVectors> {
+    let ep = lane.take_state::<Episode>()?;
+    let z = ep.z.clone();
+    lane.keep_state(ep);
+    z
 }

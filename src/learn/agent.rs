@@ -7,6 +7,7 @@
 //! method here takes and returns lane-major rows.
 
 use super::adam::LaneAdam;
+use super::direction::{along, lane_gradients, LaneVectors, ParamVectors};
 use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
 use super::score::acting_probs;
 use super::{neg_logit_weights, neg_score_weights};
@@ -56,6 +57,12 @@ pub enum Out {
 /// One term of the loss: a [1, 1] product, or a [1] sum (kept apart because every reshape is one
 /// more graph node, and a per-step update is mostly the cost of its nodes).
 enum Term {
+    Product(Tensor<2>),
+    Sum(Tensor<1>),
+}
+
+/// The whole loss: a [1, 1] product or a [1] sum, as its terms were.
+enum Loss {
     Product(Tensor<2>),
     Sum(Tensor<1>),
 }
@@ -508,6 +515,62 @@ impl Agent {
         value: Option<(Out, &[f32])>,
         live: &[bool],
     ) {
+        match self.loss(logits, actions, c_theta, value) {
+            Loss::Product(loss) => self.descend(loss, live),
+            Loss::Sum(loss) => self.descend(loss, live),
+        }
+    }
+
+    /// ∇J per parameter, per lane, for the J of [`Agent::ascend`] (the same loss, its backward
+    /// pass and no step): what an eligibility trace accumulates. Nothing moves.
+    pub fn gradient(
+        &mut self,
+        logits: Logits,
+        actions: &[usize],
+        c_theta: &[f32],
+        value: Option<(Out, &[f32])>,
+    ) -> Vec<LaneVectors> {
+        let loss = self.loss(logits, actions, c_theta, value);
+        let t0 = Instant::now();
+        let grads = match loss {
+            Loss::Product(loss) => loss.backward(),
+            Loss::Sum(loss) => loss.backward(),
+        };
+        let k = self.lanes();
+        let (theta, w) = match self.params() {
+            Params::One { policy, value } => (lane_gradients(policy, &grads, 1), lane_gradients(value, &grads, 1)),
+            Params::Lanes { policy, value } => (lane_gradients(policy, &grads, k), lane_gradients(value, &grads, k)),
+        };
+        self.timing.forward_backward += t0.elapsed();
+        theta
+            .into_iter()
+            .zip(w)
+            .map(|(theta, w)| LaneVectors { theta, w })
+            .collect()
+    }
+
+    /// Each lane's step along its own directions: θ ← θ + α_θ q^θ and w ← w + α_w q^w with
+    /// plain SGD (Adam takes q as its gradient), through the one optimiser path. Only the lanes
+    /// with `live[k]` move.
+    pub fn ascend_along(&mut self, directions: &[LaneVectors], live: &[bool]) {
+        let t0 = Instant::now();
+        let theta: Vec<&ParamVectors> = directions.iter().map(|d| &d.theta).collect();
+        let w: Vec<&ParamVectors> = directions.iter().map(|d| &d.w).collect();
+        let (policy_term, value_term) = match self.params() {
+            Params::One { policy, value } => (along(policy, &theta), along(value, &w)),
+            Params::Lanes { policy, value } => (along(policy, &theta), along(value, &w)),
+        };
+        self.timing.forward_backward += t0.elapsed();
+        let loss = match (policy_term, value_term) {
+            (Some(a), Some(b)) => a + b,
+            (Some(a), None) | (None, Some(a)) => a,
+            (None, None) => return,
+        };
+        self.descend(loss, live);
+    }
+
+    /// −J of [`Agent::ascend`] as one graph: the policy term, plus the value term if any.
+    fn loss(&mut self, logits: Logits, actions: &[usize], c_theta: &[f32], value: Option<(Out, &[f32])>) -> Loss {
         let t0 = Instant::now();
         let n_actions = logits.n_actions;
         let g = if self.logit_ascent {
@@ -522,12 +585,12 @@ impl Agent {
         });
         self.timing.forward_backward += t0.elapsed();
         match (policy_term, value_term) {
-            (Term::Product(a), None) => self.descend(a, live),
-            (Term::Sum(a), None) => self.descend(a, live),
-            (Term::Product(a), Some(Term::Product(b))) => self.descend(a + b, live),
-            (Term::Sum(a), Some(Term::Sum(b))) => self.descend(a + b, live),
+            (Term::Product(a), None) => Loss::Product(a),
+            (Term::Sum(a), None) => Loss::Sum(a),
+            (Term::Product(a), Some(Term::Product(b))) => Loss::Product(a + b),
+            (Term::Sum(a), Some(Term::Sum(b))) => Loss::Sum(a + b),
             (Term::Product(a), Some(Term::Sum(b))) | (Term::Sum(b), Some(Term::Product(a))) => {
-                self.descend(a.reshape([1]) + b, live)
+                Loss::Sum(a.reshape([1]) + b)
             }
         }
     }

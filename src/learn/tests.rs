@@ -4,7 +4,10 @@ use super::*;
 use crate::backend::Backend;
 use crate::env::Env;
 use crate::env::{EnvKind, Step};
-use crate::param::{host, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy, NoValue};
+use crate::param::{
+    host, host_param, AnyPolicy, AnyValue, FourierBasis, FourierValue, Init, LinearSoftmaxPolicy, NoValue, PolicyMlp,
+    ValueMlp,
+};
 use rand::SeedableRng;
 use std::sync::{Arc, Mutex};
 
@@ -348,7 +351,13 @@ fn reinforce_with_the_shifted_return_is_algorithm_1_with_that_return() {
 /// The study's critic: w ← w − α_w δ ∇v̂(S, w); the actor as in Algorithm 2 with that δ.
 #[test]
 fn actor_critic_with_the_flipped_critic_moves_w_away_from_its_target() {
-    let (actions, theta, w, _) = run(&mut ActorCritic { flipped_critic: true }, true);
+    let (actions, theta, w, _) = run(
+        &mut ActorCritic {
+            flipped_critic: true,
+            ..Default::default()
+        },
+        true,
+    );
     let hand = hand_actor_critic(&actions, true, -1.0);
     assert_close(&theta, &hand.theta, "θ");
     assert_close(&w, &hand.w, "w");
@@ -451,4 +460,231 @@ fn reinforce_without_baseline_equals_the_box_by_hand() {
             assert!((with.theta[0] - hand.theta[0]).abs() > 1e-4, "the baseline must matter");
         }
     }
+}
+
+const LAMBDA_THETA: f64 = 0.5;
+const LAMBDA_W: f64 = 0.8;
+
+fn traced() -> ActorCritic {
+    ActorCritic {
+        lambda_theta: LAMBDA_THETA,
+        lambda_w: LAMBDA_W,
+        ..Default::default()
+    }
+}
+
+/// z ← decay·z + e, in f64.
+fn decay_add(z: &mut [f64], decay: f64, e: &[f64]) {
+    z.iter_mut().zip(e).for_each(|(z, e)| *z = decay * *z + e);
+}
+
+fn f64s(v: &[f32]) -> Vec<f64> {
+    v.iter().map(|&x| x as f64).collect()
+}
+
+/// Actor-critic with eligibility traces by hand on the scripted 3-step episode (linear policy
+/// and Fourier value): z^θ and z^w after each step, θ and w after each step, on both backends.
+#[test]
+fn actor_critic_with_traces_equals_the_box_by_hand() {
+    for backend in BACKENDS {
+        let (mut lane, actions) = scripted_lane(true);
+        let mut agent = agent(backend);
+        let mut learner = traced();
+        let mut hand = Hand::new();
+        let (mut z_theta, mut z_w, mut i) = (vec![0.0; 4], vec![0.0; 5], 1.0);
+        for t in 0..3 {
+            let ended = learner.advance(&mut agent, std::slice::from_mut(&mut lane));
+            let a = actions.lock().expect("lock")[t];
+            // δ, ∇v̂(S) and ∇ln π(A|S) at the parameters before the step; S' is terminal at t = 2.
+            let v_next = if t == 2 { 0.0 } else { hand.v(&OBS[t + 1]) };
+            let delta = REWARDS[t] + GAMMA * v_next - hand.v(&OBS[t]);
+            let glp: Vec<f64> = hand.grad_log_pi(&OBS[t], a).iter().map(|g| i * g).collect();
+            decay_add(&mut z_w, GAMMA * LAMBDA_W, &Hand::phi(&OBS[t]));
+            decay_add(&mut z_theta, GAMMA * LAMBDA_THETA, &glp);
+            hand.w.iter_mut().zip(&z_w).for_each(|(w, z)| *w += ALPHA_W * delta * z);
+            hand.theta
+                .iter_mut()
+                .zip(&z_theta)
+                .for_each(|(th, z)| *th += ALPHA_THETA * delta * z);
+            i *= GAMMA;
+            let Some((AnyPolicy::Linear(policy), AnyValue::Fourier(value))) = agent.modules() else {
+                panic!("a linear agent alone");
+            };
+            assert_close(
+                &f64s(&host(policy.theta.val())),
+                &hand.theta,
+                &format!("θ after step {t}"),
+            );
+            assert_close(&f64s(&host(value.w.val())), &hand.w, &format!("w after step {t}"));
+            if t < 2 {
+                let z = super::actor_critic::traces_of(&mut lane).expect("traces mid-episode");
+                assert_close(&f64s(&z.theta.0[0]), &z_theta, &format!("z^θ after step {t}"));
+                assert_close(&f64s(&z.w.0[0]), &z_w, &format!("z^w after step {t}"));
+                assert!(ended.is_empty());
+            } else {
+                assert_eq!(ended.len(), 1, "the episode ends at the terminal state");
+            }
+        }
+        // The traces mattered: one-step actor-critic ends elsewhere.
+        let one_step = hand_actor_critic(&actions.lock().expect("lock"), true, 1.0);
+        assert!((one_step.theta[0] - hand.theta[0]).abs() > 1e-5);
+    }
+}
+
+/// A one-hidden-layer ReLU network and its gradient by hand, in f64: y = W₂ᵀ relu(W₁ᵀx + b₁) + b₂.
+struct HandMlp {
+    w1: Vec<f64>,
+    b1: Vec<f64>,
+    w2: Vec<f64>,
+    b2: Vec<f64>,
+    hidden: usize,
+    d_out: usize,
+}
+
+impl HandMlp {
+    fn of(l1: &burn::nn::Linear, l2: &burn::nn::Linear) -> Self {
+        let bias = |l: &burn::nn::Linear| f64s(&host_param(l.bias.as_ref().expect("bias")));
+        HandMlp {
+            w1: f64s(&host_param(&l1.weight)),
+            b1: bias(l1),
+            w2: f64s(&host_param(&l2.weight)),
+            b2: bias(l2),
+            hidden: l1.weight.dims()[1],
+            d_out: l2.weight.dims()[1],
+        }
+    }
+
+    fn forward(&self, x: &[f32]) -> (Vec<f64>, Vec<f64>) {
+        let pre: Vec<f64> = (0..self.hidden)
+            .map(|j| {
+                self.b1[j]
+                    + x.iter()
+                        .enumerate()
+                        .map(|(i, &xi)| xi as f64 * self.w1[i * self.hidden + j])
+                        .sum::<f64>()
+            })
+            .collect();
+        let y = (0..self.d_out)
+            .map(|o| {
+                self.b2[o]
+                    + (0..self.hidden)
+                        .map(|j| pre[j].max(0.0) * self.w2[j * self.d_out + o])
+                        .sum::<f64>()
+            })
+            .collect();
+        (pre, y)
+    }
+
+    /// ∂(dyᵀ y)/∂(w1, b1, w2, b2), each row-major as the parameters are.
+    fn grad(&self, x: &[f32], dy: &[f64]) -> [Vec<f64>; 4] {
+        let (pre, _) = self.forward(x);
+        let h: Vec<f64> = pre.iter().map(|p| p.max(0.0)).collect();
+        let dh: Vec<f64> = (0..self.hidden)
+            .map(|j| {
+                let back: f64 = (0..self.d_out).map(|o| self.w2[j * self.d_out + o] * dy[o]).sum();
+                if pre[j] > 0.0 {
+                    back
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let w1 = (0..x.len() * self.hidden)
+            .map(|k| x[k / self.hidden] as f64 * dh[k % self.hidden])
+            .collect();
+        let w2 = (0..self.hidden * self.d_out)
+            .map(|k| h[k / self.d_out] * dy[k % self.d_out])
+            .collect();
+        [w1, dh, w2, dy.to_vec()]
+    }
+
+    fn add(&mut self, c: f64, g: &[Vec<f64>; 4]) {
+        for (p, g) in [&mut self.w1, &mut self.b1, &mut self.w2, &mut self.b2]
+            .into_iter()
+            .zip(g)
+        {
+            p.iter_mut().zip(g).for_each(|(p, g)| *p += c * g);
+        }
+    }
+
+    fn flat(&self) -> Vec<f64> {
+        [&self.w1, &self.b1, &self.w2, &self.b2]
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect()
+    }
+}
+
+fn mlp_flat(l1: &burn::nn::Linear, l2: &burn::nn::Linear) -> Vec<f64> {
+    HandMlp::of(l1, l2).flat()
+}
+
+/// The same box with networks (hidden 3): ∇ln π and ∇v̂ by hand through the ReLU layer, the
+/// traces and the parameters after each step, on both backends.
+#[test]
+fn actor_critic_with_traces_on_networks_equals_the_box_by_hand() {
+    for backend in BACKENDS {
+        let dev = backend.train_device();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+        let policy = PolicyMlp::new(2, 3, 2, Init::Torch, Some(&mut rng), &dev);
+        let value = ValueMlp::new(2, 3, Init::Torch, Some(&mut rng), &dev);
+        let (mut pi_hand, mut v_hand) = (HandMlp::of(&policy.l1, &policy.l2), HandMlp::of(&value.l1, &value.l2));
+        let mut agent = Agent::one(
+            AnyPolicy::Mlp(policy),
+            AnyValue::Mlp(value),
+            OptimizerKind::Sgd,
+            ALPHA_THETA,
+            ALPHA_W,
+            &dev,
+        );
+        let (mut lane, actions) = scripted_lane(true);
+        let mut learner = traced();
+        let zeros = |m: &HandMlp| m.grad(&OBS[0], &vec![0.0; m.d_out]);
+        let (mut z_theta, mut z_w, mut i) = (zeros(&pi_hand), zeros(&v_hand), 1.0);
+        for t in 0..3 {
+            learner.advance(&mut agent, std::slice::from_mut(&mut lane));
+            let a = actions.lock().expect("lock")[t];
+            let v = |m: &HandMlp, s: &[f32]| m.forward(s).1[0];
+            let v_next = if t == 2 { 0.0 } else { v(&v_hand, &OBS[t + 1]) };
+            let delta = REWARDS[t] + GAMMA * v_next - v(&v_hand, &OBS[t]);
+            let (_, h) = pi_hand.forward(&OBS[t]);
+            let m = h[0].max(h[1]);
+            let e = [(h[0] - m).exp(), (h[1] - m).exp()];
+            let pi = [e[0] / (e[0] + e[1]), e[1] / (e[0] + e[1])];
+            // ∇ln π(a|s) = (∂h/∂θ)ᵀ (e_a − π)
+            let score: Vec<f64> = (0..2).map(|b| i * ((a == b) as u8 as f64 - pi[b])).collect();
+            let (g_theta, g_w) = (pi_hand.grad(&OBS[t], &score), v_hand.grad(&OBS[t], &[1.0]));
+            for (z, g) in z_theta.iter_mut().zip(&g_theta) {
+                decay_add(z, GAMMA * LAMBDA_THETA, g);
+            }
+            for (z, g) in z_w.iter_mut().zip(&g_w) {
+                decay_add(z, GAMMA * LAMBDA_W, g);
+            }
+            pi_hand.add(ALPHA_THETA * delta, &z_theta);
+            v_hand.add(ALPHA_W * delta, &z_w);
+            i *= GAMMA;
+            let Some((AnyPolicy::Mlp(p), AnyValue::Mlp(v))) = agent.modules() else {
+                panic!("an MLP agent alone");
+            };
+            assert_close(&mlp_flat(&p.l1, &p.l2), &pi_hand.flat(), &format!("θ after step {t}"));
+            assert_close(&mlp_flat(&v.l1, &v.l2), &v_hand.flat(), &format!("w after step {t}"));
+        }
+    }
+}
+
+/// λ^θ = λ^w = 0 through the trace path (forced by a decay of 0 on a trace that is reset each
+/// step) is one-step actor-critic to rounding: δ·(I ∇ln π) against ∇(I δ ln π).
+#[test]
+fn traces_with_zero_decay_make_the_one_step_update() {
+    let (actions, theta, w, _) = run(&mut ActorCritic::default(), true);
+    let mut learner = ActorCritic {
+        lambda_theta: 0.0,
+        lambda_w: 1e-300,
+        ..Default::default()
+    };
+    let (traced_actions, traced_theta, traced_w, _) = run(&mut learner, true);
+    assert_eq!(actions, traced_actions);
+    assert_close(&traced_theta, &theta, "θ");
+    assert_close(&traced_w, &w, "w");
 }

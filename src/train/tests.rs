@@ -39,7 +39,17 @@ fn initial(cfg: &RunConfig, seed: u64, corrupt: bool, device: &Device) -> (AnyPo
             w[0] = f32::INFINITY;
             AnyValue::Fourier(crate::param::FourierValue::from_w(w, f.basis.clone(), device))
         }
-        none @ AnyValue::None(_) => none,
+        // Without a value: an infinite θ, π is NaN at once.
+        none @ AnyValue::None(_) => {
+            let AnyPolicy::Linear(l) = policy else {
+                panic!("runs without a value are tested with a linear policy")
+            };
+            let mut theta = crate::param::host(l.theta.val());
+            theta[0] = f32::INFINITY;
+            let [n_actions, _] = l.theta.dims();
+            let policy = crate::param::LinearSoftmaxPolicy::from_theta(theta, n_actions, l.obs_dim, l.bias, device);
+            return (AnyPolicy::Linear(policy), none);
+        }
     };
     (policy, value)
 }
@@ -216,6 +226,43 @@ fn lanes_of_actor_critic_mlp_with_adam_equal_runs_alone() {
         alpha_w: Some(2f64.powi(-9)),
         ..config(Algo::ActorCritic, ParamKind::Mlp)
     });
+}
+
+/// Actor-critic with eligibility traces: each lane's traces live with its episode, and its
+/// update is its own direction (linear with SGD, networks with SGD and with Adam).
+#[test]
+fn lanes_of_actor_critic_with_traces_equal_runs_alone() {
+    let traced = |cfg: RunConfig| RunConfig {
+        lambda_theta: Some(0.5),
+        lambda_w: Some(0.9),
+        ..cfg
+    };
+    check(traced(RunConfig {
+        alpha_theta: 0.05,
+        alpha_w: Some(0.01),
+        ..config(Algo::ActorCritic, ParamKind::Linear)
+    }));
+    check(traced(config(Algo::ActorCritic, ParamKind::Mlp)));
+    check(traced(RunConfig {
+        optimizer: OptimizerKind::Adam,
+        alpha_theta: 2f64.powi(-10),
+        alpha_w: Some(2f64.powi(-9)),
+        ..config(Algo::ActorCritic, ParamKind::Mlp)
+    }));
+}
+
+/// REINFORCE without baseline (no value module) in lanes, per step and per episode.
+#[test]
+fn lanes_of_reinforce_without_baseline_equal_runs_alone() {
+    for update in [UpdateMode::Step, UpdateMode::Episode] {
+        check(RunConfig {
+            value: None,
+            alpha_w: None,
+            alpha_theta: 0.05,
+            update: Some(update),
+            ..config(Algo::Reinforce, ParamKind::Linear)
+        });
+    }
 }
 
 #[test]

@@ -135,6 +135,16 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         ),
         (vec!["train", "--out", o, "--initial-theta", "1,x"], "--initial-theta"),
         (vec!["plot", o, "--out", o, "--hline", "low"], "--hline"),
+        (
+            vec!["train", "--out", o, "--algo", "actor-critic", "--lambda-theta", "1.5"],
+            "--lambda-theta",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "actor-critic", "--lambda-w", "-0.1"],
+            "--lambda-w",
+        ),
+        (vec!["train", "--out", o, "--lambda-w", "2"], "--lambda-w"),
+        (vec!["train", "--out", o, "--lambda-theta", "half"], "--lambda-theta"),
         (vec!["train", "--out", o, "--max-steps", "0"], "--max-steps"),
         (vec!["train", "--out", o, "--init-filter", "0"], "--init-filter"),
         (

@@ -348,3 +348,46 @@ fn reinforce_without_baseline_on_the_short_corridor_has_no_value_and_learns() {
     ]);
     assert!(ev.status.success(), "{}", stderr(&ev));
 }
+
+/// `--lambda-theta 0 --lambda-w 0` is one-step actor-critic, record for record; with traces
+/// (λ = 0.9) linear actor-critic learns Acrobot within 30 episodes, and the traces change the run.
+#[test]
+fn traced_actor_critic_at_zero_is_one_step_and_with_traces_learns() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let base = [
+        "--env",
+        "acrobot",
+        "--algo",
+        "actor-critic",
+        "--alpha-theta",
+        "3e-3",
+        "--alpha-w",
+        "3e-3",
+        "--fourier-order",
+        "10",
+        "--episodes",
+        "30",
+    ];
+    let with = |name: &str, extra: &[&str]| {
+        let dir = tmp.path().join(name);
+        let o = train_into(&dir, &[&base[..], extra].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        dir
+    };
+    let one_step = with("one-step", &[]);
+    let zero = with("zero", &["--lambda-theta", "0", "--lambda-w", "0"]);
+    assert_eq!(
+        episodes_without_wall_clock(&one_step),
+        episodes_without_wall_clock(&zero)
+    );
+    let traced = with("traced", &["--lambda-theta", "0.9", "--lambda-w", "0.9"]);
+    assert_ne!(
+        episodes_without_wall_clock(&one_step),
+        episodes_without_wall_clock(&traced)
+    );
+    let config = std::fs::read_to_string(traced.join("config.json")).expect("config.json");
+    assert!(config.contains("\"lambda_theta\": 0.9"), "{config}");
+    let rows = read_episodes(&traced.join("episodes.csv")).expect("rows");
+    let last10 = rows[20..].iter().map(|r| r.episode_return).sum::<f64>() / 10.0;
+    assert!(rows[0].episode_return == -500.0 && last10 > -120.0, "last 10: {last10}");
+}
