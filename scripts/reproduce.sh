@@ -265,6 +265,32 @@ short_corridor_md
 merge fig13_short_corridor "$WORK/fig13_1_short_corridor_a12" "$WORK/fig13_1_short_corridor_a13" \
   "$WORK/fig13_1_short_corridor_a14" "$WORK/fig13_2_short_corridor_baseline"
 
+# Chapter 13's other boxes on the study's environments, 5 seeds. Actor-critic with eligibility
+# traces, linear (λ^θ = λ^w = λ; λ = 0 is one-step actor-critic), at three policy step sizes:
+for env in cartpole acrobot; do
+  if [ $env = cartpole ]; then m=5 at=0.003,0.01,0.03 aw=0.01 name=CartPole; else m=10 at=0.001,0.003,0.01 aw=0.003 name=Acrobot; fi
+  dirs=()
+  for lambda in 0 0.5 0.9; do
+    sweep traces_${env}_lambda$lambda --env $env --algo actor-critic --param linear --fourier-order $m \
+      --alpha-theta $at --alpha-w $aw --lambda-theta $lambda --lambda-w $lambda --episodes $E300
+    dirs+=("$WORK/traces_${env}_lambda$lambda")
+  done
+  merge traces_${env} "${dirs[@]}"
+  plot traces_${env}.png "${dirs[@]}" --smooth $SMOOTH --band none \
+    --title "$name, actor-critic with eligibility traces, linear (M=$m): λ and α_θ (smoothed, mean of seeds)"
+done
+# REINFORCE with against without baseline on CartPole, linear and MLP, 1000 episodes: the with-
+# baseline runs are Figure 5's; without, at the same α_θ and a tenth of it.
+sweep reinforce_nobaseline_linear --env cartpole --algo reinforce --param linear --baseline none \
+  --alpha-theta 0.001,0.01 --episodes $E1000
+sweep reinforce_nobaseline_mlp --env cartpole --algo reinforce --param mlp --baseline none \
+  --alpha-theta 2^-15,2^-12 --episodes $E1000
+for param in linear mlp; do
+  merge reinforce_baseline_${param} "$WORK/fig05_$param" "$WORK/reinforce_nobaseline_$param"
+  plot reinforce_baseline_${param}.png "$WORK/fig05_$param" "$WORK/reinforce_nobaseline_$param" --smooth $SMOOTH \
+    --band std --title "CartPole, REINFORCE with and without baseline, $param (smoothed, mean ± std of seeds)"
+done
+
 # Watch the shipped policies: one greedy episode of each models/ checkpoint.
 for m in models/*.pgrad; do
   outputs || break

@@ -669,6 +669,16 @@ fn actor_critic_with_traces_on_networks_equals_the_box_by_hand() {
             };
             assert_close(&mlp_flat(&p.l1, &p.l2), &pi_hand.flat(), &format!("θ after step {t}"));
             assert_close(&mlp_flat(&v.l1, &v.l2), &v_hand.flat(), &format!("w after step {t}"));
+            if t < 2 {
+                // The traces, parameter by parameter in the modules' order (W₁, b₁, W₂, b₂).
+                let z = super::actor_critic::traces_of(&mut lane).expect("traces mid-episode");
+                for (k, (got, want)) in z.theta.0.iter().zip(&z_theta).enumerate() {
+                    assert_close(&f64s(got), want, &format!("z^θ[{k}] after step {t}"));
+                }
+                for (k, (got, want)) in z.w.0.iter().zip(&z_w).enumerate() {
+                    assert_close(&f64s(got), want, &format!("z^w[{k}] after step {t}"));
+                }
+            }
         }
     }
 }
