@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Record Gymnasium CartPole-v1 / Acrobot-v1 transitions for `pgrad verify-env`.
+"""Record Gymnasium CartPole-v1 / Acrobot-v1 / MountainCar-v0 transitions for `pgrad verify-env`.
 
 Each row is the raw float64 physical state *before* `action` is taken at step `t`, followed by the
 reward and the terminated flag that step returned. Floats are written with repr(), the shortest
@@ -9,7 +9,7 @@ Actions mix a simple heuristic with uniform random choices (fixed seeds), so tha
 long, reach the terminal condition, and visit fast-moving states, not only the first few steps
 of a falling pole.
 
-    python3 -m venv .venv && .venv/bin/pip install gymnasium==1.2.2
+    python3 -m venv .venv && .venv/bin/pip install gymnasium==1.2.2 numpy==2.4.6
     .venv/bin/python scripts/record_gym.py tests/data
 """
 import csv
@@ -18,9 +18,10 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym  # pinned: gymnasium==1.2.2
-import numpy as np
+import numpy as np  # pinned: numpy==2.4.6 (NumPy 2's promotion rules, NEP 50)
 
 GYMNASIUM_VERSION = "1.2.2"
+NUMPY_VERSION = "2.4.6"
 
 
 def cartpole_heuristic(state):
@@ -32,6 +33,11 @@ def cartpole_heuristic(state):
 def acrobot_heuristic(state):
     # Pump energy: torque in the direction of the second joint's velocity (reaches the goal).
     return 2 if state[3] > 0 else 0
+
+
+def mountain_car_heuristic(state):
+    # Push the way the car moves: pumps energy and reaches the flag in about 100-120 steps.
+    return 2 if state[1] >= 0 else 0
 
 
 def record(env_id, columns, heuristic, episodes, random_share, seed, path):
@@ -59,8 +65,9 @@ def record(env_id, columns, heuristic, episodes, random_share, seed, path):
 
 
 def main():
-    if gym.__version__ != GYMNASIUM_VERSION:
-        sys.exit(f"expected gymnasium {GYMNASIUM_VERSION}, found {gym.__version__}")
+    if gym.__version__ != GYMNASIUM_VERSION or np.__version__ != NUMPY_VERSION:
+        sys.exit(f"expected gymnasium {GYMNASIUM_VERSION} and numpy {NUMPY_VERSION}, "
+                 f"found {gym.__version__} and {np.__version__}")
     out = Path(sys.argv[1] if len(sys.argv) > 1 else "tests/data")
     out.mkdir(parents=True, exist_ok=True)
     record("CartPole-v1", ["x", "x_dot", "theta", "theta_dot"], cartpole_heuristic,
@@ -69,6 +76,11 @@ def main():
     record("Acrobot-v1", ["theta1", "theta2", "theta1_dot", "theta2_dot"], acrobot_heuristic,
            episodes=6, random_share=[0.1, 0.3, 1.0], seed=100,
            path=out / "gym_acrobot_v1.csv")
+    # Episodes that reach the flag (mostly the heuristic) and that the 200-step limit cuts
+    # (all random), some hitting the left wall.
+    record("MountainCar-v0", ["position", "velocity"], mountain_car_heuristic,
+           episodes=6, random_share=[0.0, 0.2, 1.0], seed=200,
+           path=out / "gym_mountaincar_v0.csv")
 
 
 if __name__ == "__main__":

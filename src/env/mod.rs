@@ -1,17 +1,19 @@
-//! Environments: Gymnasium-exact CartPole-v1 and Acrobot-v1, and the book's short corridor
-//! (Example 13.1).
+//! Environments: Gymnasium-exact CartPole-v1, Acrobot-v1 and MountainCar-v0, and the book's short
+//! corridor (Example 13.1).
 //!
 //! An environment knows nothing of learning. Physical state is f64, as in Gymnasium; observations
 //! are handed out as f32, the precision the networks use.
 
 mod acrobot;
 mod cartpole;
+mod mountain_car;
 pub mod scene;
 pub mod short_corridor;
 pub mod verify;
 
 pub use acrobot::Acrobot;
 pub use cartpole::CartPole;
+pub use mountain_car::MountainCar;
 pub use scene::Scene;
 pub use short_corridor::ShortCorridor;
 
@@ -55,6 +57,7 @@ pub enum EnvKind {
     Cartpole,
     Acrobot,
     ShortCorridor,
+    MountainCar,
 }
 
 /// Everything pgrad knows of an environment besides its dynamics; one per environment, in its
@@ -90,7 +93,12 @@ pub struct EnvSpec {
 }
 
 impl crate::choices::Choices for EnvKind {
-    const ALL: &'static [Self] = &[EnvKind::Cartpole, EnvKind::Acrobot, EnvKind::ShortCorridor];
+    const ALL: &'static [Self] = &[
+        EnvKind::Cartpole,
+        EnvKind::Acrobot,
+        EnvKind::ShortCorridor,
+        EnvKind::MountainCar,
+    ];
 }
 
 impl EnvKind {
@@ -100,6 +108,7 @@ impl EnvKind {
             EnvKind::Cartpole => &cartpole::SPEC,
             EnvKind::Acrobot => &acrobot::SPEC,
             EnvKind::ShortCorridor => &short_corridor::SPEC,
+            EnvKind::MountainCar => &mountain_car::SPEC,
         }
     }
 
