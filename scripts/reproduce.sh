@@ -221,6 +221,16 @@ plot acrobot_presets.png "$WORK/acrobot_preset_linear_reinforce" "$WORK/acrobot_
   "$WORK/acrobot_preset_mlp_reinforce" "$WORK/fig13_linear" --smooth $SMOOTH --band std \
   --title "Acrobot: pgrad's presets against the study's linear REINFORCE"
 
+# Beyond the study: MountainCar-v0 by linear actor-critic with eligibility traces, the policy and
+# the value on one coupled Fourier basis (M = 7) of the state, the value zero-initialised (which
+# is optimistic: every return is negative, so unvisited states look best), γ = 1.
+sweep mountaincar_preset_ac_traces --env mountain-car --algo actor-critic --param linear --policy-features fourier \
+  --fourier-basis coupled --fourier-order 7 --alpha-theta 0.003 --alpha-w 0.01 --lambda-theta 0.9 --lambda-w 0.9 \
+  --gamma 1 --episodes $E500
+table mountaincar_preset_ac_traces
+plot mountaincar_preset_ac_traces.png "$WORK/mountaincar_preset_ac_traces" --smooth $SMOOTH --band std \
+  --title "MountainCar-v0: linear actor-critic with traces, Fourier policy and value (mean ± std of seeds)"
+
 # Sutton & Barto's own Figures 13.1 and 13.2: the short corridor (Example 13.1), 100 runs of 1000
 # episodes, θ started at π(right) ≈ 0.05 and π floored at 0.05, as the book's authors' code does;
 # beside the reference numbers of scripts/book/short_corridor_reference.py (that code's procedure

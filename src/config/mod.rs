@@ -74,6 +74,9 @@ pub enum PolicyFeatures {
     /// [1, observation]: a per-action bias.
     #[serde(rename = "obs+bias")]
     ObsBias,
+    /// The value's Fourier basis of the observation (its M, coupling and input).
+    #[serde(rename = "fourier")]
+    Fourier,
 }
 
 /// What the linear value's Fourier basis reads.
@@ -110,7 +113,7 @@ impl Choices for ParamKind {
 }
 
 impl Choices for PolicyFeatures {
-    const ALL: &'static [Self] = &[PolicyFeatures::Obs, PolicyFeatures::ObsBias];
+    const ALL: &'static [Self] = &[PolicyFeatures::Obs, PolicyFeatures::ObsBias, PolicyFeatures::Fourier];
 }
 
 impl Choices for ValueInput {
@@ -250,9 +253,16 @@ impl RunConfig {
         self.policy == ParamKind::Mlp || self.value == Some(ParamKind::Mlp)
     }
 
-    /// Whether the value is linear (the Fourier settings apply).
+    /// Whether the value is linear.
     pub fn linear_value(&self) -> bool {
         self.value == Some(ParamKind::Linear)
+    }
+
+    /// Whether a Fourier basis is used (the linear value's, or a linear policy's on Fourier
+    /// features): the Fourier settings apply.
+    pub fn uses_basis(&self) -> bool {
+        self.linear_value()
+            || (self.policy == ParamKind::Linear && self.policy_features == Some(PolicyFeatures::Fourier))
     }
 
     /// Whether there is a value module: a baseline (REINFORCE) or a critic (actor-critic).
@@ -270,7 +280,7 @@ impl RunConfig {
     /// left out, and one that applies but is missing gets its default. Configs saved before
     /// settings were left out read back through this too, so their runs still match.
     pub fn resolved(mut self) -> Self {
-        let (mlp, linear_value) = (self.uses_mlp(), self.linear_value());
+        let (mlp, linear_value) = (self.uses_mlp(), self.uses_basis());
         let (linear_policy, reinforce) = (self.policy == ParamKind::Linear, self.algo == Algo::Reinforce);
         self.hidden = mlp.then(|| self.hidden());
         // A basis with no varying input (the short corridor's) is the constant alone, whatever M.
@@ -392,8 +402,9 @@ impl RunConfig {
                 m,
             ));
         }
-        if self.linear_value() {
-            if let ValueSpec::Fourier(basis) = &self.model_spec().value {
+        if self.uses_basis() {
+            {
+                let basis = self.basis();
                 let n = basis.dim();
                 if n > MAX_FOURIER_FEATURES {
                     return Err(out_of_range(
@@ -409,8 +420,8 @@ impl RunConfig {
         } else if self.value_input() != ValueInput::Obs || self.fourier_basis() != FourierKind::Uncoupled {
             return Err(out_of_range(
                 "value-input",
-                "obs (the default) unless the value is linear",
-                "a non-linear value",
+                "obs (the default) unless a Fourier basis is used (a linear value or --policy-features fourier)",
+                "no Fourier basis",
             ));
         }
         if self.init_filter == Some(0) || self.init_filter.is_some_and(|k| k > 1000) {
@@ -497,6 +508,7 @@ impl RunConfig {
                     .initial_theta
                     .as_ref()
                     .map(|t| t.iter().map(|&x| x as f32).collect()),
+                basis: (self.policy_features() == PolicyFeatures::Fourier).then(|| self.basis()),
             },
         };
         let value = match self.value {
@@ -505,34 +517,37 @@ impl RunConfig {
                 hidden: self.hidden(),
                 init: self.network_init(),
             },
-            Some(ParamKind::Linear) => {
-                let from_zero = self.study.study_fourier;
-                let (angle_pairs, lower, upper) = match self.value_input() {
-                    ValueInput::Obs if from_zero => {
-                        let (lower, upper) = self.env.observation_space();
-                        (Vec::new(), lower, upper)
-                    }
-                    ValueInput::Obs => {
-                        let (lower, upper) = self.env.observation_bounds();
-                        (Vec::new(), lower, upper)
-                    }
-                    ValueInput::State => self.env.state_input(),
-                };
-                ValueSpec::Fourier(FourierBasis {
-                    order: self.fourier_order(),
-                    lower,
-                    upper,
-                    coupling: self.fourier_basis(),
-                    angle_pairs,
-                    from_zero,
-                })
-            }
+            Some(ParamKind::Linear) => ValueSpec::Fourier(self.basis()),
         };
         ModelSpec {
             obs_dim: env.observation_dim(),
             n_actions: env.n_actions(),
             policy,
             value,
+        }
+    }
+
+    /// The Fourier basis of the linear value and of a `--policy-features fourier` policy.
+    fn basis(&self) -> FourierBasis {
+        let from_zero = self.study.study_fourier;
+        let (angle_pairs, lower, upper) = match self.value_input() {
+            ValueInput::Obs if from_zero => {
+                let (lower, upper) = self.env.observation_space();
+                (Vec::new(), lower, upper)
+            }
+            ValueInput::Obs => {
+                let (lower, upper) = self.env.observation_bounds();
+                (Vec::new(), lower, upper)
+            }
+            ValueInput::State => self.env.state_input(),
+        };
+        FourierBasis {
+            order: self.fourier_order(),
+            lower,
+            upper,
+            coupling: self.fourier_basis(),
+            angle_pairs,
+            from_zero,
         }
     }
 

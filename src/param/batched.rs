@@ -106,6 +106,8 @@ pub struct BatchedLinearPolicy {
     pub theta: Param<Tensor<3>>,
     pub obs_dim: usize,
     pub bias: bool,
+    #[module(skip)]
+    pub basis: Option<FourierBasis>,
 }
 
 /// K Fourier values sharing one basis: w [K, feature_dim, 1].
@@ -157,6 +159,7 @@ impl BatchedPolicy {
                     theta: Param::from_data(TensorData::new(theta, [policies.len(), a, d]), device),
                     obs_dim: first.obs_dim,
                     bias: first.bias,
+                    basis: first.basis.clone(),
                 })
             }
         }
@@ -171,12 +174,10 @@ impl BatchedPolicy {
 
     /// Append the features of one raw observation to `out` (the solo policy's features).
     pub fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
-        if let BatchedPolicy::Linear(l) = self {
-            if l.bias {
-                out.push(1.0);
-            }
+        match self {
+            BatchedPolicy::Linear(l) => super::linear::linear_features(obs, l.bias, l.basis.as_ref(), out),
+            BatchedPolicy::Mlp(_) => out.extend_from_slice(obs),
         }
-        out.extend_from_slice(obs);
     }
 
     pub fn feature_dim(&self) -> usize {
@@ -206,6 +207,7 @@ impl BatchedPolicy {
                     d,
                     obs_dim: l.obs_dim,
                     bias: l.bias,
+                    basis: l.basis.clone(),
                 }
             }
         }
@@ -226,6 +228,7 @@ impl BatchedPolicy {
                         d,
                         obs_dim: l.obs_dim,
                         bias: l.bias,
+                        basis: l.basis.clone(),
                     })
                     .collect()
             }

@@ -77,6 +77,7 @@ pub enum HostPolicy {
         d: usize,
         obs_dim: usize,
         bias: bool,
+        basis: Option<FourierBasis>,
     },
 }
 
@@ -125,12 +126,14 @@ impl HostPolicy {
                 n_actions,
                 obs_dim,
                 bias,
+                basis,
                 ..
-            } => AnyPolicy::Linear(LinearSoftmaxPolicy::from_theta(
-                theta.clone(),
+            } => AnyPolicy::Linear(LinearSoftmaxPolicy::over(
+                Some(theta.clone()),
                 *n_actions,
                 *obs_dim,
                 *bias,
+                basis.clone(),
                 device,
             )),
         }

@@ -2,8 +2,9 @@
 //!
 //! φ(s, a) places the feature vector x(s) in the block of action a, so θᵀφ(s, a) = θ_a · x(s) with θ
 //! stored as an [n_actions, feature_dim] matrix, and ∇ ln π(a|s) = φ(s, a) − Σ_b π(b|s) φ(s, b).
+//! x(s) is the observation ([1, obs] with `bias`), or a Fourier basis of it, the value's machinery.
 
-use super::{host_param, HostPolicy, Policy};
+use super::{host_param, FourierBasis, HostPolicy, Policy};
 use burn::module::{Module, Param};
 use burn::prelude::*;
 
@@ -14,38 +15,47 @@ pub struct LinearSoftmaxPolicy {
     pub obs_dim: usize,
     /// Features are [1, obs] instead of obs (`--policy-features obs+bias`).
     pub bias: bool,
+    /// Features are this basis's φ(obs) (`--policy-features fourier`).
+    #[module(skip)]
+    pub basis: Option<FourierBasis>,
 }
 
 impl LinearSoftmaxPolicy {
     /// θ = 0: every action equally likely.
     pub fn zeros(obs_dim: usize, n_actions: usize, bias: bool, device: &Device) -> Self {
-        let d = obs_dim + bias as usize;
-        LinearSoftmaxPolicy {
-            theta: Param::from_data(TensorData::new(vec![0.0f32; n_actions * d], [n_actions, d]), device),
-            obs_dim,
-            bias,
-        }
+        Self::over(None, n_actions, obs_dim, bias, None, device)
     }
 
     pub fn from_theta(theta: Vec<f32>, n_actions: usize, obs_dim: usize, bias: bool, device: &Device) -> Self {
-        let d = obs_dim + bias as usize;
+        Self::over(Some(theta), n_actions, obs_dim, bias, None, device)
+    }
+
+    /// θ (0 when none) over the features the observation, `bias` and `basis` give.
+    pub fn over(
+        theta: Option<Vec<f32>>,
+        n_actions: usize,
+        obs_dim: usize,
+        bias: bool,
+        basis: Option<FourierBasis>,
+        device: &Device,
+    ) -> Self {
+        let d = basis.as_ref().map_or(obs_dim + bias as usize, FourierBasis::dim);
+        let theta = theta.unwrap_or_else(|| vec![0.0f32; n_actions * d]);
         LinearSoftmaxPolicy {
             theta: Param::from_data(TensorData::new(theta, [n_actions, d]), device),
             obs_dim,
             bias,
+            basis,
         }
     }
 }
 
 impl Policy for LinearSoftmaxPolicy {
     fn feature_dim(&self) -> usize {
-        self.obs_dim + self.bias as usize
+        self.theta.dims()[1]
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
-        if self.bias {
-            out.push(1.0);
-        }
-        out.extend_from_slice(obs);
+        linear_features(obs, self.bias, self.basis.as_ref(), out);
     }
     fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
         phi.matmul(self.theta.val().transpose())
@@ -58,6 +68,20 @@ impl Policy for LinearSoftmaxPolicy {
             d,
             obs_dim: self.obs_dim,
             bias: self.bias,
+            basis: self.basis.clone(),
+        }
+    }
+}
+
+/// x(s) of a linear policy: φ(obs) of the basis, or the observation ([1, obs] with `bias`).
+pub fn linear_features(obs: &[f32], bias: bool, basis: Option<&FourierBasis>, out: &mut Vec<f32>) {
+    match basis {
+        Some(basis) => basis.features(obs, out),
+        None => {
+            if bias {
+                out.push(1.0);
+            }
+            out.extend_from_slice(obs);
         }
     }
 }

@@ -24,6 +24,9 @@ pub enum PolicySpec {
         bias: bool,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         theta0: Option<Vec<f32>>,
+        /// x(s) = this basis's φ(s) instead of the observation.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        basis: Option<FourierBasis>,
     },
 }
 
@@ -71,17 +74,16 @@ impl ModelSpec {
             PolicySpec::Mlp { hidden, init } => {
                 AnyPolicy::Mlp(PolicyMlp::new(self.obs_dim, hidden, self.n_actions, init, rng, device))
             }
-            PolicySpec::Linear { bias, theta0: None } => {
-                AnyPolicy::Linear(LinearSoftmaxPolicy::zeros(self.obs_dim, self.n_actions, bias, device))
-            }
             PolicySpec::Linear {
                 bias,
-                theta0: Some(ref theta),
-            } => AnyPolicy::Linear(LinearSoftmaxPolicy::from_theta(
-                theta.clone(),
+                ref theta0,
+                ref basis,
+            } => AnyPolicy::Linear(LinearSoftmaxPolicy::over(
+                theta0.clone(),
                 self.n_actions,
                 self.obs_dim,
                 bias,
+                basis.clone(),
                 device,
             )),
         }

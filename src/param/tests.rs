@@ -52,6 +52,33 @@ fn linear_policy_bias_feature_is_a_leading_one() {
     assert_eq!(pol.feature_dim(), 3);
 }
 
+/// `--policy-features fourier`: x(s) is the basis's φ(s), the same vector the value reads, θ is
+/// [n_actions, dim], and a host copy acts from the same features; the basis survives a spec round trip.
+#[test]
+fn linear_policy_on_fourier_features_reads_the_basis() {
+    let basis = FourierBasis::uncoupled(3, vec![-1.0, -1.0], vec![1.0, 1.0]);
+    let pol = LinearSoftmaxPolicy::over(None, 3, 2, false, Some(basis.clone()), &dev());
+    let (mut phi, mut want) = (Vec::new(), Vec::new());
+    pol.features(&[0.5, -0.25], &mut phi);
+    basis.features(&[0.5, -0.25], &mut want);
+    assert_eq!(phi, want);
+    assert_eq!(pol.feature_dim(), basis.dim());
+    assert_eq!(pol.theta.dims(), [3, basis.dim()]);
+    let host = pol.to_host();
+    assert_eq!(host.probs(&phi), vec![1.0 / 3.0; 3]);
+    let back = host.to_module(&dev());
+    let mut again = Vec::new();
+    back.features(&[0.5, -0.25], &mut again);
+    assert_eq!(again, want, "a checkpoint's policy keeps its basis");
+    let spec = PolicySpec::Linear {
+        bias: false,
+        theta0: None,
+        basis: Some(basis),
+    };
+    let json = serde_json::to_string(&spec).expect("json");
+    assert_eq!(serde_json::from_str::<PolicySpec>(&json).expect("reads"), spec);
+}
+
 fn cartpole_like_basis(order: usize) -> FourierBasis {
     FourierBasis::uncoupled(order, vec![-2.4, -3.0, -0.2, -3.5], vec![2.4, 3.0, 0.2, 3.5])
 }

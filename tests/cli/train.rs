@@ -391,3 +391,49 @@ fn traced_actor_critic_at_zero_is_one_step_and_with_traces_learns() {
     let last10 = rows[20..].iter().map(|r| r.episode_return).sum::<f64>() / 10.0;
     assert!(rows[0].episode_return == -500.0 && last10 > -120.0, "last 10: {last10}");
 }
+
+/// The MountainCar preset's settings for 80 episodes: from −200 (the first episodes never reach
+/// the flag) to a last-20 mean above −160, the policy on Fourier features of the state.
+#[test]
+fn mountain_car_preset_learns_to_reach_the_flag() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("mc");
+    let o = train_into(
+        &dir,
+        &[
+            "--env",
+            "mountain-car",
+            "--algo",
+            "actor-critic",
+            "--param",
+            "linear",
+            "--policy-features",
+            "fourier",
+            "--fourier-basis",
+            "coupled",
+            "--fourier-order",
+            "7",
+            "--alpha-theta",
+            "0.003",
+            "--alpha-w",
+            "0.01",
+            "--lambda-theta",
+            "0.9",
+            "--lambda-w",
+            "0.9",
+            "--gamma",
+            "1",
+            "--episodes",
+            "80",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = read_episodes(&dir.join("episodes.csv")).expect("rows");
+    let mean = |r: &[pgrad::run::record::EpisodeRow]| r.iter().map(|e| e.episode_return).sum::<f64>() / r.len() as f64;
+    let (first, last) = (mean(&rows[..10]), mean(&rows[60..]));
+    assert!(first < -190.0 && last > -160.0, "first 10: {first}, last 20: {last}");
+    assert!(
+        rows[60..].iter().filter(|r| r.terminated == 1).count() >= 15,
+        "most episodes reach the flag"
+    );
+}
