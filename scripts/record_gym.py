@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Record Gymnasium CartPole-v1 / Acrobot-v1 / MountainCar-v0 transitions for `pgrad verify-env`.
+"""Record Gymnasium CartPole-v1 / Acrobot-v1 / MountainCar-v0 / MountainCarContinuous-v0 / Pendulum-v1
+transitions for `pgrad verify-env`.
 
 Each row is the raw float64 physical state *before* `action` is taken at step `t`, followed by the
 reward and the terminated flag that step returned. Floats are written with repr(), the shortest
@@ -40,7 +41,21 @@ def mountain_car_heuristic(state):
     return 2 if state[1] >= 0 else 0
 
 
-def record(env_id, columns, heuristic, episodes, random_share, seed, path):
+def continuous_mountain_car_heuristic(state):
+    # Full force the way the car moves, now and then beyond the bounds (the environment clips
+    # the force; the action cost is on the action as given).
+    return 1.3 if state[1] >= 0 else -1.0
+
+
+def pendulum_heuristic(state):
+    # Push with the swing, torques up to 2.5 (clipped to 2 by the environment).
+    theta, theta_dot = state
+    return float(np.clip(2.5 * np.sign(theta_dot) if theta_dot != 0 else 1.0, -2.5, 2.5))
+
+
+def record(env_id, columns, heuristic, episodes, random_share, seed, path, box=None):
+    """`box`: (low, high) to draw a random float32 action from (a continuous action space), with
+    bounds wider than the environment's so that some actions are clipped."""
     env = gym.make(env_id)
     rng = np.random.default_rng(seed)
     with open(path, "w", newline="") as f:
@@ -51,13 +66,22 @@ def record(env_id, columns, heuristic, episodes, random_share, seed, path):
             t = 0
             while True:
                 state = [float(v) for v in env.unwrapped.state]
-                if rng.random() < random_share[episode % len(random_share)]:
+                if box is not None:
+                    if rng.random() < random_share[episode % len(random_share)]:
+                        u = rng.uniform(box[0], box[1])
+                    else:
+                        u = heuristic(state)
+                    action = np.array([u], dtype=np.float32)
+                    written = repr(float(action[0]))
+                elif rng.random() < random_share[episode % len(random_share)]:
                     action = int(rng.integers(env.action_space.n))
+                    written = action
                 else:
                     action = heuristic(state)
+                    written = action
                 _, reward, terminated, truncated, _ = env.step(action)
                 w.writerow([episode, t] + [repr(v) for v in state]
-                           + [action, repr(float(reward)), int(terminated)])
+                           + [written, repr(float(reward)), int(terminated)])
                 t += 1
                 if terminated or truncated:
                     break
@@ -81,6 +105,14 @@ def main():
     record("MountainCar-v0", ["position", "velocity"], mountain_car_heuristic,
            episodes=6, random_share=[0.0, 0.2, 1.0], seed=200,
            path=out / "gym_mountaincar_v0.csv")
+    # Reaching the goal (the heuristic) and cut at 999 steps (random forces), actions in ±1.5.
+    record("MountainCarContinuous-v0", ["position", "velocity"], continuous_mountain_car_heuristic,
+           episodes=4, random_share=[0.0, 1.0], seed=300, box=(-1.5, 1.5),
+           path=out / "gym_mountaincarcontinuous_v0.csv")
+    # Never terminal: every episode is cut at 200 steps; torques in ±3.
+    record("Pendulum-v1", ["theta", "theta_dot"], pendulum_heuristic,
+           episodes=6, random_share=[0.0, 0.5, 1.0], seed=400, box=(-3.0, 3.0),
+           path=out / "gym_pendulum_v1.csv")
 
 
 if __name__ == "__main__":

@@ -309,6 +309,7 @@ fn cmd_verify(args: &VerifyArgs) -> Result<ExitCode> {
         .iter()
         .zip(&report.max_abs_error)
         .map(|(n, e)| format!("{n} {e:.3e}"))
+        .chain(std::iter::once(format!("reward {:.3e}", report.max_reward_error)))
         .collect();
     println!(
         "{}: {} transitions replayed ({} successor states compared); largest |error|: {}",
@@ -320,7 +321,7 @@ fn cmd_verify(args: &VerifyArgs) -> Result<ExitCode> {
     match &report.first_mismatch {
         None => {
             println!(
-                "OK: every state within {:e}, every reward and terminated flag equal",
+                "OK: every state and reward within {:e}, every terminated flag equal",
                 args.tolerance
             );
             Ok(ExitCode::SUCCESS)

@@ -356,6 +356,13 @@ impl RunConfig {
             }
         };
         step("alpha-theta", self.alpha_theta)?;
+        if let crate::env::ActionSpace::Interval { .. } = self.env.action_space() {
+            return Err(out_of_range(
+                "env",
+                "an environment with discrete actions for now (continuous actions need the Gaussian policy, not in pgrad yet; verify-env and the recordings cover it)",
+                self.env,
+            ));
+        }
         if let Some(alpha_w) = self.alpha_w {
             step("alpha-w", alpha_w)?;
         }

@@ -1,7 +1,7 @@
 //! Acrobot, step for step equal to Gymnasium's `Acrobot-v1` ("book" dynamics, one RK4 step).
 
 use super::scene::{Scene, Shape, RED};
-use super::{Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 use std::f64::consts::PI;
@@ -29,6 +29,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     minimum_return: |max_steps| -(max_steps as f64),
     state_names: &["theta1", "theta2", "theta1_dot", "theta2_dot"],
     action_names: &["torque −1", "torque 0", "torque +1"],
+    action_space: ActionSpace::Discrete(3),
     observation_bounds,
     observation_space: observation_bounds,
     // The raw state: the two angles from their (cos, sin) pairs, bounds ±π, and the velocities.
@@ -172,7 +173,8 @@ impl Env for Acrobot {
         self.steps = 0;
     }
 
-    fn step(&mut self, action: usize) -> Step {
+    fn step(&mut self, action: Action) -> Step {
+        let action = action.index();
         let mut ns = rk4(self.state, AVAIL_TORQUE[action]);
         ns[0] = wrap(ns[0], -PI, PI);
         ns[1] = wrap(ns[1], -PI, PI);

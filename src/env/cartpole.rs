@@ -1,7 +1,7 @@
 //! CartPole, step for step equal to Gymnasium's `CartPole-v1` (Euler integrator).
 
 use super::scene::{Scene, Shape, BLACK, RED};
-use super::{Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -29,6 +29,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     minimum_return: |_| 1.0,
     state_names: &["x", "x_dot", "theta", "theta_dot"],
     action_names: &["push left", "push right"],
+    action_space: ActionSpace::Discrete(2),
     observation_bounds,
     // gym 0.21: x within 2 × 2.4, θ within 2 × 12°, the velocities at float32's maximum.
     observation_space: || {
@@ -140,7 +141,8 @@ impl Env for CartPole {
         self.steps = 0;
     }
 
-    fn step(&mut self, action: usize) -> Step {
+    fn step(&mut self, action: Action) -> Step {
+        let action = action.index();
         debug_assert!(action < 2);
         let [x, x_dot, theta, theta_dot] = self.state;
         let force = if action == 1 { FORCE_MAG } else { -FORCE_MAG };

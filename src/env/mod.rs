@@ -1,5 +1,5 @@
-//! Environments: Gymnasium-exact CartPole-v1, Acrobot-v1 and MountainCar-v0, and the book's short
-//! corridor (Example 13.1).
+//! Environments: Gymnasium-exact CartPole-v1, Acrobot-v1, MountainCar-v0,
+//! MountainCarContinuous-v0 and Pendulum-v1, and the book's short corridor (Example 13.1).
 //!
 //! An environment knows nothing of learning. Physical state is f64, as in Gymnasium; observations
 //! are handed out as f32, the precision the networks use.
@@ -7,6 +7,9 @@
 mod acrobot;
 mod cartpole;
 mod mountain_car;
+mod mountain_car_continuous;
+mod nep50;
+mod pendulum;
 pub mod scene;
 pub mod short_corridor;
 pub mod verify;
@@ -19,6 +22,42 @@ pub use short_corridor::ShortCorridor;
 
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
+
+/// What an agent does in one step: an index into a discrete set, or a real number (the
+/// one-dimensional Box of MountainCarContinuous and Pendulum) as Gymnasium receives it, float32,
+/// unclipped: the environment clips it to its bounds where it applies it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action {
+    Discrete(usize),
+    Continuous(f32),
+}
+
+impl Action {
+    /// The index of a discrete action (a config never pairs a discrete environment with another).
+    pub fn index(self) -> usize {
+        match self {
+            Action::Discrete(a) => a,
+            Action::Continuous(u) => unreachable!("a continuous action {u} given to a discrete environment"),
+        }
+    }
+
+    /// The value of a continuous action.
+    pub fn value(self) -> f32 {
+        match self {
+            Action::Continuous(u) => u,
+            Action::Discrete(a) => unreachable!("a discrete action {a} given to a continuous environment"),
+        }
+    }
+}
+
+/// The actions of an environment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ActionSpace {
+    /// Actions 0 … n − 1.
+    Discrete(usize),
+    /// One real number; values outside [low, high] are clipped by the environment.
+    Interval { low: f32, high: f32 },
+}
 
 /// What one `step` returned.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,11 +74,12 @@ pub struct Step {
 pub trait Env: Send {
     fn kind(&self) -> EnvKind;
     fn observation_dim(&self) -> usize;
+    /// The number of discrete actions (0 for a continuous action).
     fn n_actions(&self) -> usize;
     /// Start a new episode from a state drawn with `rng`.
     fn reset(&mut self, rng: &mut StdRng);
-    /// Apply `action` (must be `< n_actions()`).
-    fn step(&mut self, action: usize) -> Step;
+    /// Apply `action` (of the environment's own kind; a discrete one must be `< n_actions()`).
+    fn step(&mut self, action: Action) -> Step;
     /// The current observation, written into `out` (cleared first).
     fn observe(&self, out: &mut Vec<f32>);
     /// The raw physical state (CartPole: x, ẋ, θ, θ̇; Acrobot: θ1, θ2, θ̇1, θ̇2).
@@ -58,6 +98,8 @@ pub enum EnvKind {
     Acrobot,
     ShortCorridor,
     MountainCar,
+    MountainCarContinuous,
+    Pendulum,
 }
 
 /// Everything pgrad knows of an environment besides its dynamics; one per environment, in its
@@ -76,8 +118,9 @@ pub struct EnvSpec {
     pub minimum_return: fn(usize) -> f64,
     /// Names of the raw physical state variables, as `verify-env` and `render --csv` use them.
     pub state_names: &'static [&'static str],
-    /// What each action does, for captions.
+    /// What each action does, for captions (none for a continuous action).
     pub action_names: &'static [&'static str],
+    pub action_space: ActionSpace,
     /// Bounds of each observation entry, for min-max scaling.
     pub observation_bounds: fn() -> (Vec<f32>, Vec<f32>),
     /// The observation space's bounds as gym 0.21 declared them (the study scaled by these).
@@ -98,6 +141,8 @@ impl crate::choices::Choices for EnvKind {
         EnvKind::Acrobot,
         EnvKind::ShortCorridor,
         EnvKind::MountainCar,
+        EnvKind::MountainCarContinuous,
+        EnvKind::Pendulum,
     ];
 }
 
@@ -109,6 +154,8 @@ impl EnvKind {
             EnvKind::Acrobot => &acrobot::SPEC,
             EnvKind::ShortCorridor => &short_corridor::SPEC,
             EnvKind::MountainCar => &mountain_car::SPEC,
+            EnvKind::MountainCarContinuous => &mountain_car_continuous::SPEC,
+            EnvKind::Pendulum => &pendulum::SPEC,
         }
     }
 
@@ -118,6 +165,10 @@ impl EnvKind {
 
     pub fn default_max_steps(self) -> usize {
         self.spec().default_max_steps
+    }
+
+    pub fn action_space(self) -> ActionSpace {
+        self.spec().action_space
     }
 
     pub fn default_gamma(self) -> f64 {

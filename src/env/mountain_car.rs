@@ -5,7 +5,7 @@
 //! velocity v ∈ [−0.07, 0.07]; observation: the state as f32.
 
 use super::scene::{Scene, Shape, BLACK, RED};
-use super::{Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -28,6 +28,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     minimum_return: |max_steps| -(max_steps as f64),
     state_names: &["position", "velocity"],
     action_names: &["push left", "no push", "push right"],
+    action_space: ActionSpace::Discrete(3),
     observation_bounds,
     observation_space: observation_bounds,
     state_input: || {
@@ -54,12 +55,16 @@ fn height(x: f64) -> f64 {
 
 /// The hill, the goal's flag, and the car.
 fn scene(s: &[f64]) -> Scene {
-    let x = s[0];
+    picture(s[0], GOAL_POSITION)
+}
+
+/// The hill with the flag at `goal` and the car at `x` (MountainCarContinuous draws the same).
+pub(super) fn picture(x: f64, goal: f64) -> Scene {
     let hill: Vec<(f64, f64)> = (0..=100)
         .map(|i| MIN_POSITION + (MAX_POSITION - MIN_POSITION) * i as f64 / 100.0)
         .map(|x| (x, height(x)))
         .collect();
-    let flag = (GOAL_POSITION, height(GOAL_POSITION));
+    let flag = (goal, height(goal));
     Scene {
         x: (MIN_POSITION - 0.05, MAX_POSITION + 0.05),
         y: (-0.05, 1.15),
@@ -125,7 +130,8 @@ impl Env for MountainCar {
         self.steps = 0;
     }
 
-    fn step(&mut self, action: usize) -> Step {
+    fn step(&mut self, action: Action) -> Step {
+        let action = action.index();
         debug_assert!(action < 3);
         let [mut position, mut velocity] = self.state;
         velocity += (action as f64 - 1.0) * FORCE + (3.0 * position).cos() * (-GRAVITY);

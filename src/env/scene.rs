@@ -34,3 +34,32 @@ pub struct Scene {
 
 pub const BLACK: Rgb = (0, 0, 0);
 pub const RED: Rgb = (255, 0, 0);
+
+#[cfg(test)]
+mod tests {
+    use crate::choices::Choices;
+    use crate::env::{Action, ActionSpace, EnvKind};
+    use rand::SeedableRng;
+
+    /// Every environment draws a frame of its states: shapes inside its visible ranges.
+    #[test]
+    fn every_environment_has_a_scene() {
+        for &kind in EnvKind::ALL {
+            let spec = kind.spec();
+            let mut env = kind.make(50);
+            env.reset(&mut rand::rngs::StdRng::seed_from_u64(1));
+            for t in 0..20 {
+                let scene = (spec.scene)(&env.state());
+                assert!(!scene.shapes.is_empty(), "{kind}");
+                assert!(scene.x.0 < scene.x.1 && scene.y.0 < scene.y.1, "{kind}");
+                let action = match spec.action_space {
+                    ActionSpace::Discrete(n) => Action::Discrete(t % n),
+                    ActionSpace::Interval { high, .. } => Action::Continuous(if t % 2 == 0 { high } else { -high }),
+                };
+                if env.step(action).terminated {
+                    break;
+                }
+            }
+        }
+    }
+}

@@ -11,7 +11,7 @@
 //! whose bounds are equal: its cosines are constants).
 
 use super::scene::{Scene, Shape, BLACK, RED};
-use super::{Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 
 /// The goal, entered from the third state.
@@ -35,6 +35,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     minimum_return: |max_steps| -(max_steps as f64),
     state_names: &["position"],
     action_names: &["left", "right"],
+    action_space: ActionSpace::Discrete(2),
     observation_bounds: || (vec![1.0], vec![1.0]),
     observation_space: || (vec![1.0], vec![1.0]),
     state_input: || (Vec::new(), vec![1.0], vec![1.0]),
@@ -124,7 +125,8 @@ impl Env for ShortCorridor {
         self.steps = 0;
     }
 
-    fn step(&mut self, action: usize) -> Step {
+    fn step(&mut self, action: Action) -> Step {
+        let action = action.index();
         debug_assert!(action < 2 && self.position < GOAL);
         let right = action == 1;
         // The second state switches the actions.
@@ -174,7 +176,7 @@ mod tests {
         let table = [(0, 0, 0), (0, 1, 1), (1, 0, 2), (1, 1, 0), (2, 0, 1), (2, 1, 3)];
         for (from, action, to) in table {
             env.set_state(&[from as f64]);
-            let step = env.step(action);
+            let step = env.step(Action::Discrete(action));
             assert_eq!(env.state(), vec![to as f64], "{from} --{action}-->");
             assert_eq!(step.reward, -1.0);
             assert_eq!(step.terminated, to == GOAL);
@@ -189,11 +191,11 @@ mod tests {
     fn an_episode_ends_at_the_goal_or_is_cut_by_the_cap() {
         let mut env = ShortCorridor::new(4);
         env.reset(&mut StdRng::seed_from_u64(0));
-        let steps: Vec<Step> = [1, 0, 1].iter().map(|&a| env.step(a)).collect();
+        let steps: Vec<Step> = [1, 0, 1].iter().map(|&a| env.step(Action::Discrete(a))).collect();
         assert!(steps[2].terminated && !steps[2].truncated);
         assert!(steps[..2].iter().all(|s| !s.terminated));
         env.reset(&mut StdRng::seed_from_u64(0));
-        let last = (0..4).map(|_| env.step(0)).last().expect("4 steps");
+        let last = (0..4).map(|_| env.step(Action::Discrete(0))).last().expect("4 steps");
         assert!(last.truncated && !last.terminated);
     }
 

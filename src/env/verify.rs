@@ -4,7 +4,7 @@
 //! state, takes the action, and compares the result with the next row of the same episode. One
 //! step at a time, so Acrobot's chaos cannot amplify rounding differences.
 
-use super::EnvKind;
+use super::{Action, ActionSpace, EnvKind};
 use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
@@ -46,7 +46,7 @@ pub struct Row {
     pub episode: i64,
     pub t: i64,
     pub state: Vec<f64>,
-    pub action: usize,
+    pub action: Action,
     pub reward: f64,
     pub terminated: bool,
 }
@@ -67,6 +67,8 @@ pub struct Report {
     pub state_comparisons: usize,
     /// Largest |pgrad − Gymnasium| per state variable.
     pub max_abs_error: Vec<f64>,
+    /// Largest |pgrad − Gymnasium| of a reward.
+    pub max_reward_error: f64,
     pub first_mismatch: Option<Mismatch>,
 }
 
@@ -122,7 +124,7 @@ pub fn read_rows(env: EnvKind, path: &Path) -> Result<Vec<Row>, VerifyError> {
                 })
         })
         .collect::<Result<_, _>>()?;
-    let n_actions = env.make(1).n_actions();
+    let space = env.action_space();
     let mut rows = Vec::new();
     for record in reader.records() {
         let record = record.map_err(csv_err)?;
@@ -139,23 +141,30 @@ pub fn read_rows(env: EnvKind, path: &Path) -> Result<Vec<Row>, VerifyError> {
         let num = |k: usize| field(k).parse::<f64>().map_err(|_| bad(k, "a number"));
         let n_state = env.state_names().len();
         let state = (2..2 + n_state).map(num).collect::<Result<Vec<_>, _>>()?;
-        let action = int(2 + n_state)?;
-        if action < 0 || action as usize >= n_actions {
-            return Err(VerifyError::UnknownAction {
-                path: p.clone(),
-                line,
-                action,
-                env,
-                n: n_actions,
-            });
-        }
+        let action = match space {
+            ActionSpace::Discrete(n) => {
+                let action = int(2 + n_state)?;
+                if action < 0 || action as usize >= n {
+                    return Err(VerifyError::UnknownAction {
+                        path: p.clone(),
+                        line,
+                        action,
+                        env,
+                        n,
+                    });
+                }
+                Action::Discrete(action as usize)
+            }
+            // Gymnasium received a float32; its exact value is in the file.
+            ActionSpace::Interval { .. } => Action::Continuous(num(2 + n_state)? as f32),
+        };
         let reward = num(3 + n_state)?;
         let terminated = parse_bool(field(4 + n_state)).ok_or_else(|| bad(4 + n_state, "0/1 or true/false"))?;
         rows.push(Row {
             episode: int(0)?,
             t: int(1)?,
             state,
-            action: action as usize,
+            action,
             reward,
             terminated,
         });
@@ -176,6 +185,7 @@ pub fn replay(env_kind: EnvKind, rows: &[Row], tolerance: f64) -> Report {
         transitions: 0,
         state_comparisons: 0,
         max_abs_error: vec![0.0; names.len()],
+        max_reward_error: 0.0,
         first_mismatch: None,
     };
     let fail = |report: &mut Report, row: &Row, what: String| {
@@ -191,7 +201,14 @@ pub fn replay(env_kind: EnvKind, rows: &[Row], tolerance: f64) -> Report {
         env.set_state(&row.state);
         let step = env.step(row.action);
         report.transitions += 1;
-        if step.reward != row.reward {
+        // Rewards to the states' tolerance (NaN never matches).
+        let reward_error = (step.reward - row.reward).abs();
+        report.max_reward_error = report.max_reward_error.max(if reward_error.is_nan() {
+            f64::INFINITY
+        } else {
+            reward_error
+        });
+        if !(reward_error <= tolerance) {
             fail(
                 &mut report,
                 row,

@@ -24,6 +24,7 @@
 //! only θ_k and w_k), and a lane whose episode ended starts its next one on the following call.
 
 use super::{Agent, EpisodeStats, Lane, LaneVectors, Learner, Tally};
+use crate::env::Action;
 use rand::RngExt;
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -133,7 +134,7 @@ impl Learner for ActorCritic {
         for (i, (lane, ep)) in lanes.iter_mut().zip(eps.iter_mut()).enumerate() {
             let p = &probs[i * n_actions..(i + 1) * n_actions];
             let action = lane.behaviour.choose(p, lane.rng.random::<f64>());
-            let step = lane.env.step(action);
+            let step = lane.env.step(Action::Discrete(action));
             lane.env.observe(&mut ep.next_obs);
             ep.tally.act(p, action, step.reward);
             ep.next_phi.clear();

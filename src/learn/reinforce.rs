@@ -20,6 +20,7 @@
 //! episode at once, so no lane waits for another's longer episode.
 
 use super::{Agent, EpisodeStats, Lane, Learner, Tally};
+use crate::env::Action;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
@@ -136,7 +137,7 @@ impl Reinforce {
             agent.policy_features(&obs, &mut phi);
             let p = agent.lane_action_probs(position, &phi);
             let action = lane.behaviour.choose(&p, lane.rng.random::<f64>());
-            let step = lane.env.step(action);
+            let step = lane.env.step(Action::Discrete(action));
             lane.steps += 1;
             ep.tally.act(&p, action, step.reward);
             ep.policy_phi.extend_from_slice(&phi);

@@ -47,7 +47,7 @@ pub fn rollout(
         env.observe(&mut obs);
         let probs = actor.probs(&obs);
         let action = behaviour.choose(&probs, rng.random::<f64>());
-        let step = env.step(action);
+        let step = env.step(crate::env::Action::Discrete(action));
         ret += step.reward;
         on_step(&*env, &probs, action, &step);
         if step.terminated || step.truncated {

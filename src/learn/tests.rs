@@ -34,8 +34,8 @@ impl Env for ScriptedEnv {
     fn reset(&mut self, _rng: &mut rand::rngs::StdRng) {
         self.t = 0;
     }
-    fn step(&mut self, action: usize) -> Step {
-        self.actions.lock().expect("lock").push(action);
+    fn step(&mut self, action: crate::env::Action) -> Step {
+        self.actions.lock().expect("lock").push(action.index());
         let reward = self.rewards[self.t];
         self.t += 1;
         let end = self.t == self.rewards.len();

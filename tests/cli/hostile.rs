@@ -135,6 +135,9 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         ),
         (vec!["train", "--out", o, "--initial-theta", "1,x"], "--initial-theta"),
         (vec!["plot", o, "--out", o, "--hline", "low"], "--hline"),
+        // Continuous actions are verified, not yet trained.
+        (vec!["train", "--out", o, "--env", "pendulum"], "--env"),
+        (vec!["sweep", "--out", o, "--env", "mountain-car-continuous"], "--env"),
         (
             vec!["train", "--out", o, "--algo", "actor-critic", "--lambda-theta", "1.5"],
             "--lambda-theta",

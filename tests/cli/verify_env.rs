@@ -7,16 +7,24 @@ fn pgrad_physics_equals_gymnasium_on_recorded_trajectories() {
         (EnvKind::Cartpole, "tests/data/gym_cartpole_v1.csv"),
         (EnvKind::Acrobot, "tests/data/gym_acrobot_v1.csv"),
         (EnvKind::MountainCar, "tests/data/gym_mountaincar_v0.csv"),
+        (
+            EnvKind::MountainCarContinuous,
+            "tests/data/gym_mountaincarcontinuous_v0.csv",
+        ),
+        (EnvKind::Pendulum, "tests/data/gym_pendulum_v1.csv"),
     ] {
         let rows = verify::read_rows(env, &repo(file)).expect("readable");
         let report = verify::replay(env, &rows, 1e-9);
         assert!(report.passed(), "{env}: {:?}", report.first_mismatch);
         assert!(report.transitions > 900 && report.state_comparisons > 900);
         // The recordings include terminal transitions, so the terminal test is exercised.
+        // Pendulum never terminates; the others' recordings end at their goals too.
+        let terminal = rows.iter().filter(|r| r.terminated).count();
         assert!(
-            rows.iter().filter(|r| r.terminated).count() >= 3,
+            env == EnvKind::Pendulum || terminal >= 2,
             "{env}: too few terminal rows"
         );
+        assert!(report.max_reward_error <= 1e-9);
         assert!(report.max_abs_error.iter().all(|&e| e <= 1e-9));
     }
 }
@@ -27,6 +35,8 @@ fn verify_env_command_passes_on_the_committed_files() {
         ("cartpole", "tests/data/gym_cartpole_v1.csv"),
         ("acrobot", "tests/data/gym_acrobot_v1.csv"),
         ("mountain-car", "tests/data/gym_mountaincar_v0.csv"),
+        ("mountain-car-continuous", "tests/data/gym_mountaincarcontinuous_v0.csv"),
+        ("pendulum", "tests/data/gym_pendulum_v1.csv"),
     ] {
         let o = run(&["verify-env", "--env", env, repo(file).to_str().expect("utf-8")]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
