@@ -1,7 +1,7 @@
 //! Acrobot, step for step equal to Gymnasium's `Acrobot-v1` ("book" dynamics, one RK4 step).
 
 use super::scene::{Scene, Shape, RED};
-use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 use std::f64::consts::PI;
@@ -88,16 +88,14 @@ fn scene(s: &[f64]) -> Scene {
 pub struct Acrobot {
     /// θ1, θ2, θ̇1, θ̇2
     state: [f64; 4],
-    max_steps: usize,
-    steps: usize,
+    clock: Clock,
 }
 
 impl Acrobot {
     pub fn new(max_steps: usize) -> Self {
         Acrobot {
             state: [0.0; 4],
-            max_steps,
-            steps: 0,
+            clock: Clock::new(max_steps),
         }
     }
 
@@ -155,14 +153,11 @@ fn wrap(mut x: f64, m: f64, big_m: f64) -> f64 {
 }
 
 impl Env for Acrobot {
-    fn kind(&self) -> EnvKind {
-        EnvKind::Acrobot
+    fn spec(&self) -> &'static EnvSpec {
+        &SPEC
     }
-    fn observation_dim(&self) -> usize {
-        6
-    }
-    fn n_actions(&self) -> usize {
-        3
+    fn clock(&self) -> &Clock {
+        &self.clock
     }
 
     fn reset(&mut self, rng: &mut StdRng) {
@@ -170,7 +165,7 @@ impl Env for Acrobot {
         for s in self.state.iter_mut() {
             *s = rng.random_range(-0.1f64..0.1) as f32 as f64;
         }
-        self.steps = 0;
+        self.clock.restart();
     }
 
     fn step(&mut self, action: Action) -> Step {
@@ -181,12 +176,11 @@ impl Env for Acrobot {
         ns[2] = ns[2].clamp(-MAX_VEL_1, MAX_VEL_1);
         ns[3] = ns[3].clamp(-MAX_VEL_2, MAX_VEL_2);
         self.state = ns;
-        self.steps += 1;
         let terminated = Self::tip_height(&self.state) > 1.0;
         Step {
             reward: if terminated { 0.0 } else { -1.0 },
             terminated,
-            truncated: self.steps >= self.max_steps,
+            truncated: self.clock.tick(),
         }
     }
 
@@ -202,9 +196,5 @@ impl Env for Acrobot {
 
     fn set_state(&mut self, state: &[f64]) {
         self.state.copy_from_slice(state);
-    }
-
-    fn elapsed_steps(&self) -> usize {
-        self.steps
     }
 }

@@ -1,7 +1,7 @@
 //! CartPole, step for step equal to Gymnasium's `CartPole-v1` (Euler integrator).
 
 use super::scene::{Scene, Shape, BLACK, RED};
-use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -109,36 +109,31 @@ fn scene(s: &[f64]) -> Scene {
 pub struct CartPole {
     /// x, ẋ, θ, θ̇
     state: [f64; 4],
-    max_steps: usize,
-    steps: usize,
+    clock: Clock,
 }
 
 impl CartPole {
     pub fn new(max_steps: usize) -> Self {
         CartPole {
             state: [0.0; 4],
-            max_steps,
-            steps: 0,
+            clock: Clock::new(max_steps),
         }
     }
 }
 
 impl Env for CartPole {
-    fn kind(&self) -> EnvKind {
-        EnvKind::Cartpole
+    fn spec(&self) -> &'static EnvSpec {
+        &SPEC
     }
-    fn observation_dim(&self) -> usize {
-        4
-    }
-    fn n_actions(&self) -> usize {
-        2
+    fn clock(&self) -> &Clock {
+        &self.clock
     }
 
     fn reset(&mut self, rng: &mut StdRng) {
         for s in self.state.iter_mut() {
             *s = rng.random_range(-0.05..0.05);
         }
-        self.steps = 0;
+        self.clock.restart();
     }
 
     fn step(&mut self, action: Action) -> Step {
@@ -158,13 +153,12 @@ impl Env for CartPole {
             theta + TAU * theta_dot,
             theta_dot + TAU * thetaacc,
         ];
-        self.steps += 1;
         let [x, _, theta, _] = self.state;
         let terminated = x < -X_THRESHOLD || x > X_THRESHOLD || theta < -THETA_THRESHOLD || theta > THETA_THRESHOLD;
         Step {
             reward: 1.0,
             terminated,
-            truncated: self.steps >= self.max_steps,
+            truncated: self.clock.tick(),
         }
     }
 
@@ -179,9 +173,5 @@ impl Env for CartPole {
 
     fn set_state(&mut self, state: &[f64]) {
         self.state.copy_from_slice(state);
-    }
-
-    fn elapsed_steps(&self) -> usize {
-        self.steps
     }
 }

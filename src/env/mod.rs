@@ -70,24 +70,65 @@ pub struct Step {
     pub truncated: bool,
 }
 
-/// An episodic environment with a discrete action set.
+/// An episodic environment.
 pub trait Env: Send {
-    fn kind(&self) -> EnvKind;
-    fn observation_dim(&self) -> usize;
-    /// The number of discrete actions (0 for a continuous action).
-    fn n_actions(&self) -> usize;
+    /// Everything pgrad knows of it besides its dynamics.
+    fn spec(&self) -> &'static EnvSpec;
+    /// Its step counter and episode cap.
+    fn clock(&self) -> &Clock;
     /// Start a new episode from a state drawn with `rng`.
     fn reset(&mut self, rng: &mut StdRng);
     /// Apply `action` (of the environment's own kind; a discrete one must be `< n_actions()`).
     fn step(&mut self, action: Action) -> Step;
     /// The current observation, written into `out` (cleared first).
     fn observe(&self, out: &mut Vec<f32>);
-    /// The raw physical state (CartPole: x, ẋ, θ, θ̇; Acrobot: θ1, θ2, θ̇1, θ̇2).
+    /// The raw physical state (CartPole: x, ẋ, θ, θ̇; Acrobot: θ1, θ2, θ̇1, θ̇2; …, as
+    /// `EnvSpec::state_names` names them).
     fn state(&self) -> Vec<f64>;
     /// Set the raw physical state (for replay and tests); the step counter is left alone.
     fn set_state(&mut self, state: &[f64]);
+
+    fn kind(&self) -> EnvKind {
+        self.spec().kind
+    }
+    fn observation_dim(&self) -> usize {
+        (self.spec().observation_bounds)().0.len()
+    }
+    /// The number of discrete actions (0 for a continuous action).
+    fn n_actions(&self) -> usize {
+        match self.spec().action_space {
+            ActionSpace::Discrete(n) => n,
+            ActionSpace::Interval { .. } => 0,
+        }
+    }
     /// Steps taken in the current episode.
-    fn elapsed_steps(&self) -> usize;
+    fn elapsed_steps(&self) -> usize {
+        self.clock().steps
+    }
+}
+
+/// An episode's steps and its cap (a time limit, as Gymnasium's `TimeLimit`).
+#[derive(Clone, Debug)]
+pub struct Clock {
+    max_steps: usize,
+    steps: usize,
+}
+
+impl Clock {
+    pub fn new(max_steps: usize) -> Self {
+        Clock { max_steps, steps: 0 }
+    }
+
+    /// A new episode.
+    pub fn restart(&mut self) {
+        self.steps = 0;
+    }
+
+    /// One more step; whether the cap is reached (truncation).
+    pub fn tick(&mut self) -> bool {
+        self.steps += 1;
+        self.steps >= self.max_steps
+    }
 }
 
 /// Which environment, with its episode cap: the part of a config that builds one.

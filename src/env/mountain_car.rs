@@ -5,7 +5,7 @@
 //! velocity v ∈ [−0.07, 0.07]; observation: the state as f32.
 
 use super::scene::{Scene, Shape, BLACK, RED};
-use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -99,35 +99,30 @@ pub(super) fn picture(x: f64, goal: f64) -> Scene {
 pub struct MountainCar {
     /// position, velocity
     state: [f64; 2],
-    max_steps: usize,
-    steps: usize,
+    clock: Clock,
 }
 
 impl MountainCar {
     pub fn new(max_steps: usize) -> Self {
         MountainCar {
             state: [0.0; 2],
-            max_steps,
-            steps: 0,
+            clock: Clock::new(max_steps),
         }
     }
 }
 
 impl Env for MountainCar {
-    fn kind(&self) -> EnvKind {
-        EnvKind::MountainCar
+    fn spec(&self) -> &'static EnvSpec {
+        &SPEC
     }
-    fn observation_dim(&self) -> usize {
-        2
-    }
-    fn n_actions(&self) -> usize {
-        3
+    fn clock(&self) -> &Clock {
+        &self.clock
     }
 
     /// Position uniform in [−0.6, −0.4), at rest (kept in f64, as Gymnasium's array is).
     fn reset(&mut self, rng: &mut StdRng) {
         self.state = [rng.random_range(-0.6..-0.4), 0.0];
-        self.steps = 0;
+        self.clock.restart();
     }
 
     fn step(&mut self, action: Action) -> Step {
@@ -143,11 +138,10 @@ impl Env for MountainCar {
             velocity = 0.0;
         }
         self.state = [position, velocity];
-        self.steps += 1;
         Step {
             reward: -1.0,
             terminated: position >= GOAL_POSITION && velocity >= GOAL_VELOCITY,
-            truncated: self.steps >= self.max_steps,
+            truncated: self.clock.tick(),
         }
     }
 
@@ -162,9 +156,5 @@ impl Env for MountainCar {
 
     fn set_state(&mut self, state: &[f64]) {
         self.state.copy_from_slice(state);
-    }
-
-    fn elapsed_steps(&self) -> usize {
-        self.steps
     }
 }

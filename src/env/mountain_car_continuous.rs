@@ -9,7 +9,7 @@
 
 use super::nep50::{pow2, Num};
 use super::scene::Scene;
-use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -59,35 +59,30 @@ fn scene(s: &[f64]) -> Scene {
 pub struct MountainCarContinuous {
     /// position, velocity, each as Gymnasium holds it.
     state: [Num; 2],
-    max_steps: usize,
-    steps: usize,
+    clock: Clock,
 }
 
 impl MountainCarContinuous {
     pub fn new(max_steps: usize) -> Self {
         MountainCarContinuous {
             state: [Num::F64(0.0); 2],
-            max_steps,
-            steps: 0,
+            clock: Clock::new(max_steps),
         }
     }
 }
 
 impl Env for MountainCarContinuous {
-    fn kind(&self) -> EnvKind {
-        EnvKind::MountainCarContinuous
+    fn spec(&self) -> &'static EnvSpec {
+        &SPEC
     }
-    fn observation_dim(&self) -> usize {
-        2
-    }
-    fn n_actions(&self) -> usize {
-        0
+    fn clock(&self) -> &Clock {
+        &self.clock
     }
 
     /// Position uniform in [−0.6, −0.4), at rest, as a float64 array.
     fn reset(&mut self, rng: &mut StdRng) {
         self.state = [Num::F64(rng.random_range(-0.6..-0.4)), Num::F64(0.0)];
-        self.steps = 0;
+        self.clock.restart();
     }
 
     fn step(&mut self, action: Action) -> Step {
@@ -118,11 +113,10 @@ impl Env for MountainCarContinuous {
         let cost = pow2(a.value()) * 0.1;
         let reward = if terminated { 100.0 } else { 0.0 } - cost;
         self.state = [Num::F32(position.value() as f32), Num::F32(velocity.value() as f32)];
-        self.steps += 1;
         Step {
             reward,
             terminated,
-            truncated: self.steps >= self.max_steps,
+            truncated: self.clock.tick(),
         }
     }
 
@@ -145,9 +139,5 @@ impl Env for MountainCarContinuous {
                 Num::F64(v)
             };
         }
-    }
-
-    fn elapsed_steps(&self) -> usize {
-        self.steps
     }
 }

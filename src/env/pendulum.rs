@@ -7,7 +7,7 @@
 
 use super::nep50::{pow2, pow2_f32, Num};
 use super::scene::{Scene, Shape, BLACK};
-use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 use std::f64::consts::PI;
@@ -85,35 +85,30 @@ fn scene(s: &[f64]) -> Scene {
 pub struct Pendulum {
     /// θ, θ̇ (float64).
     state: [f64; 2],
-    max_steps: usize,
-    steps: usize,
+    clock: Clock,
 }
 
 impl Pendulum {
     pub fn new(max_steps: usize) -> Self {
         Pendulum {
             state: [0.0; 2],
-            max_steps,
-            steps: 0,
+            clock: Clock::new(max_steps),
         }
     }
 }
 
 impl Env for Pendulum {
-    fn kind(&self) -> EnvKind {
-        EnvKind::Pendulum
+    fn spec(&self) -> &'static EnvSpec {
+        &SPEC
     }
-    fn observation_dim(&self) -> usize {
-        3
-    }
-    fn n_actions(&self) -> usize {
-        0
+    fn clock(&self) -> &Clock {
+        &self.clock
     }
 
     /// θ uniform in [−π, π), θ̇ uniform in [−1, 1).
     fn reset(&mut self, rng: &mut StdRng) {
         self.state = [rng.random_range(-PI..PI), rng.random_range(-1.0..1.0)];
-        self.steps = 0;
+        self.clock.restart();
     }
 
     fn step(&mut self, action: Action) -> Step {
@@ -127,11 +122,10 @@ impl Env for Pendulum {
         let newthdot = (thdot + push.value() * DT).clamp(-MAX_SPEED, MAX_SPEED);
         let newth = th + newthdot * DT;
         self.state = [newth, newthdot];
-        self.steps += 1;
         Step {
             reward: -costs.value(),
             terminated: false,
-            truncated: self.steps >= self.max_steps,
+            truncated: self.clock.tick(),
         }
     }
 
@@ -147,9 +141,5 @@ impl Env for Pendulum {
 
     fn set_state(&mut self, state: &[f64]) {
         self.state.copy_from_slice(state);
-    }
-
-    fn elapsed_steps(&self) -> usize {
-        self.steps
     }
 }

@@ -11,7 +11,7 @@
 //! whose bounds are equal: its cosines are constants).
 
 use super::scene::{Scene, Shape, BLACK, RED};
-use super::{Action, ActionSpace, Env, EnvKind, EnvSpec, Step};
+use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 
 /// The goal, entered from the third state.
@@ -94,35 +94,30 @@ fn scene(s: &[f64]) -> Scene {
 pub struct ShortCorridor {
     /// 0, 1, 2, or the goal 3.
     position: usize,
-    max_steps: usize,
-    steps: usize,
+    clock: Clock,
 }
 
 impl ShortCorridor {
     pub fn new(max_steps: usize) -> Self {
         ShortCorridor {
             position: 0,
-            max_steps,
-            steps: 0,
+            clock: Clock::new(max_steps),
         }
     }
 }
 
 impl Env for ShortCorridor {
-    fn kind(&self) -> EnvKind {
-        EnvKind::ShortCorridor
+    fn spec(&self) -> &'static EnvSpec {
+        &SPEC
     }
-    fn observation_dim(&self) -> usize {
-        1
-    }
-    fn n_actions(&self) -> usize {
-        2
+    fn clock(&self) -> &Clock {
+        &self.clock
     }
 
     /// Every episode starts in the first state (no randomness to draw).
     fn reset(&mut self, _rng: &mut StdRng) {
         self.position = 0;
-        self.steps = 0;
+        self.clock.restart();
     }
 
     fn step(&mut self, action: Action) -> Step {
@@ -136,11 +131,10 @@ impl Env for ShortCorridor {
         } else {
             self.position.saturating_sub(1)
         };
-        self.steps += 1;
         Step {
             reward: -1.0,
             terminated: self.position == GOAL,
-            truncated: self.steps >= self.max_steps,
+            truncated: self.clock.tick(),
         }
     }
 
@@ -155,10 +149,6 @@ impl Env for ShortCorridor {
 
     fn set_state(&mut self, state: &[f64]) {
         self.position = (state[0].round().max(0.0) as usize).min(GOAL);
-    }
-
-    fn elapsed_steps(&self) -> usize {
-        self.steps
     }
 }
 

@@ -19,16 +19,18 @@ struct ScriptedEnv {
     terminal: bool,
     t: usize,
     actions: Arc<Mutex<Vec<usize>>>,
+    /// Unused: the script ends the episode.
+    clock: crate::env::Clock,
 }
 
 impl Env for ScriptedEnv {
-    fn kind(&self) -> EnvKind {
-        EnvKind::Cartpole
+    fn spec(&self) -> &'static crate::env::EnvSpec {
+        EnvKind::Cartpole.spec()
+    }
+    fn clock(&self) -> &crate::env::Clock {
+        &self.clock
     }
     fn observation_dim(&self) -> usize {
-        2
-    }
-    fn n_actions(&self) -> usize {
         2
     }
     fn reset(&mut self, _rng: &mut rand::rngs::StdRng) {
@@ -148,6 +150,7 @@ fn scripted_lane(terminal: bool) -> (Lane, Arc<Mutex<Vec<usize>>>) {
         terminal,
         t: 0,
         actions: actions.clone(),
+        clock: crate::env::Clock::new(usize::MAX),
     };
     let lane =
         Lane::new(0, 0, 0, Box::new(env), GAMMA, Behaviour::default()).with_rng(rand::rngs::StdRng::seed_from_u64(11));
