@@ -52,6 +52,36 @@ pub const WORKLOADS: &[Workload] = &[
         name: "REINFORCE, linear M=15, --update episode",
         args: &["--update", "episode"],
     },
+    Workload {
+        name: "actor-critic, linear M=5",
+        args: &[
+            "--algo",
+            "actor-critic",
+            "--fourier-order",
+            "5",
+            "--alpha-theta",
+            "0.03",
+            "--alpha-w",
+            "0.01",
+        ],
+    },
+    Workload {
+        name: "actor-critic with traces λ=0.9, linear M=5",
+        args: &[
+            "--algo",
+            "actor-critic",
+            "--fourier-order",
+            "5",
+            "--alpha-theta",
+            "0.03",
+            "--alpha-w",
+            "0.01",
+            "--lambda-theta",
+            "0.9",
+            "--lambda-w",
+            "0.9",
+        ],
+    },
 ];
 
 #[derive(Clone, Debug, Serialize)]
