@@ -26,7 +26,7 @@ pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};
 pub use reinforce::{returns, shifted_returns, Reinforce, Truncation, UpdateMode};
-pub use score::{neg_logit_weights, neg_score_weights};
+pub use score::{neg_gaussian_weights, neg_logit_weights, neg_score_weights};
 
 /// What one training episode did, for `episodes.csv`.
 #[derive(Clone, Debug, Default, PartialEq)]

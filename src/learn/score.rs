@@ -52,6 +52,28 @@ pub fn neg_score_weights(
     out
 }
 
+/// −g_t for a Gaussian policy over one real action (S&B §13.7): each row of the policy's outputs
+/// is (μ, ln σ), and ∂ln π(a|s)/∂μ = (a − μ)/σ², ∂ln π(a|s)/∂ln σ = (a − μ)²/σ² − 1, so
+/// Σ_t c_t ∇ln π(A_t|S_t, θ) is the gradient of Σ_t g_tᵀ (μ, ln σ)(S_t) with
+/// g_t = c_t ((a − μ)/σ², (a − μ)²/σ² − 1) held constant: the same weighted sum of the forward
+/// pass as the softmax's. In f64, rounded once. (The learners do not use it yet: #18.)
+pub fn neg_gaussian_weights(outputs: &[f32], actions: &[f32], c: &[f32]) -> Vec<f32> {
+    debug_assert_eq!(outputs.len(), 2 * actions.len());
+    debug_assert_eq!(c.len(), actions.len());
+    let mut out = vec![0.0f32; outputs.len()];
+    for (t, (&a, &c_t)) in actions.iter().zip(c).enumerate() {
+        if c_t == 0.0 {
+            continue;
+        }
+        let (mu, ln_sigma) = (outputs[2 * t] as f64, outputs[2 * t + 1] as f64);
+        let z = (a as f64 - mu) / ln_sigma.exp();
+        let c_t = c_t as f64;
+        out[2 * t] = (-c_t * z / ln_sigma.exp()) as f32;
+        out[2 * t + 1] = (-c_t * (z * z - 1.0)) as f32;
+    }
+    out
+}
+
 /// π floored at ε, as the book's authors' short-corridor code keeps its policy from becoming
 /// deterministic (so that every episode ends): each probability below ε is raised to ε, and the
 /// mass this takes comes from the most likely action. With two actions: (ε, 1 − ε).
@@ -129,6 +151,58 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// ln N(a; μ, σ) with (μ, ln σ) = θ·x, its gradient through the weights and Burn's backward
+    /// pass, against the analytic form (a − μ)/σ² ∇μ + ((a − μ)²/σ² − 1) ∇ln σ and against central
+    /// differences of the log density itself, on a linear map of three features.
+    #[test]
+    fn gaussian_weights_give_the_analytic_score() {
+        let dev = Backend::Ndarray.train_device();
+        let theta = [0.3f32, -0.2, 0.5, -0.4, 0.1, 0.2];
+        let (x, a, c) = ([0.8f32, -0.6, 1.0], 1.1f32, 0.7f32);
+        let lin = crate::param::LinearSoftmaxPolicy::from_theta(theta.to_vec(), 2, 3, false, &dev);
+        let out = lin.logits(rows_tensor(&x, 1, 3, &dev));
+        let g = neg_gaussian_weights(&host(out.clone()), &[a], &[c]);
+        let grads = (out * rows_tensor(&g, 1, 2, &dev)).sum().backward();
+        let got: Vec<f64> = host(lin.theta.grad(&grads).expect("grad"))
+            .iter()
+            .map(|&v| -v as f64)
+            .collect();
+
+        let dot = |row: &[f64]| row.iter().zip(&x).map(|(t, &x)| t * x as f64).sum::<f64>();
+        let log_density = |th: &[f64]| {
+            let (mu, ln_sigma) = (dot(&th[..3]), dot(&th[3..]));
+            let z = (a as f64 - mu) / ln_sigma.exp();
+            -0.5 * z * z - ln_sigma - 0.5 * (2.0 * std::f64::consts::PI).ln()
+        };
+        let th: Vec<f64> = theta.iter().map(|&v| v as f64).collect();
+        let (mu, sigma) = (dot(&th[..3]), dot(&th[3..]).exp());
+        let (d_mu, d_ln_sigma) = (
+            (a as f64 - mu) / (sigma * sigma),
+            ((a as f64 - mu) / sigma).powi(2) - 1.0,
+        );
+        for k in 0..6 {
+            let x_k = x[k % 3] as f64;
+            let analytic = c as f64 * if k < 3 { d_mu } else { d_ln_sigma } * x_k;
+            let (mut up, mut down) = (th.clone(), th.clone());
+            up[k] += 1e-6;
+            down[k] -= 1e-6;
+            let numeric = c as f64 * (log_density(&up) - log_density(&down)) / 2e-6;
+            assert!(
+                (got[k] - analytic).abs() < 1e-5,
+                "θ[{k}]: Burn {} vs analytic {analytic}",
+                got[k]
+            );
+            assert!(
+                (analytic - numeric).abs() < 1e-6,
+                "θ[{k}]: analytic {analytic} vs differences {numeric}"
+            );
+        }
+        assert!(
+            d_mu.abs() > 0.1 && d_ln_sigma.abs() > 0.1,
+            "both parts of the score matter here"
+        );
     }
 
     #[test]
