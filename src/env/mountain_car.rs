@@ -9,9 +9,10 @@ use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
-const MIN_POSITION: f64 = -1.2;
-const MAX_POSITION: f64 = 0.6;
-const MAX_SPEED: f64 = 0.07;
+// The valley, shared with MountainCarContinuous.
+pub(super) const MIN_POSITION: f64 = -1.2;
+pub(super) const MAX_POSITION: f64 = 0.6;
+pub(super) const MAX_SPEED: f64 = 0.07;
 const GOAL_POSITION: f64 = 0.5;
 const GOAL_VELOCITY: f64 = 0.0;
 const FORCE: f64 = 0.001;
@@ -31,21 +32,24 @@ pub const SPEC: EnvSpec = EnvSpec {
     action_space: ActionSpace::Discrete(3),
     observation_bounds,
     observation_space: observation_bounds,
-    state_input: || {
-        let (lower, upper) = observation_bounds();
-        (Vec::new(), lower, upper)
-    },
+    state_input,
     actor_critic_hidden: 64,
     make: |max_steps| Box::new(MountainCar::new(max_steps)),
     scene,
 };
 
-/// Gymnasium's observation space, which bounds the state exactly.
-fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
+/// Gymnasium's observation space, which bounds the state exactly (both MountainCars').
+pub(super) fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
     (
         vec![MIN_POSITION as f32, -MAX_SPEED as f32],
         vec![MAX_POSITION as f32, MAX_SPEED as f32],
     )
+}
+
+/// The state is the observation: no angles to recover.
+pub(super) fn state_input() -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>) {
+    let (lower, upper) = observation_bounds();
+    (Vec::new(), lower, upper)
 }
 
 /// The hill's height at x, as Gymnasium draws it.

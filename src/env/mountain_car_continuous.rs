@@ -7,15 +7,13 @@
 //! float32 after every step, and its update mixes the float32 action with Python floats, so the
 //! step is written with NumPy's promotion rules ([`Num`]).
 
+use super::mountain_car::{observation_bounds, state_input, MAX_POSITION, MAX_SPEED, MIN_POSITION};
 use super::nep50::{pow2, Num};
 use super::scene::Scene;
 use super::{Action, ActionSpace, Clock, Env, EnvKind, EnvSpec, Step};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
-const MIN_POSITION: f64 = -1.2;
-const MAX_POSITION: f64 = 0.6;
-const MAX_SPEED: f64 = 0.07;
 const GOAL_POSITION: f64 = 0.45;
 const POWER: f64 = 0.0015;
 
@@ -34,21 +32,11 @@ pub const SPEC: EnvSpec = EnvSpec {
     action_space: ActionSpace::Interval { low: -1.0, high: 1.0 },
     observation_bounds,
     observation_space: observation_bounds,
-    state_input: || {
-        let (lower, upper) = observation_bounds();
-        (Vec::new(), lower, upper)
-    },
+    state_input,
     actor_critic_hidden: 64,
     make: |max_steps| Box::new(MountainCarContinuous::new(max_steps)),
     scene,
 };
-
-fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
-    (
-        vec![MIN_POSITION as f32, -MAX_SPEED as f32],
-        vec![MAX_POSITION as f32, MAX_SPEED as f32],
-    )
-}
 
 /// The hill, the flag at the goal, and the car: MountainCar's picture with this goal.
 fn scene(s: &[f64]) -> Scene {
