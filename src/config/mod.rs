@@ -10,7 +10,7 @@ use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;
 use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, Reinforce, Truncation, UpdateMode};
-use crate::param::{FourierBasis, FourierKind, Init, ModelSpec, PolicySpec, ValueSpec};
+use crate::param::{FourierBasis, FourierKind, Init, LinearSoftmaxPolicy, ModelSpec, PolicySpec, ValueSpec};
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -463,7 +463,12 @@ impl RunConfig {
         }
         if let Some(theta) = &self.initial_theta {
             let spec = self.model_spec();
-            let d = spec.obs_dim + (self.policy_features() == PolicyFeatures::ObsBias) as usize;
+            let d = match &spec.policy {
+                PolicySpec::Linear { bias, basis, .. } => {
+                    LinearSoftmaxPolicy::feature_count(spec.obs_dim, *bias, basis.as_ref())
+                }
+                PolicySpec::Mlp { .. } => 0,
+            };
             if self.policy != ParamKind::Linear {
                 return Err(out_of_range(
                     "initial-theta",

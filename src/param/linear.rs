@@ -30,6 +30,11 @@ impl LinearSoftmaxPolicy {
         Self::over(Some(theta), n_actions, obs_dim, bias, None, device)
     }
 
+    /// The length of x(s): the basis's size, or the observation's (+1 with `bias`).
+    pub fn feature_count(obs_dim: usize, bias: bool, basis: Option<&FourierBasis>) -> usize {
+        basis.map_or(obs_dim + bias as usize, FourierBasis::dim)
+    }
+
     /// θ (0 when none) over the features the observation, `bias` and `basis` give.
     pub fn over(
         theta: Option<Vec<f32>>,
@@ -39,7 +44,7 @@ impl LinearSoftmaxPolicy {
         basis: Option<FourierBasis>,
         device: &Device,
     ) -> Self {
-        let d = basis.as_ref().map_or(obs_dim + bias as usize, FourierBasis::dim);
+        let d = Self::feature_count(obs_dim, bias, basis.as_ref());
         let theta = theta.unwrap_or_else(|| vec![0.0f32; n_actions * d]);
         LinearSoftmaxPolicy {
             theta: Param::from_data(TensorData::new(theta, [n_actions, d]), device),

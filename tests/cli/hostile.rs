@@ -134,6 +134,23 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "--initial-theta",
         ),
         (vec!["train", "--out", o, "--initial-theta", "1,x"], "--initial-theta"),
+        // On Fourier features θ has the basis's length (M = 2 over MountainCar: 3 × 5).
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--env",
+                "mountain-car",
+                "--policy-features",
+                "fourier",
+                "--fourier-order",
+                "2",
+                "--initial-theta",
+                "1,2,3,4,5,6",
+            ],
+            "--initial-theta",
+        ),
         (vec!["plot", o, "--out", o, "--hline", "low"], "--hline"),
         // Continuous actions are verified, not yet trained.
         (vec!["train", "--out", o, "--env", "pendulum"], "--env"),
