@@ -284,8 +284,7 @@ impl RunConfig {
         let (linear_policy, reinforce) = (self.policy == ParamKind::Linear, self.algo == Algo::Reinforce);
         self.hidden = mlp.then(|| self.hidden());
         // A basis with no varying input (the short corridor's) is the constant alone, whatever M.
-        let constant_basis =
-            linear_value && matches!(&self.model_spec().value, ValueSpec::Fourier(basis) if basis.inputs() == 0);
+        let constant_basis = linear_value && self.basis().inputs() == 0;
         self.fourier_order = (linear_value && !constant_basis).then(|| self.fourier_order());
         self.fourier_basis = linear_value.then(|| self.fourier_basis());
         self.value_input = linear_value.then(|| self.value_input());

@@ -36,12 +36,6 @@ pub struct ActorCritic {
     pub lambda_w: f64,
 }
 
-impl ActorCritic {
-    fn traced(&self) -> bool {
-        self.lambda_theta != 0.0 || self.lambda_w != 0.0
-    }
-}
-
 /// One lane's episode in progress.
 struct Episode {
     obs: Vec<f32>,
@@ -58,6 +52,10 @@ struct Episode {
 }
 
 impl ActorCritic {
+    fn traced(&self) -> bool {
+        self.lambda_theta != 0.0 || self.lambda_w != 0.0
+    }
+
     /// z^w ← γ λ^w z^w + ∇v̂(S, w);  z^θ ← γ λ^θ z^θ + I ∇ln π(A|S, θ), from each lane's
     /// gradients `e`; then each lane's direction δ z (the critic's −δ z^w with the study's
     /// flipped critic), zero for a lane that does not move.
