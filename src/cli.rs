@@ -7,9 +7,9 @@ use pgrad::config::{
     parse_step_size, Algo, Baseline, ParamKind, PolicyFeatures, Profile, ProfileDefaults, RunConfig, Study,
     StudyChoice, ValueInput,
 };
-use pgrad::env::EnvKind;
+use pgrad::env::{ActionSpace, EnvKind};
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
-use pgrad::param::FourierKind;
+use pgrad::param::{Distribution, FourierKind};
 use pgrad::sweep::{parse_seeds, parse_shard, parse_vectorise, Grid, Shard, Sweep, Vectorise};
 use std::path::PathBuf;
 
@@ -104,6 +104,10 @@ pub struct SettingsArgs {
     /// Policy parameterisation (overrides --param).
     #[arg(long, value_parser = choice::<ParamKind>())]
     pub policy: Option<ParamKind>,
+    /// What π is over the actions: a softmax over discrete actions or a Gaussian over a real one
+    /// (S&B §13.7: μ and ln σ as the policy's two outputs) [default: the environment's kind].
+    #[arg(long, value_parser = choice::<Distribution>())]
+    pub distribution: Option<Distribution>,
     /// Value parameterisation (overrides --param).
     #[arg(long, value_parser = choice::<ParamKind>())]
     pub value: Option<ParamKind>,
@@ -228,6 +232,10 @@ impl SettingsArgs {
             max_steps: self.max_steps.unwrap_or_else(|| self.env.default_max_steps()),
             algo: self.algo,
             policy,
+            distribution: self.distribution.unwrap_or(match self.env.action_space() {
+                ActionSpace::Discrete(_) => Distribution::Softmax,
+                ActionSpace::Interval { .. } => Distribution::Gaussian,
+            }),
             value,
             hidden: Some(hidden.unwrap_or(profile.hidden)),
             fourier_order: Some(fourier_order.unwrap_or(profile.fourier_order)),
@@ -459,7 +467,7 @@ pub struct EvaluateArgs {
     pub path: PathBuf,
     #[arg(long, default_value_t = 100, allow_negative_numbers = true)]
     pub episodes: usize,
-    /// Act with the most probable action (the default).
+    /// Act with the most probable action, μ for a Gaussian (the default).
     #[arg(long, conflicts_with = "stochastic")]
     pub greedy: bool,
     /// Sample actions from π.
@@ -484,7 +492,7 @@ pub struct RenderArgs {
     /// Output: .gif (every step a frame) or .svg (a strip of up to 12 frames).
     #[arg(long)]
     pub out: PathBuf,
-    /// Act with the most probable action (the default).
+    /// Act with the most probable action, μ for a Gaussian (the default).
     #[arg(long, conflicts_with = "stochastic")]
     pub greedy: bool,
     /// Sample actions from π.

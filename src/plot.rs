@@ -385,13 +385,22 @@ where
                 .map_err(err)?;
         }
         Kind::Exploration => {
+            let rows = || groups.iter().flat_map(|g| g.runs.iter().flatten());
+            if rows().any(|r| r.non_greedy_fraction.is_none()) {
+                bail!("--kind exploration needs discrete actions: a run with a real action has no non-greedy fraction");
+            }
             let ret: Vec<_> = groups
                 .iter()
                 .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), Band::None))
                 .collect();
             let frac: Vec<_> = groups
                 .iter()
-                .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.non_greedy_fraction), Band::None))
+                .map(|g| {
+                    mean_and_band(
+                        &smoothed(&g.runs, opts.smooth, |r| r.non_greedy_fraction.unwrap_or(f64::NAN)),
+                        Band::None,
+                    )
+                })
                 .collect();
             let (lo, hi) = y_range(&ret);
             let mut chart = ChartBuilder::on(root)

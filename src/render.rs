@@ -3,10 +3,11 @@
 
 use crate::backend::{in_pool, Backend};
 use crate::env::scene::{Rgb, Shape};
+use crate::env::Action;
 use crate::env::EnvKind;
 use crate::evaluate::checkpoint_file;
 use crate::learn::rollout::{rollout, Actor};
-use crate::learn::Behaviour;
+use crate::learn::{Behaviour, Pi};
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
 use crate::run::fsio::write_atomic;
@@ -21,10 +22,10 @@ pub struct Episode {
     pub env: EnvKind,
     /// Raw physical states S_0 … S_T.
     pub states: Vec<Vec<f64>>,
-    pub actions: Vec<usize>,
+    pub actions: Vec<Action>,
     pub rewards: Vec<f64>,
-    /// π(A_t|S_t).
-    pub probs: Vec<f32>,
+    /// π(·|S_t).
+    pub pis: Vec<Pi>,
     pub terminated: bool,
     pub truncated: bool,
 }
@@ -57,14 +58,14 @@ pub fn record_episode(path: &Path, opts: &RenderOptions) -> Result<Episode> {
             states: vec![env.state()],
             actions: vec![],
             rewards: vec![],
-            probs: vec![],
+            pis: vec![],
             terminated: false,
             truncated: false,
         };
-        let mut actor = Actor::new(&loaded.policy);
-        rollout(env.as_mut(), &mut actor, behaviour, &mut rng, |env, probs, a, step| {
+        let mut actor = Actor::new(&loaded.policy, loaded.meta.model.distribution);
+        rollout(env.as_mut(), &mut actor, behaviour, &mut rng, |env, pi, a, step| {
             ep.actions.push(a);
-            ep.probs.push(probs[a]);
+            ep.pis.push(pi.clone());
             ep.rewards.push(step.reward);
             ep.states.push(env.state());
             ep.terminated = step.terminated;
@@ -74,22 +75,30 @@ pub fn record_episode(path: &Path, opts: &RenderOptions) -> Result<Episode> {
     })
 }
 
-/// The episode in `verify-env`'s columns (plus π(A_t|S_t)), one row per step.
+/// The episode in `verify-env`'s columns (plus π(A_t|S_t), or the density of a real action),
+/// one row per step.
 pub fn episode_csv(ep: &Episode) -> String {
+    let last_column = match ep.pis.first() {
+        Some(Pi::Gaussian { .. }) => "density",
+        _ => "prob",
+    };
     let mut out = format!(
-        "episode,t,{},action,reward,terminated,prob\n",
+        "episode,t,{},action,reward,terminated,{last_column}\n",
         ep.env.state_names().join(",")
     );
     let last = ep.actions.len().saturating_sub(1);
     for t in 0..ep.actions.len() {
         let state: Vec<String> = ep.states[t].iter().map(|v| format!("{v:?}")).collect();
         let terminated = (t == last && ep.terminated) as u8;
+        let (action, pi) = match ep.actions[t] {
+            // π(A|S) as the f32 it was acted from.
+            Action::Discrete(a) => (a.to_string(), (ep.pis[t].density(ep.actions[t]) as f32).to_string()),
+            Action::Continuous(u) => (format!("{u:?}"), ep.pis[t].density(ep.actions[t]).to_string()),
+        };
         out.push_str(&format!(
-            "0,{t},{},{},{:?},{terminated},{}\n",
+            "0,{t},{},{action},{:?},{terminated},{pi}\n",
             state.join(","),
-            ep.actions[t],
             ep.rewards[t],
-            ep.probs[t]
         ));
     }
     out
@@ -102,13 +111,17 @@ fn action_name(env: EnvKind, a: usize) -> &'static str {
 fn caption(ep: &Episode, t: usize) -> String {
     // 0.0 + …: an empty f64 sum is −0.0.
     let ret: f64 = 0.0 + ep.rewards[..t].iter().sum::<f64>();
-    match ep.actions.get(t) {
-        Some(&a) => format!(
+    match (ep.actions.get(t), ep.pis.get(t)) {
+        (Some(&Action::Discrete(a)), Some(pi)) => format!(
             "step {t}   return {ret}   action {a} ({}), π = {:.3}",
             action_name(ep.env, a),
-            ep.probs[t]
+            pi.density(Action::Discrete(a)) as f32
         ),
-        None => format!(
+        (Some(&Action::Continuous(u)), Some(Pi::Gaussian { mu, sigma })) => {
+            format!("step {t}   return {ret:.1}   action {u:.3} (μ {mu:.3}, σ {sigma:.3})")
+        }
+        (Some(_), _) => format!("step {t}   return {ret}"),
+        (None, _) => format!(
             "step {t}   return {ret}   {}",
             if ep.terminated {
                 "terminated"
@@ -129,7 +142,7 @@ where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE).map_err(err)?;
-    let scene = (ep.env.spec().scene)(&ep.states[t]);
+    let scene = (ep.env.spec().scene)(&ep.states[t], ep.actions.get(t).copied());
     let mut chart = ChartBuilder::on(area)
         .caption(caption(ep, t), ("sans-serif", font))
         .margin(10)

@@ -8,9 +8,12 @@ pub use study::{Profile, ProfileDefaults, Study, StudyChoice};
 
 use crate::backend::Backend;
 use crate::choices::Choices;
+use crate::env::ActionSpace;
 use crate::env::EnvKind;
 use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, Reinforce, Truncation, UpdateMode};
-use crate::param::{FourierBasis, FourierKind, Init, LinearSoftmaxPolicy, ModelSpec, PolicySpec, ValueSpec};
+use crate::param::{
+    Distribution, FourierBasis, FourierKind, Init, LinearSoftmaxPolicy, ModelSpec, PolicySpec, ValueSpec,
+};
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -108,6 +111,10 @@ impl Choices for Algo {
     const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic];
 }
 
+impl Choices for Distribution {
+    const ALL: &'static [Self] = &[Distribution::Softmax, Distribution::Gaussian];
+}
+
 impl Choices for ParamKind {
     const ALL: &'static [Self] = &[ParamKind::Linear, ParamKind::Mlp];
 }
@@ -171,6 +178,10 @@ pub struct RunConfig {
     pub max_steps: usize,
     pub algo: Algo,
     pub policy: ParamKind,
+    /// What the policy's outputs parameterise: a softmax over discrete actions, or a Gaussian
+    /// over a real one (left out of `config.json` for a softmax, as before Gaussians existed).
+    #[serde(default, skip_serializing_if = "Distribution::is_softmax")]
+    pub distribution: Distribution,
     /// The value's parameterisation; none for REINFORCE without baseline (`--baseline none`):
     /// then there is no value module, no α_w and no value loss.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -355,12 +366,38 @@ impl RunConfig {
             }
         };
         step("alpha-theta", self.alpha_theta)?;
-        if let crate::env::ActionSpace::Interval { .. } = self.env.action_space() {
-            return Err(out_of_range(
-                "env",
-                "an environment with discrete actions for now (continuous actions need the Gaussian policy, not in pgrad yet; verify-env and the recordings cover it)",
-                self.env,
-            ));
+        let gaussian = self.distribution == Distribution::Gaussian;
+        match (self.env.action_space(), self.distribution) {
+            (ActionSpace::Discrete(_), Distribution::Gaussian) => {
+                return Err(out_of_range(
+                    "distribution",
+                    format!("softmax on {}, whose actions are discrete", self.env),
+                    "gaussian",
+                ))
+            }
+            (ActionSpace::Interval { .. }, Distribution::Softmax) => {
+                return Err(out_of_range(
+                    "distribution",
+                    format!("gaussian on {}, whose action is a real number", self.env),
+                    "softmax",
+                ))
+            }
+            _ => {}
+        }
+        if gaussian {
+            let discrete_only = [
+                ("pi-floor", self.pi_floor.is_some()),
+                ("confidence-threshold", self.confidence_threshold.is_some()),
+                ("study", self.study.logit_ascent),
+            ];
+            if let Some((flag, _)) = discrete_only.iter().find(|(_, given)| *given) {
+                let what = if *flag == "study" { "logit-ascent" } else { "given" };
+                return Err(out_of_range(
+                    flag,
+                    "left out with a Gaussian policy (it is defined for discrete actions)",
+                    what,
+                ));
+            }
         }
         if let Some(alpha_w) = self.alpha_w {
             step("alpha-w", alpha_w)?;
@@ -475,14 +512,14 @@ impl RunConfig {
                     "an MLP policy",
                 ));
             }
-            if theta.len() != spec.n_actions * d || theta.iter().any(|x| !x.is_finite()) {
+            let (rows, what) = match spec.distribution {
+                Distribution::Softmax => (spec.n_actions, format!("{} actions", spec.n_actions)),
+                Distribution::Gaussian => (2, "μ and ln σ".to_string()),
+            };
+            if theta.len() != rows * d || theta.iter().any(|x| !x.is_finite()) {
                 return Err(out_of_range(
                     "initial-theta",
-                    format!(
-                        "{} finite numbers ({} actions × {d} features)",
-                        spec.n_actions * d,
-                        spec.n_actions
-                    ),
+                    format!("{} finite numbers ({what} × {d} features)", rows * d),
                     format!("{theta:?}"),
                 ));
             }
@@ -494,6 +531,7 @@ impl RunConfig {
         }
         if let Some(eps) = self.pi_floor {
             let n = self.env.make(1).n_actions() as f64;
+            // (A Gaussian policy's floor was refused above.)
             if !(eps > 0.0 && eps < 1.0 / n) {
                 return Err(out_of_range("pi-floor", format!("in (0, 1/{n}) for {n} actions"), eps));
             }
@@ -533,6 +571,7 @@ impl RunConfig {
         ModelSpec {
             obs_dim: env.observation_dim(),
             n_actions: env.n_actions(),
+            distribution: self.distribution,
             policy,
             value,
         }
@@ -628,6 +667,7 @@ pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
         max_steps: 200,
         algo: Algo::Reinforce,
         policy,
+        distribution: Distribution::Softmax,
         value: Some(value),
         hidden: Some(16),
         fourier_order: Some(4),

@@ -181,6 +181,14 @@ pub const SETTINGS: &[Setting] = &[
         in_folder: NONE,
     },
     Setting {
+        table: Some("π"),
+        legend: Some("π "),
+        always: false,
+        folder: None,
+        shown: |c| (!c.distribution.is_softmax()).then(|| "gaussian".to_string()),
+        in_folder: NONE,
+    },
+    Setting {
         table: Some("policy features"),
         legend: None,
         always: false,

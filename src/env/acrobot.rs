@@ -50,7 +50,7 @@ fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
 }
 
 /// The two links hanging from the pivot, and the goal height one link above it.
-fn scene(s: &[f64]) -> Scene {
+fn scene(s: &[f64], _action: Option<Action>) -> Scene {
     let (t1, t2) = (s[0], s[1]);
     let p1 = (t1.sin(), -t1.cos());
     let p2 = (p1.0 + (t1 + t2).sin(), p1.1 - (t1 + t2).cos());

@@ -60,7 +60,7 @@ fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
 }
 
 /// The cart on its track between the limits, the pole leaning by θ.
-fn scene(s: &[f64]) -> Scene {
+fn scene(s: &[f64], _action: Option<Action>) -> Scene {
     let (x, theta) = (s[0], s[2]);
     let (w, h) = (0.5, 0.3);
     // The pole is 2 × the half-length 0.5; θ > 0 leans it to the right.

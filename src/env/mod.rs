@@ -172,8 +172,8 @@ pub struct EnvSpec {
     /// The study's actor-critic hidden size on this environment.
     pub actor_critic_hidden: usize,
     pub make: fn(usize) -> Box<dyn Env>,
-    /// A frame showing a raw state.
-    pub scene: fn(&[f64]) -> Scene,
+    /// A frame showing a raw state and the action about to be taken there (none at the end).
+    pub scene: fn(&[f64], Option<Action>) -> Scene,
 }
 
 impl crate::choices::Choices for EnvKind {

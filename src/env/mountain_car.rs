@@ -58,7 +58,7 @@ fn height(x: f64) -> f64 {
 }
 
 /// The hill, the goal's flag, and the car.
-fn scene(s: &[f64]) -> Scene {
+fn scene(s: &[f64], _action: Option<Action>) -> Scene {
     picture(s[0], GOAL_POSITION)
 }
 

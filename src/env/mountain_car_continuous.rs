@@ -39,7 +39,7 @@ pub const SPEC: EnvSpec = EnvSpec {
 };
 
 /// The hill, the flag at the goal, and the car: MountainCar's picture with this goal.
-fn scene(s: &[f64]) -> Scene {
+fn scene(s: &[f64], _action: Option<Action>) -> Scene {
     super::mountain_car::picture(s[0], GOAL_POSITION)
 }
 

@@ -58,26 +58,53 @@ fn angle_normalize(x: f64) -> f64 {
     (x + PI).rem_euclid(2.0 * PI) - PI
 }
 
-/// The rod from its hinge, θ = 0 pointing up.
-fn scene(s: &[f64]) -> Scene {
+/// The rod from its hinge, θ = 0 pointing up, and the torque about to be applied: an arc round
+/// the hinge, its length |u| (clipped, as applied) over the bound, clockwise for u > 0 (θ
+/// grows clockwise), with a dot at its head.
+fn scene(s: &[f64], action: Option<Action>) -> Scene {
     let theta = s[0];
     let tip = (theta.sin(), theta.cos());
+    let mut shapes = vec![
+        Shape::Line {
+            points: vec![(0.0, 0.0), tip],
+            colour: (204, 77, 77),
+            width: 10,
+            dashes: None,
+        },
+        Shape::Dot {
+            at: (0.0, 0.0),
+            radius: 6,
+            colour: BLACK,
+        },
+    ];
+    let u = action.map_or(0.0, |a| a.value().clamp(-MAX_TORQUE, MAX_TORQUE) as f64);
+    if u != 0.0 {
+        // Up to three quarters of a turn, in steps of 1/32 of the bound.
+        let (radius, steps) = (0.35, (32.0 * u.abs() / MAX_TORQUE as f64).ceil() as usize);
+        let span = 1.5 * PI * u / MAX_TORQUE as f64;
+        let points: Vec<(f64, f64)> = (0..=steps)
+            .map(|i| {
+                let phi = PI / 2.0 - span * i as f64 / steps as f64;
+                (radius * phi.cos(), radius * phi.sin())
+            })
+            .collect();
+        let head = points[points.len() - 1];
+        shapes.push(Shape::Line {
+            points,
+            colour: (51, 102, 204),
+            width: 4,
+            dashes: None,
+        });
+        shapes.push(Shape::Dot {
+            at: head,
+            radius: 5,
+            colour: (51, 102, 204),
+        });
+    }
     Scene {
         x: (-1.3, 1.3),
         y: (-1.3, 1.3),
-        shapes: vec![
-            Shape::Line {
-                points: vec![(0.0, 0.0), tip],
-                colour: (204, 77, 77),
-                width: 10,
-                dashes: None,
-            },
-            Shape::Dot {
-                at: (0.0, 0.0),
-                radius: 6,
-                colour: BLACK,
-            },
-        ],
+        shapes,
     }
 }
 

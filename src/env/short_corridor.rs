@@ -45,7 +45,7 @@ pub const SPEC: EnvSpec = EnvSpec {
 };
 
 /// The four cells, the agent's a dot; the switched cell is marked in red, the goal with a flag.
-fn scene(s: &[f64]) -> Scene {
+fn scene(s: &[f64], _action: Option<Action>) -> Scene {
     let at = s[0];
     let mut shapes = Vec::new();
     for cell in 0..=GOAL {

@@ -23,9 +23,7 @@
 //! step and makes its one update (one update on the sum of the lanes' terms; lane k's terms move
 //! only θ_k and w_k), and a lane whose episode ended starts its next one on the following call.
 
-use super::{Agent, EpisodeStats, Lane, LaneVectors, Learner, Tally};
-use crate::env::Action;
-use rand::RngExt;
+use super::{Agent, EpisodeStats, Lane, LaneVectors, Learner, Pi, Tally};
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ActorCritic {
@@ -121,8 +119,7 @@ impl Learner for ActorCritic {
         }
         // The update's policy forward pass, taken before the step: its softmax acts.
         let logits = agent.policy_logits(&policy_phi, 1);
-        let n_actions = logits.n_actions;
-        let probs: Vec<f32> = (0..k).flat_map(|i| logits.probs(i)).collect();
+        let pis: Vec<Pi> = (0..k).map(|i| logits.pi(i)).collect();
 
         // A ~ π(·|S, θ); take A, observe R, S'
         let mut actions = Vec::with_capacity(k);
@@ -130,11 +127,10 @@ impl Learner for ActorCritic {
         // Value features of [S; S'] for every lane: one forward for all of them.
         let mut value_phi = Vec::new();
         for (i, (lane, ep)) in lanes.iter_mut().zip(eps.iter_mut()).enumerate() {
-            let p = &probs[i * n_actions..(i + 1) * n_actions];
-            let action = lane.behaviour.choose(p, lane.rng.random::<f64>());
-            let step = lane.env.step(Action::Discrete(action));
+            let action = pis[i].choose(&lane.behaviour, &mut lane.rng);
+            let step = lane.env.step(action);
             lane.env.observe(&mut ep.next_obs);
-            ep.tally.act(p, action, step.reward);
+            ep.tally.act(&pis[i], action, step.reward);
             ep.next_phi.clear();
             agent.value_features(&ep.next_obs, &mut ep.next_phi);
             value_phi.extend_from_slice(&ep.s_phi);
@@ -155,8 +151,7 @@ impl Learner for ActorCritic {
             let v_next = if step.terminated { 0.0 } else { v_host[2 * i + 1] as f64 };
             let delta = step.reward + lane.gamma * v_next - v_host[2 * i] as f64;
             let c = ep.i_factor * delta;
-            let p = probs[i * n_actions + actions[i]];
-            ep.tally.update(c, (p as f64).ln(), Some(delta));
+            ep.tally.update(c, pis[i].log_prob(actions[i]), Some(delta));
             if ep.tally.stats.diverged {
                 // The run ends here, unchanged by this step.
                 c_theta.push(0.0);

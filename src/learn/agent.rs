@@ -9,10 +9,10 @@
 use super::adam::LaneAdam;
 use super::direction::{along, lane_gradients, LaneVectors, ParamVectors};
 use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
-use super::score::acting_probs;
-use super::{neg_logit_weights, neg_score_weights};
+use super::{neg_gaussian_weights, neg_logit_weights, neg_score_weights, Pi};
+use crate::env::Action;
 use crate::param::{
-    host, host_param, retain, rows_tensor, runs_tensor, softmax, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue,
+    host, host_param, retain, rows_tensor, runs_tensor, AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, Distribution,
     HostPolicy, HostValue, Policy, ProductOrder, Value,
 };
 use burn::module::{Module, Param};
@@ -94,20 +94,22 @@ impl Weights<'_> {
     }
 }
 
-/// A policy forward pass and its host copy (lane-major rows of n_actions).
+/// A policy forward pass and its host copy (lane-major rows of the policy's outputs).
 pub struct Logits {
     pub z: Out,
     pub host: Vec<f32>,
-    pub n_actions: usize,
+    /// Outputs per row: one per action, or (μ, ln σ).
+    pub width: usize,
+    distribution: Distribution,
     /// The floor on π the agent acts with.
     pi_floor: Option<f64>,
 }
 
 impl Logits {
     /// π(·|S) of row `row` (lane-major), as the agent acts from it.
-    pub fn probs(&self, row: usize) -> Vec<f32> {
-        let n = self.n_actions;
-        acting_probs(softmax(&self.host[row * n..(row + 1) * n]), self.pi_floor)
+    pub fn pi(&self, row: usize) -> Pi {
+        let n = self.width;
+        Pi::of(self.distribution, &self.host[row * n..(row + 1) * n], self.pi_floor)
     }
 }
 
@@ -163,6 +165,8 @@ pub struct Agent {
     device: Device,
     /// Ascend the taken action's logit instead of ln π (the study's linear policy).
     logit_ascent: bool,
+    /// What the policy's outputs parameterise.
+    distribution: Distribution,
     /// Act from, and form the score with, π floored at this ε (the book's authors' code).
     pi_floor: Option<f64>,
     /// Multiples of each lane's step sizes for the next update only (the study's cosine cycle).
@@ -210,6 +214,7 @@ impl Agent {
             alpha_w: LaneRates(alpha_w),
             device: device.clone(),
             logit_ascent: false,
+            distribution: Distribution::Softmax,
             pi_floor: None,
             rate_scales: None,
             products: ProductOrder::of(device),
@@ -240,6 +245,12 @@ impl Agent {
     /// c·ln π(A|S, θ).
     pub fn with_logit_ascent(mut self, on: bool) -> Self {
         self.logit_ascent = on;
+        self
+    }
+
+    /// The policy's outputs parameterise this distribution (a softmax unless told).
+    pub fn with_distribution(mut self, distribution: Distribution) -> Self {
+        self.distribution = distribution;
         self
     }
 
@@ -346,12 +357,12 @@ impl Agent {
     }
 
     /// π(·|s) of lane `k` for the features `phi` of one state, from its host copy of θ.
-    pub fn lane_action_probs(&mut self, k: usize, phi: &[f32]) -> Vec<f32> {
+    pub fn lane_pi(&mut self, k: usize, phi: &[f32]) -> Pi {
         let t0 = Instant::now();
-        let floor = self.pi_floor;
-        let probs = acting_probs(self.host_policy(k).probs(phi), floor);
+        let (distribution, floor) = (self.distribution, self.pi_floor);
+        let pi = Pi::of(distribution, &self.host_policy(k).logits(phi), floor);
         self.timing.act += t0.elapsed();
-        probs
+        pi
     }
 
     /// The policy's (`policy`) or the value's forward pass on the autodiff device for `rows`
@@ -465,12 +476,13 @@ impl Agent {
     pub fn policy_logits(&mut self, phi: &[f32], rows: usize) -> Logits {
         let t0 = Instant::now();
         let (z, host) = self.forward(phi, rows, true);
-        let n_actions = host.len() / (self.lanes() * rows);
+        let width = host.len() / (self.lanes() * rows);
         self.timing.forward_backward += t0.elapsed();
         Logits {
             z,
             host,
-            n_actions,
+            width,
+            distribution: self.distribution,
             pi_floor: self.pi_floor,
         }
     }
@@ -510,7 +522,7 @@ impl Agent {
     pub fn ascend(
         &mut self,
         logits: Logits,
-        actions: &[usize],
+        actions: &[Action],
         c_theta: &[f32],
         value: Option<(Out, &[f32])>,
         live: &[bool],
@@ -526,7 +538,7 @@ impl Agent {
     pub fn gradient(
         &mut self,
         logits: Logits,
-        actions: &[usize],
+        actions: &[Action],
         c_theta: &[f32],
         value: Option<(Out, &[f32])>,
     ) -> Vec<LaneVectors> {
@@ -570,15 +582,24 @@ impl Agent {
     }
 
     /// −J of [`Agent::ascend`] as one graph: the policy term, plus the value term if any.
-    fn loss(&mut self, logits: Logits, actions: &[usize], c_theta: &[f32], value: Option<(Out, &[f32])>) -> Loss {
+    fn loss(&mut self, logits: Logits, actions: &[Action], c_theta: &[f32], value: Option<(Out, &[f32])>) -> Loss {
         let t0 = Instant::now();
-        let n_actions = logits.n_actions;
-        let g = if self.logit_ascent {
-            neg_logit_weights(n_actions, actions, c_theta)
-        } else {
-            neg_score_weights(&logits.host, n_actions, actions, c_theta, self.pi_floor)
+        let width = logits.width;
+        let g = match self.distribution {
+            Distribution::Gaussian => {
+                let a: Vec<f32> = actions.iter().map(|a| a.value()).collect();
+                neg_gaussian_weights(&logits.host, &a, c_theta)
+            }
+            Distribution::Softmax => {
+                let a: Vec<usize> = actions.iter().map(|a| a.index()).collect();
+                if self.logit_ascent {
+                    neg_logit_weights(width, &a, c_theta)
+                } else {
+                    neg_score_weights(&logits.host, width, &a, c_theta, self.pi_floor)
+                }
+            }
         };
-        let policy_term = self.term(logits.z, &g, n_actions, true);
+        let policy_term = self.term(logits.z, &g, width, true);
         let value_term = value.map(|(v, c_w)| {
             let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
             self.term(v, &neg_c_w, 1, false)

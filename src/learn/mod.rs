@@ -15,16 +15,19 @@ mod behaviour;
 mod direction;
 pub mod lanes;
 mod optim;
+mod pi;
 mod reinforce;
 pub mod rollout;
 mod score;
 
+use crate::env::Action;
 pub use actor_critic::ActorCritic;
 pub use agent::{Agent, HostAdam, LaneParams, Logits, Out, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};
+pub use pi::Pi;
 pub use reinforce::{returns, shifted_returns, Reinforce, Truncation, UpdateMode};
 pub use score::{neg_gaussian_weights, neg_logit_weights, neg_score_weights};
 
@@ -39,8 +42,8 @@ pub struct EpisodeStats {
     pub policy_loss: f64,
     /// Mean over the episode's updates of ½δ²; none without a value.
     pub value_loss: Option<f64>,
-    /// Fraction of actions that were not an argmax of π(·|S_t).
-    pub non_greedy_fraction: f64,
+    /// Fraction of actions that were not an argmax of π(·|S_t); none for a real action.
+    pub non_greedy_fraction: Option<f64>,
     /// How many actions were not an argmax of π(·|S_t).
     pub non_greedy: usize,
     /// A δ, probability or parameter was NaN or infinite: the run cannot go on.
@@ -52,15 +55,28 @@ pub struct EpisodeStats {
 pub(crate) struct Tally {
     stats: EpisodeStats,
     non_greedy: usize,
+    /// The actions are discrete, so "greedy" has a meaning.
+    discrete: bool,
     updates: usize,
 }
 
 impl Tally {
-    pub(crate) fn act(&mut self, probs: &[f32], action: usize, reward: f64) {
+    pub(crate) fn act(&mut self, pi: &Pi, action: Action, reward: f64) {
         self.stats.length += 1;
-        self.stats.episode_return += reward;
-        self.non_greedy += is_non_greedy(probs, action) as usize;
-        if probs.iter().any(|p| !p.is_finite()) {
+        // A Gaussian whose μ or σ is no longer finite acts NaN or ±∞, and the environment's
+        // reward for it is not a number either: the episode is marked diverged below, and its
+        // return stays the sum of the rewards that were numbers.
+        if reward.is_finite() {
+            self.stats.episode_return += reward;
+        }
+        match pi.is_non_greedy(action) {
+            Some(non_greedy) => {
+                self.non_greedy += non_greedy as usize;
+                self.discrete = true;
+            }
+            None => self.discrete = false,
+        }
+        if !pi.is_finite() {
             self.stats.diverged = true;
         }
     }
@@ -82,7 +98,8 @@ impl Tally {
         let n = self.updates.max(1) as f64;
         self.stats.policy_loss /= n;
         self.stats.value_loss = self.stats.value_loss.map(|v| v / n);
-        self.stats.non_greedy_fraction = self.non_greedy as f64 / self.stats.length.max(1) as f64;
+        self.stats.non_greedy_fraction =
+            (self.discrete || self.stats.length == 0).then(|| self.non_greedy as f64 / self.stats.length.max(1) as f64);
         self.stats.non_greedy = self.non_greedy;
         self.stats.terminated = terminated;
         self.stats.truncated = truncated;

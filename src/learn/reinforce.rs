@@ -21,7 +21,6 @@
 
 use super::{Agent, EpisodeStats, Lane, Learner, Tally};
 use crate::env::Action;
-use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -99,7 +98,7 @@ pub struct Reinforce {
 struct Trajectory {
     policy_phi: Vec<f32>,
     value_phi: Vec<f32>,
-    actions: Vec<usize>,
+    actions: Vec<Action>,
     rewards: Vec<f64>,
     /// ln π(A_t|S_t) as it acted, for the logged loss.
     log_probs: Vec<f64>,
@@ -135,16 +134,16 @@ impl Reinforce {
             lane.env.observe(&mut obs);
             phi.clear();
             agent.policy_features(&obs, &mut phi);
-            let p = agent.lane_action_probs(position, &phi);
-            let action = lane.behaviour.choose(&p, lane.rng.random::<f64>());
-            let step = lane.env.step(Action::Discrete(action));
+            let pi = agent.lane_pi(position, &phi);
+            let action = pi.choose(&lane.behaviour, &mut lane.rng);
+            let step = lane.env.step(action);
             lane.steps += 1;
-            ep.tally.act(&p, action, step.reward);
+            ep.tally.act(&pi, action, step.reward);
             ep.policy_phi.extend_from_slice(&phi);
             agent.value_features(&obs, &mut ep.value_phi);
             ep.actions.push(action);
             ep.rewards.push(step.reward);
-            ep.log_probs.push((p[action] as f64).ln());
+            ep.log_probs.push(pi.log_prob(action));
             if step.terminated || step.truncated || ep.tally.stats.diverged {
                 ep.terminated = step.terminated;
                 ep.truncated = step.truncated;
@@ -215,7 +214,8 @@ impl Reinforce {
         let rows = longest.max(self.pad_to.unwrap_or(0));
         let mut policy_phi = vec![0.0f32; k * rows * dp];
         let mut value_phi = vec![0.0f32; k * rows * dv];
-        let mut actions = vec![0usize; k * rows];
+        // Padded rows (coefficient 0) repeat an action of the right kind.
+        let mut actions = vec![eps[0].actions[0]; k * rows];
         for (i, ep) in eps.iter().enumerate() {
             let n = ep.len();
             policy_phi[i * rows * dp..(i * rows + n) * dp].copy_from_slice(&ep.policy_phi);
@@ -272,7 +272,7 @@ impl Reinforce {
         let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
         let mut policy_phi = vec![0.0f32; k * dp];
         let mut value_phi = vec![0.0f32; k * dv];
-        let mut actions = vec![0usize; k];
+        let mut actions: Vec<Action> = eps.iter().map(|ep| ep.actions[0]).collect();
         for (i, ep) in eps.iter().enumerate() {
             if !ep.stopped {
                 let t = ep.t;

@@ -1,33 +1,35 @@
 //! Act-only episodes: a fixed policy acts until the episode ends, nothing learns. `evaluate`,
 //! `render` and the initialisation filter all run their episodes through [`rollout`].
 
-use super::Behaviour;
-use crate::env::{Env, Step};
-use crate::param::{AnyPolicy, HostPolicy, Policy};
+use super::{Behaviour, Pi};
+use crate::env::{Action, Env, Step};
+use crate::param::{AnyPolicy, Distribution, HostPolicy, Policy};
 use rand::rngs::StdRng;
-use rand::RngExt;
 
 /// A policy ready to act: its features and its host copy (as the learners act).
 pub struct Actor<'a> {
     policy: &'a AnyPolicy,
     acting: HostPolicy,
+    distribution: Distribution,
     phi: Vec<f32>,
 }
 
 impl<'a> Actor<'a> {
-    pub fn new(policy: &'a AnyPolicy) -> Self {
+    /// The policy whose outputs parameterise `distribution`.
+    pub fn new(policy: &'a AnyPolicy, distribution: Distribution) -> Self {
         Actor {
             policy,
             acting: policy.to_host(),
+            distribution,
             phi: Vec::new(),
         }
     }
 
     /// π(·|s) for one observation.
-    pub fn probs(&mut self, obs: &[f32]) -> Vec<f32> {
+    pub fn pi(&mut self, obs: &[f32]) -> Pi {
         self.phi.clear();
         self.policy.features(obs, &mut self.phi);
-        self.acting.probs(&self.phi)
+        Pi::of(self.distribution, &self.acting.logits(&self.phi), None)
     }
 }
 
@@ -39,17 +41,17 @@ pub fn rollout(
     actor: &mut Actor,
     behaviour: Behaviour,
     rng: &mut StdRng,
-    mut on_step: impl FnMut(&dyn Env, &[f32], usize, &Step),
+    mut on_step: impl FnMut(&dyn Env, &Pi, Action, &Step),
 ) -> f64 {
     let mut obs = Vec::with_capacity(env.observation_dim());
     let mut ret = 0.0;
     loop {
         env.observe(&mut obs);
-        let probs = actor.probs(&obs);
-        let action = behaviour.choose(&probs, rng.random::<f64>());
-        let step = env.step(crate::env::Action::Discrete(action));
+        let pi = actor.pi(&obs);
+        let action = pi.choose(&behaviour, rng);
+        let step = env.step(action);
         ret += step.reward;
-        on_step(&*env, &probs, action, &step);
+        on_step(&*env, &pi, action, &step);
         if step.terminated || step.truncated {
             return ret;
         }

@@ -410,7 +410,7 @@ fn logged_losses_and_non_greedy_fraction_match_a_hand_computation() {
         pl / 3.0
     );
     assert!((stats.value_loss.expect("a value") - vl / 3.0).abs() < 1e-5);
-    assert_eq!(stats.non_greedy_fraction, non_greedy as f64 / 3.0);
+    assert_eq!(stats.non_greedy_fraction, Some(non_greedy as f64 / 3.0));
 }
 
 /// The book's box before Algorithm 1, by hand: θ ← θ + α_θ γ^t G ∇ln π(A_t|S_t, θ), with no w
@@ -700,4 +700,55 @@ fn traces_with_zero_decay_make_the_one_step_update() {
     assert_eq!(actions, traced_actions);
     assert_close(&traced_theta, &theta, "θ");
     assert_close(&traced_w, &w, "w");
+}
+
+/// One Gaussian step through the agent, by hand: with μ = θ_μ·x and σ = exp(θ_σ·x),
+/// θ_μ ← θ_μ + α c (a − μ)/σ² x and θ_σ ← θ_σ + α c ((a − μ)²/σ² − 1) x (S&B eq. 13.8's
+/// parameterisation), on both backends (ndarray forms a linear module's product on the host).
+#[test]
+fn a_gaussian_step_moves_mu_and_ln_sigma_along_the_score() {
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        let dev = backend.train_device();
+        let theta = [0.2f32, -0.1, 0.3, 0.1];
+        let x = [0.5f32, -1.0];
+        let (a, c, alpha) = (0.9f32, 1.5f32, 0.1);
+        let policy = LinearSoftmaxPolicy::from_theta(theta.to_vec(), 2, 2, false, &dev);
+        let mut agent = Agent::one(
+            AnyPolicy::Linear(policy),
+            AnyValue::None(NoValue { obs_dim: 2 }),
+            OptimizerKind::Sgd,
+            alpha,
+            0.0,
+            &dev,
+        )
+        .with_distribution(crate::param::Distribution::Gaussian);
+        let logits = agent.policy_logits(&x, 1);
+        let Pi::Gaussian { mu, sigma } = logits.pi(0) else {
+            panic!("a Gaussian policy's π is a Gaussian")
+        };
+        let dot = |row: &[f32]| row.iter().zip(&x).map(|(t, x)| (t * x) as f64).sum::<f64>();
+        assert!((mu - dot(&theta[..2])).abs() < 1e-7 && (sigma - dot(&theta[2..]).exp()).abs() < 1e-7);
+        agent.ascend(logits, &[crate::env::Action::Continuous(a)], &[c], None, &[true]);
+        let (d_mu, d_ln_sigma) = {
+            let z = (a as f64 - mu) / sigma;
+            (z / sigma, z * z - 1.0)
+        };
+        let Some((AnyPolicy::Linear(l), _)) = agent.modules() else {
+            panic!("a run alone keeps its modules")
+        };
+        let got = host_param(&l.theta);
+        for k in 0..4 {
+            let score = if k < 2 { d_mu } else { d_ln_sigma };
+            let expected = theta[k] as f64 + alpha * c as f64 * score * x[k % 2] as f64;
+            assert!(
+                (got[k] as f64 - expected).abs() < 1e-6,
+                "{backend:?} θ[{k}]: {} vs {expected}",
+                got[k]
+            );
+        }
+        assert!(
+            d_mu.abs() > 0.1 && d_ln_sigma.abs() > 0.1,
+            "both parts of the step matter"
+        );
+    }
 }

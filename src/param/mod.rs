@@ -23,7 +23,7 @@ pub use linear::LinearSoftmaxPolicy;
 pub use mlp::{PolicyMlp, ValueMlp};
 pub use no_value::NoValue;
 pub use product::ProductOrder;
-pub use spec::{AnyPolicy, AnyValue, ModelSpec, PolicySpec, ValueSpec};
+pub use spec::{AnyPolicy, AnyValue, Distribution, ModelSpec, PolicySpec, ValueSpec};
 
 use burn::module::{Module, Param};
 use burn::prelude::*;

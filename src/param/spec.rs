@@ -44,11 +44,33 @@ pub enum ValueSpec {
     None,
 }
 
+/// What the policy's outputs are the parameters of.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Distribution {
+    /// π(a|s) = softmax_a h(s, a, θ) over discrete actions: one output per action.
+    #[default]
+    Softmax,
+    /// π(a|s) = N(a; μ(s, θ), σ(s, θ)²) over one real action (S&B §13.7): two outputs, μ and
+    /// ln σ, so σ = exp(·) is positive for every θ.
+    Gaussian,
+}
+
+impl Distribution {
+    pub fn is_softmax(&self) -> bool {
+        *self == Distribution::Softmax
+    }
+}
+
 /// Input and output sizes plus the two parameterisations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModelSpec {
     pub obs_dim: usize,
+    /// Discrete actions (0 for a real action).
     pub n_actions: usize,
+    /// Left out of the file for a softmax, so files written before Gaussian policies read the same.
+    #[serde(default, skip_serializing_if = "Distribution::is_softmax")]
+    pub distribution: Distribution,
     pub policy: PolicySpec,
     pub value: ValueSpec,
 }
@@ -67,20 +89,33 @@ pub enum AnyValue {
 }
 
 impl ModelSpec {
+    /// How many outputs the policy module has: one per action, or (μ, ln σ).
+    pub fn policy_outputs(&self) -> usize {
+        match self.distribution {
+            Distribution::Softmax => self.n_actions,
+            Distribution::Gaussian => 2,
+        }
+    }
+
     /// The initial policy: random parts drawn from `rng`; with `None`, a zero shell of the right
     /// shapes to load a checkpoint into.
     pub fn policy(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyPolicy {
         match self.policy {
-            PolicySpec::Mlp { hidden, init } => {
-                AnyPolicy::Mlp(PolicyMlp::new(self.obs_dim, hidden, self.n_actions, init, rng, device))
-            }
+            PolicySpec::Mlp { hidden, init } => AnyPolicy::Mlp(PolicyMlp::new(
+                self.obs_dim,
+                hidden,
+                self.policy_outputs(),
+                init,
+                rng,
+                device,
+            )),
             PolicySpec::Linear {
                 bias,
                 ref theta0,
                 ref basis,
             } => AnyPolicy::Linear(LinearSoftmaxPolicy::over(
                 theta0.clone(),
-                self.n_actions,
+                self.policy_outputs(),
                 self.obs_dim,
                 bias,
                 basis.clone(),

@@ -20,7 +20,9 @@ pub struct EpisodeRow {
     /// Absent (no column) without a value.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value_loss: Option<f64>,
-    pub non_greedy_fraction: f64,
+    /// Absent (no column) for a real action: not applicable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub non_greedy_fraction: Option<f64>,
     pub cumulative_steps: u64,
     pub wall_seconds: f64,
 }
@@ -36,7 +38,8 @@ impl EpisodeRow {
         over_t_minus_1: bool,
     ) -> Self {
         let non_greedy_fraction = if over_t_minus_1 {
-            s.non_greedy as f64 / s.length.saturating_sub(1).max(1) as f64
+            s.non_greedy_fraction
+                .map(|_| s.non_greedy as f64 / s.length.saturating_sub(1).max(1) as f64)
         } else {
             s.non_greedy_fraction
         };
@@ -181,18 +184,21 @@ mod tests {
         let stats = EpisodeStats {
             length: 3,
             non_greedy: 2,
-            non_greedy_fraction: 2.0 / 3.0,
+            non_greedy_fraction: Some(2.0 / 3.0),
             ..EpisodeStats::default()
         };
-        assert_eq!(EpisodeRow::new(1, &stats, 3, 0.0, false).non_greedy_fraction, 2.0 / 3.0);
-        assert_eq!(EpisodeRow::new(1, &stats, 3, 0.0, true).non_greedy_fraction, 1.0);
+        assert_eq!(
+            EpisodeRow::new(1, &stats, 3, 0.0, false).non_greedy_fraction,
+            Some(2.0 / 3.0)
+        );
+        assert_eq!(EpisodeRow::new(1, &stats, 3, 0.0, true).non_greedy_fraction, Some(1.0));
         let one = EpisodeStats {
             length: 1,
             non_greedy: 1,
-            non_greedy_fraction: 1.0,
+            non_greedy_fraction: Some(1.0),
             ..EpisodeStats::default()
         };
-        assert_eq!(EpisodeRow::new(1, &one, 1, 0.0, true).non_greedy_fraction, 1.0);
+        assert_eq!(EpisodeRow::new(1, &one, 1, 0.0, true).non_greedy_fraction, Some(1.0));
     }
 
     #[test]

@@ -35,7 +35,7 @@ pub fn initial_modules(
     for d in 0..cfg.init_filter_tries {
         let (policy, value) = draw(d);
         report.draws = d + 1;
-        let mut actor = Actor::new(&policy);
+        let mut actor = Actor::new(&policy, spec.distribution);
         let mut all_minimal = true;
         for e in 0..k {
             let mut ep_rng = rng::stream(cfg.seed, Stream::InitFilter, (d * k + e) as u64);

@@ -228,6 +228,7 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     let device = cfg.backend.train_device();
     let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device)
         .with_logit_ascent(cfg.study.logit_ascent)
+        .with_distribution(cfg.distribution)
         .with_pi_floor(cfg.pi_floor);
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {

@@ -70,7 +70,8 @@ fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<
         .unzip();
     let alpha_theta = cfgs.iter().map(|c| c.alpha_theta).collect();
     let alpha_w = cfgs.iter().map(|c| c.alpha_w()).collect();
-    let mut agent = Agent::new(policies, values, cfgs[0].optimizer, alpha_theta, alpha_w, &device);
+    let mut agent = Agent::new(policies, values, cfgs[0].optimizer, alpha_theta, alpha_w, &device)
+        .with_distribution(cfgs[0].distribution);
     if burn_sgd {
         agent.use_burn_sgd();
     }
@@ -383,4 +384,39 @@ fn the_studys_fourier_features_are_constant_in_cartpoles_velocities() {
     assert_eq!(a[1], (std::f64::consts::PI * z).cos() as f32);
     // The velocity blocks are those of x̃ = 0: all ones.
     assert!(a[5..10].iter().chain(&a[15..20]).all(|&f| f == 1.0));
+}
+
+/// Gaussian policies over a real action (Pendulum) in lanes: REINFORCE per step and per
+/// episode, one-step and traced actor-critic, linear and networks. Each lane draws its actions
+/// from its own stream (two uniforms a step), so each equals its run alone.
+#[test]
+fn lanes_with_a_gaussian_policy_equal_runs_alone() {
+    let gaussian = |cfg: RunConfig| RunConfig {
+        env: EnvKind::Pendulum,
+        distribution: crate::param::Distribution::Gaussian,
+        max_steps: 30,
+        gamma: 0.95,
+        policy_features: Some(crate::config::PolicyFeatures::ObsBias),
+        ..cfg
+    };
+    // Pendulum's rewards are all negative, so until v̂ has learned every δ says "less likely":
+    // σ widens, and a step much larger than these widens it to overflow within a few episodes.
+    let small = |cfg: RunConfig| RunConfig {
+        alpha_theta: 1e-6,
+        alpha_w: Some(1e-4),
+        ..cfg
+    };
+    for update in [UpdateMode::Step, UpdateMode::Episode] {
+        check(gaussian(small(RunConfig {
+            update: Some(update),
+            ..config(Algo::Reinforce, ParamKind::Linear)
+        })));
+    }
+    check(gaussian(small(config(Algo::ActorCritic, ParamKind::Linear))));
+    check(gaussian(small(RunConfig {
+        lambda_theta: Some(0.8),
+        lambda_w: Some(0.8),
+        ..config(Algo::ActorCritic, ParamKind::Linear)
+    })));
+    check(gaussian(small(config(Algo::ActorCritic, ParamKind::Mlp))));
 }

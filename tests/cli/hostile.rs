@@ -152,9 +152,47 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "--initial-theta",
         ),
         (vec!["plot", o, "--out", o, "--hline", "low"], "--hline"),
-        // Continuous actions are verified, not yet trained.
-        (vec!["train", "--out", o, "--env", "pendulum"], "--env"),
-        (vec!["sweep", "--out", o, "--env", "mountain-car-continuous"], "--env"),
+        // A distribution of the other kind of action, and discrete-only flags on a Gaussian.
+        (
+            vec!["train", "--out", o, "--distribution", "gaussian"],
+            "--distribution",
+        ),
+        (
+            vec!["sweep", "--out", o, "--env", "pendulum", "--distribution", "softmax"],
+            "--distribution",
+        ),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--env",
+                "pendulum",
+                "--confidence-threshold",
+                "0.9",
+            ],
+            "--confidence-threshold",
+        ),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--env",
+                "mountain-car-continuous",
+                "--pi-floor",
+                "0.05",
+            ],
+            "--pi-floor",
+        ),
+        (
+            vec!["train", "--out", o, "--env", "pendulum", "--study", "logit-ascent"],
+            "--study",
+        ),
+        (
+            vec!["train", "--out", o, "--env", "pendulum", "--initial-theta", "1,2,3"],
+            "--initial-theta",
+        ),
         (
             vec!["train", "--out", o, "--algo", "actor-critic", "--lambda-theta", "1.5"],
             "--lambda-theta",

@@ -101,7 +101,7 @@ fn a_run_folder_holds_config_records_summary_and_checkpoints() {
         assert_eq!(r.episode_return, r.length as f64);
         assert!(r.terminated + r.truncated >= 1);
         assert_eq!(r.truncated == 1, r.length == 200);
-        assert!((0.0..=1.0).contains(&r.non_greedy_fraction));
+        assert!(r.non_greedy_fraction.is_some_and(|f| (0.0..=1.0).contains(&f)));
     }
     let s: Summary = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
         .expect("summary parses");
@@ -335,7 +335,7 @@ fn reinforce_without_baseline_on_the_short_corridor_has_no_value_and_learns() {
     let s = summary(&dir);
     assert_eq!(s.alpha_w, None);
     let rows = read_episodes(&dir.join("episodes.csv")).expect("rows");
-    let mean = |r: &[pgrad::run::record::EpisodeRow]| r.iter().map(|e| e.episode_return).sum::<f64>() / r.len() as f64;
+    let mean = mean_return;
     let (first, last) = (mean(&rows[..20]), mean(&rows[300..]));
     assert!(first < -40.0 && last > -20.0, "first 20: {first}, last 100: {last}");
     // The checkpoint (an empty value record) loads and acts.
@@ -398,42 +398,78 @@ fn traced_actor_critic_at_zero_is_one_step_and_with_traces_learns() {
 fn mountain_car_preset_learns_to_reach_the_flag() {
     let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let dir = tmp.path().join("mc");
-    let o = train_into(
+    let rows = train_preset(
         &dir,
-        &[
-            "--env",
-            "mountain-car",
-            "--algo",
-            "actor-critic",
-            "--param",
-            "linear",
-            "--policy-features",
-            "fourier",
-            "--fourier-basis",
-            "coupled",
-            "--fourier-order",
-            "7",
-            "--alpha-theta",
-            "0.003",
-            "--alpha-w",
-            "0.01",
-            "--lambda-theta",
-            "0.9",
-            "--lambda-w",
-            "0.9",
-            "--gamma",
-            "1",
-            "--episodes",
-            "80",
-        ],
+        "--env mountain-car --algo actor-critic --param linear --policy-features fourier --fourier-basis coupled --fourier-order 7 --alpha-theta 0.003 --alpha-w 0.01 --lambda-theta 0.9 --lambda-w 0.9 --gamma 1 --episodes 80",
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let rows = read_episodes(&dir.join("episodes.csv")).expect("rows");
-    let mean = |r: &[pgrad::run::record::EpisodeRow]| r.iter().map(|e| e.episode_return).sum::<f64>() / r.len() as f64;
+    let mean = mean_return;
     let (first, last) = (mean(&rows[..10]), mean(&rows[60..]));
     assert!(first < -190.0 && last > -160.0, "first 10: {first}, last 20: {last}");
     assert!(
         rows[60..].iter().filter(|r| r.terminated == 1).count() >= 15,
         "most episodes reach the flag"
     );
+}
+
+/// The MountainCarContinuous preset (a Gaussian policy on Fourier features, S&B §13.7): its
+/// first episodes spend the 999 steps without reaching the flag, and it ends with a last-100
+/// mean at Gymnasium's threshold of 90. The action is real, so episodes.csv has no non-greedy
+/// column, and the greedy policy (μ) reaches the flag too.
+#[test]
+fn mountain_car_continuous_preset_learns_a_gaussian_policy() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("mcc");
+    let rows = train_preset(
+        &dir,
+        "--env mountain-car-continuous --algo actor-critic --param linear --distribution gaussian --policy-features fourier --fourier-basis coupled --fourier-order 3 --alpha-theta 0.0003 --alpha-w 0.03 --lambda-theta 0.9 --lambda-w 0.9 --gamma 0.999 --episodes 200",
+    );
+    let csv = std::fs::read_to_string(dir.join("episodes.csv")).expect("episodes.csv");
+    assert!(!csv.lines().next().unwrap_or("").contains("non_greedy"), "{csv:.200}");
+    let mean = mean_return;
+    assert!(rows[0].length == 999 && rows[0].truncated == 1, "{:?}", rows[0]);
+    let last100 = mean(&rows[100..]);
+    assert!(last100 >= 90.0, "last 100: {last100}");
+    let e = run(&["evaluate", dir.to_str().expect("utf-8"), "--episodes", "10"]);
+    assert!(e.status.success(), "{}", stderr(&e));
+    let out = String::from_utf8_lossy(&e.stdout).to_string();
+    let greedy: f64 = out
+        .split("return ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|m| m.parse().ok())
+        .unwrap_or_else(|| panic!("no mean return in {out}"));
+    assert!(greedy >= 90.0, "greedy mean {greedy}: {out}");
+}
+
+/// The Pendulum preset's settings for 300 of its 600 episodes: from the random policy's
+/// ≈ −1150 to swinging up and balancing (the preset, seed 0, measured: first 20 −1150.1,
+/// episodes 251–300 −201.7).
+#[test]
+fn pendulum_preset_learns_the_swing_up() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("pendulum");
+    let rows = train_preset(
+        &dir,
+        "--env pendulum --algo actor-critic --param linear --distribution gaussian --policy-features fourier --fourier-basis coupled --value-input state --fourier-order 7 --alpha-theta 0.001 --alpha-w 0.03 --gamma 0.95 --episodes 300",
+    );
+    let mean = mean_return;
+    let (first, last) = (mean(&rows[..20]), mean(&rows[250..]));
+    assert!(first < -900.0 && last > -400.0, "first 20: {first}, last 50: {last}");
+    assert!(
+        rows.iter().all(|r| r.truncated == 1 && r.terminated == 0),
+        "Pendulum never terminates"
+    );
+}
+
+/// Train a preset's command (flags as one line, as the README gives them) into `dir`; its rows.
+fn train_preset(dir: &std::path::Path, flags: &str) -> Vec<pgrad::run::record::EpisodeRow> {
+    let args: Vec<&str> = flags.split_whitespace().collect();
+    let o = train_into(dir, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    read_episodes(&dir.join("episodes.csv")).expect("rows")
+}
+
+/// The mean return of `rows`.
+fn mean_return(rows: &[pgrad::run::record::EpisodeRow]) -> f64 {
+    rows.iter().map(|e| e.episode_return).sum::<f64>() / rows.len() as f64
 }
