@@ -29,9 +29,9 @@ START=$(date +%s)
 
 # Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
-  E300=8; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3
+  E200=6; E300=8; E600=9; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SEEDS3=0..1; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3
 else
-  E300=300; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20
+  E200=200; E300=300; E600=600; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS3=0..3; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20
 fi
 
 # Which reproduction the functions below write: `part book` or `part study`.
@@ -230,6 +230,38 @@ sweep mountaincar_preset_ac_traces --env mountain-car --algo actor-critic --para
 table mountaincar_preset_ac_traces
 plot mountaincar_preset_ac_traces.png "$WORK/mountaincar_preset_ac_traces" --smooth $SMOOTH --band std \
   --title "MountainCar-v0: linear actor-critic with traces, Fourier policy and value (mean ± std of seeds)"
+
+# MountainCarContinuous-v0 by the Gaussian policy of S&B 13.7 (μ and ln σ linear in one coupled
+# Fourier basis of the state, M = 3), actor-critic with traces, γ = 0.999: the preset on 5 seeds,
+# and the search around it on 3 (M × α_θ × α_w).
+MCC=(--env mountain-car-continuous --algo actor-critic --param linear --distribution gaussian --policy-features fourier
+  --fourier-basis coupled --lambda-theta 0.9 --lambda-w 0.9 --gamma 0.999 --episodes $E200)
+sweep mountaincarcontinuous_preset_gaussian "${MCC[@]}" --fourier-order 3 --alpha-theta 0.0003 --alpha-w 0.03
+SWEEP_SEEDS=$SEEDS3 sweep mountaincarcontinuous_search "${MCC[@]}" --fourier-order 2,3,4 \
+  --alpha-theta 0.0003,0.001,0.003 --alpha-w 0.01,0.03,0.1
+table mountaincarcontinuous_preset_gaussian
+table mountaincarcontinuous_search
+plot mountaincarcontinuous_preset_gaussian.png "$WORK/mountaincarcontinuous_preset_gaussian" --smooth $SMOOTH --band std \
+  --hline "90=Gymnasium's threshold" \
+  --title "MountainCarContinuous-v0: Gaussian actor-critic with traces, Fourier features (mean ± std of seeds)"
+
+# Pendulum-v1 by the Gaussian policy and one-step actor-critic, μ and ln σ linear in one coupled
+# Fourier basis of (θ, θ̇) (M = 7), γ = 0.95: the preset on 5 seeds, the same for 1000 episodes
+# and with traces (λ = 0.8) beside it, and the search on 3 seeds (M × α_θ × α_w, 45 settings).
+PEN=(--env pendulum --algo actor-critic --param linear --distribution gaussian --policy-features fourier
+  --fourier-basis coupled --value-input state --gamma 0.95)
+sweep pendulum_preset_gaussian "${PEN[@]}" --fourier-order 7 --alpha-theta 0.001 --alpha-w 0.03 --episodes $E600
+sweep pendulum_preset_long "${PEN[@]}" --fourier-order 7 --alpha-theta 0.001 --alpha-w 0.03 --episodes $E1000
+sweep pendulum_preset_traces "${PEN[@]}" --fourier-order 7 --alpha-theta 0.001 --alpha-w 0.03 --episodes $E600 \
+  --lambda-theta 0.8 --lambda-w 0.8
+SWEEP_SEEDS=$SEEDS3 sweep pendulum_search "${PEN[@]}" --fourier-order 3,4,5,6,7 --alpha-theta 0.0005,0.001,0.002 \
+  --alpha-w 0.01,0.03,0.1 --episodes $E600
+merge pendulum_presets "$WORK/pendulum_preset_gaussian" "$WORK/pendulum_preset_long" "$WORK/pendulum_preset_traces"
+table pendulum_search
+# (The preset's 600 episodes are the first 600 of the 1000-episode runs: one curve shows both.)
+plot pendulum_presets.png "$WORK/pendulum_preset_long" "$WORK/pendulum_preset_traces" \
+  --smooth $SMOOTH --band std --hline "-200=solved (pgrad's threshold)" \
+  --title "Pendulum-v1: Gaussian actor-critic, Fourier features; the preset stops at 600 (mean ± std of seeds)"
 
 # Sutton & Barto's own Figures 13.1 and 13.2: the short corridor (Example 13.1), 100 runs of 1000
 # episodes, θ started at π(right) ≈ 0.05 and π floored at 0.05, as the book's authors' code does;

@@ -26,6 +26,10 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         "fig14_acrobot_ac",
         "acrobot_presets",
         "acrobot_init_filter",
+        "mountaincarcontinuous_preset_gaussian",
+        "mountaincarcontinuous_search",
+        "pendulum_presets",
+        "pendulum_search",
     ] {
         let md = read(book.join(format!("{table}.md")));
         assert!(md.contains("| Mean Sum Rewards"), "{table}: {md}");
