@@ -264,10 +264,43 @@ impl SettingsArgs {
     }
 }
 
+/// When a run writes resumable checkpoints while it trains (none of this changes results).
+#[derive(clap::Args, Debug, Clone)]
+pub struct CheckpointArgs {
+    /// Also write a resumable checkpoint every N episodes (a run killed outright resumes from its
+    /// last one) [default: only by wall time].
+    #[arg(long, allow_negative_numbers = true)]
+    pub checkpoint_every: Option<usize>,
+    /// Write a resumable checkpoint at least every M minutes of a run's wall time (0 = after
+    /// every episode).
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
+    pub checkpoint_minutes: f64,
+}
+
+impl CheckpointArgs {
+    pub fn cadence(&self) -> Result<pgrad::run::Cadence, String> {
+        if self.checkpoint_every == Some(0) {
+            return Err("--checkpoint-every must be at least 1 episode".into());
+        }
+        if !(self.checkpoint_minutes.is_finite() && self.checkpoint_minutes >= 0.0) {
+            return Err(format!(
+                "--checkpoint-minutes must be a number ≥ 0, got {}",
+                self.checkpoint_minutes
+            ));
+        }
+        Ok(pgrad::run::Cadence {
+            every: self.checkpoint_every,
+            seconds: self.checkpoint_minutes * 60.0,
+        })
+    }
+}
+
 #[derive(clap::Args, Debug, Clone)]
 pub struct TrainArgs {
     #[command(flatten)]
     pub settings: SettingsArgs,
+    #[command(flatten)]
+    pub checkpoints: CheckpointArgs,
     /// Hidden units of the MLPs [default: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
     #[arg(long, allow_negative_numbers = true)]
     pub hidden: Option<usize>,
@@ -352,6 +385,8 @@ pub struct SweepArgs {
     /// Sweep folder [default: sweeps/<env>__<algo>__<param>].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub checkpoints: CheckpointArgs,
 }
 
 impl SweepArgs {

@@ -85,6 +85,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
     let session = Session {
         quiet: args.settings.quiet,
         pause_after: args.pause_after,
+        checkpoints: args.checkpoints.cadence().map_err(anyhow::Error::msg)?,
     };
     pgrad::stop::install_handler();
     let (summary, out) = match &args.resume {
@@ -118,7 +119,16 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     pgrad::stop::install_handler();
-    let outcome = sweep::run_sweep(&sweep, &out, jobs, args.shard, args.vectorise, args.settings.quiet)?;
+    let cadence = args.checkpoints.cadence().map_err(anyhow::Error::msg)?;
+    let outcome = sweep::run_sweep(
+        &sweep,
+        &out,
+        jobs,
+        args.shard,
+        args.vectorise,
+        args.settings.quiet,
+        cadence,
+    )?;
     let stopped = pgrad::stop::requested();
     let (runs, unfinished) = match table::collect_runs(std::slice::from_ref(&out)) {
         Ok(found) => found,

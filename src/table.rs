@@ -406,6 +406,7 @@ pub(crate) mod tests {
                 seconds_forward_backward: 0.0,
                 seconds_optimizer: 0.0,
                 vectorised: None,
+                checkpoint_episode: None,
             },
         }
     }

@@ -82,6 +82,12 @@ pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRow>, csv::Error> {
     csv::Reader::from_path(path)?.deserialize().collect()
 }
 
+/// The first `n` rows of `episodes.csv` (fewer if it has fewer), whatever follows them (the
+/// row a killed run was writing may be cut short).
+pub fn read_episode_prefix(path: &Path, n: usize) -> Result<Vec<EpisodeRow>, csv::Error> {
+    csv::Reader::from_path(path)?.deserialize().take(n).collect()
+}
+
 /// What the initialisation filter did, for `summary.json` and tables.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct InitReport {
@@ -110,6 +116,9 @@ pub struct Summary {
     pub mean_return: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub std_return: f64,
+    /// NaN before the first episode; ±∞ (also `null`) are possible once a diverging Gaussian's
+    /// returns overflow their squares.
+    #[serde(deserialize_with = "nan_if_null")]
     pub last100_mean: f64,
     pub solved_threshold: f64,
     /// First episode (1-based) at which the mean of the last 100 episodes reached the threshold.
@@ -143,6 +152,10 @@ pub struct Summary {
     /// above are then the whole batch's, and `wall_seconds` the batch's time until this run left.
     #[serde(default)]
     pub vectorised: Option<usize>,
+    /// A `running` run's last periodic checkpoint: the episodes it holds (absent once the run
+    /// ends, and before its first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_episode: Option<usize>,
 }
 
 /// JSON has no NaN (serde_json writes `null`): read `null` back as NaN, so that every summary

@@ -8,8 +8,28 @@ use crate::config::RunConfig;
 use crate::learn::{EpisodeStats, LaneParams, OptimizerState, Timing};
 use crate::param::ModelSpec;
 use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// When a run writes a resumable checkpoint while it trains (besides at its end), so that a run
+/// killed outright (SIGKILL, a lost node) loses at most that much: every `every` episodes, and
+/// at least every `seconds` of wall time. Never changes a run's results.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cadence {
+    pub every: Option<usize>,
+    pub seconds: f64,
+}
+
+impl Default for Cadence {
+    /// Every 5 minutes.
+    fn default() -> Self {
+        Cadence {
+            every: None,
+            seconds: 300.0,
+        }
+    }
+}
 
 /// What the loop accumulates; rebuilt from `episodes.csv` on resume.
 #[derive(Default)]
@@ -74,6 +94,7 @@ impl Progress {
             seconds_forward_backward: 0.0,
             seconds_optimizer: 0.0,
             vectorised: None,
+            checkpoint_episode: None,
         }
     }
 }
@@ -98,6 +119,11 @@ pub struct Recorder {
     best: Option<Kept>,
     diverged_at: Option<usize>,
     started: Instant,
+    cadence: Cadence,
+    /// When the last periodic checkpoint was written (or the run started).
+    last_checkpoint: Instant,
+    /// `best` changed since `best.pgrad` was last written.
+    best_unsaved: bool,
 }
 
 /// A run's parameters at the end of an episode.
@@ -127,6 +153,7 @@ impl Recorder {
         initial: Kept,
         started: Instant,
         earlier: &[EpisodeRow],
+        cadence: Cadence,
     ) -> Result<Self> {
         let path = out.join(EPISODES_FILE);
         let log = EpisodeLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
@@ -142,6 +169,9 @@ impl Recorder {
             best: None,
             diverged_at: None,
             started,
+            cadence,
+            last_checkpoint: Instant::now(),
+            best_unsaved: false,
         };
         for r in earlier {
             recorder
@@ -234,8 +264,36 @@ impl Recorder {
         self.last_good = keep(episode)?;
         if improved {
             self.best = Some(self.last_good.clone());
+            self.best_unsaved = true;
+        }
+        let due = self.cadence.every.is_some_and(|n| episode % n == 0)
+            || self.last_checkpoint.elapsed().as_secs_f64() >= self.cadence.seconds;
+        if due && episode < self.cfg.episodes {
+            self.checkpoint(episode)?;
         }
         Ok(Recorded::Continue)
+    }
+
+    /// A periodic checkpoint after `episode`: `checkpoint.pgrad` (and `best.pgrad` if the best
+    /// moved), each written whole, then a `running` summary saying where it is. The rows after
+    /// it in `episodes.csv` are what a resume drops.
+    fn checkpoint(&mut self, episode: usize) -> Result<()> {
+        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.bytes(&self.last_good)?)
+            .context("cannot write the checkpoint")?;
+        if self.best_unsaved {
+            if let Some(best) = &self.best {
+                write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.bytes(best)?)
+                    .context("cannot write the best checkpoint")?;
+            }
+            self.best_unsaved = false;
+        }
+        let mut summary = self
+            .progress
+            .summary(&self.cfg, RunStatus::Running, None, &self.init, self.wall());
+        summary.checkpoint_episode = Some(episode);
+        write_json_atomic(&self.out.join(SUMMARY_FILE), &summary).context("cannot write summary.json")?;
+        self.last_checkpoint = Instant::now();
+        Ok(())
     }
 
     fn write_summary(&self, status: RunStatus, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {

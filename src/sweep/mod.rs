@@ -19,6 +19,7 @@ pub use plan::{parse_vectorise, Vectorise, Work, MAX_VECTORISE};
 use crate::config::RunConfig;
 use crate::run::fsio::write_json_atomic;
 use crate::run::record::{RunStatus, Summary};
+use crate::run::Cadence;
 use crate::train::{self, Session};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -134,6 +135,7 @@ pub fn run_sweep(
     shard: Option<Shard>,
     vectorise: Vectorise,
     quiet: bool,
+    checkpoints: Cadence,
 ) -> Result<SweepOutcome> {
     sweep.validate()?;
     let sweep = &sweep.clone().resolved();
@@ -201,9 +203,9 @@ pub fn run_sweep(
                     }
                     let t0 = Instant::now();
                     let results = if in_children {
-                        children.run(item, out)
+                        children.run(item, out, checkpoints)
                     } else {
-                        execute(item, out)
+                        execute(item, out, checkpoints)
                     };
                     let seconds = t0.elapsed().as_secs_f64();
                     for (cfg, result) in results {
@@ -231,10 +233,11 @@ pub fn run_sweep(
 }
 
 /// Run one work item in this process: each of its runs and what became of it.
-pub fn execute(item: &Work, out: &Path) -> Vec<(RunConfig, Result<Summary>)> {
+pub fn execute(item: &Work, out: &Path, checkpoints: Cadence) -> Vec<(RunConfig, Result<Summary>)> {
     let session = Session {
         quiet: true,
         pause_after: None,
+        checkpoints,
     };
     let dir = |cfg: &RunConfig| out.join("runs").join(run_name(cfg));
     match item {
@@ -242,7 +245,7 @@ pub fn execute(item: &Work, out: &Path) -> Vec<(RunConfig, Result<Summary>)> {
         Work::Resume(cfg) => vec![(cfg.clone(), train::resume(&dir(cfg), session))],
         Work::Batch(cfgs) => {
             let dirs: Vec<PathBuf> = cfgs.iter().map(dir).collect();
-            let results = train::train_batch(cfgs, &dirs);
+            let results = train::train_batch(cfgs, &dirs, checkpoints);
             cfgs.iter().cloned().zip(results).collect()
         }
     }

@@ -45,9 +45,14 @@ fn is_finished(dir: &Path, cfg: &RunConfig) -> bool {
     same_config(dir, cfg) && matches!(crate::run::status(dir), Some(RunStatus::Complete | RunStatus::Diverged))
 }
 
-/// An interrupted run with the same config is resumed, not restarted.
+/// An interrupted run with the same config is resumed, not restarted: one stopped cleanly
+/// (`interrupted`), or one killed outright (still `running`: its last periodic checkpoint).
 fn is_interrupted(dir: &Path, cfg: &RunConfig) -> bool {
-    same_config(dir, cfg) && crate::run::status(dir) == Some(RunStatus::Interrupted)
+    same_config(dir, cfg)
+        && matches!(
+            crate::run::status(dir),
+            Some(RunStatus::Interrupted | RunStatus::Running)
+        )
 }
 
 /// What one worker does next.

@@ -9,10 +9,10 @@ use crate::learn::{lockstep, Agent, Lane, Next, OptimizerState};
 use crate::param::{AnyPolicy, AnyValue};
 use crate::run::checkpoint;
 use crate::run::fsio::write_json_atomic;
-use crate::run::record::{read_episodes, InitReport, RunStatus, Summary};
+use crate::run::record::{read_episode_prefix, InitReport, RunStatus, Summary};
 use crate::run::{
-    prepare_run_dir, read_config, read_summary, remove_if_unstarted, Kept, Recorded, Recorder, CHECKPOINT_FILE,
-    CONFIG_FILE, EPISODES_FILE,
+    prepare_run_dir, read_config, read_summary, remove_if_unstarted, Cadence, Kept, Recorded, Recorder,
+    CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE,
 };
 use anyhow::{bail, Context, Result};
 use burn::module::Module;
@@ -30,6 +30,8 @@ pub struct Session {
     /// Stop after this many episodes of this session, exactly as if interrupted (for schedulers
     /// that grant time slots; continue with `--resume`).
     pub pause_after: Option<usize>,
+    /// When to write periodic checkpoints.
+    pub checkpoints: Cadence,
 }
 
 /// Train `cfg` into the run folder `out` (created; must not hold another run unless `force`).
@@ -41,7 +43,7 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
     let mut results = in_pool(move || {
         let started = Instant::now();
         let device = cfg.backend.train_device();
-        let prepared = fresh(&cfg, &dir, &device, started);
+        let prepared = fresh(&cfg, &dir, &device, started, session.checkpoints);
         train_lanes(vec![prepared], session, false)
     });
     let result = results
@@ -54,26 +56,35 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
 }
 
 /// Continue the interrupted run in `out` exactly where it stopped: the records and parameters
-/// of the resumed run equal those of a run that was never interrupted.
+/// of the resumed run equal those of a run that was never interrupted. A run killed outright
+/// (its summary still says `running`) continues from its last periodic checkpoint, the rows
+/// after it dropped; one killed before its first checkpoint starts again from its config.
 pub fn resume(out: &Path, session: Session) -> Result<Summary> {
     let cfg = read_config(out).with_context(|| format!("{} holds no run to resume", out.display()))?;
     cfg.validate()?;
-    match crate::run::status(out) {
-        Some(RunStatus::Interrupted) => {}
+    let killed = match crate::run::status(out) {
+        Some(RunStatus::Interrupted) => false,
+        Some(RunStatus::Running) => true,
         Some(RunStatus::Complete) => bail!("{} is complete: nothing to resume", out.display()),
         Some(RunStatus::Diverged) => bail!("{} diverged: resuming would diverge again", out.display()),
-        Some(RunStatus::Running) | None => {
-            bail!(
-                "{} was not interrupted cleanly (no interrupted checkpoint); train it again with --force",
-                out.display()
-            )
-        }
+        None => bail!(
+            "{} has no readable summary.json: train it again with --force",
+            out.display()
+        ),
+    };
+    let from_start = killed && !out.join(CHECKPOINT_FILE).exists();
+    if from_start {
+        prepare_run_dir(out, true)?;
     }
     let out = out.to_path_buf();
     let mut results = in_pool(move || {
         let started = Instant::now();
         let device = cfg.backend.train_device();
-        let prepared = resumed(&cfg, &out, &device, started);
+        let prepared = if from_start {
+            fresh(&cfg, &out, &device, started, session.checkpoints)
+        } else {
+            resumed(&cfg, &out, &device, started, session.checkpoints)
+        };
         train_lanes(vec![prepared], session, false)
     });
     results
@@ -84,7 +95,7 @@ pub fn resume(out: &Path, session: Session) -> Result<Summary> {
 /// Train fresh runs `cfgs` into `dirs` (replacing what they hold) as the lanes of one batch, one
 /// result per run in the same order. Their parameters must have one shape (see
 /// [`RunConfig::batch_key`]); each lane's records equal those of its run alone.
-pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf]) -> Vec<Result<Summary>> {
+pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf], checkpoints: Cadence) -> Vec<Result<Summary>> {
     in_pool(|| {
         let started = Instant::now();
         let Some(first) = cfgs.first() else {
@@ -104,12 +115,13 @@ pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf]) -> Vec<Result<Summary>>
             .map(|(cfg, dir)| {
                 cfg.validate()?;
                 prepare_run_dir(dir, true)?;
-                fresh(cfg, dir, &device, started).inspect_err(|_| remove_if_unstarted(dir))
+                fresh(cfg, dir, &device, started, checkpoints).inspect_err(|_| remove_if_unstarted(dir))
             })
             .collect();
         let quiet = Session {
             quiet: true,
             pause_after: None,
+            checkpoints,
         };
         train_lanes(prepared, quiet, true)
     })
@@ -126,7 +138,7 @@ struct Prepared {
 }
 
 /// Write the config, draw the initial parameters and open the records of a new run.
-fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant) -> Result<Prepared> {
+fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence: Cadence) -> Result<Prepared> {
     let cfg = &cfg.clone().resolved();
     write_json_atomic(&dir.join(CONFIG_FILE), cfg)
         .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))?;
@@ -141,7 +153,7 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant) -> Resu
         },
         episodes: 0,
     };
-    let recorder = Recorder::create(cfg, dir, init, initial, started, &[])?;
+    let recorder = Recorder::create(cfg, dir, init, initial, started, &[], cadence)?;
     Ok(Prepared {
         cfg: cfg.clone(),
         policy,
@@ -153,14 +165,16 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant) -> Resu
 
 /// The parameters, optimiser state and records of an interrupted run, exactly as they were at
 /// its checkpoint; every later episode draws from its own (seed, episode) stream.
-fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant) -> Result<Prepared> {
+fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant, cadence: Cadence) -> Result<Prepared> {
     let checkpoint_path = out.join(CHECKPOINT_FILE);
     let episodes_path = out.join(EPISODES_FILE);
     let initial =
         std::fs::read(&checkpoint_path).with_context(|| format!("cannot read {}", checkpoint_path.display()))?;
     let loaded = checkpoint::load(&checkpoint_path, device)?;
     let done = loaded.meta.episodes_trained;
-    let mut rows = read_episodes(&episodes_path).with_context(|| format!("cannot read {}", episodes_path.display()))?;
+    // A kill can cut the last row short: only the checkpoint's rows are read.
+    let rows = read_episode_prefix(&episodes_path, done)
+        .with_context(|| format!("cannot read {}", episodes_path.display()))?;
     if rows.len() < done {
         bail!(
             "{} has {} rows but the checkpoint is at episode {done}",
@@ -168,11 +182,10 @@ fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant) -> Re
             rows.len()
         );
     }
-    rows.truncate(done);
     let init = read_summary(out)
         .and_then(|s| s.init_draws.zip(s.init_filter_steps))
         .map(|(draws, steps)| InitReport { draws, steps });
-    let recorder = Recorder::create(cfg, out, init, Kept::Encoded(initial), started, &rows)?;
+    let recorder = Recorder::create(cfg, out, init, Kept::Encoded(initial), started, &rows, cadence)?;
     Ok(Prepared {
         cfg: cfg.clone(),
         policy: loaded.policy.train(),

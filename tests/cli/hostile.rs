@@ -152,6 +152,18 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "--initial-theta",
         ),
         (vec!["plot", o, "--out", o, "--hline", "low"], "--hline"),
+        (
+            vec!["train", "--out", o, "--checkpoint-every", "0"],
+            "--checkpoint-every",
+        ),
+        (
+            vec!["sweep", "--out", o, "--checkpoint-minutes", "-1"],
+            "--checkpoint-minutes",
+        ),
+        (
+            vec!["train", "--out", o, "--checkpoint-minutes", "NaN"],
+            "--checkpoint-minutes",
+        ),
         // A distribution of the other kind of action, and discrete-only flags on a Gaussian.
         (
             vec!["train", "--out", o, "--distribution", "gaussian"],

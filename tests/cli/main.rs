@@ -4,6 +4,7 @@
 mod common;
 mod evaluate;
 mod hostile;
+mod killed;
 mod reliability;
 mod render;
 mod reproduce;

@@ -1,0 +1,197 @@
+//! Runs killed outright (SIGKILL: no handler runs, nothing is flushed but what was written)
+//! resume from their last periodic checkpoint to the records of runs never killed: a run alone,
+//! a vectorised batch, and a sweep worker. The kill points are drawn at random each time; a
+//! failure names them.
+
+use crate::common::*;
+use pgrad::run::record::RunStatus;
+use std::path::Path;
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+/// A run with per-episode updates of a network, a few seconds long.
+const RUN: [&str; 8] = [
+    "--param",
+    "mlp",
+    "--alpha-theta",
+    "2^-9",
+    "--alpha-w",
+    "2^-8",
+    "--episodes",
+    "120",
+];
+
+/// `n` kill points in `lo..hi` (episode rows on disk), from the clock.
+fn kill_points(n: usize, lo: usize, hi: usize) -> Vec<usize> {
+    let mut x = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(7, |d| d.as_nanos() as u64)
+        | 1;
+    (0..n)
+        .map(|_| {
+            // xorshift64
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            lo + (x % (hi - lo) as u64) as usize
+        })
+        .collect()
+}
+
+/// Wait until some run folder under `dirs()` has at least `rows` episode rows, then SIGKILL
+/// `pid`.
+fn kill_at(pid: u32, rows: usize, dirs: impl Fn() -> Vec<std::path::PathBuf>) {
+    let t0 = Instant::now();
+    while !dirs().iter().any(|d| episode_rows(d) >= rows) && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    // SAFETY: kill(2) has no memory effects; the pid is our child, not yet reaped.
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+}
+
+fn reap(mut child: Child) {
+    let status = child.wait().expect("wait");
+    assert_eq!(
+        std::os::unix::process::ExitStatusExt::signal(&status),
+        Some(libc::SIGKILL),
+        "the child was killed, not finished: {status}"
+    );
+}
+
+/// What must match between two runs: every episode row but its wall clock, and the summary
+/// but its timings.
+fn records(dir: &Path) -> (String, String) {
+    let s = summary(dir);
+    let summary = format!(
+        "{:?} {} {} {} {} {:?} {:?} {}",
+        s.status,
+        s.episodes,
+        s.mean_return,
+        s.std_return,
+        s.last100_mean,
+        s.solved_at_episode,
+        s.best100_episode,
+        s.total_steps
+    );
+    (episodes_without_wall_clock(dir), summary)
+}
+
+#[test]
+fn a_run_killed_by_sigkill_resumes_from_its_last_periodic_checkpoint_exactly() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let straight = tmp.path().join("straight");
+    assert!(train_into(&straight, &RUN).status.success());
+    let points = kill_points(3, 3, 110);
+    for (i, &at) in points.iter().enumerate() {
+        let dir = tmp.path().join(format!("killed{i}"));
+        let child = pgrad()
+            .args(["train", "--quiet", "--checkpoint-every", "7", "--out"])
+            .arg(&dir)
+            .args(RUN)
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("spawn");
+        kill_at(child.id(), at, || vec![dir.clone()]);
+        reap(child);
+        let s = summary(&dir);
+        assert_eq!(s.status, RunStatus::Running, "killed at {at} (points {points:?})");
+        let checkpoint = s.checkpoint_episode.unwrap_or(0);
+        assert!(
+            checkpoint <= episode_rows(&dir) && checkpoint % 7 == 0,
+            "killed at {at}: the checkpoint at {checkpoint} is a periodic one before the last row"
+        );
+        let o = run(&["train", "--quiet", "--resume", dir.to_str().expect("utf-8")]);
+        assert!(o.status.success(), "killed at {at}: {}", stderr(&o));
+        assert_eq!(records(&dir), records(&straight), "killed at {at} (points {points:?})");
+    }
+}
+
+/// A vectorised batch (in this process) and a sweep worker (a child process) killed by SIGKILL:
+/// running the sweep again resumes their runs, and each equals its run alone.
+#[test]
+fn a_killed_batch_and_a_killed_sweep_worker_resume_when_the_sweep_runs_again() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let seeds = ["0", "1", "2"];
+    let alone: Vec<(String, String)> = seeds
+        .iter()
+        .map(|s| {
+            let dir = tmp.path().join(format!("alone{s}"));
+            assert!(train_into(&dir, &[&RUN[..], &["--seed", s]].concat()).status.success());
+            records(&dir)
+        })
+        .collect();
+    let points = kill_points(2, 3, 100);
+    for (i, (case, jobs, vectorise)) in [("batch", "1", "3"), ("worker", "2", "1")].into_iter().enumerate() {
+        let sw = tmp.path().join(format!("sweep-{case}"));
+        let sweep: Vec<&str> = [
+            &["sweep", "--quiet", "--checkpoint-every", "5", "--seeds", "0..3"][..],
+            &[
+                "--jobs",
+                jobs,
+                "--vectorise",
+                vectorise,
+                "--out",
+                sw.to_str().expect("utf-8"),
+            ],
+            &RUN,
+        ]
+        .concat();
+        let at = points[i];
+        let child = pgrad()
+            .args(&sweep)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn");
+        let target = if jobs == "1" {
+            child.id()
+        } else {
+            // A worker: a child process of the sweep.
+            let t0 = Instant::now();
+            loop {
+                // Spawned from the sweep's worker threads: each thread lists its own children.
+                let tasks = std::fs::read_dir(format!("/proc/{}/task", child.id())).expect("/proc");
+                let kids: String = tasks
+                    .flatten()
+                    .map(|t| std::fs::read_to_string(t.path().join("children")).unwrap_or_default())
+                    .collect::<Vec<_>>()
+                    .join(" ");
+                if let Some(pid) = kids.split_whitespace().next().and_then(|p| p.parse().ok()) {
+                    break pid;
+                }
+                assert!(t0.elapsed() < Duration::from_secs(30), "no sweep worker started");
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        };
+        kill_at(target, at, || run_dirs(&sw));
+        if jobs == "1" {
+            reap(child);
+        } else {
+            // The parent reports the worker's runs as failed and finishes the others.
+            let out = child.wait_with_output().expect("wait");
+            assert!(!out.status.success(), "a sweep whose worker died cannot succeed");
+        }
+        let killed: Vec<_> = run_dirs(&sw)
+            .into_iter()
+            .filter(|d| summary(d).status == RunStatus::Running)
+            .collect();
+        assert!(
+            !killed.is_empty(),
+            "{}: killed at {at}, some run was left running",
+            case
+        );
+        let o = run(&sweep);
+        assert!(o.status.success(), "{}: {}", case, stderr(&o));
+        for (seed, expected) in seeds.iter().zip(&alone) {
+            let dir = sw
+                .join("runs")
+                .join(format!("at0.001953125__aw0.00390625__h128__s{seed}"));
+            assert_eq!(
+                &records(&dir),
+                expected,
+                "{}: seed {seed}, killed at {at} ({points:?})",
+                case
+            );
+        }
+    }
+}
