@@ -10,7 +10,7 @@ use pgrad::config::{
 use pgrad::env::{ActionSpace, EnvKind};
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
 use pgrad::param::{Distribution, FourierKind};
-use pgrad::sweep::{parse_seeds, parse_shard, parse_vectorise, Grid, Shard, Sweep, Vectorise};
+use pgrad::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, Grid, ShardArg, Sweep, Vectorise};
 use std::path::PathBuf;
 
 /// A flag that takes one of a setting's names (those `config.json` uses).
@@ -375,8 +375,15 @@ pub struct SweepArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Run only the K-th of N deterministic slices of the grid, e.g. 2/4.
-    #[arg(long, value_parser = parse_shard)]
-    pub shard: Option<Shard>,
+    /// With `auto`: the slice of this scheduler task, from Slurm's SLURM_ARRAY_TASK_* variables,
+    /// a Kubernetes Indexed Job's JOB_COMPLETION_INDEX (with --shards N or PGRAD_SHARDS), or
+    /// PGRAD_SHARD=K/N; with none of them, an error.
+    #[arg(long, value_parser = parse_shard_arg)]
+    pub shard: Option<ShardArg>,
+    /// The number of shards, for `--shard auto` where the scheduler does not say it (a Kubernetes
+    /// Indexed Job: its `completions`); checked against the scheduler's count where it does.
+    #[arg(long, allow_negative_numbers = true)]
+    pub shards: Option<usize>,
     /// Train up to K fresh runs whose parameters share one shape as one batched model, or `auto`
     /// (each shape's runs dealt into --jobs batches); every run's records equal those of the run
     /// alone. 1 = off.

@@ -15,6 +15,7 @@ use cli::{BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs
 use pgrad::env::verify;
 use pgrad::evaluate::{evaluate, EvalOptions};
 use pgrad::run::fsio::write_atomic;
+use pgrad::sweep::ShardArg;
 use pgrad::train::{describe, train, Session};
 use pgrad::{plot, sweep, table};
 use std::path::PathBuf;
@@ -118,17 +119,25 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    let shard = match (args.shard, args.shards) {
+        (_, Some(0)) => bail!("--shards must be at least 1"),
+        (None, Some(_)) => bail!("--shards goes with --shard auto"),
+        (None, None) => None,
+        (Some(ShardArg::Fixed(s)), shards) => {
+            if shards.is_some_and(|n| n != s.n) {
+                bail!("--shards {} disagrees with --shard {s}", shards.unwrap_or(0));
+            }
+            Some((s, format!("--shard {s}")))
+        }
+        (Some(ShardArg::Auto), shards) => {
+            let (s, source) =
+                sweep::from_scheduler(|name| std::env::var(name).ok(), shards).map_err(anyhow::Error::msg)?;
+            Some((s, source))
+        }
+    };
     pgrad::stop::install_handler();
     let cadence = args.checkpoints.cadence().map_err(anyhow::Error::msg)?;
-    let outcome = sweep::run_sweep(
-        &sweep,
-        &out,
-        jobs,
-        args.shard,
-        args.vectorise,
-        args.settings.quiet,
-        cadence,
-    )?;
+    let outcome = sweep::run_sweep(&sweep, &out, jobs, shard, args.vectorise, args.settings.quiet, cadence)?;
     let stopped = pgrad::stop::requested();
     let (runs, unfinished) = match table::collect_runs(std::slice::from_ref(&out)) {
         Ok(found) => found,

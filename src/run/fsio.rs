@@ -25,12 +25,49 @@ pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> std::io
     write_atomic(path, text.as_bytes())
 }
 
+/// A temporary name beside `path` that no other writer uses: not another thread (a counter),
+/// nor another process, nor a process on another machine sharing the folder (its host name).
 fn temp_path(path: &Path) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    path.with_file_name(format!(".{name}.tmp{}-{}-{n}", std::process::id(), host_name()))
+}
+
+/// This machine's host name (`unknown` if it cannot be read).
+pub fn host_name() -> String {
+    let mut buf = [0u8; 256];
+    // SAFETY: gethostname writes at most `buf.len()` bytes into `buf`.
+    let ok = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) } == 0;
+    let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+    match std::str::from_utf8(&buf[..end]) {
+        Ok(h) if ok && !h.is_empty() => h.replace(['/', '\\'], "_"),
+        _ => "unknown".into(),
+    }
+}
+
+/// Create `path` holding `value` only if it does not exist yet, atomically: the whole file is
+/// written under a temporary name and hard-linked into place, which fails if another writer
+/// (also on another machine of a shared filesystem) got there first. True if this call created it.
+pub fn create_json_once<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Result<bool> {
+    let tmp = temp_path(path);
+    let mut text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    text.push('\n');
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.flush()?;
+        match std::fs::hard_link(&tmp, path) {
+            Ok(()) => Ok(true),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+            Err(e) => Err(e),
+        }
+    })();
+    let _ = std::fs::remove_file(&tmp);
+    result
 }
 
 /// A fresh folder under the system's temporary folder, removed with everything in it when

@@ -1,4 +1,4 @@
-//! A sweep's grid: its axes (from flags or a TOML/JSON file), seed lists, shards and run names.
+//! A sweep's grid: its axes (from flags or a TOML/JSON file), seed lists and run names.
 
 use crate::config::parse_step_size;
 use anyhow::{Context, Result};
@@ -104,31 +104,6 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
     Ok(seeds)
 }
 
-/// The K-th (1-based) of N slices.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    pub k: usize,
-    pub n: usize,
-}
-
-pub fn parse_shard(s: &str) -> Result<Shard, String> {
-    let (k, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("cannot read shard {s:?}: use K/N, e.g. 2/4"))?;
-    let (k, n): (usize, usize) = (
-        k.trim()
-            .parse()
-            .map_err(|_| format!("cannot read shard {s:?}: K must be an integer"))?,
-        n.trim()
-            .parse()
-            .map_err(|_| format!("cannot read shard {s:?}: N must be an integer"))?,
-    );
-    if n == 0 || k == 0 || k > n {
-        return Err(format!("shard {s:?}: need 1 ≤ K ≤ N"));
-    }
-    Ok(Shard { k, n })
-}
-
 /// Read a grid file (TOML, or JSON when it ends in .json).
 pub fn read_grid(path: &Path) -> Result<Grid> {
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read grid file {}", path.display()))?;
@@ -142,7 +117,7 @@ pub fn read_grid(path: &Path) -> Result<Grid> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::Sweep;
+    use super::super::{parse_shard, Shard, Sweep};
     use super::*;
     use crate::config::run_name;
 

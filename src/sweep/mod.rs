@@ -10,14 +10,16 @@
 
 mod grid;
 mod plan;
+mod shard;
 pub mod worker;
 
 pub use crate::config::run_name;
-pub use grid::{parse_seeds, parse_shard, read_grid, Grid, Shard};
+pub use grid::{parse_seeds, read_grid, Grid};
 pub use plan::{parse_vectorise, Vectorise, Work, MAX_VECTORISE};
+pub use shard::{from_scheduler, parse_shard, parse_shard_arg, Shard, ShardArg};
 
 use crate::config::RunConfig;
-use crate::run::fsio::write_json_atomic;
+use crate::run::fsio::{create_json_once, write_json_atomic};
 use crate::run::record::{RunStatus, Summary};
 use crate::run::Cadence;
 use crate::train::{self, Session};
@@ -119,6 +121,72 @@ impl Sweep {
     }
 }
 
+/// `sweep.json`: the sweep, and how many shards share its folder (absent for one machine).
+#[derive(Serialize, Deserialize)]
+struct SweepRecord {
+    #[serde(flatten)]
+    sweep: Sweep,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    shards: Option<usize>,
+}
+
+/// What one shard records of itself in `shards/K-of-N.json` (a shared `sweep.json` cannot hold
+/// every shard's K without a read-modify-write race between machines).
+#[derive(Serialize)]
+struct ShardRecord {
+    shard: String,
+    /// Where K/N came from (`--shard K/N`, or the scheduler's variables).
+    source: String,
+    host: String,
+    pid: u32,
+    started_unix: u64,
+}
+
+/// Join the sweep in `out`: the first process to come creates `sweep.json` (once, atomically),
+/// every later one, on this machine or another sharing the folder, checks it and is refused
+/// when its sweep differs, or when it splits the grid into another number of shards (their
+/// slices would overlap). A shard then records itself in `shards/`.
+fn claim(out: &Path, sweep: &Sweep, shard: Option<(Shard, String)>) -> Result<()> {
+    let record = out.join("sweep.json");
+    let mine = SweepRecord {
+        sweep: sweep.clone(),
+        shards: shard.as_ref().map(|(s, _)| s.n),
+    };
+    let created = create_json_once(&record, &mine).with_context(|| format!("cannot write {}", record.display()))?;
+    if !created {
+        let text = std::fs::read_to_string(&record).with_context(|| format!("cannot read {}", record.display()))?;
+        let theirs: SweepRecord =
+            serde_json::from_str(&text).with_context(|| format!("{} is not a sweep record", record.display()))?;
+        if &theirs.sweep.resolved() != sweep {
+            bail!("{} holds a different sweep; choose another --out", out.display());
+        }
+        if let (Some(n), Some((s, _))) = (theirs.shards, &shard) {
+            if n != s.n {
+                bail!(
+                    "{} is split into {n} shards; shard {s} of another split would overlap theirs",
+                    out.display()
+                );
+            }
+        }
+    }
+    if let Some((s, source)) = shard {
+        let dir = out.join("shards");
+        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let me = ShardRecord {
+            shard: s.to_string(),
+            source,
+            host: crate::run::fsio::host_name(),
+            pid: std::process::id(),
+            started_unix: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs()),
+        };
+        let path = dir.join(format!("{}-of-{}.json", s.k, s.n));
+        write_json_atomic(&path, &me).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
 pub struct SweepOutcome {
     pub ran: usize,
     pub skipped: usize,
@@ -132,7 +200,7 @@ pub fn run_sweep(
     sweep: &Sweep,
     out: &Path,
     jobs: usize,
-    shard: Option<Shard>,
+    shard: Option<(Shard, String)>,
     vectorise: Vectorise,
     quiet: bool,
     checkpoints: Cadence,
@@ -142,23 +210,21 @@ pub fn run_sweep(
     if out.exists() && !out.is_dir() {
         bail!("output path {} exists and is not a folder", out.display());
     }
-    let record = out.join("sweep.json");
-    if let Ok(text) = std::fs::read_to_string(&record) {
-        let old: Sweep =
-            serde_json::from_str(&text).with_context(|| format!("{} is not a sweep record", record.display()))?;
-        if &old.resolved() != sweep {
-            bail!("{} holds a different sweep; choose another --out", out.display());
-        }
-    }
     std::fs::create_dir_all(out.join("runs"))
         .with_context(|| format!("cannot create sweep folder {}", out.display()))?;
-    write_json_atomic(&record, sweep).with_context(|| format!("cannot write {}", record.display()))?;
+    let slice = shard.as_ref().map(|(s, _)| *s);
+    let said = shard.as_ref().map(|(s, source)| format!("sweep: shard {s} ({source})"));
+    claim(out, sweep, shard)?;
+    // Printed even when quiet: a cluster task's log should say which slice it ran.
+    if let Some(line) = said {
+        eprintln!("{line}");
+    }
 
     let mine: Vec<RunConfig> = sweep
         .runs()
         .into_iter()
         .enumerate()
-        .filter(|(i, _)| shard.is_none_or(|s| i % s.n == s.k - 1))
+        .filter(|(i, _)| slice.is_none_or(|s| i % s.n == s.k - 1))
         .map(|(_, cfg)| cfg)
         .collect();
     let total = mine.len();

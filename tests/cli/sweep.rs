@@ -236,3 +236,142 @@ fn plots_are_written_as_png_and_svg() {
         .to_string_lossy()
         .contains(".tmp")));
 }
+
+/// The scheduler variables of `--shard auto` that a test sets or clears.
+const SCHEDULER_VARS: [&str; 8] = [
+    "SLURM_ARRAY_TASK_ID",
+    "SLURM_ARRAY_TASK_MIN",
+    "SLURM_ARRAY_TASK_MAX",
+    "SLURM_ARRAY_TASK_COUNT",
+    "SLURM_ARRAY_TASK_STEP",
+    "JOB_COMPLETION_INDEX",
+    "PGRAD_SHARDS",
+    "PGRAD_SHARD",
+];
+
+/// `pgrad ARGS` with exactly the scheduler variables `vars` set.
+fn with_scheduler(args: &[&str], vars: &[(&str, &str)]) -> std::process::Command {
+    let mut cmd = pgrad();
+    cmd.args(args);
+    for v in SCHEDULER_VARS {
+        cmd.env_remove(v);
+    }
+    cmd.envs(vars.iter().copied());
+    cmd
+}
+
+/// Three shards of one sweep, started at once as separate processes into one shared folder,
+/// each finding its K/N its own way (a Slurm array from 1, a Kubernetes Indexed Job, the generic
+/// variable): the folder's table equals one process's sweep of the whole grid.
+#[test]
+fn three_concurrent_shards_into_one_folder_give_the_table_of_one_machine() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let (whole, shared) = (tmp.path().join("whole"), tmp.path().join("shared"));
+    let grid = [
+        "sweep",
+        "--quiet",
+        "--episodes",
+        "40",
+        "--alpha-theta",
+        "0.01,0.02,2^-6",
+        "--alpha-w",
+        "0.001,0.01",
+        "--seeds",
+        "0..2",
+        "--jobs",
+        "1",
+    ];
+    let o = run(&[&grid[..], &["--out", whole.to_str().expect("utf-8")]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let shard_args: Vec<&str> = [
+        &grid[..],
+        &["--out", shared.to_str().expect("utf-8"), "--shard", "auto"],
+    ]
+    .concat();
+    let schedulers: [&[(&str, &str)]; 3] = [
+        &[
+            ("SLURM_ARRAY_TASK_ID", "1"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "3"),
+        ],
+        &[("JOB_COMPLETION_INDEX", "1"), ("PGRAD_SHARDS", "3")],
+        &[("PGRAD_SHARD", "3/3")],
+    ];
+    let children: Vec<_> = schedulers
+        .iter()
+        .map(|vars| {
+            with_scheduler(&shard_args, vars)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("spawn")
+        })
+        .collect();
+    let mut logs = Vec::new();
+    for child in children {
+        let out = child.wait_with_output().expect("wait");
+        let log = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{log}");
+        logs.push(log);
+    }
+    for (k, log) in logs.iter().enumerate() {
+        assert!(log.contains(&format!("sweep: shard {}/3 (", k + 1)), "{log}");
+        let record = std::fs::read_to_string(shared.join("shards").join(format!("{}-of-3.json", k + 1)))
+            .expect("each shard records itself");
+        assert!(record.contains(&format!("\"shard\": \"{}/3\"", k + 1)), "{record}");
+    }
+    assert_eq!(run_dirs(&shared).len(), 12, "the three slices cover the grid");
+    let record = std::fs::read_to_string(shared.join("sweep.json")).expect("sweep.json");
+    assert!(record.contains("\"shards\": 3"), "{record}");
+    let merged = tmp.path().join("merged");
+    let o = run(&[
+        "table",
+        shared.to_str().expect("utf-8"),
+        "--out",
+        merged.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(merged.join("table.md")).expect("table"),
+        std::fs::read_to_string(whole.join("table.md")).expect("table")
+    );
+    // A shard of another grid, or of another split of this one, is refused.
+    let other: Vec<&str> = shard_args
+        .iter()
+        .map(|a| if *a == "0.01,0.02,2^-6" { "0.01,0.02" } else { a })
+        .collect();
+    let o = with_scheduler(&other, &[("PGRAD_SHARD", "1/3")])
+        .output()
+        .expect("runs");
+    assert_input_error(&o, "different sweep");
+    let o = with_scheduler(&shard_args, &[("PGRAD_SHARD", "1/4")])
+        .output()
+        .expect("runs");
+    assert_input_error(&o, "split into 3 shards");
+}
+
+/// `--shard auto` with no scheduler's variables, or garbled ones, is one line and no work.
+#[test]
+fn shard_auto_without_a_scheduler_is_an_error_never_the_whole_grid() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let out = tmp.path().join("s");
+    let o = out.to_str().expect("utf-8");
+    let auto = ["sweep", "--episodes", "3", "--out", o, "--shard", "auto"];
+    let cases: [(&[(&str, &str)], &str); 4] = [
+        (&[], "no scheduler"),
+        (&[("SLURM_ARRAY_TASK_ID", "2")], "SLURM_ARRAY_TASK_MIN"),
+        (&[("JOB_COMPLETION_INDEX", "0")], "--shards"),
+        (&[("PGRAD_SHARD", "two/3")], "PGRAD_SHARD"),
+    ];
+    for (vars, mentions) in cases {
+        let result = with_scheduler(&auto, vars).output().expect("runs");
+        assert_input_error(&result, mentions);
+        assert!(!out.exists(), "nothing is written: {vars:?}");
+    }
+    assert_input_error(
+        &with_scheduler(&["sweep", "--out", o, "--shards", "3"], &[])
+            .output()
+            .expect("runs"),
+        "--shards",
+    );
+}
