@@ -38,9 +38,15 @@ pub fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
     }
     if out.join(CONFIG_FILE).exists() || out.join(EPISODES_FILE).exists() {
         if !force {
+            let resumable = matches!(status(out), Some(RunStatus::Interrupted | RunStatus::Running));
             bail!(
-                "{} already holds a run; choose another --out or pass --force to replace it",
-                out.display()
+                "{} already holds a run; choose another --out or pass --force to replace it{}",
+                out.display(),
+                if resumable {
+                    format!(" (or continue it: pgrad train --resume {})", out.display())
+                } else {
+                    String::new()
+                }
             );
         }
         for f in RUN_FILES {
