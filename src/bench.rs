@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::Path;
 
-/// A named training command (CartPole, 200-step cap).
+/// A named training command (CartPole, 200-step cap, unless its arguments say otherwise).
 pub struct Workload {
     pub name: &'static str,
     pub args: &'static [&'static str],
@@ -80,6 +80,29 @@ pub const WORKLOADS: &[Workload] = &[
             "0.9",
             "--lambda-w",
             "0.9",
+        ],
+    },
+    Workload {
+        name: "Gaussian actor-critic, Pendulum, linear coupled M=7",
+        args: &[
+            "--env",
+            "pendulum",
+            "--algo",
+            "actor-critic",
+            "--policy-features",
+            "fourier",
+            "--fourier-basis",
+            "coupled",
+            "--value-input",
+            "state",
+            "--fourier-order",
+            "7",
+            "--alpha-theta",
+            "0.001",
+            "--alpha-w",
+            "0.03",
+            "--gamma",
+            "0.95",
         ],
     },
 ];
