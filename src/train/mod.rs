@@ -215,6 +215,11 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
             }
         };
         let cfg = &p.cfg;
+        if p.recorder.episodes() >= cfg.episodes {
+            // Killed while it wrote its last files: every episode is done, only the end is left.
+            results[i] = Some(p.recorder.finish(false, Default::default(), None));
+            continue;
+        }
         let cosine_period = cfg.study.cosine_lr.then_some(cfg.episodes as u64);
         lanes.push(
             Lane::new(

@@ -106,6 +106,23 @@ fn a_run_killed_by_sigkill_resumes_from_its_last_periodic_checkpoint_exactly() {
     }
 }
 
+/// Killed after its last episode's checkpoint but before its final summary (the summary still
+/// says `running`): resuming trains nothing more and completes it with the same records.
+#[test]
+fn a_run_killed_while_writing_its_end_completes_on_resume() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("run");
+    assert!(train_into(&dir, &RUN).status.success());
+    let finished = records(&dir);
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).expect("summary");
+    std::fs::write(&path, text.replace("\"complete\"", "\"running\"")).expect("write");
+    assert_eq!(summary(&dir).status, RunStatus::Running);
+    let o = run(&["train", "--quiet", "--resume", dir.to_str().expect("utf-8")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(records(&dir), finished);
+}
+
 /// A vectorised batch (in this process) and a sweep worker (a child process) killed by SIGKILL:
 /// running the sweep again resumes their runs, and each equals its run alone.
 #[test]
