@@ -193,7 +193,8 @@ pub struct SweepOutcome {
     pub failed: Vec<(PathBuf, String)>,
 }
 
-/// Run `sweep` (or one shard of it) into `out`, `jobs` work items at a time; with `vectorise` K > 1,
+/// Run `sweep`, or the slice `shard` of it (with where that K/N came from, printed and recorded;
+/// see [`claim`]), into `out`, `jobs` work items at a time; with `vectorise` K > 1,
 /// the fresh runs whose parameters share one shape train K at a time as one batch. With `jobs` > 1 the
 /// items run in children started as `<this executable> sweep-worker`: call it from `pgrad`.
 pub fn run_sweep(
