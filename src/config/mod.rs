@@ -296,9 +296,10 @@ impl RunConfig {
         self.hidden = mlp.then(|| self.hidden());
         // A basis with no varying input (the short corridor's) is the constant alone, whatever M.
         let constant_basis = linear_value && self.basis().inputs() == 0;
+        // … and so neither its coupling nor what it reads applies.
         self.fourier_order = (linear_value && !constant_basis).then(|| self.fourier_order());
-        self.fourier_basis = linear_value.then(|| self.fourier_basis());
-        self.value_input = linear_value.then(|| self.value_input());
+        self.fourier_basis = (linear_value && !constant_basis).then(|| self.fourier_basis());
+        self.value_input = (linear_value && !constant_basis).then(|| self.value_input());
         self.policy_features = linear_policy.then(|| self.policy_features());
         self.initial_theta = self.initial_theta.filter(|_| linear_policy);
         self.update = reinforce.then(|| self.update());
