@@ -6,13 +6,8 @@ use std::path::{Path, PathBuf};
 /// Write `bytes` to a temporary file beside `path`, then rename it into place: a reader (or a
 /// crash) sees the old file or the new one, never half of one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_path(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.flush()?;
-        std::fs::rename(&tmp, path)
-    })();
+    let tmp = write_temp(path, bytes)?;
+    let result = std::fs::rename(&tmp, path);
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -20,9 +15,31 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
+    write_atomic(path, json_text(value)?.as_bytes())
+}
+
+/// `value` as pgrad writes every JSON file: pretty, with a final newline.
+fn json_text<T: serde::Serialize>(value: &T) -> std::io::Result<String> {
     let mut text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
     text.push('\n');
-    write_atomic(path, text.as_bytes())
+    Ok(text)
+}
+
+/// `bytes` written whole to a fresh temporary file beside `path` (removed again if that fails).
+fn write_temp(path: &Path, bytes: &[u8]) -> std::io::Result<PathBuf> {
+    let tmp = temp_path(path);
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.flush()
+    })();
+    match written {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
 }
 
 /// A temporary name beside `path` that no other writer uses: not another thread (a counter),
@@ -53,21 +70,14 @@ pub fn host_name() -> String {
 /// written under a temporary name and hard-linked into place, which fails if another writer
 /// (also on another machine of a shared filesystem) got there first. True if this call created it.
 pub fn create_json_once<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Result<bool> {
-    let tmp = temp_path(path);
-    let mut text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
-    text.push('\n');
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.flush()?;
-        match std::fs::hard_link(&tmp, path) {
-            Ok(()) => Ok(true),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
-            Err(e) => Err(e),
-        }
-    })();
+    let tmp = write_temp(path, json_text(value)?.as_bytes())?;
+    let linked = match std::fs::hard_link(&tmp, path) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+        Err(e) => Err(e),
+    };
     let _ = std::fs::remove_file(&tmp);
-    result
+    linked
 }
 
 /// A fresh folder under the system's temporary folder, removed with everything in it when
