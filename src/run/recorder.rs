@@ -113,17 +113,15 @@ pub struct Recorder {
     /// The parameters after the last finite episode, so divergence never loses them; encoded
     /// only when a file needs them (encoding every episode cost ~12% of a short-episode run).
     last_good: Kept,
-    /// The parameters at the best 100-episode mean so far, if it improved in this session:
-    /// `best.pgrad` is written when the run ends (writing it at every improvement cost ~20% of a
-    /// short-episode run).
+    /// The parameters at the best 100-episode mean so far, if it improved since `best.pgrad` was
+    /// last written: it is written at the next periodic checkpoint or when the run ends (writing
+    /// it at every improvement cost ~20% of a short-episode run).
     best: Option<Kept>,
     diverged_at: Option<usize>,
     started: Instant,
     cadence: Cadence,
     /// When the last periodic checkpoint was written (or the run started).
     last_checkpoint: Instant,
-    /// `best` changed since `best.pgrad` was last written.
-    best_unsaved: bool,
 }
 
 /// A run's parameters at the end of an episode.
@@ -171,7 +169,6 @@ impl Recorder {
             started,
             cadence,
             last_checkpoint: Instant::now(),
-            best_unsaved: false,
         };
         for r in earlier {
             recorder
@@ -264,7 +261,6 @@ impl Recorder {
         self.last_good = keep(episode)?;
         if improved {
             self.best = Some(self.last_good.clone());
-            self.best_unsaved = true;
         }
         let due = self.cadence.every.is_some_and(|n| episode % n == 0)
             || self.last_checkpoint.elapsed().as_secs_f64() >= self.cadence.seconds;
@@ -278,15 +274,7 @@ impl Recorder {
     /// moved), each written whole, then a `running` summary saying where it is. The rows after
     /// it in `episodes.csv` are what a resume drops.
     fn checkpoint(&mut self, episode: usize) -> Result<()> {
-        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.bytes(&self.last_good)?)
-            .context("cannot write the checkpoint")?;
-        if self.best_unsaved {
-            if let Some(best) = &self.best {
-                write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.bytes(best)?)
-                    .context("cannot write the best checkpoint")?;
-            }
-            self.best_unsaved = false;
-        }
+        self.save_parameters()?;
         let mut summary = self
             .progress
             .summary(&self.cfg, RunStatus::Running, None, &self.init, self.wall());
@@ -310,19 +298,26 @@ impl Recorder {
 
     /// Write the final checkpoint and summary. `interrupted`: stopped by a signal or a pause
     /// before its last episode; `vectorised`: the size of the batch it trained in.
-    pub fn finish(self, interrupted: bool, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
-        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.bytes(&self.last_good)?)
-            .context("cannot write the checkpoint")?;
-        if let Some(best) = &self.best {
-            write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.bytes(best)?)
-                .context("cannot write the best checkpoint")?;
-        }
+    pub fn finish(mut self, interrupted: bool, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
+        self.save_parameters()?;
         let status = match (self.diverged_at, interrupted) {
             (Some(_), _) => RunStatus::Diverged,
             (None, true) => RunStatus::Interrupted,
             (None, false) => RunStatus::Complete,
         };
         self.write_summary(status, timing, vectorised)
+    }
+
+    /// `checkpoint.pgrad` (the last finite parameters), and `best.pgrad` if the best moved in this
+    /// session since it was last written.
+    fn save_parameters(&mut self) -> Result<()> {
+        write_atomic(&self.out.join(CHECKPOINT_FILE), &self.bytes(&self.last_good)?)
+            .context("cannot write the checkpoint")?;
+        if let Some(best) = self.best.take() {
+            write_atomic(&self.out.join(BEST_CHECKPOINT_FILE), &self.bytes(&best)?)
+                .context("cannot write the best checkpoint")?;
+        }
+        Ok(())
     }
 
     /// The line printed when the run diverges.
