@@ -54,9 +54,8 @@ pub struct EpisodeStats {
 #[derive(Default)]
 pub(crate) struct Tally {
     stats: EpisodeStats,
-    non_greedy: usize,
-    /// The actions are discrete, so "greedy" has a meaning.
-    discrete: bool,
+    /// Actions below the most probable; none for real actions, where "greedy" has no meaning.
+    non_greedy: Option<usize>,
     updates: usize,
 }
 
@@ -69,12 +68,8 @@ impl Tally {
         if reward.is_finite() {
             self.stats.episode_return += reward;
         }
-        match pi.is_non_greedy(action) {
-            Some(non_greedy) => {
-                self.non_greedy += non_greedy as usize;
-                self.discrete = true;
-            }
-            None => self.discrete = false,
+        if let Some(non_greedy) = pi.is_non_greedy(action) {
+            *self.non_greedy.get_or_insert(0) += non_greedy as usize;
         }
         if !pi.is_finite() {
             self.stats.diverged = true;
@@ -98,9 +93,9 @@ impl Tally {
         let n = self.updates.max(1) as f64;
         self.stats.policy_loss /= n;
         self.stats.value_loss = self.stats.value_loss.map(|v| v / n);
-        self.stats.non_greedy_fraction =
-            (self.discrete || self.stats.length == 0).then(|| self.non_greedy as f64 / self.stats.length.max(1) as f64);
-        self.stats.non_greedy = self.non_greedy;
+        // Some only once an action was counted, so the length is at least 1.
+        self.stats.non_greedy_fraction = self.non_greedy.map(|n| n as f64 / self.stats.length as f64);
+        self.stats.non_greedy = self.non_greedy.unwrap_or(0);
         self.stats.terminated = terminated;
         self.stats.truncated = truncated;
         self.stats
