@@ -124,15 +124,13 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         (None, Some(_)) => bail!("--shards goes with --shard auto"),
         (None, None) => None,
         (Some(ShardArg::Fixed(s)), shards) => {
-            if shards.is_some_and(|n| n != s.n) {
-                bail!("--shards {} disagrees with --shard {s}", shards.unwrap_or(0));
+            if let Some(n) = shards.filter(|&n| n != s.n) {
+                bail!("--shards {n} disagrees with --shard {s}");
             }
             Some((s, format!("--shard {s}")))
         }
         (Some(ShardArg::Auto), shards) => {
-            let (s, source) =
-                sweep::from_scheduler(|name| std::env::var(name).ok(), shards).map_err(anyhow::Error::msg)?;
-            Some((s, source))
+            Some(sweep::from_scheduler(|name| std::env::var(name).ok(), shards).map_err(anyhow::Error::msg)?)
         }
     };
     pgrad::stop::install_handler();

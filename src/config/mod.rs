@@ -386,13 +386,13 @@ impl RunConfig {
             _ => {}
         }
         if gaussian {
+            // (flag, given, what was given)
             let discrete_only = [
-                ("pi-floor", self.pi_floor.is_some()),
-                ("confidence-threshold", self.confidence_threshold.is_some()),
-                ("study", self.study.logit_ascent),
+                ("pi-floor", self.pi_floor.is_some(), "given"),
+                ("confidence-threshold", self.confidence_threshold.is_some(), "given"),
+                ("study", self.study.logit_ascent, "logit-ascent"),
             ];
-            if let Some((flag, _)) = discrete_only.iter().find(|(_, given)| *given) {
-                let what = if *flag == "study" { "logit-ascent" } else { "given" };
+            if let Some(&(flag, _, what)) = discrete_only.iter().find(|(_, given, _)| *given) {
                 return Err(out_of_range(
                     flag,
                     "left out with a Gaussian policy (it is defined for discrete actions)",
