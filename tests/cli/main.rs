@@ -3,6 +3,7 @@
 
 mod common;
 mod evaluate;
+mod golden;
 mod hostile;
 mod killed;
 mod reliability;
