@@ -49,6 +49,68 @@ fn kill_at(pid: u32, rows: usize, dirs: impl Fn() -> Vec<std::path::PathBuf>) {
     unsafe { libc::kill(pid as i32, libc::SIGKILL) };
 }
 
+/// SIGKILL a worker process of the sweep `sweep_pid` while it trains a run of `sweep`, once that
+/// run has at least `rows` episode rows. The worker is stopped (SIGSTOP) before its run is
+/// checked, so the run it is killed in cannot have finished between the check and the kill.
+fn kill_training_worker(sweep_pid: u32, rows: usize, sweep: &Path) {
+    let t0 = Instant::now();
+    loop {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no worker reached {rows} rows");
+        for pid in children(sweep_pid) {
+            let Some(run) = open_run(pid, sweep) else { continue };
+            if episode_rows(&run) < rows {
+                continue;
+            }
+            // SAFETY: kill(2) has no memory effects; pid is a child of our child.
+            unsafe { libc::kill(pid as i32, libc::SIGSTOP) };
+            let training =
+                open_run(pid, sweep).as_ref() == Some(&run) && summary_status(&run) != Some(RunStatus::Complete);
+            // SAFETY: as above; SIGKILL ends a stopped process too.
+            unsafe { libc::kill(pid as i32, if training { libc::SIGKILL } else { libc::SIGCONT }) };
+            if training {
+                return;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// The child processes of `pid` (spawned from its worker threads: each thread lists its own).
+fn children(pid: u32) -> Vec<u32> {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return Vec::new();
+    };
+    tasks
+        .flatten()
+        .map(|t| std::fs::read_to_string(t.path().join("children")).unwrap_or_default())
+        .flat_map(|kids| {
+            kids.split_whitespace()
+                .filter_map(|p| p.parse().ok())
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// The run folder under `sweep` whose `episodes.csv` process `pid` holds open: the run it trains.
+fn open_run(pid: u32, sweep: &Path) -> Option<std::path::PathBuf> {
+    // The links name the file's canonical path.
+    let sweep = std::fs::canonicalize(sweep).ok()?;
+    std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .ok()?
+        .flatten()
+        .filter_map(|fd| std::fs::read_link(fd.path()).ok())
+        .find(|target| target.starts_with(&sweep) && target.ends_with("episodes.csv"))
+        .and_then(|target| target.parent().map(Path::to_path_buf))
+}
+
+/// A run's status, if its summary is readable.
+fn summary_status(dir: &Path) -> Option<RunStatus> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str::<pgrad::run::record::Summary>(&text)
+        .ok()
+        .map(|s| s.status)
+}
+
 fn reap(mut child: Child) {
     let status = child.wait().expect("wait");
     assert_eq!(
@@ -160,30 +222,11 @@ fn a_killed_batch_and_a_killed_sweep_worker_resume_when_the_sweep_runs_again() {
             .stderr(Stdio::null())
             .spawn()
             .expect("spawn");
-        let target = if jobs == "1" {
-            child.id()
-        } else {
-            // A worker: a child process of the sweep.
-            let t0 = Instant::now();
-            loop {
-                // Spawned from the sweep's worker threads: each thread lists its own children.
-                let tasks = std::fs::read_dir(format!("/proc/{}/task", child.id())).expect("/proc");
-                let kids: String = tasks
-                    .flatten()
-                    .map(|t| std::fs::read_to_string(t.path().join("children")).unwrap_or_default())
-                    .collect::<Vec<_>>()
-                    .join(" ");
-                if let Some(pid) = kids.split_whitespace().next().and_then(|p| p.parse().ok()) {
-                    break pid;
-                }
-                assert!(t0.elapsed() < Duration::from_secs(30), "no sweep worker started");
-                std::thread::sleep(Duration::from_millis(1));
-            }
-        };
-        kill_at(target, at, || run_dirs(&sw));
         if jobs == "1" {
+            kill_at(child.id(), at, || run_dirs(&sw));
             reap(child);
         } else {
+            kill_training_worker(child.id(), at, &sw);
             // The parent reports the worker's runs as failed and finishes the others.
             let out = child.wait_with_output().expect("wait");
             assert!(!out.status.success(), "a sweep whose worker died cannot succeed");
