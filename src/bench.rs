@@ -148,8 +148,11 @@ fn run_pgrad(args: &[&str], out: &Path) -> Result<(f64, i64)> {
         .spawn()
         .context("cannot start pgrad")?;
     let mut status = 0;
+    // SAFETY: rusage is a plain C struct of integers, for which all-zero bytes are a valid value.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
     // wait4 reports this child's own peak RSS (getrusage(RUSAGE_CHILDREN) would mix children).
+    // SAFETY: both pointers are to live locals of the types wait4 writes; the pid is our child,
+    // not yet reaped (Child::wait is never called on it).
     let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
     let seconds = t0.elapsed().as_secs_f64();
     if pid < 0 || !libc::WIFEXITED(status) || libc::WEXITSTATUS(status) != 0 {

@@ -1,6 +1,6 @@
 //! Command-line definitions; turns flags into configs.
 
-use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
 use pgrad::backend::Backend;
 use pgrad::choices::Choices;
 use pgrad::config::{
@@ -12,6 +12,19 @@ use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
 use pgrad::param::{Distribution, FourierKind};
 use pgrad::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, Grid, ShardArg, Sweep, Vectorise};
 use std::path::PathBuf;
+
+/// A count of at least `min`, checked by clap: the one home of a flag's range.
+fn at_least(min: u64) -> RangedU64ValueParser<usize> {
+    RangedU64ValueParser::new().range(min..)
+}
+
+/// A number ≥ 0 (not NaN).
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!("must be a number ≥ 0, got {s:?}")),
+    }
+}
 
 /// A flag that takes one of a setting's names (those `config.json` uses).
 fn choice<T: Choices + Send + Sync>() -> impl TypedValueParser<Value = T> {
@@ -32,7 +45,7 @@ fn choice<T: Choices + Send + Sync>() -> impl TypedValueParser<Value = T> {
 #[command(
     name = "pgrad",
     version,
-    about = "Policy-gradient RL (REINFORCE with baseline, one-step actor-critic) on CartPole and Acrobot, with Burn"
+    about = "Policy-gradient RL (REINFORCE, actor-critic, eligibility traces; softmax and Gaussian policies) on Gymnasium-exact classic control, with Burn"
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -65,10 +78,10 @@ pub enum Command {
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
     /// Episodes per training run.
-    #[arg(long, default_value_t = 300, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 300, value_parser = at_least(1), allow_negative_numbers = true)]
     pub episodes: usize,
     /// Runs per workload and backend (the median is reported); at least 3 for a stable median.
-    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 3, value_parser = at_least(1), allow_negative_numbers = true)]
     pub repeats: usize,
     /// Backends to measure, comma-separated.
     #[arg(long, value_parser = choice::<Backend>(), value_delimiter = ',', default_value = "ndarray,flex")]
@@ -81,7 +94,7 @@ pub struct BenchArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "solo,vectorised")]
     pub suite: Vec<Suite>,
     /// Seeds of the vectorised suite.
-    #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 16, value_parser = RangedU64ValueParser::<usize>::new().range(2..=pgrad::sweep::MAX_VECTORISE as u64), allow_negative_numbers = true)]
     pub seeds: usize,
 }
 
@@ -135,7 +148,9 @@ pub struct SettingsArgs {
     pub gamma: Option<f64>,
     #[arg(long, default_value_t = 500, allow_negative_numbers = true)]
     pub episodes: usize,
-    /// Episode cap (a time limit: truncation, not termination) [default: 200 CartPole, 500 Acrobot].
+    /// Episode cap (a time limit: truncation, not termination) [default: the environment's: 200
+    /// CartPole, 500 Acrobot, 1000 short corridor, 200 MountainCar, 999 MountainCarContinuous,
+    /// 200 Pendulum].
     #[arg(long, allow_negative_numbers = true)]
     pub max_steps: Option<usize>,
     /// REINFORCE: sequential per-step updates (the pseudo-code) or one batched update per episode.
@@ -269,29 +284,20 @@ impl SettingsArgs {
 pub struct CheckpointArgs {
     /// Also write a resumable checkpoint every N episodes (a run killed outright resumes from its
     /// last one) [default: only by wall time].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub checkpoint_every: Option<usize>,
     /// Write a resumable checkpoint at least every M minutes of a run's wall time (0 = after
     /// every episode).
-    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 5.0, value_parser = non_negative, allow_negative_numbers = true)]
     pub checkpoint_minutes: f64,
 }
 
 impl CheckpointArgs {
-    pub fn cadence(&self) -> Result<pgrad::run::Cadence, String> {
-        if self.checkpoint_every == Some(0) {
-            return Err("--checkpoint-every must be at least 1 episode".into());
-        }
-        if !(self.checkpoint_minutes.is_finite() && self.checkpoint_minutes >= 0.0) {
-            return Err(format!(
-                "--checkpoint-minutes must be a number ≥ 0, got {}",
-                self.checkpoint_minutes
-            ));
-        }
-        Ok(pgrad::run::Cadence {
+    pub fn cadence(&self) -> pgrad::run::Cadence {
+        pgrad::run::Cadence {
             every: self.checkpoint_every,
             seconds: self.checkpoint_minutes * 60.0,
-        })
+        }
     }
 }
 
@@ -328,7 +334,7 @@ pub struct TrainArgs {
     pub resume: Option<PathBuf>,
     /// Stop after N episodes of this session exactly as Ctrl-C would (exit 130; continue with
     /// --resume): for schedulers that grant time slots.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub pause_after: Option<usize>,
 }
 
@@ -372,7 +378,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub grid: Option<PathBuf>,
     /// Runs at once [default: the number of cores].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Run only the K-th of N deterministic slices of the grid, e.g. 2/4.
     /// With `auto`: the slice of this scheduler task, from Slurm's SLURM_ARRAY_TASK_* variables,
@@ -382,7 +388,7 @@ pub struct SweepArgs {
     pub shard: Option<ShardArg>,
     /// The number of shards, for `--shard auto` where the scheduler does not say it (a Kubernetes
     /// Indexed Job: its `completions`); checked against the scheduler's count where it does.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub shards: Option<usize>,
     /// Train up to K fresh runs whose parameters share one shape as one batched model, or `auto`
     /// (each shape's runs dealt into --jobs batches); every run's records equal those of the run
@@ -489,7 +495,7 @@ pub struct PlotArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Trailing moving average over W episodes (1 = raw).
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1, value_parser = at_least(1), allow_negative_numbers = true)]
     pub smooth: usize,
     /// Band across seeds: ±1 std, a 95% bootstrap confidence interval of the mean, or none.
     #[arg(long, value_enum, default_value_t = pgrad::plot::Band::Std)]
@@ -507,7 +513,7 @@ pub struct PlotArgs {
 pub struct EvaluateArgs {
     /// A run folder (its checkpoint.pgrad) or a .pgrad checkpoint file.
     pub path: PathBuf,
-    #[arg(long, default_value_t = 100, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 100, value_parser = at_least(1), allow_negative_numbers = true)]
     pub episodes: usize,
     /// Act with the most probable action, μ for a Gaussian (the default).
     #[arg(long, conflicts_with = "stochastic")]
@@ -518,7 +524,7 @@ pub struct EvaluateArgs {
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Episode cap [default: the one the policy was trained with].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub max_steps: Option<usize>,
     /// Also write per-episode returns to this CSV file.
     #[arg(long)]
@@ -543,10 +549,10 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Episode cap [default: the one the policy was trained with].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub max_steps: Option<usize>,
     /// GIF frames per second.
-    #[arg(long, default_value_t = 30, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 30, value_parser = RangedU64ValueParser::<u32>::new().range(1..=100), allow_negative_numbers = true)]
     pub fps: u32,
     /// Also write the episode (states, actions, rewards, π(a|s)) in verify-env's columns.
     #[arg(long)]
@@ -562,6 +568,6 @@ pub struct VerifyArgs {
     /// CSV of recorded transitions (see scripts/record_gym.py).
     pub file: PathBuf,
     /// Largest accepted absolute state error.
-    #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-9, value_parser = non_negative, allow_negative_numbers = true)]
     pub tolerance: f64,
 }

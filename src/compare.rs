@@ -6,9 +6,11 @@
 //! almost every reference number within 3 standard deviations of pgrad's mean, and a few near the
 //! edge by chance.
 
+use crate::bail_usage;
 use crate::config::{RunConfig, SETTINGS};
+use crate::error::Usage;
 use crate::table::{Key, TableRow};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -55,15 +57,15 @@ pub struct Compared {
 /// Read a reference table (CSV with a header: alpha_theta, alpha_w, mean_return, and optionally
 /// fourier_order, hidden, std_return).
 pub fn read_reference(path: &Path) -> Result<Vec<ReferenceRow>> {
-    let mut reader = csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut reader = csv::Reader::from_path(path).with_context(|| Usage(format!("cannot read {}", path.display())))?;
     let rows: Vec<ReferenceRow> = reader.deserialize().collect::<Result<_, _>>().with_context(|| {
-        format!(
+        Usage(format!(
             "{} is not a reference table (alpha_theta, alpha_w, mean_return, …)",
             path.display()
-        )
+        ))
     })?;
     if rows.is_empty() {
-        bail!("{} has no rows", path.display());
+        bail_usage!("{} has no rows", path.display());
     }
     Ok(rows)
 }
@@ -91,13 +93,13 @@ pub fn compare(rows: &[TableRow], reference: &[ReferenceRow]) -> Result<Vec<Comp
                 .collect();
             let t = match matches[..] {
                 [t] => t,
-                [] => bail!(
+                [] => bail_usage!(
                     "no run matches the reference row M {:?}, α_θ {}, α_w {:?}",
                     r.fourier_order,
                     r.alpha_theta,
                     r.alpha_w
                 ),
-                _ => bail!(
+                _ => bail_usage!(
                     "{} configurations match the reference row M {:?}, α_θ {}, α_w {:?}: give more of its settings",
                     matches.len(),
                     r.fourier_order,
@@ -201,7 +203,7 @@ impl Extras {
             let (runs, _) = crate::table::collect_runs(std::slice::from_ref(&dir.to_path_buf()))?;
             let base = crate::table::aggregate(&runs);
             let [baseline] = &base[..] else {
-                bail!(
+                bail_usage!(
                     "--baseline {} holds {} configurations, not one",
                     dir.display(),
                     base.len()

@@ -56,7 +56,7 @@ pub fn checkpoint_file(path: &Path) -> Result<PathBuf> {
         path.to_path_buf()
     };
     if !file.exists() {
-        anyhow::bail!(
+        crate::bail_usage!(
             "no checkpoint at {} (give a run folder or a .pgrad file)",
             file.display()
         );
@@ -75,7 +75,7 @@ pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
         let mut env = cfg.env.make(max_steps);
         let spec = &loaded.meta.model;
         if spec.obs_dim != env.observation_dim() || spec.n_actions != env.n_actions() {
-            anyhow::bail!("{} was saved for another environment", file.display());
+            crate::bail_usage!("{} was saved for another environment", file.display());
         }
         let behaviour = Behaviour {
             confidence_threshold: None,

@@ -1,5 +1,6 @@
-//! `pgrad`: parse and dispatch. Errors become one line on stderr and a non-zero exit code:
-//! 2 for bad input, 1 for a check that ran and failed.
+//! `pgrad`: parse and dispatch. Errors become one line on stderr and an exit code (the README's
+//! table): 0 done, 1 the work failed (an I/O error, a failed run, a failed check), 2 bad input or
+//! configuration (nothing was done), 130 interrupted.
 
 mod cli;
 
@@ -9,11 +10,15 @@ mod cli;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Parser;
 use cli::{BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
+use pgrad::bail_usage;
+use pgrad::config::ConfigError;
 use pgrad::env::verify;
+use pgrad::error::{usage, Usage};
 use pgrad::evaluate::{evaluate, EvalOptions};
+use pgrad::run::checkpoint::CheckpointError;
 use pgrad::run::fsio::write_atomic;
 use pgrad::sweep::ShardArg;
 use pgrad::train::{describe, train, Session};
@@ -46,9 +51,23 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
-            ExitCode::from(2)
+            ExitCode::from(if is_usage(&e) { 2 } else { 1 })
         }
     }
+}
+
+/// Bad input or configuration, as the library's error types say it: a [`Usage`] error, a config
+/// out of range, a file given to replay or evaluate that is not what it should be. Anything else
+/// (I/O, a run that failed) is a failure of the work.
+fn is_usage(e: &anyhow::Error) -> bool {
+    fn has<T: std::error::Error + Send + Sync + 'static>(e: &anyhow::Error) -> Option<&T> {
+        e.downcast_ref::<T>()
+            .or_else(|| e.chain().find_map(|c| c.downcast_ref::<T>()))
+    }
+    has::<Usage>(e).is_some()
+        || has::<ConfigError>(e).is_some()
+        || has::<verify::VerifyError>(e).is_some()
+        || has::<CheckpointError>(e).is_some_and(|c| !matches!(c, CheckpointError::Io { .. }))
 }
 
 /// The text before the first blank line, as one line (clap adds usage and tips after it).
@@ -86,13 +105,13 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
     let session = Session {
         quiet: args.settings.quiet,
         pause_after: args.pause_after,
-        checkpoints: args.checkpoints.cadence().map_err(anyhow::Error::msg)?,
+        checkpoints: args.checkpoints.cadence(),
     };
     pgrad::stop::install_handler();
     let (summary, out) = match &args.resume {
         Some(dir) => (pgrad::train::resume(dir, session)?, dir.clone()),
         None => {
-            args.settings.check().map_err(anyhow::Error::msg)?;
+            args.settings.check().map_err(usage)?;
             let cfg = args.config();
             cfg.validate()?;
             let out = args
@@ -110,31 +129,28 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
 }
 
 fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
-    args.settings.check().map_err(anyhow::Error::msg)?;
+    args.settings.check().map_err(usage)?;
     let file = args.grid.as_deref().map(sweep::read_grid).transpose()?;
     let sweep = args.sweep(file);
     let out = args.out.clone().unwrap_or_else(|| sweep.default_folder());
-    let jobs = match args.jobs {
-        Some(0) => bail!("--jobs must be at least 1"),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let shard = match (args.shard, args.shards) {
-        (_, Some(0)) => bail!("--shards must be at least 1"),
-        (None, Some(_)) => bail!("--shards goes with --shard auto"),
+        (None, Some(_)) => bail_usage!("--shards goes with --shard auto"),
         (None, None) => None,
         (Some(ShardArg::Fixed(s)), shards) => {
             if let Some(n) = shards.filter(|&n| n != s.n) {
-                bail!("--shards {n} disagrees with --shard {s}");
+                bail_usage!("--shards {n} disagrees with --shard {s}");
             }
             Some((s, format!("--shard {s}")))
         }
         (Some(ShardArg::Auto), shards) => {
-            Some(sweep::from_scheduler(|name| std::env::var(name).ok(), shards).map_err(anyhow::Error::msg)?)
+            Some(sweep::from_scheduler(|name| std::env::var(name).ok(), shards).map_err(usage)?)
         }
     };
     pgrad::stop::install_handler();
-    let cadence = args.checkpoints.cadence().map_err(anyhow::Error::msg)?;
+    let cadence = args.checkpoints.cadence();
     let outcome = sweep::run_sweep(&sweep, &out, jobs, shard, args.vectorise, args.settings.quiet, cadence)?;
     let stopped = pgrad::stop::requested();
     let (runs, unfinished) = match table::collect_runs(std::slice::from_ref(&out)) {
@@ -144,6 +160,7 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
             println!("interrupted before any run finished: run the same sweep again to resume it");
             return Ok(exit_code());
         }
+        Err(_) if !outcome.failed.is_empty() => return Err(runs_failed(&outcome.failed)),
         Err(e) => return Err(e),
     };
     let rows = table::aggregate(&runs);
@@ -163,17 +180,22 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         );
     }
     if !outcome.failed.is_empty() {
-        bail!(
-            "{} runs failed, first: {}: {}",
-            outcome.failed.len(),
-            outcome.failed[0].0.display(),
-            outcome.failed[0].1
-        );
+        return Err(runs_failed(&outcome.failed));
     }
     if pgrad::stop::requested() {
         println!("interrupted: run the same sweep again to resume it");
     }
     Ok(exit_code())
+}
+
+/// A sweep's runs that failed: a failure of the work (exit 1), not of its input.
+fn runs_failed(failed: &[(PathBuf, String)]) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{} runs failed, first: {}: {}",
+        failed.len(),
+        failed[0].0.display(),
+        failed[0].1
+    )
 }
 
 fn cmd_table(args: &TableArgs) -> Result<ExitCode> {
@@ -197,9 +219,6 @@ fn cmd_table(args: &TableArgs) -> Result<ExitCode> {
 }
 
 fn cmd_plot(args: &PlotArgs) -> Result<ExitCode> {
-    if args.smooth == 0 {
-        bail!("--smooth must be at least 1 (1 = raw)");
-    }
     let groups = plot::load_groups(&args.dirs)?;
     let opts = plot::PlotOptions {
         kind: args.kind,
@@ -219,9 +238,6 @@ fn cmd_plot(args: &PlotArgs) -> Result<ExitCode> {
 }
 
 fn cmd_evaluate(args: &EvaluateArgs) -> Result<ExitCode> {
-    if args.episodes == 0 {
-        bail!("--episodes must be at least 1");
-    }
     let opts = EvalOptions {
         episodes: args.episodes,
         greedy: !args.stochastic,
@@ -249,12 +265,6 @@ fn cmd_evaluate(args: &EvaluateArgs) -> Result<ExitCode> {
 }
 
 fn cmd_render(args: &RenderArgs) -> Result<ExitCode> {
-    if args.fps == 0 || args.fps > 100 {
-        bail!("--fps must be between 1 and 100");
-    }
-    if args.max_steps == Some(0) {
-        bail!("--max-steps must be at least 1");
-    }
     let opts = pgrad::render::RenderOptions {
         greedy: !args.stochastic,
         seed: args.seed,
@@ -281,15 +291,8 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode> {
 }
 
 fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
-    if args.episodes == 0 || args.repeats == 0 || args.backend.is_empty() {
-        bail!("--episodes, --repeats and --backend must be non-empty and at least 1");
-    }
-    if args.seeds < 2 || args.seeds > pgrad::sweep::MAX_VECTORISE {
-        bail!(
-            "--seeds must be between 2 and {}, got {}",
-            pgrad::sweep::MAX_VECTORISE,
-            args.seeds
-        );
+    if args.backend.is_empty() {
+        bail_usage!("--backend needs at least one backend");
     }
     let solo = if args.suite.contains(&cli::Suite::Solo) {
         pgrad::bench::bench(args.episodes, args.repeats, &args.backend, !args.json)?
@@ -316,9 +319,6 @@ fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
 }
 
 fn cmd_verify(args: &VerifyArgs) -> Result<ExitCode> {
-    if !(args.tolerance >= 0.0) {
-        bail!("--tolerance must be a number ≥ 0");
-    }
     let rows = verify::read_rows(args.env, &args.file)?;
     let report = verify::replay(args.env, &rows, args.tolerance);
     let names = args.env.state_names();

@@ -2,10 +2,12 @@
 //! fraction of non-greedy actions on two axes) and loss curves. PNG or SVG, drawn with plotters
 //! and an embedded font, so a bare machine without fonts draws the same picture.
 
+use crate::bail_usage;
 use crate::config::{RunConfig, Setting, SETTINGS};
+use crate::error::{usage, Usage};
 use crate::run::record::{read_episodes, EpisodeRow};
 use crate::run::{read_config, EPISODES_FILE};
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rand::{RngExt, SeedableRng};
@@ -43,7 +45,7 @@ fn find_run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         .filter(|d| d.join(EPISODES_FILE).exists())
         .collect();
     if out.is_empty() {
-        bail!(
+        bail_usage!(
             "no runs (folders with episodes.csv) in {}",
             dirs.iter()
                 .map(|d| d.display().to_string())
@@ -60,7 +62,7 @@ pub fn load_groups(dirs: &[PathBuf]) -> Result<Vec<Group>> {
     for dir in find_run_dirs(dirs)? {
         let cfg = read_config(&dir)?;
         let rows = read_episodes(&dir.join(EPISODES_FILE))
-            .with_context(|| format!("cannot read {}", dir.join(EPISODES_FILE).display()))?;
+            .with_context(|| Usage(format!("cannot read {}", dir.join(EPISODES_FILE).display())))?;
         if rows.is_empty() {
             continue;
         }
@@ -74,7 +76,7 @@ pub fn load_groups(dirs: &[PathBuf]) -> Result<Vec<Group>> {
         }
     }
     if groups.is_empty() {
-        bail!("the runs have no episodes yet");
+        bail_usage!("the runs have no episodes yet");
     }
     Ok(groups)
 }
@@ -211,7 +213,7 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
     let name = out
         .file_name()
         .and_then(|n| n.to_str())
-        .ok_or_else(|| anyhow!("--out needs a file name"))?;
+        .ok_or_else(|| usage("--out needs a file name"))?;
     let tmp = out.with_file_name(format!(
         ".{name}.tmp{}.{}",
         std::process::id(),
@@ -221,7 +223,7 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
     let result = match ext.as_deref() {
         Some("png") => draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), groups, opts),
         Some("svg") => draw(&SVGBackend::new(&tmp, size).into_drawing_area(), groups, opts),
-        _ => bail!("--out must end in .png or .svg, got {}", out.display()),
+        _ => bail_usage!("--out must end in .png or .svg, got {}", out.display()),
     };
     match result.and_then(|_| std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))) {
         Ok(()) => Ok(()),
@@ -387,7 +389,9 @@ where
         Kind::Exploration => {
             let rows = || groups.iter().flat_map(|g| g.runs.iter().flatten());
             if rows().any(|r| r.non_greedy_fraction.is_none()) {
-                bail!("--kind exploration needs discrete actions: a run with a real action has no non-greedy fraction");
+                bail_usage!(
+                    "--kind exploration needs discrete actions: a run with a real action has no non-greedy fraction"
+                );
             }
             let ret: Vec<_> = groups
                 .iter()

@@ -2,16 +2,18 @@
 //! drawn from the environment's own state, so what is drawn is what was simulated.
 
 use crate::backend::{in_pool, Backend};
+use crate::bail_usage;
 use crate::env::scene::{Rgb, Shape};
 use crate::env::Action;
 use crate::env::EnvKind;
+use crate::error::usage;
 use crate::evaluate::checkpoint_file;
 use crate::learn::rollout::{rollout, Actor};
 use crate::learn::{Behaviour, Pi};
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
 use crate::run::fsio::write_atomic;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -194,7 +196,7 @@ pub fn render(ep: &Episode, out: &Path, fps: u32) -> Result<usize> {
     let name = out
         .file_name()
         .and_then(|n| n.to_str())
-        .ok_or_else(|| anyhow!("--out needs a file name"))?;
+        .ok_or_else(|| usage("--out needs a file name"))?;
     let tmp = out.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| -> Result<usize> {
         match ext.as_deref() {
@@ -228,7 +230,7 @@ pub fn render(ep: &Episode, out: &Path, fps: u32) -> Result<usize> {
                 write_atomic(&tmp, svg.as_bytes())?;
                 Ok(n)
             }
-            _ => bail!("--out must end in .gif or .svg, got {}", out.display()),
+            _ => bail_usage!("--out must end in .gif or .svg, got {}", out.display()),
         }
     })();
     match result.and_then(|n| {

@@ -1,11 +1,12 @@
 //! Tables of runs: one row per configuration, aggregated over seeds (the study's Tables 1 and 2,
 //! with the spread across seeds the study could not show).
 
+use crate::bail_usage;
 use crate::config::{step_size, RunConfig, SETTINGS};
 use crate::run::fsio::write_atomic;
 use crate::run::record::{RunStatus, Summary};
 use crate::run::{read_config, SUMMARY_FILE};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -23,7 +24,7 @@ fn read_run(dir: &Path) -> Result<Option<RunResult>> {
         return Ok(None);
     };
     let summary: Summary = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a pgrad summary", dir.join(SUMMARY_FILE).display()))?;
+        .with_context(|| crate::error::Usage(format!("{} is not a pgrad summary", dir.join(SUMMARY_FILE).display())))?;
     Ok(
         matches!(summary.status, RunStatus::Complete | RunStatus::Diverged).then(|| RunResult {
             dir: dir.to_path_buf(),
@@ -46,7 +47,7 @@ pub fn collect_runs(dirs: &[PathBuf]) -> Result<(Vec<RunResult>, Vec<PathBuf>)> 
         }
     }
     if finished.is_empty() {
-        bail!(
+        bail_usage!(
             "no finished runs in {}",
             dirs.iter()
                 .map(|d| d.display().to_string())

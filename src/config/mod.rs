@@ -10,7 +10,7 @@ use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::ActionSpace;
 use crate::env::EnvKind;
-use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, Reinforce, Truncation, UpdateMode};
+use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, PolicyForm, Reinforce, Truncation, UpdateMode};
 use crate::param::{
     Distribution, FourierBasis, FourierKind, Init, LinearSoftmaxPolicy, ModelSpec, PolicySpec, ValueSpec,
 };
@@ -28,8 +28,8 @@ pub const MAX_STEPS_LIMIT: usize = 1_000_000;
 /// Largest coupled Fourier basis: (M + 1)ⁿ features cost that many cosines per value call.
 pub const MAX_FOURIER_FEATURES: usize = 100_000;
 /// Up to this many rows, flex computes a [rows, n]·[n, 1] product with one kernel; above it,
-/// another, whose result for a row depends on the row count (measured in
-/// `../shared/notes/vectorised-runs.md`).
+/// another, whose result for a row depends on the row count (measured; a test checks flex Acrobot
+/// batches against runs alone).
 pub const FLEX_EXACT_ROWS: usize = 256;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -608,6 +608,14 @@ impl RunConfig {
             Init::Torch
         } else {
             Init::Xavier
+        }
+    }
+
+    /// What the policy's outputs parameterise and the floor on π, for the agent.
+    pub fn policy_form(&self) -> PolicyForm {
+        PolicyForm {
+            distribution: self.distribution,
+            pi_floor: self.pi_floor,
         }
     }
 

@@ -1,4 +1,4 @@
-//! The study's own implementation choices (`../shared/notes/study-implementation.md`), each a
+//! The study's own implementation choices (docs/study-implementation.md), each a
 //! named setting that is off by default: pgrad's default is Sutton & Barto's box, and each choice
 //! can be switched on alone to measure what it did to the study's numbers.
 

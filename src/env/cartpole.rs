@@ -154,6 +154,8 @@ impl Env for CartPole {
             theta_dot + TAU * thetaacc,
         ];
         let [x, _, theta, _] = self.state;
+        // Gymnasium's comparisons, whose NaN is not terminal (a range's `contains` would say it is).
+        #[allow(clippy::manual_range_contains)]
         let terminated = x < -X_THRESHOLD || x > X_THRESHOLD || theta < -THETA_THRESHOLD || theta > THETA_THRESHOLD;
         Step {
             reward: 1.0,

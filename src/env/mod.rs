@@ -143,6 +143,10 @@ pub enum EnvKind {
     Pendulum,
 }
 
+/// The raw state as a Fourier basis reads it: the (cos, sin) index pairs of the observation to
+/// turn back into angles, and the lower and upper bounds of the resulting inputs.
+pub type StateInput = (Vec<[usize; 2]>, Vec<f32>, Vec<f32>);
+
 /// Everything pgrad knows of an environment besides its dynamics; one per environment, in its
 /// file. A new environment is its file, its variant of [`EnvKind`] and one arm of
 /// [`EnvKind::spec`].
@@ -168,7 +172,7 @@ pub struct EnvSpec {
     pub observation_space: fn() -> (Vec<f32>, Vec<f32>),
     /// The raw physical state as a function of the observation, for a Fourier basis over it:
     /// (cos, sin) index pairs to turn back into angles, and the bounds of the resulting inputs.
-    pub state_input: fn() -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>),
+    pub state_input: fn() -> StateInput,
     /// The study's actor-critic hidden size on this environment.
     pub actor_critic_hidden: usize,
     pub make: fn(usize) -> Box<dyn Env>,
@@ -236,7 +240,7 @@ impl EnvKind {
         (self.spec().observation_space)()
     }
 
-    pub fn state_input(self) -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>) {
+    pub fn state_input(self) -> StateInput {
         (self.spec().state_input)()
     }
 

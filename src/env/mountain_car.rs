@@ -47,7 +47,7 @@ pub(super) fn observation_bounds() -> (Vec<f32>, Vec<f32>) {
 }
 
 /// The state is the observation: no angles to recover.
-pub(super) fn state_input() -> (Vec<[usize; 2]>, Vec<f32>, Vec<f32>) {
+pub(super) fn state_input() -> super::StateInput {
     let (lower, upper) = observation_bounds();
     (Vec::new(), lower, upper)
 }

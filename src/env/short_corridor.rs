@@ -5,7 +5,7 @@
 //! Every step costs −1, the one that reaches the goal too, so under π(right) = p the start
 //! state's value is (2p − 4) / (p(1 − p)): at best ≈ −11.6, at p ≈ 0.59.
 //!
-//! The states are aliased: every state gives the same observation, the constant [1]. A linear
+//! The states are aliased: every state gives the same observation, the constant \[1\]. A linear
 //! policy then sees only the action (h(s, a, θ) = θ_a, the book's x(s, right) = [1, 0] and
 //! x(s, left) = [0, 1]), and a linear value is a single weight (a Fourier basis drops an input
 //! whose bounds are equal: its cosines are constants).

@@ -208,7 +208,10 @@ pub fn replay(env_kind: EnvKind, rows: &[Row], tolerance: f64) -> Report {
         } else {
             reward_error
         });
-        if !(reward_error <= tolerance) {
+        // A NaN error fails too, which `reward_error > tolerance` would let pass.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let failed = !(reward_error <= tolerance);
+        if failed {
             fail(
                 &mut report,
                 row,

@@ -6,9 +6,8 @@
 //! at K = 1). Both give the same bits for a lane, so the learners never see the difference: every
 //! method here takes and returns lane-major rows.
 
-use super::adam::LaneAdam;
 use super::direction::{along, lane_gradients, LaneVectors, ParamVectors};
-use super::optim::{LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
+use super::optim::{LaneAdam, LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
 use super::{neg_gaussian_weights, neg_logit_weights, neg_score_weights, Pi};
 use crate::env::Action;
 use crate::param::{
@@ -16,7 +15,7 @@ use crate::param::{
     HostPolicy, HostValue, Policy, ProductOrder, Value,
 };
 use burn::module::{Module, Param};
-use burn::optim::{GradientsParams, ModuleOptimizer, SgdConfig};
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -34,8 +33,9 @@ enum Optim {
     Sgd,
     /// Adam with its state per lane.
     Adam(LaneAdam),
-    /// Burn's optimisers, for K = 1: its `Sgd` (to test [`SgdFromGrads`] against), or its `Adam`
-    /// for a run resumed from a checkpoint written before Adam kept its state per lane.
+    /// Burn's optimisers, for K = 1. Its `Adam` stays for runs resumed from checkpoints written
+    /// before Adam kept its state per lane (they must resume exactly); its `Sgd` only in tests,
+    /// as the reference [`SgdFromGrads`] is checked against.
     Burn {
         policy: ModuleOptimizer,
         value: ModuleOptimizer,
@@ -115,6 +115,8 @@ impl Logits {
 
 /// One lane's parameters copied out after an episode.
 #[derive(Clone)]
+// Moved a few times per episode at most; a Box would buy nothing measurable.
+#[allow(clippy::large_enum_variant)]
 pub enum LaneParams {
     /// A run alone: its modules and its optimisers' state.
     Modules {
@@ -151,6 +153,28 @@ pub struct Timing {
     pub optimizer: Duration,
 }
 
+/// What the policy's outputs parameterise, and the floor on π it acts and scores with: given to
+/// every agent when it is made, so that no call site can leave a Gaussian policy read as a softmax.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicyForm {
+    pub distribution: Distribution,
+    /// Act from, and form the score with, π floored at this ε (the book's authors' code).
+    pub pi_floor: Option<f64>,
+}
+
+impl PolicyForm {
+    /// A softmax over the actions, not floored.
+    pub const SOFTMAX: PolicyForm = PolicyForm {
+        distribution: Distribution::Softmax,
+        pi_floor: None,
+    };
+    /// A Gaussian over one real action.
+    pub const GAUSSIAN: PolicyForm = PolicyForm {
+        distribution: Distribution::Gaussian,
+        pi_floor: None,
+    };
+}
+
 pub struct Agent {
     // An Option only so that the optimisers can take the modules by value; always Some.
     params: Option<Params>,
@@ -167,7 +191,7 @@ pub struct Agent {
     logit_ascent: bool,
     /// What the policy's outputs parameterise.
     distribution: Distribution,
-    /// Act from, and form the score with, π floored at this ε (the book's authors' code).
+    /// Act from, and form the score with, π floored at this ε.
     pi_floor: Option<f64>,
     /// Multiples of each lane's step sizes for the next update only (the study's cosine cycle).
     rate_scales: Option<Vec<f64>>,
@@ -178,10 +202,12 @@ pub struct Agent {
 }
 
 impl Agent {
-    /// The lanes' initial modules (all of one spec, on an autodiff `device`) and step sizes.
+    /// The lanes' initial modules (all of one spec and `form`, on an autodiff `device`) and step
+    /// sizes.
     pub fn new(
         policies: Vec<AnyPolicy>,
         values: Vec<AnyValue>,
+        form: PolicyForm,
         optimizer: OptimizerKind,
         alpha_theta: Vec<f64>,
         alpha_w: Vec<f64>,
@@ -214,8 +240,8 @@ impl Agent {
             alpha_w: LaneRates(alpha_w),
             device: device.clone(),
             logit_ascent: false,
-            distribution: Distribution::Softmax,
-            pi_floor: None,
+            distribution: form.distribution,
+            pi_floor: form.pi_floor,
             rate_scales: None,
             products: ProductOrder::of(device),
             timing: Timing::default(),
@@ -226,6 +252,7 @@ impl Agent {
     pub fn one(
         policy: AnyPolicy,
         value: AnyValue,
+        form: PolicyForm,
         optimizer: OptimizerKind,
         alpha_theta: f64,
         alpha_w: f64,
@@ -234,6 +261,7 @@ impl Agent {
         Agent::new(
             vec![policy],
             vec![value],
+            form,
             optimizer,
             vec![alpha_theta],
             vec![alpha_w],
@@ -248,28 +276,17 @@ impl Agent {
         self
     }
 
-    /// The policy's outputs parameterise this distribution (a softmax unless told).
-    pub fn with_distribution(mut self, distribution: Distribution) -> Self {
-        self.distribution = distribution;
-        self
-    }
-
-    /// Floor π at ε for acting and in the score ([`super::score::floor`]).
-    pub fn with_pi_floor(mut self, floor: Option<f64>) -> Self {
-        self.pi_floor = floor;
-        self
-    }
-
     /// Lane k's step sizes are multiplied by `scales[k]` in the next update only.
     pub fn scale_rates_once(&mut self, scales: Vec<f64>) {
         self.rate_scales = Some(scales);
     }
 
     /// Step by Burn's own `Sgd` instead of [`SgdFromGrads`] (to test that they agree).
+    #[cfg(test)]
     pub fn use_burn_sgd(&mut self) {
         self.optim = Optim::Burn {
-            policy: SgdConfig::new().init(),
-            value: SgdConfig::new().init(),
+            policy: burn::optim::SgdConfig::new().init(),
+            value: burn::optim::SgdConfig::new().init(),
         };
     }
 
@@ -509,7 +526,7 @@ impl Agent {
 
     /// Each lane's step on the semi-gradient policy-gradient objective
     ///
-    /// J = Σ_t c_θ[t] · ln π(A_t|S_t, θ) + Σ_t c_w[t] · v̂(S_t, w),
+    /// J = Σ_t c_θ\[t\] · ln π(A_t|S_t, θ) + Σ_t c_w\[t\] · v̂(S_t, w),
     ///
     /// where `logits` and `value`'s forward pass hold h(S_t, ·, θ) and v̂(S_t, w) for each lane's
     /// rows (from [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the

@@ -1,15 +1,16 @@
-//! Learners: REINFORCE with baseline (Algorithm 1) and one-step actor-critic (Algorithm 2),
-//! each written once over lanes ([`lanes`]): a run alone is a batch of one.
+//! Learners: REINFORCE with and without baseline (Algorithm 1 and the box before it), one-step
+//! actor-critic (Algorithm 2) and actor-critic with eligibility traces (the episodic box after
+//! it), each written once over lanes ([`lanes`]): a run alone is a batch of one.
 //!
-//! Both change parameters through one path, [`Agent::ascend`]: one loss, one `backward()`, the
+//! All change parameters through one optimiser path in [`Agent`]: one loss (from
+//! [`Agent::ascend`], or [`Agent::ascend_along`] for a trace's direction), one `backward()`, the
 //! gradients split per module, each module stepped by its own optimiser with its own step size
 //! (α_θ for the policy, α_w for the value, per lane). Gradient *ascent* on the policy-gradient
-//! objective is done by minimising its negation, never by a negative step size. Both act from a
-//! host copy of θ or from the logits of the update's own forward pass, never from an extra
+//! objective is done by minimising its negation, never by a negative step size. They act from a
+//! host copy of θ or from the outputs of the update's own forward pass, never from an extra
 //! tensor forward.
 
 mod actor_critic;
-mod adam;
 mod agent;
 mod behaviour;
 mod direction;
@@ -22,7 +23,7 @@ mod score;
 
 use crate::env::Action;
 pub use actor_critic::ActorCritic;
-pub use agent::{Agent, HostAdam, LaneParams, Logits, Out, Timing};
+pub use agent::{Agent, HostAdam, LaneParams, Logits, Out, PolicyForm, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Lane, Next, Snapshot};
@@ -104,8 +105,10 @@ impl Tally {
 
 /// A learning algorithm over lanes.
 pub trait Learner {
-    /// Advance every lane (REINFORCE: one episode of each and its update; actor-critic: one step
-    /// of each and its update); the episodes that ended, as (lane position, stats).
+    /// Advance every lane: REINFORCE per episode, one episode of each lane and its update;
+    /// REINFORCE per step, one update of each lane at the next t of its own episode (a lane whose
+    /// updates are done generates its next episode at once); actor-critic, one step of each lane
+    /// and its update. The episodes that ended, as (lane position, stats).
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)>;
 }
 

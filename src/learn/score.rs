@@ -10,7 +10,7 @@
 /// forward pass. π is computed in f64, and 1 − π(a|s) as Σ_{b≠a} π(b|s), so a near-greedy
 /// policy keeps its small gradient. A row with c_t = 0 (padding, a run that stopped) is zero.
 ///
-/// With a `floor` ε, π is first floored ([`floor`]) and the weights use the floored π, as the
+/// With a `floor` ε, π is first floored (`floor`) and the weights use the floored π, as the
 /// book's authors' short-corridor code does.
 pub fn neg_score_weights(
     logits: &[f32],

@@ -124,6 +124,7 @@ fn agent(backend: Backend) -> Agent {
     Agent::one(
         AnyPolicy::Linear(policy),
         AnyValue::Fourier(value),
+        PolicyForm::SOFTMAX,
         OptimizerKind::Sgd,
         ALPHA_THETA,
         ALPHA_W,
@@ -425,6 +426,7 @@ fn reinforce_without_baseline_equals_the_box_by_hand() {
             let mut agent = Agent::one(
                 AnyPolicy::Linear(policy),
                 AnyValue::None(NoValue { obs_dim: 2 }),
+                PolicyForm::SOFTMAX,
                 OptimizerKind::Sgd,
                 ALPHA_THETA,
                 0.0,
@@ -636,6 +638,7 @@ fn actor_critic_with_traces_on_networks_equals_the_box_by_hand() {
         let mut agent = Agent::one(
             AnyPolicy::Mlp(policy),
             AnyValue::Mlp(value),
+            PolicyForm::SOFTMAX,
             OptimizerKind::Sgd,
             ALPHA_THETA,
             ALPHA_W,
@@ -716,12 +719,12 @@ fn a_gaussian_step_moves_mu_and_ln_sigma_along_the_score() {
         let mut agent = Agent::one(
             AnyPolicy::Linear(policy),
             AnyValue::None(NoValue { obs_dim: 2 }),
+            PolicyForm::GAUSSIAN,
             OptimizerKind::Sgd,
             alpha,
             0.0,
             &dev,
-        )
-        .with_distribution(crate::param::Distribution::Gaussian);
+        );
         let logits = agent.policy_logits(&x, 1);
         let Pi::Gaussian { mu, sigma } = logits.pi(0) else {
             panic!("a Gaussian policy's π is a Gaussian")

@@ -3,7 +3,7 @@
 //!
 //! Nothing reduces across the run axis, so run k's outputs and gradients are computed by the same
 //! per-matrix kernels, with the same shapes, as the run alone: stacking K solo modules and
-//! training them together changes no bit of any run (tested in `learn::batch`). Runs join by
+//! training them together changes no bit of any run (tested in `train::tests`). Runs join by
 //! [`BatchedPolicy::stack`] (their initial weights were drawn on the host from their own seeds) and
 //! leave by [`retain`]; [`BatchedPolicy::lane_host`] and [`BatchedPolicy::to_host`] copy one run or
 //! every run back out, as host parameters.
@@ -357,5 +357,8 @@ fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 
 /// Run k's slice of a batched parameter, on the host.
 fn lane_floats(p: &Param<Tensor<3>>, k: usize) -> Vec<f32> {
-    floats(p.val().slice([k..k + 1]))
+    // Burn's slice takes one range per leading axis: here the lane axis alone.
+    #[allow(clippy::single_range_in_vec_init)]
+    let lane = p.val().slice([k..k + 1]);
+    floats(lane)
 }

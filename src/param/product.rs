@@ -17,9 +17,14 @@ use burn::prelude::Device;
 /// matrixmultiply's sgemm block length along the summed axis (its `S_KC`).
 const KC: usize = 256;
 
-/// How one element of a product is accumulated.
+/// How one element of a product is accumulated, as this CPU's matmul kernel does it. Only
+/// [`ProductOrder::of`] makes one, after testing the CPU, so safe code cannot hold a fused order
+/// on a CPU without FMA (whose instructions the fused path runs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ProductOrder {
+pub struct ProductOrder(Order);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Order {
     /// acc ← fma(a, b, acc): matrixmultiply's FMA/AVX2 kernel.
     Fused,
     /// acc ← a·b + acc: its AVX kernel.
@@ -41,10 +46,10 @@ impl ProductOrder {
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
-                return Some(ProductOrder::Fused);
+                return Some(ProductOrder(Order::Fused));
             }
             if std::is_x86_feature_detected!("avx") {
-                return Some(ProductOrder::Unfused);
+                return Some(ProductOrder(Order::Unfused));
             }
         }
         None
@@ -56,12 +61,12 @@ impl ProductOrder {
         let mut start = 0;
         while start < n {
             let end = (start + KC).min(n);
-            let block = match self {
-                ProductOrder::Fused => fused_chain(a, sa, b, sb, start, end),
-                ProductOrder::Unfused => {
+            let block = match self.0 {
+                Order::Fused => fused_chain(a, sa, b, sb, start, end),
+                Order::Unfused => {
                     let mut acc = 0.0f32;
                     for i in start..end {
-                        acc = a[i * sa] * b[i * sb] + acc;
+                        acc += a[i * sa] * b[i * sb];
                     }
                     acc
                 }
@@ -129,11 +134,11 @@ impl ProductOrder {
 
     /// acc[i] ← x[i]·c + acc[i], rounded as this order rounds.
     fn add_scaled(self, acc: &mut [f32], x: &[f32], c: f32) {
-        match self {
-            ProductOrder::Fused => fused_add_scaled(acc, x, c),
-            ProductOrder::Unfused => {
+        match self.0 {
+            Order::Fused => fused_add_scaled(acc, x, c),
+            Order::Unfused => {
                 for (a, &xi) in acc.iter_mut().zip(x) {
-                    *a = xi * c + *a;
+                    *a += xi * c;
                 }
             }
         }
@@ -143,7 +148,8 @@ impl ProductOrder {
 fn fused_add_scaled(acc: &mut [f32], x: &[f32], c: f32) {
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: `ProductOrder::Fused` is only made where the CPU has FMA (`ProductOrder::of`).
+        // SAFETY: called only for a fused `ProductOrder`, which only `ProductOrder::of` makes, and
+        // only after `is_x86_feature_detected!("fma")`: the CPU runs the FMA instructions.
         unsafe { fused_add_scaled_fma(acc, x, c) }
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -165,7 +171,8 @@ unsafe fn fused_add_scaled_fma(acc: &mut [f32], x: &[f32], c: f32) {
 fn fused_chain(a: &[f32], sa: usize, b: &[f32], sb: usize, start: usize, end: usize) -> f32 {
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: `ProductOrder::Fused` is only made where the CPU has FMA (`ProductOrder::of`).
+        // SAFETY: as in `fused_add_scaled`: only a fused `ProductOrder` gets here, and
+        // `ProductOrder::of` made it after detecting FMA.
         unsafe { fused_chain_fma(a, sa, b, sb, start, end) }
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -195,6 +202,16 @@ mod tests {
     use crate::param::{host, rows_tensor, runs_tensor};
     use rand::{RngExt, SeedableRng};
 
+    /// On a CPU whose matmul kernel is not mirrored the agents use the tensor path, and there is
+    /// nothing to compare: say so in the test output (past the harness's capture of eprint!).
+    fn unmirrored(test: &str) {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "\n{test}: NOTHING CHECKED: this CPU's matmul kernel is not mirrored (linear products use the tensor path)"
+        );
+    }
+
     fn random(rng: &mut rand::rngs::StdRng, n: usize) -> Vec<f32> {
         (0..n)
             .map(|i| match i % 11 {
@@ -213,8 +230,7 @@ mod tests {
     fn host_products_equal_the_ndarray_matmul_bit_for_bit() {
         let device = Device::ndarray();
         let Some(order) = ProductOrder::of(&device) else {
-            eprintln!("this CPU's matmul kernel is not mirrored: the tensor path is used");
-            return;
+            return unmirrored("host_products_equal_the_ndarray_matmul_bit_for_bit");
         };
         let mut rng = rand::rngs::StdRng::seed_from_u64(9);
         for &(rows, d, m) in &[
@@ -254,7 +270,7 @@ mod tests {
     fn lanes_equal_the_batched_matmul_bit_for_bit() {
         let device = Device::ndarray();
         let Some(order) = ProductOrder::of(&device) else {
-            return;
+            return unmirrored("lanes_equal_the_batched_matmul_bit_for_bit");
         };
         let mut rng = rand::rngs::StdRng::seed_from_u64(10);
         let (lanes, rows, d, m) = (3, 2, 61, 2);

@@ -316,7 +316,15 @@ mod roundtrip {
             let policy = spec.policy(Some(&mut rng), &train_dev);
             let value = spec.value(Some(&mut rng), &train_dev);
             // Make the linear parts non-zero so the test means something.
-            let mut agent = crate::learn::Agent::one(policy, value, OptimizerKind::Sgd, 0.1, 0.1, &train_dev);
+            let mut agent = crate::learn::Agent::one(
+                policy,
+                value,
+                cfg.policy_form(),
+                OptimizerKind::Sgd,
+                0.1,
+                0.1,
+                &train_dev,
+            );
             let mut lane = crate::learn::Lane::new(0, 1, 0, cfg.env.make(200), cfg.gamma, cfg.behaviour());
             crate::learn::lanes::episode(cfg.learner().as_mut(), &mut agent, &mut lane);
             let (policy, value) = agent.modules().expect("a run alone");

@@ -26,7 +26,8 @@ pub const RUN_FILES: [&str; 5] = [
 ];
 
 use crate::config::RunConfig;
-use anyhow::{bail, Context, Result};
+use crate::error::Usage;
+use anyhow::{Context, Result};
 use record::{read_episodes, RunStatus, Summary};
 use std::path::{Path, PathBuf};
 
@@ -34,12 +35,12 @@ use std::path::{Path, PathBuf};
 /// (without it, a folder holding a run is an error: finished results are never overwritten).
 pub fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
     if out.exists() && !out.is_dir() {
-        bail!("output path {} exists and is not a folder", out.display());
+        crate::bail_usage!("output path {} exists and is not a folder", out.display());
     }
     if out.join(CONFIG_FILE).exists() || out.join(EPISODES_FILE).exists() {
         if !force {
             let resumable = matches!(status(out), Some(RunStatus::Interrupted | RunStatus::Running));
-            bail!(
+            crate::bail_usage!(
                 "{} already holds a run; choose another --out or pass --force to replace it{}",
                 out.display(),
                 if resumable {
@@ -83,9 +84,9 @@ pub fn read_summary(dir: &Path) -> Option<Summary> {
 /// The config a run folder was trained with.
 pub fn read_config(dir: &Path) -> Result<RunConfig> {
     let path = dir.join(CONFIG_FILE);
-    let text = std::fs::read_to_string(&path).with_context(|| format!("{} holds no run", dir.display()))?;
+    let text = std::fs::read_to_string(&path).with_context(|| Usage(format!("{} holds no run", dir.display())))?;
     let cfg: RunConfig =
-        serde_json::from_str(&text).with_context(|| format!("{} is not a pgrad config", path.display()))?;
+        serde_json::from_str(&text).with_context(|| Usage(format!("{} is not a pgrad config", path.display())))?;
     Ok(cfg.resolved())
 }
 
@@ -95,7 +96,7 @@ pub fn run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for d in dirs {
         if !d.is_dir() {
-            bail!("{} is not a folder", d.display());
+            crate::bail_usage!("{} is not a folder", d.display());
         }
         if d.join(CONFIG_FILE).exists() {
             out.push(d.clone());

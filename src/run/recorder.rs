@@ -126,6 +126,8 @@ pub struct Recorder {
 
 /// A run's parameters at the end of an episode.
 #[derive(Clone)]
+// Moved a few times per episode at most; a Box would buy nothing measurable.
+#[allow(clippy::large_enum_variant)]
 pub enum Kept {
     /// A checkpoint file's bytes (a resumed run's starting point).
     Encoded(Vec<u8>),

@@ -1,6 +1,7 @@
 //! A sweep's grid: its axes (from flags or a TOML/JSON file), seed lists and run names.
 
 use crate::config::parse_step_size;
+use crate::error::Usage;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -106,11 +107,12 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
 
 /// Read a grid file (TOML, or JSON when it ends in .json).
 pub fn read_grid(path: &Path) -> Result<Grid> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read grid file {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| Usage(format!("cannot read grid file {}", path.display())))?;
     let grid = if path.extension().is_some_and(|e| e == "json") {
-        serde_json::from_str(&text).with_context(|| format!("grid file {}", path.display()))?
+        serde_json::from_str(&text).with_context(|| Usage(format!("grid file {}", path.display())))?
     } else {
-        toml::from_str(&text).with_context(|| format!("grid file {}", path.display()))?
+        toml::from_str(&text).with_context(|| Usage(format!("grid file {}", path.display())))?
     };
     Ok(grid)
 }

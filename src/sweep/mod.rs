@@ -18,12 +18,14 @@ pub use grid::{parse_seeds, read_grid, Grid};
 pub use plan::{parse_vectorise, Vectorise, Work, MAX_VECTORISE};
 pub use shard::{from_scheduler, parse_shard, parse_shard_arg, Shard, ShardArg};
 
+use crate::bail_usage;
 use crate::config::RunConfig;
+use crate::error::Usage;
 use crate::run::fsio::{create_json_once, write_json_atomic};
 use crate::run::record::{RunStatus, Summary};
 use crate::run::Cadence;
 use crate::train::{self, Session};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -90,7 +92,7 @@ impl Sweep {
 
     pub fn validate(&self) -> Result<()> {
         if self.grid.paired && self.grid.alpha_theta.len() != self.grid.alpha_w.len() {
-            bail!(
+            bail_usage!(
                 "--paired needs as many α_w as α_θ values, got {} and {}",
                 self.grid.alpha_w.len(),
                 self.grid.alpha_theta.len()
@@ -101,20 +103,20 @@ impl Sweep {
             * self.grid.hidden.len().max(1)
             * self.grid.seeds.len();
         if n == 0 {
-            bail!("the grid expands to no run (an axis is empty)");
+            bail_usage!("the grid expands to no run (an axis is empty)");
         }
         if n > MAX_SWEEP_RUNS {
-            bail!("the grid expands to {n} runs, more than the limit of {MAX_SWEEP_RUNS}");
+            bail_usage!("the grid expands to {n} runs, more than the limit of {MAX_SWEEP_RUNS}");
         }
         if !self.base.has_value() && self.grid.alpha_w.len() > 1 {
-            bail!("--alpha-w has nothing to set without a baseline: give one value or none");
+            bail_usage!("--alpha-w has nothing to set without a baseline: give one value or none");
         }
         let mut names = std::collections::HashSet::new();
         for cfg in self.expanded() {
             cfg.validate()?;
             let name = run_name(&cfg.resolved());
             if !names.insert(name.clone()) {
-                bail!("the grid holds the run {name} twice: a value is repeated on one of its axes");
+                bail_usage!("the grid holds the run {name} twice: a value is repeated on one of its axes");
             }
         }
         Ok(())
@@ -155,14 +157,14 @@ fn claim(out: &Path, sweep: &Sweep, shard: Option<(Shard, String)>) -> Result<()
     let created = create_json_once(&record, &mine).with_context(|| format!("cannot write {}", record.display()))?;
     if !created {
         let text = std::fs::read_to_string(&record).with_context(|| format!("cannot read {}", record.display()))?;
-        let theirs: SweepRecord =
-            serde_json::from_str(&text).with_context(|| format!("{} is not a sweep record", record.display()))?;
+        let theirs: SweepRecord = serde_json::from_str(&text)
+            .with_context(|| Usage(format!("{} is not a sweep record", record.display())))?;
         if &theirs.sweep.resolved() != sweep {
-            bail!("{} holds a different sweep; choose another --out", out.display());
+            bail_usage!("{} holds a different sweep; choose another --out", out.display());
         }
         if let (Some(n), Some((s, _))) = (theirs.shards, &shard) {
             if n != s.n {
-                bail!(
+                bail_usage!(
                     "{} is split into {n} shards; shard {s} of another split would overlap theirs",
                     out.display()
                 );
@@ -194,7 +196,7 @@ pub struct SweepOutcome {
 }
 
 /// Run `sweep`, or the slice `shard` of it (with where that K/N came from, printed and recorded;
-/// see [`claim`]), into `out`, `jobs` work items at a time; with `vectorise` K > 1,
+/// see `claim`), into `out`, `jobs` work items at a time; with `vectorise` K > 1,
 /// the fresh runs whose parameters share one shape train K at a time as one batch. With `jobs` > 1 the
 /// items run in children started as `<this executable> sweep-worker`: call it from `pgrad`.
 pub fn run_sweep(
@@ -209,7 +211,7 @@ pub fn run_sweep(
     sweep.validate()?;
     let sweep = &sweep.clone().resolved();
     if out.exists() && !out.is_dir() {
-        bail!("output path {} exists and is not a folder", out.display());
+        bail_usage!("output path {} exists and is not a folder", out.display());
     }
     std::fs::create_dir_all(out.join("runs"))
         .with_context(|| format!("cannot create sweep folder {}", out.display()))?;

@@ -2,7 +2,7 @@
 //!
 //! The parent writes one [`Order`] as JSON to a child's stdin; the child runs it exactly as the
 //! parent would ([`crate::sweep::execute`], so the run folders are the same bits) and prints one
-//! [`Outcome`] line per run. Children get their own process group, so a terminal's Ctrl-C
+//! `Outcome` line per run. Children get their own process group, so a terminal's Ctrl-C
 //! reaches only the parent, which forwards SIGINT once to each child: each finishes its episode,
 //! writes its checkpoint and reports itself interrupted, as a run in a thread would.
 

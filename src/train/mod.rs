@@ -4,6 +4,7 @@
 mod init_filter;
 
 use crate::backend::in_pool;
+use crate::bail_usage;
 use crate::config::RunConfig;
 use crate::learn::{lockstep, Agent, Lane, Next, OptimizerState};
 use crate::param::{AnyPolicy, AnyValue};
@@ -65,9 +66,9 @@ pub fn resume(out: &Path, session: Session) -> Result<Summary> {
     let killed = match crate::run::status(out) {
         Some(RunStatus::Interrupted) => false,
         Some(RunStatus::Running) => true,
-        Some(RunStatus::Complete) => bail!("{} is complete: nothing to resume", out.display()),
-        Some(RunStatus::Diverged) => bail!("{} diverged: resuming would diverge again", out.display()),
-        None => bail!(
+        Some(RunStatus::Complete) => bail_usage!("{} is complete: nothing to resume", out.display()),
+        Some(RunStatus::Diverged) => bail_usage!("{} diverged: resuming would diverge again", out.display()),
+        None => bail_usage!(
             "{} has no readable summary.json: train it again with --force",
             out.display()
         ),
@@ -106,7 +107,7 @@ pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf], checkpoints: Cadence) -
                 "one batch holds runs of one parameter shape; seed {} differs in more than its step sizes, γ, threshold and seed",
                 other.seed
             );
-            return cfgs.iter().map(|_| Err(anyhow::anyhow!("{e}"))).collect();
+            return cfgs.iter().map(|_| Err(crate::error::usage(&e))).collect();
         }
         let device = first.backend.train_device();
         let prepared = cfgs
@@ -244,10 +245,16 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         return finished(results);
     };
     let device = cfg.backend.train_device();
-    let mut agent = Agent::new(policies, values, cfg.optimizer, alpha_theta, alpha_w, &device)
-        .with_logit_ascent(cfg.study.logit_ascent)
-        .with_distribution(cfg.distribution)
-        .with_pi_floor(cfg.pi_floor);
+    let mut agent = Agent::new(
+        policies,
+        values,
+        cfg.policy_form(),
+        cfg.optimizer,
+        alpha_theta,
+        alpha_w,
+        &device,
+    )
+    .with_logit_ascent(cfg.study.logit_ascent);
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {
             for lane in &lanes {

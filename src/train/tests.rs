@@ -70,8 +70,15 @@ fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<
         .unzip();
     let alpha_theta = cfgs.iter().map(|c| c.alpha_theta).collect();
     let alpha_w = cfgs.iter().map(|c| c.alpha_w()).collect();
-    let mut agent = Agent::new(policies, values, cfgs[0].optimizer, alpha_theta, alpha_w, &device)
-        .with_distribution(cfgs[0].distribution);
+    let mut agent = Agent::new(
+        policies,
+        values,
+        cfgs[0].policy_form(),
+        cfgs[0].optimizer,
+        alpha_theta,
+        alpha_w,
+        &device,
+    );
     if burn_sgd {
         agent.use_burn_sgd();
     }
@@ -332,7 +339,7 @@ fn direct_sgd_is_bit_identical_to_burns_sgd() {
                 let dev = backend.train_device();
                 let mut rng = rng::stream(1, Stream::Init, 0);
                 let (p, v) = (spec.policy(Some(&mut rng), &dev), spec.value(Some(&mut rng), &dev));
-                let mut agent = Agent::one(p, v, OptimizerKind::Sgd, 0.01, 0.02, &dev);
+                let mut agent = Agent::one(p, v, cfg.policy_form(), OptimizerKind::Sgd, 0.01, 0.02, &dev);
                 if burn_sgd {
                     agent.use_burn_sgd();
                 }

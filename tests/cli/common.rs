@@ -23,11 +23,20 @@ pub fn stdout(o: &Output) -> String {
 
 /// Bad input: exit code 2, exactly one line on stderr naming the problem, no panic or backtrace.
 pub fn assert_input_error(o: &Output, mentions: &str) {
+    assert_one_line_error(o, 2, mentions);
+}
+
+/// A failure of the work (I/O, a failed run): exit code 1, one line on stderr naming it, no panic.
+pub fn assert_failure(o: &Output, mentions: &str) {
+    assert_one_line_error(o, 1, mentions);
+}
+
+fn assert_one_line_error(o: &Output, code: i32, mentions: &str) {
     let err = stderr(o);
     assert_eq!(
         o.status.code(),
-        Some(2),
-        "expected exit 2, got {:?}; stderr: {err}",
+        Some(code),
+        "expected exit {code}, got {:?}; stderr: {err}",
         o.status.code()
     );
     assert!(

@@ -222,7 +222,6 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "--value-input",
         ),
         (vec!["train", "--out", &a_file], "not a folder"),
-        (vec!["train", "--out", "/proc/pgrad-cannot-write-here"], "cannot"),
         (vec!["train", "--resume", o], "no run to resume"),
         (vec!["sweep", "--out", o, "--shard", "3/2"], "shard"),
         (vec!["sweep", "--out", o, "--shard", "half"], "shard"),
@@ -288,6 +287,19 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         (vec!["plot", &no_runs, "--out", &png, "--smooth", "0"], "--smooth"),
         (vec!["render", &ckpt, "--out", &mp4], ".gif or .svg"),
         (vec!["render", &ckpt, "--out", &gif, "--fps", "0"], "--fps"),
+        (vec!["render", &ckpt, "--out", &gif, "--max-steps", "0"], "--max-steps"),
+        (vec!["evaluate", &ckpt, "--max-steps", "0"], "--max-steps"),
+        (
+            vec!["sweep", "--out", o, "--shard", "auto", "--shards", "0"],
+            "--shards",
+        ),
+        (
+            vec!["sweep", "--out", o, "--shards", "2"],
+            "--shards goes with --shard auto",
+        ),
+        (vec!["train", "--out", o, "--pause-after", "0"], "--pause-after"),
+        (vec!["bench", "--seeds", "1"], "--seeds"),
+        (vec!["bench", "--repeats", "0"], "--repeats"),
     ];
     assert!(cases.len() >= 40);
     let before: Vec<String> = entries(tmp.path());

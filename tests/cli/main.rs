@@ -3,9 +3,11 @@
 
 mod common;
 mod evaluate;
+mod exit_codes;
 mod golden;
 mod hostile;
 mod killed;
+mod readme;
 mod reliability;
 mod render;
 mod reproduce;

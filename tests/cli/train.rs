@@ -191,7 +191,8 @@ fn init_filter_redraws_deterministically_and_reports_the_draws() {
     assert_eq!(draws(&plain), (None, None));
     let mut v = args.to_vec();
     v.extend(["--init-filter", "3", "--init-filter-tries", "1"]);
-    assert_input_error(&train_into(&tmp.path().join("c"), &v), "--init-filter-tries");
+    // A run that failed (no draw passed): a failure of the work, exit 1, and no run folder left.
+    assert_failure(&train_into(&tmp.path().join("c"), &v), "--init-filter-tries");
     assert!(
         !tmp.path().join("c").exists(),
         "a run that failed before its first episode leaves nothing"

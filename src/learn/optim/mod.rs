@@ -1,11 +1,14 @@
-//! Optimisers: which one a run uses, its state in a checkpoint, and plain SGD with a step size
-//! per lane.
+//! Optimisers: which one a run uses, its state in a checkpoint, and each lane's step size. The
+//! steps themselves are the children: [`sgd`] (plain SGD) and [`adam`] (Adam per lane).
 
-use super::adam::LaneAdam;
+mod adam;
+mod sgd;
+
+pub(crate) use adam::LaneAdam;
+pub(crate) use sgd::SgdFromGrads;
+
 use crate::param::{AnyPolicy, AnyValue};
-use burn::module::{ModuleMapper, Param};
 use burn::optim::{AdamConfig, ModuleOptimizer, SgdConfig};
-use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -34,6 +37,8 @@ impl OptimizerKind {
 
 /// What an optimiser keeps between updates, to resume a run exactly.
 #[derive(Clone, Debug)]
+// Moved a few times per episode at most; a Box would buy nothing measurable.
+#[allow(clippy::large_enum_variant)]
 pub enum OptimizerState {
     /// Burn's optimiser records in burnpack bytes: a fresh `Sgd`'s for plain SGD (which keeps
     /// nothing), or Burn's `Adam` in checkpoints written before Adam kept its state per lane.
@@ -47,7 +52,7 @@ pub enum OptimizerState {
 }
 
 impl OptimizerState {
-    /// The state of an optimiser that has made no step yet; `shapes` gives the modules' shapes.
+    /// The state of an optimiser that has made no step yet, shaped as `policy` and `value`.
     pub fn fresh(kind: OptimizerKind, policy: &AnyPolicy, value: &AnyValue) -> std::io::Result<Self> {
         match kind {
             OptimizerKind::Sgd => Self::sgd(),
@@ -96,37 +101,5 @@ impl LaneRates {
 
     pub(crate) fn retain(&mut self, keep: &[usize]) {
         self.0 = keep.iter().map(|&k| self.0[k]).collect();
-    }
-}
-
-/// θ ← θ − lr·∇θ for every parameter with a gradient: Burn's `Sgd` step (no momentum or decay)
-/// without `GradientsParams` and the optimiser's per-parameter state (bit-identical, tested).
-/// Lane k's slice (the leading axis of a batched parameter) moves by its own rate; `lr·g` is
-/// then a product with a [K, 1, …] tensor, the same f32 product per element as `mul_scalar`.
-pub(crate) struct SgdFromGrads<'a> {
-    pub(crate) grads: &'a mut burn::tensor::Gradients,
-    pub(crate) lr: &'a LaneRates,
-}
-
-impl ModuleMapper for SgdFromGrads<'_> {
-    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-        let (id, tensor, mapper) = param.consume();
-        let tensor = match tensor.grad_remove(self.grads) {
-            Some(g) => {
-                let step = match self.lr.uniform() {
-                    Some(lr) => g.mul_scalar(lr),
-                    None => {
-                        let mut shape = [1usize; D];
-                        shape[0] = self.lr.0.len();
-                        let rates: Vec<f32> = self.lr.0.iter().map(|&a| a as f32).collect();
-                        let device = g.device();
-                        g.mul(Tensor::from_data(TensorData::new(rates, shape), &device))
-                    }
-                };
-                (tensor.inner() - step).autodiff().require_grad()
-            }
-            None => tensor,
-        };
-        Param::from_mapped_value(id, tensor, mapper)
     }
 }

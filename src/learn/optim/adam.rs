@@ -15,7 +15,7 @@
 //! θ ← θ − α · m √(1 − β₂ᵗ)/(1 − β₁ᵗ) / (√v + ε √(1 − β₂ᵗ))
 //! ```
 
-use super::optim::LaneRates;
+use super::LaneRates;
 use crate::param::{host, host_param, host_shared};
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::prelude::*;
