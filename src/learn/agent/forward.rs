@@ -1,0 +1,102 @@
+//! Forward passes: π(·|s) to act from (on the host copy of θ), and the policy's and the value's
+//! forward passes of an update (on the autodiff device, or on the host for a linear module where
+//! that gives the backend's bits).
+
+use super::store::{Out, Which};
+use super::Agent;
+use crate::learn::Pi;
+use crate::param::{host, Distribution};
+use std::time::Instant;
+
+/// A policy forward pass and its host copy (lane-major rows of the policy's outputs).
+pub struct Logits {
+    pub z: Out,
+    pub host: Vec<f32>,
+    /// Outputs per row: one per action, or (μ, ln σ).
+    pub width: usize,
+    distribution: Distribution,
+    /// The floor on π the agent acts with.
+    pi_floor: Option<f64>,
+}
+
+impl Logits {
+    /// π(·|S) of row `row` (lane-major), as the agent acts from it.
+    pub fn pi(&self, row: usize) -> Pi {
+        let n = self.width;
+        Pi::of(self.distribution, &self.host[row * n..(row + 1) * n], self.pi_floor)
+    }
+}
+
+impl Agent {
+    /// Copy every lane's θ to the host now (every lane is about to act).
+    pub fn copy_policies_out(&mut self) {
+        let t0 = Instant::now();
+        let params = self.params.as_ref().expect("parameters are present between updates");
+        self.cache.policies(params);
+        self.timing.act += t0.elapsed();
+    }
+
+    /// π(·|s) of lane `k` for the features `phi` of one state, from its host copy of θ.
+    pub fn lane_pi(&mut self, k: usize, phi: &[f32]) -> Pi {
+        let t0 = Instant::now();
+        let (distribution, floor) = (self.form.distribution, self.form.pi_floor);
+        let params = self.params.as_ref().expect("parameters are present between updates");
+        let pi = Pi::of(distribution, &self.cache.policy(params, k).logits(phi), floor);
+        self.timing.act += t0.elapsed();
+        pi
+    }
+
+    /// The forward pass of `which` module on the autodiff device for `rows` feature rows per lane
+    /// (lane-major), and its host copy. A linear module's is done on the host where that gives
+    /// the backend's bits ([`crate::param::ProductOrder`]).
+    fn forward(&self, phi: &[f32], rows: usize, which: Which) -> (Out, Vec<f32>) {
+        if let (Some(order), Some((weights, m))) = (self.products, self.params().linear_weights(which)) {
+            let out = order.rows_times(self.lanes(), phi, rows, &weights.host(), m);
+            return (
+                Out::Host {
+                    phi: phi.to_vec(),
+                    rows,
+                },
+                out,
+            );
+        }
+        let out = self.params().forward(which, phi, rows, &self.device);
+        let host = match &out {
+            Out::One(t) => host(t.clone()),
+            Out::Lanes(t) => host(t.clone()),
+            Out::Host { .. } => unreachable!("a tensor forward pass"),
+        };
+        (out, host)
+    }
+
+    /// h(S_t, ·, θ) on the autodiff device for `rows` policy-feature rows per lane (lane-major),
+    /// with a host copy: the forward pass of the policy-gradient term, whose π can also choose
+    /// the action.
+    pub fn policy_logits(&mut self, phi: &[f32], rows: usize) -> Logits {
+        let t0 = Instant::now();
+        let (z, host) = self.forward(phi, rows, Which::Policy);
+        let width = host.len() / (self.lanes() * rows);
+        self.timing.forward_backward += t0.elapsed();
+        Logits {
+            z,
+            host,
+            width,
+            distribution: self.form.distribution,
+            pi_floor: self.form.pi_floor,
+        }
+    }
+
+    /// v̂ on the autodiff device for `rows` value-feature rows per lane, plus a host copy.
+    pub fn values(&mut self, phi: &[f32], rows: usize) -> (Out, Vec<f32>) {
+        let t0 = Instant::now();
+        let out = self.forward(phi, rows, Which::Value);
+        self.timing.forward_backward += t0.elapsed();
+        out
+    }
+
+    /// v̂ of one value-feature row per lane, without building a graph.
+    pub fn values_untracked(&self, phi: &[f32]) -> Vec<f32> {
+        self.params()
+            .values_untracked(phi, &self.device.clone().without_autodiff())
+    }
+}

@@ -1,0 +1,111 @@
+//! A lane's parameters copied out after an episode: for a checkpoint, a best-so-far copy, and the
+//! divergence check.
+
+use super::store::Params;
+use super::Agent;
+use crate::learn::optim::LaneAdam;
+use crate::learn::OptimizerState;
+use crate::param::{AnyPolicy, AnyValue, HostPolicy, HostValue};
+use burn::module::Module;
+use burn::prelude::*;
+
+/// One lane's parameters copied out after an episode.
+#[derive(Clone)]
+// Moved a few times per episode at most; a Box would buy nothing measurable.
+#[allow(clippy::large_enum_variant)]
+pub enum LaneParams {
+    /// A run alone: its modules and its optimisers' state.
+    Modules {
+        policy: AnyPolicy,
+        value: AnyValue,
+        optimizers: OptimizerState,
+    },
+    /// A lane of a batch, made into modules only for a file.
+    Host {
+        policy: HostPolicy,
+        value: HostValue,
+        /// Adam's state of the lane (none for plain SGD).
+        adam: Option<HostAdam>,
+    },
+}
+
+/// One lane's Adam state on the host: its updates and its moments.
+#[derive(Clone)]
+pub struct HostAdam {
+    pub steps: u64,
+    pub m: (HostPolicy, HostValue),
+    pub v: (HostPolicy, HostValue),
+}
+
+impl Agent {
+    /// Every parameter of a run alone is finite (the policy's host copy serves the next
+    /// episode's acting too).
+    fn one_is_finite(&mut self) -> bool {
+        let params = self.params.as_ref().expect("parameters are present between updates");
+        if !self.cache.policy(params, 0).is_finite() {
+            return false;
+        }
+        let mut check = FiniteCheck(true);
+        if let Some((_, value)) = self.modules() {
+            value.visit(&mut check);
+        }
+        check.0
+    }
+
+    /// Before the lanes that ended an episode are copied out: when most of a batch ended at once
+    /// (REINFORCE's rounds), one copy of each batched tensor is cheaper than a slice per lane.
+    pub(crate) fn prepare_snapshot(&mut self, ended: usize) {
+        let params = self.params.as_ref().expect("parameters are present between updates");
+        if params.modules().is_none() && 2 * ended >= params.lanes() {
+            self.cache.copy_values(params);
+            self.cache.policies(params);
+        }
+    }
+
+    /// The parameters of the lane at `position`, and whether every one is finite.
+    pub fn lane_params(&mut self, position: usize) -> std::io::Result<(LaneParams, bool)> {
+        if self.modules().is_some() {
+            let finite = self.one_is_finite();
+            let optimizers = self.optimizer_state()?;
+            let (policy, value) = self.modules().expect("one");
+            let params = LaneParams::Modules {
+                policy: policy.clone(),
+                value: value.clone(),
+                optimizers,
+            };
+            return Ok((params, finite));
+        }
+        let params = self.params.as_ref().expect("parameters are present between updates");
+        let policy = self.cache.policy(params, position).clone();
+        let value = self.cache.value(params, position).expect("a lane of a batch");
+        let finite = policy.is_finite() && value.is_finite();
+        let adam = self.adam().and_then(|adam| lane_adam(params, adam, position));
+        Ok((LaneParams::Host { policy, value, adam }, finite))
+    }
+}
+
+/// Lane `k`'s Adam state on the host, from a batch (`None` for a run alone).
+fn lane_adam(params: &Params, adam: &LaneAdam, k: usize) -> Option<HostAdam> {
+    match params {
+        Params::One { .. } => None,
+        Params::Lanes { policy: p, value: v } => {
+            let ((m_p, v_p), (m_v, v_v)) = (adam.moments_of(p), adam.moments_of(v));
+            Some(HostAdam {
+                steps: adam.steps[k],
+                m: (m_p.lane_host(k), m_v.lane_host(k)),
+                v: (v_p.lane_host(k), v_v.lane_host(k)),
+            })
+        }
+    }
+}
+
+struct FiniteCheck(bool);
+
+impl burn::module::ModuleVisitor for FiniteCheck {
+    fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
+        if self.0 {
+            let data = param.val().into_data();
+            self.0 = data.iter::<f32>().all(f32::is_finite);
+        }
+    }
+}
