@@ -266,9 +266,9 @@ pub struct VectorisedRow {
     pub peak_rss_mb_vectorised: f64,
 }
 
-fn median(mut xs: Vec<f64>) -> f64 {
-    xs.sort_by(f64::total_cmp);
-    xs[xs.len() / 2]
+/// The median of the repeats (never empty: --repeats is at least 1).
+fn median(xs: Vec<f64>) -> f64 {
+    crate::stats::median(xs).unwrap_or(f64::NAN)
 }
 
 pub fn bench_vectorised(

@@ -38,6 +38,8 @@ mod tests {
         check::<crate::learn::OptimizerKind>();
         check::<crate::learn::UpdateMode>();
         check::<crate::learn::Truncation>();
+        check::<crate::plot::Kind>();
+        check::<crate::plot::Band>();
         check::<crate::param::FourierKind>();
         check::<crate::backend::Backend>();
         check::<crate::config::StudyChoice>();

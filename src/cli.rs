@@ -489,7 +489,7 @@ pub struct PlotArgs {
     /// Run or sweep folders; runs that differ only by seed are drawn as one mean line.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    #[arg(long, value_enum, default_value_t = pgrad::plot::Kind::Curves)]
+    #[arg(long, value_parser = choice::<pgrad::plot::Kind>(), default_value = "curves")]
     pub kind: pgrad::plot::Kind,
     /// Output file: .png or .svg.
     #[arg(long)]
@@ -498,7 +498,7 @@ pub struct PlotArgs {
     #[arg(long, default_value_t = 1, value_parser = at_least(1), allow_negative_numbers = true)]
     pub smooth: usize,
     /// Band across seeds: ±1 std, a 95% bootstrap confidence interval of the mean, or none.
-    #[arg(long, value_enum, default_value_t = pgrad::plot::Band::Std)]
+    #[arg(long, value_parser = choice::<pgrad::plot::Band>(), default_value = "std")]
     pub band: pgrad::plot::Band,
     /// Figure title [default: from the runs].
     #[arg(long)]

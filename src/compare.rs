@@ -9,6 +9,7 @@
 use crate::bail_usage;
 use crate::config::{RunConfig, SETTINGS};
 use crate::error::Usage;
+use crate::markdown::{self, column};
 use crate::table::{Key, TableRow};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -143,37 +144,32 @@ pub fn markdown(compared: &[Compared], reference_name: &str) -> String {
          over seeds (a run's mean return over its episodes; the standard deviation is across seeds).\n\n",
         compared.len()
     );
-    let mut head = Key::head(show_m, show_h);
-    head.extend([
-        "study: mean (std within its run)",
-        "pgrad: mean ± std over seeds",
-        "min",
-        "max",
-        "seeds",
-        "(study − mean) / std",
-        "within 3 std",
+    let key = |c: &Compared| Key {
+        fourier_order: c.fourier_order,
+        alpha_theta: c.alpha_theta,
+        alpha_w: c.alpha_w,
+        hidden: c.hidden,
+    };
+    let mut columns = Key::columns(show_m, show_h, key);
+    columns.extend([
+        column("study: mean (std within its run)", |c: &Compared| {
+            match c.reference_std {
+                Some(s) => format!("{:.2} ({s:.2})", c.reference_mean),
+                None => format!("{:.2}", c.reference_mean),
+            }
+        }),
+        column("pgrad: mean ± std over seeds", |c: &Compared| {
+            format!("{:.2} ± {:.2}", c.mean, c.std)
+        }),
+        column("min", |c: &Compared| format!("{:.2}", c.min)),
+        column("max", |c: &Compared| format!("{:.2}", c.max)),
+        column("seeds", |c: &Compared| c.seeds.to_string()),
+        column("(study − mean) / std", |c: &Compared| format!("{:+.2}", c.z)),
+        column("within 3 std", |c: &Compared| {
+            if c.within { "yes" } else { "**no**" }.into()
+        }),
     ]);
-    out.push_str(&format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len())));
-    for c in compared {
-        let key = Key {
-            fourier_order: c.fourier_order,
-            alpha_theta: c.alpha_theta,
-            alpha_w: c.alpha_w,
-            hidden: c.hidden,
-        };
-        let mut cells = key.cells(show_m, show_h);
-        cells.push(match c.reference_std {
-            Some(s) => format!("{:.2} ({s:.2})", c.reference_mean),
-            None => format!("{:.2}", c.reference_mean),
-        });
-        cells.push(format!("{:.2} ± {:.2}", c.mean, c.std));
-        cells.push(format!("{:.2}", c.min));
-        cells.push(format!("{:.2}", c.max));
-        cells.push(c.seeds.to_string());
-        cells.push(format!("{:+.2}", c.z));
-        cells.push(if c.within { "yes" } else { "**no**" }.into());
-        out.push_str(&format!("| {} |\n", cells.join(" | ")));
-    }
+    out.push_str(&markdown::table(&columns, compared));
     out
 }
 

@@ -6,7 +6,7 @@ use crate::learn::rollout::{rollout, Actor};
 use crate::learn::Behaviour;
 use crate::rng::{self, Stream};
 use crate::run::checkpoint;
-use crate::run::record::mean_std;
+use crate::stats::mean_std;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 

@@ -7,13 +7,15 @@ use crate::config::{RunConfig, Setting, SETTINGS};
 use crate::error::{usage, Usage};
 use crate::run::record::{read_episodes, EpisodeRow};
 use crate::run::{read_config, EPISODES_FILE};
+use crate::stats::{group_by, mean, sample_std};
 use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rand::{RngExt, SeedableRng};
 use std::path::{Path, PathBuf};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Kind {
     /// Return per episode, one line per configuration (mean over seeds) with a band.
     Curves,
@@ -23,13 +25,22 @@ pub enum Kind {
     Losses,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Band {
     /// ±1 sample standard deviation across seeds.
     Std,
     /// 95% bootstrap confidence interval of the mean over seeds (2000 resamples, percentile).
     Ci95,
     None,
+}
+
+impl crate::choices::Choices for Kind {
+    const ALL: &'static [Self] = &[Kind::Curves, Kind::Exploration, Kind::Losses];
+}
+
+impl crate::choices::Choices for Band {
+    const ALL: &'static [Self] = &[Band::Std, Band::Ci95, Band::None];
 }
 
 /// The runs of one configuration.
@@ -58,23 +69,22 @@ fn find_run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
 
 /// Read runs and group them by config (all but the seed), in order of first appearance.
 pub fn load_groups(dirs: &[PathBuf]) -> Result<Vec<Group>> {
-    let mut groups: Vec<Group> = Vec::new();
+    let mut runs = Vec::new();
     for dir in find_run_dirs(dirs)? {
         let cfg = read_config(&dir)?;
         let rows = read_episodes(&dir.join(EPISODES_FILE))
             .with_context(|| Usage(format!("cannot read {}", dir.join(EPISODES_FILE).display())))?;
-        if rows.is_empty() {
-            continue;
-        }
-        let key = RunConfig { seed: 0, ..cfg };
-        match groups.iter_mut().find(|g| g.config == key) {
-            Some(g) => g.runs.push(rows),
-            None => groups.push(Group {
-                config: key,
-                runs: vec![rows],
-            }),
+        if !rows.is_empty() {
+            runs.push((cfg, rows));
         }
     }
+    let groups: Vec<Group> = group_by(runs, |(cfg, _)| cfg.without_seed())
+        .into_iter()
+        .map(|(config, runs)| Group {
+            config,
+            runs: runs.into_iter().map(|(_, rows)| rows).collect(),
+        })
+        .collect();
     if groups.is_empty() {
         bail_usage!("the runs have no episodes yet");
     }
@@ -104,13 +114,13 @@ pub fn mean_and_band(series: &[Vec<f64>], band: Band) -> Vec<(f64, f64, f64)> {
         .map(|i| {
             let xs: Vec<f64> = series.iter().filter_map(|s| s.get(i).copied()).collect();
             let n = xs.len() as f64;
-            let m = xs.iter().sum::<f64>() / n;
+            let m = mean(&xs);
             if xs.len() < 2 || band == Band::None {
                 return (m, m, m);
             }
             match band {
                 Band::Std => {
-                    let sd = (xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt();
+                    let sd = sample_std(&xs);
                     (m, m - sd, m + sd)
                 }
                 _ => {
@@ -338,189 +348,252 @@ where
     } else {
         default_title
     };
-    let title = opts.title.clone().unwrap_or(default_title);
+    let frame = Frame {
+        title: opts.title.clone().unwrap_or(default_title),
+        labels,
+        episodes,
+    };
     match opts.kind {
-        Kind::Curves => {
-            let series: Vec<_> = groups
-                .iter()
-                .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), opts.band))
-                .collect();
-            let lines: Vec<Vec<(f64, f64, f64)>> = opts.hlines.iter().map(|&(v, _)| vec![(v, v, v)]).collect();
-            let (lo, hi) = y_range(&[&series[..], &lines[..]].concat());
-            let mut chart = ChartBuilder::on(root)
-                .caption(&title, ("sans-serif", 30))
-                .margin(20)
-                .x_label_area_size(55)
-                .y_label_area_size(80)
-                .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
-                .map_err(err)?;
-            chart
-                .configure_mesh()
-                .x_desc("episode")
-                .y_desc(format!(
-                    "return ({}{})",
-                    smoothing_note(opts.smooth),
-                    band_note(opts.band, groups)
-                ))
-                .x_label_formatter(&|v| format!("{v:.0}"))
-                .y_label_formatter(&|v| format!("{v:.0}"))
-                .label_style(("sans-serif", 18))
-                .axis_desc_style(("sans-serif", 20))
-                .draw()
-                .map_err(err)?;
-            draw_mean_lines(&mut chart, &series, &labels)?;
-            for (v, label) in &opts.hlines {
-                let line = DashedLineSeries::new([(1.0, *v), (episodes.max(2.0), *v)], 8, 5, BLACK.stroke_width(2));
-                chart
-                    .draw_series(line)
-                    .map_err(err)?
-                    .label(label.as_str())
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font(("sans-serif", 17))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
-        }
-        Kind::Exploration => {
-            let rows = || groups.iter().flat_map(|g| g.runs.iter().flatten());
-            if rows().any(|r| r.non_greedy_fraction.is_none()) {
-                bail_usage!(
-                    "--kind exploration needs discrete actions: a run with a real action has no non-greedy fraction"
-                );
-            }
-            let ret: Vec<_> = groups
-                .iter()
-                .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), Band::None))
-                .collect();
-            let frac: Vec<_> = groups
-                .iter()
-                .map(|g| {
-                    mean_and_band(
-                        &smoothed(&g.runs, opts.smooth, |r| r.non_greedy_fraction.unwrap_or(f64::NAN)),
-                        Band::None,
-                    )
-                })
-                .collect();
-            let (lo, hi) = y_range(&ret);
-            let mut chart = ChartBuilder::on(root)
-                .caption(&title, ("sans-serif", 30))
-                .margin(20)
-                .x_label_area_size(55)
-                .y_label_area_size(80)
-                .right_y_label_area_size(80)
-                .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
-                .map_err(err)?
-                .set_secondary_coord(1.0..episodes.max(2.0), 0.0..1.0);
-            chart
-                .configure_mesh()
-                .x_desc("episode")
-                .y_desc(format!("return ({})", smoothing_note(opts.smooth)))
-                .x_label_formatter(&|v| format!("{v:.0}"))
-                .y_label_formatter(&|v| format!("{v:.0}"))
-                .label_style(("sans-serif", 18))
-                .axis_desc_style(("sans-serif", 20))
-                .draw()
-                .map_err(err)?;
-            chart
-                .configure_secondary_axes()
-                .y_desc("fraction of non-greedy actions")
-                .label_style(("sans-serif", 18))
-                .axis_desc_style(("sans-serif", 20))
-                .draw()
-                .map_err(err)?;
-            for (i, label) in labels.iter().enumerate() {
-                let c = COLOURS[(2 * i) % COLOURS.len()];
-                let c2 = COLOURS[(2 * i + 1) % COLOURS.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        ret[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
-                        c.stroke_width(2),
-                    ))
-                    .map_err(err)?
-                    .label(format!("return (left): {label}"))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
-                chart
-                    .draw_secondary_series(LineSeries::new(
-                        frac[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
-                        c2.stroke_width(2),
-                    ))
-                    .map_err(err)?
-                    .label(format!("non-greedy fraction (right): {label}"))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(3)));
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::MiddleRight)
-                .label_font(("sans-serif", 16))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
-        }
-        Kind::Losses => {
-            let (top, bottom) = root.split_vertically(360);
-            for (area, name, f) in [
-                (
-                    &top,
-                    "policy loss",
-                    (|r: &EpisodeRow| r.policy_loss) as fn(&EpisodeRow) -> f64,
-                ),
-                (&bottom, "value loss", |r: &EpisodeRow| r.value_loss.unwrap_or(f64::NAN)),
-            ] {
-                // A group without a value (REINFORCE without baseline) has no value-loss line,
-                // rather than a line of zeros.
-                let has = |g: &&Group| name == "policy loss" || g.runs.iter().flatten().any(|r| r.value_loss.is_some());
-                let series: Vec<_> = groups
-                    .iter()
-                    .filter(has)
-                    .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, f), opts.band))
-                    .collect();
-                let labels: Vec<String> = groups
-                    .iter()
-                    .zip(&labels)
-                    .filter(|(g, _)| has(g))
-                    .map(|(_, l)| l.clone())
-                    .collect();
-                let (lo, hi) = y_range(&series);
-                let caption = if name == "policy loss" {
-                    title.clone()
-                } else {
-                    String::new()
-                };
-                let mut chart = ChartBuilder::on(area)
-                    .caption(caption, ("sans-serif", 28))
-                    .margin(15)
-                    .x_label_area_size(45)
-                    .y_label_area_size(90)
-                    .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
-                    .map_err(err)?;
-                chart
-                    .configure_mesh()
-                    .x_desc("episode")
-                    .y_desc(format!("{name} ({})", smoothing_note(opts.smooth)))
-                    .x_label_formatter(&|v| format!("{v:.0}"))
-                    .label_style(("sans-serif", 16))
-                    .axis_desc_style(("sans-serif", 18))
-                    .draw()
-                    .map_err(err)?;
-                draw_mean_lines(&mut chart, &series, &labels)?;
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
-                    .label_font(("sans-serif", 15))
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .draw()
-                    .map_err(err)?;
-            }
-        }
+        Kind::Curves => draw_curves(root, groups, opts, &frame)?,
+        Kind::Exploration => draw_exploration(root, groups, opts, &frame)?,
+        Kind::Losses => draw_losses(root, groups, opts, &frame)?,
     }
     root.present().map_err(err)?;
+    Ok(())
+}
+
+/// What every kind of figure shares: its title, the legend's labels and the episode axis.
+struct Frame {
+    title: String,
+    labels: Vec<String>,
+    episodes: f64,
+}
+
+/// Return per episode, one mean line per configuration with its band.
+fn draw_curves<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    groups: &[Group],
+    opts: &PlotOptions,
+    frame: &Frame,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let Frame {
+        title,
+        labels,
+        episodes,
+    } = frame;
+    let episodes = *episodes;
+    let series: Vec<_> = groups
+        .iter()
+        .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), opts.band))
+        .collect();
+    let lines: Vec<Vec<(f64, f64, f64)>> = opts.hlines.iter().map(|&(v, _)| vec![(v, v, v)]).collect();
+    let (lo, hi) = y_range(&[&series[..], &lines[..]].concat());
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 30))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(80)
+        .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc(format!(
+            "return ({}{})",
+            smoothing_note(opts.smooth),
+            band_note(opts.band, groups)
+        ))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(err)?;
+    draw_mean_lines(&mut chart, &series, labels)?;
+    for (v, label) in &opts.hlines {
+        let line = DashedLineSeries::new([(1.0, *v), (episodes.max(2.0), *v)], 8, 5, BLACK.stroke_width(2));
+        chart
+            .draw_series(line)
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font(("sans-serif", 17))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// Return (left axis) and the fraction of non-greedy actions (right axis).
+fn draw_exploration<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    groups: &[Group],
+    opts: &PlotOptions,
+    frame: &Frame,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let Frame {
+        title,
+        labels,
+        episodes,
+    } = frame;
+    let episodes = *episodes;
+    let rows = || groups.iter().flat_map(|g| g.runs.iter().flatten());
+    if rows().any(|r| r.non_greedy_fraction.is_none()) {
+        bail_usage!("--kind exploration needs discrete actions: a run with a real action has no non-greedy fraction");
+    }
+    let ret: Vec<_> = groups
+        .iter()
+        .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), Band::None))
+        .collect();
+    let frac: Vec<_> = groups
+        .iter()
+        .map(|g| {
+            mean_and_band(
+                &smoothed(&g.runs, opts.smooth, |r| r.non_greedy_fraction.unwrap_or(f64::NAN)),
+                Band::None,
+            )
+        })
+        .collect();
+    let (lo, hi) = y_range(&ret);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 30))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(80)
+        .right_y_label_area_size(80)
+        .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+        .map_err(err)?
+        .set_secondary_coord(1.0..episodes.max(2.0), 0.0..1.0);
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc(format!("return ({})", smoothing_note(opts.smooth)))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(err)?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("fraction of non-greedy actions")
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(err)?;
+    for (i, label) in labels.iter().enumerate() {
+        let c = COLOURS[(2 * i) % COLOURS.len()];
+        let c2 = COLOURS[(2 * i + 1) % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                ret[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
+                c.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(format!("return (left): {label}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+        chart
+            .draw_secondary_series(LineSeries::new(
+                frac[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
+                c2.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(format!("non-greedy fraction (right): {label}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(3)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::MiddleRight)
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// Mean policy loss (top) and value loss (bottom) per episode.
+fn draw_losses<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    groups: &[Group],
+    opts: &PlotOptions,
+    frame: &Frame,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let Frame {
+        title,
+        labels,
+        episodes,
+    } = frame;
+    let episodes = *episodes;
+    let (top, bottom) = root.split_vertically(360);
+    for (area, name, f) in [
+        (
+            &top,
+            "policy loss",
+            (|r: &EpisodeRow| r.policy_loss) as fn(&EpisodeRow) -> f64,
+        ),
+        (&bottom, "value loss", |r: &EpisodeRow| r.value_loss.unwrap_or(f64::NAN)),
+    ] {
+        // A group without a value (REINFORCE without baseline) has no value-loss line,
+        // rather than a line of zeros.
+        let has = |g: &&Group| name == "policy loss" || g.runs.iter().flatten().any(|r| r.value_loss.is_some());
+        let series: Vec<_> = groups
+            .iter()
+            .filter(has)
+            .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, f), opts.band))
+            .collect();
+        let labels: Vec<String> = groups
+            .iter()
+            .zip(labels.iter())
+            .filter(|(g, _)| has(g))
+            .map(|(_, l)| l.clone())
+            .collect();
+        let (lo, hi) = y_range(&series);
+        let caption = if name == "policy loss" {
+            title.clone()
+        } else {
+            String::new()
+        };
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 28))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(90)
+            .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("episode")
+            .y_desc(format!("{name} ({})", smoothing_note(opts.smooth)))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(err)?;
+        draw_mean_lines(&mut chart, &series, &labels)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(("sans-serif", 15))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+    }
     Ok(())
 }
 

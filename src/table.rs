@@ -3,9 +3,11 @@
 
 use crate::bail_usage;
 use crate::config::{step_size, RunConfig, SETTINGS};
+use crate::markdown::{self, column, Column};
 use crate::run::fsio::write_atomic;
 use crate::run::record::{RunStatus, Summary};
 use crate::run::{read_config, SUMMARY_FILE};
+use crate::stats::{group_by, mean, median, sample_std};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -105,46 +107,9 @@ fn other_settings(c: &RunConfig) -> Vec<(&'static str, String)> {
         .collect()
 }
 
-fn mean(xs: &[f64]) -> f64 {
-    xs.iter().sum::<f64>() / xs.len() as f64
-}
-
-/// Sample standard deviation (n − 1); 0 for fewer than two values.
-fn sample_std(xs: &[f64]) -> f64 {
-    if xs.len() < 2 {
-        return 0.0;
-    }
-    let m = mean(xs);
-    (xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (xs.len() - 1) as f64).sqrt()
-}
-
-fn median(mut xs: Vec<f64>) -> Option<f64> {
-    if xs.is_empty() {
-        return None;
-    }
-    xs.sort_by(f64::total_cmp);
-    let n = xs.len();
-    Some(if n % 2 == 1 {
-        xs[n / 2]
-    } else {
-        (xs[n / 2 - 1] + xs[n / 2]) / 2.0
-    })
-}
-
 /// Group runs by config (all but the seed), best mean return first.
 pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
-    let mut groups: Vec<(RunConfig, Vec<&RunResult>)> = Vec::new();
-    for r in runs {
-        let key = RunConfig {
-            seed: 0,
-            ..r.config.clone()
-        };
-        match groups.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, g)) => g.push(r),
-            None => groups.push((key, vec![r])),
-        }
-    }
-    let mut rows: Vec<TableRow> = groups
+    let mut rows: Vec<TableRow> = group_by(runs, |r| r.config.without_seed())
         .into_iter()
         .map(|(config, g)| {
             let means: Vec<f64> = g.iter().map(|r| r.summary.mean_return).collect();
@@ -210,30 +175,29 @@ impl Key {
         }
     }
 
-    /// Their headings, M and hidden only where some row has them.
-    pub(crate) fn head(show_m: bool, show_h: bool) -> Vec<&'static str> {
-        let mut head = Vec::new();
+    /// Its columns for rows of `R` (M and hidden only where some row has them), each row's key
+    /// given by `key`.
+    pub(crate) fn columns<'a, R>(
+        show_m: bool,
+        show_h: bool,
+        key: impl Fn(&R) -> Key + Copy + 'a,
+    ) -> Vec<Column<'a, R>> {
+        let mut columns = Vec::new();
         if show_m {
-            head.push("M");
+            columns.push(column("M", move |r: &R| {
+                key(r).fourier_order.map_or("–".into(), |m| m.to_string())
+            }));
         }
-        head.extend(["α_θ", "α_w"]);
+        columns.push(column("α_θ", move |r: &R| step_size(key(r).alpha_theta)));
+        columns.push(column("α_w", move |r: &R| {
+            key(r).alpha_w.map_or("—".into(), step_size)
+        }));
         if show_h {
-            head.push("hidden");
+            columns.push(column("hidden", move |r: &R| {
+                key(r).hidden.map_or("–".into(), |h| h.to_string())
+            }));
         }
-        head
-    }
-
-    pub(crate) fn cells(&self, show_m: bool, show_h: bool) -> Vec<String> {
-        let mut cells = Vec::new();
-        if show_m {
-            cells.push(self.fourier_order.map_or("–".into(), |m| m.to_string()));
-        }
-        cells.push(step_size(self.alpha_theta));
-        cells.push(self.alpha_w.map_or("—".into(), step_size));
-        if show_h {
-            cells.push(self.hidden.map_or("–".into(), |h| h.to_string()));
-        }
-        cells
+        columns
     }
 }
 
@@ -245,35 +209,11 @@ pub fn markdown(rows: &[TableRow]) -> String {
     let show_param = differs(&|r| format!("{}/{}", r.policy, r.value));
     let show_m = rows.iter().any(|r| r.fourier_order.is_some());
     let show_h = rows.iter().any(|r| r.hidden.is_some());
-    let mut head = vec!["Mean Sum Rewards (± std over seeds)", "Std Sum Rewards"];
-    if show_env {
-        head.push("env");
-    }
-    if show_algo {
-        head.push("algorithm");
-    }
-    if show_param {
-        head.push("policy/value");
-    }
-    head.extend(Key::head(show_m, show_h));
-    head.extend([
-        "last-100 mean",
-        "solved",
-        "median solved at",
-        "diverged (at episode)",
-        "seeds",
-    ]);
     let others: Vec<Vec<(&str, String)>> = rows.iter().map(|r| other_settings(&r.config)).collect();
     let varying: Vec<usize> = (0..others[0].len())
         .filter(|&k| others.iter().any(|o| o[k].1 != others[0][k].1))
         .collect();
     let show_draws = rows.iter().any(|r| !r.init_draws.is_empty());
-    if show_draws {
-        head.push("init draws per seed");
-    }
-    if !varying.is_empty() {
-        head.push("other settings");
-    }
     let mut out = String::new();
     let r0 = &rows[0];
     let mut caption = Vec::new();
@@ -296,51 +236,61 @@ pub fn markdown(rows: &[TableRow]) -> String {
         "{}; sorted by mean return. Mean/Std Sum Rewards are over all episodes of a run, then averaged over seeds.\n\n",
         caption.join(", ")
     ));
-    out.push_str(&format!("| {} |\n", head.join(" | ")));
-    out.push_str(&format!("|{}\n", "---|".repeat(head.len())));
-    for r in rows {
-        let mut cells = vec![
-            format!("{:.2} ± {:.2}", r.mean_return, r.mean_return_std),
-            format!("{:.2}", r.std_return),
-        ];
-        if show_env {
-            cells.push(r.env.clone());
-        }
-        if show_algo {
-            cells.push(r.algo.clone());
-        }
-        if show_param {
-            cells.push(format!("{}/{}", r.policy, r.value));
-        }
-        cells.extend(Key::of(r).cells(show_m, show_h));
-        cells.push(format!("{:.2} ± {:.2}", r.last100_mean, r.last100_std));
-        cells.push(format!("{:.0}%", 100.0 * r.solved_fraction));
-        cells.push(r.median_solved_at.map_or("–".into(), |e| format!("{e}")));
-        cells.push(if r.diverged == 0 {
-            "–".into()
-        } else {
-            format!("{}/{} ({})", r.diverged, r.seeds, r.diverged_at)
-        });
-        cells.push(r.seeds.to_string());
-        if show_draws {
-            cells.push(if r.init_draws.is_empty() {
+    let mut columns = vec![
+        column("Mean Sum Rewards (± std over seeds)", |r: &TableRow| {
+            format!("{:.2} ± {:.2}", r.mean_return, r.mean_return_std)
+        }),
+        column("Std Sum Rewards", |r: &TableRow| format!("{:.2}", r.std_return)),
+    ];
+    if show_env {
+        columns.push(column("env", |r: &TableRow| r.env.clone()));
+    }
+    if show_algo {
+        columns.push(column("algorithm", |r: &TableRow| r.algo.clone()));
+    }
+    if show_param {
+        columns.push(column("policy/value", |r: &TableRow| {
+            format!("{}/{}", r.policy, r.value)
+        }));
+    }
+    columns.extend(Key::columns(show_m, show_h, Key::of));
+    columns.extend([
+        column("last-100 mean", |r: &TableRow| {
+            format!("{:.2} ± {:.2}", r.last100_mean, r.last100_std)
+        }),
+        column("solved", |r: &TableRow| format!("{:.0}%", 100.0 * r.solved_fraction)),
+        column("median solved at", |r: &TableRow| {
+            r.median_solved_at.map_or("–".into(), |e| format!("{e}"))
+        }),
+        column("diverged (at episode)", |r: &TableRow| {
+            if r.diverged == 0 {
+                "–".into()
+            } else {
+                format!("{}/{} ({})", r.diverged, r.seeds, r.diverged_at)
+            }
+        }),
+        column("seeds", |r: &TableRow| r.seeds.to_string()),
+    ]);
+    if show_draws {
+        columns.push(column("init draws per seed", |r: &TableRow| {
+            if r.init_draws.is_empty() {
                 "–".into()
             } else {
                 r.init_draws.replace(';', ", ")
-            });
-        }
-        if !varying.is_empty() {
-            let o = other_settings(&r.config);
-            cells.push(
-                varying
-                    .iter()
-                    .map(|&k| format!("{} {}", o[k].0, o[k].1))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            );
-        }
-        out.push_str(&format!("| {} |\n", cells.join(" | ")));
+            }
+        }));
     }
+    if !varying.is_empty() {
+        columns.push(column("other settings", |r: &TableRow| {
+            let o = other_settings(&r.config);
+            varying
+                .iter()
+                .map(|&k| format!("{} {}", o[k].0, o[k].1))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }));
+    }
+    out.push_str(&markdown::table(&columns, rows));
     out
 }
 

@@ -649,6 +649,15 @@ impl RunConfig {
         }
     }
 
+    /// The configuration a run belongs to: everything but its seed (the runs a table row or a
+    /// plot's line aggregates).
+    pub fn without_seed(&self) -> RunConfig {
+        RunConfig {
+            seed: 0,
+            ..self.clone()
+        }
+    }
+
     /// What runs of one batch share: everything but the settings a lane carries for itself
     /// (its seed, step sizes, γ, confidence threshold, episode count and initialisation filter).
     /// Runs with equal keys have parameters of one shape and one learner.

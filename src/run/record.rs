@@ -164,32 +164,9 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
-/// Mean and population standard deviation (the study's `np.std`).
-pub fn mean_std(xs: &[f64]) -> (f64, f64) {
-    if xs.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
-    (mean, var.sqrt())
-}
-
-/// Mean of the last `w` returns, once there are `w`.
-pub fn trailing_mean(returns: &[f64], w: usize) -> Option<f64> {
-    (returns.len() >= w && w > 0).then(|| returns[returns.len() - w..].iter().sum::<f64>() / w as f64)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn mean_std_is_the_population_std() {
-        let (m, s) = mean_std(&[1.0, 2.0, 3.0, 4.0]);
-        assert_eq!(m, 2.5);
-        assert!((s - 1.25f64.sqrt()).abs() < 1e-15);
-    }
 
     /// The study divided the non-greedy count by the last step index T − 1, not by T.
     #[test]
@@ -212,11 +189,5 @@ mod tests {
             ..EpisodeStats::default()
         };
         assert_eq!(EpisodeRow::new(1, &one, 1, 0.0, true).non_greedy_fraction, Some(1.0));
-    }
-
-    #[test]
-    fn trailing_mean_needs_a_full_window() {
-        assert_eq!(trailing_mean(&[1.0, 2.0], 3), None);
-        assert_eq!(trailing_mean(&[1.0, 2.0, 3.0, 5.0], 3), Some(10.0 / 3.0));
     }
 }

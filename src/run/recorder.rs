@@ -2,11 +2,12 @@
 
 use super::checkpoint::{self, CheckpointMeta};
 use super::fsio::{write_atomic, write_json_atomic};
-use super::record::{mean_std, trailing_mean, EpisodeLog, EpisodeRow, InitReport, RunStatus, Summary};
+use super::record::{EpisodeLog, EpisodeRow, InitReport, RunStatus, Summary};
 use super::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, EPISODES_FILE, SUMMARY_FILE};
 use crate::config::RunConfig;
 use crate::learn::{EpisodeStats, LaneParams, OptimizerState, Timing};
 use crate::param::ModelSpec;
+use crate::stats::{mean_std, trailing_mean};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
