@@ -255,7 +255,7 @@ impl RunConfig {
     pub fn default_hidden(algo: Algo, env: EnvKind) -> usize {
         match algo {
             Algo::Reinforce => 128,
-            Algo::ActorCritic => env.spec().actor_critic_hidden,
+            Algo::ActorCritic => study::facts::actor_critic_hidden(env),
         }
     }
 
@@ -461,12 +461,24 @@ impl RunConfig {
                     ));
                 }
             }
-        } else if self.value_input() != ValueInput::Obs || self.fourier_basis() != FourierKind::Uncoupled {
-            return Err(out_of_range(
-                "value-input",
-                "obs (the default) unless a Fourier basis is used (a linear value or --policy-features fourier)",
-                "no Fourier basis",
-            ));
+        } else {
+            // Each names the flag that was given: neither applies without a basis.
+            let without_basis =
+                "left at its default without a Fourier basis (a linear value or --policy-features fourier)";
+            if self.value_input() != ValueInput::Obs {
+                return Err(out_of_range(
+                    "value-input",
+                    without_basis,
+                    self.value_input().choice_name(),
+                ));
+            }
+            if self.fourier_basis() != FourierKind::Uncoupled {
+                return Err(out_of_range(
+                    "fourier-basis",
+                    without_basis,
+                    self.fourier_basis().choice_name(),
+                ));
+            }
         }
         if self.init_filter == Some(0) || self.init_filter.is_some_and(|k| k > 1000) {
             return Err(out_of_range(
@@ -583,7 +595,7 @@ impl RunConfig {
         let from_zero = self.study.study_fourier;
         let (angle_pairs, lower, upper) = match self.value_input() {
             ValueInput::Obs if from_zero => {
-                let (lower, upper) = self.env.observation_space();
+                let (lower, upper) = study::facts::observation_space(self.env);
                 (Vec::new(), lower, upper)
             }
             ValueInput::Obs => {
@@ -661,8 +673,9 @@ impl RunConfig {
     /// What runs of one batch share: everything but the settings a lane carries for itself
     /// (its seed, step sizes, γ, confidence threshold, episode count and initialisation filter).
     /// Runs with equal keys have parameters of one shape and one learner.
-    pub fn batch_key(&self) -> String {
-        let shared = RunConfig {
+    /// (Compared as a config, so no encoding can fail and make unlike runs look alike.)
+    pub fn batch_key(&self) -> RunConfig {
+        RunConfig {
             seed: 0,
             alpha_theta: 1.0,
             alpha_w: self.alpha_w.map(|_| 1.0),
@@ -672,8 +685,7 @@ impl RunConfig {
             init_filter: None,
             init_filter_tries: 1,
             ..self.clone()
-        };
-        serde_json::to_string(&shared).unwrap_or_default()
+        }
     }
 }
 

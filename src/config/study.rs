@@ -196,6 +196,38 @@ impl Study {
     }
 }
 
+/// The study's facts about its environments, which are not the environments' own.
+pub mod facts {
+    use crate::env::EnvKind;
+    use crate::env::{CARTPOLE_THETA_THRESHOLD as THETA_THRESHOLD, CARTPOLE_X_THRESHOLD as X_THRESHOLD};
+
+    /// The observation bounds the study's code min-max scaled by: gym 0.21's declared space. Only
+    /// CartPole's differ from pgrad's bounds: x within 2 × 2.4, θ within 2 × 12°, the velocities
+    /// at float32's maximum.
+    pub fn observation_space(env: EnvKind) -> (Vec<f32>, Vec<f32>) {
+        match env {
+            EnvKind::Cartpole => {
+                let high = vec![
+                    2.0 * X_THRESHOLD as f32,
+                    f32::MAX,
+                    2.0 * THETA_THRESHOLD as f32,
+                    f32::MAX,
+                ];
+                (high.iter().map(|h| -h).collect(), high)
+            }
+            _ => env.observation_bounds(),
+        }
+    }
+
+    /// The report's actor-critic hidden size: 100 on Acrobot, 64 elsewhere (CartPole).
+    pub fn actor_critic_hidden(env: EnvKind) -> usize {
+        match env {
+            EnvKind::Acrobot => 100,
+            _ => 64,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

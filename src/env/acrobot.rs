@@ -31,14 +31,12 @@ pub const SPEC: EnvSpec = EnvSpec {
     action_names: &["torque −1", "torque 0", "torque +1"],
     action_space: ActionSpace::Discrete(3),
     observation_bounds,
-    observation_space: observation_bounds,
     // The raw state: the two angles from their (cos, sin) pairs, bounds ±π, and the velocities.
     state_input: || {
         let (v1, v2) = (MAX_VEL_1 as f32, MAX_VEL_2 as f32);
         let pi = std::f32::consts::PI;
         (vec![[0, 1], [2, 3]], vec![-pi, -pi, -v1, -v2], vec![pi, pi, v1, v2])
     },
-    actor_critic_hidden: 100,
     make: |max_steps| Box::new(Acrobot::new(max_steps)),
     scene,
 };

@@ -31,21 +31,10 @@ pub const SPEC: EnvSpec = EnvSpec {
     action_names: &["push left", "push right"],
     action_space: ActionSpace::Discrete(2),
     observation_bounds,
-    // gym 0.21: x within 2 × 2.4, θ within 2 × 12°, the velocities at float32's maximum.
-    observation_space: || {
-        let high = vec![
-            2.0 * X_THRESHOLD as f32,
-            f32::MAX,
-            2.0 * THETA_THRESHOLD as f32,
-            f32::MAX,
-        ];
-        (high.iter().map(|h| -h).collect(), high)
-    },
     state_input: || {
         let (lower, upper) = observation_bounds();
         (Vec::new(), lower, upper)
     },
-    actor_critic_hidden: 64,
     make: |max_steps| Box::new(CartPole::new(max_steps)),
     scene,
 };

@@ -15,7 +15,7 @@ pub mod short_corridor;
 pub mod verify;
 
 pub use acrobot::Acrobot;
-pub use cartpole::CartPole;
+pub use cartpole::{CartPole, THETA_THRESHOLD as CARTPOLE_THETA_THRESHOLD, X_THRESHOLD as CARTPOLE_X_THRESHOLD};
 pub use mountain_car::MountainCar;
 pub use scene::Scene;
 pub use short_corridor::ShortCorridor;
@@ -168,13 +168,9 @@ pub struct EnvSpec {
     pub action_space: ActionSpace,
     /// Bounds of each observation entry, for min-max scaling.
     pub observation_bounds: fn() -> (Vec<f32>, Vec<f32>),
-    /// The observation space's bounds as gym 0.21 declared them (the study scaled by these).
-    pub observation_space: fn() -> (Vec<f32>, Vec<f32>),
     /// The raw physical state as a function of the observation, for a Fourier basis over it:
     /// (cos, sin) index pairs to turn back into angles, and the bounds of the resulting inputs.
     pub state_input: fn() -> StateInput,
-    /// The study's actor-critic hidden size on this environment.
-    pub actor_critic_hidden: usize,
     pub make: fn(usize) -> Box<dyn Env>,
     /// A frame showing a raw state and the action about to be taken there (none at the end).
     pub scene: fn(&[f64], Option<Action>) -> Scene,
@@ -234,10 +230,6 @@ impl EnvKind {
 
     pub fn observation_bounds(self) -> (Vec<f32>, Vec<f32>) {
         (self.spec().observation_bounds)()
-    }
-
-    pub fn observation_space(self) -> (Vec<f32>, Vec<f32>) {
-        (self.spec().observation_space)()
     }
 
     pub fn state_input(self) -> StateInput {

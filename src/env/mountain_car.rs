@@ -31,9 +31,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     action_names: &["push left", "no push", "push right"],
     action_space: ActionSpace::Discrete(3),
     observation_bounds,
-    observation_space: observation_bounds,
     state_input,
-    actor_critic_hidden: 64,
     make: |max_steps| Box::new(MountainCar::new(max_steps)),
     scene,
 };

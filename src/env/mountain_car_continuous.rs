@@ -31,9 +31,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     action_names: &[],
     action_space: ActionSpace::Interval { low: -1.0, high: 1.0 },
     observation_bounds,
-    observation_space: observation_bounds,
     state_input,
-    actor_critic_hidden: 64,
     make: |max_steps| Box::new(MountainCarContinuous::new(max_steps)),
     scene,
 };

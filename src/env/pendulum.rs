@@ -39,7 +39,6 @@ pub const SPEC: EnvSpec = EnvSpec {
     },
     // cos θ, sin θ, θ̇: Gymnasium's observation space.
     observation_bounds: || (vec![-1.0, -1.0, -MAX_SPEED as f32], vec![1.0, 1.0, MAX_SPEED as f32]),
-    observation_space: || (vec![-1.0, -1.0, -MAX_SPEED as f32], vec![1.0, 1.0, MAX_SPEED as f32]),
     // θ from its (cos, sin) pair, and θ̇.
     state_input: || {
         (
@@ -48,7 +47,6 @@ pub const SPEC: EnvSpec = EnvSpec {
             vec![PI as f32, MAX_SPEED as f32],
         )
     },
-    actor_critic_hidden: 64,
     make: |max_steps| Box::new(Pendulum::new(max_steps)),
     scene,
 };

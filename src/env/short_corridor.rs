@@ -37,9 +37,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     action_names: &["left", "right"],
     action_space: ActionSpace::Discrete(2),
     observation_bounds: || (vec![1.0], vec![1.0]),
-    observation_space: || (vec![1.0], vec![1.0]),
     state_input: || (Vec::new(), vec![1.0], vec![1.0]),
-    actor_critic_hidden: 64,
     make: |max_steps| Box::new(ShortCorridor::new(max_steps)),
     scene,
 };

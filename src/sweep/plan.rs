@@ -73,7 +73,7 @@ pub(super) fn plan(runs: Vec<RunConfig>, out: &Path, vectorise: Vectorise, jobs:
     let mut work = Vec::new();
     let mut skipped = 0;
     // Fresh runs by batch key, keys in the order of their first run.
-    let mut fresh: Vec<(String, Vec<RunConfig>)> = Vec::new();
+    let mut fresh: Vec<(RunConfig, Vec<RunConfig>)> = Vec::new();
     for cfg in runs {
         let dir = out.join("runs").join(run_name(&cfg));
         if is_finished(&dir, &cfg) {

@@ -219,7 +219,25 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         (vec!["train", "--out", o, "--init-filter", "0"], "--init-filter"),
         (
             vec!["train", "--out", o, "--param", "mlp", "--value-input", "state"],
-            "--value-input",
+            "--value-input must be left at its default without a Fourier basis",
+        ),
+        (
+            vec!["train", "--out", o, "--param", "mlp", "--fourier-basis", "coupled"],
+            "--fourier-basis must be left at its default without a Fourier basis",
+        ),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--value",
+                "mlp",
+                "--policy-features",
+                "obs",
+                "--fourier-basis",
+                "coupled",
+            ],
+            "--fourier-basis",
         ),
         (vec!["train", "--out", &a_file], "not a folder"),
         (vec!["train", "--resume", o], "no run to resume"),
