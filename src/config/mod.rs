@@ -11,9 +11,7 @@ use crate::choices::Choices;
 use crate::env::ActionSpace;
 use crate::env::EnvKind;
 use crate::learn::{ActorCritic, Behaviour, Learner, OptimizerKind, PolicyForm, Reinforce, Truncation, UpdateMode};
-use crate::param::{
-    Distribution, FourierBasis, FourierKind, Init, LinearSoftmaxPolicy, ModelSpec, PolicySpec, ValueSpec,
-};
+use crate::param::{Distribution, FourierBasis, FourierKind, Init, LinearPolicy, ModelSpec, PolicySpec, ValueSpec};
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -514,7 +512,7 @@ impl RunConfig {
             let spec = self.model_spec();
             let d = match &spec.policy {
                 PolicySpec::Linear { bias, basis, .. } => {
-                    LinearSoftmaxPolicy::feature_count(spec.obs_dim, *bias, basis.as_ref())
+                    LinearPolicy::feature_count(spec.obs_dim, *bias, basis.as_ref())
                 }
                 PolicySpec::Mlp { .. } => 0,
             };

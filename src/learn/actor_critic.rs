@@ -118,8 +118,8 @@ impl Learner for ActorCritic {
             eps.push(ep);
         }
         // The update's policy forward pass, taken before the step: its softmax acts.
-        let logits = agent.policy_logits(&policy_phi, 1);
-        let pis: Vec<Pi> = (0..k).map(|i| logits.pi(i)).collect();
+        let outputs = agent.policy_outputs(&policy_phi, 1);
+        let pis: Vec<Pi> = (0..k).map(|i| outputs.pi(i)).collect();
 
         // A ~ π(·|S, θ); take A, observe R, S'
         let mut actions = Vec::with_capacity(k);
@@ -176,11 +176,11 @@ impl Learner for ActorCritic {
                 agent.scale_rates_once(lanes.iter().map(Lane::rate_scale).collect());
             }
             if traced {
-                let e = agent.gradient(logits, &actions, &c_theta, Some((v, &c_w)));
+                let e = agent.gradient(outputs, &actions, &c_theta, Some((v, &c_w)));
                 let directions = self.trace(lanes, &mut eps, e, &deltas, &moves);
                 agent.ascend_along(&directions, &moves);
             } else {
-                agent.ascend(logits, &actions, &c_theta, Some((v, &c_w)), &moves);
+                agent.ascend(outputs, &actions, &c_theta, Some((v, &c_w)), &moves);
             }
         }
         for lane in lanes.iter_mut() {

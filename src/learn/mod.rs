@@ -23,7 +23,7 @@ mod score;
 
 use crate::env::Action;
 pub use actor_critic::ActorCritic;
-pub use agent::{Agent, HostAdam, LaneParams, Logits, Out, PolicyForm, Timing};
+pub use agent::{Agent, HostAdam, LaneParams, Out, PolicyForm, PolicyOutputs, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Lane, Next, Snapshot};

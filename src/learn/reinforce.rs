@@ -246,8 +246,8 @@ impl Reinforce {
         // w ← w + α_w Σ_t δ ∇v̂(S_t, w);  θ ← θ + α_θ Σ_t γ^t δ ∇ln π(A_t|S_t, θ)
         let live: Vec<bool> = eps.iter().map(|ep| !ep.tally.stats.diverged).collect();
         if live.iter().any(|&l| l) {
-            let logits = agent.policy_logits(&policy_phi, rows);
-            agent.ascend(logits, &actions, &c_theta, v.map(|(v, _)| (v, &c_w[..])), &live);
+            let outputs = agent.policy_outputs(&policy_phi, rows);
+            agent.ascend(outputs, &actions, &c_theta, v.map(|(v, _)| (v, &c_w[..])), &live);
         }
         eps.into_iter().map(Trajectory::finish).enumerate().collect()
     }
@@ -305,8 +305,8 @@ impl Reinforce {
         }
         // w ← w + α_w δ ∇v̂(S_t, w);  θ ← θ + α_θ γ^t δ ∇ln π(A_t|S_t, θ)
         if moves.iter().any(|&m| m) {
-            let logits = agent.policy_logits(&policy_phi, 1);
-            agent.ascend(logits, &actions, &c_theta, v.map(|(v, _)| (v, &c_w[..])), &moves);
+            let outputs = agent.policy_outputs(&policy_phi, 1);
+            agent.ascend(outputs, &actions, &c_theta, v.map(|(v, _)| (v, &c_w[..])), &moves);
         }
         for (i, (lane, mut ep)) in lanes.iter_mut().zip(eps).enumerate() {
             ep.t += 1;

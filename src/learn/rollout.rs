@@ -29,7 +29,7 @@ impl<'a> Actor<'a> {
     pub fn pi(&mut self, obs: &[f32]) -> Pi {
         self.phi.clear();
         self.policy.features(obs, &mut self.phi);
-        Pi::of(self.distribution, &self.acting.logits(&self.phi), None)
+        Pi::of(self.distribution, &self.acting.outputs(&self.phi), None)
     }
 }
 

@@ -134,11 +134,11 @@ mod tests {
                     host(pol.l1.bias.as_ref().expect("bias").grad(&grads).expect("grad")),
                 ]
             };
-            let z = pol.logits(rows_tensor(&phi, 3, 4, &dev));
+            let z = pol.outputs(rows_tensor(&phi, 3, 4, &dev));
             let g = neg_score_weights(&host(z.clone()), 3, &actions, &c, None);
             let fused = grads_of((z * rows_tensor(&g, 3, 3, &dev)).sum());
 
-            let log_pi = log_softmax(pol.logits(rows_tensor(&phi, 3, 4, &dev)), 1);
+            let log_pi = log_softmax(pol.outputs(rows_tensor(&phi, 3, 4, &dev)), 1);
             let idx = Tensor::<2, Int>::from_data(TensorData::new(vec![2i64, 0, 1], [3, 1]), &dev);
             let neg_c = rows_tensor(&c.map(|x| -x), 3, 1, &dev);
             let reference = grads_of((log_pi.gather(1, idx) * neg_c).sum());
@@ -161,8 +161,8 @@ mod tests {
         let dev = Backend::Ndarray.train_device();
         let theta = [0.3f32, -0.2, 0.5, -0.4, 0.1, 0.2];
         let (x, a, c) = ([0.8f32, -0.6, 1.0], 1.1f32, 0.7f32);
-        let lin = crate::param::LinearSoftmaxPolicy::from_theta(theta.to_vec(), 2, 3, false, &dev);
-        let out = lin.logits(rows_tensor(&x, 1, 3, &dev));
+        let lin = crate::param::LinearPolicy::from_theta(theta.to_vec(), 2, 3, false, &dev);
+        let out = lin.outputs(rows_tensor(&x, 1, 3, &dev));
         let g = neg_gaussian_weights(&host(out.clone()), &[a], &[c]);
         let grads = (out * rows_tensor(&g, 1, 2, &dev)).sum().backward();
         let got: Vec<f64> = host(lin.theta.grad(&grads).expect("grad"))

@@ -5,8 +5,7 @@ use crate::backend::Backend;
 use crate::env::Env;
 use crate::env::{EnvKind, Step};
 use crate::param::{
-    host, host_param, AnyPolicy, AnyValue, FourierBasis, FourierValue, Init, LinearSoftmaxPolicy, NoValue, PolicyMlp,
-    ValueMlp,
+    host, host_param, AnyPolicy, AnyValue, FourierBasis, FourierValue, Init, LinearPolicy, NoValue, PolicyMlp, ValueMlp,
 };
 use rand::SeedableRng;
 use std::sync::{Arc, Mutex};
@@ -119,7 +118,7 @@ const BACKENDS: [Backend; 2] = [Backend::Ndarray, Backend::Flex];
 
 fn agent(backend: Backend) -> Agent {
     let dev = backend.train_device();
-    let policy = LinearSoftmaxPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
+    let policy = LinearPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
     let value = FourierValue::from_w(W0.to_vec(), basis(), &dev);
     Agent::one(
         AnyPolicy::Linear(policy),
@@ -422,7 +421,7 @@ fn reinforce_without_baseline_equals_the_box_by_hand() {
         for update in [UpdateMode::Step, UpdateMode::Episode] {
             let dev = backend.train_device();
             let (mut lane, actions) = scripted_lane(true);
-            let policy = LinearSoftmaxPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
+            let policy = LinearPolicy::from_theta(THETA0.to_vec(), 2, 2, false, &dev);
             let mut agent = Agent::one(
                 AnyPolicy::Linear(policy),
                 AnyValue::None(NoValue { obs_dim: 2 }),
@@ -715,7 +714,7 @@ fn a_gaussian_step_moves_mu_and_ln_sigma_along_the_score() {
         let theta = [0.2f32, -0.1, 0.3, 0.1];
         let x = [0.5f32, -1.0];
         let (a, c, alpha) = (0.9f32, 1.5f32, 0.1);
-        let policy = LinearSoftmaxPolicy::from_theta(theta.to_vec(), 2, 2, false, &dev);
+        let policy = LinearPolicy::from_theta(theta.to_vec(), 2, 2, false, &dev);
         let mut agent = Agent::one(
             AnyPolicy::Linear(policy),
             AnyValue::None(NoValue { obs_dim: 2 }),
@@ -725,7 +724,7 @@ fn a_gaussian_step_moves_mu_and_ln_sigma_along_the_score() {
             0.0,
             &dev,
         );
-        let logits = agent.policy_logits(&x, 1);
+        let logits = agent.policy_outputs(&x, 1);
         let Pi::Gaussian { mu, sigma } = logits.pi(0) else {
             panic!("a Gaussian policy's π is a Gaussian")
         };

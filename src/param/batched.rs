@@ -188,7 +188,7 @@ impl BatchedPolicy {
     }
 
     /// Action preferences: [K, B, feature_dim] → [K, B, n_actions].
-    pub fn logits(&self, phi: Tensor<3>) -> Tensor<3> {
+    pub fn outputs(&self, phi: Tensor<3>) -> Tensor<3> {
         match self {
             BatchedPolicy::Mlp(m) => m.forward(phi),
             BatchedPolicy::Linear(l) => phi.matmul(l.theta.val().transpose()),

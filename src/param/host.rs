@@ -7,7 +7,7 @@
 //! A vectorised batch also keeps each run's last finite parameters as host copies, made into
 //! modules only when a file needs them.
 
-use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearSoftmaxPolicy, NoValue, PolicyMlp, ValueMlp};
+use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearPolicy, NoValue, PolicyMlp, ValueMlp};
 use burn::module::Param;
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -66,7 +66,8 @@ impl HostMlp {
     }
 }
 
-/// The host copy of one policy: the function of the module's `logits`, then a softmax.
+/// The host copy of one policy: the function of the module's `outputs` (π is formed from them
+/// by `Pi`).
 #[derive(Clone, Debug)]
 pub enum HostPolicy {
     Mlp(HostMlp),
@@ -83,7 +84,7 @@ pub enum HostPolicy {
 
 impl HostPolicy {
     /// Action preferences h(s, ·, θ) for the features `phi` of one state.
-    pub fn logits(&self, phi: &[f32]) -> Vec<f32> {
+    pub fn outputs(&self, phi: &[f32]) -> Vec<f32> {
         match self {
             HostPolicy::Mlp(mlp) => mlp.forward(phi),
             HostPolicy::Linear {
@@ -99,7 +100,7 @@ impl HostPolicy {
 
     /// π(·|s, θ) for the features `phi` of one state.
     pub fn probs(&self, phi: &[f32]) -> Vec<f32> {
-        softmax(&self.logits(phi))
+        softmax(&self.outputs(phi))
     }
 
     /// Every parameter is finite.
@@ -128,7 +129,7 @@ impl HostPolicy {
                 bias,
                 basis,
                 ..
-            } => AnyPolicy::Linear(LinearSoftmaxPolicy::over(
+            } => AnyPolicy::Linear(LinearPolicy::over(
                 Some(theta.clone()),
                 *n_actions,
                 *obs_dim,

@@ -1,4 +1,5 @@
-//! The linear softmax policy on one-hot state-action features.
+//! The linear policy: a softmax on one-hot state-action features, or a Gaussian whose μ and ln σ
+//! are linear in the same features.
 //!
 //! φ(s, a) places the feature vector x(s) in the block of action a, so θᵀφ(s, a) = θ_a · x(s) with θ
 //! stored as an [n_actions, feature_dim] matrix, and ∇ ln π(a|s) = φ(s, a) − Σ_b π(b|s) φ(s, b).
@@ -9,7 +10,7 @@ use burn::module::{Module, Param};
 use burn::prelude::*;
 
 #[derive(Module, Debug)]
-pub struct LinearSoftmaxPolicy {
+pub struct LinearPolicy {
     /// θ: [n_actions, feature_dim].
     pub theta: Param<Tensor<2>>,
     pub obs_dim: usize,
@@ -20,7 +21,7 @@ pub struct LinearSoftmaxPolicy {
     pub basis: Option<FourierBasis>,
 }
 
-impl LinearSoftmaxPolicy {
+impl LinearPolicy {
     /// θ = 0: every action equally likely.
     pub fn zeros(obs_dim: usize, n_actions: usize, bias: bool, device: &Device) -> Self {
         Self::over(None, n_actions, obs_dim, bias, None, device)
@@ -46,7 +47,7 @@ impl LinearSoftmaxPolicy {
     ) -> Self {
         let d = Self::feature_count(obs_dim, bias, basis.as_ref());
         let theta = theta.unwrap_or_else(|| vec![0.0f32; n_actions * d]);
-        LinearSoftmaxPolicy {
+        LinearPolicy {
             theta: Param::from_data(TensorData::new(theta, [n_actions, d]), device),
             obs_dim,
             bias,
@@ -55,14 +56,14 @@ impl LinearSoftmaxPolicy {
     }
 }
 
-impl Policy for LinearSoftmaxPolicy {
+impl Policy for LinearPolicy {
     fn feature_dim(&self) -> usize {
         self.theta.dims()[1]
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         linear_features(obs, self.bias, self.basis.as_ref(), out);
     }
-    fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
+    fn outputs(&self, phi: Tensor<2>) -> Tensor<2> {
         phi.matmul(self.theta.val().transpose())
     }
     fn to_host(&self) -> HostPolicy {

@@ -80,7 +80,7 @@ impl Policy for PolicyMlp {
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         out.extend_from_slice(obs);
     }
-    fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
+    fn outputs(&self, phi: Tensor<2>) -> Tensor<2> {
         self.l2.forward(relu(self.l1.forward(phi)))
     }
     fn to_host(&self) -> HostPolicy {

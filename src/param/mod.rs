@@ -19,7 +19,7 @@ pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
 pub use host::{softmax, HostMlp, HostPolicy, HostValue};
 pub use init::{xavier_uniform, Init};
-pub use linear::LinearSoftmaxPolicy;
+pub use linear::LinearPolicy;
 pub use mlp::{PolicyMlp, ValueMlp};
 pub use no_value::NoValue;
 pub use product::ProductOrder;
@@ -28,14 +28,16 @@ pub use spec::{AnyPolicy, AnyValue, Distribution, ModelSpec, PolicySpec, ValueSp
 use burn::module::{Module, Param};
 use burn::prelude::*;
 
-/// A differentiable softmax policy π(a|s, θ) = softmax_a h(s, a, θ).
+/// A differentiable policy: its outputs parameterise π(·|s, θ), as action preferences h(s, ·, θ)
+/// for a softmax, or (μ, ln σ) for a Gaussian (the distribution is the model spec's).
 pub trait Policy: Module {
     /// Dimension of the features the trainable part reads.
     fn feature_dim(&self) -> usize;
     /// Append the features of one raw observation to `out`.
     fn features(&self, obs: &[f32], out: &mut Vec<f32>);
-    /// Action preferences h(s, ·, θ) for a batch of feature rows: [B, feature_dim] → [B, n_actions].
-    fn logits(&self, phi: Tensor<2>) -> Tensor<2>;
+    /// The outputs for a batch of feature rows: [B, feature_dim] → [B, n_actions] preferences
+    /// h(s, ·, θ), or [B, 2] (μ, ln σ).
+    fn outputs(&self, phi: Tensor<2>) -> Tensor<2>;
     /// θ copied to the host, to act from until the next update.
     fn to_host(&self) -> HostPolicy;
 }

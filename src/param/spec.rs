@@ -1,8 +1,6 @@
 //! What is needed to rebuild a policy and a value: saved in every checkpoint.
 
-use super::{
-    FourierBasis, FourierValue, HostPolicy, Init, LinearSoftmaxPolicy, NoValue, Policy, PolicyMlp, Value, ValueMlp,
-};
+use super::{FourierBasis, FourierValue, HostPolicy, Init, LinearPolicy, NoValue, Policy, PolicyMlp, Value, ValueMlp};
 use burn::module::Module;
 use burn::prelude::*;
 use rand::rngs::StdRng;
@@ -78,7 +76,7 @@ pub struct ModelSpec {
 #[derive(Module, Debug)]
 pub enum AnyPolicy {
     Mlp(PolicyMlp),
-    Linear(LinearSoftmaxPolicy),
+    Linear(LinearPolicy),
 }
 
 #[derive(Module, Debug)]
@@ -113,7 +111,7 @@ impl ModelSpec {
                 bias,
                 ref theta0,
                 ref basis,
-            } => AnyPolicy::Linear(LinearSoftmaxPolicy::over(
+            } => AnyPolicy::Linear(LinearPolicy::over(
                 theta0.clone(),
                 self.policy_outputs(),
                 self.obs_dim,
@@ -146,10 +144,10 @@ impl Policy for AnyPolicy {
             AnyPolicy::Linear(p) => p.features(obs, out),
         }
     }
-    fn logits(&self, phi: Tensor<2>) -> Tensor<2> {
+    fn outputs(&self, phi: Tensor<2>) -> Tensor<2> {
         match self {
-            AnyPolicy::Mlp(p) => p.logits(phi),
-            AnyPolicy::Linear(p) => p.logits(phi),
+            AnyPolicy::Mlp(p) => p.outputs(phi),
+            AnyPolicy::Linear(p) => p.outputs(phi),
         }
     }
     fn to_host(&self) -> HostPolicy {

@@ -26,8 +26,8 @@ fn linear_softmax_grad_log_pi_is_phi_minus_expected_phi() {
         .collect();
     let pi = softmax_f64(&h);
     for a in 0..na {
-        let pol = LinearSoftmaxPolicy::from_theta(theta.clone(), na, d, false, &dev());
-        let log_pi_a = log_softmax(pol.logits(rows_tensor(&s, 1, d, &dev())), 1)
+        let pol = LinearPolicy::from_theta(theta.clone(), na, d, false, &dev());
+        let log_pi_a = log_softmax(pol.outputs(rows_tensor(&s, 1, d, &dev())), 1)
             .slice([0..1, a..a + 1])
             .sum();
         let grads = log_pi_a.backward();
@@ -45,7 +45,7 @@ fn linear_softmax_grad_log_pi_is_phi_minus_expected_phi() {
 
 #[test]
 fn linear_policy_bias_feature_is_a_leading_one() {
-    let pol = LinearSoftmaxPolicy::zeros(2, 2, true, &dev());
+    let pol = LinearPolicy::zeros(2, 2, true, &dev());
     let mut phi = Vec::new();
     pol.features(&[0.25, -4.0], &mut phi);
     assert_eq!(phi, vec![1.0, 0.25, -4.0]);
@@ -57,7 +57,7 @@ fn linear_policy_bias_feature_is_a_leading_one() {
 #[test]
 fn linear_policy_on_fourier_features_reads_the_basis() {
     let basis = FourierBasis::uncoupled(3, vec![-1.0, -1.0], vec![1.0, 1.0]);
-    let pol = LinearSoftmaxPolicy::over(None, 3, 2, false, Some(basis.clone()), &dev());
+    let pol = LinearPolicy::over(None, 3, 2, false, Some(basis.clone()), &dev());
     let (mut phi, mut want) = (Vec::new(), Vec::new());
     pol.features(&[0.5, -0.25], &mut phi);
     basis.features(&[0.5, -0.25], &mut want);
@@ -219,7 +219,7 @@ fn mlp_policy_autodiff_agrees_with_finite_differences() {
     };
     let params = [w1, b1, w2, b2];
     for a in 0..na {
-        let lp = log_softmax(pol.logits(rows_tensor(&s, 1, d_in, &dev())), 1)
+        let lp = log_softmax(pol.outputs(rows_tensor(&s, 1, d_in, &dev())), 1)
             .slice([0..1, a..a + 1])
             .sum();
         let grads = lp.backward();
@@ -403,7 +403,7 @@ fn host_policy_computes_the_modules_logits() {
             },
             ..mlp
         };
-        let linear = LinearSoftmaxPolicy::from_theta(
+        let linear = LinearPolicy::from_theta(
             vec![0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.0, 0.7, -0.1, 0.9],
             2,
             4,
@@ -416,8 +416,8 @@ fn host_policy_computes_the_modules_logits() {
             for s in [[0.03f32, -0.4, 0.1, 0.7], [1.5, 2.0, -0.2, -3.0], [0.0; 4]] {
                 let mut phi = Vec::new();
                 pol.features(&s, &mut phi);
-                let burn = host(pol.logits(rows_tensor(&phi, 1, phi.len(), &dev)));
-                let ours = on_host.logits(&phi);
+                let burn = host(pol.outputs(rows_tensor(&phi, 1, phi.len(), &dev)));
+                let ours = on_host.outputs(&phi);
                 assert_eq!(ours.len(), burn.len());
                 for (a, b) in ours.iter().zip(&burn) {
                     assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0), "{backend:?}: {a} vs {b}");

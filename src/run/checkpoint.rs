@@ -294,7 +294,7 @@ mod roundtrip {
             let (mut pp, mut vp) = (Vec::new(), Vec::new());
             policy.features(&obs, &mut pp);
             value.features(&obs, &mut vp);
-            let probs = host(softmax(policy.logits(rows_tensor(&pp, 1, pp.len(), device)), 1));
+            let probs = host(softmax(policy.outputs(rows_tensor(&pp, 1, pp.len(), device)), 1));
             let v = host(value.value(rows_tensor(&vp, 1, vp.len(), device)));
             bits.extend(probs.iter().chain(&v).map(|x| x.to_bits()));
         }

@@ -47,7 +47,7 @@ fn initial(cfg: &RunConfig, seed: u64, corrupt: bool, device: &Device) -> (AnyPo
             let mut theta = crate::param::host(l.theta.val());
             theta[0] = f32::INFINITY;
             let [n_actions, _] = l.theta.dims();
-            let policy = crate::param::LinearSoftmaxPolicy::from_theta(theta, n_actions, l.obs_dim, l.bias, device);
+            let policy = crate::param::LinearPolicy::from_theta(theta, n_actions, l.obs_dim, l.bias, device);
             return (AnyPolicy::Linear(policy), none);
         }
     };

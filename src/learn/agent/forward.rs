@@ -9,7 +9,7 @@ use crate::param::{host, Distribution};
 use std::time::Instant;
 
 /// A policy forward pass and its host copy (lane-major rows of the policy's outputs).
-pub struct Logits {
+pub struct PolicyOutputs {
     pub z: Out,
     pub host: Vec<f32>,
     /// Outputs per row: one per action, or (μ, ln σ).
@@ -19,7 +19,7 @@ pub struct Logits {
     pi_floor: Option<f64>,
 }
 
-impl Logits {
+impl PolicyOutputs {
     /// π(·|S) of row `row` (lane-major), as the agent acts from it.
     pub fn pi(&self, row: usize) -> Pi {
         let n = self.width;
@@ -41,7 +41,7 @@ impl Agent {
         let t0 = Instant::now();
         let (distribution, floor) = (self.form.distribution, self.form.pi_floor);
         let params = self.params.as_ref().expect("parameters are present between updates");
-        let pi = Pi::of(distribution, &self.cache.policy(params, k).logits(phi), floor);
+        let pi = Pi::of(distribution, &self.cache.policy(params, k).outputs(phi), floor);
         self.timing.act += t0.elapsed();
         pi
     }
@@ -72,12 +72,12 @@ impl Agent {
     /// h(S_t, ·, θ) on the autodiff device for `rows` policy-feature rows per lane (lane-major),
     /// with a host copy: the forward pass of the policy-gradient term, whose π can also choose
     /// the action.
-    pub fn policy_logits(&mut self, phi: &[f32], rows: usize) -> Logits {
+    pub fn policy_outputs(&mut self, phi: &[f32], rows: usize) -> PolicyOutputs {
         let t0 = Instant::now();
         let (z, host) = self.forward(phi, rows, Which::Policy);
         let width = host.len() / (self.lanes() * rows);
         self.timing.forward_backward += t0.elapsed();
-        Logits {
+        PolicyOutputs {
             z,
             host,
             width,

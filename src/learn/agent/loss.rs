@@ -2,7 +2,7 @@
 //! update is asked for (ascend J; ∇J alone, for a trace; move along given directions).
 
 use super::super::direction::{LaneVectors, ParamVectors};
-use super::forward::Logits;
+use super::forward::PolicyOutputs;
 use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
@@ -41,8 +41,8 @@ impl Agent {
     ///
     /// J = Σ_t c_θ\[t\] · ln π(A_t|S_t, θ) + Σ_t c_w\[t\] · v̂(S_t, w),
     ///
-    /// where `logits` and `value`'s forward pass hold h(S_t, ·, θ) and v̂(S_t, w) for each lane's
-    /// rows (from [`Agent::policy_logits`] and [`Agent::values`]; δ is a constant taken from the
+    /// where `outputs` and `value`'s forward pass hold h(S_t, ·, θ) and v̂(S_t, w) for each lane's
+    /// rows (from [`Agent::policy_outputs`] and [`Agent::values`]; δ is a constant taken from the
     /// host copy, so ∇J = Σ c_θ ∇ln π + Σ c_w ∇v̂, the first term through [`neg_score_weights`]).
     /// Without a value term (`None`: REINFORCE without baseline) J is its first sum alone.
     /// θ ← θ + α_θ ∇_θ J and w ← w + α_w ∇_w J, done as descent on −J. The lanes' losses are
@@ -51,13 +51,13 @@ impl Agent {
     /// stays as it was.
     pub fn ascend(
         &mut self,
-        logits: Logits,
+        outputs: PolicyOutputs,
         actions: &[Action],
         c_theta: &[f32],
         value: Option<(Out, &[f32])>,
         live: &[bool],
     ) {
-        let loss = self.loss(logits, actions, c_theta, value);
+        let loss = self.loss(outputs, actions, c_theta, value);
         self.descend(loss, live);
     }
 
@@ -65,12 +65,12 @@ impl Agent {
     /// pass and no step): what an eligibility trace accumulates. Nothing moves.
     pub fn gradient(
         &mut self,
-        logits: Logits,
+        outputs: PolicyOutputs,
         actions: &[Action],
         c_theta: &[f32],
         value: Option<(Out, &[f32])>,
     ) -> Vec<LaneVectors> {
-        let loss = self.loss(logits, actions, c_theta, value);
+        let loss = self.loss(outputs, actions, c_theta, value);
         let t0 = Instant::now();
         let grads = loss.backward();
         let (theta, w) = self.params().lane_gradients(&grads);
@@ -100,24 +100,30 @@ impl Agent {
     }
 
     /// −J of [`Agent::ascend`] as one graph: the policy term, plus the value term if any.
-    fn loss(&mut self, logits: Logits, actions: &[Action], c_theta: &[f32], value: Option<(Out, &[f32])>) -> Loss {
+    fn loss(
+        &mut self,
+        outputs: PolicyOutputs,
+        actions: &[Action],
+        c_theta: &[f32],
+        value: Option<(Out, &[f32])>,
+    ) -> Loss {
         let t0 = Instant::now();
-        let width = logits.width;
+        let width = outputs.width;
         let g = match self.form.distribution {
             Distribution::Gaussian => {
                 let a: Vec<f32> = actions.iter().map(|a| a.value()).collect();
-                neg_gaussian_weights(&logits.host, &a, c_theta)
+                neg_gaussian_weights(&outputs.host, &a, c_theta)
             }
             Distribution::Softmax => {
                 let a: Vec<usize> = actions.iter().map(|a| a.index()).collect();
                 if self.logit_ascent {
                     neg_logit_weights(width, &a, c_theta)
                 } else {
-                    neg_score_weights(&logits.host, width, &a, c_theta, self.form.pi_floor)
+                    neg_score_weights(&outputs.host, width, &a, c_theta, self.form.pi_floor)
                 }
             }
         };
-        let policy_term = self.term(logits.z, &g, width, Which::Policy);
+        let policy_term = self.term(outputs.z, &g, width, Which::Policy);
         let value_term = value.map(|(v, c_w)| {
             let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
             self.term(v, &neg_c_w, 1, Which::Value)

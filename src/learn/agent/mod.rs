@@ -15,7 +15,7 @@ mod snapshot;
 mod store;
 mod timing;
 
-pub use forward::Logits;
+pub use forward::PolicyOutputs;
 pub use snapshot::{HostAdam, LaneParams};
 pub use store::Out;
 pub use timing::Timing;

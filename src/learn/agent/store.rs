@@ -157,7 +157,7 @@ impl Params {
             Params::One { policy, value } => {
                 let x = rows_tensor(phi, rows, phi.len() / rows, device);
                 Out::One(match which {
-                    Which::Policy => policy.logits(x),
+                    Which::Policy => policy.outputs(x),
                     Which::Value => value.value(x),
                 })
             }
@@ -165,7 +165,7 @@ impl Params {
                 let k = policy.runs();
                 let x = runs_tensor(phi, k, rows, phi.len() / (k * rows), device);
                 Out::Lanes(match which {
-                    Which::Policy => policy.logits(x),
+                    Which::Policy => policy.outputs(x),
                     Which::Value => value.value(x),
                 })
             }
