@@ -1,0 +1,285 @@
+//! Whether a config can run: each section of settings checks its own rules, in the order the
+//! sections are listed in [`RunConfig::validate`]. An error names the flag that was given.
+
+use super::ValueInput;
+use super::{
+    Algo, ParamKind, RunConfig, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN, MAX_STEPS_LIMIT,
+};
+use crate::choices::Choices;
+use crate::env::ActionSpace;
+use crate::learn::Truncation;
+use crate::param::{Distribution, FourierKind, LinearPolicy, PolicySpec};
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ConfigError {
+    #[error("--{flag} must be {rule}, got {value}")]
+    OutOfRange {
+        flag: &'static str,
+        rule: String,
+        value: String,
+    },
+}
+
+fn out_of_range(flag: &'static str, rule: impl Into<String>, value: impl std::fmt::Display) -> ConfigError {
+    ConfigError::OutOfRange {
+        flag,
+        rule: rule.into(),
+        value: value.to_string(),
+    }
+}
+
+impl RunConfig {
+    /// Every rule a config must meet to run, section by section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_step_sizes()?;
+        self.validate_distribution()?;
+        self.validate_baseline()?;
+        self.validate_budget()?;
+        self.validate_model()?;
+        self.validate_init_filter()?;
+        self.validate_study()?;
+        self.validate_traces()?;
+        self.validate_behaviour()
+    }
+
+    /// α_θ and α_w: finite and positive.
+    fn validate_step_sizes(&self) -> Result<(), ConfigError> {
+        let step = |flag, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(out_of_range(flag, "a finite number > 0", v))
+            }
+        };
+        step("alpha-theta", self.alpha_theta)?;
+        if let Some(alpha_w) = self.alpha_w {
+            step("alpha-w", alpha_w)?;
+        }
+        Ok(())
+    }
+
+    /// The distribution fits the action space, and discrete-only settings are not given with a
+    /// Gaussian.
+    fn validate_distribution(&self) -> Result<(), ConfigError> {
+        let gaussian = self.distribution == Distribution::Gaussian;
+        match (self.env.action_space(), self.distribution) {
+            (ActionSpace::Discrete(_), Distribution::Gaussian) => {
+                return Err(out_of_range(
+                    "distribution",
+                    format!("softmax on {}, whose actions are discrete", self.env),
+                    "gaussian",
+                ))
+            }
+            (ActionSpace::Interval { .. }, Distribution::Softmax) => {
+                return Err(out_of_range(
+                    "distribution",
+                    format!("gaussian on {}, whose action is a real number", self.env),
+                    "softmax",
+                ))
+            }
+            _ => {}
+        }
+        if gaussian {
+            // (flag, given, what was given)
+            let discrete_only = [
+                ("pi-floor", self.pi_floor.is_some(), "given"),
+                ("confidence-threshold", self.confidence_threshold.is_some(), "given"),
+                ("study", self.study.logit_ascent, "logit-ascent"),
+            ];
+            if let Some(&(flag, _, what)) = discrete_only.iter().find(|(_, given, _)| *given) {
+                return Err(out_of_range(
+                    flag,
+                    "left out with a Gaussian policy (it is defined for discrete actions)",
+                    what,
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// What needs a value module has one.
+    fn validate_baseline(&self) -> Result<(), ConfigError> {
+        if self.value.is_none() && self.algo != Algo::Reinforce {
+            return Err(out_of_range(
+                "baseline",
+                "value for actor-critic (its critic is the value)",
+                "none",
+            ));
+        }
+        if self.value.is_none() && self.truncation() == Truncation::Bootstrap {
+            return Err(out_of_range(
+                "truncation",
+                "ignore without a baseline (the bootstrap is the value's)",
+                "bootstrap",
+            ));
+        }
+        Ok(())
+    }
+
+    /// γ, the episode count and the cap.
+    fn validate_budget(&self) -> Result<(), ConfigError> {
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(out_of_range("gamma", "in [0, 1]", self.gamma));
+        }
+        if self.episodes == 0 || self.episodes > MAX_EPISODES {
+            return Err(out_of_range(
+                "episodes",
+                format!("between 1 and {MAX_EPISODES}"),
+                self.episodes,
+            ));
+        }
+        if self.max_steps == 0 || self.max_steps > MAX_STEPS_LIMIT {
+            return Err(out_of_range(
+                "max-steps",
+                format!("between 1 and {MAX_STEPS_LIMIT}"),
+                self.max_steps,
+            ));
+        }
+        Ok(())
+    }
+
+    /// The parameterisations: hidden size, Fourier order and basis, the initial θ.
+    fn validate_model(&self) -> Result<(), ConfigError> {
+        // Out of range is an error whether or not an MLP uses the value (checked before
+        // `resolved` leaves a setting out).
+        if let Some(h) = self.hidden.filter(|&h| h == 0 || h > MAX_HIDDEN) {
+            return Err(out_of_range("hidden", format!("between 1 and {MAX_HIDDEN}"), h));
+        }
+        if let Some(m) = self.fourier_order.filter(|&m| m == 0 || m > MAX_FOURIER_ORDER) {
+            return Err(out_of_range(
+                "fourier-order",
+                format!("between 1 and {MAX_FOURIER_ORDER} (higher frequencies alias the state's scale)"),
+                m,
+            ));
+        }
+        if self.uses_basis() {
+            {
+                let basis = self.basis();
+                let n = basis.dim();
+                if n > MAX_FOURIER_FEATURES {
+                    return Err(out_of_range(
+                        "fourier-order",
+                        format!(
+                            "small enough for at most {MAX_FOURIER_FEATURES} coupled features ((M + 1)^{} = {n})",
+                            basis.inputs()
+                        ),
+                        self.fourier_order(),
+                    ));
+                }
+            }
+        } else {
+            // Each names the flag that was given: neither applies without a basis.
+            let without_basis =
+                "left at its default without a Fourier basis (a linear value or --policy-features fourier)";
+            if self.value_input() != ValueInput::Obs {
+                return Err(out_of_range(
+                    "value-input",
+                    without_basis,
+                    self.value_input().choice_name(),
+                ));
+            }
+            if self.fourier_basis() != FourierKind::Uncoupled {
+                return Err(out_of_range(
+                    "fourier-basis",
+                    without_basis,
+                    self.fourier_basis().choice_name(),
+                ));
+            }
+        }
+        if let Some(theta) = &self.initial_theta {
+            let spec = self.model_spec();
+            let d = match &spec.policy {
+                PolicySpec::Linear { bias, basis, .. } => {
+                    LinearPolicy::feature_count(spec.obs_dim, *bias, basis.as_ref())
+                }
+                PolicySpec::Mlp { .. } => 0,
+            };
+            if self.policy != ParamKind::Linear {
+                return Err(out_of_range(
+                    "initial-theta",
+                    "given only with a linear policy",
+                    "an MLP policy",
+                ));
+            }
+            let (rows, what) = match spec.distribution {
+                Distribution::Softmax => (spec.n_actions, format!("{} actions", spec.n_actions)),
+                Distribution::Gaussian => (2, "μ and ln σ".to_string()),
+            };
+            if theta.len() != rows * d || theta.iter().any(|x| !x.is_finite()) {
+                return Err(out_of_range(
+                    "initial-theta",
+                    format!("{} finite numbers ({what} × {d} features)", rows * d),
+                    format!("{theta:?}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The study's initialisation filter.
+    fn validate_init_filter(&self) -> Result<(), ConfigError> {
+        if self.init_filter == Some(0) || self.init_filter.is_some_and(|k| k > 1000) {
+            return Err(out_of_range(
+                "init-filter",
+                "between 1 and 1000 episodes",
+                self.init_filter.unwrap_or(0),
+            ));
+        }
+        if self.init_filter_tries == 0 || self.init_filter_tries > 10_000 {
+            return Err(out_of_range(
+                "init-filter-tries",
+                "between 1 and 10000",
+                self.init_filter_tries,
+            ));
+        }
+        Ok(())
+    }
+
+    /// The study's choices that cannot go with another setting.
+    fn validate_study(&self) -> Result<(), ConfigError> {
+        if self.study.study_fourier
+            && (self.value_input() != ValueInput::Obs || self.fourier_basis() != FourierKind::Uncoupled)
+        {
+            return Err(out_of_range(
+                "study",
+                "without study-fourier unless the basis is the uncoupled one over observations",
+                "study-fourier",
+            ));
+        }
+        if self.study.shifted_return && self.truncation() == Truncation::Bootstrap {
+            return Err(out_of_range(
+                "study",
+                "without shifted-return when --truncation bootstrap (the study's return has no bootstrap)",
+                "shifted-return",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Actor-critic's trace decays.
+    fn validate_traces(&self) -> Result<(), ConfigError> {
+        for (flag, lambda) in [("lambda-theta", self.lambda_theta), ("lambda-w", self.lambda_w)] {
+            if let Some(l) = lambda.filter(|l| !(0.0..=1.0).contains(l)) {
+                return Err(out_of_range(flag, "in [0, 1]", l));
+            }
+        }
+        Ok(())
+    }
+
+    /// How the policy acts: the π floor and the confidence threshold.
+    fn validate_behaviour(&self) -> Result<(), ConfigError> {
+        if let Some(eps) = self.pi_floor {
+            let n = self.env.make(1).n_actions() as f64;
+            // (A Gaussian policy's floor was refused above.)
+            if !(eps > 0.0 && eps < 1.0 / n) {
+                return Err(out_of_range("pi-floor", format!("in (0, 1/{n}) for {n} actions"), eps));
+            }
+        }
+        if let Some(p) = self.confidence_threshold {
+            if !(p > 0.0 && p <= 1.0) {
+                return Err(out_of_range("confidence-threshold", "in (0, 1]", p));
+            }
+        }
+        Ok(())
+    }
+}
