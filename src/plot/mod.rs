@@ -1,0 +1,255 @@
+//! Figures: learning curves (mean over seeds with a band), the exploration plot (return and the
+//! fraction of non-greedy actions on two axes) and loss curves. PNG or SVG, drawn with plotters
+//! and an embedded font, so a bare machine without fonts draws the same picture.
+
+mod draw;
+
+use crate::bail_usage;
+use crate::config::{RunConfig, Setting, SETTINGS};
+use crate::error::{usage, Usage};
+use crate::run::record::{read_episodes, EpisodeRow};
+use crate::run::{read_config, EPISODES_FILE};
+use crate::stats::{group_by, mean, sample_std};
+use anyhow::{anyhow, Context, Result};
+use plotters::prelude::*;
+use rand::{RngExt, SeedableRng};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kind {
+    /// Return per episode, one line per configuration (mean over seeds) with a band.
+    Curves,
+    /// Return (left axis) and fraction of non-greedy actions (right axis): the study's Figures 6, 7.
+    Exploration,
+    /// Mean policy loss and value loss per episode: the study's Figures 9, 10, 15, 16.
+    Losses,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Band {
+    /// ±1 sample standard deviation across seeds.
+    Std,
+    /// 95% bootstrap confidence interval of the mean over seeds (2000 resamples, percentile).
+    Ci95,
+    None,
+}
+
+impl crate::choices::Choices for Kind {
+    const ALL: &'static [Self] = &[Kind::Curves, Kind::Exploration, Kind::Losses];
+}
+
+impl crate::choices::Choices for Band {
+    const ALL: &'static [Self] = &[Band::Std, Band::Ci95, Band::None];
+}
+
+/// The runs of one configuration.
+pub struct Group {
+    pub config: RunConfig,
+    pub runs: Vec<Vec<EpisodeRow>>,
+}
+
+/// The run folders under `dirs` that have episodes to draw.
+fn find_run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let out: Vec<PathBuf> = crate::run::run_dirs(dirs)?
+        .into_iter()
+        .filter(|d| d.join(EPISODES_FILE).exists())
+        .collect();
+    if out.is_empty() {
+        bail_usage!(
+            "no runs (folders with episodes.csv) in {}",
+            dirs.iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(out)
+}
+
+/// Read runs and group them by config (all but the seed), in order of first appearance.
+pub fn load_groups(dirs: &[PathBuf]) -> Result<Vec<Group>> {
+    let mut runs = Vec::new();
+    for dir in find_run_dirs(dirs)? {
+        let cfg = read_config(&dir)?;
+        let rows = read_episodes(&dir.join(EPISODES_FILE))
+            .with_context(|| Usage(format!("cannot read {}", dir.join(EPISODES_FILE).display())))?;
+        if !rows.is_empty() {
+            runs.push((cfg, rows));
+        }
+    }
+    let groups: Vec<Group> = group_by(runs, |(cfg, _)| cfg.without_seed())
+        .into_iter()
+        .map(|(config, runs)| Group {
+            config,
+            runs: runs.into_iter().map(|(_, rows)| rows).collect(),
+        })
+        .collect();
+    if groups.is_empty() {
+        bail_usage!("the runs have no episodes yet");
+    }
+    Ok(groups)
+}
+
+/// Trailing moving average: point i is the mean of xs[i+1−w ..= i] (fewer at the start).
+pub fn trailing_average(xs: &[f64], w: usize) -> Vec<f64> {
+    let w = w.max(1);
+    let mut out = Vec::with_capacity(xs.len());
+    let mut sum = 0.0;
+    for i in 0..xs.len() {
+        sum += xs[i];
+        if i >= w {
+            sum -= xs[i - w];
+        }
+        out.push(sum / (i + 1).min(w) as f64);
+    }
+    out
+}
+
+/// Per episode: mean over the runs that reached it, and the band's lower and upper edges.
+pub fn mean_and_band(series: &[Vec<f64>], band: Band) -> Vec<(f64, f64, f64)> {
+    let len = series.iter().map(Vec::len).max().unwrap_or(0);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(0x9e3779b97f4a7c15);
+    (0..len)
+        .map(|i| {
+            let xs: Vec<f64> = series.iter().filter_map(|s| s.get(i).copied()).collect();
+            let n = xs.len() as f64;
+            let m = mean(&xs);
+            if xs.len() < 2 || band == Band::None {
+                return (m, m, m);
+            }
+            match band {
+                Band::Std => {
+                    let sd = sample_std(&xs);
+                    (m, m - sd, m + sd)
+                }
+                _ => {
+                    let mut means: Vec<f64> = (0..2000)
+                        .map(|_| (0..xs.len()).map(|_| xs[rng.random_range(0..xs.len())]).sum::<f64>() / n)
+                        .collect();
+                    means.sort_by(f64::total_cmp);
+                    (m, means[50], means[1949])
+                }
+            }
+        })
+        .collect()
+}
+
+/// Legend labels: the settings in which the groups differ (all of them for a single group).
+pub fn labels(groups: &[Group]) -> Vec<String> {
+    let legend: Vec<&Setting> = SETTINGS.iter().filter(|s| s.legend.is_some()).collect();
+    let fields = |c: &RunConfig| -> Vec<(&'static str, String)> {
+        legend
+            .iter()
+            .map(|s| (s.legend.unwrap_or(""), (s.shown)(c).unwrap_or_else(|| "–".into())))
+            .collect()
+    };
+    let all: Vec<Vec<(&str, String)>> = groups.iter().map(|g| fields(&g.config)).collect();
+    let n_fields = all[0].len();
+    let varying: Vec<usize> = (0..n_fields)
+        .filter(|&k| all.iter().any(|f| f[k].1 != all[0][k].1))
+        .collect();
+    let shown: Vec<usize> = if groups.len() == 1 {
+        (0..n_fields).filter(|&k| legend[k].always).collect()
+    } else {
+        varying
+    };
+    groups
+        .iter()
+        .zip(&all)
+        .map(|(g, f)| {
+            let mut s: Vec<String> = shown
+                .iter()
+                .filter(|&&k| f[k].1 != "–")
+                .map(|&k| format!("{}{}", f[k].0, f[k].1))
+                .collect();
+            if s.is_empty() {
+                s.push("run".into());
+            }
+            format!(
+                "{} ({} seed{})",
+                s.join(", "),
+                g.runs.len(),
+                if g.runs.len() == 1 { "" } else { "s" }
+            )
+        })
+        .collect()
+}
+
+pub struct PlotOptions {
+    pub kind: Kind,
+    pub smooth: usize,
+    pub band: Band,
+    pub title: Option<String>,
+    /// Horizontal reference lines on the return axis (value, legend label), e.g. v*(s₀).
+    pub hlines: Vec<(f64, String)>,
+}
+
+/// `VALUE` or `VALUE=LABEL` (e.g. `-11.6=v*(s0)`), for `--hline`.
+pub fn parse_hline(s: &str) -> std::result::Result<(f64, String), String> {
+    let (value, label) = s.split_once('=').unwrap_or((s, s));
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("cannot read {value:?} as a number (e.g. -11.6 or -11.6=label)"))?;
+    if !v.is_finite() {
+        return Err(format!("{value:?} is not a finite number"));
+    }
+    Ok((v, label.trim().to_string()))
+}
+
+pub fn register_font() -> Result<()> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, ttf_noto_sans::REGULAR)
+        .map_err(|_| anyhow!("the embedded Noto Sans font is not valid"))
+}
+
+/// Draw `groups` into `out` (.png or .svg), written whole or not at all.
+pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
+    register_font()?;
+    let ext = out.extension().and_then(|e| e.to_str()).map(str::to_lowercase);
+    let name = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| usage("--out needs a file name"))?;
+    let tmp = out.with_file_name(format!(
+        ".{name}.tmp{}.{}",
+        std::process::id(),
+        ext.as_deref().unwrap_or("png")
+    ));
+    let size = (1200, 720);
+    let result = match ext.as_deref() {
+        Some("png") => draw::draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), groups, opts),
+        Some("svg") => draw::draw(&SVGBackend::new(&tmp, size).into_drawing_area(), groups, opts),
+        _ => bail_usage!("--out must end in .png or .svg, got {}", out.display()),
+    };
+    match result.and_then(|_| std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trailing_average_uses_what_is_there_at_the_start() {
+        assert_eq!(trailing_average(&[2.0, 4.0, 6.0, 8.0], 2), vec![2.0, 3.0, 5.0, 7.0]);
+        assert_eq!(trailing_average(&[1.0, 2.0], 1), vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn band_is_the_sample_std_across_seeds() {
+        let s = mean_and_band(&[vec![1.0, 10.0], vec![3.0]], Band::Std);
+        assert_eq!(s[0].0, 2.0);
+        assert!((s[0].2 - (2.0 + 2f64.sqrt())).abs() < 1e-12);
+        // episode 2 has one run: no band
+        assert_eq!(s[1], (10.0, 10.0, 10.0));
+        let ci = mean_and_band(&[vec![1.0], vec![3.0], vec![5.0]], Band::Ci95);
+        assert!(ci[0].1 >= 1.0 && ci[0].1 < 3.0 && ci[0].2 > 3.0 && ci[0].2 <= 5.0);
+    }
+}
