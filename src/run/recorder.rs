@@ -7,7 +7,7 @@ use super::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, EPISODES_FILE, SUMMARY_FILE};
 use crate::config::RunConfig;
 use crate::learn::{EpisodeStats, LaneParams, OptimizerState, Timing};
 use crate::param::ModelSpec;
-use crate::stats::{mean_std, trailing_mean};
+use crate::stats::{mean, mean_std, trailing_mean};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -77,7 +77,8 @@ impl Progress {
             episodes: self.returns.len(),
             mean_return,
             std_return,
-            last100_mean: tail.iter().sum::<f64>() / tail.len().max(1) as f64,
+            // NaN before the first episode, as the summary's doc says (it was 0 then).
+            last100_mean: mean(tail),
             solved_threshold: cfg.env.solved_threshold(cfg.max_steps),
             solved_at_episode: self.solved_at,
             best100_mean: self.best.map(|b| b.0),
