@@ -49,13 +49,7 @@ pub fn collect_runs(dirs: &[PathBuf]) -> Result<(Vec<RunResult>, Vec<PathBuf>)> 
         }
     }
     if finished.is_empty() {
-        bail_usage!(
-            "no finished runs in {}",
-            dirs.iter()
-                .map(|d| d.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+        bail_usage!("no finished runs in {}", crate::run::list_dirs(dirs));
     }
     Ok((finished, unfinished))
 }

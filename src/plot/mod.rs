@@ -57,13 +57,7 @@ fn find_run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         .filter(|d| d.join(EPISODES_FILE).exists())
         .collect();
     if out.is_empty() {
-        bail_usage!(
-            "no runs (folders with episodes.csv) in {}",
-            dirs.iter()
-                .map(|d| d.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+        bail_usage!("no runs (folders with episodes.csv) in {}", crate::run::list_dirs(dirs));
     }
     Ok(out)
 }

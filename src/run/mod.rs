@@ -90,6 +90,14 @@ pub fn read_config(dir: &Path) -> Result<RunConfig> {
     Ok(cfg.resolved())
 }
 
+/// `dirs` as one comma-separated list, for messages.
+pub fn list_dirs(dirs: &[PathBuf]) -> String {
+    dirs.iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The run folders (those with a `config.json`) named by `dirs`: a run folder itself, a sweep
 /// folder (its `runs/`), or a folder of run folders; in order, children sorted by name.
 pub fn run_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
