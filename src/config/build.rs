@@ -94,7 +94,7 @@ impl RunConfig {
         match self.algo {
             Algo::Reinforce => Box::new(self.reinforce()),
             Algo::ActorCritic => Box::new(ActorCritic {
-                flipped_critic: self.study.flipped_critic,
+                study: self.study.code(),
                 lambda_theta: self.lambda_theta.unwrap_or(0.0),
                 lambda_w: self.lambda_w.unwrap_or(0.0),
             }),
@@ -107,7 +107,7 @@ impl RunConfig {
             update: self.update(),
             truncation: self.truncation(),
             gamma_t: self.gamma_t(),
-            shifted_return: self.study.shifted_return,
+            study: self.study.code(),
             pad_to: (self.backend == Backend::Flex && self.max_steps > FLEX_EXACT_ROWS).then_some(self.max_steps),
         }
     }

@@ -73,6 +73,15 @@ pub struct Study {
 }
 
 impl Study {
+    /// The choices that change what a learner computes, for the learners.
+    pub fn code(&self) -> crate::learn::StudyCode {
+        crate::learn::StudyCode {
+            shifted_return: self.shifted_return,
+            flipped_critic: self.flipped_critic,
+            logit_ascent: self.logit_ascent,
+        }
+    }
+
     /// Every choice off: the book's boxes.
     pub fn is_book(&self) -> bool {
         *self == Study::default()

@@ -23,12 +23,12 @@
 //! step and makes its one update (one update on the sum of the lanes' terms; lane k's terms move
 //! only θ_k and w_k), and a lane whose episode ended starts its next one on the following call.
 
-use super::{Agent, EpisodeStats, Lane, LaneVectors, Learner, Pi, Tally};
+use super::{Agent, EpisodeStats, Lane, LaneVectors, Learner, Pi, StudyCode, Tally};
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ActorCritic {
-    /// The study's slip: the critic descends +δ·v̂(S), w ← w − α_w δ ∇v̂(S, w).
-    pub flipped_critic: bool,
+    /// The study's code where it differs (its critic's sign).
+    pub study: StudyCode,
     /// Trace decays λ^θ and λ^w, in [0, 1]; both 0: one-step actor-critic.
     pub lambda_theta: f64,
     pub lambda_w: f64,
@@ -78,7 +78,7 @@ impl ActorCritic {
             };
             let (delta, delta_w) = if moves[i] {
                 let d = deltas[i] as f32;
-                (d, if self.flipped_critic { -d } else { d })
+                (d, self.study.critic(d))
             } else {
                 (0.0, 0.0)
             };
@@ -163,7 +163,7 @@ impl Learner for ActorCritic {
                 c_w.extend([1.0, 0.0]);
                 moves[i] = true;
             } else {
-                let c_v = if self.flipped_critic { -delta } else { delta };
+                let c_v = self.study.critic(delta);
                 c_theta.push(c as f32);
                 c_w.extend([c_v as f32, 0.0]);
                 moves[i] = true;

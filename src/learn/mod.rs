@@ -20,6 +20,7 @@ mod pi;
 mod reinforce;
 pub mod rollout;
 mod score;
+mod study;
 
 use crate::env::Action;
 pub use actor_critic::ActorCritic;
@@ -29,8 +30,9 @@ pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};
 pub use pi::Pi;
-pub use reinforce::{returns, shifted_returns, Reinforce, Truncation, UpdateMode};
+pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
 pub use score::{neg_gaussian_weights, neg_logit_weights, neg_score_weights};
+pub use study::{shifted_returns, StudyCode};
 
 /// What one training episode did, for `episodes.csv`.
 #[derive(Clone, Debug, Default, PartialEq)]

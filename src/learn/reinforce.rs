@@ -19,7 +19,7 @@
 //! at the next t of its own episode: a lane whose episode's updates are done generates its next
 //! episode at once, so no lane waits for another's longer episode.
 
-use super::{Agent, EpisodeStats, Lane, Learner, Tally};
+use super::{Agent, EpisodeStats, Lane, Learner, StudyCode, Tally};
 use crate::env::Action;
 use serde::{Deserialize, Serialize};
 
@@ -64,19 +64,6 @@ pub fn returns(rewards: &[f64], gamma: f64, bootstrap: f64) -> Vec<f64> {
     g
 }
 
-/// The study's return: G_t = Σ_{k=0}^{T−t−2} γ^{k−t−1} r_{t+1+k} for t = 0 … T−1, with r_j the
-/// reward of step j (0-based). G_{T−1} is an empty sum.
-pub fn shifted_returns(rewards: &[f64], gamma: f64) -> Vec<f64> {
-    let big_t = rewards.len();
-    (0..big_t)
-        .map(|t| {
-            (0..(big_t - t).saturating_sub(1))
-                .map(|k| gamma.powi(k as i32 - t as i32 - 1) * rewards[t + 1 + k])
-                .sum()
-        })
-        .collect()
-}
-
 #[derive(Clone, Debug)]
 pub struct Reinforce {
     /// Subtract the learned v̂(S_t, w) from G (Algorithm 1); without it there is no value.
@@ -85,8 +72,8 @@ pub struct Reinforce {
     pub truncation: Truncation,
     /// Keep Algorithm 1's γ^t factor in the θ update (`--no-gamma-t` drops it).
     pub gamma_t: bool,
-    /// The study's return instead of G_t ([`shifted_returns`]).
-    pub shifted_return: bool,
+    /// The study's code where it differs (its return).
+    pub study: StudyCode,
     /// `--update episode`: pad the update to this many rows (coefficient 0 on padded rows).
     /// Flex's matrix-vector kernel changes above 256 rows, so a batch (padded to its longest
     /// episode) equals a run alone only if both use one fixed length: the episode cap.
@@ -179,11 +166,7 @@ impl Reinforce {
             } else {
                 0.0
             };
-            eps[i].g = if self.shifted_return {
-                shifted_returns(&eps[i].rewards, lanes[i].gamma)
-            } else {
-                returns(&eps[i].rewards, lanes[i].gamma, b)
-            };
+            eps[i].g = self.study.returns(&eps[i].rewards, lanes[i].gamma, b);
         }
     }
 

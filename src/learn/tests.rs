@@ -190,7 +190,7 @@ fn reinforce(update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinf
         update,
         truncation,
         gamma_t,
-        shifted_return: false,
+        study: StudyCode::default(),
         pad_to: None,
     }
 }
@@ -339,7 +339,10 @@ fn actor_critic_equals_the_pseudo_code_and_bootstraps_only_on_truncation() {
 fn reinforce_with_the_shifted_return_is_algorithm_1_with_that_return() {
     for update in [UpdateMode::Step, UpdateMode::Episode] {
         let mut learner = Reinforce {
-            shifted_return: true,
+            study: StudyCode {
+                shifted_return: true,
+                ..StudyCode::default()
+            },
             ..reinforce(update, Truncation::Ignore, true)
         };
         let (actions, theta, w, _) = run(&mut learner, false);
@@ -356,7 +359,10 @@ fn reinforce_with_the_shifted_return_is_algorithm_1_with_that_return() {
 fn actor_critic_with_the_flipped_critic_moves_w_away_from_its_target() {
     let (actions, theta, w, _) = run(
         &mut ActorCritic {
-            flipped_critic: true,
+            study: StudyCode {
+                flipped_critic: true,
+                ..StudyCode::default()
+            },
             ..Default::default()
         },
         true,
@@ -374,7 +380,10 @@ fn actor_critic_with_the_flipped_critic_moves_w_away_from_its_target() {
 fn the_logit_ascent_update_raises_only_the_taken_actions_logit() {
     for backend in BACKENDS {
         let (mut lane, actions) = scripted_lane(true);
-        let mut agent = agent(backend).with_logit_ascent(true);
+        let mut agent = agent(backend).with_study(StudyCode {
+            logit_ascent: true,
+            ..StudyCode::default()
+        });
         lanes::episode(&mut ActorCritic::default(), &mut agent, &mut lane);
         let Some((AnyPolicy::Linear(policy), AnyValue::Fourier(value))) = agent.modules() else {
             panic!("a linear agent alone");

@@ -254,7 +254,7 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         alpha_w,
         &device,
     )
-    .with_logit_ascent(cfg.study.logit_ascent);
+    .with_study(cfg.study.code());
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {
             for lane in &lanes {

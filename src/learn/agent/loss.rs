@@ -116,7 +116,7 @@ impl Agent {
             }
             Distribution::Softmax => {
                 let a: Vec<usize> = actions.iter().map(|a| a.index()).collect();
-                if self.logit_ascent {
+                if self.study.logit_ascent {
                     neg_logit_weights(width, &a, c_theta)
                 } else {
                     neg_score_weights(&outputs.host, width, &a, c_theta, self.form.pi_floor)

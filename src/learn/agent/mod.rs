@@ -21,6 +21,7 @@ pub use store::Out;
 pub use timing::Timing;
 
 use super::optim::{LaneRates, OptimizerKind};
+use super::StudyCode;
 use crate::param::{AnyPolicy, AnyValue, Distribution, ProductOrder};
 use burn::prelude::*;
 use cache::HostCache;
@@ -58,8 +59,8 @@ pub struct Agent {
     alpha_theta: LaneRates,
     alpha_w: LaneRates,
     device: Device,
-    /// Ascend the taken action's logit instead of ln π (the study's linear policy).
-    logit_ascent: bool,
+    /// The study's code where it differs (its linear policy's logit ascent).
+    study: StudyCode,
     /// What the policy's outputs parameterise, and the floor on π.
     form: PolicyForm,
     /// Multiples of each lane's step sizes for the next update only (the study's cosine cycle).
@@ -92,7 +93,7 @@ impl Agent {
             alpha_theta: LaneRates(alpha_theta),
             alpha_w: LaneRates(alpha_w),
             device: device.clone(),
-            logit_ascent: false,
+            study: StudyCode::default(),
             form,
             rate_scales: None,
             products: ProductOrder::of(device),
@@ -121,10 +122,9 @@ impl Agent {
         )
     }
 
-    /// The study's linear-policy update: ascend c·h(S, A, θ), the taken action's logit, instead of
-    /// c·ln π(A|S, θ).
-    pub fn with_logit_ascent(mut self, on: bool) -> Self {
-        self.logit_ascent = on;
+    /// Update as the study's code did where it differs from the book ([`StudyCode`]).
+    pub fn with_study(mut self, study: StudyCode) -> Self {
+        self.study = study;
         self
     }
 
