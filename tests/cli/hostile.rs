@@ -222,6 +222,18 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "--value-input must be left at its default without a Fourier basis",
         ),
         (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--study",
+                "study-fourier",
+                "--fourier-basis",
+                "coupled",
+            ],
+            "without study-fourier unless the basis is the uncoupled one",
+        ),
+        (
             vec!["train", "--out", o, "--param", "mlp", "--fourier-basis", "coupled"],
             "--fourier-basis must be left at its default without a Fourier basis",
         ),
