@@ -160,12 +160,7 @@ fn draw_curves<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let Frame {
-        title,
-        labels,
-        episodes,
-    } = frame;
-    let episodes = *episodes;
+    let (title, labels, episodes) = (&frame.title, &frame.labels, frame.episodes);
     let series: Vec<_> = groups
         .iter()
         .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), opts.band))
@@ -223,12 +218,7 @@ fn draw_exploration<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let Frame {
-        title,
-        labels,
-        episodes,
-    } = frame;
-    let episodes = *episodes;
+    let (title, labels, episodes) = (&frame.title, &frame.labels, frame.episodes);
     let rows = || groups.iter().flat_map(|g| g.runs.iter().flatten());
     if rows().any(|r| r.non_greedy_fraction.is_none()) {
         bail_usage!("--kind exploration needs discrete actions: a run with a real action has no non-greedy fraction");
@@ -314,12 +304,7 @@ fn draw_losses<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let Frame {
-        title,
-        labels,
-        episodes,
-    } = frame;
-    let episodes = *episodes;
+    let (title, labels, episodes) = (&frame.title, &frame.labels, frame.episodes);
     let (top, bottom) = root.split_vertically(360);
     for (area, name, f) in [
         (
