@@ -5,16 +5,13 @@ use super::study::facts;
 use super::{Algo, ParamKind, PolicyFeatures, RunConfig, ValueInput, FLEX_EXACT_ROWS};
 use crate::backend::Backend;
 use crate::learn::{ActorCritic, Behaviour, Learner, PolicyForm, Reinforce};
-use crate::param::{FourierBasis, Init, ModelSpec, PolicySpec, ValueSpec};
+use crate::param::{FourierBasis, Init, MlpSpec, ModelSpec, PolicySpec, ValueSpec};
 
 impl RunConfig {
     pub fn model_spec(&self) -> ModelSpec {
         let env = self.env.make(1);
         let policy = match self.policy {
-            ParamKind::Mlp => PolicySpec::Mlp {
-                hidden: self.hidden(),
-                init: self.network_init(),
-            },
+            ParamKind::Mlp => PolicySpec::Mlp(MlpSpec::one_layer(self.hidden(), self.network_init())),
             ParamKind::Linear => PolicySpec::Linear {
                 bias: self.policy_features() == PolicyFeatures::ObsBias,
                 theta0: self
@@ -26,10 +23,7 @@ impl RunConfig {
         };
         let value = match self.value {
             None => ValueSpec::None,
-            Some(ParamKind::Mlp) => ValueSpec::Mlp {
-                hidden: self.hidden(),
-                init: self.network_init(),
-            },
+            Some(ParamKind::Mlp) => ValueSpec::Mlp(MlpSpec::one_layer(self.hidden(), self.network_init())),
             Some(ParamKind::Linear) => ValueSpec::Fourier(self.basis()),
         };
         ModelSpec {

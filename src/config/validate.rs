@@ -192,7 +192,7 @@ impl RunConfig {
                 PolicySpec::Linear { bias, basis, .. } => {
                     LinearPolicy::feature_count(spec.obs_dim, *bias, basis.as_ref())
                 }
-                PolicySpec::Mlp { .. } => 0,
+                PolicySpec::Mlp(_) => 0,
             };
             if self.policy != ParamKind::Linear {
                 return Err(out_of_range(

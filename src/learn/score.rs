@@ -111,7 +111,7 @@ pub fn neg_logit_weights(n_actions: usize, actions: &[usize], c: &[f32]) -> Vec<
 mod tests {
     use super::*;
     use crate::backend::Backend;
-    use crate::param::{host, rows_tensor, Policy, PolicyMlp};
+    use crate::param::{host, rows_tensor, MlpSpec, Policy};
     use burn::prelude::*;
     use burn::tensor::activation::log_softmax;
     use rand::SeedableRng;
@@ -123,15 +123,15 @@ mod tests {
         for backend in [Backend::Ndarray, Backend::Flex] {
             let dev = backend.train_device();
             let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-            let pol = PolicyMlp::new(4, 32, 3, crate::param::Init::Xavier, Some(&mut rng), &dev);
+            let pol = MlpSpec::one_layer(32, crate::param::Init::Xavier).build(4, 3, Some(&mut rng), &dev);
             let phi = [0.1f32, -0.5, 0.3, 0.9, -1.2, 0.4, 0.05, 0.7, 0.6, -0.2, -0.9, 0.0];
             let (actions, c) = ([2usize, 0, 1], [0.7f32, -1.3, 2.1]);
             let grads_of = |loss: Tensor<1>| {
                 let grads = loss.backward();
                 [
-                    host(pol.l1.weight.grad(&grads).expect("grad")),
-                    host(pol.l2.weight.grad(&grads).expect("grad")),
-                    host(pol.l1.bias.as_ref().expect("bias").grad(&grads).expect("grad")),
+                    host(pol.layers[0].weight.grad(&grads).expect("grad")),
+                    host(pol.layers[1].weight.grad(&grads).expect("grad")),
+                    host(pol.layers[0].bias.as_ref().expect("bias").grad(&grads).expect("grad")),
                 ]
             };
             let z = pol.outputs(rows_tensor(&phi, 3, 4, &dev));

@@ -5,7 +5,7 @@ use crate::backend::Backend;
 use crate::env::Env;
 use crate::env::{EnvKind, Step};
 use crate::param::{
-    host, host_param, AnyPolicy, AnyValue, FourierBasis, FourierValue, Init, LinearPolicy, NoValue, PolicyMlp, ValueMlp,
+    host, host_param, AnyPolicy, AnyValue, FourierBasis, FourierValue, Init, LinearPolicy, MlpSpec, NoValue,
 };
 use rand::SeedableRng;
 use std::sync::{Arc, Mutex};
@@ -640,9 +640,12 @@ fn actor_critic_with_traces_on_networks_equals_the_box_by_hand() {
     for backend in BACKENDS {
         let dev = backend.train_device();
         let mut rng = rand::rngs::StdRng::seed_from_u64(4);
-        let policy = PolicyMlp::new(2, 3, 2, Init::Torch, Some(&mut rng), &dev);
-        let value = ValueMlp::new(2, 3, Init::Torch, Some(&mut rng), &dev);
-        let (mut pi_hand, mut v_hand) = (HandMlp::of(&policy.l1, &policy.l2), HandMlp::of(&value.l1, &value.l2));
+        let policy = MlpSpec::one_layer(3, Init::Torch).build(2, 2, Some(&mut rng), &dev);
+        let value = MlpSpec::one_layer(3, Init::Torch).build(2, 1, Some(&mut rng), &dev);
+        let (mut pi_hand, mut v_hand) = (
+            HandMlp::of(&policy.layers[0], &policy.layers[1]),
+            HandMlp::of(&value.layers[0], &value.layers[1]),
+        );
         let mut agent = Agent::one(
             AnyPolicy::Mlp(policy),
             AnyValue::Mlp(value),
@@ -681,8 +684,16 @@ fn actor_critic_with_traces_on_networks_equals_the_box_by_hand() {
             let Some((AnyPolicy::Mlp(p), AnyValue::Mlp(v))) = agent.modules() else {
                 panic!("an MLP agent alone");
             };
-            assert_close(&mlp_flat(&p.l1, &p.l2), &pi_hand.flat(), &format!("θ after step {t}"));
-            assert_close(&mlp_flat(&v.l1, &v.l2), &v_hand.flat(), &format!("w after step {t}"));
+            assert_close(
+                &mlp_flat(&p.layers[0], &p.layers[1]),
+                &pi_hand.flat(),
+                &format!("θ after step {t}"),
+            );
+            assert_close(
+                &mlp_flat(&v.layers[0], &v.layers[1]),
+                &v_hand.flat(),
+                &format!("w after step {t}"),
+            );
             if t < 2 {
                 // The traces, parameter by parameter in the modules' order (W₁, b₁, W₂, b₂).
                 let z = super::actor_critic::traces_of(&mut lane).expect("traces mid-episode");

@@ -8,11 +8,10 @@
 //! leave by [`retain`]; [`BatchedPolicy::lane_host`] and [`BatchedPolicy::to_host`] copy one run or
 //! every run back out, as host parameters.
 
-use super::{AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue, NoValue};
+use super::{Activation, AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue, Mlp, NoValue};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
-use burn::tensor::activation::relu;
 
 /// K dense layers: x [K, B, in] → x·W + b with W [K, in, out] and b [K, 1, out].
 #[derive(Module, Debug)]
@@ -45,57 +44,60 @@ impl BatchedLinear {
     }
 }
 
-/// K one-hidden-layer ReLU networks.
+/// K networks of one shape: each layer a [`BatchedLinear`], the activation between them.
 #[derive(Module, Debug)]
 pub struct BatchedMlp {
-    pub l1: BatchedLinear,
-    pub l2: BatchedLinear,
+    pub layers: Vec<BatchedLinear>,
+    #[module(skip)]
+    pub activation: Activation,
 }
 
 impl BatchedMlp {
     fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        self.l2.forward(relu(self.l1.forward(x)))
+        let (last, hidden) = self.layers.split_last().expect("a network has layers");
+        let h = hidden
+            .iter()
+            .fold(x, |x, layer| self.activation.tensor(layer.forward(x)));
+        last.forward(h)
+    }
+
+    fn d_in(&self) -> usize {
+        self.layers[0].w.dims()[1]
     }
 
     /// Run k's network on the host (only its slices are copied).
     fn lane_host(&self, k: usize) -> HostMlp {
-        let [_, d_in, hidden] = self.l1.w.dims();
-        HostMlp {
-            w1: lane_floats(&self.l1.w, k),
-            b1: lane_floats(&self.l1.b, k),
-            w2: lane_floats(&self.l2.w, k),
-            b2: lane_floats(&self.l2.b, k),
-            d_in,
-            hidden,
-            d_out: self.l2.w.dims()[2],
-        }
+        let layers = self.layers.iter().map(|l| (lane_floats(&l.w, k), lane_floats(&l.b, k)));
+        HostMlp::of(self.activation, layers)
     }
 
     /// Every run's network on the host: one copy per parameter tensor for the batch.
     fn to_host(&self) -> Vec<HostMlp> {
-        let [k, d_in, hidden] = self.l1.w.dims();
-        let d_out = self.l2.w.dims()[2];
-        let (w1, b1) = (floats(self.l1.w.val()), floats(self.l1.b.val()));
-        let (w2, b2) = (floats(self.l2.w.val()), floats(self.l2.b.val()));
-        (0..k)
-            .map(|r| HostMlp {
-                w1: w1[r * d_in * hidden..(r + 1) * d_in * hidden].to_vec(),
-                b1: b1[r * hidden..(r + 1) * hidden].to_vec(),
-                w2: w2[r * hidden * d_out..(r + 1) * hidden * d_out].to_vec(),
-                b2: b2[r * d_out..(r + 1) * d_out].to_vec(),
-                d_in,
-                hidden,
-                d_out,
+        let runs = self.layers[0].w.dims()[0];
+        let copied: Vec<(Vec<f32>, Vec<f32>)> = self
+            .layers
+            .iter()
+            .map(|l| (floats(l.w.val()), floats(l.b.val())))
+            .collect();
+        (0..runs)
+            .map(|r| {
+                let lane = |v: &[f32]| v[r * v.len() / runs..(r + 1) * v.len() / runs].to_vec();
+                HostMlp::of(self.activation, copied.iter().map(|(w, b)| (lane(w), lane(b))))
             })
             .collect()
     }
 
-    fn stack(nets: &[(&Linear, &Linear)], device: &Device) -> Self {
-        let l1: Vec<&Linear> = nets.iter().map(|n| n.0).collect();
-        let l2: Vec<&Linear> = nets.iter().map(|n| n.1).collect();
+    /// Stack K networks of one shape (run order = slice order).
+    fn stack(nets: &[&Mlp], device: &Device) -> Self {
+        let layers = (0..nets[0].layers.len())
+            .map(|i| {
+                let layer: Vec<&Linear> = nets.iter().map(|n| &n.layers[i]).collect();
+                BatchedLinear::stack(&layer, device)
+            })
+            .collect();
         BatchedMlp {
-            l1: BatchedLinear::stack(&l1, device),
-            l2: BatchedLinear::stack(&l2, device),
+            layers,
+            activation: nets[0].activation,
         }
     }
 }
@@ -137,10 +139,10 @@ impl BatchedPolicy {
     pub fn stack(policies: &[AnyPolicy], device: &Device) -> Self {
         match &policies[0] {
             AnyPolicy::Mlp(_) => {
-                let nets: Vec<(&Linear, &Linear)> = policies
+                let nets: Vec<&Mlp> = policies
                     .iter()
                     .map(|p| match p {
-                        AnyPolicy::Mlp(m) => (&m.l1, &m.l2),
+                        AnyPolicy::Mlp(m) => m,
                         AnyPolicy::Linear(_) => panic!("one batch holds one parameterisation"),
                     })
                     .collect();
@@ -167,7 +169,7 @@ impl BatchedPolicy {
 
     pub fn runs(&self) -> usize {
         match self {
-            BatchedPolicy::Mlp(m) => m.l1.w.dims()[0],
+            BatchedPolicy::Mlp(m) => m.layers[0].w.dims()[0],
             BatchedPolicy::Linear(l) => l.theta.dims()[0],
         }
     }
@@ -182,7 +184,7 @@ impl BatchedPolicy {
 
     pub fn feature_dim(&self) -> usize {
         match self {
-            BatchedPolicy::Mlp(m) => m.l1.w.dims()[1],
+            BatchedPolicy::Mlp(m) => m.d_in(),
             BatchedPolicy::Linear(l) => l.theta.dims()[2],
         }
     }
@@ -240,10 +242,10 @@ impl BatchedValue {
     pub fn stack(values: &[AnyValue], device: &Device) -> Self {
         match &values[0] {
             AnyValue::Mlp(_) => {
-                let nets: Vec<(&Linear, &Linear)> = values
+                let nets: Vec<&Mlp> = values
                     .iter()
                     .map(|v| match v {
-                        AnyValue::Mlp(m) => (&m.l1, &m.l2),
+                        AnyValue::Mlp(m) => m,
                         _ => panic!("one batch holds one parameterisation"),
                     })
                     .collect();
@@ -277,7 +279,7 @@ impl BatchedValue {
 
     pub fn feature_dim(&self) -> usize {
         match self {
-            BatchedValue::Mlp(m) => m.l1.w.dims()[1],
+            BatchedValue::Mlp(m) => m.d_in(),
             BatchedValue::Fourier(f) => f.basis.dim(),
             BatchedValue::None(_) => 0,
         }

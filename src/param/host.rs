@@ -7,62 +7,80 @@
 //! A vectorised batch also keeps each run's last finite parameters as host copies, made into
 //! modules only when a file needs them.
 
-use super::{AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearPolicy, NoValue, PolicyMlp, ValueMlp};
-use burn::module::Param;
-use burn::nn::Linear;
+use super::mlp::dense;
+use super::{Activation, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearPolicy, Mlp, NoValue};
 use burn::prelude::*;
 
-/// A one-hidden-layer ReLU network: y = W₂ᵀ relu(W₁ᵀ x + b₁) + b₂, weights row-major
-/// [d_in, hidden] and [hidden, d_out] as in `burn::nn::Linear`.
+/// One dense layer: y = Wᵀx + b, W row-major [d_in, d_out] as in `burn::nn::Linear`.
 #[derive(Clone, Debug)]
-pub struct HostMlp {
-    pub w1: Vec<f32>,
-    pub b1: Vec<f32>,
-    pub w2: Vec<f32>,
-    pub b2: Vec<f32>,
+pub struct HostLayer {
+    pub w: Vec<f32>,
+    pub b: Vec<f32>,
     pub d_in: usize,
-    pub hidden: usize,
     pub d_out: usize,
 }
 
+/// A network as [`super::Mlp`] computes it: dense layers with the activation between them.
+#[derive(Clone, Debug)]
+pub struct HostMlp {
+    pub layers: Vec<HostLayer>,
+    pub activation: Activation,
+}
+
 impl HostMlp {
+    /// The network of these (weights, bias) pairs, input layer first.
+    pub fn of(activation: Activation, layers: impl Iterator<Item = (Vec<f32>, Vec<f32>)>) -> Self {
+        let layers = layers
+            .map(|(w, b)| HostLayer {
+                d_in: w.len() / b.len(),
+                d_out: b.len(),
+                w,
+                b,
+            })
+            .collect();
+        HostMlp { layers, activation }
+    }
+
     pub fn forward(&self, x: &[f32]) -> Vec<f32> {
-        debug_assert_eq!(x.len(), self.d_in);
-        let (hidden, d_out) = (self.hidden, self.d_out);
-        let mut h = self.b1.clone();
+        debug_assert_eq!(x.len(), self.layers[0].d_in);
+        let (first, rest) = self.layers.split_first().expect("a network has layers");
+        let mut y = first.b.clone();
         for (i, &xi) in x.iter().enumerate() {
-            for (hj, &w) in h.iter_mut().zip(&self.w1[i * hidden..(i + 1) * hidden]) {
-                *hj += xi * w;
+            for (yo, &w) in y.iter_mut().zip(&first.w[i * first.d_out..(i + 1) * first.d_out]) {
+                *yo += xi * w;
             }
         }
-        let mut y = self.b2.clone();
-        for (j, &hj) in h.iter().enumerate() {
-            // ReLU as Burn's: a NaN passes through.
-            if hj <= 0.0 {
-                continue;
-            }
-            for (yo, &w) in y.iter_mut().zip(&self.w2[j * d_out..(j + 1) * d_out]) {
-                *yo += hj * w;
+        for layer in rest {
+            let h = std::mem::replace(&mut y, layer.b.clone());
+            for (j, &hj) in h.iter().enumerate() {
+                let a = self.activation.host(hj);
+                // An inactive unit adds nothing (ReLU's zeros, most of a hidden layer).
+                if a == 0.0 {
+                    continue;
+                }
+                for (yo, &w) in y.iter_mut().zip(&layer.w[j * layer.d_out..(j + 1) * layer.d_out]) {
+                    *yo += a * w;
+                }
             }
         }
         y
     }
 
     fn is_finite(&self) -> bool {
-        [&self.w1, &self.b1, &self.w2, &self.b2]
+        self.layers
             .iter()
-            .all(|v| v.iter().all(|x| x.is_finite()))
+            .all(|l| l.w.iter().chain(&l.b).all(|x| x.is_finite()))
     }
 
-    fn layers(&self, device: &Device) -> (Linear, Linear) {
-        let dense = |w: &[f32], b: &[f32], d_in: usize, d_out: usize| Linear {
-            weight: Param::from_data(TensorData::new(w.to_vec(), [d_in, d_out]), device),
-            bias: Some(Param::from_data(TensorData::new(b.to_vec(), [d_out]), device)),
-        };
-        (
-            dense(&self.w1, &self.b1, self.d_in, self.hidden),
-            dense(&self.w2, &self.b2, self.hidden, self.d_out),
-        )
+    fn to_module(&self, device: &Device) -> Mlp {
+        Mlp {
+            layers: self
+                .layers
+                .iter()
+                .map(|l| dense(l.w.clone(), l.b.clone(), l.d_in, l.d_out, device))
+                .collect(),
+            activation: self.activation,
+        }
     }
 }
 
@@ -114,14 +132,7 @@ impl HostPolicy {
     /// The module these parameters came from, on `device`.
     pub fn to_module(&self, device: &Device) -> AnyPolicy {
         match self {
-            HostPolicy::Mlp(mlp) => {
-                let (l1, l2) = mlp.layers(device);
-                AnyPolicy::Mlp(PolicyMlp {
-                    l1,
-                    l2,
-                    obs_dim: mlp.d_in,
-                })
-            }
+            HostPolicy::Mlp(mlp) => AnyPolicy::Mlp(mlp.to_module(device)),
             HostPolicy::Linear {
                 theta,
                 n_actions,
@@ -161,14 +172,7 @@ impl HostValue {
     /// The module these parameters came from, on `device`.
     pub fn to_module(&self, device: &Device) -> AnyValue {
         match self {
-            HostValue::Mlp(mlp) => {
-                let (l1, l2) = mlp.layers(device);
-                AnyValue::Mlp(ValueMlp {
-                    l1,
-                    l2,
-                    obs_dim: mlp.d_in,
-                })
-            }
+            HostValue::Mlp(mlp) => AnyValue::Mlp(mlp.to_module(device)),
             HostValue::Fourier { w, basis } => {
                 AnyValue::Fourier(FourierValue::from_w(w.clone(), basis.clone(), device))
             }

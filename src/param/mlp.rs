@@ -1,130 +1,290 @@
-//! One-hidden-layer ReLU networks: the study's neural policy and value.
+//! Multi-layer perceptrons: the study's one-hidden-layer ReLU policy and value, and any stack of
+//! dense layers with one activation between them.
+//!
+//! This file is the one description of a network: its shape ([`MlpSpec`]), how each layer starts
+//! ([`Init`]), and its activation. The batched and host forms (`batched.rs`, `host.rs`) walk the
+//! same layer list and call the same [`Activation`], so a new option is written here once.
 
 use super::init::torch_uniform;
 use super::{host_param, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
-use burn::module::{Module, Param};
+use burn::module::{Content, Devices, Module, ModuleDisplay, ModuleDisplayDefault, ModuleMapper, ModuleVisitor, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
-use burn::tensor::activation::relu;
+use burn::tensor::activation::{relu, tanh};
 use rand::rngs::StdRng;
+use serde::{Deserialize, Serialize};
+
+/// The nonlinearity after every hidden layer (none after the output layer).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Activation {
+    /// max(0, x): the study's and pgrad's networks.
+    #[default]
+    Relu,
+    /// tanh x: Stable-Baselines3's policy and value networks.
+    Tanh,
+}
+
+impl Activation {
+    pub fn is_relu(&self) -> bool {
+        *self == Activation::Relu
+    }
+
+    /// Applied to a tensor of any rank (the module's and the batched form's forward pass).
+    pub fn tensor<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
+        match self {
+            Activation::Relu => relu(x),
+            Activation::Tanh => tanh(x),
+        }
+    }
+
+    /// Applied to one float (the host form's forward pass). ReLU as Burn's: a NaN passes through.
+    pub fn host(self, x: f32) -> f32 {
+        match self {
+            Activation::Relu => {
+                if x <= 0.0 {
+                    0.0
+                } else {
+                    x
+                }
+            }
+            Activation::Tanh => x.tanh(),
+        }
+    }
+}
+
+/// The widths of a network's hidden layers, in order. One layer is written as a bare number, so
+/// files from before deeper networks read and write the same.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Hidden(pub Vec<usize>);
+
+impl Hidden {
+    pub fn one(width: usize) -> Self {
+        Hidden(vec![width])
+    }
+}
+
+impl Serialize for Hidden {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self.0.as_slice() {
+            [width] => width.serialize(s),
+            widths => widths.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Hidden {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Widths {
+            One(usize),
+            Many(Vec<usize>),
+        }
+        match Widths::deserialize(d)? {
+            Widths::One(width) => Ok(Hidden::one(width)),
+            Widths::Many(widths) if !widths.is_empty() => Ok(Hidden(widths)),
+            Widths::Many(_) => Err(serde::de::Error::custom("a network needs at least one hidden layer")),
+        }
+    }
+}
+
+/// A network's shape and start, as saved in the model spec.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MlpSpec {
+    pub hidden: Hidden,
+    /// Xavier-uniform weights and zero biases unless told otherwise (left out of the file then).
+    #[serde(default, skip_serializing_if = "Init::is_xavier")]
+    pub init: Init,
+    /// ReLU unless told otherwise (left out of the file then).
+    #[serde(default, skip_serializing_if = "Activation::is_relu")]
+    pub activation: Activation,
+}
+
+impl MlpSpec {
+    /// One hidden ReLU layer: the study's networks.
+    pub fn one_layer(hidden: usize, init: Init) -> Self {
+        MlpSpec {
+            hidden: Hidden::one(hidden),
+            init,
+            activation: Activation::Relu,
+        }
+    }
+
+    /// (d_in, d_out) of every dense layer, input first.
+    pub fn layer_dims(&self, d_in: usize, d_out: usize) -> Vec<(usize, usize)> {
+        let widths: Vec<usize> = std::iter::once(d_in)
+            .chain(self.hidden.0.iter().copied())
+            .chain(std::iter::once(d_out))
+            .collect();
+        widths.windows(2).map(|w| (w[0], w[1])).collect()
+    }
+
+    /// The network drawn from `rng` as `init` says (layer by layer, input first: weights
+    /// row-major, then the bias), or all zeros without an RNG (a shell to load a checkpoint into).
+    pub fn build(&self, d_in: usize, d_out: usize, mut rng: Option<&mut StdRng>, device: &Device) -> Mlp {
+        let layers = self
+            .layer_dims(d_in, d_out)
+            .into_iter()
+            .map(|(n_in, n_out)| {
+                let (w, b) = match (rng.as_deref_mut(), self.init) {
+                    (Some(rng), Init::Xavier) => (xavier_uniform(rng, n_in, n_out), vec![0.0; n_out]),
+                    (Some(rng), Init::Torch) => {
+                        let w = torch_uniform(rng, n_in, n_in * n_out);
+                        (w, torch_uniform(rng, n_in, n_out))
+                    }
+                    (None, _) => (vec![0.0; n_in * n_out], vec![0.0; n_out]),
+                };
+                dense(w, b, n_in, n_out, device)
+            })
+            .collect();
+        Mlp {
+            layers,
+            activation: self.activation,
+        }
+    }
+}
 
 /// A `Linear` layer with the given weights ([d_in, d_out], row-major) and bias.
-fn linear(weights: Vec<f32>, bias: Vec<f32>, d_in: usize, d_out: usize, device: &Device) -> Linear {
+pub(crate) fn dense(weights: Vec<f32>, bias: Vec<f32>, d_in: usize, d_out: usize, device: &Device) -> Linear {
     Linear {
         weight: Param::from_data(TensorData::new(weights, [d_in, d_out]), device),
         bias: Some(Param::from_data(TensorData::new(bias, [d_out]), device)),
     }
 }
 
-/// The two layers drawn from `rng` as `init` says (layer 1 first, weights row-major, then its
-/// bias), or all zeros without an RNG (a shell to load a checkpoint into).
-pub(crate) fn two_layers(
-    d_in: usize,
-    hidden: usize,
-    d_out: usize,
-    init: Init,
-    rng: Option<&mut StdRng>,
-    device: &Device,
-) -> (Linear, Linear) {
-    let ((w1, b1), (w2, b2)) = match (rng, init) {
-        (Some(rng), Init::Xavier) => {
-            let w1 = xavier_uniform(rng, d_in, hidden);
-            (
-                (w1, vec![0.0; hidden]),
-                (xavier_uniform(rng, hidden, d_out), vec![0.0; d_out]),
-            )
-        }
-        (Some(rng), Init::Torch) => {
-            let w1 = torch_uniform(rng, d_in, d_in * hidden);
-            let b1 = torch_uniform(rng, d_in, hidden);
-            let w2 = torch_uniform(rng, hidden, hidden * d_out);
-            ((w1, b1), (w2, torch_uniform(rng, hidden, d_out)))
-        }
-        (None, _) => (
-            (vec![0.0; d_in * hidden], vec![0.0; hidden]),
-            (vec![0.0; hidden * d_out], vec![0.0; d_out]),
-        ),
-    };
-    (
-        linear(w1, b1, d_in, hidden, device),
-        linear(w2, b2, hidden, d_out, device),
-    )
+/// obs → Linear → activation → … → Linear. As a policy its outputs are the action preferences
+/// (softmax applied by the learner) or (μ, ln σ); as a value, v̂.
+///
+/// Its layers are saved as `l1`, `l2`, …, the names of the two-layer networks before deeper ones,
+/// so every checkpoint written since reads unchanged: hence the hand-written [`Module`].
+#[derive(Clone, Debug)]
+pub struct Mlp {
+    pub layers: Vec<Linear>,
+    pub activation: Activation,
 }
 
-/// obs → Linear(hidden) → ReLU → Linear(n_actions); softmax is applied by the learner.
-#[derive(Module, Debug)]
-pub struct PolicyMlp {
-    pub l1: Linear,
-    pub l2: Linear,
-    pub obs_dim: usize,
-}
+impl Mlp {
+    pub fn d_in(&self) -> usize {
+        self.layers[0].weight.dims()[0]
+    }
 
-impl PolicyMlp {
-    pub fn new(
-        obs_dim: usize,
-        hidden: usize,
-        n_actions: usize,
-        init: Init,
-        rng: Option<&mut StdRng>,
-        device: &Device,
-    ) -> Self {
-        let (l1, l2) = two_layers(obs_dim, hidden, n_actions, init, rng, device);
-        PolicyMlp { l1, l2, obs_dim }
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let (last, hidden) = self.layers.split_last().expect("a network has layers");
+        let h = hidden
+            .iter()
+            .fold(x, |x, layer| self.activation.tensor(layer.forward(x)));
+        last.forward(h)
+    }
+
+    /// The same function on the host.
+    pub fn to_host_mlp(&self) -> HostMlp {
+        let bias = |l: &Linear| {
+            l.bias
+                .as_ref()
+                .map_or_else(|| vec![0.0; l.weight.dims()[1]], host_param)
+        };
+        HostMlp::of(
+            self.activation,
+            self.layers.iter().map(|l| (host_param(&l.weight), bias(l))),
+        )
+    }
+
+    fn layer_name(i: usize) -> String {
+        format!("l{}", i + 1)
     }
 }
 
-impl Policy for PolicyMlp {
+impl Policy for Mlp {
     fn feature_dim(&self) -> usize {
-        self.obs_dim
+        self.d_in()
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         out.extend_from_slice(obs);
     }
     fn outputs(&self, phi: Tensor<2>) -> Tensor<2> {
-        self.l2.forward(relu(self.l1.forward(phi)))
+        self.forward(phi)
     }
     fn to_host(&self) -> HostPolicy {
-        let [d_in, hidden] = self.l1.weight.dims();
-        let n_actions = self.l2.weight.dims()[1];
-        let bias = |l: &Linear, n: usize| match &l.bias {
-            Some(b) => host_param(b),
-            None => vec![0.0; n],
-        };
-        HostPolicy::Mlp(HostMlp {
-            w1: host_param(&self.l1.weight),
-            b1: bias(&self.l1, hidden),
-            w2: host_param(&self.l2.weight),
-            b2: bias(&self.l2, n_actions),
-            d_in,
-            hidden,
-            d_out: n_actions,
-        })
+        HostPolicy::Mlp(self.to_host_mlp())
     }
 }
 
-/// obs → Linear(hidden) → ReLU → Linear(1).
-#[derive(Module, Debug)]
-pub struct ValueMlp {
-    pub l1: Linear,
-    pub l2: Linear,
-    pub obs_dim: usize,
-}
-
-impl ValueMlp {
-    pub fn new(obs_dim: usize, hidden: usize, init: Init, rng: Option<&mut StdRng>, device: &Device) -> Self {
-        let (l1, l2) = two_layers(obs_dim, hidden, 1, init, rng, device);
-        ValueMlp { l1, l2, obs_dim }
-    }
-}
-
-impl Value for ValueMlp {
+impl Value for Mlp {
     fn feature_dim(&self) -> usize {
-        self.obs_dim
+        self.d_in()
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         out.extend_from_slice(obs);
     }
     fn value(&self, phi: Tensor<2>) -> Tensor<2> {
-        self.l2.forward(relu(self.l1.forward(phi)))
+        self.forward(phi)
     }
 }
+
+impl Module for Mlp {
+    fn collect_devices(&self, devices: Devices) -> Devices {
+        self.layers.iter().fold(devices, |d, l| l.collect_devices(d))
+    }
+    fn fork(self, device: &Device) -> Self {
+        self.each(|l| l.fork(device))
+    }
+    fn to_device(self, device: &Device) -> Self {
+        self.each(|l| l.to_device(device))
+    }
+    fn train(self) -> Self {
+        self.each(Module::train)
+    }
+    fn valid(&self) -> Self {
+        Mlp {
+            layers: self.layers.iter().map(Module::valid).collect(),
+            activation: self.activation,
+        }
+    }
+    fn materialize(self) -> Self {
+        self.each(Module::materialize)
+    }
+    fn visit<V: ModuleVisitor>(&self, visitor: &mut V) {
+        for (i, layer) in self.layers.iter().enumerate() {
+            let name = Self::layer_name(i);
+            visitor.enter_module(&name, "Struct:Mlp");
+            layer.visit(visitor);
+            visitor.exit_module(&name, "Struct:Mlp");
+        }
+    }
+    fn map<M: ModuleMapper>(self, mapper: &mut M) -> Self {
+        let mut i = 0;
+        self.each(|layer| {
+            let name = Self::layer_name(i);
+            i += 1;
+            mapper.enter_module(&name, "Struct:Mlp");
+            let layer = layer.map(mapper);
+            mapper.exit_module(&name, "Struct:Mlp");
+            layer
+        })
+    }
+}
+
+impl Mlp {
+    fn each(self, f: impl FnMut(Linear) -> Linear) -> Self {
+        Mlp {
+            layers: self.layers.into_iter().map(f).collect(),
+            activation: self.activation,
+        }
+    }
+}
+
+impl ModuleDisplayDefault for Mlp {
+    fn content(&self, content: Content) -> Option<Content> {
+        content
+            .set_top_level_type("Mlp")
+            .add("layers", &self.layers)
+            .add_debug_attribute("activation", &self.activation)
+            .optional()
+    }
+    fn num_params(&self) -> usize {
+        Module::num_params(self)
+    }
+}
+
+impl ModuleDisplay for Mlp {}

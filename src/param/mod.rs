@@ -17,10 +17,10 @@ mod spec;
 
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
-pub use host::{softmax, HostMlp, HostPolicy, HostValue};
+pub use host::{softmax, HostLayer, HostMlp, HostPolicy, HostValue};
 pub use init::{xavier_uniform, Init};
 pub use linear::LinearPolicy;
-pub use mlp::{PolicyMlp, ValueMlp};
+pub use mlp::{Activation, Hidden, Mlp, MlpSpec};
 pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, Distribution, ModelSpec, PolicySpec, ValueSpec};

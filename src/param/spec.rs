@@ -1,6 +1,6 @@
 //! What is needed to rebuild a policy and a value: saved in every checkpoint.
 
-use super::{FourierBasis, FourierValue, HostPolicy, Init, LinearPolicy, NoValue, Policy, PolicyMlp, Value, ValueMlp};
+use super::{FourierBasis, FourierValue, HostPolicy, LinearPolicy, Mlp, MlpSpec, NoValue, Policy, Value};
 use burn::module::Module;
 use burn::prelude::*;
 use rand::rngs::StdRng;
@@ -9,13 +9,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum PolicySpec {
-    /// One hidden ReLU layer, initialised as `init` says (Xavier-uniform weights and zero biases
-    /// unless told otherwise; left out of the file then).
-    Mlp {
-        hidden: usize,
-        #[serde(default, skip_serializing_if = "Init::is_xavier")]
-        init: Init,
-    },
+    /// A network ([`MlpSpec`]) whose outputs are the policy's.
+    Mlp(MlpSpec),
     /// Softmax over θ_a · x(s); x(s) = obs, or [1, obs] with `bias`. θ starts at 0, or at
     /// `theta0` (row-major [n_actions, d]).
     Linear {
@@ -31,11 +26,8 @@ pub enum PolicySpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum ValueSpec {
-    Mlp {
-        hidden: usize,
-        #[serde(default, skip_serializing_if = "Init::is_xavier")]
-        init: Init,
-    },
+    /// A network ([`MlpSpec`]) with one output, v̂.
+    Mlp(MlpSpec),
     /// wᵀφ(s) over the uncoupled Fourier basis; w starts at 0.
     Fourier(FourierBasis),
     /// No value at all (REINFORCE without baseline).
@@ -75,13 +67,13 @@ pub struct ModelSpec {
 
 #[derive(Module, Debug)]
 pub enum AnyPolicy {
-    Mlp(PolicyMlp),
+    Mlp(Mlp),
     Linear(LinearPolicy),
 }
 
 #[derive(Module, Debug)]
 pub enum AnyValue {
-    Mlp(ValueMlp),
+    Mlp(Mlp),
     Fourier(FourierValue),
     None(NoValue),
 }
@@ -99,14 +91,7 @@ impl ModelSpec {
     /// shapes to load a checkpoint into.
     pub fn policy(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyPolicy {
         match self.policy {
-            PolicySpec::Mlp { hidden, init } => AnyPolicy::Mlp(PolicyMlp::new(
-                self.obs_dim,
-                hidden,
-                self.policy_outputs(),
-                init,
-                rng,
-                device,
-            )),
+            PolicySpec::Mlp(ref mlp) => AnyPolicy::Mlp(mlp.build(self.obs_dim, self.policy_outputs(), rng, device)),
             PolicySpec::Linear {
                 bias,
                 ref theta0,
@@ -124,7 +109,7 @@ impl ModelSpec {
 
     pub fn value(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyValue {
         match &self.value {
-            ValueSpec::Mlp { hidden, init } => AnyValue::Mlp(ValueMlp::new(self.obs_dim, *hidden, *init, rng, device)),
+            ValueSpec::Mlp(mlp) => AnyValue::Mlp(mlp.build(self.obs_dim, 1, rng, device)),
             ValueSpec::Fourier(basis) => AnyValue::Fourier(FourierValue::zeros(basis.clone(), device)),
             ValueSpec::None => AnyValue::None(NoValue { obs_dim: self.obs_dim }),
         }
@@ -134,13 +119,13 @@ impl ModelSpec {
 impl Policy for AnyPolicy {
     fn feature_dim(&self) -> usize {
         match self {
-            AnyPolicy::Mlp(p) => p.feature_dim(),
+            AnyPolicy::Mlp(p) => Policy::feature_dim(p),
             AnyPolicy::Linear(p) => p.feature_dim(),
         }
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         match self {
-            AnyPolicy::Mlp(p) => p.features(obs, out),
+            AnyPolicy::Mlp(p) => Policy::features(p, obs, out),
             AnyPolicy::Linear(p) => p.features(obs, out),
         }
     }
@@ -161,14 +146,14 @@ impl Policy for AnyPolicy {
 impl Value for AnyValue {
     fn feature_dim(&self) -> usize {
         match self {
-            AnyValue::Mlp(v) => v.feature_dim(),
+            AnyValue::Mlp(v) => Value::feature_dim(v),
             AnyValue::Fourier(v) => v.feature_dim(),
             AnyValue::None(_) => 0,
         }
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
         match self {
-            AnyValue::Mlp(v) => v.features(obs, out),
+            AnyValue::Mlp(v) => Value::features(v, obs, out),
             AnyValue::Fourier(v) => v.features(obs, out),
             AnyValue::None(_) => {}
         }

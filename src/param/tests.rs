@@ -140,52 +140,87 @@ fn fourier_value_gradient_is_phi() {
     assert_eq!(g, phi);
 }
 
-/// ln π(a|s) or v̂(s) of a one-hidden-layer ReLU net, in f64 on the host.
-fn mlp_f64(p: &[Vec<f64>; 4], d_in: usize, h: usize, d_out: usize, s: &[f64]) -> Vec<f64> {
-    let (w1, b1, w2, b2) = (&p[0], &p[1], &p[2], &p[3]);
-    let hidden: Vec<f64> = (0..h)
-        .map(|k| (b1[k] + (0..d_in).map(|i| s[i] * w1[i * h + k]).sum::<f64>()).max(0.0))
-        .collect();
-    (0..d_out)
-        .map(|o| b2[o] + (0..h).map(|k| hidden[k] * w2[k * d_out + o]).sum::<f64>())
-        .collect()
-}
-
-fn linear_params(l: &burn::nn::Linear) -> [Vec<f64>; 2] {
-    let f = |t: Tensor<1>| t.into_data().iter::<f32>().map(|x| x as f64).collect::<Vec<_>>();
-    let w = host(l.weight.val()).into_iter().map(|x| x as f64).collect();
-    let b = f(l.bias.as_ref().expect("bias").val());
-    [w, b]
-}
-
-/// Burn's gradients of a two-layer net's weight, bias, weight, bias, on the host.
-fn two_layer_grads(l1: &burn::nn::Linear, l2: &burn::nn::Linear, grads: &burn::tensor::Gradients) -> [Vec<f32>; 4] {
-    let bias = |l: &burn::nn::Linear| -> Vec<f32> {
-        l.bias
-            .as_ref()
-            .expect("bias")
-            .grad(grads)
-            .expect("grad")
-            .into_data()
-            .iter::<f32>()
-            .collect()
+/// The shapes the network tests run on: the study's one hidden ReLU layer, and two hidden layers
+/// with each activation (SB3's 64×64 tanh networks, smaller).
+fn network_shapes() -> [MlpSpec; 3] {
+    let deep = |activation| MlpSpec {
+        hidden: Hidden(vec![8, 6]),
+        init: Init::Xavier,
+        activation,
     };
     [
-        host(l1.weight.grad(grads).expect("grad")),
-        bias(l1),
-        host(l2.weight.grad(grads).expect("grad")),
-        bias(l2),
+        MlpSpec::one_layer(16, Init::Xavier),
+        deep(Activation::Tanh),
+        deep(Activation::Relu),
     ]
 }
 
-/// Central differences of `f` in every coordinate of `params[which]`, against Burn's gradient.
-fn check_fd(params: &[Vec<f64>; 4], burn_grads: &[Vec<f32>; 4], f: impl Fn(&[Vec<f64>; 4]) -> f64) {
+/// A network of `spec` drawn from `seed`, with non-zero biases so that their gradients are
+/// tested away from the initial point and ReLU units sit on both sides of 0.
+fn network(spec: &MlpSpec, d_in: usize, d_out: usize, seed: u64, device: &Device) -> Mlp {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut mlp = spec.build(d_in, d_out, Some(&mut rng), device);
+    for (l, layer) in mlp.layers.iter_mut().enumerate() {
+        let n = layer.weight.dims()[1];
+        let b: Vec<f32> = (0..n).map(|i| 0.3 * ((i + 7 * l) as f32).sin()).collect();
+        layer.bias = Some(burn::module::Param::from_data(TensorData::new(b, [n]), device));
+    }
+    mlp
+}
+
+/// Every layer's weight and bias, in f64, row-major as the module holds them.
+fn network_params(mlp: &Mlp) -> Vec<Vec<f64>> {
+    let f64s = |v: Vec<f32>| v.into_iter().map(|x| x as f64).collect::<Vec<_>>();
+    mlp.layers
+        .iter()
+        .flat_map(|l| {
+            [
+                f64s(host(l.weight.val())),
+                f64s(host(l.bias.as_ref().expect("bias").val())),
+            ]
+        })
+        .collect()
+}
+
+/// The network's outputs in f64 on the host, from parameters laid out as [`network_params`].
+fn network_f64(p: &[Vec<f64>], dims: &[(usize, usize)], activation: Activation, s: &[f64]) -> Vec<f64> {
+    let act = |x: f64| match activation {
+        Activation::Relu => x.max(0.0),
+        Activation::Tanh => x.tanh(),
+    };
+    dims.iter().enumerate().fold(s.to_vec(), |x, (l, &(d_in, d_out))| {
+        let (w, b) = (&p[2 * l], &p[2 * l + 1]);
+        let y: Vec<f64> = (0..d_out)
+            .map(|o| b[o] + (0..d_in).map(|i| x[i] * w[i * d_out + o]).sum::<f64>())
+            .collect();
+        if l + 1 < dims.len() {
+            y.into_iter().map(act).collect()
+        } else {
+            y
+        }
+    })
+}
+
+/// Burn's gradients of every layer's weight and bias, laid out as [`network_params`].
+fn network_grads(mlp: &Mlp, grads: &burn::tensor::Gradients) -> Vec<Vec<f32>> {
+    mlp.layers
+        .iter()
+        .flat_map(|l| {
+            let bias = l.bias.as_ref().expect("bias").grad(grads).expect("grad");
+            [host(l.weight.grad(grads).expect("grad")), host(bias)]
+        })
+        .collect()
+}
+
+/// Central differences of `f` in every coordinate of every parameter, against Burn's gradient.
+fn check_fd(params: &[Vec<f64>], burn_grads: &[Vec<f32>], f: impl Fn(&[Vec<f64>]) -> f64) {
     let eps = 1e-6;
-    for which in 0..4 {
+    assert_eq!(params.len(), burn_grads.len());
+    for which in 0..params.len() {
         for i in 0..params[which].len() {
-            let mut plus = params.clone();
+            let mut plus = params.to_vec();
             plus[which][i] += eps;
-            let mut minus = params.clone();
+            let mut minus = params.to_vec();
             minus[which][i] -= eps;
             let fd = (f(&plus) - f(&minus)) / (2.0 * eps);
             let g = burn_grads[which][i] as f64;
@@ -199,52 +234,39 @@ fn check_fd(params: &[Vec<f64>; 4], burn_grads: &[Vec<f32>; 4], f: impl Fn(&[Vec
 
 #[test]
 fn mlp_policy_autodiff_agrees_with_finite_differences() {
-    let (d_in, h, na) = (4, 16, 2);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-    let pol = PolicyMlp::new(d_in, h, na, Init::Xavier, Some(&mut rng), &dev());
+    let (d_in, na) = (4, 2);
     let s = [0.03f32, -0.4, 0.1, 0.7];
-    let [w1, b1] = linear_params(&pol.l1);
-    let [w2, b2] = linear_params(&pol.l2);
-    // Non-zero biases so that their gradients are tested away from the initial point too.
-    let b1: Vec<f64> = b1.iter().enumerate().map(|(i, _)| 0.05 * (i as f64).cos()).collect();
-    let pol = PolicyMlp {
-        l1: burn::nn::Linear {
-            weight: pol.l1.weight.clone(),
-            bias: Some(burn::module::Param::from_data(
-                TensorData::new(b1.iter().map(|&x| x as f32).collect::<Vec<_>>(), [h]),
-                &dev(),
-            )),
-        },
-        ..pol
-    };
-    let params = [w1, b1, w2, b2];
-    for a in 0..na {
-        let lp = log_softmax(pol.outputs(rows_tensor(&s, 1, d_in, &dev())), 1)
-            .slice([0..1, a..a + 1])
-            .sum();
-        let grads = lp.backward();
-        let g = two_layer_grads(&pol.l1, &pol.l2, &grads);
-        let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
-        check_fd(&params, &g, |p| {
-            let logits = mlp_f64(p, d_in, h, na, &s64);
-            softmax_f64(&logits)[a].ln()
-        });
+    let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
+    for spec in network_shapes() {
+        let pol = network(&spec, d_in, na, 3, &dev());
+        let params = network_params(&pol);
+        for a in 0..na {
+            let lp = log_softmax(Policy::outputs(&pol, rows_tensor(&s, 1, d_in, &dev())), 1)
+                .slice([0..1, a..a + 1])
+                .sum();
+            let g = network_grads(&pol, &lp.backward());
+            check_fd(&params, &g, |p| {
+                let logits = network_f64(p, &spec.layer_dims(d_in, na), spec.activation, &s64);
+                softmax_f64(&logits)[a].ln()
+            });
+        }
     }
 }
 
 #[test]
 fn mlp_value_autodiff_agrees_with_finite_differences() {
-    let (d_in, h) = (6, 12);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-    let v = ValueMlp::new(d_in, h, Init::Xavier, Some(&mut rng), &dev());
+    let d_in = 6;
     let s = [0.9f32, 0.1, -0.3, 0.95, 2.0, -5.0];
-    let [w1, b1] = linear_params(&v.l1);
-    let [w2, b2] = linear_params(&v.l2);
-    let out = v.value(rows_tensor(&s, 1, d_in, &dev())).sum();
-    let grads = out.backward();
-    let g = two_layer_grads(&v.l1, &v.l2, &grads);
     let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
-    check_fd(&[w1, b1, w2, b2], &g, |p| mlp_f64(p, d_in, h, 1, &s64)[0]);
+    for spec in network_shapes() {
+        let v = network(&spec, d_in, 1, 5, &dev());
+        let params = network_params(&v);
+        let out = v.value(rows_tensor(&s, 1, d_in, &dev())).sum();
+        let g = network_grads(&v, &out.backward());
+        check_fd(&params, &g, |p| {
+            network_f64(p, &spec.layer_dims(d_in, 1), spec.activation, &s64)[0]
+        });
+    }
 }
 
 /// The study's REINFORCE networks: weights and biases U(±1/√fan_in), reproducible by seed.
@@ -252,23 +274,15 @@ fn mlp_value_autodiff_agrees_with_finite_differences() {
 fn torch_init_draws_weights_and_biases_within_one_over_root_fan_in() {
     let make = |seed| {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-        PolicyMlp::new(4, 128, 2, Init::Torch, Some(&mut rng), &dev())
+        MlpSpec::one_layer(128, Init::Torch).build(4, 2, Some(&mut rng), &dev())
     };
     let (a, b) = (make(1), make(1));
-    let all = |m: &PolicyMlp| {
-        let bias = |l: &burn::nn::Linear| host(l.bias.as_ref().expect("bias").val());
-        [
-            host(m.l1.weight.val()),
-            bias(&m.l1),
-            host(m.l2.weight.val()),
-            bias(&m.l2),
-        ]
-    };
+    let all = |m: &Mlp| network_params(m);
     assert_eq!(all(&a), all(&b));
-    for (values, fan_in) in all(&a).iter().zip([4.0f32, 4.0, 128.0, 128.0]) {
+    for (values, fan_in) in all(&a).iter().zip([4.0f64, 4.0, 128.0, 128.0]) {
         let bound = 1.0 / fan_in.sqrt();
         assert!(values.iter().all(|x| x.abs() <= bound));
-        assert!(values.iter().fold(0.0f32, |m, x| m.max(x.abs())) > 0.5 * bound);
+        assert!(values.iter().fold(0.0f64, |m, x| m.max(x.abs())) > 0.5 * bound);
     }
     // Unlike Xavier's, the biases are not zero.
     assert!(all(&a)[1].iter().all(|&x| x != 0.0));
@@ -278,27 +292,92 @@ fn torch_init_draws_weights_and_biases_within_one_over_root_fan_in() {
 fn mlp_init_is_xavier_uniform_with_zero_biases_and_reproducible() {
     let make = |seed| {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-        PolicyMlp::new(4, 128, 2, Init::Xavier, Some(&mut rng), &dev())
+        let deep = MlpSpec {
+            hidden: Hidden(vec![128, 32]),
+            init: Init::Xavier,
+            activation: Activation::Tanh,
+        };
+        deep.build(4, 2, Some(&mut rng), &dev())
     };
     let (a, b, c) = (make(1), make(1), make(2));
-    let wa = host(a.l1.weight.val());
-    assert_eq!(wa, host(b.l1.weight.val()));
-    assert_ne!(wa, host(c.l1.weight.val()));
-    let bound = (6.0f32 / (4.0 + 128.0)).sqrt();
-    assert!(wa.iter().all(|w| w.abs() <= bound));
-    // A uniform draw fills the interval: the largest |w| is close to the bound.
-    assert!(wa.iter().fold(0.0f32, |m, w| m.max(w.abs())) > 0.95 * bound);
-    let bound2 = (6.0f32 / (128.0 + 2.0)).sqrt();
-    assert!(host(a.l2.weight.val()).iter().all(|w| w.abs() <= bound2));
-    let bias: Vec<f32> =
-        a.l1.bias
-            .as_ref()
-            .expect("bias")
-            .val()
-            .into_data()
-            .iter::<f32>()
-            .collect();
-    assert!(bias.iter().all(|&x| x == 0.0));
+    let (pa, pc) = (network_params(&a), network_params(&c));
+    assert_eq!(pa, network_params(&b));
+    assert_ne!(pa[0], pc[0]);
+    for (l, (d_in, d_out)) in [(4, 128), (128, 32), (32, 2)].into_iter().enumerate() {
+        let (w, bias) = (&pa[2 * l], &pa[2 * l + 1]);
+        assert_eq!((w.len(), bias.len()), (d_in * d_out, d_out));
+        let bound = (6.0f64 / (d_in + d_out) as f64).sqrt() as f32 as f64;
+        assert!(w.iter().all(|x| x.abs() <= bound), "layer {l}");
+        // A uniform draw fills the interval: the largest |w| is close to the bound.
+        assert!(w.iter().fold(0.0f64, |m, x| m.max(x.abs())) > 0.9 * bound, "layer {l}");
+        assert!(bias.iter().all(|&x| x == 0.0));
+    }
+}
+
+/// A network's layers are saved as `l1`, `l2`, … whatever their number, the names of the
+/// one-hidden-layer networks every checkpoint so far holds; a record of another depth is refused.
+#[test]
+fn mlp_records_name_layers_l1_l2_and_round_trip() {
+    let spec = MlpSpec {
+        hidden: Hidden(vec![5, 3]),
+        init: Init::Torch,
+        activation: Activation::Tanh,
+    };
+    let mlp = network(&spec, 4, 2, 9, &dev());
+    struct Paths(Vec<String>, Vec<String>);
+    impl burn::module::ModuleVisitor for Paths {
+        fn enter_module(&mut self, name: &str, _: &str) {
+            self.1.push(name.to_string());
+        }
+        fn exit_module(&mut self, _: &str, _: &str) {
+            self.1.pop();
+        }
+        fn visit_float<const D: usize>(&mut self, _: &burn::module::Param<Tensor<D>>) {
+            self.0.push(self.1.join("."));
+        }
+    }
+    let mut paths = Paths(vec![], vec![]);
+    AnyPolicy::Mlp(mlp.clone()).visit(&mut paths);
+    let expected = ["l1", "l2", "l3"].map(|l| [format!("Mlp.{l}.weight"), format!("Mlp.{l}.bias")]);
+    assert_eq!(paths.0, expected.concat());
+    let bytes = mlp.clone().into_record().into_bytes().expect("record");
+    let record = || burn::store::ModuleRecord::from_bytes(bytes.clone()).expect("record");
+    let loaded = spec
+        .build(4, 2, None, &dev())
+        .try_load_record(record())
+        .expect("same shape");
+    assert_eq!(network_params(&loaded), network_params(&mlp));
+    assert_eq!(loaded.activation, Activation::Tanh);
+    let shallower = MlpSpec::one_layer(5, Init::Xavier).build(4, 2, None, &dev());
+    assert!(shallower.try_load_record(record()).is_err());
+}
+
+/// One hidden layer is written as a bare number (as before deeper networks), several as a list,
+/// and the defaults (Xavier, ReLU) are left out.
+#[test]
+fn mlp_spec_writes_one_hidden_layer_as_a_number() {
+    let one = PolicySpec::Mlp(MlpSpec::one_layer(128, Init::Xavier));
+    assert_eq!(
+        serde_json::to_string(&one).expect("json"),
+        r#"{"kind":"mlp","hidden":128}"#
+    );
+    let deep = ValueSpec::Mlp(MlpSpec {
+        hidden: Hidden(vec![64, 64]),
+        init: Init::Torch,
+        activation: Activation::Tanh,
+    });
+    let text = serde_json::to_string(&deep).expect("json");
+    assert_eq!(
+        text,
+        r#"{"kind":"mlp","hidden":[64,64],"init":"torch","activation":"tanh"}"#
+    );
+    assert_eq!(serde_json::from_str::<ValueSpec>(&text).expect("reads"), deep);
+    let old = r#"{"kind":"mlp","hidden":64,"init":"torch"}"#;
+    assert_eq!(
+        serde_json::from_str::<ValueSpec>(old).expect("reads"),
+        ValueSpec::Mlp(MlpSpec::one_layer(64, Init::Torch))
+    );
+    assert!(serde_json::from_str::<ValueSpec>(r#"{"kind":"mlp","hidden":[]}"#).is_err());
 }
 
 #[test]
@@ -391,18 +470,15 @@ fn angle_pairs_turn_cos_sin_observations_into_angles() {
 fn host_policy_computes_the_modules_logits() {
     for backend in [Backend::Ndarray, Backend::Flex] {
         let dev = backend.train_device();
-        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-        let mlp = PolicyMlp::new(4, 128, 2, Init::Xavier, Some(&mut rng), &dev);
-        let mlp = PolicyMlp {
-            l1: burn::nn::Linear {
-                weight: mlp.l1.weight.clone(),
-                bias: Some(burn::module::Param::from_data(
-                    TensorData::new((0..128).map(|i| 0.1 * (i as f32).sin()).collect::<Vec<_>>(), [128]),
-                    &dev,
-                )),
-            },
-            ..mlp
+        let deep = MlpSpec {
+            hidden: Hidden(vec![32, 16]),
+            init: Init::Torch,
+            activation: Activation::Tanh,
         };
+        let (mlp, deep) = (
+            network(&network_shapes()[0], 4, 2, 5, &dev),
+            network(&deep, 4, 2, 6, &dev),
+        );
         let linear = LinearPolicy::from_theta(
             vec![0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.0, 0.7, -0.1, 0.9],
             2,
@@ -410,7 +486,7 @@ fn host_policy_computes_the_modules_logits() {
             true,
             &dev,
         );
-        let policies = [AnyPolicy::Mlp(mlp), AnyPolicy::Linear(linear)];
+        let policies = [AnyPolicy::Mlp(mlp), AnyPolicy::Mlp(deep), AnyPolicy::Linear(linear)];
         for pol in &policies {
             let on_host = pol.to_host();
             for s in [[0.03f32, -0.4, 0.1, 0.7], [1.5, 2.0, -0.2, -3.0], [0.0; 4]] {

@@ -267,6 +267,53 @@ mod tests {
         assert_eq!(fnv1a(b"a"), 0xaf63dc4c8601ec8c);
         assert_eq!(fnv1a(b"foobar"), 0x85944171f73967e8);
     }
+
+    /// Every checkpoint shipped in `models/` (written by earlier versions) loads and writes back
+    /// its parameter sections byte for byte and its model spec unchanged: the parameter names and
+    /// the spec's form hold. Its config comes back resolved (older files kept settings that do
+    /// not apply), and so it is written byte for byte where it was written resolved.
+    #[test]
+    fn shipped_models_encode_back_to_their_own_bytes() {
+        let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+        let (mut checked, mut whole) = (0, 0);
+        for entry in std::fs::read_dir(&models).expect("models/") {
+            let path = entry.expect("entry").path();
+            if path.extension().is_none_or(|e| e != "pgrad") {
+                continue;
+            }
+            let name = path.display().to_string();
+            let loaded = load(&path, &crate::backend::Backend::Ndarray.device()).expect("loads");
+            let again =
+                encode(&loaded.meta, &loaded.policy, &loaded.value, loaded.optimizers.as_ref()).expect("encodes");
+            let file = std::fs::read(&path).expect("reads");
+            let (before, after) = (
+                sections(&name, &file).expect("file"),
+                sections(&name, &again).expect("again"),
+            );
+            assert_eq!(
+                before.iter().map(|s| &s.0).collect::<Vec<_>>(),
+                after.iter().map(|s| &s.0).collect::<Vec<_>>()
+            );
+            for ((section, a), (_, b)) in before.iter().zip(&after) {
+                if section != "meta.json" {
+                    assert!(a == b, "{name}: {section}");
+                    continue;
+                }
+                let json = |bytes: &[u8]| serde_json::from_slice::<serde_json::Value>(bytes).expect("json");
+                let (a, b) = (json(a), json(b));
+                assert_eq!(a["model"], b["model"], "{name}");
+                let config: RunConfig = serde_json::from_value(a["config"].clone()).expect("config");
+                assert_eq!(
+                    serde_json::to_value(config.resolved()).expect("json"),
+                    b["config"],
+                    "{name}"
+                );
+            }
+            whole += (again == file) as usize;
+            checked += 1;
+        }
+        assert!(checked >= 8 && whole >= 1, "{checked} models, {whole} byte for byte");
+    }
 }
 
 /// A small valid config for tests.

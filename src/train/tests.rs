@@ -31,7 +31,7 @@ fn initial(cfg: &RunConfig, seed: u64, corrupt: bool, device: &Device) -> (AnyPo
     };
     let value = match value {
         AnyValue::Mlp(mut m) => {
-            m.l2.bias = Some(burn::module::Param::from_data(TensorData::new(vec![bias], [1]), device));
+            m.layers[1].bias = Some(burn::module::Param::from_data(TensorData::new(vec![bias], [1]), device));
             AnyValue::Mlp(m)
         }
         AnyValue::Fourier(f) => {
