@@ -4,8 +4,8 @@ use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser
 use pgrad::backend::Backend;
 use pgrad::choices::Choices;
 use pgrad::config::{
-    parse_step_size, Algo, Baseline, ParamKind, PolicyFeatures, Profile, ProfileDefaults, RunConfig, Study,
-    StudyChoice, ValueInput,
+    parse_step_size, Algo, Baseline, ConfigError, Given, ParamKind, PolicyFeatures, Profile, ProfileDefaults,
+    RunConfig, Study, StudyChoice, ValueInput,
 };
 use pgrad::env::{ActionSpace, EnvKind};
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
@@ -238,11 +238,11 @@ impl SettingsArgs {
         fourier_order: Option<usize>,
         hidden: Option<usize>,
         seed: u64,
-    ) -> RunConfig {
+    ) -> Result<RunConfig, ConfigError> {
         let profile = self.profile_defaults();
         let (policy, value) = (self.policy_kind(), self.value_kind());
         let study = (profile.study.without(&self.without) | Study::with(&self.study)).for_run(self.algo, policy, value);
-        RunConfig {
+        Given {
             env: self.env,
             max_steps: self.max_steps.unwrap_or_else(|| self.env.default_max_steps()),
             algo: self.algo,
@@ -276,6 +276,7 @@ impl SettingsArgs {
             backend: self.backend,
             study,
         }
+        .resolve()
     }
 }
 
@@ -339,7 +340,7 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
-    pub fn config(&self) -> RunConfig {
+    pub fn config(&self) -> Result<RunConfig, ConfigError> {
         self.settings.config(
             self.alpha_theta,
             self.alpha_w,
@@ -405,7 +406,7 @@ pub struct SweepArgs {
 impl SweepArgs {
     /// The sweep these flags ask for: the grid, and the base config of everything else (its
     /// grid settings are the grid's first values).
-    pub fn sweep(&self, file: Option<Grid>) -> Sweep {
+    pub fn sweep(&self, file: Option<Grid>) -> Result<Sweep, ConfigError> {
         let grid = self.grid(file);
         let first = |v: &Vec<f64>| v.first().copied().unwrap_or(f64::NAN);
         let base = self.settings.config(
@@ -414,8 +415,8 @@ impl SweepArgs {
             grid.fourier_order.first().copied(),
             grid.hidden.first().copied(),
             0,
-        );
-        Sweep { base, grid }
+        )?;
+        Ok(Sweep { base, grid })
     }
 
     /// The grid from the flags, falling back to the grid file, then to the train defaults.

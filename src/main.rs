@@ -112,8 +112,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
         Some(dir) => (pgrad::train::resume(dir, session)?, dir.clone()),
         None => {
             args.settings.check().map_err(usage)?;
-            let cfg = args.config();
-            cfg.validate()?;
+            let cfg = args.config()?;
             let out = args
                 .out
                 .clone()
@@ -131,7 +130,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
 fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
     args.settings.check().map_err(usage)?;
     let file = args.grid.as_deref().map(sweep::read_grid).transpose()?;
-    let sweep = args.sweep(file);
+    let sweep = args.sweep(file)?;
     let out = args.out.clone().unwrap_or_else(|| sweep.default_folder());
     let jobs = args
         .jobs

@@ -2,7 +2,7 @@
 //! with the spread across seeds the study could not show).
 
 use crate::bail_usage;
-use crate::config::{step_size, RunConfig, SETTINGS};
+use crate::config::{step_size, ParamKind, RunConfig, SETTINGS};
 use crate::markdown::{self, column, Column};
 use crate::run::fsio::write_atomic;
 use crate::run::record::{RunStatus, Summary};
@@ -115,13 +115,16 @@ pub fn aggregate(runs: &[RunResult]) -> Vec<TableRow> {
                 .collect();
             TableRow {
                 env: config.env.to_string(),
-                algo: config.algo.name().into(),
-                policy: config.policy.name().into(),
-                value: config.value.map_or("none", |v| v.name()).into(),
-                fourier_order: config.fourier_order.filter(|_| config.linear_value()),
-                hidden: config.hidden.filter(|_| config.uses_mlp()),
+                algo: config.algo_kind().name().into(),
+                policy: config.policy_kind().name().into(),
+                value: config.value_kind().map_or("none", |v| v.name()).into(),
+                // M is the value's column (a Fourier policy's basis shows in its settings).
+                fourier_order: config
+                    .fourier_order()
+                    .filter(|_| config.value_kind() == Some(ParamKind::Linear)),
+                hidden: config.hidden(),
                 alpha_theta: config.alpha_theta,
-                alpha_w: config.alpha_w,
+                alpha_w: config.alpha_w(),
                 seeds: g.len(),
                 mean_return: mean(&means),
                 mean_return_std: sample_std(&means),

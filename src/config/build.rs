@@ -1,30 +1,75 @@
 //! What a config builds: the model spec (and so the modules), the learner, the agent's policy
 //! form and the behaviour it acts with.
 
+use super::sections::{Algorithm, Features, Fourier, Network, PolicyParam, ValueParam};
 use super::study::facts;
-use super::{Algo, ParamKind, PolicyFeatures, RunConfig, ValueInput, FLEX_EXACT_ROWS};
+use super::{RunConfig, ValueInput, FLEX_EXACT_ROWS};
 use crate::backend::Backend;
-use crate::learn::{ActorCritic, Behaviour, Learner, PolicyForm, Reinforce};
+use crate::env::EnvKind;
+use crate::learn::{ActorCritic, Behaviour, Learner, PolicyForm, Reinforce, Truncation, UpdateMode};
 use crate::param::{FourierBasis, Init, MlpSpec, ModelSpec, PolicySpec, ValueSpec};
+
+/// The Fourier basis `fourier` describes on `env` (the study's scaling with `study_fourier`); a
+/// constant basis (`None`: no varying input) is the constant feature alone.
+pub(super) fn basis(env: EnvKind, fourier: Option<Fourier>, study_fourier: bool) -> FourierBasis {
+    let fourier = fourier.unwrap_or(Fourier {
+        order: super::DEFAULT_FOURIER_ORDER,
+        coupling: Default::default(),
+        input: ValueInput::Obs,
+    });
+    let (angle_pairs, lower, upper) = match fourier.input {
+        ValueInput::Obs if study_fourier => {
+            let (lower, upper) = facts::observation_space(env);
+            (Vec::new(), lower, upper)
+        }
+        ValueInput::Obs => {
+            let (lower, upper) = env.observation_bounds();
+            (Vec::new(), lower, upper)
+        }
+        ValueInput::State => env.state_input(),
+    };
+    FourierBasis {
+        order: fourier.order,
+        lower,
+        upper,
+        coupling: fourier.coupling,
+        angle_pairs,
+        from_zero: study_fourier,
+    }
+}
+
+/// How many varying inputs a basis reading `input` on `env` has (0: the basis is a constant).
+pub(super) fn basis_inputs(env: EnvKind, input: ValueInput, study_fourier: bool) -> usize {
+    let fourier = Fourier {
+        order: 1,
+        coupling: Default::default(),
+        input,
+    };
+    basis(env, Some(fourier), study_fourier).inputs()
+}
 
 impl RunConfig {
     pub fn model_spec(&self) -> ModelSpec {
         let env = self.env.make(1);
-        let policy = match self.policy {
-            ParamKind::Mlp => PolicySpec::Mlp(MlpSpec::one_layer(self.hidden(), self.network_init())),
-            ParamKind::Linear => PolicySpec::Linear {
-                bias: self.policy_features() == PolicyFeatures::ObsBias,
-                theta0: self
-                    .initial_theta
-                    .as_ref()
-                    .map(|t| t.iter().map(|&x| x as f32).collect()),
-                basis: (self.policy_features() == PolicyFeatures::Fourier).then(|| self.basis()),
+        let network = |net: &Network| MlpSpec::one_layer(net.hidden, self.network_init());
+        let policy = match &self.policy {
+            PolicyParam::Mlp(net) => PolicySpec::Mlp(network(net)),
+            PolicyParam::Linear {
+                features,
+                initial_theta,
+            } => PolicySpec::Linear {
+                bias: *features == Features::ObsBias,
+                theta0: initial_theta.as_ref().map(|t| t.iter().map(|&x| x as f32).collect()),
+                basis: match features {
+                    Features::Fourier(fourier) => Some(self.basis(*fourier)),
+                    Features::Obs | Features::ObsBias => None,
+                },
             },
         };
-        let value = match self.value {
+        let value = match self.value.as_ref().map(|v| v.param) {
             None => ValueSpec::None,
-            Some(ParamKind::Mlp) => ValueSpec::Mlp(MlpSpec::one_layer(self.hidden(), self.network_init())),
-            Some(ParamKind::Linear) => ValueSpec::Fourier(self.basis()),
+            Some(ValueParam::Mlp(net)) => ValueSpec::Mlp(network(&net)),
+            Some(ValueParam::Linear { fourier }) => ValueSpec::Fourier(self.basis(fourier)),
         };
         ModelSpec {
             obs_dim: env.observation_dim(),
@@ -35,28 +80,9 @@ impl RunConfig {
         }
     }
 
-    /// The Fourier basis of the linear value and of a `--policy-features fourier` policy.
-    pub(super) fn basis(&self) -> FourierBasis {
-        let from_zero = self.study.study_fourier;
-        let (angle_pairs, lower, upper) = match self.value_input() {
-            ValueInput::Obs if from_zero => {
-                let (lower, upper) = facts::observation_space(self.env);
-                (Vec::new(), lower, upper)
-            }
-            ValueInput::Obs => {
-                let (lower, upper) = self.env.observation_bounds();
-                (Vec::new(), lower, upper)
-            }
-            ValueInput::State => self.env.state_input(),
-        };
-        FourierBasis {
-            order: self.fourier_order(),
-            lower,
-            upper,
-            coupling: self.fourier_basis(),
-            angle_pairs,
-            from_zero,
-        }
+    /// The Fourier basis `fourier` describes for this run.
+    pub fn basis(&self, fourier: Option<Fourier>) -> FourierBasis {
+        basis(self.env, fourier, self.study.study_fourier)
     }
 
     /// How the networks start: Xavier-uniform with zero biases, or PyTorch's default.
@@ -86,21 +112,37 @@ impl RunConfig {
     /// The one place an algorithm is chosen: the learner this config trains with.
     pub fn learner(&self) -> Box<dyn Learner> {
         match self.algo {
-            Algo::Reinforce => Box::new(self.reinforce()),
-            Algo::ActorCritic => Box::new(ActorCritic {
+            Algorithm::Reinforce {
+                update,
+                truncation,
+                gamma_t,
+            } => Box::new(self.reinforce_with(update, truncation, gamma_t)),
+            Algorithm::ActorCritic { lambda_theta, lambda_w } => Box::new(ActorCritic {
                 study: self.study.code(),
-                lambda_theta: self.lambda_theta.unwrap_or(0.0),
-                lambda_w: self.lambda_w.unwrap_or(0.0),
+                lambda_theta,
+                lambda_w,
             }),
         }
     }
 
-    pub fn reinforce(&self) -> Reinforce {
+    /// The REINFORCE learner of a REINFORCE config.
+    pub fn reinforce(&self) -> Option<Reinforce> {
+        match self.algo {
+            Algorithm::Reinforce {
+                update,
+                truncation,
+                gamma_t,
+            } => Some(self.reinforce_with(update, truncation, gamma_t)),
+            Algorithm::ActorCritic { .. } => None,
+        }
+    }
+
+    fn reinforce_with(&self, update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinforce {
         Reinforce {
-            baseline: self.has_value(),
-            update: self.update(),
-            truncation: self.truncation(),
-            gamma_t: self.gamma_t(),
+            baseline: self.value.is_some(),
+            update,
+            truncation,
+            gamma_t,
             study: self.study.code(),
             pad_to: (self.backend == Backend::Flex && self.max_steps > FLEX_EXACT_ROWS).then_some(self.max_steps),
         }

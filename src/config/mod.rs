@@ -1,20 +1,26 @@
 //! The resolved configuration of a run, saved as `config.json` beside every run.
 
 mod build;
+mod given;
 mod kinds;
+pub mod sections;
 mod settings;
 mod study;
 mod validate;
 
+pub use given::Given;
 pub use kinds::{parse_step_size, Algo, Baseline, ParamKind, PolicyFeatures, ValueInput};
+pub use sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 pub use settings::{run_name, step_size, Setting, SETTINGS};
 pub use study::{Profile, ProfileDefaults, Study, StudyChoice};
-pub use validate::ConfigError;
+pub use validate::{check_fourier_order, check_hidden, ConfigError};
 
 use crate::backend::Backend;
 use crate::env::EnvKind;
-use crate::learn::{OptimizerKind, Truncation, UpdateMode};
-use crate::param::{Distribution, FourierKind};
+use crate::learn::OptimizerKind;
+#[cfg(test)]
+use crate::learn::{Truncation, UpdateMode};
+use crate::param::Distribution;
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -33,87 +39,64 @@ pub const MAX_FOURIER_FEATURES: usize = 100_000;
 /// batches against runs alone).
 pub const FLEX_EXACT_ROWS: usize = 256;
 
+/// A run's configuration, by section ([`sections`]): what is saved as `config.json` beside every
+/// run, in sweeps and in checkpoints. Each setting sits in the section it belongs to, so one
+/// that does not apply to the run cannot be held.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
     pub env: EnvKind,
     /// Episode cap: reaching it truncates the episode (not a terminal state).
     pub max_steps: usize,
-    pub algo: Algo,
-    pub policy: ParamKind,
+    pub algo: Algorithm,
+    pub policy: PolicyParam,
     /// What the policy's outputs parameterise: a softmax over discrete actions, or a Gaussian
-    /// over a real one (left out of `config.json` for a softmax, as before Gaussians existed).
+    /// over a real one (left out of `config.json` for a softmax).
     #[serde(default, skip_serializing_if = "Distribution::is_softmax")]
     pub distribution: Distribution,
-    /// The value's parameterisation; none for REINFORCE without baseline (`--baseline none`):
-    /// then there is no value module, no α_w and no value loss.
+    /// The value and α_w; none for REINFORCE without baseline (`--baseline none`): then there
+    /// is no value module, no α_w and no value loss.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub value: Option<ParamKind>,
-    /// Hidden units of the MLP policy and value (none without an MLP: see [`RunConfig::resolved`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub hidden: Option<usize>,
-    /// The study's M: Fourier frequencies per observation entry (linear value only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fourier_order: Option<usize>,
-    /// Linear value only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fourier_basis: Option<FourierKind>,
-    /// Linear value only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub value_input: Option<ValueInput>,
-    /// Linear policy only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub policy_features: Option<PolicyFeatures>,
-    /// Linear policy only: θ at the start, row-major [action, feature] (default 0; the book's
-    /// short-corridor figures start at 1.47, −1.47, π(right) ≈ 0.05).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub initial_theta: Option<Vec<f64>>,
+    pub value: Option<ValueSettings>,
     pub alpha_theta: f64,
-    /// None without a value module.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub alpha_w: Option<f64>,
     pub gamma: f64,
-    /// REINFORCE only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub update: Option<UpdateMode>,
-    /// REINFORCE only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub truncation: Option<Truncation>,
-    /// REINFORCE only: keep Algorithm 1's γ^t factor.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gamma_t: Option<bool>,
-    /// Actor-critic only: the decay λ^θ of the policy's eligibility trace (0: one-step).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lambda_theta: Option<f64>,
-    /// Actor-critic only: the decay λ^w of the value's eligibility trace (0: one-step).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lambda_w: Option<f64>,
     pub optimizer: OptimizerKind,
     /// Act from, and form ∇ln π with, π floored at this ε (the book's authors' short-corridor
     /// code, ε = 0.05); none: the softmax itself.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pi_floor: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confidence_threshold: Option<f64>,
-    /// The study's Acrobot filter: re-draw initial parameters whose K evaluation episodes all
-    /// return the minimum.
-    #[serde(default)]
-    pub init_filter: Option<usize>,
-    #[serde(default = "default_init_filter_tries")]
-    pub init_filter_tries: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_filter: Option<InitFilter>,
     pub episodes: usize,
     pub seed: u64,
     pub backend: Backend,
     /// The study's implementation choices this run makes (none: the book; left out of
-    /// `config.json` then, so book runs' files are as before).
+    /// `config.json` then).
     #[serde(default, skip_serializing_if = "Study::is_book")]
     pub study: Study,
 }
 
-fn default_init_filter_tries() -> usize {
-    20
+/// A config as a file holds it: in sections, or in the flat layout `config.json`, `sweep.json`
+/// and checkpoints had before sections (told apart by `algo`, a name there), read as settings
+/// given and resolved as they were then.
+pub fn read<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RunConfig, D::Error> {
+    use serde::de::Error;
+    let json = serde_json::Value::deserialize(d)?;
+    if json.get("algo").is_some_and(serde_json::Value::is_string) {
+        let given: Given = serde_json::from_value(json).map_err(D::Error::custom)?;
+        return given.resolve().map_err(D::Error::custom);
+    }
+    RunConfig::deserialize(json).map_err(D::Error::custom)
 }
 
 impl RunConfig {
+    /// A config from a file's text, in either layout ([`read`]).
+    pub fn from_json(text: &str) -> serde_json::Result<RunConfig> {
+        read(&mut serde_json::Deserializer::from_str(text))
+    }
+
     /// The study's hidden sizes: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic.
     pub fn default_hidden(algo: Algo, env: EnvKind) -> usize {
         match algo {
@@ -122,21 +105,17 @@ impl RunConfig {
         }
     }
 
-    /// Whether the policy or the value is an MLP (`hidden` applies).
-    pub fn uses_mlp(&self) -> bool {
-        self.policy == ParamKind::Mlp || self.value == Some(ParamKind::Mlp)
+    pub fn algo_kind(&self) -> Algo {
+        self.algo.kind()
     }
 
-    /// Whether the value is linear.
-    pub fn linear_value(&self) -> bool {
-        self.value == Some(ParamKind::Linear)
+    pub fn policy_kind(&self) -> ParamKind {
+        self.policy.kind()
     }
 
-    /// Whether a Fourier basis is used (the linear value's, or a linear policy's on Fourier
-    /// features): the Fourier settings apply.
-    pub fn uses_basis(&self) -> bool {
-        self.linear_value()
-            || (self.policy == ParamKind::Linear && self.policy_features == Some(PolicyFeatures::Fourier))
+    /// The value's parameterisation; none without a value module.
+    pub fn value_kind(&self) -> Option<ParamKind> {
+        self.value.map(|v| v.param.kind())
     }
 
     /// Whether there is a value module: a baseline (REINFORCE) or a critic (actor-critic).
@@ -144,81 +123,107 @@ impl RunConfig {
         self.value.is_some()
     }
 
-    /// α_w, or 0 without a value module (whose optimiser then has nothing to step).
-    pub fn alpha_w(&self) -> f64 {
-        self.alpha_w.unwrap_or(0.0)
+    /// α_w; none without a value module.
+    pub fn alpha_w(&self) -> Option<f64> {
+        self.value.map(|v| v.alpha_w)
     }
 
-    /// The config as it is saved and compared: a setting that does not apply to this run's
-    /// parameterisation (`hidden` without an MLP, `fourier_order` without a linear value) is
-    /// left out, and one that applies but is missing gets its default. Configs saved before
-    /// settings were left out read back through this too, so their runs still match.
-    pub fn resolved(mut self) -> Self {
-        let (mlp, linear_value) = (self.uses_mlp(), self.uses_basis());
-        let (linear_policy, reinforce) = (self.policy == ParamKind::Linear, self.algo == Algo::Reinforce);
-        self.hidden = mlp.then(|| self.hidden());
-        // A basis with no varying input (the short corridor's) is the constant alone, whatever M.
-        let constant_basis = linear_value && self.basis().inputs() == 0;
-        // … and so neither its coupling nor what it reads applies.
-        self.fourier_order = (linear_value && !constant_basis).then(|| self.fourier_order());
-        self.fourier_basis = (linear_value && !constant_basis).then(|| self.fourier_basis());
-        self.value_input = (linear_value && !constant_basis).then(|| self.value_input());
-        self.policy_features = linear_policy.then(|| self.policy_features());
-        self.initial_theta = self.initial_theta.filter(|_| linear_policy);
-        self.update = reinforce.then(|| self.update());
-        self.truncation = reinforce.then(|| self.truncation());
-        self.gamma_t = reinforce.then(|| self.gamma_t());
-        self.lambda_theta = (!reinforce).then(|| self.lambda_theta.unwrap_or(0.0));
-        self.lambda_w = (!reinforce).then(|| self.lambda_w.unwrap_or(0.0));
-        if self.value.is_none() {
-            self.alpha_w = None;
+    /// Hidden units of the networks (the policy's, else the value's); none without one.
+    pub fn hidden(&self) -> Option<usize> {
+        match (&self.policy, self.value.map(|v| v.param)) {
+            (PolicyParam::Mlp(net), _) => Some(net.hidden),
+            (_, Some(ValueParam::Mlp(net))) => Some(net.hidden),
+            _ => None,
+        }
+    }
+
+    /// The Fourier basis settings (the value's, else the policy features'); none without a
+    /// basis, or with a constant one.
+    pub fn fourier(&self) -> Option<Fourier> {
+        match (self.value.map(|v| v.param), &self.policy) {
+            (Some(ValueParam::Linear { fourier: Some(f) }), _) => Some(f),
+            (
+                _,
+                PolicyParam::Linear {
+                    features: Features::Fourier(Some(f)),
+                    ..
+                },
+            ) => Some(*f),
+            _ => None,
+        }
+    }
+
+    /// Actor-critic's trace decays (λ^θ, λ^w); none for REINFORCE.
+    pub fn lambdas(&self) -> Option<(f64, f64)> {
+        match self.algo {
+            Algorithm::ActorCritic { lambda_theta, lambda_w } => Some((lambda_theta, lambda_w)),
+            Algorithm::Reinforce { .. } => None,
+        }
+    }
+
+    /// M of the Fourier basis; none without one.
+    pub fn fourier_order(&self) -> Option<usize> {
+        self.fourier().map(|f| f.order)
+    }
+
+    /// A linear policy's features; none for a network.
+    pub fn policy_features(&self) -> Option<PolicyFeatures> {
+        self.policy.features()
+    }
+
+    /// A linear policy's θ at the start, when given.
+    pub fn initial_theta(&self) -> Option<&[f64]> {
+        match &self.policy {
+            PolicyParam::Linear { initial_theta, .. } => initial_theta.as_deref(),
+            PolicyParam::Mlp(_) => None,
+        }
+    }
+
+    /// Every network of the run (the policy's first).
+    fn networks(&mut self) -> Vec<&mut Network> {
+        let value = self.value.as_mut().and_then(|v| v.param.network_mut());
+        self.policy.network_mut().into_iter().chain(value).collect()
+    }
+
+    /// Every Fourier basis of the run (the value's first).
+    fn fouriers(&mut self) -> Vec<&mut Fourier> {
+        let value = self.value.as_mut().and_then(|v| v.param.fourier_mut());
+        value.into_iter().chain(self.policy.fourier_mut()).collect()
+    }
+
+    /// This config with every network `hidden` wide (a sweep's axis; nothing without one).
+    pub fn with_hidden(mut self, hidden: usize) -> Self {
+        for net in self.networks() {
+            net.hidden = hidden;
         }
         self
     }
 
-    pub fn fourier_basis(&self) -> FourierKind {
-        self.fourier_basis.unwrap_or_default()
+    /// This config with every Fourier basis of order `m` (a sweep's axis; nothing without one).
+    pub fn with_fourier_order(mut self, m: usize) -> Self {
+        for fourier in self.fouriers() {
+            fourier.order = m;
+        }
+        self
     }
 
-    pub fn value_input(&self) -> ValueInput {
-        self.value_input.unwrap_or_default()
-    }
-
-    pub fn policy_features(&self) -> PolicyFeatures {
-        self.policy_features.unwrap_or_default()
-    }
-
-    pub fn update(&self) -> UpdateMode {
-        self.update.unwrap_or_default()
-    }
-
-    pub fn truncation(&self) -> Truncation {
-        self.truncation.unwrap_or_default()
-    }
-
-    /// Algorithm 1's γ^t factor (on unless `--no-gamma-t`).
-    pub fn gamma_t(&self) -> bool {
-        self.gamma_t.unwrap_or(true)
-    }
-
-    /// Hidden units of the MLPs (the default when not given).
-    pub fn hidden(&self) -> usize {
-        self.hidden.unwrap_or_else(|| Self::default_hidden(self.algo, self.env))
-    }
-
-    /// Fourier order M of the linear value (the book's default of 15 when not given).
-    pub fn fourier_order(&self) -> usize {
-        self.fourier_order.unwrap_or(DEFAULT_FOURIER_ORDER)
+    /// This config with α_w = `alpha_w` (nothing without a value).
+    pub fn with_alpha_w(mut self, alpha_w: f64) -> Self {
+        if let Some(v) = self.value.as_mut() {
+            v.alpha_w = alpha_w;
+        }
+        self
     }
 
     /// `runs/<env>__<algo>__<param>__s<seed>`.
     pub fn default_run_name(&self) -> String {
-        let param = match self.value {
-            Some(value) if value == self.policy => self.policy.name().to_string(),
-            Some(value) => format!("{}-{}", self.policy.name(), value.name()),
-            None => format!("{}-nobaseline", self.policy.name()),
+        let policy = self.policy_kind();
+        let param = match self.value_kind() {
+            Some(value) if value == policy => policy.name().to_string(),
+            Some(value) => format!("{}-{}", policy.name(), value.name()),
+            None => format!("{}-nobaseline", policy.name()),
         };
-        format!("{}__{}__{}__s{}", self.env, self.algo.name(), param, self.seed)
+        format!("{}__{}__{}__s{}", self.env, self.algo_kind().name(), param, self.seed)
     }
 
     /// The configuration a run belongs to: everything but its seed (the runs a table row or a
@@ -238,21 +243,21 @@ impl RunConfig {
         RunConfig {
             seed: 0,
             alpha_theta: 1.0,
-            alpha_w: self.alpha_w.map(|_| 1.0),
             gamma: 1.0,
             confidence_threshold: None,
             episodes: 1,
             init_filter: None,
-            init_filter_tries: 1,
             ..self.clone()
         }
+        .with_alpha_w(1.0)
     }
 }
 
-/// A small valid config for tests: CartPole REINFORCE, hidden 16, M = 4, one episode.
+/// The settings of a small valid config for tests: CartPole REINFORCE, hidden 16, M = 4, one
+/// episode.
 #[cfg(test)]
-pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
-    RunConfig {
+pub(crate) fn test_given(policy: ParamKind, value: ParamKind) -> Given {
+    Given {
         env: EnvKind::Cartpole,
         max_steps: 200,
         algo: Algo::Reinforce,
@@ -285,95 +290,112 @@ pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
     }
 }
 
+/// A small valid config for tests ([`test_given`]).
+#[cfg(test)]
+pub(crate) fn test_config(policy: ParamKind, value: ParamKind) -> RunConfig {
+    test_given(policy, value).resolve().expect("a valid test config")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn linear_config() -> RunConfig {
-        test_config(ParamKind::Linear, ParamKind::Linear)
+    fn linear_given() -> Given {
+        test_given(ParamKind::Linear, ParamKind::Linear)
     }
 
-    /// A setting that does not apply is left out of the resolved config (and of config.json);
-    /// one that applies keeps its value, or gets its default.
+    /// A setting that does not apply has no place in the config (nor in config.json); one that
+    /// applies keeps its value, or gets its default.
     #[test]
-    fn resolving_leaves_out_the_settings_that_do_not_apply() {
-        let linear = RunConfig {
-            policy: ParamKind::Linear,
-            value: Some(ParamKind::Linear),
+    fn resolving_keeps_only_the_settings_that_apply() {
+        let linear = Given {
             hidden: Some(32),
             fourier_order: Some(5),
-            ..linear_config()
+            ..linear_given()
         }
-        .resolved();
-        assert_eq!((linear.hidden, linear.fourier_order), (None, Some(5)));
+        .resolve()
+        .expect("valid");
+        assert_eq!((linear.hidden(), linear.fourier_order()), (None, Some(5)));
         let json = serde_json::to_string(&linear).expect("json");
         assert!(!json.contains("hidden"), "{json}");
-        let mlp = RunConfig {
+        let mlp = Given {
             policy: ParamKind::Mlp,
             value: Some(ParamKind::Mlp),
             hidden: None,
             fourier_order: Some(5),
-            ..linear_config()
+            ..linear_given()
         }
-        .resolved();
+        .resolve()
+        .expect("valid");
         assert_eq!(
-            (mlp.hidden, mlp.fourier_order),
+            (mlp.hidden(), mlp.fourier_order()),
             (Some(128), None),
             "the default hidden size"
         );
-        let mixed = RunConfig {
+        let mixed = Given {
             policy: ParamKind::Mlp,
-            value: Some(ParamKind::Linear),
-            ..linear_config()
+            ..linear_given()
         }
-        .resolved();
-        assert!(mixed.hidden.is_some() && mixed.fourier_order.is_some());
-        assert_eq!(
-            mixed.policy_features, None,
-            "an MLP policy has no policy features setting"
-        );
-        let ac = RunConfig {
+        .resolve()
+        .expect("valid");
+        assert!(mixed.hidden().is_some() && mixed.fourier_order().is_some());
+        assert_eq!(mixed.policy_features(), None, "an MLP policy has no features setting");
+        let ac = Given {
             algo: Algo::ActorCritic,
-            ..linear_config()
+            ..linear_given()
         }
-        .resolved();
+        .resolve()
+        .expect("valid");
         assert_eq!(
-            (ac.update, ac.truncation, ac.gamma_t),
-            (None, None, None),
-            "REINFORCE-only settings"
+            ac.algo,
+            Algorithm::ActorCritic {
+                lambda_theta: 0.0,
+                lambda_w: 0.0
+            },
+            "only actor-critic's settings"
         );
         let json = serde_json::to_string(&ac).expect("json");
         assert!(!json.contains("update") && !json.contains("gamma_t"), "{json}");
+        let corridor = Given {
+            env: EnvKind::ShortCorridor,
+            ..linear_given()
+        }
+        .resolve()
+        .expect("valid");
+        assert_eq!(
+            corridor.fourier(),
+            None,
+            "a constant basis has no order, coupling or input"
+        );
     }
 
-    /// A config.json written before settings were left out (a linear run with "hidden": 128)
-    /// reads back as the same resolved config as today's.
+    /// Configs in the flat layout of files written before sections (every setting stored, some
+    /// that did not apply) read back as the config today's settings give.
     #[test]
-    fn configs_that_stored_every_setting_read_back_resolved() {
-        let today = RunConfig {
-            policy: ParamKind::Linear,
-            value: Some(ParamKind::Linear),
-            ..linear_config()
-        }
-        .resolved();
-        let mut old: serde_json::Value = serde_json::to_value(&today).expect("json");
+    fn flat_configs_read_back_in_sections() {
+        let given = linear_given();
+        let today = given.clone().resolve().expect("valid");
+        let mut old: serde_json::Value = serde_json::to_value(&given).expect("json");
         old["hidden"] = serde_json::json!(128);
-        let read: RunConfig = serde_json::from_value(old).expect("an old config reads");
-        assert_ne!(read, today);
-        assert_eq!(read.resolved(), today);
+        let text = old.to_string();
+        assert_eq!(RunConfig::from_json(&text).expect("an old config reads"), today);
+        let typed = serde_json::to_string(&today).expect("json");
+        assert_eq!(RunConfig::from_json(&typed).expect("reads"), today);
+        assert!(!typed.contains("\"algo\":\"reinforce\""), "{typed}");
+        // A flat file is held to the rules of what was given.
+        old["fourier_order"] = serde_json::json!(0);
+        assert!(RunConfig::from_json(&old.to_string()).is_err());
     }
 
     /// Out of range is an error also where the setting does not apply.
     #[test]
     fn a_setting_out_of_range_is_an_error_even_where_it_does_not_apply() {
-        let linear = RunConfig {
-            policy: ParamKind::Linear,
-            value: Some(ParamKind::Linear),
+        let linear = Given {
             hidden: Some(0),
-            ..linear_config()
+            ..linear_given()
         };
         assert!(matches!(
-            linear.validate(),
+            linear.resolve(),
             Err(ConfigError::OutOfRange { flag: "hidden", .. })
         ));
     }

@@ -41,7 +41,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some(""),
         always: true,
         folder: None,
-        shown: |c| Some(c.algo.name().to_string()),
+        shown: |c| Some(c.algo_kind().name().to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -49,7 +49,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("policy "),
         always: true,
         folder: None,
-        shown: |c| Some(c.policy.name().to_string()),
+        shown: |c| Some(c.policy_kind().name().to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -57,7 +57,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("value "),
         always: true,
         folder: None,
-        shown: |c| Some(c.value.map_or("none", |v| v.name()).to_string()),
+        shown: |c| Some(c.value_kind().map_or("none", |v| v.name()).to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -65,8 +65,8 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("M="),
         always: false,
         folder: Some("M"),
-        shown: |c| c.fourier_order.map(|m| m.to_string()),
-        in_folder: |c| c.fourier_order.map(|m| m.to_string()),
+        shown: |c| c.fourier_order().map(|m| m.to_string()),
+        in_folder: |c| c.fourier_order().map(|m| m.to_string()),
     },
     Setting {
         table: None,
@@ -81,16 +81,16 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("α_w="),
         always: true,
         folder: Some("aw"),
-        shown: |c| c.alpha_w.map(step_size),
-        in_folder: |c| c.alpha_w.map(|a| a.to_string()),
+        shown: |c| c.alpha_w().map(step_size),
+        in_folder: |c| c.alpha_w().map(|a| a.to_string()),
     },
     Setting {
         table: None,
         legend: Some("hidden "),
         always: false,
         folder: Some("h"),
-        shown: |c| c.hidden.map(|h| h.to_string()),
-        in_folder: |c| c.hidden.map(|h| h.to_string()),
+        shown: |c| c.hidden().map(|h| h.to_string()),
+        in_folder: |c| c.hidden().map(|h| h.to_string()),
     },
     Setting {
         table: Some("episodes"),
@@ -121,7 +121,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("update "),
         always: false,
         folder: None,
-        shown: |c| c.update.and_then(lower),
+        shown: |c| c.reinforce().and_then(|r| lower(r.update)),
         in_folder: NONE,
     },
     Setting {
@@ -129,7 +129,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("truncation "),
         always: false,
         folder: None,
-        shown: |c| c.truncation.and_then(lower),
+        shown: |c| c.reinforce().and_then(|r| lower(r.truncation)),
         in_folder: NONE,
     },
     Setting {
@@ -137,7 +137,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| c.gamma_t.map(|on| if on { "on" } else { "off" }.to_string()),
+        shown: |c| c.reinforce().map(|r| if r.gamma_t { "on" } else { "off" }.to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -145,7 +145,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("λ_θ="),
         always: false,
         folder: None,
-        shown: |c| c.lambda_theta.map(|l| l.to_string()),
+        shown: |c| c.lambdas().map(|(l, _)| l.to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -153,7 +153,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("λ_w="),
         always: false,
         folder: None,
-        shown: |c| c.lambda_w.map(|l| l.to_string()),
+        shown: |c| c.lambdas().map(|(_, l)| l.to_string()),
         in_folder: NONE,
     },
     Setting {
@@ -169,7 +169,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| c.fourier_basis.and_then(lower),
+        shown: |c| c.fourier().and_then(|f| lower(f.coupling)),
         in_folder: NONE,
     },
     Setting {
@@ -177,7 +177,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| c.value_input.and_then(lower),
+        shown: |c| c.fourier().and_then(|f| lower(f.input)),
         in_folder: NONE,
     },
     Setting {
@@ -193,7 +193,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: None,
         always: false,
         folder: None,
-        shown: |c| c.policy_features.and_then(lower),
+        shown: |c| c.policy_features().and_then(lower),
         in_folder: NONE,
     },
     Setting {
@@ -202,8 +202,7 @@ pub const SETTINGS: &[Setting] = &[
         always: false,
         folder: None,
         shown: |c| {
-            c.initial_theta
-                .as_ref()
+            c.initial_theta()
                 .map(|t| t.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","))
         },
         in_folder: NONE,

@@ -1,11 +1,11 @@
 //! Whether a config can run: each section of settings checks its own rules, in the order the
-//! sections are listed in [`RunConfig::validate`]. An error names the flag that was given.
+//! sections are listed in [`RunConfig::validate`]. An error names the flag that was given. (The
+//! rules on what was given but may not apply are [`super::Given`]'s.)
 
-use super::ValueInput;
+use super::sections::{Algorithm, PolicyParam};
 use super::{
-    Algo, ParamKind, RunConfig, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN, MAX_STEPS_LIMIT,
+    RunConfig, ValueInput, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN, MAX_STEPS_LIMIT,
 };
-use crate::choices::Choices;
 use crate::env::ActionSpace;
 use crate::learn::Truncation;
 use crate::param::{Distribution, FourierKind, LinearPolicy, PolicySpec};
@@ -20,12 +20,32 @@ pub enum ConfigError {
     },
 }
 
-fn out_of_range(flag: &'static str, rule: impl Into<String>, value: impl std::fmt::Display) -> ConfigError {
+pub(super) fn out_of_range(flag: &'static str, rule: impl Into<String>, value: impl std::fmt::Display) -> ConfigError {
     ConfigError::OutOfRange {
         flag,
         rule: rule.into(),
         value: value.to_string(),
     }
+}
+
+/// Hidden units: 1 to [`MAX_HIDDEN`] (a sweep's axis and `--hidden`, also where no network uses it).
+pub fn check_hidden(h: usize) -> Result<(), ConfigError> {
+    if h == 0 || h > MAX_HIDDEN {
+        return Err(out_of_range("hidden", format!("between 1 and {MAX_HIDDEN}"), h));
+    }
+    Ok(())
+}
+
+/// The Fourier order M: 1 to [`MAX_FOURIER_ORDER`] (also where no basis uses it).
+pub fn check_fourier_order(m: usize) -> Result<(), ConfigError> {
+    if m == 0 || m > MAX_FOURIER_ORDER {
+        return Err(out_of_range(
+            "fourier-order",
+            format!("between 1 and {MAX_FOURIER_ORDER} (higher frequencies alias the state's scale)"),
+            m,
+        ));
+    }
+    Ok(())
 }
 
 impl RunConfig {
@@ -36,9 +56,7 @@ impl RunConfig {
         self.validate_baseline()?;
         self.validate_budget()?;
         self.validate_model()?;
-        self.validate_init_filter()?;
         self.validate_study()?;
-        self.validate_traces()?;
         self.validate_behaviour()
     }
 
@@ -52,7 +70,7 @@ impl RunConfig {
             }
         };
         step("alpha-theta", self.alpha_theta)?;
-        if let Some(alpha_w) = self.alpha_w {
+        if let Some(alpha_w) = self.alpha_w() {
             step("alpha-w", alpha_w)?;
         }
         Ok(())
@@ -99,21 +117,25 @@ impl RunConfig {
 
     /// What needs a value module has one.
     fn validate_baseline(&self) -> Result<(), ConfigError> {
-        if self.value.is_none() && self.algo != Algo::Reinforce {
-            return Err(out_of_range(
+        if self.value.is_some() {
+            return Ok(());
+        }
+        match self.algo {
+            Algorithm::ActorCritic { .. } => Err(out_of_range(
                 "baseline",
                 "value for actor-critic (its critic is the value)",
                 "none",
-            ));
-        }
-        if self.value.is_none() && self.truncation() == Truncation::Bootstrap {
-            return Err(out_of_range(
+            )),
+            Algorithm::Reinforce {
+                truncation: Truncation::Bootstrap,
+                ..
+            } => Err(out_of_range(
                 "truncation",
                 "ignore without a baseline (the bootstrap is the value's)",
                 "bootstrap",
-            ));
+            )),
+            Algorithm::Reinforce { .. } => Ok(()),
         }
-        Ok(())
     }
 
     /// γ, the episode count and the cap.
@@ -138,55 +160,27 @@ impl RunConfig {
         Ok(())
     }
 
-    /// The parameterisations: hidden size, Fourier order and basis, the initial θ.
+    /// The parameterisations: the basis's size and the initial θ's.
     fn validate_model(&self) -> Result<(), ConfigError> {
-        // Out of range is an error whether or not an MLP uses the value (checked before
-        // `resolved` leaves a setting out).
-        if let Some(h) = self.hidden.filter(|&h| h == 0 || h > MAX_HIDDEN) {
-            return Err(out_of_range("hidden", format!("between 1 and {MAX_HIDDEN}"), h));
-        }
-        if let Some(m) = self.fourier_order.filter(|&m| m == 0 || m > MAX_FOURIER_ORDER) {
-            return Err(out_of_range(
-                "fourier-order",
-                format!("between 1 and {MAX_FOURIER_ORDER} (higher frequencies alias the state's scale)"),
-                m,
-            ));
-        }
-        if self.uses_basis() {
-            {
-                let basis = self.basis();
-                let n = basis.dim();
-                if n > MAX_FOURIER_FEATURES {
-                    return Err(out_of_range(
-                        "fourier-order",
-                        format!(
-                            "small enough for at most {MAX_FOURIER_FEATURES} coupled features ((M + 1)^{} = {n})",
-                            basis.inputs()
-                        ),
-                        self.fourier_order(),
-                    ));
-                }
-            }
-        } else {
-            // Each names the flag that was given: neither applies without a basis.
-            let without_basis =
-                "left at its default without a Fourier basis (a linear value or --policy-features fourier)";
-            if self.value_input() != ValueInput::Obs {
+        if let Some(fourier) = self.fourier() {
+            let basis = self.basis(Some(fourier));
+            let n = basis.dim();
+            if n > MAX_FOURIER_FEATURES {
                 return Err(out_of_range(
-                    "value-input",
-                    without_basis,
-                    self.value_input().choice_name(),
-                ));
-            }
-            if self.fourier_basis() != FourierKind::Uncoupled {
-                return Err(out_of_range(
-                    "fourier-basis",
-                    without_basis,
-                    self.fourier_basis().choice_name(),
+                    "fourier-order",
+                    format!(
+                        "small enough for at most {MAX_FOURIER_FEATURES} coupled features ((M + 1)^{} = {n})",
+                        basis.inputs()
+                    ),
+                    fourier.order,
                 ));
             }
         }
-        if let Some(theta) = &self.initial_theta {
+        if let PolicyParam::Linear {
+            initial_theta: Some(theta),
+            ..
+        } = &self.policy
+        {
             let spec = self.model_spec();
             let d = match &spec.policy {
                 PolicySpec::Linear { bias, basis, .. } => {
@@ -194,13 +188,6 @@ impl RunConfig {
                 }
                 PolicySpec::Mlp(_) => 0,
             };
-            if self.policy != ParamKind::Linear {
-                return Err(out_of_range(
-                    "initial-theta",
-                    "given only with a linear policy",
-                    "an MLP policy",
-                ));
-            }
             let (rows, what) = match spec.distribution {
                 Distribution::Softmax => (spec.n_actions, format!("{} actions", spec.n_actions)),
                 Distribution::Gaussian => (2, "μ and ln σ".to_string()),
@@ -216,29 +203,12 @@ impl RunConfig {
         Ok(())
     }
 
-    /// The study's initialisation filter.
-    fn validate_init_filter(&self) -> Result<(), ConfigError> {
-        if self.init_filter == Some(0) || self.init_filter.is_some_and(|k| k > 1000) {
-            return Err(out_of_range(
-                "init-filter",
-                "between 1 and 1000 episodes",
-                self.init_filter.unwrap_or(0),
-            ));
-        }
-        if self.init_filter_tries == 0 || self.init_filter_tries > 10_000 {
-            return Err(out_of_range(
-                "init-filter-tries",
-                "between 1 and 10000",
-                self.init_filter_tries,
-            ));
-        }
-        Ok(())
-    }
-
     /// The study's choices that cannot go with another setting.
     fn validate_study(&self) -> Result<(), ConfigError> {
         if self.study.study_fourier
-            && (self.value_input() != ValueInput::Obs || self.fourier_basis() != FourierKind::Uncoupled)
+            && self
+                .fourier()
+                .is_some_and(|f| f.input != ValueInput::Obs || f.coupling != FourierKind::Uncoupled)
         {
             return Err(out_of_range(
                 "study",
@@ -246,22 +216,20 @@ impl RunConfig {
                 "study-fourier",
             ));
         }
-        if self.study.shifted_return && self.truncation() == Truncation::Bootstrap {
+        if self.study.shifted_return
+            && matches!(
+                self.algo,
+                Algorithm::Reinforce {
+                    truncation: Truncation::Bootstrap,
+                    ..
+                }
+            )
+        {
             return Err(out_of_range(
                 "study",
                 "without shifted-return when --truncation bootstrap (the study's return has no bootstrap)",
                 "shifted-return",
             ));
-        }
-        Ok(())
-    }
-
-    /// Actor-critic's trace decays.
-    fn validate_traces(&self) -> Result<(), ConfigError> {
-        for (flag, lambda) in [("lambda-theta", self.lambda_theta), ("lambda-w", self.lambda_w)] {
-            if let Some(l) = lambda.filter(|l| !(0.0..=1.0).contains(l)) {
-                return Err(out_of_range(flag, "in [0, 1]", l));
-            }
         }
         Ok(())
     }

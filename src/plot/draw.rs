@@ -125,7 +125,12 @@ where
         .iter()
         .all(|g| g.config.env == c0.env && g.config.algo == c0.algo);
     let default_title = if shared {
-        format!("{}, {}: {}", c0.env, c0.algo.name(), default_title.to_lowercase())
+        format!(
+            "{}, {}: {}",
+            c0.env,
+            c0.algo_kind().name(),
+            default_title.to_lowercase()
+        )
     } else {
         default_title
     };

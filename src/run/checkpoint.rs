@@ -35,6 +35,7 @@ pub enum CheckpointError {
 pub struct CheckpointMeta {
     pub format: String,
     pub pgrad_version: String,
+    #[serde(deserialize_with = "crate::config::read")]
     pub config: RunConfig,
     pub model: ModelSpec,
     /// Training episodes behind these parameters.
@@ -46,7 +47,7 @@ impl CheckpointMeta {
         CheckpointMeta {
             format: "pgrad-checkpoint-1".into(),
             pgrad_version: env!("CARGO_PKG_VERSION").into(),
-            config: config.clone().resolved(),
+            config: config.clone(),
             model: model.clone(),
             episodes_trained,
         }
@@ -197,13 +198,10 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
                 detail: format!("no {name} section"),
             })
     };
-    let mut meta: CheckpointMeta =
-        serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
-            path: p.clone(),
-            detail: format!("meta.json: {e}"),
-        })?;
-    // Checkpoints written before settings that do not apply were left out still hold them.
-    meta.config = meta.config.resolved();
+    let meta: CheckpointMeta = serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
+        path: p.clone(),
+        detail: format!("meta.json: {e}"),
+    })?;
     let mismatch = |e: burn::store::RecordError| CheckpointError::Mismatch {
         path: p.clone(),
         detail: format!("{e:?}"),
@@ -268,14 +266,14 @@ mod tests {
         assert_eq!(fnv1a(b"foobar"), 0x85944171f73967e8);
     }
 
-    /// Every checkpoint shipped in `models/` (written by earlier versions) loads and writes back
-    /// its parameter sections byte for byte and its model spec unchanged: the parameter names and
-    /// the spec's form hold. Its config comes back resolved (older files kept settings that do
-    /// not apply), and so it is written byte for byte where it was written resolved.
+    /// Every checkpoint shipped in `models/` (written by earlier versions, with configs in the
+    /// flat layout) loads and writes back its parameter sections byte for byte and its model
+    /// spec unchanged: the parameter names and the spec's form hold. Its config is written in
+    /// sections, as the flat one reads.
     #[test]
     fn shipped_models_encode_back_to_their_own_bytes() {
         let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
-        let (mut checked, mut whole) = (0, 0);
+        let mut checked = 0;
         for entry in std::fs::read_dir(&models).expect("models/") {
             let path = entry.expect("entry").path();
             if path.extension().is_none_or(|e| e != "pgrad") {
@@ -302,17 +300,13 @@ mod tests {
                 let json = |bytes: &[u8]| serde_json::from_slice::<serde_json::Value>(bytes).expect("json");
                 let (a, b) = (json(a), json(b));
                 assert_eq!(a["model"], b["model"], "{name}");
-                let config: RunConfig = serde_json::from_value(a["config"].clone()).expect("config");
-                assert_eq!(
-                    serde_json::to_value(config.resolved()).expect("json"),
-                    b["config"],
-                    "{name}"
-                );
+                assert!(a["config"]["algo"].is_string(), "{name}: a flat config");
+                let config = RunConfig::from_json(&a["config"].to_string()).expect("config");
+                assert_eq!(serde_json::to_value(config).expect("json"), b["config"], "{name}");
             }
-            whole += (again == file) as usize;
             checked += 1;
         }
-        assert!(checked >= 8 && whole >= 1, "{checked} models, {whole} byte for byte");
+        assert!(checked >= 8, "{checked} models");
     }
 }
 
@@ -380,7 +374,7 @@ mod roundtrip {
             std::fs::write(&path, &bytes).expect("write");
             let plain = Backend::Ndarray.device();
             let loaded = load(&path, &plain).expect("load");
-            assert_eq!(loaded.meta.config, cfg.clone().resolved());
+            assert_eq!(loaded.meta.config, cfg);
             let before = outputs(&policy.valid(), &value.valid(), &plain);
             assert_eq!(before, outputs(&loaded.policy, &loaded.value, &plain), "{p:?}/{v:?}");
         }
@@ -420,10 +414,7 @@ mod roundtrip {
         // another environment (Acrobot's 6 inputs vs CartPole's 4).
         let dir = crate::run::fsio::ScratchDir::new().expect("tempdir");
         let dev = Backend::Ndarray.device();
-        let small = RunConfig {
-            hidden: Some(8),
-            ..config(ParamKind::Mlp, ParamKind::Mlp)
-        };
+        let small = config(ParamKind::Mlp, ParamKind::Mlp).with_hidden(8);
         let mut rng = crate::rng::stream(0, crate::rng::Stream::Init, 0);
         let spec8 = small.model_spec();
         let (p8, v8) = (spec8.policy(Some(&mut rng), &dev), spec8.value(Some(&mut rng), &dev));

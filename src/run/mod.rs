@@ -85,9 +85,7 @@ pub fn read_summary(dir: &Path) -> Option<Summary> {
 pub fn read_config(dir: &Path) -> Result<RunConfig> {
     let path = dir.join(CONFIG_FILE);
     let text = std::fs::read_to_string(&path).with_context(|| Usage(format!("{} holds no run", dir.display())))?;
-    let cfg: RunConfig =
-        serde_json::from_str(&text).with_context(|| Usage(format!("{} is not a pgrad config", path.display())))?;
-    Ok(cfg.resolved())
+    RunConfig::from_json(&text).with_context(|| Usage(format!("{} is not a pgrad config", path.display())))
 }
 
 /// `dirs` as one comma-separated list, for messages.

@@ -85,7 +85,7 @@ impl Progress {
             best100_episode: self.best.map(|b| b.1),
             diverged_at_episode: diverged_at,
             alpha_theta: cfg.alpha_theta,
-            alpha_w: cfg.alpha_w,
+            alpha_w: cfg.alpha_w(),
             total_steps: self.total_steps,
             wall_seconds: wall,
             steps_per_second: self.total_steps as f64 / wall.max(1e-9),
@@ -330,7 +330,7 @@ impl Recorder {
             "run diverged at episode {} (NaN or infinite values) with alpha_theta={}{}; the last good parameters are kept",
             self.diverged_at.unwrap_or(0),
             self.cfg.alpha_theta,
-            self.cfg.alpha_w.map(|a| format!(" alpha_w={a}")).unwrap_or_default()
+            self.cfg.alpha_w().map(|a| format!(" alpha_w={a}")).unwrap_or_default()
         )
     }
 }

@@ -19,7 +19,7 @@ pub use plan::{parse_vectorise, Vectorise, Work, MAX_VECTORISE};
 pub use shard::{from_scheduler, parse_shard, parse_shard_arg, Shard, ShardArg};
 
 use crate::bail_usage;
-use crate::config::RunConfig;
+use crate::config::{check_fourier_order, check_hidden, RunConfig};
 use crate::error::Usage;
 use crate::run::fsio::{create_json_once, write_json_atomic};
 use crate::run::record::{RunStatus, Summary};
@@ -38,6 +38,7 @@ pub const MAX_SWEEP_RUNS: usize = 10_000;
 /// What `sweep.json` records: the base config and the grid, fully resolved.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sweep {
+    #[serde(deserialize_with = "crate::config::read")]
     pub base: RunConfig,
     pub grid: Grid,
 }
@@ -49,24 +50,11 @@ impl Sweep {
         PathBuf::from("sweeps").join(name.rsplit_once("__s").map_or(name.as_str(), |(head, _)| head))
     }
 
-    /// The base config resolved ([`RunConfig::resolved`]); the grid as given.
-    pub fn resolved(self) -> Self {
-        Sweep {
-            base: self.base.resolved(),
-            grid: self.grid,
-        }
-    }
-
-    /// Every (config, seed), in a fixed order: M, then α_θ, α_w, hidden, and seed innermost;
-    /// resolved (a setting that does not apply left out).
+    /// Every (config, seed), in a fixed order: M, then α_θ, α_w, hidden, and seed innermost. A
+    /// grid value sets nothing in a run it does not apply to.
     pub fn runs(&self) -> Vec<RunConfig> {
-        self.expanded().into_iter().map(RunConfig::resolved).collect()
-    }
-
-    /// The grid's configs as given (to check every value's range, also where it does not apply).
-    fn expanded(&self) -> Vec<RunConfig> {
         let hidden: Vec<Option<usize>> = if self.grid.hidden.is_empty() {
-            vec![self.base.hidden]
+            vec![None]
         } else {
             self.grid.hidden.iter().copied().map(Some).collect()
         };
@@ -75,13 +63,16 @@ impl Sweep {
             for (at, aw) in self.grid.step_sizes() {
                 for &h in &hidden {
                     for &seed in &self.grid.seeds {
-                        runs.push(RunConfig {
-                            fourier_order: Some(m),
+                        let cfg = RunConfig {
                             alpha_theta: at,
-                            alpha_w: self.base.alpha_w.map(|_| aw),
-                            hidden: h,
                             seed,
                             ..self.base.clone()
+                        }
+                        .with_fourier_order(m)
+                        .with_alpha_w(aw);
+                        runs.push(match h {
+                            Some(h) => cfg.with_hidden(h),
+                            None => cfg,
                         });
                     }
                 }
@@ -111,10 +102,17 @@ impl Sweep {
         if !self.base.has_value() && self.grid.alpha_w.len() > 1 {
             bail_usage!("--alpha-w has nothing to set without a baseline: give one value or none");
         }
+        // Out of range is an error also where the value does not apply.
+        for &h in &self.grid.hidden {
+            check_hidden(h)?;
+        }
+        for &m in &self.grid.fourier_order {
+            check_fourier_order(m)?;
+        }
         let mut names = std::collections::HashSet::new();
-        for cfg in self.expanded() {
+        for cfg in self.runs() {
             cfg.validate()?;
-            let name = run_name(&cfg.resolved());
+            let name = run_name(&cfg);
             if !names.insert(name.clone()) {
                 bail_usage!("the grid holds the run {name} twice: a value is repeated on one of its axes");
             }
@@ -159,7 +157,7 @@ fn claim(out: &Path, sweep: &Sweep, shard: Option<(Shard, String)>) -> Result<()
         let text = std::fs::read_to_string(&record).with_context(|| format!("cannot read {}", record.display()))?;
         let theirs: SweepRecord = serde_json::from_str(&text)
             .with_context(|| Usage(format!("{} is not a sweep record", record.display())))?;
-        if &theirs.sweep.resolved() != sweep {
+        if &theirs.sweep != sweep {
             bail_usage!("{} holds a different sweep; choose another --out", out.display());
         }
         if let (Some(n), Some((s, _))) = (theirs.shards, &shard) {
@@ -209,7 +207,6 @@ pub fn run_sweep(
     checkpoints: Cadence,
 ) -> Result<SweepOutcome> {
     sweep.validate()?;
-    let sweep = &sweep.clone().resolved();
     if out.exists() && !out.is_dir() {
         bail_usage!("output path {} exists and is not a folder", out.display());
     }
@@ -317,5 +314,49 @@ pub fn execute(item: &Work, out: &Path, checkpoints: Cadence) -> Vec<(RunConfig,
             let results = train::train_batch(cfgs, &dirs, checkpoints);
             cfgs.iter().cloned().zip(results).collect()
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ParamKind;
+
+    /// A `sweep.json` written before configs had sections (its base in the flat layout, with
+    /// settings that do not apply) reads as the sweep today's flags give, and is written back in
+    /// sections.
+    #[test]
+    fn a_sweep_record_with_a_flat_base_reads_back() {
+        let given = crate::config::Given {
+            hidden: Some(64),
+            ..crate::config::test_given(ParamKind::Linear, ParamKind::Linear)
+        };
+        let grid = Grid {
+            alpha_theta: vec![0.1, 0.2],
+            alpha_w: vec![0.01],
+            fourier_order: vec![3, 5],
+            seeds: vec![0, 1],
+            ..Grid::default()
+        };
+        let old = serde_json::json!({
+            "base": serde_json::to_value(&given).expect("json"),
+            "grid": serde_json::to_value(&grid).expect("json"),
+            "shards": 2,
+        });
+        assert!(old["base"]["algo"].is_string() && old["base"]["hidden"] == 64);
+        let read: SweepRecord = serde_json::from_value(old).expect("an old sweep.json reads");
+        let today = Sweep {
+            base: given.resolve().expect("valid"),
+            grid,
+        };
+        assert_eq!((&read.sweep, read.shards), (&today, Some(2)));
+        assert_eq!(read.sweep.runs().len(), 8);
+        let again = serde_json::to_string(&read).expect("json");
+        let back: SweepRecord = serde_json::from_str(&again).expect("reads");
+        assert_eq!(back.sweep, today);
+        assert!(
+            again.contains("\"features\":\"obs+bias\"") && !again.contains("64"),
+            "{again}"
+        );
     }
 }

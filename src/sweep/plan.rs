@@ -36,8 +36,8 @@ pub fn parse_vectorise(s: &str) -> Result<Vectorise, String> {
 fn same_config(dir: &Path, cfg: &RunConfig) -> bool {
     std::fs::read_to_string(dir.join(CONFIG_FILE))
         .ok()
-        .and_then(|t| serde_json::from_str::<RunConfig>(&t).ok())
-        .is_some_and(|c| &c.resolved() == cfg)
+        .and_then(|t| RunConfig::from_json(&t).ok())
+        .is_some_and(|c| &c == cfg)
 }
 
 /// A finished run (complete or diverged) with the same config is not run again.

@@ -2,7 +2,7 @@
 //! evaluation episodes all score the environment's minimum (every episode cut by the time limit
 //! without reaching the goal), and report how many draws it took.
 
-use crate::config::RunConfig;
+use crate::config::{InitFilter, RunConfig};
 use crate::learn::rollout::{rollout, Actor};
 use crate::learn::Behaviour;
 use crate::param::{AnyPolicy, AnyValue, ModelSpec};
@@ -24,7 +24,7 @@ pub fn initial_modules(
         let value = spec.value(Some(&mut init_rng), device);
         (policy, value)
     };
-    let Some(k) = cfg.init_filter else {
+    let Some(InitFilter { episodes: k, tries }) = cfg.init_filter else {
         let (policy, value) = draw(0);
         return Ok((policy, value, None));
     };
@@ -32,7 +32,7 @@ pub fn initial_modules(
     let mut env = cfg.env.make(cfg.max_steps);
     let behaviour = Behaviour::default();
     let mut report = InitReport::default();
-    for d in 0..cfg.init_filter_tries {
+    for d in 0..tries {
         let (policy, value) = draw(d);
         report.draws = d + 1;
         let mut actor = Actor::new(&policy, spec.distribution);
@@ -51,6 +51,6 @@ pub fn initial_modules(
     }
     bail!(
         "init filter: none of {} parameter draws reached better than the minimum return {minimum} in {k} evaluation episodes (raise --init-filter-tries)",
-        cfg.init_filter_tries
+        tries
     )
 }

@@ -140,7 +140,6 @@ struct Prepared {
 
 /// Write the config, draw the initial parameters and open the records of a new run.
 fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence: Cadence) -> Result<Prepared> {
-    let cfg = &cfg.clone().resolved();
     write_json_atomic(&dir.join(CONFIG_FILE), cfg)
         .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))?;
     let spec = cfg.model_spec();
@@ -236,7 +235,8 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         policies.push(p.policy);
         values.push(p.value);
         alpha_theta.push(cfg.alpha_theta);
-        alpha_w.push(cfg.alpha_w());
+        // Without a value its optimiser has nothing to step.
+        alpha_w.push(cfg.alpha_w().unwrap_or(0.0));
         restore = p.optimizers;
         recorders[i] = Some(p.recorder);
         cfgs[i] = Some(p.cfg);

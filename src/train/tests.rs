@@ -5,7 +5,7 @@
 
 use super::*;
 use crate::backend::{in_pool, Backend};
-use crate::config::{Algo, ParamKind};
+use crate::config::{Algo, Given, ParamKind};
 use crate::env::EnvKind;
 use crate::learn::{EpisodeStats, OptimizerKind, UpdateMode};
 use crate::rng::{self, Stream};
@@ -69,7 +69,7 @@ fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<
         .map(|(i, c)| initial(c, c.seed, corrupt == Some(i), &device))
         .unzip();
     let alpha_theta = cfgs.iter().map(|c| c.alpha_theta).collect();
-    let alpha_w = cfgs.iter().map(|c| c.alpha_w()).collect();
+    let alpha_w = cfgs.iter().map(|c| c.alpha_w().unwrap_or(0.0)).collect();
     let mut agent = Agent::new(
         policies,
         values,
@@ -112,7 +112,8 @@ fn alone(cfg: &RunConfig, corrupt: bool) -> Vec<String> {
 /// Four lanes of one shape: lane 1 diverges, lane 2 has its own step sizes and γ, lane 3 its
 /// own confidence threshold and episode count. Every lane equals its run alone, and the others
 /// run to the end.
-fn check(cfg: RunConfig) {
+fn check(cfg: Given) {
+    let cfg = cfg.resolve().expect("a valid config");
     for backend in [Backend::Ndarray, Backend::Flex] {
         let base = RunConfig { backend, ..cfg.clone() };
         let cfgs = [
@@ -127,10 +128,10 @@ fn check(cfg: RunConfig) {
             RunConfig {
                 seed: 13,
                 alpha_theta: base.alpha_theta * 2.0,
-                alpha_w: base.alpha_w.map(|a| a / 2.0),
                 gamma: 0.9,
                 ..base.clone()
-            },
+            }
+            .with_alpha_w(base.alpha_w().unwrap_or(0.0) / 2.0),
             RunConfig {
                 seed: 14,
                 confidence_threshold: Some(0.6),
@@ -167,8 +168,8 @@ fn check(cfg: RunConfig) {
     }
 }
 
-fn config(algo: Algo, param: ParamKind) -> RunConfig {
-    RunConfig {
+fn config(algo: Algo, param: ParamKind) -> Given {
+    Given {
         algo,
         policy: param,
         value: Some(param),
@@ -176,7 +177,7 @@ fn config(algo: Algo, param: ParamKind) -> RunConfig {
         alpha_theta: 2f64.powi(-8),
         alpha_w: Some(2f64.powi(-8)),
         episodes: 12,
-        ..crate::run::checkpoint::tests_config()
+        ..crate::config::test_given(ParamKind::Linear, ParamKind::Linear)
     }
 }
 
@@ -187,7 +188,7 @@ fn lanes_of_actor_critic_mlp_equals_solo_runs() {
 
 #[test]
 fn lanes_of_actor_critic_linear_equals_solo_runs() {
-    check(RunConfig {
+    check(Given {
         confidence_threshold: Some(0.9),
         alpha_theta: 0.05,
         alpha_w: Some(0.01),
@@ -197,7 +198,7 @@ fn lanes_of_actor_critic_linear_equals_solo_runs() {
 
 #[test]
 fn lanes_of_reinforce_mlp_episode_updates_equal_runs_alone() {
-    check(RunConfig {
+    check(Given {
         update: Some(UpdateMode::Episode),
         truncation: Some(crate::learn::Truncation::Bootstrap),
         max_steps: 40,
@@ -207,7 +208,7 @@ fn lanes_of_reinforce_mlp_episode_updates_equal_runs_alone() {
 
 #[test]
 fn lanes_of_reinforce_linear_step_updates_equal_runs_alone() {
-    check(RunConfig {
+    check(Given {
         alpha_theta: 0.05,
         alpha_w: Some(0.01),
         ..config(Algo::Reinforce, ParamKind::Linear)
@@ -218,7 +219,7 @@ fn lanes_of_reinforce_linear_step_updates_equal_runs_alone() {
 /// longest (per-step REINFORCE) without moving, and each equals its run alone.
 #[test]
 fn lanes_of_reinforce_linear_step_updates_with_adam_equal_runs_alone() {
-    check(RunConfig {
+    check(Given {
         optimizer: OptimizerKind::Adam,
         alpha_theta: 2f64.powi(-7),
         alpha_w: Some(2f64.powi(-6)),
@@ -228,7 +229,7 @@ fn lanes_of_reinforce_linear_step_updates_with_adam_equal_runs_alone() {
 
 #[test]
 fn lanes_of_actor_critic_mlp_with_adam_equal_runs_alone() {
-    check(RunConfig {
+    check(Given {
         optimizer: OptimizerKind::Adam,
         alpha_theta: 2f64.powi(-10),
         alpha_w: Some(2f64.powi(-9)),
@@ -240,18 +241,18 @@ fn lanes_of_actor_critic_mlp_with_adam_equal_runs_alone() {
 /// update is its own direction (linear with SGD, networks with SGD and with Adam).
 #[test]
 fn lanes_of_actor_critic_with_traces_equal_runs_alone() {
-    let traced = |cfg: RunConfig| RunConfig {
+    let traced = |cfg: Given| Given {
         lambda_theta: Some(0.5),
         lambda_w: Some(0.9),
         ..cfg
     };
-    check(traced(RunConfig {
+    check(traced(Given {
         alpha_theta: 0.05,
         alpha_w: Some(0.01),
         ..config(Algo::ActorCritic, ParamKind::Linear)
     }));
     check(traced(config(Algo::ActorCritic, ParamKind::Mlp)));
-    check(traced(RunConfig {
+    check(traced(Given {
         optimizer: OptimizerKind::Adam,
         alpha_theta: 2f64.powi(-10),
         alpha_w: Some(2f64.powi(-9)),
@@ -263,7 +264,7 @@ fn lanes_of_actor_critic_with_traces_equal_runs_alone() {
 #[test]
 fn lanes_of_reinforce_without_baseline_equal_runs_alone() {
     for update in [UpdateMode::Step, UpdateMode::Episode] {
-        check(RunConfig {
+        check(Given {
             value: None,
             alpha_w: None,
             alpha_theta: 0.05,
@@ -277,15 +278,17 @@ fn lanes_of_reinforce_without_baseline_equal_runs_alone() {
 fn lanes_of_reinforce_on_flex_equals_solo_runs_past_256_steps() {
     // Acrobot's early episodes run to the 500-step cap: batches pad to 500 rows, and so must the
     // solo run, or flex's kernel for [rows, 128]·[128, 1] differs between the two.
-    let cfg = RunConfig {
+    let cfg = Given {
         env: EnvKind::Acrobot,
         max_steps: 500,
         update: Some(UpdateMode::Episode),
         episodes: 3,
         backend: Backend::Flex,
         ..config(Algo::Reinforce, ParamKind::Mlp)
-    };
-    assert_eq!(cfg.reinforce().pad_to, Some(500));
+    }
+    .resolve()
+    .expect("valid");
+    assert_eq!(cfg.reinforce().expect("REINFORCE").pad_to, Some(500));
     let cfgs: Vec<RunConfig> = [1u64, 2, 3]
         .iter()
         .map(|&seed| RunConfig { seed, ..cfg.clone() })
@@ -317,23 +320,21 @@ fn param_bits(agent: &Agent) -> Vec<u32> {
 
 #[test]
 fn direct_sgd_is_bit_identical_to_burns_sgd() {
-    let cfg = RunConfig {
-        policy: ParamKind::Mlp,
-        value: Some(ParamKind::Mlp),
-        ..crate::run::checkpoint::tests_config()
-    };
-    let spec = cfg.model_spec();
+    let cfg = crate::config::test_given(ParamKind::Mlp, ParamKind::Mlp);
+    let spec = cfg.clone().resolve().expect("valid").model_spec();
     for backend in [Backend::Ndarray, Backend::Flex] {
         for (algo, update) in [
             (Algo::ActorCritic, UpdateMode::Step),
             (Algo::Reinforce, UpdateMode::Episode),
         ] {
-            let cfg = RunConfig {
+            let cfg = Given {
                 algo,
                 update: Some(update),
                 backend,
                 ..cfg.clone()
-            };
+            }
+            .resolve()
+            .expect("valid");
             let mut bits = Vec::new();
             for burn_sgd in [false, true] {
                 let dev = backend.train_device();
@@ -361,15 +362,16 @@ fn direct_sgd_is_bit_identical_to_burns_sgd() {
 /// constant, and the velocities (bounds at float32's maximum) leave every feature unchanged.
 #[test]
 fn the_studys_fourier_features_are_constant_in_cartpoles_velocities() {
-    let cfg = RunConfig {
+    let cfg = Given {
         fourier_order: Some(5),
         study: crate::config::Study {
             study_fourier: true,
             ..Default::default()
         },
-        ..crate::run::checkpoint::tests_config()
-    };
-    cfg.validate().expect("valid");
+        ..crate::config::test_given(ParamKind::Linear, ParamKind::Linear)
+    }
+    .resolve()
+    .expect("valid");
     let crate::param::ValueSpec::Fourier(basis) = cfg.model_spec().value else {
         panic!("a linear value");
     };
@@ -398,7 +400,7 @@ fn the_studys_fourier_features_are_constant_in_cartpoles_velocities() {
 /// from its own stream (two uniforms a step), so each equals its run alone.
 #[test]
 fn lanes_with_a_gaussian_policy_equal_runs_alone() {
-    let gaussian = |cfg: RunConfig| RunConfig {
+    let gaussian = |cfg: Given| Given {
         env: EnvKind::Pendulum,
         distribution: crate::param::Distribution::Gaussian,
         max_steps: 30,
@@ -408,19 +410,19 @@ fn lanes_with_a_gaussian_policy_equal_runs_alone() {
     };
     // Pendulum's rewards are all negative, so until v̂ has learned every δ says "less likely":
     // σ widens, and a step much larger than these widens it to overflow within a few episodes.
-    let small = |cfg: RunConfig| RunConfig {
+    let small = |cfg: Given| Given {
         alpha_theta: 1e-6,
         alpha_w: Some(1e-4),
         ..cfg
     };
     for update in [UpdateMode::Step, UpdateMode::Episode] {
-        check(gaussian(small(RunConfig {
+        check(gaussian(small(Given {
             update: Some(update),
             ..config(Algo::Reinforce, ParamKind::Linear)
         })));
     }
     check(gaussian(small(config(Algo::ActorCritic, ParamKind::Linear))));
-    check(gaussian(small(RunConfig {
+    check(gaussian(small(Given {
         lambda_theta: Some(0.8),
         lambda_w: Some(0.8),
         ..config(Algo::ActorCritic, ParamKind::Linear)

@@ -85,7 +85,7 @@ fn a_run_folder_holds_config_records_summary_and_checkpoints() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).expect("config"))
             .expect("config parses");
     assert_eq!(
-        (cfg.episodes, cfg.seed, cfg.max_steps, cfg.fourier_order, cfg.hidden),
+        (cfg.episodes, cfg.seed, cfg.max_steps, cfg.fourier_order(), cfg.hidden()),
         (120, 3, 200, Some(15), None),
         "a linear run's config.json has no hidden size"
     );
@@ -265,8 +265,12 @@ fn the_study_profile_resolves_and_flags_win() {
     assert!(o.status.success(), "{}", stderr(&o));
     let c = config(&ac);
     assert_eq!(
-        (c["optimizer"].as_str(), c["hidden"].as_u64()),
-        (Some("adam"), Some(64))
+        (
+            c["optimizer"].as_str(),
+            c["policy"]["hidden"].as_u64(),
+            c["value"]["hidden"].as_u64()
+        ),
+        (Some("adam"), Some(64), Some(64))
     );
     assert_eq!(c["study"]["cosine_lr"], true);
     assert_eq!(c["study"]["flipped_critic"], true);
@@ -290,7 +294,7 @@ fn the_study_profile_resolves_and_flags_win() {
     assert!(o.status.success(), "{}", stderr(&o));
     let c = config(&linear);
     assert_eq!(
-        (c["optimizer"].as_str(), c["fourier_order"].as_u64()),
+        (c["optimizer"].as_str(), c["value"]["fourier"]["order"].as_u64()),
         (Some("adam"), Some(7))
     );
     assert_eq!(c["study"]["logit_ascent"], false);
