@@ -64,6 +64,9 @@ pub enum Command {
     Plot(PlotArgs),
     /// Run a saved policy without learning and report its returns.
     Evaluate(EvaluateArgs),
+    /// Compare methods with IQM, median, mean and optimality gap (stratified bootstrap CIs),
+    /// probability of improvement, performance profiles, tolerance intervals and Welch's tests.
+    Report(ReportArgs),
     /// Watch a saved policy: one episode as an animated GIF (or an SVG strip of frames).
     Render(RenderArgs),
     /// Replay recorded Gymnasium transitions one step at a time and compare the physics.
@@ -401,6 +404,10 @@ pub struct SweepArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
+    /// Then re-run the selected configuration (the best mean return) on K fresh seeds into
+    /// <out>/confirm, and print its score beside the sweep's: the best-of-sweep bias.
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
+    pub confirm: Option<usize>,
 }
 
 impl SweepArgs {
@@ -532,6 +539,122 @@ pub struct EvaluateArgs {
     pub csv: Option<PathBuf>,
     #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
+}
+
+/// A fraction in (0, 1).
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x < 1.0 => Ok(x),
+        _ => Err(format!("must be a number in (0, 1), got {s:?}")),
+    }
+}
+
+/// A finite number.
+fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("must be a finite number, got {s:?}")),
+    }
+}
+
+/// `none`, `table`, or a CSV file `task,low,high`.
+fn parse_normalize(s: &str) -> Result<pgrad::report::Normalize, String> {
+    Ok(match s {
+        "none" => pgrad::report::Normalize::None,
+        "table" => pgrad::report::Normalize::Table,
+        path => pgrad::report::Normalize::File(PathBuf::from(path)),
+    })
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ReportArgs {
+    /// A method: a name and its run folders, sweep folders or subsets of a sweep's runs
+    /// (NAME=DIR[,DIR…]); repeatable. Its runs on one task must differ only in their seed.
+    #[arg(long = "method", value_parser = pgrad::report::parse_method)]
+    pub methods: Vec<(String, Vec<PathBuf>)>,
+    /// A run's score: its mean return over all training episodes, over the last 100, or an
+    /// evaluation of its checkpoint.
+    #[arg(long, value_parser = choice::<pgrad::report::ScoreKind>(), default_value = "mean")]
+    pub score: pgrad::report::ScoreKind,
+    /// `--score eval`: evaluation episodes per run.
+    #[arg(long, default_value_t = 100, value_parser = at_least(1), allow_negative_numbers = true)]
+    pub eval_episodes: usize,
+    /// `--score eval`: sample actions from π (greedy by default).
+    #[arg(long)]
+    pub stochastic: bool,
+    /// `--score eval`: the final checkpoint or the best one.
+    #[arg(long, value_parser = choice::<pgrad::report::CheckpointKind>(), default_value = "final")]
+    pub checkpoint: pgrad::report::CheckpointKind,
+    /// `--score eval`: the seed of the evaluation episodes.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub eval_seed: u64,
+    /// Per-task normalisation: none, pgrad's table (a random policy's return to the solved
+    /// threshold), or a CSV file with columns task,low,high.
+    #[arg(long, value_parser = parse_normalize, default_value = "table")]
+    pub normalize: pgrad::report::Normalize,
+    /// Bootstrap replications of the aggregates and the probabilities of improvement.
+    #[arg(long, default_value_t = 50_000, value_parser = at_least(100), allow_negative_numbers = true)]
+    pub reps: usize,
+    /// Bootstrap replications of the performance profiles and the sample-efficiency curves.
+    #[arg(long, default_value_t = 2_000, value_parser = at_least(100), allow_negative_numbers = true)]
+    pub curve_reps: usize,
+    /// The intervals' confidence.
+    #[arg(long, default_value_t = 0.95, value_parser = fraction, allow_negative_numbers = true)]
+    pub confidence: f64,
+    /// The seed of every bootstrap stream.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub seed: u64,
+    /// Thresholds of the performance profiles, comma-separated [default: 0 to 1 by 0.02].
+    #[arg(long, value_delimiter = ',', value_parser = finite, allow_negative_numbers = true)]
+    pub tau: Vec<f64>,
+    /// Points of the sample-efficiency curves.
+    #[arg(long, default_value_t = 20, value_parser = at_least(1), allow_negative_numbers = true)]
+    pub points: usize,
+    /// What the sample-efficiency curves' x counts.
+    #[arg(long, value_parser = choice::<pgrad::report::Axis>(), default_value = "episodes")]
+    pub x: pgrad::report::Axis,
+    /// The difference Welch's power analysis asks seeds for, in the score's units [default:
+    /// each pair's observed difference].
+    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    pub epsilon: Option<f64>,
+    /// A sweep whose best configuration's selection to resample (the best-of-sweep bias);
+    /// repeatable.
+    #[arg(long = "sweep")]
+    pub sweeps: Vec<PathBuf>,
+    /// Output folder [default: reports/<method>__<method>…].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print pgrad's normalisation table (every environment at its default cap) and exit.
+    #[arg(long)]
+    pub normalization_table: bool,
+}
+
+impl ReportArgs {
+    pub fn options(&self) -> pgrad::report::ReportOptions {
+        let defaults = pgrad::report::ReportOptions::new(self.methods.clone());
+        pgrad::report::ReportOptions {
+            score: self.score,
+            eval_episodes: self.eval_episodes,
+            stochastic: self.stochastic,
+            checkpoint: self.checkpoint,
+            eval_seed: self.eval_seed,
+            normalize: self.normalize.clone(),
+            reps: self.reps,
+            curve_reps: self.curve_reps,
+            confidence: self.confidence,
+            seed: self.seed,
+            tau: if self.tau.is_empty() {
+                defaults.tau.clone()
+            } else {
+                self.tau.clone()
+            },
+            points: self.points,
+            x: self.x,
+            epsilon: self.epsilon,
+            sweeps: self.sweeps.clone(),
+            ..defaults
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]

@@ -22,6 +22,7 @@ pub mod param;
 pub mod plot;
 pub mod progress;
 pub mod render;
+pub mod report;
 pub mod rng;
 pub mod run;
 pub mod stats;

@@ -12,7 +12,10 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use cli::{BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, SweepArgs, TableArgs, TrainArgs, VerifyArgs};
+use cli::{
+    BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, ReportArgs, SweepArgs, TableArgs, TrainArgs,
+    VerifyArgs,
+};
 use pgrad::bail_usage;
 use pgrad::config::ConfigError;
 use pgrad::env::verify;
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::Table(args) => cmd_table(&args),
         Command::Plot(args) => cmd_plot(&args),
         Command::Evaluate(args) => cmd_evaluate(&args),
+        Command::Report(args) => cmd_report(&args),
         Command::Render(args) => cmd_render(&args),
         Command::VerifyEnv(args) => cmd_verify(&args),
         Command::Bench(args) => cmd_bench(&args),
@@ -183,8 +187,56 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
     }
     if pgrad::stop::requested() {
         println!("interrupted: run the same sweep again to resume it");
+        return Ok(exit_code());
+    }
+    if let (Some(k), Some(best)) = (args.confirm, rows.first()) {
+        confirm(&sweep, best, k, &out, jobs, args, cadence)?;
     }
     Ok(exit_code())
+}
+
+/// `--confirm K`: the sweep's selected configuration (the best mean return) on K fresh seeds,
+/// beside the sweep's own score of it; the gap is the best-of-sweep bias.
+fn confirm(
+    sweep: &pgrad::sweep::Sweep,
+    best: &table::TableRow,
+    k: usize,
+    out: &std::path::Path,
+    jobs: usize,
+    args: &SweepArgs,
+    cadence: pgrad::run::Cadence,
+) -> Result<()> {
+    let fresh = sweep.confirmation(&best.config, k);
+    let folder = out.join(pgrad::sweep::CONFIRM_FOLDER);
+    sweep::run_sweep(
+        &fresh,
+        &folder,
+        jobs,
+        None,
+        args.vectorise,
+        args.settings.quiet,
+        cadence,
+    )?;
+    if pgrad::stop::requested() {
+        println!("interrupted: run the same sweep again to finish its confirmation");
+        return Ok(());
+    }
+    let (runs, _) = table::collect_runs(std::slice::from_ref(&folder))?;
+    let rows = table::aggregate(&runs);
+    table::write_tables(&rows, &folder)?;
+    if let Some(confirmed) = rows.first() {
+        println!(
+            "selected {}: mean return {:.2} over the sweep's {} seeds, {:.2} over {} fresh seeds (in {}): best-of-sweep bias {:+.2} (the sweep's score minus the fresh one)",
+            pgrad::config::run_name(&best.config).rsplit_once("__s").map_or("", |(head, _)| head),
+            best.mean_return,
+            best.seeds,
+            confirmed.mean_return,
+            confirmed.seeds,
+            folder.display(),
+            best.mean_return - confirmed.mean_return
+        );
+    }
+    Ok(())
 }
 
 /// A sweep's runs that failed: a failure of the work (exit 1), not of its input.
@@ -260,6 +312,33 @@ fn cmd_evaluate(args: &EvaluateArgs) -> Result<ExitCode> {
         if ev.solved() { "solved" } else { "not solved" },
         ev.solved_threshold
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_report(args: &ReportArgs) -> Result<ExitCode> {
+    if args.normalization_table {
+        print!("{}", pgrad::report::normalize::markdown_table());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let options = args.options();
+    let report = pgrad::report::report(&options)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        let names: Vec<&str> = options.methods.iter().map(|(n, _)| n.as_str()).collect();
+        PathBuf::from("reports").join(names.join("__"))
+    });
+    pgrad::report::write_report(&report, &out)?;
+    for a in report.aggregates.iter().filter(|a| a.metric == "iqm") {
+        println!("{}: IQM {:.3} [{:.3}, {:.3}]", a.method, a.estimate, a.lower, a.upper);
+    }
+    for p in &report.improvement {
+        if report.methods.iter().position(|m| m.name == p.x) < report.methods.iter().position(|m| m.name == p.y) {
+            println!(
+                "P({} > {}) = {:.3} [{:.3}, {:.3}]",
+                p.x, p.y, p.estimate, p.lower, p.upper
+            );
+        }
+    }
+    println!("report.md, CSVs and figures in {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -19,6 +19,8 @@ pub enum Stream {
     Evaluation = 3,
     /// Evaluation episodes of the initialisation filter.
     InitFilter = 4,
+    /// A report's bootstrap (index = which statistic of which method or pair).
+    Bootstrap = 5,
 }
 
 /// The ChaCha12 stream keyed by `(seed, purpose, index)`.

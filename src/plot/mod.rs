@@ -4,6 +4,8 @@
 
 mod draw;
 
+pub(crate) use draw::COLOURS;
+
 use crate::bail_usage;
 use crate::config::{RunConfig, Setting, SETTINGS};
 use crate::error::{usage, Usage};

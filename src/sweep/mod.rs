@@ -32,6 +32,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
+/// The folder inside a sweep's where `--confirm K` puts the selected configuration's fresh seeds.
+pub const CONFIRM_FOLDER: &str = "confirm";
+
 /// Largest number of runs one sweep may expand to.
 pub const MAX_SWEEP_RUNS: usize = 10_000;
 
@@ -79,6 +82,23 @@ impl Sweep {
             }
         }
         runs
+    }
+
+    /// The sweep that re-runs the configuration `best` (one of this sweep's, without its seed) on
+    /// `k` fresh seeds, those after the grid's (`pgrad sweep --confirm K`, into [`CONFIRM_FOLDER`]).
+    pub fn confirmation(&self, best: &RunConfig, k: usize) -> Sweep {
+        let next = self.grid.seeds.iter().max().map_or(0, |s| s + 1);
+        Sweep {
+            base: best.clone(),
+            grid: Grid {
+                alpha_theta: vec![best.alpha_theta],
+                alpha_w: vec![best.alpha_w().unwrap_or(1.0)],
+                fourier_order: vec![best.fourier_order().unwrap_or(crate::config::DEFAULT_FOURIER_ORDER)],
+                hidden: best.hidden().into_iter().collect(),
+                seeds: (next..next + k as u64).collect(),
+                paired: false,
+            },
+        }
     }
 
     pub fn validate(&self) -> Result<()> {

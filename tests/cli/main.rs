@@ -10,6 +10,7 @@ mod killed;
 mod readme;
 mod reliability;
 mod render;
+mod report;
 mod reproduce;
 mod sweep;
 mod train;

@@ -13,6 +13,7 @@ fn every_flag_in_help_is_in_the_readme_tables() {
         ("table", &["table"]),
         ("plot", &["plot"]),
         ("evaluate", &["evaluate"]),
+        ("report", &["report"]),
         ("render", &["render"]),
         ("verify-env", &["verify-env"]),
         ("bench", &["bench"]),

@@ -1,0 +1,178 @@
+//! `pgrad report`: the files other tools read, reproducibility by seed, and one-line errors on
+//! bad input.
+
+use crate::common::*;
+use std::path::Path;
+
+/// A sweep of `seeds` seeds of 8 episodes into `out`, with extra flags.
+fn seeds(out: &Path, seeds: &str, extra: &[&str]) {
+    let mut args = vec!["sweep", "--quiet", "--episodes", "8", "--seeds", seeds, "--out"];
+    let out = out.to_str().expect("utf-8");
+    args.push(out);
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+fn method(name: &str, dirs: &[&Path]) -> String {
+    let dirs: Vec<&str> = dirs.iter().map(|d| d.to_str().expect("utf-8")).collect();
+    format!("{name}={}", dirs.join(","))
+}
+
+#[test]
+fn a_report_writes_its_files_with_their_columns_and_repeats_by_seed() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let t = tmp.path();
+    let (lin, mlp, alin, amlp) = (t.join("lin"), t.join("mlp"), t.join("alin"), t.join("amlp"));
+    seeds(&lin, "0..4", &[]);
+    seeds(
+        &mlp,
+        "0..4",
+        &["--param", "mlp", "--alpha-theta", "2^-8", "--alpha-w", "2^-8"],
+    );
+    seeds(&alin, "0..4", &["--env", "acrobot", "--max-steps", "200"]);
+    seeds(
+        &amlp,
+        "0..4",
+        &["--env", "acrobot", "--max-steps", "200", "--param", "mlp"],
+    );
+    let (linear, network) = (method("linear", &[&lin, &alin]), method("mlp", &[&mlp, &amlp]));
+    let report = |out: &Path, seed: &str| {
+        let o = run(&[
+            "report",
+            "--method",
+            &linear,
+            "--method",
+            &network,
+            "--reps",
+            "2000",
+            "--seed",
+            seed,
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains("P(linear > mlp) = "), "{}", stdout(&o));
+    };
+    let (a, b, c) = (t.join("a"), t.join("b"), t.join("c"));
+    report(&a, "0");
+    report(&b, "0");
+    report(&c, "1");
+    let heads = [
+        ("scores.csv", "method,task,run,seed,score,normalized", 16),
+        ("aggregates.csv", "method,metric,estimate,lower,upper", 8),
+        ("probability_of_improvement.csv", "x,y,estimate,lower,upper", 2),
+        (
+            "performance_profile.csv",
+            "method,kind,tau,fraction,lower,upper",
+            2 * 2 * 51,
+        ),
+        ("sample_efficiency.csv", "method,x,iqm,lower,upper", 2 * 8),
+        ("tolerance.csv", "method,task,n,lower,upper", 4),
+        ("welch.csv", "task,x,y,mean_x,mean_y,t,dof,p,seeds_needed", 2),
+    ];
+    for (file, head, rows) in heads {
+        let text = std::fs::read_to_string(a.join(file)).expect(file);
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some(head), "{file}");
+        assert_eq!(lines.count(), rows, "{file}");
+        assert_eq!(
+            text,
+            std::fs::read_to_string(b.join(file)).expect(file),
+            "{file}: same seed"
+        );
+    }
+    let aggregates = |d: &Path| std::fs::read_to_string(d.join("aggregates.csv")).expect("aggregates");
+    let bootstrapped = |d: &Path| -> String {
+        ["aggregates.csv", "performance_profile.csv", "sample_efficiency.csv"]
+            .map(|f| std::fs::read_to_string(d.join(f)).expect(f))
+            .concat()
+    };
+    assert_ne!(
+        bootstrapped(&a),
+        bootstrapped(&c),
+        "another bootstrap seed moves the intervals"
+    );
+    assert!(!bootstrapped(&a).contains("NaN"));
+    // The point estimates do not depend on the bootstrap: IQM, median, mean and gap agree.
+    let estimates = |d: &Path| -> Vec<String> {
+        aggregates(d)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
+            .collect()
+    };
+    assert_eq!(estimates(&a), estimates(&c));
+    // P(Y > X) = 1 − P(X > Y).
+    let poi = std::fs::read_to_string(a.join("probability_of_improvement.csv")).expect("poi");
+    let p: Vec<f64> = poi
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).expect("estimate").parse().expect("number"))
+        .collect();
+    assert!((p[0] + p[1] - 1.0).abs() < 1e-12, "{p:?}");
+    for f in [
+        "report.md",
+        "report.json",
+        "aggregates.png",
+        "performance_profile.png",
+        "probability_of_improvement.png",
+        "sample_efficiency.png",
+    ] {
+        assert!(a.join(f).exists(), "{f}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("report.json")).expect("json")).expect("parses");
+    assert_eq!(json["options"]["reps"], 2000);
+    assert_eq!(json["anchors"][0]["task"], "cartpole");
+}
+
+fn report_of(t: &Path, methods: &[String]) -> std::process::Output {
+    let mut args = vec!["report".to_string(), "--reps".into(), "200".into(), "--out".into()];
+    args.push(t.join("out").to_str().expect("utf-8").into());
+    for m in methods {
+        args.push("--method".into());
+        args.push(m.clone());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    run(&args)
+}
+
+#[test]
+fn bad_input_to_a_report_is_a_one_line_error() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let t = tmp.path();
+    let (two, other, acrobot, one, empty) = (
+        t.join("two"),
+        t.join("other"),
+        t.join("acrobot"),
+        t.join("one"),
+        t.join("empty"),
+    );
+    seeds(&two, "0..2", &[]);
+    seeds(&other, "0..2", &["--alpha-theta", "0.02"]);
+    seeds(&acrobot, "0..2", &["--env", "acrobot", "--max-steps", "100"]);
+    // Acrobot at cap 100: a random policy scores −100, and so does the solved threshold.
+    assert_input_error(&report_of(t, &[method("a", &[&acrobot])]), "cannot be normalised");
+    seeds(&one, "0", &[]);
+    std::fs::create_dir(&empty).expect("mkdir");
+    let report = |methods: &[String]| report_of(t, methods);
+    assert_input_error(&report(&[]), "at least one --method");
+    assert_input_error(&report(&[method("a", &[&empty])]), "no finished runs");
+    assert_input_error(&report(&[method("a", &[&one])]), "at least 2 seeds");
+    assert_input_error(&report(&[method("a", &[&two, &other])]), "α_θ 0.01 vs 0.02");
+    assert_input_error(
+        &report(&[method("a", &[&two]), method("b", &[&acrobot])]),
+        "different tasks",
+    );
+    assert_input_error(&report(&[method("a", &[&two]), method("a", &[&other])]), "given twice");
+    assert_input_error(&run(&["report", "--method", "nameless"]), "NAME=DIR");
+    // A score that is not finite (a summary whose mean return is null).
+    let runs = run_dirs(&two);
+    let summary = runs[0].join("summary.json");
+    let text = std::fs::read_to_string(&summary).expect("summary");
+    let mut json: serde_json::Value = serde_json::from_str(&text).expect("json");
+    json["mean_return"] = serde_json::Value::Null;
+    std::fs::write(&summary, json.to_string()).expect("write");
+    assert_input_error(&report(&[method("a", &[&two])]), "not finite");
+}
