@@ -11,10 +11,9 @@ use crate::config::{RunConfig, Setting, SETTINGS};
 use crate::error::{usage, Usage};
 use crate::run::record::{read_episodes, EpisodeRow};
 use crate::run::{read_config, EPISODES_FILE};
-use crate::stats::{group_by, mean, sample_std};
+use crate::stats::{bootstrap, group_by, mean, sample_std};
 use anyhow::{anyhow, Context, Result};
 use plotters::prelude::*;
-use rand::{RngExt, SeedableRng};
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -33,7 +32,8 @@ pub enum Kind {
 pub enum Band {
     /// ±1 sample standard deviation across seeds.
     Std,
-    /// 95% bootstrap confidence interval of the mean over seeds (2000 resamples, percentile).
+    /// 95% bootstrap confidence interval of the mean over seeds (2000 resamples, percentile, as
+    /// `pgrad report`'s).
     Ci95,
     None,
 }
@@ -103,14 +103,17 @@ pub fn trailing_average(xs: &[f64], w: usize) -> Vec<f64> {
     out
 }
 
-/// Per episode: mean over the runs that reached it, and the band's lower and upper edges.
+/// Replications of the `ci95` band's bootstrap.
+const BAND_REPS: usize = 2000;
+
+/// Per episode: mean over the runs that reached it, and the band's lower and upper edges (the
+/// `ci95` band: the report's bootstrap percentile interval of the mean, on one seeded stream).
 pub fn mean_and_band(series: &[Vec<f64>], band: Band) -> Vec<(f64, f64, f64)> {
     let len = series.iter().map(Vec::len).max().unwrap_or(0);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(0x9e3779b97f4a7c15);
+    let mut rng = crate::rng::stream(0, crate::rng::Stream::Bootstrap, 0);
     (0..len)
         .map(|i| {
             let xs: Vec<f64> = series.iter().filter_map(|s| s.get(i).copied()).collect();
-            let n = xs.len() as f64;
             let m = mean(&xs);
             if xs.len() < 2 || band == Band::None {
                 return (m, m, m);
@@ -121,11 +124,8 @@ pub fn mean_and_band(series: &[Vec<f64>], band: Band) -> Vec<(f64, f64, f64)> {
                     (m, m - sd, m + sd)
                 }
                 _ => {
-                    let mut means: Vec<f64> = (0..2000)
-                        .map(|_| (0..xs.len()).map(|_| xs[rng.random_range(0..xs.len())]).sum::<f64>() / n)
-                        .collect();
-                    means.sort_by(f64::total_cmp);
-                    (m, means[50], means[1949])
+                    let ci = bootstrap::stratified(&[xs], BAND_REPS, 0.95, &mut rng, |s, out| out.push(mean(&s[0])))[0];
+                    (m, ci.lower, ci.upper)
                 }
             }
         })

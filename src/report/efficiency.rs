@@ -1,10 +1,10 @@
 //! Sample-efficiency curves: the IQM of normalised scores at K points of training, with
 //! stratified-bootstrap bands resampled independently at each point (as rliable's curves).
 
-use super::bootstrap::{self, Interval};
 use super::methods::{Method, Task};
 use super::normalize::Anchors;
 use super::{aggregate, Axis};
+use crate::stats::bootstrap::{self, Interval};
 use rand::rngs::StdRng;
 
 /// The trailing window a curve point scores a run by: its last 100 episodes (fewer early on).

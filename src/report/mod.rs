@@ -7,7 +7,6 @@
 //! bootstrap draws from its own stream of the report's seed, so a report is reproducible.
 
 pub mod aggregate;
-pub mod bootstrap;
 pub mod efficiency;
 mod figures;
 pub mod improvement;
@@ -27,10 +26,10 @@ use crate::choices::Choices;
 use crate::env::EnvKind;
 use crate::evaluate::{evaluate, EvalOptions};
 use crate::rng::{self, Stream};
+use crate::stats::bootstrap::{self, Interval};
 use crate::table::RunResult;
 use aggregate::Metric;
 use anyhow::Result;
-use bootstrap::Interval;
 use methods::Method;
 use normalize::Anchors;
 use profile::ProfileKind;

@@ -1,5 +1,8 @@
-//! The statistics every report shares (tables, plots, bench, the recorder, evaluation), written
-//! once, and the one way runs are grouped. Each is the textbook form, in f64, summed left to right.
+//! The statistics every report shares (tables, plots, bench, the recorder, evaluation, `pgrad
+//! report`), written once, and the one way runs are grouped. Each is the textbook form, in f64,
+//! summed left to right.
+
+pub mod bootstrap;
 
 /// The arithmetic mean; NaN for no values.
 pub fn mean(xs: &[f64]) -> f64 {
