@@ -29,9 +29,9 @@ START=$(date +%s)
 
 # Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
-  E200=6; E300=8; E600=9; E1000=10; E1500=12; E5000=15; SEEDS=0..1; SEEDS3=0..1; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3
+  E200=6; E300=8; E600=9; E1000=10; E1500=12; E5000=15; SEEDS=0..2; SEEDS3=0..2; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3; CONFIRM=2
 else
-  E200=200; E300=300; E600=600; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS3=0..3; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20
+  E200=200; E300=300; E600=600; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS3=0..3; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20; CONFIRM=10
 fi
 
 # Which reproduction the functions below write: `part book` or `part study`.
@@ -73,6 +73,35 @@ table() { # table NAME: copy a sweep's table into the results
   cp "$WORK/$1/table.md" "$RESULTS/$1.md"
   cp "$WORK/$1/table.csv" "$RESULTS/$1.csv"
 }
+report() { # report NAME ARGS...: `pgrad report` into $RESULTS/NAME/, its folders given relative to $WORK
+  outputs || return 0
+  local name=$1; shift
+  local out; out="$(cd "$RESULTS" && pwd)/$name"
+  local bin; bin="$(cd "$(dirname "$PGRAD")" && pwd)/$(basename "$PGRAD")"
+  (cd "$WORK" && "$bin" report --out "$out" "$@" > /dev/null)
+  log "$PART: report $name"
+}
+best_rows() { # best_rows SWEEP K: a --method per configuration of the sweep's K best table rows
+  outputs || return 0
+  local prefix
+  for prefix in $(awk -F, -v k="$2" 'NR > 1 && NR <= k + 1 { printf "M%s__at%s__aw%s\n", $5, $7, $8 }' "$WORK/$1/table.csv"); do
+    printf -- "--method\n%s=%s\n" "$prefix" "$(cd "$WORK" && ls -d "$1/runs/${prefix}__s"* | paste -sd, -)"
+  done
+}
+evaluation() { # evaluation: the study's conclusions by the statistics of pgrad report (#28)
+  local rows=()
+  if outputs; then mapfile -t rows < <(best_rows table1 3); fi
+  # Table 1's three best rows with their tolerance intervals, and its best-of-sweep bias: the
+  # selected row was re-run on fresh seeds by `sweep --confirm`.
+  report report_table1_best_rows "${rows[@]}" --sweep table1
+  # Linear against network, REINFORCE with baseline on CartPole (Fig. 5) and Acrobot (Fig. 13).
+  report report_linear_vs_network --method linear=fig05_linear,fig13_linear --method network=fig05_mlp,fig13_mlp
+  # REINFORCE against actor-critic, networks, by each run's last 100 episodes (their runs differ in
+  # length): Figures 5 and 13 against the long actor-critic runs of Figures 9 and 15.
+  report report_reinforce_vs_actor_critic --score last100 --method reinforce=fig05_mlp,fig13_mlp \
+    --method actor-critic=fig09_cartpole_ac_long,fig15_acrobot_ac_long
+}
+
 merge() { # merge NAME DIRS...: one table of several sweeps, into the results
   local name=$1; shift
   pgrad_table "$@" --out "$WORK/$name"
@@ -130,7 +159,7 @@ exploration() { # exploration THRESHOLD TITLE-SUFFIX: Figures 6 and 7
 book() {
 # 6.1.1 CartPole, REINFORCE with baseline: Table 1 (linear) and Figures 3, 4 (neural).
 sweep table1 --env cartpole --algo reinforce --param linear --fourier-order 5,15,30 \
-  --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300
+  --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300 --confirm $CONFIRM
 table table1
 sweep fig03_cartpole_reinforce_mlp --env cartpole --algo reinforce --param mlp \
   --alpha-theta 2^-8,2^-10,2^-12,2^-14 --alpha-w 2^-6,2^-9 --episodes $E300
@@ -340,6 +369,7 @@ for m in models/*.pgrad; do
   log "render $m"
 done
 
+evaluation
 }
 
 study() {
@@ -356,7 +386,7 @@ plot fig13_acrobot_linear_vs_mlp.png "$WORK/fig13_linear" "$WORK/fig13_mlp" --sm
 
 # Tables 1 and 2 with 10 seeds, each of the study's numbers beside pgrad's spread.
 SWEEP_SEEDS=$SEEDS10 sweep table1 --env cartpole --algo reinforce --param linear --fourier-order 5,15,30 \
-  --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300
+  --alpha-theta 0.0001,0.001,0.01 --alpha-w 0.001,0.01,0.02 --episodes $E300 --confirm $CONFIRM
 against_study table1 scripts/study/table1.csv
 SWEEP_SEEDS=$SEEDS10 sweep table2 --env acrobot --algo reinforce --param linear --fourier-order 10,15 \
   --alpha-theta 0.1,0.3 --alpha-w 0.01,0.02 --episodes $E300
@@ -418,6 +448,7 @@ ablation ablation_cartpole_reinforce_mlp --env cartpole --algo reinforce --param
 ablation ablation_cartpole_ac_mlp --env cartpole --algo actor-critic --param mlp \
   --alpha-theta 2^-12 --alpha-w 2^-12 --episodes $E300 -- adam cosine-lr flipped-critic
 
+evaluation
 }
 
 # PARTS (default "book study"): which reproductions to run. The study's sweeps go first: its

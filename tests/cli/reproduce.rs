@@ -45,6 +45,31 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         let md = read(study.join(format!("{table}.md")));
         assert!(md.contains(", study "), "{table} is not under the profile: {md}");
     }
+    // The study's conclusions by `pgrad report`, in both parts: Table 1's best rows and the bias
+    // of its selection (confirmed on fresh seeds), linear against network, REINFORCE against
+    // actor-critic.
+    for dir in [&book, &study] {
+        let best = read(dir.join("report_table1_best_rows/report.md"));
+        assert!(
+            best.contains("## Best of sweep: table1") && best.contains("fresh seeds it scores"),
+            "{best}"
+        );
+        for (report, methods) in [
+            ("report_linear_vs_network", "linear,network"),
+            ("report_reinforce_vs_actor_critic", "reinforce,actor-critic"),
+        ] {
+            let poi = read(dir.join(report).join("probability_of_improvement.csv"));
+            assert!(
+                poi.lines().nth(1).is_some_and(|l| l.starts_with(methods)),
+                "{report}: {poi}"
+            );
+            let scores = read(dir.join(report).join("scores.csv"));
+            assert!(
+                scores.contains(",cartpole,") && scores.contains(",acrobot,"),
+                "{report}"
+            );
+        }
+    }
     // Tables 1 and 2 are the study's full grids, and every one of its numbers has a row beside it.
     for (table, rows) in [("table1", 27), ("table2", 8)] {
         for dir in [&book, &study] {
