@@ -269,6 +269,12 @@ fn score_of(options: &ReportOptions, run: &RunResult) -> Result<f64> {
                 CheckpointKind::Final => crate::run::CHECKPOINT_FILE,
                 CheckpointKind::Best => crate::run::BEST_CHECKPOINT_FILE,
             };
+            if options.checkpoint == CheckpointKind::Best && !run.dir.join(file).exists() {
+                crate::bail_usage!(
+                    "{} has no {file}: a run writes its best checkpoint once it has 100 episodes (use --checkpoint final)",
+                    run.dir.display()
+                );
+            }
             let opts = EvalOptions {
                 episodes: options.eval_episodes,
                 greedy: !options.stochastic,

@@ -125,6 +125,67 @@ fn a_report_writes_its_files_with_their_columns_and_repeats_by_seed() {
         serde_json::from_str(&std::fs::read_to_string(a.join("report.json")).expect("json")).expect("parses");
     assert_eq!(json["options"]["reps"], 2000);
     assert_eq!(json["anchors"][0]["task"], "cartpole");
+
+    // The other scores, a normalisation file, and curves over environment steps.
+    let anchors = t.join("anchors.csv");
+    std::fs::write(&anchors, "task,low,high\ncartpole,0,200\nacrobot,-200,0\n").expect("write");
+    let other = |out: &Path, extra: &[&str]| -> String {
+        let mut args = vec![
+            "report", "--method", &linear, "--method", &network, "--reps", "200", "--out",
+        ];
+        args.push(out.to_str().expect("utf-8"));
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        std::fs::read_to_string(out.join("scores.csv")).expect("scores")
+    };
+    let column = |csv: &str, i: usize| -> Vec<f64> {
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(i).expect("column").parse().expect("number"))
+            .collect()
+    };
+    let mean_scores = column(
+        &other(&t.join("d"), &["--normalize", anchors.to_str().expect("utf-8")]),
+        4,
+    );
+    let file_scores = std::fs::read_to_string(t.join("d/scores.csv")).expect("scores");
+    for line in file_scores.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (score, normalized): (f64, f64) = (f[4].parse().expect("score"), f[5].parse().expect("normalized"));
+        let expected = if f[1] == "cartpole" {
+            score / 200.0
+        } else {
+            (score + 200.0) / 200.0
+        };
+        assert!((normalized - expected).abs() < 1e-12, "{line}");
+    }
+    let eval = other(&t.join("e"), &["--score", "eval", "--eval-episodes", "3"]);
+    assert_eq!(column(&eval, 4).len(), mean_scores.len());
+    assert_ne!(column(&eval, 4), mean_scores, "an evaluation is not the training mean");
+    assert_eq!(eval, other(&t.join("e2"), &["--score", "eval", "--eval-episodes", "3"]));
+    // 8-episode runs have no best checkpoint (it is written from 100 episodes on).
+    let best = run(&[
+        "report",
+        "--method",
+        &linear,
+        "--score",
+        "eval",
+        "--checkpoint",
+        "best",
+        "--out",
+        t.join("f").to_str().expect("utf-8"),
+    ]);
+    assert_input_error(&best, "once it has 100 episodes");
+    other(&t.join("s"), &["--x", "steps", "--points", "5"]);
+    let curve = std::fs::read_to_string(t.join("s/sample_efficiency.csv")).expect("curve");
+    let xs: Vec<u64> = curve
+        .lines()
+        .skip(1)
+        .take(5)
+        .map(|l| l.split(',').nth(1).expect("x").parse().expect("x"))
+        .collect();
+    assert!(xs.windows(2).all(|w| w[0] < w[1]) && xs[4] > 100, "steps: {xs:?}");
 }
 
 fn report_of(t: &Path, methods: &[String]) -> std::process::Output {
