@@ -9,7 +9,7 @@ use pgrad::config::{
 };
 use pgrad::env::{ActionSpace, EnvKind};
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
-use pgrad::param::{Distribution, FourierKind};
+use pgrad::param::{Activation, Distribution, FourierKind, Hidden, Init};
 use pgrad::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, Grid, ShardArg, Sweep, Vectorise};
 use std::path::PathBuf;
 
@@ -175,6 +175,14 @@ pub struct SettingsArgs {
     /// [default: sgd; with --profile study, adam for networks]
     #[arg(long, value_parser = choice::<OptimizerKind>())]
     pub optimizer: Option<OptimizerKind>,
+    /// The networks' nonlinearity after each hidden layer [default: relu].
+    #[arg(long, value_parser = choice::<Activation>())]
+    pub activation: Option<Activation>,
+    /// How the networks' layers start: Xavier-uniform with zero biases, or orthogonal with zero
+    /// biases and Stable-Baselines3's gains (√2 hidden, 0.01 the policy's output, 1 the value's)
+    /// [default: xavier].
+    #[arg(long, value_parser = choice::<Init>())]
+    pub init: Option<Init>,
     /// Floor π at ε for acting and in ∇ln π, as the book's authors' short-corridor code does
     /// (0.05 there); ε in (0, 1/actions).
     #[arg(long, allow_negative_numbers = true)]
@@ -239,7 +247,7 @@ impl SettingsArgs {
         alpha_theta: f64,
         alpha_w: f64,
         fourier_order: Option<usize>,
-        hidden: Option<usize>,
+        hidden: Option<Hidden>,
         seed: u64,
     ) -> Result<RunConfig, ConfigError> {
         let profile = self.profile_defaults();
@@ -255,7 +263,9 @@ impl SettingsArgs {
                 ActionSpace::Interval { .. } => Distribution::Gaussian,
             }),
             value,
-            hidden: Some(hidden.unwrap_or(profile.hidden)),
+            hidden: Some(hidden.unwrap_or(Hidden::one(profile.hidden))),
+            activation: self.activation,
+            init: self.init,
             fourier_order: Some(fourier_order.unwrap_or(profile.fourier_order)),
             fourier_basis: Some(self.fourier_basis),
             value_input: Some(self.value_input),
@@ -311,9 +321,10 @@ pub struct TrainArgs {
     pub settings: SettingsArgs,
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
-    /// Hidden units of the MLPs [default: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
-    #[arg(long, allow_negative_numbers = true)]
-    pub hidden: Option<usize>,
+    /// Hidden units of the MLPs, layer by layer: 128, or 64x64 for two layers [default: 128 for
+    /// REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
+    #[arg(long, value_parser = Hidden::parse, allow_negative_numbers = true)]
+    pub hidden: Option<Hidden>,
     /// Fourier order M of the linear value [default: 15; with --profile study, 5 for REINFORCE
     /// and 3 for actor-critic].
     #[arg(long, allow_negative_numbers = true)]
@@ -348,7 +359,7 @@ impl TrainArgs {
             self.alpha_theta,
             self.alpha_w,
             self.fourier_order,
-            self.hidden,
+            self.hidden.clone(),
             self.seed,
         )
     }
@@ -371,9 +382,9 @@ pub struct SweepArgs {
     /// Fourier orders M, comma-separated.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub fourier_order: Vec<usize>,
-    /// Hidden sizes, comma-separated.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
-    pub hidden: Vec<usize>,
+    /// Hidden sizes, comma-separated; 64x64 is two layers (so 64,64x64 is two configurations).
+    #[arg(long, value_delimiter = ',', value_parser = Hidden::parse, allow_negative_numbers = true)]
+    pub hidden: Vec<Hidden>,
     /// Seeds: a list and/or ranges, e.g. 0..5 (0 to 4) or 0,3,7 [default: 0].
     #[arg(long, value_parser = seed_list)]
     pub seeds: Option<SeedList>,
@@ -420,7 +431,7 @@ impl SweepArgs {
             first(&grid.alpha_theta),
             first(&grid.alpha_w),
             grid.fourier_order.first().copied(),
-            grid.hidden.first().copied(),
+            grid.hidden.first().cloned(),
             0,
         )?;
         Ok(Sweep { base, grid })

@@ -10,6 +10,7 @@ use crate::bail_usage;
 use crate::config::{RunConfig, SETTINGS};
 use crate::error::Usage;
 use crate::markdown::{self, column};
+use crate::param::Hidden;
 use crate::table::{Key, TableRow};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -29,7 +30,7 @@ pub struct ReferenceRow {
     #[serde(default)]
     pub alpha_w: Option<f64>,
     #[serde(default)]
-    pub hidden: Option<usize>,
+    pub hidden: Option<Hidden>,
     pub mean_return: f64,
     #[serde(default)]
     pub std_return: Option<f64>,
@@ -41,7 +42,8 @@ pub struct Compared {
     pub fourier_order: Option<usize>,
     pub alpha_theta: f64,
     pub alpha_w: Option<f64>,
-    pub hidden: Option<usize>,
+    #[serde(serialize_with = "crate::param::serialize_written")]
+    pub hidden: Option<Hidden>,
     pub reference_mean: f64,
     pub reference_std: Option<f64>,
     pub seeds: usize,
@@ -89,7 +91,7 @@ pub fn compare(rows: &[TableRow], reference: &[ReferenceRow]) -> Result<Vec<Comp
                             (a, b) => a.is_none() && b.is_none(),
                         }
                         && r.fourier_order.is_none_or(|m| t.fourier_order == Some(m))
-                        && r.hidden.is_none_or(|h| t.hidden == Some(h))
+                        && r.hidden.as_ref().is_none_or(|h| t.hidden.as_ref() == Some(h))
                 })
                 .collect();
             let t = match matches[..] {
@@ -119,7 +121,7 @@ pub fn compare(rows: &[TableRow], reference: &[ReferenceRow]) -> Result<Vec<Comp
                 fourier_order: t.fourier_order,
                 alpha_theta: t.alpha_theta,
                 alpha_w: t.alpha_w,
-                hidden: t.hidden,
+                hidden: t.hidden.clone(),
                 reference_mean: r.mean_return,
                 reference_std: r.std_return,
                 seeds: t.seeds,
@@ -148,7 +150,7 @@ pub fn markdown(compared: &[Compared], reference_name: &str) -> String {
         fourier_order: c.fourier_order,
         alpha_theta: c.alpha_theta,
         alpha_w: c.alpha_w,
-        hidden: c.hidden,
+        hidden: c.hidden.clone(),
     };
     let mut columns = Key::columns(show_m, show_h, key);
     columns.extend([

@@ -4,6 +4,7 @@
 use crate::bail_usage;
 use crate::config::{step_size, ParamKind, RunConfig, SETTINGS};
 use crate::markdown::{self, column, Column};
+use crate::param::Hidden;
 use crate::run::fsio::write_atomic;
 use crate::run::record::{RunStatus, Summary};
 use crate::run::{read_config, SUMMARY_FILE};
@@ -65,7 +66,8 @@ pub struct TableRow {
     pub policy: String,
     pub value: String,
     pub fourier_order: Option<usize>,
-    pub hidden: Option<usize>,
+    #[serde(serialize_with = "crate::param::serialize_written")]
+    pub hidden: Option<Hidden>,
     pub alpha_theta: f64,
     /// None without a value.
     pub alpha_w: Option<f64>,
@@ -159,7 +161,7 @@ pub(crate) struct Key {
     pub fourier_order: Option<usize>,
     pub alpha_theta: f64,
     pub alpha_w: Option<f64>,
-    pub hidden: Option<usize>,
+    pub hidden: Option<Hidden>,
 }
 
 impl Key {
@@ -168,7 +170,7 @@ impl Key {
             fourier_order: r.fourier_order,
             alpha_theta: r.alpha_theta,
             alpha_w: r.alpha_w,
-            hidden: r.hidden,
+            hidden: r.hidden.clone(),
         }
     }
 

@@ -51,7 +51,11 @@ pub(super) fn basis_inputs(env: EnvKind, input: ValueInput, study_fourier: bool)
 impl RunConfig {
     pub fn model_spec(&self) -> ModelSpec {
         let env = self.env.make(1);
-        let network = |net: &Network| MlpSpec::one_layer(net.hidden, self.network_init());
+        let network = |net: &Network| MlpSpec {
+            hidden: net.hidden.clone(),
+            init: self.network_init(net),
+            activation: net.activation,
+        };
         let policy = match &self.policy {
             PolicyParam::Mlp(net) => PolicySpec::Mlp(network(net)),
             PolicyParam::Linear {
@@ -66,10 +70,10 @@ impl RunConfig {
                 },
             },
         };
-        let value = match self.value.as_ref().map(|v| v.param) {
+        let value = match self.value.as_ref().map(|v| &v.param) {
             None => ValueSpec::None,
-            Some(ValueParam::Mlp(net)) => ValueSpec::Mlp(network(&net)),
-            Some(ValueParam::Linear { fourier }) => ValueSpec::Fourier(self.basis(fourier)),
+            Some(ValueParam::Mlp(net)) => ValueSpec::Mlp(network(net)),
+            Some(ValueParam::Linear { fourier }) => ValueSpec::Fourier(self.basis(*fourier)),
         };
         ModelSpec {
             obs_dim: env.observation_dim(),
@@ -85,12 +89,13 @@ impl RunConfig {
         basis(self.env, fourier, self.study.study_fourier)
     }
 
-    /// How the networks start: Xavier-uniform with zero biases, or PyTorch's default.
-    fn network_init(&self) -> Init {
+    /// How a network starts: as its section says, or PyTorch's default under the study's
+    /// `torch-init`.
+    fn network_init(&self, net: &Network) -> Init {
         if self.study.torch_init {
             Init::Torch
         } else {
-            Init::Xavier
+            net.init
         }
     }
 

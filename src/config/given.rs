@@ -10,7 +10,7 @@ use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;
 use crate::learn::{OptimizerKind, Truncation, UpdateMode};
-use crate::param::{Distribution, FourierKind};
+use crate::param::{Activation, Distribution, FourierKind, Hidden, Init};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,7 +31,13 @@ pub struct Given {
     pub value: Option<ParamKind>,
     /// Hidden units of the MLP policy and value.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub hidden: Option<usize>,
+    pub hidden: Option<Hidden>,
+    /// The networks' activation (absent: ReLU).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub activation: Option<Activation>,
+    /// The networks' initialisation (absent: Xavier).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init: Option<Init>,
     /// The study's M: Fourier frequencies per observation entry (linear value only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fourier_order: Option<usize>,
@@ -94,6 +100,11 @@ fn default_init_filter_tries() -> usize {
 }
 
 impl Given {
+    /// Whether the policy or the value is a network (the network settings apply).
+    fn uses_network(&self) -> bool {
+        self.policy == ParamKind::Mlp || self.value == Some(ParamKind::Mlp)
+    }
+
     /// Whether a Fourier basis is used (the linear value's, or a linear policy's on Fourier
     /// features): the Fourier settings apply.
     fn uses_basis(&self) -> bool {
@@ -113,8 +124,20 @@ impl Given {
     }
 
     fn check(&self) -> Result<(), ConfigError> {
-        if let Some(h) = self.hidden {
+        for &h in self.hidden.iter().flat_map(|h| &h.0) {
             check_hidden(h)?;
+        }
+        if !self.uses_network() {
+            // Each names the flag that was given: neither applies without a network.
+            let without_network = "left at its default without a network (--param mlp or --value mlp)";
+            let activation = self.activation.unwrap_or_default();
+            if activation != Activation::Relu {
+                return Err(out_of_range("activation", without_network, activation.choice_name()));
+            }
+            let init = self.init.unwrap_or_default();
+            if init != Init::Xavier {
+                return Err(out_of_range("init", without_network, init.choice_name()));
+            }
         }
         if let Some(m) = self.fourier_order {
             check_fourier_order(m)?;
@@ -166,7 +189,10 @@ impl Given {
         let network = Network {
             hidden: self
                 .hidden
-                .unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
+                .clone()
+                .unwrap_or_else(|| Hidden::one(RunConfig::default_hidden(self.algo, self.env))),
+            activation: self.activation.unwrap_or_default(),
+            init: self.init.unwrap_or_default(),
         };
         // A basis with no varying input (the short corridor's) is the constant alone, whatever
         // M, and so neither its coupling nor what it reads applies.
@@ -189,7 +215,7 @@ impl Given {
             },
         };
         let policy = match self.policy {
-            ParamKind::Mlp => PolicyParam::Mlp(network),
+            ParamKind::Mlp => PolicyParam::Mlp(network.clone()),
             ParamKind::Linear => PolicyParam::Linear {
                 features: match self.policy_features.unwrap_or_default() {
                     PolicyFeatures::Obs => Features::Obs,
@@ -203,7 +229,7 @@ impl Given {
             // A value module always has a step size; a file without one never had a value.
             alpha_w: self.alpha_w.unwrap_or(0.0),
             param: match kind {
-                ParamKind::Mlp => ValueParam::Mlp(network),
+                ParamKind::Mlp => ValueParam::Mlp(network.clone()),
                 ParamKind::Linear => ValueParam::Linear { fourier },
             },
         });

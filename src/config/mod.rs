@@ -20,7 +20,7 @@ use crate::env::EnvKind;
 use crate::learn::OptimizerKind;
 #[cfg(test)]
 use crate::learn::{Truncation, UpdateMode};
-use crate::param::Distribution;
+use crate::param::{Distribution, Hidden};
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -115,7 +115,7 @@ impl RunConfig {
 
     /// The value's parameterisation; none without a value module.
     pub fn value_kind(&self) -> Option<ParamKind> {
-        self.value.map(|v| v.param.kind())
+        self.value.as_ref().map(|v| v.param.kind())
     }
 
     /// Whether there is a value module: a baseline (REINFORCE) or a critic (actor-critic).
@@ -125,23 +125,25 @@ impl RunConfig {
 
     /// α_w; none without a value module.
     pub fn alpha_w(&self) -> Option<f64> {
-        self.value.map(|v| v.alpha_w)
+        self.value.as_ref().map(|v| v.alpha_w)
     }
 
-    /// Hidden units of the networks (the policy's, else the value's); none without one.
-    pub fn hidden(&self) -> Option<usize> {
-        match (&self.policy, self.value.map(|v| v.param)) {
-            (PolicyParam::Mlp(net), _) => Some(net.hidden),
-            (_, Some(ValueParam::Mlp(net))) => Some(net.hidden),
-            _ => None,
-        }
+    /// The first network of the run (the policy's, else the value's); none without one.
+    pub fn network(&self) -> Option<&Network> {
+        let value = self.value.as_ref().and_then(|v| v.param.network());
+        self.policy.network().or(value)
+    }
+
+    /// The hidden widths of the networks (the policy's, else the value's); none without one.
+    pub fn hidden(&self) -> Option<Hidden> {
+        self.network().map(|n| n.hidden.clone())
     }
 
     /// The Fourier basis settings (the value's, else the policy features'); none without a
     /// basis, or with a constant one.
     pub fn fourier(&self) -> Option<Fourier> {
-        match (self.value.map(|v| v.param), &self.policy) {
-            (Some(ValueParam::Linear { fourier: Some(f) }), _) => Some(f),
+        match (self.value.as_ref().map(|v| &v.param), &self.policy) {
+            (Some(ValueParam::Linear { fourier: Some(f) }), _) => Some(*f),
             (
                 _,
                 PolicyParam::Linear {
@@ -191,10 +193,10 @@ impl RunConfig {
         value.into_iter().chain(self.policy.fourier_mut()).collect()
     }
 
-    /// This config with every network `hidden` wide (a sweep's axis; nothing without one).
-    pub fn with_hidden(mut self, hidden: usize) -> Self {
+    /// This config with every network of `hidden` widths (a sweep's axis; nothing without one).
+    pub fn with_hidden(mut self, hidden: &Hidden) -> Self {
         for net in self.networks() {
-            net.hidden = hidden;
+            net.hidden = hidden.clone();
         }
         self
     }
@@ -264,7 +266,9 @@ pub(crate) fn test_given(policy: ParamKind, value: ParamKind) -> Given {
         policy,
         distribution: Distribution::Softmax,
         value: Some(value),
-        hidden: Some(16),
+        hidden: Some(Hidden::one(16)),
+        activation: None,
+        init: None,
         fourier_order: Some(4),
         fourier_basis: None,
         value_input: None,
@@ -309,7 +313,7 @@ mod tests {
     #[test]
     fn resolving_keeps_only_the_settings_that_apply() {
         let linear = Given {
-            hidden: Some(32),
+            hidden: Some(Hidden::one(32)),
             fourier_order: Some(5),
             ..linear_given()
         }
@@ -329,7 +333,7 @@ mod tests {
         .expect("valid");
         assert_eq!(
             (mlp.hidden(), mlp.fourier_order()),
-            (Some(128), None),
+            (Some(Hidden::one(128)), None),
             "the default hidden size"
         );
         let mixed = Given {
@@ -391,7 +395,7 @@ mod tests {
     #[test]
     fn a_setting_out_of_range_is_an_error_even_where_it_does_not_apply() {
         let linear = Given {
-            hidden: Some(0),
+            hidden: Some(Hidden(vec![64, 0])),
             ..linear_given()
         };
         assert!(matches!(

@@ -5,7 +5,7 @@
 
 use super::{Algo, ParamKind, PolicyFeatures, ValueInput};
 use crate::learn::{Truncation, UpdateMode};
-use crate::param::FourierKind;
+use crate::param::{Activation, FourierKind, Hidden, Init};
 use serde::{Deserialize, Serialize};
 
 /// The algorithm, with the settings only it has.
@@ -37,12 +37,18 @@ impl Algorithm {
     }
 }
 
-/// A network's shape.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// A network's shape and start.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Network {
-    /// Hidden units of its one hidden layer.
-    pub hidden: usize,
+    /// The widths of its hidden layers (one layer is written as a bare number).
+    pub hidden: Hidden,
+    /// ReLU unless told otherwise (left out then).
+    #[serde(default, skip_serializing_if = "Activation::is_relu")]
+    pub activation: Activation,
+    /// Xavier unless told otherwise (left out then); the study's `torch-init` overrides it.
+    #[serde(default, skip_serializing_if = "Init::is_xavier")]
+    pub init: Init,
 }
 
 /// A Fourier basis over the observation (or the state).
@@ -85,7 +91,7 @@ pub enum PolicyParam {
 }
 
 /// The value's parameterisation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ValueParam {
     Mlp(Network),
@@ -97,7 +103,7 @@ pub enum ValueParam {
 }
 
 /// The value v̂(s, w) of a baseline or a critic, with its step size.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ValueSettings {
     pub alpha_w: f64,
     #[serde(flatten)]
@@ -122,6 +128,13 @@ impl PolicyParam {
     }
 
     pub fn network_mut(&mut self) -> Option<&mut Network> {
+        match self {
+            PolicyParam::Mlp(net) => Some(net),
+            PolicyParam::Linear { .. } => None,
+        }
+    }
+
+    pub fn network(&self) -> Option<&Network> {
         match self {
             PolicyParam::Mlp(net) => Some(net),
             PolicyParam::Linear { .. } => None,
@@ -161,6 +174,13 @@ impl ValueParam {
     }
 
     pub fn network_mut(&mut self) -> Option<&mut Network> {
+        match self {
+            ValueParam::Mlp(net) => Some(net),
+            ValueParam::Linear { .. } => None,
+        }
+    }
+
+    pub fn network(&self) -> Option<&Network> {
         match self {
             ValueParam::Mlp(net) => Some(net),
             ValueParam::Linear { .. } => None,

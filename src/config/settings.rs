@@ -93,6 +93,27 @@ pub const SETTINGS: &[Setting] = &[
         in_folder: |c| c.hidden().map(|h| h.to_string()),
     },
     Setting {
+        table: Some("activation"),
+        legend: Some(""),
+        always: false,
+        folder: None,
+        // Shown where it is not ReLU, so the study's tables read as before.
+        shown: |c| {
+            c.network()
+                .filter(|n| !n.activation.is_relu())
+                .and_then(|n| lower(n.activation))
+        },
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("init"),
+        legend: Some("init "),
+        always: false,
+        folder: None,
+        shown: |c| c.network().filter(|n| !n.init.is_xavier()).and_then(|n| lower(n.init)),
+        in_folder: NONE,
+    },
+    Setting {
         table: Some("episodes"),
         legend: None,
         always: false,

@@ -205,6 +205,13 @@ impl RunConfig {
 
     /// The study's choices that cannot go with another setting.
     fn validate_study(&self) -> Result<(), ConfigError> {
+        if self.study.torch_init && self.network().is_some_and(|n| n.init != crate::param::Init::Xavier) {
+            return Err(out_of_range(
+                "study",
+                "without torch-init when --init is given (both say how the networks start)",
+                "torch-init",
+            ));
+        }
         if self.study.study_fourier
             && self
                 .fourier()

@@ -123,7 +123,13 @@ mod tests {
         for backend in [Backend::Ndarray, Backend::Flex] {
             let dev = backend.train_device();
             let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-            let pol = MlpSpec::one_layer(32, crate::param::Init::Xavier).build(4, 3, Some(&mut rng), &dev);
+            let pol = MlpSpec::one_layer(32, crate::param::Init::Xavier).build(
+                4,
+                3,
+                crate::param::Head::Policy,
+                Some(&mut rng),
+                &dev,
+            );
             let phi = [0.1f32, -0.5, 0.3, 0.9, -1.2, 0.4, 0.05, 0.7, 0.6, -0.2, -0.9, 0.0];
             let (actions, c) = ([2usize, 0, 1], [0.7f32, -1.3, 2.1]);
             let grads_of = |loss: Tensor<1>| {

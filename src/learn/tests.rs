@@ -640,8 +640,8 @@ fn actor_critic_with_traces_on_networks_equals_the_box_by_hand() {
     for backend in BACKENDS {
         let dev = backend.train_device();
         let mut rng = rand::rngs::StdRng::seed_from_u64(4);
-        let policy = MlpSpec::one_layer(3, Init::Torch).build(2, 2, Some(&mut rng), &dev);
-        let value = MlpSpec::one_layer(3, Init::Torch).build(2, 1, Some(&mut rng), &dev);
+        let policy = MlpSpec::one_layer(3, Init::Torch).build(2, 2, crate::param::Head::Policy, Some(&mut rng), &dev);
+        let value = MlpSpec::one_layer(3, Init::Torch).build(2, 1, crate::param::Head::Value, Some(&mut rng), &dev);
         let (mut pi_hand, mut v_hand) = (
             HandMlp::of(&policy.layers[0], &policy.layers[1]),
             HandMlp::of(&value.layers[0], &value.layers[1]),

@@ -5,7 +5,7 @@
 //! ([`Init`]), and its activation. The batched and host forms (`batched.rs`, `host.rs`) walk the
 //! same layer list and call the same [`Activation`], so a new option is written here once.
 
-use super::init::torch_uniform;
+use super::init::{orthogonal, torch_uniform};
 use super::{host_param, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
 use burn::module::{Content, Devices, Module, ModuleDisplay, ModuleDisplayDefault, ModuleMapper, ModuleVisitor, Param};
 use burn::nn::Linear;
@@ -23,6 +23,10 @@ pub enum Activation {
     Relu,
     /// tanh x: Stable-Baselines3's policy and value networks.
     Tanh,
+}
+
+impl crate::choices::Choices for Activation {
+    const ALL: &'static [Self] = &[Activation::Relu, Activation::Tanh];
 }
 
 impl Activation {
@@ -62,6 +66,30 @@ impl Hidden {
     pub fn one(width: usize) -> Self {
         Hidden(vec![width])
     }
+
+    /// `128`, or `64x64` for two layers (commas already separate a sweep's values).
+    pub fn parse(s: &str) -> Result<Hidden, String> {
+        let widths: Result<Vec<usize>, _> = s.trim().split('x').map(|w| w.trim().parse::<usize>()).collect();
+        match widths {
+            Ok(w) if !w.is_empty() && w.iter().all(|&n| n > 0) => Ok(Hidden(w)),
+            _ => Err(format!(
+                "a network's hidden widths are whole numbers > 0 joined by x (128, 64x64), got {s:?}"
+            )),
+        }
+    }
+}
+
+/// `Option<Hidden>` as its written form (`64x64`), for CSV cells, where a list would spill into
+/// several columns (`#[serde(serialize_with = "…")]`).
+pub fn serialize_written<S: serde::Serializer>(h: &Option<Hidden>, s: S) -> Result<S::Ok, S::Error> {
+    h.as_ref().map(Hidden::to_string).serialize(s)
+}
+
+impl std::fmt::Display for Hidden {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let widths: Vec<String> = self.0.iter().map(usize::to_string).collect();
+        f.write_str(&widths.join("x"))
+    }
 }
 
 impl Serialize for Hidden {
@@ -80,11 +108,14 @@ impl<'de> Deserialize<'de> for Hidden {
         enum Widths {
             One(usize),
             Many(Vec<usize>),
+            /// `"64x64"`, as the flag writes it (a sweep's grid file).
+            Written(String),
         }
         match Widths::deserialize(d)? {
             Widths::One(width) => Ok(Hidden::one(width)),
             Widths::Many(widths) if !widths.is_empty() => Ok(Hidden(widths)),
             Widths::Many(_) => Err(serde::de::Error::custom("a network needs at least one hidden layer")),
+            Widths::Written(s) => Hidden::parse(&s).map_err(serde::de::Error::custom),
         }
     }
 }
@@ -122,16 +153,27 @@ impl MlpSpec {
 
     /// The network drawn from `rng` as `init` says (layer by layer, input first: weights
     /// row-major, then the bias), or all zeros without an RNG (a shell to load a checkpoint into).
-    pub fn build(&self, d_in: usize, d_out: usize, mut rng: Option<&mut StdRng>, device: &Device) -> Mlp {
-        let layers = self
-            .layer_dims(d_in, d_out)
+    /// `head` says whose output layer it is (the orthogonal init's gain).
+    pub fn build(&self, d_in: usize, d_out: usize, head: Head, mut rng: Option<&mut StdRng>, device: &Device) -> Mlp {
+        let dims = self.layer_dims(d_in, d_out);
+        let last = dims.len() - 1;
+        let layers = dims
             .into_iter()
-            .map(|(n_in, n_out)| {
+            .enumerate()
+            .map(|(l, (n_in, n_out))| {
                 let (w, b) = match (rng.as_deref_mut(), self.init) {
                     (Some(rng), Init::Xavier) => (xavier_uniform(rng, n_in, n_out), vec![0.0; n_out]),
                     (Some(rng), Init::Torch) => {
                         let w = torch_uniform(rng, n_in, n_in * n_out);
                         (w, torch_uniform(rng, n_in, n_out))
+                    }
+                    (Some(rng), Init::Orthogonal) => {
+                        let gain = if l == last {
+                            head.gain()
+                        } else {
+                            std::f64::consts::SQRT_2
+                        };
+                        (orthogonal(rng, n_in, n_out, gain), vec![0.0; n_out])
                     }
                     (None, _) => (vec![0.0; n_in * n_out], vec![0.0; n_out]),
                 };
@@ -141,6 +183,24 @@ impl MlpSpec {
         Mlp {
             layers,
             activation: self.activation,
+        }
+    }
+}
+
+/// Whose output layer a network's last layer is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Head {
+    Policy,
+    Value,
+}
+
+impl Head {
+    /// The orthogonal init's gain of the output layer: Stable-Baselines3's 0.01 for a policy (its
+    /// first actions nearly uniform), 1 for a value.
+    pub fn gain(self) -> f64 {
+        match self {
+            Head::Policy => 0.01,
+            Head::Value => 1.0,
         }
     }
 }

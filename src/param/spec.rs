@@ -1,6 +1,6 @@
 //! What is needed to rebuild a policy and a value: saved in every checkpoint.
 
-use super::{FourierBasis, FourierValue, HostPolicy, LinearPolicy, Mlp, MlpSpec, NoValue, Policy, Value};
+use super::{FourierBasis, FourierValue, Head, HostPolicy, LinearPolicy, Mlp, MlpSpec, NoValue, Policy, Value};
 use burn::module::Module;
 use burn::prelude::*;
 use rand::rngs::StdRng;
@@ -91,7 +91,9 @@ impl ModelSpec {
     /// shapes to load a checkpoint into.
     pub fn policy(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyPolicy {
         match self.policy {
-            PolicySpec::Mlp(ref mlp) => AnyPolicy::Mlp(mlp.build(self.obs_dim, self.policy_outputs(), rng, device)),
+            PolicySpec::Mlp(ref mlp) => {
+                AnyPolicy::Mlp(mlp.build(self.obs_dim, self.policy_outputs(), Head::Policy, rng, device))
+            }
             PolicySpec::Linear {
                 bias,
                 ref theta0,
@@ -109,7 +111,7 @@ impl ModelSpec {
 
     pub fn value(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyValue {
         match &self.value {
-            ValueSpec::Mlp(mlp) => AnyValue::Mlp(mlp.build(self.obs_dim, 1, rng, device)),
+            ValueSpec::Mlp(mlp) => AnyValue::Mlp(mlp.build(self.obs_dim, 1, Head::Value, rng, device)),
             ValueSpec::Fourier(basis) => AnyValue::Fourier(FourierValue::zeros(basis.clone(), device)),
             ValueSpec::None => AnyValue::None(NoValue { obs_dim: self.obs_dim }),
         }

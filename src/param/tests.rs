@@ -159,7 +159,7 @@ fn network_shapes() -> [MlpSpec; 3] {
 /// tested away from the initial point and ReLU units sit on both sides of 0.
 fn network(spec: &MlpSpec, d_in: usize, d_out: usize, seed: u64, device: &Device) -> Mlp {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let mut mlp = spec.build(d_in, d_out, Some(&mut rng), device);
+    let mut mlp = spec.build(d_in, d_out, Head::Policy, Some(&mut rng), device);
     for (l, layer) in mlp.layers.iter_mut().enumerate() {
         let n = layer.weight.dims()[1];
         let b: Vec<f32> = (0..n).map(|i| 0.3 * ((i + 7 * l) as f32).sin()).collect();
@@ -274,7 +274,7 @@ fn mlp_value_autodiff_agrees_with_finite_differences() {
 fn torch_init_draws_weights_and_biases_within_one_over_root_fan_in() {
     let make = |seed| {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-        MlpSpec::one_layer(128, Init::Torch).build(4, 2, Some(&mut rng), &dev())
+        MlpSpec::one_layer(128, Init::Torch).build(4, 2, Head::Policy, Some(&mut rng), &dev())
     };
     let (a, b) = (make(1), make(1));
     let all = |m: &Mlp| network_params(m);
@@ -297,7 +297,7 @@ fn mlp_init_is_xavier_uniform_with_zero_biases_and_reproducible() {
             init: Init::Xavier,
             activation: Activation::Tanh,
         };
-        deep.build(4, 2, Some(&mut rng), &dev())
+        deep.build(4, 2, Head::Policy, Some(&mut rng), &dev())
     };
     let (a, b, c) = (make(1), make(1), make(2));
     let (pa, pc) = (network_params(&a), network_params(&c));
@@ -343,12 +343,12 @@ fn mlp_records_name_layers_l1_l2_and_round_trip() {
     let bytes = mlp.clone().into_record().into_bytes().expect("record");
     let record = || burn::store::ModuleRecord::from_bytes(bytes.clone()).expect("record");
     let loaded = spec
-        .build(4, 2, None, &dev())
+        .build(4, 2, Head::Policy, None, &dev())
         .try_load_record(record())
         .expect("same shape");
     assert_eq!(network_params(&loaded), network_params(&mlp));
     assert_eq!(loaded.activation, Activation::Tanh);
-    let shallower = MlpSpec::one_layer(5, Init::Xavier).build(4, 2, None, &dev());
+    let shallower = MlpSpec::one_layer(5, Init::Xavier).build(4, 2, Head::Policy, None, &dev());
     assert!(shallower.try_load_record(record()).is_err());
 }
 
@@ -503,5 +503,39 @@ fn host_policy_computes_the_modules_logits() {
             }
         }
         assert!(policies.iter().all(|p| p.to_host().is_finite()));
+    }
+}
+
+/// The orthogonal init's gains by layer: √2 on hidden layers, the head's on the output layer
+/// (0.01 for a policy, 1 for a value), zero biases.
+#[test]
+fn orthogonal_networks_take_sb3s_gains_by_layer() {
+    let spec = MlpSpec {
+        hidden: Hidden(vec![8, 6]),
+        init: Init::Orthogonal,
+        activation: Activation::Tanh,
+    };
+    for (head, gain) in [(Head::Policy, 0.01), (Head::Value, 1.0)] {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(2);
+        let d_out = if head == Head::Policy { 2 } else { 1 };
+        let net = spec.build(4, d_out, head, Some(&mut rng), &dev());
+        let p = network_params(&net);
+        // Layer 1 is [4, 8]: its 4 rows are orthonormal × √2; the last is [6, d_out]: its
+        // columns are orthonormal × the head's gain.
+        let row = |w: &[f64], i: usize, n: usize| w[i * n..(i + 1) * n].iter().map(|x| x * x).sum::<f64>();
+        for i in 0..4 {
+            assert!((row(&p[0], i, 8) - 2.0).abs() < 1e-5, "{head:?} row {i}");
+        }
+        for o in 0..d_out {
+            let norm: f64 = (0..6).map(|i| p[4][i * d_out + o].powi(2)).sum();
+            assert!(
+                (norm - gain * gain).abs() < 1e-6 * gain.max(1e-2),
+                "{head:?} column {o}: {norm}"
+            );
+        }
+        assert!(
+            p.iter().skip(1).step_by(2).all(|b| b.iter().all(|&x| x == 0.0)),
+            "zero biases"
+        );
     }
 }

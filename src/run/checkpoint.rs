@@ -414,7 +414,7 @@ mod roundtrip {
         // another environment (Acrobot's 6 inputs vs CartPole's 4).
         let dir = crate::run::fsio::ScratchDir::new().expect("tempdir");
         let dev = Backend::Ndarray.device();
-        let small = config(ParamKind::Mlp, ParamKind::Mlp).with_hidden(8);
+        let small = config(ParamKind::Mlp, ParamKind::Mlp).with_hidden(&crate::param::Hidden::one(8));
         let mut rng = crate::rng::stream(0, crate::rng::Stream::Init, 0);
         let spec8 = small.model_spec();
         let (p8, v8) = (spec8.policy(Some(&mut rng), &dev), spec8.value(Some(&mut rng), &dev));

@@ -19,7 +19,7 @@ pub struct Grid {
     #[serde(default)]
     pub fourier_order: Vec<usize>,
     #[serde(default)]
-    pub hidden: Vec<usize>,
+    pub hidden: Vec<crate::param::Hidden>,
     #[serde(default, deserialize_with = "seed_list")]
     pub seeds: Vec<u64>,
     /// The i-th α_θ goes with the i-th α_w (the study's network grids), instead of every

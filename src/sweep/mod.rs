@@ -21,6 +21,7 @@ pub use shard::{from_scheduler, parse_shard, parse_shard_arg, Shard, ShardArg};
 use crate::bail_usage;
 use crate::config::{check_fourier_order, check_hidden, RunConfig};
 use crate::error::Usage;
+use crate::param::Hidden;
 use crate::run::fsio::{create_json_once, write_json_atomic};
 use crate::run::record::{RunStatus, Summary};
 use crate::run::Cadence;
@@ -56,10 +57,10 @@ impl Sweep {
     /// Every (config, seed), in a fixed order: M, then α_θ, α_w, hidden, and seed innermost. A
     /// grid value sets nothing in a run it does not apply to.
     pub fn runs(&self) -> Vec<RunConfig> {
-        let hidden: Vec<Option<usize>> = if self.grid.hidden.is_empty() {
+        let hidden: Vec<Option<&Hidden>> = if self.grid.hidden.is_empty() {
             vec![None]
         } else {
-            self.grid.hidden.iter().copied().map(Some).collect()
+            self.grid.hidden.iter().map(Some).collect()
         };
         let mut runs = Vec::new();
         for &m in &self.grid.fourier_order {
@@ -123,7 +124,7 @@ impl Sweep {
             bail_usage!("--alpha-w has nothing to set without a baseline: give one value or none");
         }
         // Out of range is an error also where the value does not apply.
-        for &h in &self.grid.hidden {
+        for &h in self.grid.hidden.iter().flat_map(|h| &h.0) {
             check_hidden(h)?;
         }
         for &m in &self.grid.fourier_order {
@@ -348,7 +349,7 @@ mod tests {
     #[test]
     fn a_sweep_record_with_a_flat_base_reads_back() {
         let given = crate::config::Given {
-            hidden: Some(64),
+            hidden: Some(Hidden::one(64)),
             ..crate::config::test_given(ParamKind::Linear, ParamKind::Linear)
         };
         let grid = Grid {

@@ -173,7 +173,7 @@ fn config(algo: Algo, param: ParamKind) -> Given {
         algo,
         policy: param,
         value: Some(param),
-        hidden: Some(32),
+        hidden: Some(crate::param::Hidden::one(32)),
         alpha_theta: 2f64.powi(-8),
         alpha_w: Some(2f64.powi(-8)),
         episodes: 12,

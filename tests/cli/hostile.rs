@@ -63,6 +63,41 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         (vec!["train", "--out", o, "--gamma", "-0.1"], "--gamma"),
         (vec!["train", "--out", o, "--fourier-order", "0"], "--fourier-order"),
         (
+            vec!["train", "--out", o, "--param", "mlp", "--hidden", "0x4"],
+            "--hidden",
+        ),
+        (
+            vec!["train", "--out", o, "--param", "mlp", "--hidden", "4x"],
+            "joined by x",
+        ),
+        (
+            vec!["train", "--out", o, "--param", "mlp", "--hidden", "64x9999"],
+            "between 1 and 4096",
+        ),
+        (
+            vec!["train", "--out", o, "--activation", "tanh"],
+            "--activation must be left at its default without a network",
+        ),
+        (
+            vec!["train", "--out", o, "--init", "orthogonal"],
+            "--init must be left at its default without a network",
+        ),
+        (vec!["train", "--out", o, "--activation", "sigmoid"], "sigmoid"),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--param",
+                "mlp",
+                "--init",
+                "orthogonal",
+                "--study",
+                "torch-init",
+            ],
+            "without torch-init when --init is given",
+        ),
+        (
             vec!["train", "--out", o, "--fourier-order", "100000"],
             "between 1 and 128",
         ),

@@ -478,3 +478,74 @@ fn train_preset(dir: &std::path::Path, flags: &str) -> Vec<pgrad::run::record::E
 fn mean_return(rows: &[pgrad::run::record::EpisodeRow]) -> f64 {
     rows.iter().map(|e| e.episode_return).sum::<f64>() / rows.len() as f64
 }
+
+/// Networks as Stable-Baselines3 builds them: several hidden layers, tanh, orthogonal init. The
+/// config records them (one layer stays a bare number), the checkpoint evaluates, and a sweep's
+/// hidden axis tells `64` from `64x64`.
+#[test]
+fn deeper_tanh_networks_with_orthogonal_init_train_and_are_recorded() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("deep");
+    let o = train_into(
+        &dir,
+        &[
+            "--param",
+            "mlp",
+            "--hidden",
+            "16x8",
+            "--activation",
+            "tanh",
+            "--init",
+            "orthogonal",
+            "--episodes",
+            "3",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).expect("config")).expect("json");
+    let mut config = config;
+    config["value"].as_object_mut().expect("a value").remove("alpha_w");
+    for section in ["policy", "value"] {
+        assert_eq!(
+            config[section],
+            serde_json::json!({"kind": "mlp", "hidden": [16, 8], "activation": "tanh", "init": "orthogonal"}),
+            "{section}"
+        );
+    }
+    let ev = run(&["evaluate", dir.to_str().expect("utf-8"), "--episodes", "2"]);
+    assert!(ev.status.success(), "{}", stderr(&ev));
+    let plain = tmp.path().join("plain");
+    assert!(
+        train_into(&plain, &["--param", "mlp", "--hidden", "16", "--episodes", "1"])
+            .status
+            .success()
+    );
+    let config = std::fs::read_to_string(plain.join("config.json")).expect("config");
+    assert!(
+        config.contains("\"hidden\": 16") && !config.contains("activation") && !config.contains("\"init\""),
+        "{config}"
+    );
+    let sweep = tmp.path().join("sweep");
+    let o = run(&[
+        "sweep",
+        "--quiet",
+        "--param",
+        "mlp",
+        "--hidden",
+        "8,8x4",
+        "--episodes",
+        "1",
+        "--out",
+        sweep.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<String> = run_dirs(&sweep)
+        .iter()
+        .map(|d| d.file_name().expect("name").to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().any(|n| n.contains("__h8__")) && names.iter().any(|n| n.contains("__h8x4__")),
+        "{names:?}"
+    );
+}
