@@ -14,6 +14,7 @@ mod actor_critic;
 mod agent;
 mod behaviour;
 mod direction;
+pub mod gae;
 pub mod lanes;
 mod optim;
 mod pi;

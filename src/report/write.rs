@@ -189,10 +189,15 @@ pub fn markdown(report: &Report) -> String {
             None => md.push_str("\nNo fresh seeds yet: `pgrad sweep … --confirm K` runs them.\n"),
         }
     }
-    md.push_str(
+    let figures = if report.methods.len() > 1 {
+        "aggregates.png, performance_profile.png, probability_of_improvement.png, sample_efficiency.png"
+    } else {
+        "aggregates.png, performance_profile.png, sample_efficiency.png"
+    };
+    let _ = writeln!(
+        md,
         "\nFiles: scores.csv, aggregates.csv, probability_of_improvement.csv, performance_profile.csv, \
-         sample_efficiency.csv, tolerance.csv, welch.csv, report.json; figures aggregates.png, \
-         performance_profile.png, probability_of_improvement.png, sample_efficiency.png.\n",
+         sample_efficiency.csv, tolerance.csv, welch.csv, report.json; figures {figures}."
     );
     md
 }
