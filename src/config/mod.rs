@@ -142,17 +142,8 @@ impl RunConfig {
     /// The Fourier basis settings (the value's, else the policy features'); none without a
     /// basis, or with a constant one.
     pub fn fourier(&self) -> Option<Fourier> {
-        match (self.value.as_ref().map(|v| &v.param), &self.policy) {
-            (Some(ValueParam::Linear { fourier: Some(f) }), _) => Some(*f),
-            (
-                _,
-                PolicyParam::Linear {
-                    features: Features::Fourier(Some(f)),
-                    ..
-                },
-            ) => Some(*f),
-            _ => None,
-        }
+        let value = self.value.as_ref().and_then(|v| v.param.fourier());
+        value.or(self.policy.fourier()).copied()
     }
 
     /// Actor-critic's trace decays (λ^θ, λ^w); none for REINFORCE.

@@ -142,6 +142,16 @@ impl PolicyParam {
     }
 
     /// The policy's Fourier basis, when its features are one (and the basis is not constant).
+    pub fn fourier(&self) -> Option<&Fourier> {
+        match self {
+            PolicyParam::Linear {
+                features: Features::Fourier(Some(fourier)),
+                ..
+            } => Some(fourier),
+            _ => None,
+        }
+    }
+
     pub fn fourier_mut(&mut self) -> Option<&mut Fourier> {
         match self {
             PolicyParam::Linear {
@@ -184,6 +194,13 @@ impl ValueParam {
         match self {
             ValueParam::Mlp(net) => Some(net),
             ValueParam::Linear { .. } => None,
+        }
+    }
+
+    pub fn fourier(&self) -> Option<&Fourier> {
+        match self {
+            ValueParam::Linear { fourier } => fourier.as_ref(),
+            ValueParam::Mlp(_) => None,
         }
     }
 
