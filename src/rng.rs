@@ -21,6 +21,10 @@ pub enum Stream {
     InitFilter = 4,
     /// A report's bootstrap (index = which statistic of which method or pair).
     Bootstrap = 5,
+    /// A copy's episode in a vector of environments (index = copy·2³² + its episode): its reset.
+    Reset = 6,
+    /// Rollout `index` of a run shaped by rollouts: its action samples.
+    Rollout = 7,
 }
 
 /// The ChaCha12 stream keyed by `(seed, purpose, index)`.

@@ -12,6 +12,7 @@ mod nep50;
 mod pendulum;
 pub mod scene;
 pub mod short_corridor;
+pub mod vector;
 pub mod verify;
 
 pub use acrobot::Acrobot;
@@ -19,6 +20,7 @@ pub use cartpole::{CartPole, THETA_THRESHOLD as CARTPOLE_THETA_THRESHOLD, X_THRE
 pub use mountain_car::MountainCar;
 pub use scene::Scene;
 pub use short_corridor::ShortCorridor;
+pub use vector::{VecEnv, VecStep};
 
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
