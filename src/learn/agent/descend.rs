@@ -4,7 +4,7 @@
 use super::loss::Loss;
 use super::store::Params;
 use super::Agent;
-use crate::learn::optim::{LaneAdam, LaneRates, OptimizerKind, OptimizerState, SgdFromGrads};
+use crate::learn::optim::{LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
 use burn::module::Module;
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use std::time::Instant;
@@ -13,8 +13,8 @@ use std::time::Instant;
 pub(super) enum Optim {
     /// Plain SGD through [`SgdFromGrads`], a step size per lane.
     Sgd,
-    /// Adam with its state per lane.
-    Adam(LaneAdam),
+    /// Adam or RMSprop with its state per lane.
+    Moments(LaneAdam),
     /// Burn's optimisers, for K = 1. Its `Adam` stays for runs resumed from checkpoints written
     /// before Adam kept its state per lane (they must resume exactly); its `Sgd` only in tests,
     /// as the reference [`SgdFromGrads`] is checked against.
@@ -25,12 +25,18 @@ pub(super) enum Optim {
 }
 
 impl Optim {
-    pub(super) fn new(kind: OptimizerKind, lanes: usize) -> Self {
-        match kind {
-            OptimizerKind::Sgd => Optim::Sgd,
-            OptimizerKind::Adam => Optim::Adam(LaneAdam::new(lanes)),
+    pub(super) fn new(kind: OptimizerKind, adam_epsilon: f32, lanes: usize) -> Self {
+        match kind.rule(adam_epsilon) {
+            None => Optim::Sgd,
+            Some(rule) => Optim::Moments(LaneAdam::with_rule(lanes, rule)),
         }
     }
+}
+
+/// PyTorch's `clip_grad_norm_` (with its 1e-6): the factor that brings a gradient of global norm
+/// `norm` down to `max`, or 1.
+pub fn clip_factor(norm: f64, max: f64) -> f32 {
+    (max / (norm + 1e-6)).min(1.0) as f32
 }
 
 impl Agent {
@@ -43,12 +49,28 @@ impl Agent {
         };
     }
 
-    /// Adam's state, if the lanes step by Adam per lane.
+    /// Adam's or RMSprop's state, if the lanes step by one per lane.
     pub(super) fn adam(&self) -> Option<&LaneAdam> {
         match &self.optim {
-            Optim::Adam(adam) => Some(adam),
+            Optim::Moments(adam) => Some(adam),
             _ => None,
         }
+    }
+
+    /// Each lane's global gradient norm (over the policy's and the value's parameters together)
+    /// before clipping, and the factor its gradient is multiplied by.
+    fn clip(&self, grads: &burn::tensor::Gradients, max: f64) -> (Vec<f64>, Vec<f32>) {
+        let (theta, w) = self.params().lane_gradients(grads);
+        let norms: Vec<f64> = theta
+            .iter()
+            .zip(&w)
+            .map(|(t, w)| {
+                let squares: f64 = t.0.iter().chain(&w.0).flatten().map(|&x| (x as f64) * (x as f64)).sum();
+                squares.sqrt()
+            })
+            .collect();
+        let factors = norms.iter().map(|&n| clip_factor(n, max)).collect();
+        (norms, factors)
     }
 
     /// loss → one backward → each module's gradients → each module's optimiser step.
@@ -65,6 +87,17 @@ impl Agent {
             Some((t, w)) => (t, w),
             None => (&self.alpha_theta, &self.alpha_w),
         };
+        let clip = self.max_grad_norm.map(|max| self.clip(&grads, max));
+        let (alpha_theta, alpha_w, factors) = match (&clip, &self.optim) {
+            // SGD has no gradient of its own to scale: the rate takes the factor.
+            (Some((_, factors)), Optim::Sgd) => {
+                let by =
+                    |rates: &LaneRates| LaneRates(rates.0.iter().zip(factors).map(|(a, &f)| a * f as f64).collect());
+                (&by(alpha_theta), &by(alpha_w), None)
+            }
+            (Some((_, factors)), _) => (alpha_theta, alpha_w, Some(&factors[..])),
+            (None, _) => (alpha_theta, alpha_w, None),
+        };
         let optim = &mut self.optim;
         self.params = Some(match self.params.take().expect("params") {
             Params::One { policy, value } => match optim {
@@ -80,17 +113,20 @@ impl Agent {
                     }
                 }
                 _ => Params::One {
-                    policy: step(optim, policy, &mut grads, alpha_theta, live),
-                    value: step(optim, value, &mut grads, alpha_w, live),
+                    policy: step(optim, policy, &mut grads, alpha_theta, live, factors),
+                    value: step(optim, value, &mut grads, alpha_w, live, factors),
                 },
             },
             Params::Lanes { policy, value } => Params::Lanes {
-                policy: step(optim, policy, &mut grads, alpha_theta, live),
-                value: step(optim, value, &mut grads, alpha_w, live),
+                policy: step(optim, policy, &mut grads, alpha_theta, live, factors),
+                value: step(optim, value, &mut grads, alpha_w, live, factors),
             },
         });
-        if let Optim::Adam(adam) = &mut self.optim {
+        if let Optim::Moments(adam) = &mut self.optim {
             adam.advance(live);
+        }
+        if let Some((norms, _)) = clip {
+            self.grad_norms = norms;
         }
         self.cache.clear();
         self.timing.optimizer += t1.elapsed();
@@ -101,7 +137,7 @@ impl Agent {
         match &self.optim {
             // The direct mapper keeps no state: a fresh Sgd's.
             Optim::Sgd => OptimizerState::sgd(),
-            Optim::Adam(adam) => {
+            Optim::Moments(adam) => {
                 let Some((policy, value)) = self.modules() else {
                     return Err(std::io::Error::other("a batch's Adam state is saved per lane"));
                 };
@@ -132,15 +168,20 @@ impl Agent {
         let Some((policy, value)) = self.modules() else {
             anyhow::bail!("optimiser state is restored into a run alone");
         };
+        let rule = self.adam().map(LaneAdam::rule);
         match (kind, state) {
             (OptimizerKind::Sgd, _) => Ok(()),
-            (OptimizerKind::Adam, OptimizerState::Adam { steps, m, v }) => {
-                let mut adam = LaneAdam::new(1);
+            (OptimizerKind::Adam | OptimizerKind::Rmsprop, OptimizerState::Adam { steps, m, v }) => {
+                let rule: Rule = rule.expect("a moment optimiser's agent keeps its rule");
+                let mut adam = LaneAdam::with_rule(1, rule);
                 adam.steps[0] = steps;
                 adam.restore(policy, &m.0, &v.0);
                 adam.restore(value, &m.1, &v.1);
-                self.optim = Optim::Adam(adam);
+                self.optim = Optim::Moments(adam);
                 Ok(())
+            }
+            (OptimizerKind::Rmsprop, OptimizerState::Burn { .. }) => {
+                anyhow::bail!("this checkpoint holds no RMSprop state")
             }
             // A checkpoint written before Adam kept its state per lane: Burn's own Adam goes on.
             (OptimizerKind::Adam, OptimizerState::Burn { policy, value }) => {
@@ -159,17 +200,19 @@ impl Agent {
     }
 }
 
-/// One module's step by plain SGD or by Adam, each lane at its own rate.
+/// One module's step by plain SGD, by Adam or by RMSprop, each lane at its own rate (and, for a
+/// moment optimiser, its gradient scaled by `factors`).
 fn step<M: Module>(
     optim: &mut Optim,
     module: M,
     grads: &mut burn::tensor::Gradients,
     lr: &LaneRates,
     live: &[bool],
+    factors: Option<&[f32]>,
 ) -> M {
     match optim {
         Optim::Sgd => module.map(&mut SgdFromGrads { grads, lr }),
-        Optim::Adam(adam) => adam.step(module, grads, lr, live),
+        Optim::Moments(adam) => adam.step(module, grads, lr, live, factors),
         Optim::Burn { .. } => unreachable!("Burn's optimisers step a run alone's modules whole"),
     }
 }

@@ -15,6 +15,7 @@ mod snapshot;
 mod store;
 mod timing;
 
+pub use descend::clip_factor;
 pub use forward::PolicyOutputs;
 pub use snapshot::{HostAdam, LaneParams};
 pub use store::Out;
@@ -67,6 +68,10 @@ pub struct Agent {
     rate_scales: Option<Vec<f64>>,
     /// Linear modules' products on the host, where they equal the backend's bit for bit.
     products: Option<ProductOrder>,
+    /// Clip each lane's global gradient norm at this (none: no clipping).
+    max_grad_norm: Option<f64>,
+    /// Each lane's global gradient norm before clipping, at the last clipped update.
+    grad_norms: Vec<f64>,
     /// Where the time goes, for `pgrad bench` and `summary.json` (never affects results).
     pub timing: Timing,
 }
@@ -89,7 +94,7 @@ impl Agent {
         Agent {
             params: Some(Params::new(policies, values, device)),
             cache: HostCache::new(lanes),
-            optim: Optim::new(optimizer, lanes),
+            optim: Optim::new(optimizer, super::optim::ADAM_EPSILON, lanes),
             alpha_theta: LaneRates(alpha_theta),
             alpha_w: LaneRates(alpha_w),
             device: device.clone(),
@@ -97,8 +102,29 @@ impl Agent {
             form,
             rate_scales: None,
             products: ProductOrder::of(device),
+            max_grad_norm: None,
+            grad_norms: Vec::new(),
             timing: Timing::default(),
         }
+    }
+
+    /// Optimise as Stable-Baselines3 does: Adam with ε = `adam_epsilon` (for `optimizer` Adam),
+    /// and each lane's global gradient norm clipped at `max_grad_norm` if given. Before any step.
+    pub fn with_rollout_optimizer(
+        mut self,
+        optimizer: OptimizerKind,
+        adam_epsilon: f32,
+        max_grad_norm: Option<f64>,
+    ) -> Self {
+        self.optim = Optim::new(optimizer, adam_epsilon, self.lanes());
+        self.max_grad_norm = max_grad_norm;
+        self
+    }
+
+    /// Each lane's global gradient norm before clipping, at the last update (empty without
+    /// clipping).
+    pub fn grad_norms(&self) -> &[f64] {
+        &self.grad_norms
     }
 
     /// A run alone with one policy and value.
@@ -172,8 +198,11 @@ impl Agent {
         self.alpha_theta.retain(keep);
         self.alpha_w.retain(keep);
         self.cache.retain(keep);
-        if let Optim::Adam(adam) = &mut self.optim {
+        if let Optim::Moments(adam) = &mut self.optim {
             adam.retain(keep);
+        }
+        if !self.grad_norms.is_empty() {
+            self.grad_norms = keep.iter().map(|&k| self.grad_norms[k]).collect();
         }
     }
 }

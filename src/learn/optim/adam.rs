@@ -1,5 +1,6 @@
-//! Adam with its state per lane: each lane has its own step count, and a lane that waits (its
-//! episode ended, its update is padded) neither moves nor advances its moments.
+//! Adam, and RMSprop in PyTorch's form, with their state per lane: each lane has its own step
+//! count, and a lane that waits (its episode ended, its update is padded) neither moves nor
+//! advances its moments. RMSprop keeps only the second moment (its first stays zero).
 //!
 //! The arithmetic is Burn's `Adam` (β = (0.9, 0.999), ε = 1e-8, no decay), operation for
 //! operation, so a run alone gives the same bits as with Burn's optimiser (tested), and a lane
@@ -13,7 +14,13 @@
 //! v ← β₂ v + (1 − β₂) g²
 //! t ← t + 1
 //! θ ← θ − α · m √(1 − β₂ᵗ)/(1 − β₁ᵗ) / (√v + ε √(1 − β₂ᵗ))
+//!
+//! RMSprop (PyTorch's, as Stable-Baselines3's A2C uses it: ε outside the root):
+//! v ← α v + (1 − α) g²
+//! θ ← θ − lr · g / (√v + ε)
 //! ```
+//!
+//! A lane's gradient can be scaled first (its global norm clipped), by a factor per lane.
 
 use super::LaneRates;
 use crate::param::{host, host_param, host_shared};
@@ -23,7 +30,15 @@ use std::collections::HashMap;
 
 const BETA_1: f32 = 0.9;
 const BETA_2: f32 = 0.999;
-const EPSILON: f32 = 1e-8;
+/// PyTorch's default ε for Adam (Burn's own is 1e-5, as is Stable-Baselines3's).
+pub(crate) const ADAM_EPSILON: f32 = 1e-8;
+
+/// The update rule of a moment-keeping optimiser.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Rule {
+    Adam { epsilon: f32 },
+    Rmsprop { alpha: f32, epsilon: f32 },
+}
 
 /// First and second moments of one parameter, row-major in its shape (lane-major in a batch).
 struct Moments {
@@ -32,38 +47,52 @@ struct Moments {
 }
 
 /// Adam's state for the lanes of one agent.
-#[derive(Default)]
 pub(crate) struct LaneAdam {
+    rule: Rule,
     /// Updates each lane has made.
     pub(crate) steps: Vec<u64>,
     moments: HashMap<ParamId, Moments>,
 }
 
 impl LaneAdam {
+    /// Adam with PyTorch's ε.
     pub(crate) fn new(lanes: usize) -> Self {
+        Self::with_rule(lanes, Rule::Adam { epsilon: ADAM_EPSILON })
+    }
+
+    pub(crate) fn with_rule(lanes: usize, rule: Rule) -> Self {
         LaneAdam {
+            rule,
             steps: vec![0; lanes],
             moments: HashMap::new(),
         }
     }
 
-    /// One Adam step of `module` for the lanes with `live[k]`, each with its rate in `lr`.
+    pub(crate) fn rule(&self) -> Rule {
+        self.rule
+    }
+
+    /// One step of `module` for the lanes with `live[k]`, each with its rate in `lr` and its
+    /// gradient multiplied by `scales[k]` if given.
     pub(crate) fn step<M: Module>(
         &mut self,
         module: M,
         grads: &mut burn::tensor::Gradients,
         lr: &LaneRates,
         live: &[bool],
+        scales: Option<&[f32]>,
     ) -> M {
         let lanes = live.len();
         let first: Vec<bool> = (0..lanes).map(|k| self.steps[k] == 0).collect();
         let mut mapper = Step {
+            rule: self.rule,
             moments: &mut self.moments,
             grads,
             lr,
             live,
             first: &first,
             steps: &self.steps,
+            scales,
         };
         module.map(&mut mapper)
     }
@@ -119,6 +148,8 @@ impl LaneAdam {
 }
 
 struct Step<'a> {
+    rule: Rule,
+    scales: Option<&'a [f32]>,
     moments: &'a mut HashMap<ParamId, Moments>,
     grads: &'a mut burn::tensor::Gradients,
     lr: &'a LaneRates,
@@ -145,33 +176,53 @@ impl ModuleMapper for Step<'_> {
             v: vec![0.0; g.len()],
         });
         for k in (0..lanes).filter(|&k| self.live[k]) {
-            // The bias corrections in f32, as Burn computes them, for the lane's step t.
-            let t = (self.steps[k] + 1) as i32;
-            let bias_sqrt = (1.0 - BETA_2.powi(t)).sqrt();
-            let factor = bias_sqrt / (1.0 - BETA_1.powi(t));
-            let eps = EPSILON * bias_sqrt;
             let rate = self.lr.0[k] as f32;
-            // Burn's first step sets m = (1 − β₁) g; later ones β₁ m + (1 − β₁) g (the two differ
-            // only in the sign of a zero, which Burn's bits keep).
-            let first = fresh || self.first[k];
             let lane = k * per..(k + 1) * per;
-            let (g, theta) = (&g[lane.clone()], &mut theta[lane.clone()]);
-            let (m, v) = (&mut m[lane.clone()], &mut v[lane]);
-            let step = |(((theta, m), v), &gi): (((&mut f32, &mut f32), &mut f32), &f32)| {
-                let square = gi * gi;
-                if first {
-                    (*m, *v) = (gi * (1.0 - BETA_1), square * (1.0 - BETA_2));
-                } else {
-                    (*m, *v) = (*m * BETA_1 + gi * (1.0 - BETA_1), *v * BETA_2 + square * (1.0 - BETA_2));
+            let scaled: Vec<f32>;
+            let g = match self.scales {
+                // PyTorch's clip_grad_norm_ multiplies every gradient by its factor, 1 included.
+                Some(scales) => {
+                    scaled = g[lane.clone()].iter().map(|x| x * scales[k]).collect();
+                    &scaled[..]
                 }
-                *theta -= *m * factor / (v.sqrt() + eps) * rate;
+                None => &g[lane.clone()],
             };
-            theta
-                .iter_mut()
-                .zip(m.iter_mut())
-                .zip(v.iter_mut())
-                .zip(g)
-                .for_each(step);
+            let (theta, m, v) = (&mut theta[lane.clone()], &mut m[lane.clone()], &mut v[lane]);
+            match self.rule {
+                Rule::Adam { epsilon } => {
+                    // The bias corrections in f32, as Burn computes them, for the lane's step t.
+                    let t = (self.steps[k] + 1) as i32;
+                    let bias_sqrt = (1.0 - BETA_2.powi(t)).sqrt();
+                    let factor = bias_sqrt / (1.0 - BETA_1.powi(t));
+                    let eps = epsilon * bias_sqrt;
+                    // Burn's first step sets m = (1 − β₁) g; later ones β₁ m + (1 − β₁) g (the
+                    // two differ only in the sign of a zero, which Burn's bits keep).
+                    let first = fresh || self.first[k];
+                    let step = |(((theta, m), v), &gi): (((&mut f32, &mut f32), &mut f32), &f32)| {
+                        let square = gi * gi;
+                        if first {
+                            (*m, *v) = (gi * (1.0 - BETA_1), square * (1.0 - BETA_2));
+                        } else {
+                            (*m, *v) = (*m * BETA_1 + gi * (1.0 - BETA_1), *v * BETA_2 + square * (1.0 - BETA_2));
+                        }
+                        *theta -= *m * factor / (v.sqrt() + eps) * rate;
+                    };
+                    theta
+                        .iter_mut()
+                        .zip(m.iter_mut())
+                        .zip(v.iter_mut())
+                        .zip(g)
+                        .for_each(step);
+                }
+                Rule::Rmsprop { alpha, epsilon } => {
+                    // PyTorch's kernels: addcmul v·α + ((1 − α)·g)·g, then addcdiv
+                    // θ + ((−lr)·g) / (√v + ε).
+                    for ((theta, v), &gi) in theta.iter_mut().zip(v.iter_mut()).zip(g) {
+                        *v = *v * alpha + (1.0 - alpha) * gi * gi;
+                        *theta += -rate * gi / (v.sqrt() + epsilon);
+                    }
+                }
+            }
         }
         self.moments.insert(id, Moments { m, v });
         let theta = Tensor::<D>::from_data(TensorData::new(theta, shape), &device);

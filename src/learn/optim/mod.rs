@@ -4,7 +4,7 @@
 mod adam;
 mod sgd;
 
-pub(crate) use adam::LaneAdam;
+pub(crate) use adam::{LaneAdam, Rule, ADAM_EPSILON};
 pub(crate) use sgd::SgdFromGrads;
 
 use crate::param::{AnyPolicy, AnyValue};
@@ -17,20 +17,36 @@ pub enum OptimizerKind {
     /// Plain stochastic gradient steps, as in the study's pseudo-code.
     #[default]
     Sgd,
-    /// Adam with β = (0.9, 0.999) and ε = 1e-8 (PyTorch's defaults; Burn's own ε is 1e-5).
+    /// Adam with β = (0.9, 0.999) and ε = 1e-8 (PyTorch's defaults; Burn's own ε is 1e-5), or
+    /// 1e-5 for the rollout algorithms (Stable-Baselines3's).
     Adam,
+    /// RMSprop in PyTorch's form, α = 0.99, ε = 1e-5 outside the root (Stable-Baselines3's A2C).
+    Rmsprop,
 }
 
 impl crate::choices::Choices for OptimizerKind {
-    const ALL: &'static [Self] = &[OptimizerKind::Sgd, OptimizerKind::Adam];
+    const ALL: &'static [Self] = &[OptimizerKind::Sgd, OptimizerKind::Adam, OptimizerKind::Rmsprop];
 }
 
 impl OptimizerKind {
-    /// Burn's optimiser of this kind.
+    /// Burn's optimiser of this kind (RMSprop has only pgrad's own, per lane: Burn's plain SGD
+    /// stands in where its state bytes are asked for, as for SGD).
     pub(crate) fn init(self) -> ModuleOptimizer {
         match self {
-            OptimizerKind::Sgd => SgdConfig::new().init(),
-            OptimizerKind::Adam => AdamConfig::new().with_epsilon(1e-8).init(),
+            OptimizerKind::Sgd | OptimizerKind::Rmsprop => SgdConfig::new().init(),
+            OptimizerKind::Adam => AdamConfig::new().with_epsilon(ADAM_EPSILON).init(),
+        }
+    }
+
+    /// The update rule of a moment optimiser, Adam with ε `adam_epsilon`; none for SGD.
+    pub(crate) fn rule(self, adam_epsilon: f32) -> Option<Rule> {
+        match self {
+            OptimizerKind::Sgd => None,
+            OptimizerKind::Adam => Some(Rule::Adam { epsilon: adam_epsilon }),
+            OptimizerKind::Rmsprop => Some(Rule::Rmsprop {
+                alpha: 0.99,
+                epsilon: 1e-5,
+            }),
         }
     }
 }
@@ -56,7 +72,7 @@ impl OptimizerState {
     pub fn fresh(kind: OptimizerKind, policy: &AnyPolicy, value: &AnyValue) -> std::io::Result<Self> {
         match kind {
             OptimizerKind::Sgd => Self::sgd(),
-            OptimizerKind::Adam => {
+            OptimizerKind::Adam | OptimizerKind::Rmsprop => {
                 let adam = LaneAdam::new(1);
                 Ok(OptimizerState::Adam {
                     steps: 0,
@@ -103,3 +119,6 @@ impl LaneRates {
         self.0 = keep.iter().map(|&k| self.0[k]).collect();
     }
 }
+
+#[cfg(test)]
+mod tests;
