@@ -8,8 +8,8 @@
 //! trained alone (tested); a lane that finishes or diverges leaves ([`lockstep`]) without
 //! touching the others.
 
-use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, Timing};
-use crate::env::Env;
+use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, Timing, UpdateStats};
+use crate::env::{Env, VecEnv};
 use crate::rng::{self, Stream};
 use rand::rngs::StdRng;
 use std::any::Any;
@@ -22,6 +22,9 @@ pub struct Lane {
     /// Episodes finished so far; the one in progress draws from stream (seed, Episode, episode).
     pub episode: usize,
     pub env: Box<dyn Env>,
+    /// The run's N environments, for a learner shaped by rollouts (none for the episodic ones,
+    /// which step `env` with the per-episode streams).
+    pub vector: Option<VecEnv>,
     /// γ of this run.
     pub gamma: f64,
     /// How this run draws its actions from π.
@@ -49,6 +52,7 @@ impl Lane {
             seed,
             episode: first_episode,
             env,
+            vector: None,
             gamma,
             behaviour,
             steps: 0,
@@ -72,6 +76,12 @@ impl Lane {
         self.cosine_period.map_or(1.0, |t_max| cosine_scale(self.steps, t_max))
     }
 
+    /// A lane that steps the N environments of `vector` (a learner shaped by rollouts).
+    pub fn with_vector(mut self, vector: VecEnv) -> Self {
+        self.vector = Some(vector);
+        self
+    }
+
     /// The lane's next episode draws from `rng` instead of its keyed stream (for tests that
     /// script an episode).
     pub fn with_rng(mut self, rng: StdRng) -> Self {
@@ -79,10 +89,11 @@ impl Lane {
         self
     }
 
+    /// An episode ended. The learner's state stays: an episodic learner keeps none past an
+    /// episode's end, and a rollout learner's goes on across its environments' episodes.
     fn next_episode(&mut self) {
         self.episode += 1;
         self.rng = rng::stream(self.seed, Stream::Episode, self.episode as u64);
-        self.state = None;
     }
 
     /// The learner's state of the episode in progress, taken out for one tick.
@@ -126,17 +137,26 @@ impl Snapshot<'_> {
     }
 }
 
-/// Run the lanes until each has left: after every episode, `on_episode(lane, stats, snapshot,
-/// position)` decides whether its lane goes on.
+/// What a lane did that its caller records.
+pub enum Event<'a> {
+    /// An episode ended (the lane's `episode` counts it already).
+    Episode(&'a EpisodeStats),
+    /// A rollout learner made an update (after the episodes that ended in its rollout).
+    Update(&'a UpdateStats),
+}
+
+/// Run the lanes until each has left: after every episode and every rollout update,
+/// `on_event(lane, event, snapshot, position)` decides whether its lane goes on.
 pub fn lockstep(
     learner: &mut dyn Learner,
     agent: &mut Agent,
     mut lanes: Vec<Lane>,
-    mut on_episode: impl FnMut(&Lane, &EpisodeStats, &mut Snapshot, usize) -> Next,
+    mut on_event: impl FnMut(&Lane, Event, &mut Snapshot, usize) -> Next,
 ) {
     while !lanes.is_empty() {
         let ended = learner.advance(agent, &mut lanes);
-        if ended.is_empty() {
+        let updates = learner.take_updates();
+        if ended.is_empty() && updates.is_empty() {
             continue;
         }
         agent.prepare_snapshot(ended.len());
@@ -145,7 +165,16 @@ pub fn lockstep(
         for (position, stats) in ended {
             let lane = &mut lanes[position];
             lane.next_episode();
-            if on_episode(lane, &stats, &mut snapshot, position) == Next::Leave {
+            if !leave.contains(&position)
+                && on_event(lane, Event::Episode(&stats), &mut snapshot, position) == Next::Leave
+            {
+                leave.push(position);
+            }
+        }
+        for (position, update) in updates {
+            if !leave.contains(&position)
+                && on_event(&lanes[position], Event::Update(&update), &mut snapshot, position) == Next::Leave
+            {
                 leave.push(position);
             }
         }

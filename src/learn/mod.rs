@@ -28,7 +28,7 @@ pub use actor_critic::ActorCritic;
 pub use agent::{Agent, HostAdam, LaneParams, Out, PolicyForm, PolicyOutputs, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use direction::{LaneVectors, ParamVectors};
-pub use lanes::{cosine_scale, lockstep, Lane, Next, Snapshot};
+pub use lanes::{cosine_scale, lockstep, Event, Lane, Next, Snapshot};
 pub use optim::{OptimizerKind, OptimizerState};
 pub use pi::Pi;
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
@@ -106,13 +106,39 @@ impl Tally {
     }
 }
 
+/// What one update of a rollout learner did, for `updates.csv`: means over the update's batch.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct UpdateStats {
+    /// −mean(Â ln π(A|S)), with Â as the loss used it (normalised if asked).
+    pub policy_loss: f64,
+    /// mean((G − v̂(S))²), the targets G = Â + v̂(S).
+    pub value_loss: f64,
+    /// mean(H(π(·|S))).
+    pub entropy: f64,
+    /// 1 − Var(G − v̂)/Var(G) over the rollout (NaN when the targets do not vary).
+    pub explained_variance: f64,
+    /// The global gradient norm before clipping (none without clipping).
+    pub grad_norm: Option<f64>,
+    /// The step size of this update.
+    pub learning_rate: f64,
+    /// A loss or statistic was NaN or infinite: the run cannot go on.
+    pub diverged: bool,
+}
+
 /// A learning algorithm over lanes.
 pub trait Learner {
     /// Advance every lane: REINFORCE per episode, one episode of each lane and its update;
     /// REINFORCE per step, one update of each lane at the next t of its own episode (a lane whose
     /// updates are done generates its next episode at once); actor-critic, one step of each lane
-    /// and its update. The episodes that ended, as (lane position, stats).
+    /// and its update; a rollout learner, one rollout of each lane and its update. The episodes
+    /// that ended, as (lane position, stats).
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)>;
+
+    /// The updates the last `advance` made, as (lane position, stats): a rollout learner's; the
+    /// episodic learners' updates are their episodes'.
+    fn take_updates(&mut self) -> Vec<(usize, UpdateStats)> {
+        Vec::new()
+    }
 }
 
 #[cfg(test)]

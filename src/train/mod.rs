@@ -6,7 +6,7 @@ mod init_filter;
 use crate::backend::in_pool;
 use crate::bail_usage;
 use crate::config::RunConfig;
-use crate::learn::{lockstep, Agent, Lane, Next, OptimizerState};
+use crate::learn::{lockstep, Agent, Event, Lane, Next, OptimizerState};
 use crate::param::{AnyPolicy, AnyValue};
 use crate::run::checkpoint;
 use crate::run::fsio::write_json_atomic;
@@ -285,7 +285,10 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         cfg.learner().as_mut(),
         &mut agent,
         lanes,
-        |lane, stats, snapshot, position| {
+        |lane, event, snapshot, position| {
+            let Event::Episode(stats) = event else {
+                return Next::Continue;
+            };
             let id = lane.id;
             let recorder = recorders[id].as_mut().expect("a lane has its recorder until it leaves");
             let recorded = snapshot

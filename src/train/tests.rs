@@ -7,7 +7,7 @@ use super::*;
 use crate::backend::{in_pool, Backend};
 use crate::config::{Algo, Given, ParamKind};
 use crate::env::EnvKind;
-use crate::learn::{EpisodeStats, OptimizerKind, UpdateMode};
+use crate::learn::{EpisodeStats, Event, OptimizerKind, UpdateMode};
 use crate::rng::{self, Stream};
 use burn::prelude::TensorData;
 
@@ -92,7 +92,10 @@ fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<
         cfgs[0].learner().as_mut(),
         &mut agent,
         lanes,
-        |lane, stats, snapshot, position| {
+        |lane, event, snapshot, position| {
+            let Event::Episode(stats) = event else {
+                return Next::Continue;
+            };
             out[lane.id].push(record(stats));
             let (_, finite) = snapshot.lane(position).expect("parameters copy out");
             if stats.diverged || !finite || lane.episode == cfgs[lane.id].episodes {

@@ -15,7 +15,8 @@ mod snapshot;
 mod store;
 mod timing;
 
-pub use descend::clip_factor;
+#[cfg(test)]
+pub(crate) use descend::clip_factor;
 pub use forward::PolicyOutputs;
 pub use snapshot::{HostAdam, LaneParams};
 pub use store::Out;
