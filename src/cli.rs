@@ -5,7 +5,7 @@ use pgrad::backend::Backend;
 use pgrad::choices::Choices;
 use pgrad::config::{
     parse_step_size, Algo, Baseline, ConfigError, Given, ParamKind, PolicyFeatures, Profile, ProfileDefaults,
-    RunConfig, Study, StudyChoice, ValueInput,
+    RunConfig, Schedule, Study, StudyChoice, ValueInput,
 };
 use pgrad::env::{ActionSpace, EnvKind};
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
@@ -114,9 +114,9 @@ pub struct SettingsArgs {
     pub env: EnvKind,
     #[arg(long, value_parser = choice::<Algo>(), default_value = "reinforce")]
     pub algo: Algo,
-    /// Parameterisation of both policy and value.
-    #[arg(long, value_parser = choice::<ParamKind>(), default_value = "linear")]
-    pub param: ParamKind,
+    /// Parameterisation of both policy and value [default: linear; mlp for a2c].
+    #[arg(long, value_parser = choice::<ParamKind>())]
+    pub param: Option<ParamKind>,
     /// Policy parameterisation (overrides --param).
     #[arg(long, value_parser = choice::<ParamKind>())]
     pub policy: Option<ParamKind>,
@@ -146,11 +146,43 @@ pub struct SettingsArgs {
     /// and velocities instead of cos/sin pairs).
     #[arg(long, value_parser = choice::<ValueInput>(), default_value = "obs")]
     pub value_input: ValueInput,
-    /// Discount γ in [0, 1] [default: 0.99; 1 on the short corridor, as in the book].
+    /// Discount γ in [0, 1] [default: 0.99; 1 on the short corridor, as in the book; 0.99 for
+    /// a2c everywhere, as Stable-Baselines3].
     #[arg(long, allow_negative_numbers = true)]
     pub gamma: Option<f64>,
-    #[arg(long, default_value_t = 500, allow_negative_numbers = true)]
-    pub episodes: usize,
+    /// The budget of reinforce and actor-critic, in episodes [default: 500].
+    #[arg(long, allow_negative_numbers = true)]
+    pub episodes: Option<usize>,
+    /// The budget of a2c, in environment steps over all its environments (the last rollout is
+    /// finished) [default: 100000].
+    #[arg(long, value_parser = parse_count, allow_negative_numbers = true)]
+    pub timesteps: Option<u64>,
+    /// a2c: environments stepped in lock-step, each with its own reset stream [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub envs: Option<usize>,
+    /// a2c: steps of each environment per rollout [default: 5].
+    #[arg(long, allow_negative_numbers = true)]
+    pub n_steps: Option<usize>,
+    /// a2c: GAE's λ in [0, 1] (1: n-step returns; 0: one-step TD) [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub gae_lambda: Option<f64>,
+    /// a2c: the entropy bonus's weight [default: 0].
+    #[arg(long, allow_negative_numbers = true)]
+    pub ent_coef: Option<f64>,
+    /// a2c: the value loss's weight [default: 0.5].
+    #[arg(long, allow_negative_numbers = true)]
+    pub vf_coef: Option<f64>,
+    /// a2c: clip each update's global gradient norm (policy and value together) at this
+    /// [default: 0.5].
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_grad_norm: Option<f64>,
+    /// a2c: normalise the advantages over each update's batch.
+    #[arg(long)]
+    pub normalize_advantage: bool,
+    /// a2c: the learning rate of its one optimiser, constant (0.0007) or linear to 0 over the
+    /// budget as the zoo writes it (lin_0.0007) [default: 0.0007].
+    #[arg(long, value_parser = parse_learning_rate, allow_negative_numbers = true)]
+    pub learning_rate: Option<(f64, Schedule)>,
     /// Episode cap (a time limit: truncation, not termination) [default: the environment's: 200
     /// CartPole, 500 Acrobot, 1000 short corridor, 200 MountainCar, 999 MountainCarContinuous,
     /// 200 Pendulum].
@@ -172,15 +204,15 @@ pub struct SettingsArgs {
     /// Actor-critic: decay λ^w of the value's eligibility trace, in [0, 1] [default: 0, one-step].
     #[arg(long, allow_negative_numbers = true)]
     pub lambda_w: Option<f64>,
-    /// [default: sgd; with --profile study, adam for networks]
+    /// [default: sgd; with --profile study, adam for networks; rmsprop for a2c]
     #[arg(long, value_parser = choice::<OptimizerKind>())]
     pub optimizer: Option<OptimizerKind>,
-    /// The networks' nonlinearity after each hidden layer [default: relu].
+    /// The networks' nonlinearity after each hidden layer [default: relu; tanh for a2c].
     #[arg(long, value_parser = choice::<Activation>())]
     pub activation: Option<Activation>,
     /// How the networks' layers start: Xavier-uniform with zero biases, or orthogonal with zero
     /// biases and Stable-Baselines3's gains (√2 hidden, 0.01 the policy's output, 1 the value's)
-    /// [default: xavier].
+    /// [default: xavier; orthogonal for a2c].
     #[arg(long, value_parser = choice::<Init>())]
     pub init: Option<Init>,
     /// Floor π at ε for acting and in ∇ln π, as the book's authors' short-corridor code does
@@ -217,14 +249,44 @@ pub struct SettingsArgs {
     pub quiet: bool,
 }
 
+/// A count written as an integer or in the zoo's style, 5e5 or 1e6.
+fn parse_count(s: &str) -> Result<u64, String> {
+    let x: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("cannot read {s:?} as a count (e.g. 500000 or 5e5)"))?;
+    if !(x.is_finite() && x >= 0.0 && x.fract() == 0.0 && x <= u64::MAX as f64) {
+        return Err(format!("{s:?} is not a whole number ≥ 0"));
+    }
+    Ok(x as u64)
+}
+
+/// A learning rate and its schedule: 0.0007 (constant) or lin_0.0007 (linear to 0).
+fn parse_learning_rate(s: &str) -> Result<(f64, Schedule), String> {
+    let (schedule, value) = match s.trim().strip_prefix("lin_") {
+        Some(rest) => (Schedule::Linear, rest),
+        None => (Schedule::Constant, s.trim()),
+    };
+    Ok((parse_step_size(value)?, schedule))
+}
+
 impl SettingsArgs {
+    /// The parameterisation of both modules unless one is given: linear, or networks for a2c.
+    fn param(&self) -> ParamKind {
+        self.param.unwrap_or(if self.algo.is_rollout() {
+            ParamKind::Mlp
+        } else {
+            ParamKind::Linear
+        })
+    }
+
     fn policy_kind(&self) -> ParamKind {
-        self.policy.unwrap_or(self.param)
+        self.policy.unwrap_or(self.param())
     }
 
     /// None without a baseline.
     fn value_kind(&self) -> Option<ParamKind> {
-        (self.baseline == Baseline::Value).then(|| self.value.unwrap_or(self.param))
+        (self.baseline == Baseline::Value).then(|| self.value.unwrap_or(self.param()))
     }
 
     /// A flag that cannot go with the others, as one line.
@@ -241,17 +303,36 @@ impl SettingsArgs {
             .defaults(self.algo, self.env, self.policy_kind(), self.value_kind())
     }
 
-    /// The config with these settings and the given grid values (`None`: the profile's).
+    /// The config with these settings and the given grid values (`None`: the defaults). A
+    /// rollout algorithm's α_θ is its learning rate (given, else `--learning-rate`'s) and steps
+    /// the value too: an α_w is an error there.
     pub fn config(
         &self,
-        alpha_theta: f64,
-        alpha_w: f64,
+        alpha_theta: Option<f64>,
+        alpha_w: Option<f64>,
         fourier_order: Option<usize>,
         hidden: Option<Hidden>,
         seed: u64,
     ) -> Result<RunConfig, ConfigError> {
         let profile = self.profile_defaults();
         let (policy, value) = (self.policy_kind(), self.value_kind());
+        let rollout = self.algo.is_rollout();
+        if let (true, Some(aw)) = (rollout, alpha_w) {
+            return Err(ConfigError::OutOfRange {
+                flag: "alpha-w",
+                rule: format!(
+                    "left out for {}: its one optimiser steps both modules at --learning-rate",
+                    self.algo.name()
+                ),
+                value: aw.to_string(),
+            });
+        }
+        let (alpha_theta, alpha_w) = if rollout {
+            let lr = alpha_theta.or(self.learning_rate.map(|(lr, _)| lr)).unwrap_or(7e-4);
+            (lr, lr)
+        } else {
+            (alpha_theta.unwrap_or(0.01), alpha_w.unwrap_or(0.001))
+        };
         let study = (profile.study.without(&self.without) | Study::with(&self.study)).for_run(self.algo, policy, value);
         Given {
             env: self.env,
@@ -263,7 +344,7 @@ impl SettingsArgs {
                 ActionSpace::Interval { .. } => Distribution::Gaussian,
             }),
             value,
-            hidden: Some(hidden.unwrap_or(Hidden::one(profile.hidden))),
+            hidden: Some(hidden.unwrap_or(profile.hidden.clone())),
             activation: self.activation,
             init: self.init,
             fourier_order: Some(fourier_order.unwrap_or(profile.fourier_order)),
@@ -273,7 +354,9 @@ impl SettingsArgs {
             initial_theta: self.initial_theta.clone(),
             alpha_theta,
             alpha_w: value.map(|_| alpha_w),
-            gamma: self.gamma.unwrap_or_else(|| self.env.default_gamma()),
+            gamma: self
+                .gamma
+                .unwrap_or_else(|| if rollout { 0.99 } else { self.env.default_gamma() }),
             update: Some(self.update),
             truncation: Some(self.truncation),
             gamma_t: Some(!self.no_gamma_t),
@@ -284,7 +367,24 @@ impl SettingsArgs {
             confidence_threshold: self.confidence_threshold,
             init_filter: self.init_filter,
             init_filter_tries: self.init_filter_tries,
-            episodes: self.episodes,
+            episodes: if rollout {
+                self.episodes
+            } else {
+                Some(self.episodes.unwrap_or(500))
+            },
+            timesteps: if rollout {
+                Some(self.timesteps.unwrap_or(100_000))
+            } else {
+                self.timesteps
+            },
+            envs: self.envs,
+            n_steps: self.n_steps,
+            gae_lambda: self.gae_lambda,
+            ent_coef: self.ent_coef,
+            vf_coef: self.vf_coef,
+            max_grad_norm: self.max_grad_norm,
+            normalize_advantage: self.normalize_advantage.then_some(true),
+            lr_schedule: self.learning_rate.map(|(_, schedule)| schedule),
             seed,
             backend: self.backend,
             study,
@@ -329,12 +429,12 @@ pub struct TrainArgs {
     /// and 3 for actor-critic].
     #[arg(long, allow_negative_numbers = true)]
     pub fourier_order: Option<usize>,
-    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12).
-    #[arg(long, value_parser = parse_step_size, default_value = "0.01", allow_negative_numbers = true)]
-    pub alpha_theta: f64,
-    /// Value step size α_w.
-    #[arg(long, value_parser = parse_step_size, default_value = "0.001", allow_negative_numbers = true)]
-    pub alpha_w: f64,
+    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12) [default: 0.01; a2c: see --learning-rate].
+    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
+    pub alpha_theta: Option<f64>,
+    /// Value step size α_w [default: 0.001].
+    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
+    pub alpha_w: Option<f64>,
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Run folder [default: runs/<env>__<algo>__<param>__s<seed>].
@@ -355,6 +455,16 @@ pub struct TrainArgs {
 
 impl TrainArgs {
     pub fn config(&self) -> Result<RunConfig, ConfigError> {
+        if let (true, Some(at)) = (self.settings.algo.is_rollout(), self.alpha_theta) {
+            return Err(ConfigError::OutOfRange {
+                flag: "alpha-theta",
+                rule: format!(
+                    "left out for {}: its step size is --learning-rate",
+                    self.settings.algo.name()
+                ),
+                value: at.to_string(),
+            });
+        }
         self.settings.config(
             self.alpha_theta,
             self.alpha_w,
@@ -427,9 +537,10 @@ impl SweepArgs {
     pub fn sweep(&self, file: Option<Grid>) -> Result<Sweep, ConfigError> {
         let grid = self.grid(file);
         let first = |v: &Vec<f64>| v.first().copied().unwrap_or(f64::NAN);
+        let rollout = self.settings.algo.is_rollout();
         let base = self.settings.config(
-            first(&grid.alpha_theta),
-            first(&grid.alpha_w),
+            Some(first(&grid.alpha_theta)),
+            (!rollout || !self.alpha_w.is_empty()).then(|| first(&grid.alpha_w)),
             grid.fourier_order.first().copied(),
             grid.hidden.first().cloned(),
             0,
@@ -449,8 +560,14 @@ impl SweepArgs {
                 vec![default]
             }
         };
+        // A rollout algorithm's α_θ is its learning rate (α_w follows it).
+        let alpha_theta = match (self.settings.algo.is_rollout(), self.settings.learning_rate) {
+            (true, Some((lr, _))) => lr,
+            (true, None) => 7e-4,
+            (false, _) => 0.01,
+        };
         Grid {
-            alpha_theta: pick(&self.alpha_theta, file.alpha_theta, 0.01),
+            alpha_theta: pick(&self.alpha_theta, file.alpha_theta, alpha_theta),
             alpha_w: pick(&self.alpha_w, file.alpha_w, 0.001),
             fourier_order: if !self.fourier_order.is_empty() {
                 self.fourier_order.clone()

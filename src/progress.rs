@@ -9,11 +9,12 @@ pub struct Progress {
 }
 
 impl Progress {
-    pub fn new(total: u64, quiet: bool) -> Self {
+    /// A bar of `total` `unit`s (episodes, or environment steps).
+    pub fn new(total: u64, unit: &str, quiet: bool) -> Self {
         let bar = (!quiet).then(|| {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            let style = ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {msg}  [{elapsed_precise}]")
-                .unwrap_or_else(|_| ProgressStyle::default_bar());
+            let template = format!("{{bar:30}} {{pos}}/{{len}} {unit}  {{msg}}  [{{elapsed_precise}}]");
+            let style = ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar());
             bar.set_style(style);
             bar
         });
@@ -21,11 +22,12 @@ impl Progress {
         Progress { bar, quiet }
     }
 
-    pub fn episode(&self, episode: usize, ret: f64, trailing: Option<f64>, steps: u64, seconds: f64) {
+    /// After an episode: the bar at `position` (episodes or steps done).
+    pub fn episode(&self, position: u64, ret: f64, trailing: Option<f64>, steps: u64, seconds: f64) {
         if let Some(bar) = &self.bar {
             let last100 = trailing.map_or("-".to_string(), |m| format!("{m:.1}"));
             let sps = steps as f64 / seconds.max(1e-9);
-            bar.set_position(episode as u64);
+            bar.set_position(position);
             bar.set_message(format!("return {ret:.0}  last-100 {last100}  {sps:.0} steps/s"));
         }
     }

@@ -356,6 +356,7 @@ pub(crate) mod tests {
                 seconds_forward_backward: 0.0,
                 seconds_optimizer: 0.0,
                 vectorised: None,
+                updates: None,
                 checkpoint_episode: None,
             },
         }

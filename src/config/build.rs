@@ -6,7 +6,7 @@ use super::study::facts;
 use super::{RunConfig, ValueInput, FLEX_EXACT_ROWS};
 use crate::backend::Backend;
 use crate::env::EnvKind;
-use crate::learn::{ActorCritic, Behaviour, Learner, PolicyForm, Reinforce, Truncation, UpdateMode};
+use crate::learn::{A2c, ActorCritic, Behaviour, Learner, PolicyForm, Reinforce, Truncation, UpdateMode};
 use crate::param::{FourierBasis, Init, MlpSpec, ModelSpec, PolicySpec, ValueSpec};
 
 /// The Fourier basis `fourier` describes on `env` (the study's scaling with `study_fourier`); a
@@ -127,6 +127,7 @@ impl RunConfig {
                 lambda_theta,
                 lambda_w,
             }),
+            Algorithm::A2c(ref rollout) => Box::new(A2c::new(rollout.clone(), self.max_steps)),
         }
     }
 
@@ -138,7 +139,7 @@ impl RunConfig {
                 truncation,
                 gamma_t,
             } => Some(self.reinforce_with(update, truncation, gamma_t)),
-            Algorithm::ActorCritic { .. } => None,
+            Algorithm::ActorCritic { .. } | Algorithm::A2c(_) => None,
         }
     }
 

@@ -5,11 +5,14 @@
 
 use super::sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 use super::validate::{check_fourier_order, check_hidden, out_of_range};
-use super::{Algo, ConfigError, ParamKind, PolicyFeatures, RunConfig, Study, ValueInput, DEFAULT_FOURIER_ORDER};
+use super::{
+    Algo, ConfigError, ParamKind, PolicyFeatures, RunConfig, Study, ValueInput, DEFAULT_FOURIER_ORDER, MAX_ENVS,
+    MAX_N_STEPS,
+};
 use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;
-use crate::learn::{OptimizerKind, Truncation, UpdateMode};
+use crate::learn::{OptimizerKind, Rollout, Schedule, Truncation, UpdateMode};
 use crate::param::{Activation, Distribution, FourierKind, Hidden, Init};
 use serde::{Deserialize, Serialize};
 
@@ -86,7 +89,30 @@ pub struct Given {
     pub init_filter: Option<usize>,
     #[serde(default = "default_init_filter_tries")]
     pub init_filter_tries: usize,
-    pub episodes: usize,
+    /// The budget of an episodic algorithm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episodes: Option<usize>,
+    /// The budget of a rollout algorithm, in environment steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timesteps: Option<u64>,
+    /// Rollout algorithms only: their settings, with Stable-Baselines3's names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envs: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub n_steps: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gae_lambda: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ent_coef: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vf_coef: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_grad_norm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalize_advantage: Option<bool>,
+    /// How the step size α_θ (a rollout algorithm's learning rate) moves over the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lr_schedule: Option<Schedule>,
     pub seed: u64,
     pub backend: Backend,
     /// The study's implementation choices this run makes (none: the book; left out of
@@ -176,12 +202,91 @@ impl Given {
                 self.init_filter_tries,
             ));
         }
-        for (flag, lambda) in [("lambda-theta", self.lambda_theta), ("lambda-w", self.lambda_w)] {
+        for (flag, lambda) in [
+            ("lambda-theta", self.lambda_theta),
+            ("lambda-w", self.lambda_w),
+            ("gae-lambda", self.gae_lambda),
+        ] {
             if let Some(l) = lambda.filter(|l| !(0.0..=1.0).contains(l)) {
                 return Err(out_of_range(flag, "in [0, 1]", l));
             }
         }
-        Ok(())
+        self.check_budget()?;
+        self.check_rollout()
+    }
+
+    /// Each algorithm takes the budget that fits it.
+    fn check_budget(&self) -> Result<(), ConfigError> {
+        let name = self.algo.name();
+        match (self.algo.is_rollout(), self.episodes, self.timesteps) {
+            (true, Some(e), _) => Err(out_of_range(
+                "episodes",
+                format!("left out for {name}: its budget is --timesteps, environment steps"),
+                e,
+            )),
+            (false, _, Some(t)) => Err(out_of_range(
+                "timesteps",
+                format!("left out for {name}: its budget is --episodes"),
+                t,
+            )),
+            (true, None, None) => Err(out_of_range("timesteps", format!("given for {name}"), "none")),
+            (false, None, None) => Err(out_of_range("episodes", format!("given for {name}"), "none")),
+            _ => Ok(()),
+        }
+    }
+
+    /// The rollout settings: in range, and given only to an algorithm shaped by rollouts.
+    fn check_rollout(&self) -> Result<(), ConfigError> {
+        if let Some(n) = self.envs.filter(|&n| n == 0 || n > MAX_ENVS) {
+            return Err(out_of_range("envs", format!("between 1 and {MAX_ENVS}"), n));
+        }
+        if let Some(n) = self.n_steps.filter(|&n| n == 0 || n > MAX_N_STEPS) {
+            return Err(out_of_range("n-steps", format!("between 1 and {MAX_N_STEPS}"), n));
+        }
+        for (flag, c) in [("ent-coef", self.ent_coef), ("vf-coef", self.vf_coef)] {
+            if let Some(c) = c.filter(|c| !(c.is_finite() && *c >= 0.0)) {
+                return Err(out_of_range(flag, "a finite number ≥ 0", c));
+            }
+        }
+        if let Some(c) = self.max_grad_norm.filter(|c| !(c.is_finite() && *c > 0.0)) {
+            return Err(out_of_range("max-grad-norm", "a finite number > 0", c));
+        }
+        if self.algo.is_rollout() {
+            let episodic = [
+                ("lambda-theta", self.lambda_theta.is_some()),
+                ("lambda-w", self.lambda_w.is_some()),
+                ("init-filter", self.init_filter.is_some()),
+            ];
+            if let Some((flag, _)) = episodic.iter().find(|(_, given)| *given) {
+                return Err(out_of_range(
+                    flag,
+                    format!("left out for {}", self.algo.name()),
+                    "given",
+                ));
+            }
+            return Ok(());
+        }
+        let rollout_only = [
+            ("envs", self.envs.is_some()),
+            ("n-steps", self.n_steps.is_some()),
+            ("gae-lambda", self.gae_lambda.is_some()),
+            ("ent-coef", self.ent_coef.is_some()),
+            ("vf-coef", self.vf_coef.is_some()),
+            ("max-grad-norm", self.max_grad_norm.is_some()),
+            ("normalize-advantage", self.normalize_advantage.is_some()),
+            ("learning-rate", self.lr_schedule.is_some()),
+        ];
+        match rollout_only.iter().find(|(_, given)| *given) {
+            Some((flag, _)) => Err(out_of_range(
+                flag,
+                format!(
+                    "left out for {}: it is a setting of the rollout algorithms (a2c)",
+                    self.algo.name()
+                ),
+                "given",
+            )),
+            None => Ok(()),
+        }
     }
 
     /// What applies, in sections, with defaults for what applies but was not given.
@@ -190,9 +295,18 @@ impl Given {
             hidden: self
                 .hidden
                 .clone()
-                .unwrap_or_else(|| Hidden::one(RunConfig::default_hidden(self.algo, self.env))),
-            activation: self.activation.unwrap_or_default(),
-            init: self.init.unwrap_or_default(),
+                .unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
+            // Stable-Baselines3's networks for its algorithms, the study's for the others.
+            activation: self.activation.unwrap_or(if self.algo.is_rollout() {
+                Activation::Tanh
+            } else {
+                Activation::Relu
+            }),
+            init: self.init.unwrap_or(if self.algo.is_rollout() {
+                Init::Orthogonal
+            } else {
+                Init::Xavier
+            }),
         };
         // A basis with no varying input (the short corridor's) is the constant alone, whatever
         // M, and so neither its coupling nor what it reads applies.
@@ -213,6 +327,17 @@ impl Given {
                 lambda_theta: self.lambda_theta.unwrap_or(0.0),
                 lambda_w: self.lambda_w.unwrap_or(0.0),
             },
+            // Stable-Baselines3's A2C defaults.
+            Algo::A2c => Algorithm::A2c(Rollout {
+                envs: self.envs.unwrap_or(1),
+                n_steps: self.n_steps.unwrap_or(5),
+                gae_lambda: self.gae_lambda.unwrap_or(1.0),
+                ent_coef: self.ent_coef.unwrap_or(0.0),
+                vf_coef: self.vf_coef.unwrap_or(0.5),
+                max_grad_norm: self.max_grad_norm.unwrap_or(0.5),
+                normalize_advantage: self.normalize_advantage.unwrap_or(false),
+                lr_schedule: self.lr_schedule.unwrap_or_default(),
+            }),
         };
         let policy = match self.policy {
             ParamKind::Mlp => PolicyParam::Mlp(network.clone()),
@@ -225,9 +350,15 @@ impl Given {
                 initial_theta: self.initial_theta,
             },
         };
+        let rollout = self.algo.is_rollout();
         let value = self.value.map(|kind| ValueSettings {
-            // A value module always has a step size; a file without one never had a value.
-            alpha_w: self.alpha_w.unwrap_or(0.0),
+            // A value module always has a step size; a file without one never had a value. A
+            // rollout algorithm's one optimiser steps both modules at its learning rate.
+            alpha_w: if rollout {
+                self.alpha_theta
+            } else {
+                self.alpha_w.unwrap_or(0.0)
+            },
             param: match kind {
                 ParamKind::Mlp => ValueParam::Mlp(network.clone()),
                 ParamKind::Linear => ValueParam::Linear { fourier },
@@ -250,6 +381,7 @@ impl Given {
                 tries: self.init_filter_tries,
             }),
             episodes: self.episodes,
+            timesteps: self.timesteps,
             seed: self.seed,
             backend: self.backend,
             study: self.study,

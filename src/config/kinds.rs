@@ -12,6 +12,8 @@ pub enum Algo {
     Reinforce,
     /// One-step actor-critic (Algorithm 2).
     ActorCritic,
+    /// Advantage actor-critic on rollouts of N environments, as Stable-Baselines3 runs it.
+    A2c,
 }
 
 impl Algo {
@@ -19,7 +21,14 @@ impl Algo {
         match self {
             Algo::Reinforce => "reinforce",
             Algo::ActorCritic => "actor-critic",
+            Algo::A2c => "a2c",
         }
+    }
+
+    /// Shaped by rollouts of N environments, its budget counted in environment steps (not in
+    /// episodes).
+    pub fn is_rollout(self) -> bool {
+        self == Algo::A2c
     }
 }
 
@@ -81,7 +90,7 @@ impl Choices for Baseline {
 }
 
 impl Choices for Algo {
-    const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic];
+    const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic, Algo::A2c];
 }
 
 impl Choices for Distribution {

@@ -8,6 +8,7 @@ mod settings;
 mod study;
 mod validate;
 
+pub use crate::learn::{Rollout, Schedule};
 pub use given::Given;
 pub use kinds::{parse_step_size, Algo, Baseline, ParamKind, PolicyFeatures, ValueInput};
 pub use sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
@@ -31,6 +32,10 @@ pub const MAX_HIDDEN: usize = 4096;
 /// The Fourier order of the book profile.
 pub const DEFAULT_FOURIER_ORDER: usize = 15;
 pub const MAX_EPISODES: usize = 10_000_000;
+pub const MAX_TIMESTEPS: u64 = 10_000_000_000;
+/// Environments of one run, and steps of each per rollout.
+pub const MAX_ENVS: usize = 1024;
+pub const MAX_N_STEPS: usize = 1_000_000;
 pub const MAX_STEPS_LIMIT: usize = 1_000_000;
 /// Largest coupled Fourier basis: (M + 1)ⁿ features cost that many cosines per value call.
 pub const MAX_FOURIER_FEATURES: usize = 100_000;
@@ -69,7 +74,13 @@ pub struct RunConfig {
     pub confidence_threshold: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub init_filter: Option<InitFilter>,
-    pub episodes: usize,
+    /// The budget of an episodic algorithm: episodes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episodes: Option<usize>,
+    /// The budget of an algorithm shaped by rollouts: environment steps over all its
+    /// environments (the last rollout is finished, as Stable-Baselines3 does).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timesteps: Option<u64>,
     pub seed: u64,
     pub backend: Backend,
     /// The study's implementation choices this run makes (none: the book; left out of
@@ -97,11 +108,26 @@ impl RunConfig {
         read(&mut serde_json::Deserializer::from_str(text))
     }
 
-    /// The study's hidden sizes: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic.
-    pub fn default_hidden(algo: Algo, env: EnvKind) -> usize {
+    /// The study's hidden sizes: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for
+    /// actor-critic; Stable-Baselines3's 64x64 for A2C.
+    pub fn default_hidden(algo: Algo, env: EnvKind) -> Hidden {
         match algo {
-            Algo::Reinforce => 128,
-            Algo::ActorCritic => study::facts::actor_critic_hidden(env),
+            Algo::Reinforce => Hidden::one(128),
+            Algo::ActorCritic => Hidden::one(study::facts::actor_critic_hidden(env)),
+            Algo::A2c => Hidden(vec![64, 64]),
+        }
+    }
+
+    /// The rollout settings of an algorithm shaped by rollouts.
+    pub fn rollout(&self) -> Option<&Rollout> {
+        self.algo.rollout()
+    }
+
+    /// The budget this run trains for: episodes, or environment steps.
+    pub fn budget(&self) -> Budget {
+        match (self.episodes, self.timesteps) {
+            (_, Some(t)) => Budget::Timesteps(t),
+            (e, None) => Budget::Episodes(e.unwrap_or(0)),
         }
     }
 
@@ -150,7 +176,7 @@ impl RunConfig {
     pub fn lambdas(&self) -> Option<(f64, f64)> {
         match self.algo {
             Algorithm::ActorCritic { lambda_theta, lambda_w } => Some((lambda_theta, lambda_w)),
-            Algorithm::Reinforce { .. } => None,
+            Algorithm::Reinforce { .. } | Algorithm::A2c(_) => None,
         }
     }
 
@@ -238,12 +264,20 @@ impl RunConfig {
             alpha_theta: 1.0,
             gamma: 1.0,
             confidence_threshold: None,
-            episodes: 1,
+            episodes: self.episodes.map(|_| 1),
+            timesteps: self.timesteps.map(|_| 1),
             init_filter: None,
             ..self.clone()
         }
         .with_alpha_w(1.0)
     }
+}
+
+/// How long a run trains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Budget {
+    Episodes(usize),
+    Timesteps(u64),
 }
 
 /// The settings of a small valid config for tests: CartPole REINFORCE, hidden 16, M = 4, one
@@ -278,7 +312,16 @@ pub(crate) fn test_given(policy: ParamKind, value: ParamKind) -> Given {
         confidence_threshold: None,
         init_filter: None,
         init_filter_tries: 20,
-        episodes: 1,
+        episodes: Some(1),
+        timesteps: None,
+        envs: None,
+        n_steps: None,
+        gae_lambda: None,
+        ent_coef: None,
+        vf_coef: None,
+        max_grad_norm: None,
+        normalize_advantage: None,
+        lr_schedule: None,
         seed: 3,
         backend: Backend::Ndarray,
         study: Default::default(),

@@ -4,7 +4,7 @@
 //! the value's step size with the value.
 
 use super::{Algo, ParamKind, PolicyFeatures, ValueInput};
-use crate::learn::{Truncation, UpdateMode};
+use crate::learn::{Rollout, Truncation, UpdateMode};
 use crate::param::{Activation, FourierKind, Hidden, Init};
 use serde::{Deserialize, Serialize};
 
@@ -26,6 +26,9 @@ pub enum Algorithm {
         /// The decay λ^w of the value's eligibility trace.
         lambda_w: f64,
     },
+    /// A2C: one update per rollout of n steps × N environments (its step size is α_θ, shared
+    /// by the value).
+    A2c(Rollout),
 }
 
 impl Algorithm {
@@ -33,6 +36,15 @@ impl Algorithm {
         match self {
             Algorithm::Reinforce { .. } => Algo::Reinforce,
             Algorithm::ActorCritic { .. } => Algo::ActorCritic,
+            Algorithm::A2c(_) => Algo::A2c,
+        }
+    }
+
+    /// The rollout settings of an algorithm shaped by rollouts.
+    pub fn rollout(&self) -> Option<&Rollout> {
+        match self {
+            Algorithm::A2c(rollout) => Some(rollout),
+            Algorithm::Reinforce { .. } | Algorithm::ActorCritic { .. } => None,
         }
     }
 }

@@ -90,6 +90,10 @@ impl Study {
     /// Only the choices that apply to `algo` and the `policy` and `value` parameterisations (a
     /// choice that does not apply is left out of the resolved config).
     pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind, value: Option<super::ParamKind>) -> Self {
+        if algo.is_rollout() {
+            // The study's choices are of its own algorithms.
+            return Study::default();
+        }
         let mlp = policy == super::ParamKind::Mlp || value == Some(super::ParamKind::Mlp);
         self.torch_init &= algo == super::Algo::Reinforce && mlp;
         self.study_fourier &= value == Some(super::ParamKind::Linear);
@@ -148,11 +152,11 @@ impl Choices for Profile {
 
 /// What a profile sets for a run of `algo` with these parameterisations; flags given on the
 /// command line win over it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ProfileDefaults {
     pub study: Study,
     pub optimizer: crate::learn::OptimizerKind,
-    pub hidden: usize,
+    pub hidden: crate::param::Hidden,
     pub fourier_order: usize,
 }
 
@@ -166,6 +170,15 @@ impl Profile {
     ) -> ProfileDefaults {
         use super::{Algo, ParamKind};
         let network = policy == ParamKind::Mlp || value == Some(ParamKind::Mlp);
+        if algo.is_rollout() {
+            // The study ran no rollout algorithm: both profiles take Stable-Baselines3's.
+            return ProfileDefaults {
+                study: Study::default(),
+                optimizer: crate::learn::OptimizerKind::Rmsprop,
+                hidden: super::RunConfig::default_hidden(algo, env),
+                fourier_order: super::DEFAULT_FOURIER_ORDER,
+            };
+        }
         match self {
             Profile::Book => ProfileDefaults {
                 study: Study::default(),
@@ -182,13 +195,13 @@ impl Profile {
                 } else {
                     crate::learn::OptimizerKind::Sgd
                 },
-                hidden: match algo {
+                hidden: crate::param::Hidden::one(match algo {
                     Algo::Reinforce => 128,
-                    Algo::ActorCritic => 64,
-                },
+                    _ => 64,
+                }),
                 fourier_order: match algo {
                     Algo::Reinforce => 5,
-                    Algo::ActorCritic => 3,
+                    _ => 3,
                 },
             },
         }
@@ -270,7 +283,7 @@ mod tests {
         assert!(book.study.is_book());
         assert_eq!(
             (book.optimizer, book.hidden, book.fourier_order),
-            (OptimizerKind::Sgd, 100, 15)
+            (OptimizerKind::Sgd, crate::param::Hidden::one(100), 15)
         );
         let ac = Profile::Study.defaults(
             Algo::ActorCritic,
@@ -278,7 +291,10 @@ mod tests {
             ParamKind::Mlp,
             Some(ParamKind::Mlp),
         );
-        assert_eq!((ac.optimizer, ac.hidden), (OptimizerKind::Adam, 64));
+        assert_eq!(
+            (ac.optimizer, ac.hidden.clone()),
+            (OptimizerKind::Adam, crate::param::Hidden::one(64))
+        );
         assert_eq!(
             ac.study.names(),
             vec!["flipped-critic", "cosine-lr", "fraction-over-t-minus1"]

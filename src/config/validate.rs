@@ -5,6 +5,7 @@
 use super::sections::{Algorithm, PolicyParam};
 use super::{
     RunConfig, ValueInput, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN, MAX_STEPS_LIMIT,
+    MAX_TIMESTEPS,
 };
 use crate::env::ActionSpace;
 use crate::learn::Truncation;
@@ -69,6 +70,14 @@ impl RunConfig {
                 Err(out_of_range(flag, "a finite number > 0", v))
             }
         };
+        if self.algo_kind().is_rollout() {
+            step("learning-rate", self.alpha_theta)?;
+            // One optimiser steps both modules at one rate.
+            if let Some(alpha_w) = self.alpha_w().filter(|&a| a != self.alpha_theta) {
+                return Err(out_of_range("alpha-w", "the learning rate (one optimiser)", alpha_w));
+            }
+            return Ok(());
+        }
         step("alpha-theta", self.alpha_theta)?;
         if let Some(alpha_w) = self.alpha_w() {
             step("alpha-w", alpha_w)?;
@@ -126,6 +135,11 @@ impl RunConfig {
                 "value for actor-critic (its critic is the value)",
                 "none",
             )),
+            Algorithm::A2c(_) => Err(out_of_range(
+                "baseline",
+                "value for a2c (its critic is the value)",
+                "none",
+            )),
             Algorithm::Reinforce {
                 truncation: Truncation::Bootstrap,
                 ..
@@ -143,12 +157,31 @@ impl RunConfig {
         if !(0.0..=1.0).contains(&self.gamma) {
             return Err(out_of_range("gamma", "in [0, 1]", self.gamma));
         }
-        if self.episodes == 0 || self.episodes > MAX_EPISODES {
-            return Err(out_of_range(
-                "episodes",
-                format!("between 1 and {MAX_EPISODES}"),
-                self.episodes,
-            ));
+        match (self.algo_kind().is_rollout(), self.episodes, self.timesteps) {
+            (false, Some(e), None) => {
+                if e == 0 || e > MAX_EPISODES {
+                    return Err(out_of_range("episodes", format!("between 1 and {MAX_EPISODES}"), e));
+                }
+            }
+            (true, None, Some(t)) => {
+                if t == 0 || t > MAX_TIMESTEPS {
+                    return Err(out_of_range("timesteps", format!("between 1 and {MAX_TIMESTEPS}"), t));
+                }
+            }
+            (false, _, _) => {
+                return Err(out_of_range(
+                    "episodes",
+                    format!("the budget of {} (and --timesteps left out)", self.algo_kind().name()),
+                    "missing",
+                ))
+            }
+            (true, _, _) => {
+                return Err(out_of_range(
+                    "timesteps",
+                    format!("the budget of {} (and --episodes left out)", self.algo_kind().name()),
+                    "missing",
+                ))
+            }
         }
         if self.max_steps == 0 || self.max_steps > MAX_STEPS_LIMIT {
             return Err(out_of_range(

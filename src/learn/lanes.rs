@@ -33,6 +33,8 @@ pub struct Lane {
     pub steps: u64,
     /// The study's per-step cosine learning-rate cycle, T_max (`None`: the step sizes as given).
     pub cosine_period: Option<u64>,
+    /// A rollout run's budget of environment steps, the horizon of its schedules.
+    pub timesteps: Option<u64>,
     pub(crate) rng: StdRng,
     /// The learner's state of the episode in progress (its own type); `None` between episodes.
     pub(crate) state: Option<Box<dyn Any + Send>>,
@@ -57,6 +59,7 @@ impl Lane {
             behaviour,
             steps: 0,
             cosine_period: None,
+            timesteps: None,
             rng: rng::stream(seed, Stream::Episode, first_episode as u64),
             state: None,
         }
@@ -76,9 +79,11 @@ impl Lane {
         self.cosine_period.map_or(1.0, |t_max| cosine_scale(self.steps, t_max))
     }
 
-    /// A lane that steps the N environments of `vector` (a learner shaped by rollouts).
-    pub fn with_vector(mut self, vector: VecEnv) -> Self {
+    /// A lane that steps the N environments of `vector` (a learner shaped by rollouts) for a
+    /// budget of `timesteps` steps.
+    pub fn with_vector(mut self, vector: VecEnv, timesteps: u64) -> Self {
         self.vector = Some(vector);
+        self.timesteps = Some(timesteps);
         self
     }
 

@@ -10,12 +10,14 @@
 //! host copy of θ or from the outputs of the update's own forward pass, never from an extra
 //! tensor forward.
 
+mod a2c;
 mod actor_critic;
 mod agent;
 mod behaviour;
 mod direction;
 pub mod gae;
 pub mod lanes;
+mod on_policy;
 mod optim;
 mod pi;
 mod reinforce;
@@ -24,15 +26,17 @@ mod score;
 mod study;
 
 use crate::env::Action;
+pub use a2c::A2c;
 pub use actor_critic::ActorCritic;
 pub use agent::{Agent, HostAdam, LaneParams, Out, PolicyForm, PolicyOutputs, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Event, Lane, Next, Snapshot};
+pub use on_policy::{Rollout, Schedule};
 pub use optim::{OptimizerKind, OptimizerState};
 pub use pi::Pi;
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
-pub use score::{neg_gaussian_weights, neg_logit_weights, neg_score_weights};
+pub use score::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights, neg_score_weights};
 pub use study::{shifted_returns, StudyCode};
 
 /// What one training episode did, for `episodes.csv`.
@@ -52,6 +56,11 @@ pub struct EpisodeStats {
     pub non_greedy: usize,
     /// A δ, probability or parameter was NaN or infinite: the run cannot go on.
     pub diverged: bool,
+    /// The environment it ran in, of a run's N (a rollout learner's; none for one environment).
+    pub env: Option<usize>,
+    /// The run's environment steps, over all its environments, when it ended (a rollout
+    /// learner's; none where that is the sum of the episodes' lengths).
+    pub ended_at_step: Option<u64>,
 }
 
 /// Running sums from which [`EpisodeStats`] is made.

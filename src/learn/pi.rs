@@ -58,6 +58,18 @@ impl Pi {
         }
     }
 
+    /// H(π(·|s)): −Σ π ln π, or ½ ln(2πe σ²).
+    pub fn entropy(&self) -> f64 {
+        match self {
+            Pi::Softmax(probs) => -probs
+                .iter()
+                .filter(|&&p| p > 0.0)
+                .map(|&p| p as f64 * (p as f64).ln())
+                .sum::<f64>(),
+            Pi::Gaussian { sigma, .. } => 0.5 * (std::f64::consts::TAU * std::f64::consts::E).ln() + sigma.ln(),
+        }
+    }
+
     /// Whether the action was not a most probable one; none for a real action, where every
     /// sample differs from μ with probability 1 and the count would say nothing.
     pub fn is_non_greedy(&self, action: Action) -> Option<bool> {

@@ -74,6 +74,35 @@ pub fn neg_gaussian_weights(outputs: &[f32], actions: &[f32], c: &[f32]) -> Vec<
     out
 }
 
+/// −∂(Σ_t c_t H(π(·|S_t)))/∂outputs: the entropy bonus's weights on the policy's outputs, row
+/// by row, in f64 and rounded once. A softmax's H = −Σ_j p_j ln p_j has ∂H/∂z_j =
+/// −p_j (ln p_j + H); a Gaussian's H = ½ ln(2πe) + ln σ has ∂H/∂ln σ = 1 and nothing on μ.
+pub fn neg_entropy_weights(outputs: &[f32], width: usize, gaussian: bool, c: &[f32]) -> Vec<f32> {
+    debug_assert_eq!(outputs.len(), c.len() * width);
+    let mut out = vec![0.0f32; outputs.len()];
+    for (t, &c_t) in c.iter().enumerate() {
+        if c_t == 0.0 {
+            continue;
+        }
+        let c_t = c_t as f64;
+        if gaussian {
+            out[t * width + 1] = -c_t as f32;
+            continue;
+        }
+        let z = &outputs[t * width..(t + 1) * width];
+        let max = z.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
+        let e: Vec<f64> = z.iter().map(|&zj| (zj as f64 - max).exp()).collect();
+        let sum: f64 = e.iter().sum();
+        // ln p_j = z_j − max − ln Σ, exact where p_j underflows.
+        let ln_p: Vec<f64> = z.iter().map(|&zj| zj as f64 - max - sum.ln()).collect();
+        let h: f64 = -e.iter().zip(&ln_p).map(|(ej, lj)| ej / sum * lj).sum::<f64>();
+        for j in 0..width {
+            out[t * width + j] = (c_t * e[j] / sum * (ln_p[j] + h)) as f32;
+        }
+    }
+    out
+}
+
 /// π floored at ε, as the book's authors' short-corridor code keeps its policy from becoming
 /// deterministic (so that every episode ends): each probability below ε is raised to ε, and the
 /// mass this takes comes from the most likely action. With two actions: (ε, 1 − ε).
@@ -110,6 +139,38 @@ pub fn neg_logit_weights(n_actions: usize, actions: &[usize], c: &[f32]) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The entropy weights are −c ∂H/∂z by central differences of H, for a softmax of three
+    /// actions and for a Gaussian's ln σ.
+    #[test]
+    fn entropy_weights_are_minus_c_times_the_entropys_gradient() {
+        let entropy = |z: &[f64]| {
+            let m = z.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let e: Vec<f64> = z.iter().map(|x| (x - m).exp()).collect();
+            let s: f64 = e.iter().sum();
+            -e.iter().map(|x| x / s * (x / s).ln()).sum::<f64>()
+        };
+        let z = [0.3f32, -1.2, 2.0];
+        let c = 0.7f32;
+        let got = neg_entropy_weights(&z, 3, false, &[c]);
+        for j in 0..3 {
+            let (mut up, mut down): (Vec<f64>, Vec<f64>) = (
+                z.iter().map(|&x| x as f64).collect(),
+                z.iter().map(|&x| x as f64).collect(),
+            );
+            up[j] += 1e-5;
+            down[j] -= 1e-5;
+            let dh = (entropy(&up) - entropy(&down)) / 2e-5;
+            assert!(
+                (got[j] as f64 + c as f64 * dh).abs() < 1e-6,
+                "{j}: {} vs {}",
+                got[j],
+                -c as f64 * dh
+            );
+        }
+        assert_eq!(neg_entropy_weights(&[0.5, -0.3], 2, true, &[c]), vec![0.0, -c]);
+        assert_eq!(neg_entropy_weights(&z, 3, false, &[0.0]), vec![0.0; 3]);
+    }
     use crate::backend::Backend;
     use crate::param::{host, rows_tensor, MlpSpec, Policy};
     use burn::prelude::*;

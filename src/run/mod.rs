@@ -2,7 +2,8 @@
 //!
 //! A run folder holds `config.json` (written first), `episodes.csv` (a row per episode, flushed as
 //! it goes), `summary.json` (its `status` says running, complete, diverged or interrupted) and the
-//! checkpoints `checkpoint.pgrad` (last) and `best.pgrad` (best 100-episode mean).
+//! checkpoints `checkpoint.pgrad` (last) and `best.pgrad` (best 100-episode mean); a rollout
+//! algorithm's run also `updates.csv` (a row per update).
 
 pub mod checkpoint;
 pub mod fsio;
@@ -16,13 +17,15 @@ pub const EPISODES_FILE: &str = "episodes.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const CHECKPOINT_FILE: &str = "checkpoint.pgrad";
 pub const BEST_CHECKPOINT_FILE: &str = "best.pgrad";
+pub const UPDATES_FILE: &str = "updates.csv";
 /// Everything a run writes into its folder.
-pub const RUN_FILES: [&str; 5] = [
+pub const RUN_FILES: [&str; 6] = [
     CONFIG_FILE,
     EPISODES_FILE,
     SUMMARY_FILE,
     CHECKPOINT_FILE,
     BEST_CHECKPOINT_FILE,
+    UPDATES_FILE,
 ];
 
 use crate::config::RunConfig;

@@ -1,6 +1,6 @@
 //! Episode rows (`episodes.csv`) and the run summary (`summary.json`).
 
-use crate::learn::EpisodeStats;
+use crate::learn::{EpisodeStats, UpdateStats};
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::BufWriter;
@@ -23,6 +23,10 @@ pub struct EpisodeRow {
     /// Absent (no column) for a real action: not applicable.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub non_greedy_fraction: Option<f64>,
+    /// The environment it ran in, of a rollout run's N (no column otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env: Option<usize>,
+    /// The run's environment steps when it ended (over all its environments).
     pub cumulative_steps: u64,
     pub wall_seconds: f64,
 }
@@ -52,6 +56,7 @@ impl EpisodeRow {
             policy_loss: s.policy_loss,
             value_loss: s.value_loss,
             non_greedy_fraction,
+            env: s.env,
             cumulative_steps,
             // Millisecond resolution is plenty and keeps the file readable.
             wall_seconds: (wall_seconds * 1000.0).round() / 1000.0,
@@ -59,23 +64,61 @@ impl EpisodeRow {
     }
 }
 
-/// `episodes.csv`, one flushed row per episode, so a killed run leaves only whole rows.
-pub struct EpisodeLog {
+/// A CSV file of records, one flushed row at a time (`episodes.csv`, `updates.csv`), so a killed
+/// run leaves only whole rows.
+pub struct RowLog {
     writer: csv::Writer<BufWriter<File>>,
 }
 
-impl EpisodeLog {
+impl RowLog {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         let file = File::create(path)?;
-        Ok(EpisodeLog {
+        Ok(RowLog {
             writer: csv::Writer::from_writer(BufWriter::new(file)),
         })
     }
 
-    pub fn append(&mut self, row: &EpisodeRow) -> std::io::Result<()> {
+    pub fn append(&mut self, row: &impl Serialize) -> std::io::Result<()> {
         self.writer.serialize(row).map_err(std::io::Error::other)?;
         self.writer.flush()
     }
+}
+
+/// One row of `updates.csv`: a rollout algorithm's update.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UpdateRow {
+    /// 1-based.
+    pub update: usize,
+    /// The run's environment steps when it was made.
+    pub timesteps: u64,
+    pub policy_loss: f64,
+    pub value_loss: f64,
+    pub entropy: f64,
+    pub explained_variance: f64,
+    /// Before clipping; empty without clipping or in a step that did not move.
+    pub grad_norm: Option<f64>,
+    pub learning_rate: f64,
+    pub wall_seconds: f64,
+}
+
+impl UpdateRow {
+    pub fn new(update: usize, timesteps: u64, u: &UpdateStats, wall_seconds: f64) -> Self {
+        UpdateRow {
+            update,
+            timesteps,
+            policy_loss: u.policy_loss,
+            value_loss: u.value_loss,
+            entropy: u.entropy,
+            explained_variance: u.explained_variance,
+            grad_norm: u.grad_norm,
+            learning_rate: u.learning_rate,
+            wall_seconds: (wall_seconds * 1000.0).round() / 1000.0,
+        }
+    }
+}
+
+pub fn read_updates(path: &Path) -> Result<Vec<UpdateRow>, csv::Error> {
+    csv::Reader::from_path(path)?.deserialize().collect()
 }
 
 pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRow>, csv::Error> {
@@ -152,6 +195,9 @@ pub struct Summary {
     /// above are then the whole batch's, and `wall_seconds` the batch's time until this run left.
     #[serde(default)]
     pub vectorised: Option<usize>,
+    /// A rollout run's updates (absent for the episodic algorithms).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub updates: Option<usize>,
     /// A `running` run's last periodic checkpoint: the episodes it holds (absent once the run
     /// ends, and before its first).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -2,10 +2,10 @@
 
 use super::checkpoint::{self, CheckpointMeta};
 use super::fsio::{write_atomic, write_json_atomic};
-use super::record::{EpisodeLog, EpisodeRow, InitReport, RunStatus, Summary};
-use super::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, EPISODES_FILE, SUMMARY_FILE};
+use super::record::{EpisodeRow, InitReport, RowLog, RunStatus, Summary, UpdateRow};
+use super::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, EPISODES_FILE, SUMMARY_FILE, UPDATES_FILE};
 use crate::config::RunConfig;
-use crate::learn::{EpisodeStats, LaneParams, OptimizerState, Timing};
+use crate::learn::{EpisodeStats, LaneParams, OptimizerState, Timing, UpdateStats};
 use crate::param::ModelSpec;
 use crate::stats::{mean, mean_std, trailing_mean};
 use anyhow::{Context, Result};
@@ -44,10 +44,11 @@ struct Progress {
 }
 
 impl Progress {
-    /// Record one episode's return; true when the 100-episode mean reached a new best.
-    fn push(&mut self, ret: f64, steps: usize, threshold: f64) -> bool {
+    /// Record one episode's return, and its length or the run's steps when it ended; true when
+    /// the 100-episode mean reached a new best.
+    fn push(&mut self, ret: f64, steps: usize, ended_at_step: Option<u64>, threshold: f64) -> bool {
         self.returns.push(ret);
-        self.total_steps += steps as u64;
+        self.total_steps = ended_at_step.unwrap_or(self.total_steps + steps as u64);
         let episode = self.returns.len();
         let Some(m) = trailing_mean(&self.returns, 100) else {
             return false;
@@ -96,6 +97,7 @@ impl Progress {
             seconds_forward_backward: 0.0,
             seconds_optimizer: 0.0,
             vectorised: None,
+            updates: None,
             checkpoint_episode: None,
         }
     }
@@ -110,7 +112,9 @@ pub struct Recorder {
     out: PathBuf,
     threshold: f64,
     progress: Progress,
-    log: EpisodeLog,
+    log: RowLog,
+    /// A rollout algorithm's `updates.csv`, and the updates recorded.
+    updates: Option<(RowLog, usize)>,
     init: Option<InitReport>,
     /// The parameters after the last finite episode, so divergence never loses them; encoded
     /// only when a file needs them (encoding every episode cost ~12% of a short-episode run).
@@ -158,7 +162,17 @@ impl Recorder {
         cadence: Cadence,
     ) -> Result<Self> {
         let path = out.join(EPISODES_FILE);
-        let log = EpisodeLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        let log = RowLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        let updates = match cfg.rollout() {
+            Some(_) => {
+                let path = out.join(UPDATES_FILE);
+                Some((
+                    RowLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?,
+                    0,
+                ))
+            }
+            None => None,
+        };
         let mut recorder = Recorder {
             cfg: cfg.clone(),
             spec: cfg.model_spec(),
@@ -166,6 +180,7 @@ impl Recorder {
             threshold: cfg.env.solved_threshold(cfg.max_steps),
             progress: Progress::default(),
             log,
+            updates,
             init,
             last_good: initial,
             best: None,
@@ -179,7 +194,9 @@ impl Recorder {
                 .log
                 .append(r)
                 .with_context(|| format!("cannot write {}", path.display()))?;
-            recorder.progress.push(r.episode_return, r.length, recorder.threshold);
+            recorder
+                .progress
+                .push(r.episode_return, r.length, None, recorder.threshold);
         }
         recorder.progress.wall_before = earlier.last().map_or(0.0, |r| r.wall_seconds);
         recorder.write_summary(RunStatus::Running, Timing::default(), None)?;
@@ -246,7 +263,9 @@ impl Recorder {
         finite: bool,
         keep: impl FnOnce(usize) -> Result<Kept>,
     ) -> Result<Recorded> {
-        let improved = self.progress.push(stats.episode_return, stats.length, self.threshold);
+        let improved = self
+            .progress
+            .push(stats.episode_return, stats.length, stats.ended_at_step, self.threshold);
         let episode = self.episodes();
         let path = self.out.join(EPISODES_FILE);
         self.log
@@ -268,10 +287,35 @@ impl Recorder {
         }
         let due = self.cadence.every.is_some_and(|n| episode % n == 0)
             || self.last_checkpoint.elapsed().as_secs_f64() >= self.cadence.seconds;
-        if due && episode < self.cfg.episodes {
+        if due && self.cfg.episodes.is_none_or(|total| episode < total) {
             self.checkpoint(episode)?;
         }
         Ok(Recorded::Continue)
+    }
+
+    /// Record one update of a rollout algorithm, made when the run had taken `timesteps`
+    /// environment steps.
+    pub fn update(&mut self, timesteps: u64, update: &UpdateStats) -> Result<Recorded> {
+        self.progress.total_steps = timesteps;
+        let wall = self.wall();
+        let (log, made) = self.updates.as_mut().expect("a rollout run records its updates");
+        *made += 1;
+        log.append(&UpdateRow::new(*made, timesteps, update, wall))
+            .with_context(|| format!("cannot write {}", self.out.join(UPDATES_FILE).display()))?;
+        if update.diverged {
+            self.diverged_at = Some(self.episodes());
+            return Ok(Recorded::Diverged);
+        }
+        Ok(Recorded::Continue)
+    }
+
+    /// The parameters at the end of a rollout run's last update, kept as its final ones
+    /// (`keep` is called only if they are finite).
+    pub fn keep_final(&mut self, finite: bool, keep: impl FnOnce(usize) -> Result<Kept>) -> Result<()> {
+        if finite && self.diverged_at.is_none() {
+            self.last_good = keep(self.episodes())?;
+        }
+        Ok(())
     }
 
     /// A periodic checkpoint after `episode`: `checkpoint.pgrad` (and `best.pgrad` if the best
@@ -296,6 +340,7 @@ impl Recorder {
         summary.seconds_forward_backward = timing.forward_backward.as_secs_f64();
         summary.seconds_optimizer = timing.optimizer.as_secs_f64();
         summary.vectorised = vectorised;
+        summary.updates = self.updates.as_ref().map(|(_, made)| *made);
         write_json_atomic(&self.out.join(SUMMARY_FILE), &summary).context("cannot write summary.json")?;
         Ok(summary)
     }

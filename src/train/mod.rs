@@ -5,7 +5,8 @@ mod init_filter;
 
 use crate::backend::in_pool;
 use crate::bail_usage;
-use crate::config::RunConfig;
+use crate::config::{Budget, RunConfig};
+use crate::env::VecEnv;
 use crate::learn::{lockstep, Agent, Event, Lane, Next, OptimizerState};
 use crate::param::{AnyPolicy, AnyValue};
 use crate::run::checkpoint;
@@ -38,6 +39,12 @@ pub struct Session {
 /// Train `cfg` into the run folder `out` (created; must not hold another run unless `force`).
 pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Result<Summary> {
     cfg.validate()?;
+    if cfg.rollout().is_some() && session.pause_after.is_some() {
+        bail_usage!(
+            "--pause-after is for the episodic algorithms: {} runs cannot be resumed yet",
+            cfg.algo_kind().name()
+        );
+    }
     prepare_run_dir(out, force)?;
     let cfg = cfg.clone();
     let dir = out.to_path_buf();
@@ -63,6 +70,13 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
 pub fn resume(out: &Path, session: Session) -> Result<Summary> {
     let cfg = read_config(out).with_context(|| format!("{} holds no run to resume", out.display()))?;
     cfg.validate()?;
+    if cfg.rollout().is_some() {
+        bail_usage!(
+            "{} is a {} run, which cannot be resumed yet: train it again with --force",
+            out.display(),
+            cfg.algo_kind().name()
+        );
+    }
     let killed = match crate::run::status(out) {
         Some(RunStatus::Interrupted) => false,
         Some(RunStatus::Running) => true,
@@ -215,23 +229,26 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
             }
         };
         let cfg = &p.cfg;
-        if p.recorder.episodes() >= cfg.episodes {
+        if cfg.episodes.is_some_and(|total| p.recorder.episodes() >= total) {
             // Killed while it wrote its last files: every episode is done, only the end is left.
             results[i] = Some(p.recorder.finish(false, Default::default(), None));
             continue;
         }
-        let cosine_period = cfg.study.cosine_lr.then_some(cfg.episodes as u64);
-        lanes.push(
-            Lane::new(
-                i,
-                cfg.seed,
-                p.recorder.episodes(),
-                cfg.env.make(cfg.max_steps),
-                cfg.gamma,
-                cfg.behaviour(),
-            )
-            .with_steps(p.recorder.total_steps(), cosine_period),
-        );
+        let cosine_period = cfg.study.cosine_lr.then_some(cfg.episodes.unwrap_or_default() as u64);
+        let mut lane = Lane::new(
+            i,
+            cfg.seed,
+            p.recorder.episodes(),
+            cfg.env.make(cfg.max_steps),
+            cfg.gamma,
+            cfg.behaviour(),
+        )
+        .with_steps(p.recorder.total_steps(), cosine_period);
+        if let Some(rollout) = cfg.rollout() {
+            let envs = (0..rollout.envs).map(|_| cfg.env.make(cfg.max_steps)).collect();
+            lane = lane.with_vector(VecEnv::new(envs, cfg.seed), cfg.timesteps.unwrap_or_default());
+        }
+        lanes.push(lane);
         policies.push(p.policy);
         values.push(p.value);
         alpha_theta.push(cfg.alpha_theta);
@@ -255,6 +272,10 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         &device,
     )
     .with_study(cfg.study.code());
+    if let Some(rollout) = cfg.rollout() {
+        // Stable-Baselines3's optimiser: Adam's ε 1e-5, the gradient norm clipped.
+        agent = agent.with_rollout_optimizer(cfg.optimizer, 1e-5, Some(rollout.max_grad_norm));
+    }
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {
             for lane in &lanes {
@@ -264,7 +285,11 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         }
     }
     let vectorised = batch.then_some(lanes.len());
-    let bar = crate::progress::Progress::new(cfg.episodes as u64, session.quiet || lanes.len() > 1);
+    let quiet = session.quiet || lanes.len() > 1;
+    let bar = match cfg.budget() {
+        Budget::Episodes(total) => crate::progress::Progress::new(total as u64, "episodes", quiet),
+        Budget::Timesteps(total) => crate::progress::Progress::new(total, "steps", quiet),
+    };
     // Each lane's episodes before this session, and whether to stop after `done` of this one.
     let mut before = vec![0; n];
     for lane in &lanes {
@@ -286,17 +311,20 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         &mut agent,
         lanes,
         |lane, event, snapshot, position| {
-            let Event::Episode(stats) = event else {
-                return Next::Continue;
-            };
             let id = lane.id;
             let recorder = recorders[id].as_mut().expect("a lane has its recorder until it leaves");
-            let recorded = snapshot
-                .lane(position)
-                .map_err(anyhow::Error::from)
-                .and_then(|(params, finite)| {
-                    recorder.episode(stats, finite, |episodes| Ok(Kept::Params { params, episodes }))
-                });
+            let budget = cfgs[id].as_ref().expect("live").budget();
+            let recorded = match event {
+                Event::Episode(stats) => {
+                    snapshot
+                        .lane(position)
+                        .map_err(anyhow::Error::from)
+                        .and_then(|(params, finite)| {
+                            recorder.episode(stats, finite, |episodes| Ok(Kept::Params { params, episodes }))
+                        })
+                }
+                Event::Update(update) => recorder.update(lane.steps, update),
+            };
             let interrupted = match recorded {
                 Err(e) => {
                     results[id] = Some(Err(e));
@@ -307,22 +335,58 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                     bar.println(&recorder.divergence_message());
                     false
                 }
-                Ok(Recorded::Continue) => {
-                    bar.episode(
-                        lane.episode,
-                        stats.episode_return,
-                        recorder.last100(),
-                        recorder.total_steps(),
-                        recorder.wall(),
-                    );
-                    if lane.episode == cfgs[id].as_ref().expect("live").episodes {
-                        false
-                    } else if stop(lane.episode - before[id]) {
-                        true
-                    } else {
+                Ok(Recorded::Continue) => match (event, budget) {
+                    (Event::Episode(stats), Budget::Episodes(total)) => {
+                        bar.episode(
+                            lane.episode as u64,
+                            stats.episode_return,
+                            recorder.last100(),
+                            recorder.total_steps(),
+                            recorder.wall(),
+                        );
+                        if lane.episode == total {
+                            false
+                        } else if stop(lane.episode - before[id]) {
+                            true
+                        } else {
+                            return Next::Continue;
+                        }
+                    }
+                    (Event::Episode(stats), Budget::Timesteps(_)) => {
+                        bar.episode(
+                            lane.steps,
+                            stats.episode_return,
+                            recorder.last100(),
+                            recorder.total_steps(),
+                            recorder.wall(),
+                        );
                         return Next::Continue;
                     }
-                }
+                    // A rollout run ends after the update that spends its budget, with the
+                    // parameters of that update.
+                    (Event::Update(_), Budget::Timesteps(total)) => {
+                        let interrupted = if lane.steps >= total {
+                            false
+                        } else if stop(0) {
+                            true
+                        } else {
+                            return Next::Continue;
+                        };
+                        let kept = snapshot
+                            .lane(position)
+                            .map_err(anyhow::Error::from)
+                            .and_then(|(params, finite)| {
+                                recorder.keep_final(finite, |episodes| Ok(Kept::Params { params, episodes }))
+                            });
+                        if let Err(e) = kept {
+                            results[id] = Some(Err(e));
+                            recorders[id] = None;
+                            return Next::Leave;
+                        }
+                        interrupted
+                    }
+                    (Event::Update(_), Budget::Episodes(_)) => return Next::Continue,
+                },
             };
             let recorder = recorders[id].take().expect("present");
             results[id] = Some(recorder.finish(interrupted, snapshot.timing(), vectorised));
@@ -348,6 +412,10 @@ pub fn describe(summary: &Summary, out: &Path) -> String {
     };
     let status = match (summary.status, summary.diverged_at_episode) {
         (RunStatus::Diverged, Some(e)) => format!(" DIVERGED at episode {e}."),
+        (RunStatus::Interrupted, _) if summary.updates.is_some() => format!(
+            " INTERRUPTED after {} steps (a rollout run cannot be resumed yet).",
+            summary.total_steps
+        ),
         (RunStatus::Interrupted, _) => format!(
             " INTERRUPTED after episode {}; continue with `pgrad train --resume {}`.",
             summary.episodes,
@@ -371,5 +439,7 @@ pub fn describe(summary: &Summary, out: &Path) -> String {
     )
 }
 
+#[cfg(test)]
+mod a2c_tests;
 #[cfg(test)]
 mod tests;

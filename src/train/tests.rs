@@ -98,7 +98,7 @@ fn lanes(cfgs: &[RunConfig], corrupt: Option<usize>, burn_sgd: bool) -> Vec<Vec<
             };
             out[lane.id].push(record(stats));
             let (_, finite) = snapshot.lane(position).expect("parameters copy out");
-            if stats.diverged || !finite || lane.episode == cfgs[lane.id].episodes {
+            if stats.diverged || !finite || Some(lane.episode) == cfgs[lane.id].episodes {
                 Next::Leave
             } else {
                 Next::Continue
@@ -138,7 +138,7 @@ fn check(cfg: Given) {
             RunConfig {
                 seed: 14,
                 confidence_threshold: Some(0.6),
-                episodes: base.episodes - 3,
+                episodes: base.episodes.map(|e| e - 3),
                 ..base.clone()
             },
         ];
@@ -154,12 +154,12 @@ fn check(cfg: Given) {
             );
             if i == 1 {
                 assert!(
-                    together[i].len() < c.episodes,
+                    together[i].len() < c.episodes.expect("episodic"),
                     "lane {i} must diverge: {:?}",
                     together[i]
                 );
             } else {
-                assert_eq!(together[i].len(), c.episodes, "lane {i} must run every episode");
+                assert_eq!(Some(together[i].len()), c.episodes, "lane {i} must run every episode");
             }
         }
         assert_ne!(together[0], together[3], "different seeds must differ");
@@ -179,7 +179,7 @@ fn config(algo: Algo, param: ParamKind) -> Given {
         hidden: Some(crate::param::Hidden::one(32)),
         alpha_theta: 2f64.powi(-8),
         alpha_w: Some(2f64.powi(-8)),
-        episodes: 12,
+        episodes: Some(12),
         ..crate::config::test_given(ParamKind::Linear, ParamKind::Linear)
     }
 }
@@ -285,7 +285,7 @@ fn lanes_of_reinforce_on_flex_equals_solo_runs_past_256_steps() {
         env: EnvKind::Acrobot,
         max_steps: 500,
         update: Some(UpdateMode::Episode),
-        episodes: 3,
+        episodes: Some(3),
         backend: Backend::Flex,
         ..config(Algo::Reinforce, ParamKind::Mlp)
     }

@@ -51,6 +51,65 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         (vec!["train", "--out", o, "--algo", "ppo"], "ppo"),
         (vec!["train", "--out", o, "--param", "tabular"], "tabular"),
         (vec!["train", "--out", o, "--episodes", "0"], "--episodes"),
+        (vec!["train", "--out", o, "--algo", "a2c", "--envs", "0"], "--envs"),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--n-steps", "0"],
+            "--n-steps",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--timesteps", "0"],
+            "--timesteps",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--timesteps", "1.5"],
+            "--timesteps",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--episodes", "10"],
+            "--episodes",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--alpha-theta", "0.01"],
+            "--learning-rate",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--alpha-w", "0.01"],
+            "--alpha-w",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--learning-rate", "lin_x"],
+            "--learning-rate",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--gae-lambda", "1.5"],
+            "--gae-lambda",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--max-grad-norm", "0"],
+            "--max-grad-norm",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--ent-coef", "-1"],
+            "--ent-coef",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--lambda-w", "0.5"],
+            "--lambda-w",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--baseline", "none"],
+            "--baseline",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--pause-after", "3"],
+            "--pause-after",
+        ),
+        (vec!["train", "--out", o, "--timesteps", "1000"], "--timesteps"),
+        (vec!["train", "--out", o, "--n-steps", "5"], "--n-steps"),
+        (
+            vec!["train", "--out", o, "--algo", "actor-critic", "--envs", "4"],
+            "--envs",
+        ),
         (vec!["train", "--out", o, "--episodes", "-5"], "--episodes"),
         (vec!["train", "--out", o, "--alpha-theta", "nan"], "--alpha-theta"),
         (vec!["train", "--out", o, "--alpha-theta", "inf"], "--alpha-theta"),

@@ -86,7 +86,7 @@ fn a_run_folder_holds_config_records_summary_and_checkpoints() {
             .expect("config parses");
     assert_eq!(
         (cfg.episodes, cfg.seed, cfg.max_steps, cfg.fourier_order(), cfg.hidden()),
-        (120, 3, 200, Some(15), None),
+        (Some(120), 3, 200, Some(15), None),
         "a linear run's config.json has no hidden size"
     );
     let rows = read_episodes(&dir.join("episodes.csv")).expect("episodes");

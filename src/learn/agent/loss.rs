@@ -6,7 +6,7 @@ use super::forward::PolicyOutputs;
 use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
-use crate::learn::{neg_gaussian_weights, neg_logit_weights, neg_score_weights};
+use crate::learn::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights, neg_score_weights};
 use crate::param::{rows_tensor, runs_tensor, Distribution};
 use burn::prelude::*;
 use std::time::Instant;
@@ -57,7 +57,22 @@ impl Agent {
         value: Option<(Out, &[f32])>,
         live: &[bool],
     ) {
-        let loss = self.loss(outputs, actions, c_theta, value);
+        let loss = self.loss(outputs, actions, c_theta, None, value);
+        self.descend(loss, live);
+    }
+
+    /// [`Agent::ascend`] with an entropy bonus in J: + Σ_t c_H\[t\] · H(π(·|S_t)), rows as
+    /// `c_theta`'s.
+    pub fn ascend_with_entropy(
+        &mut self,
+        outputs: PolicyOutputs,
+        actions: &[Action],
+        c_theta: &[f32],
+        c_entropy: &[f32],
+        value: Option<(Out, &[f32])>,
+        live: &[bool],
+    ) {
+        let loss = self.loss(outputs, actions, c_theta, Some(c_entropy), value);
         self.descend(loss, live);
     }
 
@@ -70,7 +85,7 @@ impl Agent {
         c_theta: &[f32],
         value: Option<(Out, &[f32])>,
     ) -> Vec<LaneVectors> {
-        let loss = self.loss(outputs, actions, c_theta, value);
+        let loss = self.loss(outputs, actions, c_theta, None, value);
         let t0 = Instant::now();
         let grads = loss.backward();
         let (theta, w) = self.params().lane_gradients(&grads);
@@ -105,11 +120,12 @@ impl Agent {
         outputs: PolicyOutputs,
         actions: &[Action],
         c_theta: &[f32],
+        c_entropy: Option<&[f32]>,
         value: Option<(Out, &[f32])>,
     ) -> Loss {
         let t0 = Instant::now();
         let width = outputs.width;
-        let g = match self.form.distribution {
+        let mut g = match self.form.distribution {
             Distribution::Gaussian => {
                 let a: Vec<f32> = actions.iter().map(|a| a.value()).collect();
                 neg_gaussian_weights(&outputs.host, &a, c_theta)
@@ -123,6 +139,11 @@ impl Agent {
                 }
             }
         };
+        if let Some(c_h) = c_entropy {
+            let gaussian = self.form.distribution == Distribution::Gaussian;
+            let h = neg_entropy_weights(&outputs.host, width, gaussian, c_h);
+            g.iter_mut().zip(h).for_each(|(g, h)| *g += h);
+        }
         let policy_term = self.term(outputs.z, &g, width, Which::Policy);
         let value_term = value.map(|(v, c_w)| {
             let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();

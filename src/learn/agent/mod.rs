@@ -164,6 +164,11 @@ impl Agent {
         self.params.as_ref().expect("parameters are present between updates")
     }
 
+    /// Lane k's policy step size α_θ, as given.
+    pub fn alpha_theta(&self, k: usize) -> f64 {
+        self.alpha_theta.0[k]
+    }
+
     /// Lanes in the batch.
     pub fn lanes(&self) -> usize {
         self.params().lanes()

@@ -1,0 +1,169 @@
+//! A2C through the run loop: lanes (K runs × N environments) equal runs alone, file for file, and
+//! a short seeded run learns.
+
+use super::*;
+use crate::backend::Backend;
+use crate::config::{Algo, Given, ParamKind, Schedule};
+use crate::learn::OptimizerKind;
+use crate::param::Hidden;
+use crate::run::fsio::ScratchDir;
+use crate::run::record::{read_episodes, read_updates};
+use crate::run::UPDATES_FILE;
+
+/// A small A2C: 4 CartPole copies, rollouts of 5 steps, a 40-step cap (so rollouts hold
+/// truncations to bootstrap), networks 16x16.
+fn a2c(timesteps: u64) -> Given {
+    Given {
+        algo: Algo::A2c,
+        policy: ParamKind::Mlp,
+        value: Some(ParamKind::Mlp),
+        hidden: Some(Hidden(vec![16, 16])),
+        max_steps: 40,
+        alpha_theta: 7e-4,
+        alpha_w: None,
+        optimizer: OptimizerKind::Rmsprop,
+        episodes: None,
+        timesteps: Some(timesteps),
+        envs: Some(4),
+        n_steps: Some(5),
+        update: None,
+        truncation: None,
+        gamma_t: None,
+        fourier_order: None,
+        policy_features: None,
+        ..crate::config::test_given(ParamKind::Mlp, ParamKind::Mlp)
+    }
+}
+
+/// A run's records as they depend on its config and seed: its rows without the wall clock, and
+/// the bits of its final parameters.
+fn records(dir: &Path) -> (Vec<String>, Vec<String>, Vec<u32>) {
+    let episodes = read_episodes(&dir.join(EPISODES_FILE))
+        .expect("episodes")
+        .into_iter()
+        .map(|r| format!("{:?}", crate::run::record::EpisodeRow { wall_seconds: 0.0, ..r }))
+        .collect();
+    let updates = read_updates(&dir.join(UPDATES_FILE))
+        .expect("updates")
+        .into_iter()
+        .map(|r| format!("{:?}", crate::run::record::UpdateRow { wall_seconds: 0.0, ..r }))
+        .collect();
+    let device = Backend::Ndarray.device();
+    let loaded = checkpoint::load(&dir.join(CHECKPOINT_FILE), &device).expect("checkpoint");
+    struct Bits(Vec<u32>);
+    impl burn::module::ModuleVisitor for Bits {
+        fn visit_float<const D: usize>(&mut self, p: &burn::module::Param<burn::prelude::Tensor<D>>) {
+            self.0.extend(p.val().into_data().iter::<f32>().map(f32::to_bits));
+        }
+    }
+    let mut bits = Bits(Vec::new());
+    loaded.policy.visit(&mut bits);
+    loaded.value.visit(&mut bits);
+    (episodes, updates, bits.0)
+}
+
+/// The first place two runs' records differ, for a short message.
+fn first_difference(a: &(Vec<String>, Vec<String>, Vec<u32>), b: &(Vec<String>, Vec<String>, Vec<u32>)) -> String {
+    let first = |x: &[String], y: &[String], what: &str| {
+        x.iter()
+            .zip(y)
+            .position(|(p, q)| p != q)
+            .map(|i| format!("{what} row {i}: {} vs {}", x[i], y[i]))
+            .or_else(|| (x.len() != y.len()).then(|| format!("{what}: {} vs {} rows", x.len(), y.len())))
+    };
+    first(&a.1, &b.1, "updates")
+        .or_else(|| first(&a.0, &b.0, "episodes"))
+        .unwrap_or_else(|| "the final parameters".into())
+}
+
+/// Three lanes, one with its own learning rate, γ and budget, with a linear schedule: each
+/// lane's episodes, updates and final parameters equal those of its run alone, on both backends.
+#[test]
+fn lanes_of_a2c_equal_runs_alone() {
+    let quiet = Session {
+        quiet: true,
+        ..Session::default()
+    };
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        let base = Given {
+            backend,
+            lr_schedule: Some(Schedule::Linear),
+            ent_coef: Some(0.01),
+            ..a2c(1200)
+        }
+        .resolve()
+        .expect("valid");
+        let cfgs = vec![
+            RunConfig {
+                seed: 1,
+                ..base.clone()
+            },
+            RunConfig {
+                seed: 2,
+                ..base.clone()
+            },
+            RunConfig {
+                seed: 3,
+                alpha_theta: 2e-3,
+                gamma: 0.9,
+                timesteps: Some(800),
+                ..base.clone()
+            }
+            .with_alpha_w(2e-3),
+        ];
+        let scratch = ScratchDir::new().expect("scratch");
+        let batch: Vec<PathBuf> = (0..3).map(|i| scratch.path().join(format!("batch{i}"))).collect();
+        for r in train_batch(&cfgs, &batch, Cadence::default()) {
+            r.expect("trains");
+        }
+        for (i, cfg) in cfgs.iter().enumerate() {
+            let solo = scratch.path().join(format!("solo{i}"));
+            train(cfg, &solo, false, quiet).expect("trains");
+            let (together, alone) = (records(&batch[i]), records(&solo));
+            assert!(!alone.0.is_empty() && !alone.1.is_empty());
+            assert!(
+                together == alone,
+                "{backend:?} lane {i} differs from its run alone: {}",
+                first_difference(&together, &alone)
+            );
+            let steps = read_updates(&solo.join(UPDATES_FILE))
+                .expect("updates")
+                .last()
+                .expect("one")
+                .timesteps;
+            assert_eq!(steps, cfg.timesteps.expect("a budget"), "the budget is spent exactly");
+        }
+        assert_ne!(records(&batch[0]).1, records(&batch[1]).1, "seeds must differ");
+    }
+}
+
+/// The zoo's CartPole-v1 setting (8 environments, a 500-step cap, SB3's defaults), cut to 20,000
+/// steps: the last 100 episodes' mean return is several times the first 100's.
+#[test]
+fn a2c_learns_cartpole() {
+    let cfg = Given {
+        envs: Some(8),
+        max_steps: 500,
+        hidden: None,
+        seed: 0,
+        ..a2c(20_000)
+    }
+    .resolve()
+    .expect("valid");
+    let scratch = ScratchDir::new().expect("scratch");
+    let quiet = Session {
+        quiet: true,
+        ..Session::default()
+    };
+    let summary = train(&cfg, scratch.path(), true, quiet).expect("trains");
+    let rows = read_episodes(&scratch.path().join(EPISODES_FILE)).expect("episodes");
+    let first100 = rows[..100].iter().map(|r| r.episode_return).sum::<f64>() / 100.0;
+    assert!(first100 < 40.0, "the first episodes are a random policy's: {first100}");
+    assert!(
+        summary.last100_mean > 100.0,
+        "A2C must learn: last-100 mean {} (first 100: {first100})",
+        summary.last100_mean
+    );
+    assert_eq!(summary.total_steps, 20_000);
+    assert_eq!(summary.updates, Some(500));
+}
