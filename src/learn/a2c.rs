@@ -84,11 +84,13 @@ impl Learner for A2c {
             })
             .collect();
         let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
-        // Lane-major rows: the policy's M = n·N (t-major, then env); the value's the same M, the
-        // N observations the next rollout starts from, then the cut ones (zero-padded).
-        let value_rows = m + envs + self.cut_rows;
+        // Lane-major rows: the policy's M = n·N (t-major, then env); the value's the same M and
+        // the N observations the next rollout starts from. The observations time limits cut
+        // (rare) have rows of their own, zero-padded, evaluated only when there is one.
+        let value_rows = m + envs;
         let mut policy_phi = vec![0.0f32; k * m * dp];
         let mut value_phi = vec![0.0f32; k * value_rows * dv];
+        let mut cut_phi = vec![0.0f32; k * self.cut_rows * dv];
         let mut taken: Vec<Vec<Taken>> = (0..k).map(|_| Vec::with_capacity(m)).collect();
         // Where each cut step's terminal observation sits: (lane, row among the cut rows).
         let mut cut_at: Vec<Vec<(usize, usize)>> = vec![Vec::new(); k];
@@ -127,10 +129,10 @@ impl Learner for A2c {
                     if step.truncated && !step.terminated {
                         let cut = cut_at[l].len();
                         let obs = step.terminal_obs.as_deref().expect("a done keeps its observation");
-                        let row = (l * value_rows + m + envs + cut) * dv;
+                        let row = (l * self.cut_rows + cut) * dv;
                         phi.clear();
                         agent.value_features(obs, &mut phi);
-                        value_phi[row..row + dv].copy_from_slice(&phi);
+                        cut_phi[row..row + dv].copy_from_slice(&phi);
                         cut_at[l].push((t * envs + i, cut));
                     }
                     taken[l].push(Taken {
@@ -159,6 +161,11 @@ impl Learner for A2c {
 
         // Â and G of every step, environment by environment.
         let (v, v_host) = agent.values(&value_phi, value_rows);
+        let cut_values = if cut_at.iter().any(|c| !c.is_empty()) {
+            agent.values_untracked_rows(&cut_phi, self.cut_rows)
+        } else {
+            Vec::new()
+        };
         let mut adv = vec![0.0f64; k * m];
         let mut targets = vec![0.0f64; k * m];
         for l in 0..k {
@@ -168,7 +175,7 @@ impl Learner for A2c {
                     .iter()
                     .find(|(r, _)| *r == row)
                     .expect("a cut step has its row");
-                v_lane[m + envs + cut] as f64
+                cut_values[l * self.cut_rows + cut] as f64
             };
             for i in 0..envs {
                 let steps: Vec<RolloutStep> = (0..n)

@@ -10,8 +10,7 @@ use crate::run::fsio::ScratchDir;
 use crate::run::record::{read_episodes, read_updates};
 use crate::run::UPDATES_FILE;
 
-/// A small A2C: 4 CartPole copies, rollouts of 5 steps, a 40-step cap (so rollouts hold
-/// truncations to bootstrap), networks 16x16.
+/// A small A2C: 4 CartPole copies, rollouts of 5 steps, a 40-step cap, networks 16x16.
 fn a2c(timesteps: u64) -> Given {
     Given {
         algo: Algo::A2c,
@@ -87,6 +86,8 @@ fn lanes_of_a2c_equal_runs_alone() {
     for backend in [Backend::Ndarray, Backend::Flex] {
         let base = Given {
             backend,
+            // A cap a random policy often reaches: rollouts hold truncations to bootstrap.
+            max_steps: 15,
             lr_schedule: Some(Schedule::Linear),
             ent_coef: Some(0.01),
             ..a2c(1200)
@@ -121,6 +122,10 @@ fn lanes_of_a2c_equal_runs_alone() {
             train(cfg, &solo, false, quiet).expect("trains");
             let (together, alone) = (records(&batch[i]), records(&solo));
             assert!(!alone.0.is_empty() && !alone.1.is_empty());
+            assert!(
+                alone.0.iter().any(|r| r.contains("truncated: 1")),
+                "lane {i}: a time limit must cut an episode, so its bootstrap is tested"
+            );
             assert!(
                 together == alone,
                 "{backend:?} lane {i} differs from its run alone: {}",

@@ -4,8 +4,9 @@
 use super::loss::Loss;
 use super::store::Params;
 use super::Agent;
-use crate::learn::optim::{LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
+use crate::learn::optim::{Grads, LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
 use burn::module::Module;
+use burn::module::ParamId;
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use std::time::Instant;
 
@@ -58,17 +59,32 @@ impl Agent {
     }
 
     /// Each lane's global gradient norm (over the policy's and the value's parameters together)
-    /// before clipping, and the factor its gradient is multiplied by.
-    fn clip(&self, grads: &burn::tensor::Gradients, max: f64) -> (Vec<f64>, Vec<f32>) {
-        let (theta, w) = self.params().lane_gradients(grads);
-        let norms: Vec<f64> = theta
-            .iter()
-            .zip(&w)
-            .map(|(t, w)| {
-                let squares: f64 = t.0.iter().chain(&w.0).flatten().map(|&x| (x as f64) * (x as f64)).sum();
-                squares.sqrt()
-            })
-            .collect();
+    /// before clipping, and the factor its gradient is multiplied by. A moment optimiser's
+    /// gradients are taken to the host here (into `copies`), once, for its step.
+    fn clip(
+        &self,
+        grads: &mut burn::tensor::Gradients,
+        max: f64,
+        copies: &mut Vec<(ParamId, Vec<f32>)>,
+    ) -> (Vec<f64>, Vec<f32>) {
+        let lanes = self.lanes();
+        let mut squares = vec![0.0f64; lanes];
+        if matches!(self.optim, Optim::Sgd) {
+            let (theta, w) = self.params().lane_gradients(grads);
+            for (k, (t, w)) in theta.iter().zip(&w).enumerate() {
+                squares[k] = t.0.iter().chain(&w.0).flatten().map(|&x| (x as f64) * (x as f64)).sum();
+            }
+        } else {
+            self.params().host_gradients(grads, copies);
+            // In the modules' order, so that the sum's rounding is the same in every run.
+            for (_, g) in copies.iter() {
+                let per = g.len() / lanes;
+                for (k, lane) in g.chunks(per).enumerate() {
+                    squares[k] += lane.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>();
+                }
+            }
+        }
+        let norms: Vec<f64> = squares.into_iter().map(f64::sqrt).collect();
         let factors = norms.iter().map(|&n| clip_factor(n, max)).collect();
         (norms, factors)
     }
@@ -87,7 +103,8 @@ impl Agent {
             Some((t, w)) => (t, w),
             None => (&self.alpha_theta, &self.alpha_w),
         };
-        let clip = self.max_grad_norm.map(|max| self.clip(&grads, max));
+        let mut copies = Vec::new();
+        let clip = self.max_grad_norm.map(|max| self.clip(&mut grads, max, &mut copies));
         let (alpha_theta, alpha_w, factors) = match (&clip, &self.optim) {
             // SGD has no gradient of its own to scale: the rate takes the factor.
             (Some((_, factors)), Optim::Sgd) => {
@@ -113,13 +130,13 @@ impl Agent {
                     }
                 }
                 _ => Params::One {
-                    policy: step(optim, policy, &mut grads, alpha_theta, live, factors),
-                    value: step(optim, value, &mut grads, alpha_w, live, factors),
+                    policy: step(optim, policy, &mut grads, &mut copies, alpha_theta, live, factors),
+                    value: step(optim, value, &mut grads, &mut copies, alpha_w, live, factors),
                 },
             },
             Params::Lanes { policy, value } => Params::Lanes {
-                policy: step(optim, policy, &mut grads, alpha_theta, live, factors),
-                value: step(optim, value, &mut grads, alpha_w, live, factors),
+                policy: step(optim, policy, &mut grads, &mut copies, alpha_theta, live, factors),
+                value: step(optim, value, &mut grads, &mut copies, alpha_w, live, factors),
             },
         });
         if let Optim::Moments(adam) = &mut self.optim {
@@ -201,18 +218,21 @@ impl Agent {
 }
 
 /// One module's step by plain SGD, by Adam or by RMSprop, each lane at its own rate (and, for a
-/// moment optimiser, its gradient scaled by `factors`).
+/// moment optimiser, its gradient scaled by `factors`), from the host `copies` of its
+/// gradients where clipping took them.
 fn step<M: Module>(
     optim: &mut Optim,
     module: M,
     grads: &mut burn::tensor::Gradients,
+    copies: &mut Vec<(ParamId, Vec<f32>)>,
     lr: &LaneRates,
     live: &[bool],
     factors: Option<&[f32]>,
 ) -> M {
     match optim {
         Optim::Sgd => module.map(&mut SgdFromGrads { grads, lr }),
-        Optim::Moments(adam) => adam.step(module, grads, lr, live, factors),
+        Optim::Moments(adam) if !copies.is_empty() => adam.step(module, Grads::Host(copies), lr, live, factors),
+        Optim::Moments(adam) => adam.step(module, Grads::Tensors(grads), lr, live, factors),
         Optim::Burn { .. } => unreachable!("Burn's optimisers step a run alone's modules whole"),
     }
 }

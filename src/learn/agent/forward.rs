@@ -96,7 +96,12 @@ impl Agent {
 
     /// v̂ of one value-feature row per lane, without building a graph.
     pub fn values_untracked(&self, phi: &[f32]) -> Vec<f32> {
+        self.values_untracked_rows(phi, 1)
+    }
+
+    /// v̂ of `rows` value-feature rows per lane (lane-major), without building a graph.
+    pub fn values_untracked_rows(&self, phi: &[f32], rows: usize) -> Vec<f32> {
         self.params()
-            .values_untracked(phi, &self.device.clone().without_autodiff())
+            .values_untracked(phi, rows, &self.device.clone().without_autodiff())
     }
 }

@@ -173,12 +173,16 @@ impl Params {
     }
 
     /// v̂ of one value-feature row per lane on the plain `device`, without building a graph.
-    pub(super) fn values_untracked(&self, phi: &[f32], plain: &Device) -> Vec<f32> {
+    pub(super) fn values_untracked(&self, phi: &[f32], rows: usize, plain: &Device) -> Vec<f32> {
         match self {
-            Params::One { value, .. } => host(value.valid().value(rows_tensor(phi, 1, phi.len(), plain))),
+            Params::One { value, .. } => host(value.valid().value(rows_tensor(phi, rows, phi.len() / rows, plain))),
             Params::Lanes { value, .. } => {
                 let k = self.lanes();
-                host(value.valid().value(runs_tensor(phi, k, 1, phi.len() / k, plain)))
+                host(
+                    value
+                        .valid()
+                        .value(runs_tensor(phi, k, rows, phi.len() / (k * rows), plain)),
+                )
             }
         }
     }
@@ -225,6 +229,25 @@ impl Params {
         match self {
             Params::One { policy, value } => (lane_gradients(policy, grads, 1), lane_gradients(value, grads, 1)),
             Params::Lanes { policy, value } => (lane_gradients(policy, grads, k), lane_gradients(value, grads, k)),
+        }
+    }
+
+    /// Every gradient of both modules taken out of `grads` to the host, by parameter.
+    pub(super) fn host_gradients(
+        &self,
+        grads: &mut burn::tensor::Gradients,
+        into: &mut Vec<(burn::module::ParamId, Vec<f32>)>,
+    ) {
+        use crate::learn::optim::host_gradients;
+        match self {
+            Params::One { policy, value } => {
+                host_gradients(policy, grads, into);
+                host_gradients(value, grads, into);
+            }
+            Params::Lanes { policy, value } => {
+                host_gradients(policy, grads, into);
+                host_gradients(value, grads, into);
+            }
         }
     }
 

@@ -73,11 +73,12 @@ impl LaneAdam {
     }
 
     /// One step of `module` for the lanes with `live[k]`, each with its rate in `lr` and its
-    /// gradient multiplied by `scales[k]` if given.
+    /// gradient multiplied by `scales[k]` if given; the gradients taken from `grads`, or from
+    /// their host copies ([`host_gradients`]).
     pub(crate) fn step<M: Module>(
         &mut self,
         module: M,
-        grads: &mut burn::tensor::Gradients,
+        grads: Grads,
         lr: &LaneRates,
         live: &[bool],
         scales: Option<&[f32]>,
@@ -147,11 +148,39 @@ impl LaneAdam {
     }
 }
 
+/// Where a step finds each parameter's gradient.
+pub(crate) enum Grads<'a> {
+    Tensors(&'a mut burn::tensor::Gradients),
+    /// Host copies with their parameters, as [`host_gradients`] took them.
+    Host(&'a mut Vec<(ParamId, Vec<f32>)>),
+}
+
+/// Take every gradient of `module`'s parameters out of `grads` to the host, in the module's
+/// order. (A gradient taken out is copied whole; one read in place is copied element by element.)
+pub(crate) fn host_gradients<M: Module>(
+    module: &M,
+    grads: &mut burn::tensor::Gradients,
+    into: &mut Vec<(ParamId, Vec<f32>)>,
+) {
+    struct Take<'a> {
+        grads: &'a mut burn::tensor::Gradients,
+        into: &'a mut Vec<(ParamId, Vec<f32>)>,
+    }
+    impl ModuleVisitor for Take<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            if let Some(g) = param.val().grad_remove(self.grads) {
+                self.into.push((param.id, host(g)));
+            }
+        }
+    }
+    module.visit(&mut Take { grads, into });
+}
+
 struct Step<'a> {
     rule: Rule,
     scales: Option<&'a [f32]>,
     moments: &'a mut HashMap<ParamId, Moments>,
-    grads: &'a mut burn::tensor::Gradients,
+    grads: Grads<'a>,
     lr: &'a LaneRates,
     live: &'a [bool],
     first: &'a [bool],
@@ -161,12 +190,20 @@ struct Step<'a> {
 impl ModuleMapper for Step<'_> {
     fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
         let (id, tensor, mapper) = param.consume();
-        let Some(g) = tensor.grad_remove(self.grads) else {
+        let g = match &mut self.grads {
+            Grads::Tensors(grads) => tensor.grad_remove(grads).map(host),
+            Grads::Host(copies) => copies
+                .iter()
+                .position(|(p, _)| *p == id)
+                .map(|i| copies.swap_remove(i).1),
+        };
+        let Some(g) = g else {
             return Param::from_mapped_value(id, tensor, mapper);
         };
-        let (device, shape) = (g.device(), g.dims());
-        let g = host(g);
-        let mut theta = host_shared(tensor.inner());
+        let shape = tensor.dims();
+        let theta_tensor = tensor.inner();
+        let device = theta_tensor.device();
+        let mut theta = host_shared(theta_tensor);
         let lanes = self.live.len();
         let per = g.len() / lanes;
         let old = self.moments.remove(&id);

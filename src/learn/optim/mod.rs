@@ -4,7 +4,7 @@
 mod adam;
 mod sgd;
 
-pub(crate) use adam::{LaneAdam, Rule, ADAM_EPSILON};
+pub(crate) use adam::{host_gradients, Grads, LaneAdam, Rule, ADAM_EPSILON};
 pub(crate) use sgd::SgdFromGrads;
 
 use crate::param::{AnyPolicy, AnyValue};

@@ -1,7 +1,7 @@
 //! The moment optimisers' steps against their formulas, on numbers, and the clipping of the
 //! global gradient norm.
 
-use super::{LaneAdam, LaneRates, Rule};
+use super::{Grads, LaneAdam, LaneRates, Rule};
 use crate::backend::Backend;
 use crate::param::{host, FourierBasis, FourierValue};
 use burn::prelude::*;
@@ -34,7 +34,7 @@ fn rmsprop_steps_as_pytorchs_formula() {
     let (mut theta, mut v) = (W0.map(|x| x as f64).to_vec(), vec![0.0f64; 3]);
     for g in gs {
         let mut grads = grads_of(&module, &g, &device);
-        module = opt.step(module, &mut grads, &LaneRates(vec![lr]), &[true], None);
+        module = opt.step(module, Grads::Tensors(&mut grads), &LaneRates(vec![lr]), &[true], None);
         opt.advance(&[true]);
         for j in 0..3 {
             let gj = g[j] as f64;
@@ -70,12 +70,18 @@ fn a_scaled_gradient_steps_as_that_gradient() {
         let scaled = {
             let m = value(&device);
             let mut grads = grads_of(&m, &g, &device);
-            a.step(m, &mut grads, &LaneRates(vec![0.01]), &[true], Some(&[0.5]))
+            a.step(
+                m,
+                Grads::Tensors(&mut grads),
+                &LaneRates(vec![0.01]),
+                &[true],
+                Some(&[0.5]),
+            )
         };
         let direct = {
             let m = value(&device);
             let mut grads = grads_of(&m, &half, &device);
-            b.step(m, &mut grads, &LaneRates(vec![0.01]), &[true], None)
+            b.step(m, Grads::Tensors(&mut grads), &LaneRates(vec![0.01]), &[true], None)
         };
         assert_eq!(host(scaled.w.val()), host(direct.w.val()), "{rule:?}");
         assert_ne!(host(scaled.w.val()), W0.to_vec());
