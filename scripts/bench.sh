@@ -48,6 +48,8 @@ print(f"Measured {subprocess.run(['date', '-u', '+%Y-%m-%d %H:%M UTC'], capture_
 print("| workload | pgrad backend | pgrad steps/s | reference | reference steps/s | ratio |")
 print("|---|---|---|---|---|---|")
 for (w, b), v in pg.items():
+    if w not in pairs:
+        continue  # the rollout workloads' reference is Stable-Baselines3: scripts/bench_sb3.sh
     rw, rname = pairs[w]
     p, q = statistics.median(v), statistics.median(ref[rw])
     print(f"| {w} | {b} | {p:.0f} | {rname} | {q:.0f} | {p / q:.1f}× |")

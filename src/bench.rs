@@ -7,11 +7,41 @@ use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::Path;
 
-/// A named training command (CartPole, 200-step cap, unless its arguments say otherwise).
+/// A named training command (CartPole, 200-step cap, unless its arguments say otherwise). One
+/// with a `--timesteps` budget of its own (a rollout algorithm) keeps it: `--episodes` is not
+/// added to it.
 pub struct Workload {
     pub name: &'static str,
     pub args: &'static [&'static str],
 }
+
+impl Workload {
+    fn takes_episodes(&self) -> bool {
+        !self.args.contains(&"--timesteps")
+    }
+
+    /// Its arguments with the bench's `--episodes` where it takes episodes, and the backend.
+    fn args_with<'a>(&'a self, episodes: &'a str, backend: Backend) -> Vec<&'a str> {
+        let mut args: Vec<&str> = self.args.to_vec();
+        if self.takes_episodes() {
+            args.extend(["--episodes", episodes]);
+        }
+        args.extend(["--backend", backend.name()]);
+        args
+    }
+}
+
+/// The zoo's A2C CartPole-v1 run, cut to 1e5 of its 5e5 steps.
+const A2C_CARTPOLE: &[&str] = &[
+    "--algo",
+    "a2c",
+    "--envs",
+    "8",
+    "--max-steps",
+    "500",
+    "--timesteps",
+    "1e5",
+];
 
 pub const WORKLOADS: &[Workload] = &[
     Workload {
@@ -105,13 +135,18 @@ pub const WORKLOADS: &[Workload] = &[
             "0.95",
         ],
     },
+    Workload {
+        name: "A2C, MLP 64x64 tanh, 8 envs, CartPole-v1 (cap 500), 1e5 steps",
+        args: A2C_CARTPOLE,
+    },
 ];
 
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchRow {
     pub workload: String,
     pub backend: String,
-    pub episodes: usize,
+    /// The bench's episodes per run (none for a workload with its own `--timesteps`).
+    pub episodes: Option<usize>,
     pub repeats: usize,
     /// Median over repeats of env steps / training wall seconds.
     pub steps_per_second: f64,
@@ -170,8 +205,7 @@ pub fn bench(episodes: usize, repeats: usize, backends: &[Backend], progress: bo
         for &backend in backends {
             let mut runs = Vec::new();
             for r in 0..repeats {
-                let mut args: Vec<&str> = w.args.to_vec();
-                args.extend(["--episodes", &episodes_text, "--backend", backend.name()]);
+                let args = w.args_with(&episodes_text, backend);
                 let (s, rss_kb) = run_child(&args, &tmp.join(format!("run{r}")))?;
                 runs.push((s, rss_kb));
             }
@@ -182,7 +216,7 @@ pub fn bench(episodes: usize, repeats: usize, backends: &[Backend], progress: bo
             let row = BenchRow {
                 workload: w.name.into(),
                 backend: backend.name().into(),
-                episodes,
+                episodes: w.takes_episodes().then_some(episodes),
                 repeats,
                 steps_per_second: median.steps_per_second,
                 steps_per_second_min: runs[0].0.steps_per_second,
@@ -242,6 +276,10 @@ pub const VECTORISED_WORKLOADS: &[Workload] = &[
         name: "REINFORCE, MLP 128, --update episode",
         args: WORKLOADS[1].args,
     },
+    Workload {
+        name: "A2C, MLP 64x64 tanh, 8 envs, CartPole-v1 (cap 500), 1e5 steps",
+        args: A2C_CARTPOLE,
+    },
 ];
 
 /// Wall seconds (whole processes, medians over repeats) of one seed and of N seeds run four ways.
@@ -249,7 +287,8 @@ pub const VECTORISED_WORKLOADS: &[Workload] = &[
 pub struct VectorisedRow {
     pub workload: String,
     pub backend: String,
-    pub episodes: usize,
+    /// The bench's episodes per run (none for a workload with its own `--timesteps`).
+    pub episodes: Option<usize>,
     pub seeds: usize,
     pub repeats: usize,
     /// One seed, `pgrad train`.
@@ -289,12 +328,7 @@ pub fn bench_vectorised(
             let mut times: [Vec<f64>; 5] = Default::default();
             let mut rss = 0;
             for r in 0..repeats {
-                let base: Vec<&str> = w
-                    .args
-                    .iter()
-                    .copied()
-                    .chain(["--episodes", &episodes_text, "--backend", backend.name()])
-                    .collect();
+                let base = w.args_with(&episodes_text, backend);
                 let with = |head: &[&str], tail: &[&str]| -> Vec<String> {
                     head.iter().chain(&base).chain(tail).map(|s| s.to_string()).collect()
                 };
@@ -326,7 +360,7 @@ pub fn bench_vectorised(
             let row = VectorisedRow {
                 workload: w.name.into(),
                 backend: backend.name().into(),
-                episodes,
+                episodes: w.takes_episodes().then_some(episodes),
                 seeds,
                 repeats,
                 one_seed_s: one,
