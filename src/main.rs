@@ -273,6 +273,7 @@ fn cmd_plot(args: &PlotArgs) -> Result<ExitCode> {
     let groups = plot::load_groups(&args.dirs)?;
     let opts = plot::PlotOptions {
         kind: args.kind,
+        x: args.x,
         smooth: args.smooth,
         band: args.band,
         title: args.title.clone(),

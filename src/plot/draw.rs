@@ -1,7 +1,7 @@
 //! Drawing the figures: one function per kind, on what every kind shares (title, legend labels,
 //! the episode axis, colours and bands).
 
-use super::{labels, mean_and_band, trailing_average, Band, Group, Kind, PlotOptions};
+use super::{labels, mean_and_band, trailing_average, Axis, Band, Group, Kind, PlotOptions};
 use crate::bail_usage;
 use crate::run::record::EpisodeRow;
 use anyhow::{anyhow, Result};
@@ -32,15 +32,18 @@ fn draw_mean_lines<DB: DrawingBackend>(
     >,
     series: &[Vec<(f64, f64, f64)>],
     labels: &[String],
+    xs: Option<&[Vec<f64>]>,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
+    // Episode e + 1 at point e, unless the points have x values of their own.
+    let x = |i: usize, e: usize| xs.map_or((e + 1) as f64, |xs| xs[i][e]);
     for (i, s) in series.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
         if s.iter().any(|p| p.1 != p.2) {
-            let mut poly: Vec<(f64, f64)> = s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.2)).collect();
-            poly.extend(s.iter().enumerate().rev().map(|(e, p)| ((e + 1) as f64, p.1)));
+            let mut poly: Vec<(f64, f64)> = s.iter().enumerate().map(|(e, p)| (x(i, e), p.2)).collect();
+            poly.extend(s.iter().enumerate().rev().map(|(e, p)| (x(i, e), p.1)));
             chart
                 .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18))))
                 .map_err(err)?;
@@ -50,7 +53,7 @@ where
         let c = COLOURS[i % COLOURS.len()];
         chart
             .draw_series(LineSeries::new(
-                s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
+                s.iter().enumerate().map(|(e, p)| (x(i, e), p.0)),
                 c.stroke_width(2),
             ))
             .map_err(err)?
@@ -63,6 +66,45 @@ where
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
 }
+
+/// A group's curve against environment steps: at each of [`STEP_POINTS`] steps up to the
+/// shortest run's last episode, each run's (smoothed) return of the last episode it had finished
+/// by then, from the first point where every run has finished one; the mean and band over runs.
+fn on_steps(group: &Group, opts: &PlotOptions) -> (Vec<(f64, f64, f64)>, Vec<f64>) {
+    let smooth = smoothed(&group.runs, opts.smooth, |r| r.episode_return);
+    let end = group
+        .runs
+        .iter()
+        .map(|r| r.last().map_or(0, |row| row.cumulative_steps))
+        .min()
+        .unwrap_or(0);
+    let start = group
+        .runs
+        .iter()
+        .map(|r| r.first().map_or(0, |row| row.cumulative_steps))
+        .max()
+        .unwrap_or(0);
+    let xs: Vec<u64> = (0..=STEP_POINTS as u64)
+        .map(|j| start + (end.saturating_sub(start)) * j / STEP_POINTS as u64)
+        .collect();
+    let at: Vec<Vec<f64>> = group
+        .runs
+        .iter()
+        .zip(&smooth)
+        .map(|(rows, values)| {
+            xs.iter()
+                .map(|&x| values[rows.partition_point(|r| r.cumulative_steps <= x).max(1) - 1])
+                .collect()
+        })
+        .collect();
+    (
+        mean_and_band(&at, opts.band),
+        xs.into_iter().map(|x| x as f64).collect(),
+    )
+}
+
+/// Points of a curve against environment steps.
+const STEP_POINTS: usize = 200;
 
 fn smoothed(runs: &[Vec<EpisodeRow>], w: usize, f: impl Fn(&EpisodeRow) -> f64) -> Vec<Vec<f64>> {
     runs.iter()
@@ -165,11 +207,24 @@ fn draw_curves<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let (title, labels, episodes) = (&frame.title, &frame.labels, frame.episodes);
-    let series: Vec<_> = groups
-        .iter()
-        .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), opts.band))
-        .collect();
+    let (title, labels) = (&frame.title, &frame.labels);
+    let (series, xs): (Vec<_>, Option<Vec<Vec<f64>>>) = match opts.x {
+        Axis::Episodes => (
+            groups
+                .iter()
+                .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, |r| r.episode_return), opts.band))
+                .collect(),
+            None,
+        ),
+        Axis::Steps => {
+            let (series, xs) = groups.iter().map(|g| on_steps(g, opts)).unzip();
+            (series, Some(xs))
+        }
+    };
+    let (x_lo, x_hi) = match &xs {
+        None => (1.0, frame.episodes.max(2.0)),
+        Some(xs) => (0.0, xs.iter().flatten().copied().fold(1.0, f64::max)),
+    };
     let lines: Vec<Vec<(f64, f64, f64)>> = opts.hlines.iter().map(|&(v, _)| vec![(v, v, v)]).collect();
     let (lo, hi) = y_range(&[&series[..], &lines[..]].concat());
     let mut chart = ChartBuilder::on(root)
@@ -177,11 +232,15 @@ where
         .margin(20)
         .x_label_area_size(55)
         .y_label_area_size(80)
-        .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+        .build_cartesian_2d(x_lo..x_hi, lo..hi)
         .map_err(err)?;
+    let x_desc = match opts.x {
+        Axis::Episodes => "episode",
+        Axis::Steps => "environment steps",
+    };
     chart
         .configure_mesh()
-        .x_desc("episode")
+        .x_desc(x_desc)
         .y_desc(format!(
             "return ({}{})",
             smoothing_note(opts.smooth),
@@ -193,9 +252,9 @@ where
         .axis_desc_style(("sans-serif", 20))
         .draw()
         .map_err(err)?;
-    draw_mean_lines(&mut chart, &series, labels)?;
+    draw_mean_lines(&mut chart, &series, labels, xs.as_deref())?;
     for (v, label) in &opts.hlines {
-        let line = DashedLineSeries::new([(1.0, *v), (episodes.max(2.0), *v)], 8, 5, BLACK.stroke_width(2));
+        let line = DashedLineSeries::new([(x_lo, *v), (x_hi, *v)], 8, 5, BLACK.stroke_width(2));
         chart
             .draw_series(line)
             .map_err(err)?
@@ -355,7 +414,7 @@ where
             .axis_desc_style(("sans-serif", 18))
             .draw()
             .map_err(err)?;
-        draw_mean_lines(&mut chart, &series, &labels)?;
+        draw_mean_lines(&mut chart, &series, &labels, None)?;
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)

@@ -38,6 +38,21 @@ pub enum Band {
     None,
 }
 
+/// What the learning curves' x axis counts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Axis {
+    #[default]
+    Episodes,
+    /// The run's environment steps (over all its environments): runs whose episodes differ in
+    /// length, or a rollout algorithm's, compared on one budget.
+    Steps,
+}
+
+impl crate::choices::Choices for Axis {
+    const ALL: &'static [Self] = &[Axis::Episodes, Axis::Steps];
+}
+
 impl crate::choices::Choices for Kind {
     const ALL: &'static [Self] = &[Kind::Curves, Kind::Exploration, Kind::Losses];
 }
@@ -175,6 +190,8 @@ pub fn labels(groups: &[Group]) -> Vec<String> {
 
 pub struct PlotOptions {
     pub kind: Kind,
+    /// Curves only: episodes or environment steps on the x axis.
+    pub x: Axis,
     pub smooth: usize,
     pub band: Band,
     pub title: Option<String>,
@@ -202,6 +219,9 @@ pub fn register_font() -> Result<()> {
 
 /// Draw `groups` into `out` (.png or .svg), written whole or not at all.
 pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
+    if opts.x == Axis::Steps && opts.kind != Kind::Curves {
+        bail_usage!("--x steps draws learning curves only (--kind curves)");
+    }
     register_font()?;
     let ext = out.extension().and_then(|e| e.to_str()).map(str::to_lowercase);
     let name = out

@@ -69,18 +69,7 @@ impl Choices for CheckpointKind {
     const ALL: &'static [Self] = &[CheckpointKind::Final, CheckpointKind::Best];
 }
 
-/// What the learning curves' x axis counts.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Axis {
-    #[default]
-    Episodes,
-    Steps,
-}
-
-impl Choices for Axis {
-    const ALL: &'static [Self] = &[Axis::Episodes, Axis::Steps];
-}
+pub use crate::plot::Axis;
 
 /// How scores are normalised per task.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

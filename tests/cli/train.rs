@@ -549,3 +549,55 @@ fn deeper_tanh_networks_with_orthogonal_init_train_and_are_recorded() {
         "{names:?}"
     );
 }
+
+/// An A2C run from the command line: its files, the budget spent exactly (rollouts of n × N),
+/// one updates.csv row per update, episodes tagged with their environment, a checkpoint that
+/// evaluates, and curves against environment steps.
+#[test]
+fn an_a2c_run_records_its_rollouts_and_evaluates() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("a2c");
+    let o = train_into(
+        &dir,
+        &["--algo", "a2c", "--envs", "4", "--n-steps", "8", "--timesteps", "3000"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // 3000 steps in rollouts of 8 × 4 = 32: 94 rollouts, 3008 steps (the last one is finished).
+    let s = summary(&dir);
+    assert_eq!((s.total_steps, s.updates), (3008, Some(94)));
+    let updates = pgrad::run::record::read_updates(&dir.join("updates.csv")).expect("updates.csv");
+    assert_eq!(updates.len(), 94);
+    assert_eq!(updates.last().map(|u| u.timesteps), Some(3008));
+    assert!(updates.iter().all(|u| u.learning_rate == 7e-4 && u.grad_norm.is_some()));
+    let rows = read_episodes(&dir.join("episodes.csv")).expect("episodes");
+    assert_eq!(rows.len(), s.episodes);
+    assert!(rows.iter().all(|r| r.env.is_some_and(|e| e < 4)));
+    assert!(rows.windows(2).all(|w| w[0].cumulative_steps <= w[1].cumulative_steps));
+    let cfg: pgrad::config::RunConfig =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).expect("config")).expect("parses");
+    assert_eq!((cfg.episodes, cfg.timesteps, cfg.gamma), (None, Some(3000), 0.99));
+    assert_eq!(cfg.hidden().map(|h| h.to_string()), Some("64x64".into()));
+    let d = dir.to_str().expect("utf-8");
+    let e = run(&["evaluate", d, "--episodes", "3"]);
+    assert!(
+        e.status.success() && stdout(&e).contains("3 greedy episodes"),
+        "{}",
+        stderr(&e)
+    );
+    let png = tmp.path().join("steps.png");
+    let p = run(&["plot", d, "--x", "steps", "--out", png.to_str().expect("utf-8")]);
+    assert!(p.status.success() && png.exists(), "{}", stderr(&p));
+    let losses = run(&[
+        "plot",
+        d,
+        "--x",
+        "steps",
+        "--kind",
+        "losses",
+        "--out",
+        png.to_str().expect("utf-8"),
+    ]);
+    assert_input_error(&losses, "--x steps");
+    let resume = run(&["train", "--resume", d]);
+    assert_input_error(&resume, "cannot be resumed yet");
+}
