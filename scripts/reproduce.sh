@@ -4,7 +4,9 @@
 #                    and step sizes, 5 seeds where the study ran one;
 #   results/study/   the same experiments as the study's code ran them (`--profile study`), Tables 1
 #                    and 2 with 10 seeds beside the study's own numbers, the figures with 5 seeds, and
-#                    an ablation: each of the study's choices off alone.
+#                    an ablation: each of the study's choices off alone;
+#   results/rollouts/ the methods researchers compare against, as Stable-Baselines3 and the zoo run
+#                    them: A2C on CartPole-v1 and Acrobot-v1, 5 seeds, greedy evaluations.
 #
 #   scripts/reproduce.sh            everything
 #   scripts/reproduce.sh --quick    the same pipeline with a few episodes and one or two seeds
@@ -30,8 +32,10 @@ START=$(date +%s)
 # Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
   E200=6; E300=8; E600=9; E1000=10; E1500=12; E5000=15; SEEDS=0..2; SEEDS3=0..2; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3; CONFIRM=2
+  T5E5=2000
 else
   E200=200; E300=300; E600=600; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS3=0..3; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20; CONFIRM=10
+  T5E5=500000
 fi
 
 # Which reproduction the functions below write: `part book` or `part study`.
@@ -451,13 +455,46 @@ ablation ablation_cartpole_ac_mlp --env cartpole --algo actor-critic --param mlp
 evaluation
 }
 
-# PARTS (default "book study"): which reproductions to run. The study's sweeps go first: its
-# longest ones (Acrobot networks with Adam, one update per step) then start early.
-PARTS=${PARTS:-book study}
+greedy() { # greedy SWEEP TITLE: each run's greedy evaluation (20 episodes) after training, as a table
+  outputs || return 0
+  {
+    echo "# $2"
+    echo
+    echo "Greedy evaluation of each run's final parameters: \`pgrad evaluate RUN --episodes 20\`."
+    echo
+    echo "| run | greedy return, mean ± std over 20 episodes |"
+    echo "|---|---|"
+    local d
+    for d in "$WORK/$1"/runs/*; do
+      echo "| $(basename "$d") | $("$PGRAD" evaluate "$d" --episodes 20 | sed -E 's/.*: return ([^;]*);.*/\1/') |"
+    done
+  } > "$RESULTS/$1_greedy.md"
+  log "$PART: greedy evaluations $1"
+}
+
+rollouts() {
+# #26: A2C as Stable-Baselines3 runs it, on the zoo's settings: CartPole-v1 (8 envs, 5e5 steps,
+# SB3's defaults) and Acrobot-v1 (16 envs, 5e5 steps; the zoo also normalises, which pgrad does
+# not do yet), 5 seeds, each seed's greedy evaluation after training.
+sweep a2c_cartpole_v1 --env cartpole --max-steps 500 --algo a2c --envs 8 --timesteps $T5E5
+sweep a2c_acrobot_v1 --env acrobot --algo a2c --envs 16 --timesteps $T5E5
+table a2c_cartpole_v1
+table a2c_acrobot_v1
+greedy a2c_cartpole_v1 "A2C on CartPole-v1 (cap 500), the zoo's setting: 8 envs, $T5E5 steps"
+greedy a2c_acrobot_v1 "A2C on Acrobot-v1, the zoo's setting without --normalize: 16 envs, $T5E5 steps"
+plot a2c_cartpole_v1.png "$WORK/a2c_cartpole_v1" --x steps --smooth $SMOOTH --band std \
+  --title "A2C (SB3's defaults), CartPole-v1, 8 envs: return against environment steps"
+plot a2c_acrobot_v1.png "$WORK/a2c_acrobot_v1" --x steps --smooth $SMOOTH --band std \
+  --title "A2C (SB3's defaults), Acrobot-v1, 16 envs: return against environment steps"
+}
+
+# PARTS (default "book study rollouts"): which reproductions to run. The study's sweeps go first:
+# its longest ones (Acrobot networks with Adam, one update per step) then start early.
+PARTS=${PARTS:-book study rollouts}
 for p in $PARTS; do
-  case $p in book | study) ;; *) echo "PARTS: book and/or study, not $p" >&2; exit 2 ;; esac
+  case $p in book | study | rollouts) ;; *) echo "PARTS: book, study and/or rollouts, not $p" >&2; exit 2 ;; esac
 done
-for p in study book; do
+for p in study book rollouts; do
   if [[ " $PARTS " == *" $p "* ]]; then part $p; $p; fi
 done
 for pid in ${PIDS[@]+"${PIDS[@]}"}; do wait "$pid"; done
@@ -471,6 +508,6 @@ WALL=$(( $(date +%s) - START ))
   echo "- command: \`scripts/reproduce.sh$([ "$QUICK" = 1 ] && echo " --quick")\`"
   echo "- finished: $(date -u '+%Y-%m-%d %H:%M UTC'), wall time ${WALL} s on $(nproc 2>/dev/null || echo '?') cores, $JOBS jobs"
   echo "- pgrad: $("$PGRAD" --version)"
-  echo "- seeds: $SEEDS ($SEEDS10 for the study's Tables 1 and 2 under \`--profile study\`); episodes: $E300 / $E1000 / $E1500 / $E5000 for the study's 300 / 1000 / 1500 / 5000"
+  echo "- seeds: $SEEDS ($SEEDS10 for the study's Tables 1 and 2 under \`--profile study\`); episodes: $E300 / $E1000 / $E1500 / $E5000 for the study's 300 / 1000 / 1500 / 5000; A2C: $T5E5 environment steps"
 } > "$RESULTS_ROOT/RUN.md"
 log "done in ${WALL} s; results in $RESULTS_ROOT/"
