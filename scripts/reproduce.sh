@@ -32,7 +32,7 @@ START=$(date +%s)
 # Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
   E200=6; E300=8; E600=9; E1000=10; E1500=12; E5000=15; SEEDS=0..2; SEEDS3=0..2; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3; CONFIRM=2
-  T5E5=2000
+  T5E5=10000
 else
   E200=200; E300=300; E600=600; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS3=0..3; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20; CONFIRM=10
   T5E5=500000

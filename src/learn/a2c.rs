@@ -84,10 +84,11 @@ impl Learner for A2c {
             })
             .collect();
         let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
-        // Lane-major rows: the policy's M = n·N (t-major, then env); the value's the same M and
-        // the N observations the next rollout starts from. The observations time limits cut
-        // (rare) have rows of their own, zero-padded, evaluated only when there is one.
-        let value_rows = m + envs;
+        // Lane-major rows: the policy's and the value's M = n·N (t-major, then env). The N
+        // observations the next rollout starts from, and those time limits cut (rare, zero-padded
+        // rows, evaluated only when there is one), are only bootstraps: evaluated untracked.
+        let value_rows = m;
+        let mut last_phi = vec![0.0f32; k * envs * dv];
         let mut policy_phi = vec![0.0f32; k * m * dp];
         let mut value_phi = vec![0.0f32; k * value_rows * dv];
         let mut cut_phi = vec![0.0f32; k * self.cut_rows * dv];
@@ -152,15 +153,16 @@ impl Learner for A2c {
                 .as_ref()
                 .expect("a rollout lane steps a vector of environments");
             for i in 0..envs {
-                let row = (l * value_rows + m + i) * dv;
+                let row = (l * envs + i) * dv;
                 phi.clear();
                 agent.value_features(vector.observation(i), &mut phi);
-                value_phi[row..row + dv].copy_from_slice(&phi);
+                last_phi[row..row + dv].copy_from_slice(&phi);
             }
         }
 
         // Â and G of every step, environment by environment.
         let (v, v_host) = agent.values(&value_phi, value_rows);
+        let last_values = agent.values_untracked_rows(&last_phi, envs);
         let cut_values = if cut_at.iter().any(|c| !c.is_empty()) {
             agent.values_untracked_rows(&cut_phi, self.cut_rows)
         } else {
@@ -197,7 +199,8 @@ impl Learner for A2c {
                         }
                     })
                     .collect();
-                let a = advantages(&steps, v_lane[m + i] as f64, lanes[l].gamma, self.rollout.gae_lambda);
+                let last = last_values[l * envs + i] as f64;
+                let a = advantages(&steps, last, lanes[l].gamma, self.rollout.gae_lambda);
                 let g = value_targets(&steps, &a);
                 for t in 0..n {
                     adv[l * m + t * envs + i] = a[t];

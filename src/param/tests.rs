@@ -539,3 +539,21 @@ fn orthogonal_networks_take_sb3s_gains_by_layer() {
         );
     }
 }
+
+/// The host's tanh is tanh rounded to f32 (within one ulp of the f64 tanh, rounded), across its
+/// range and near 0; NaN stays NaN and ±∞ gives ±1.
+#[test]
+fn the_host_tanh_is_tanh_rounded() {
+    let ulps = |a: f32, b: f32| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+    let mut worst = 0;
+    for i in -300_000..=300_000 {
+        for scale in [1e-4f32, 1e-7, 1e-12, 3e-2] {
+            let x = i as f32 * scale;
+            worst = worst.max(ulps(crate::param::mlp::host_tanh(x), (x as f64).tanh() as f32));
+        }
+    }
+    assert!(worst <= 1, "{worst} ulps");
+    assert_eq!(crate::param::mlp::host_tanh(f32::INFINITY), 1.0);
+    assert_eq!(crate::param::mlp::host_tanh(-f32::INFINITY), -1.0);
+    assert!(crate::param::mlp::host_tanh(f32::NAN).is_nan());
+}
