@@ -87,13 +87,12 @@ impl Learner for A2c {
         // Lane-major rows: the policy's and the value's M = n·N (t-major, then env). The N
         // observations the next rollout starts from, and those time limits cut (rare, zero-padded
         // rows, evaluated only when there is one), are only bootstraps: evaluated untracked.
-        let value_rows = m;
         let mut last_phi = vec![0.0f32; k * envs * dv];
         let mut policy_phi = vec![0.0f32; k * m * dp];
-        let mut value_phi = vec![0.0f32; k * value_rows * dv];
+        let mut value_phi = vec![0.0f32; k * m * dv];
         let mut cut_phi = vec![0.0f32; k * self.cut_rows * dv];
         let mut taken: Vec<Vec<Taken>> = (0..k).map(|_| Vec::with_capacity(m)).collect();
-        // Where each cut step's terminal observation sits: (lane, row among the cut rows).
+        // Each lane's cut steps: (the step's row, its terminal observation's row among the cut rows).
         let mut cut_at: Vec<Vec<(usize, usize)>> = vec![Vec::new(); k];
 
         // Collect n steps in every environment of every lane.
@@ -121,7 +120,7 @@ impl Learner for A2c {
                     let pi = agent.lane_pi(l, &phi);
                     actions.push(pi.choose(&lane.behaviour, &mut rngs[l]));
                     pis.push(pi);
-                    let row = (l * value_rows + t * envs + i) * dv;
+                    let row = (l * m + t * envs + i) * dv;
                     phi.clear();
                     agent.value_features(obs, &mut phi);
                     value_phi[row..row + dv].copy_from_slice(&phi);
@@ -161,7 +160,7 @@ impl Learner for A2c {
         }
 
         // Â and G of every step, environment by environment.
-        let (v, v_host) = agent.values(&value_phi, value_rows);
+        let (v, v_host) = agent.values(&value_phi, m);
         let last_values = agent.values_untracked_rows(&last_phi, envs);
         let cut_values = if cut_at.iter().any(|c| !c.is_empty()) {
             agent.values_untracked_rows(&cut_phi, self.cut_rows)
@@ -171,7 +170,7 @@ impl Learner for A2c {
         let mut adv = vec![0.0f64; k * m];
         let mut targets = vec![0.0f64; k * m];
         for l in 0..k {
-            let v_lane = &v_host[l * value_rows..(l + 1) * value_rows];
+            let v_lane = &v_host[l * m..(l + 1) * m];
             let cut_value = |row: usize| {
                 let &(_, cut) = cut_at[l]
                     .iter()
@@ -220,7 +219,7 @@ impl Learner for A2c {
         let mf = m as f64;
         let mut c_theta = vec![0.0f32; k * m];
         let mut c_entropy = vec![0.0f32; k * m];
-        let mut c_w = vec![0.0f32; k * value_rows];
+        let mut c_w = vec![0.0f32; k * m];
         let mut actions = Vec::with_capacity(k * m);
         let mut stats = Vec::with_capacity(k);
         let mut live = vec![true; k];
@@ -230,16 +229,16 @@ impl Learner for A2c {
                 let at = l * m + row;
                 let s = &taken[l][row];
                 let pi = outputs.pi(at);
-                let error = targets[at] - v_host[l * value_rows + row] as f64;
+                let error = targets[at] - v_host[l * m + row] as f64;
                 policy_loss -= used[at] * pi.log_prob(s.action);
                 value_loss += error * error;
                 entropy += pi.entropy();
                 c_theta[at] = (used[at] / mf) as f32;
                 c_entropy[at] = (self.rollout.ent_coef / mf) as f32;
-                c_w[l * value_rows + row] = (2.0 * self.rollout.vf_coef * error / mf) as f32;
+                c_w[l * m + row] = (2.0 * self.rollout.vf_coef * error / mf) as f32;
                 actions.push(s.action);
             }
-            let values: Vec<f64> = (0..m).map(|row| v_host[l * value_rows + row] as f64).collect();
+            let values: Vec<f64> = (0..m).map(|row| v_host[l * m + row] as f64).collect();
             let scale = self.rate_scale(&lanes[l]);
             let update = UpdateStats {
                 policy_loss: policy_loss / mf,
@@ -258,7 +257,7 @@ impl Learner for A2c {
                 live[l] = false;
                 c_theta[l * m..(l + 1) * m].fill(0.0);
                 c_entropy[l * m..(l + 1) * m].fill(0.0);
-                c_w[l * value_rows..(l + 1) * value_rows].fill(0.0);
+                c_w[l * m..(l + 1) * m].fill(0.0);
             }
             stats.push(UpdateStats {
                 diverged: !finite,
@@ -292,7 +291,7 @@ impl Learner for A2c {
                     let s = &taken[l][row];
                     let tally = &mut st.tallies[i];
                     tally.act(&s.pi, s.action, s.reward);
-                    let error = targets[at] - v_host[l * value_rows + row] as f64;
+                    let error = targets[at] - v_host[l * m + row] as f64;
                     tally.update(used[at], s.pi.log_prob(s.action), Some(error));
                     if s.terminated || s.truncated {
                         let mut episode = std::mem::take(tally).finish(s.terminated, s.truncated);

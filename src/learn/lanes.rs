@@ -36,7 +36,8 @@ pub struct Lane {
     /// A rollout run's budget of environment steps, the horizon of its schedules.
     pub timesteps: Option<u64>,
     pub(crate) rng: StdRng,
-    /// The learner's state of the episode in progress (its own type); `None` between episodes.
+    /// The learner's state between calls (its own type): an episodic learner's episode in
+    /// progress (`None` between episodes), a rollout learner's episodes in its environments.
     pub(crate) state: Option<Box<dyn Any + Send>>,
 }
 

@@ -2,8 +2,9 @@
 //! several µs of per-op overhead, so lanes act from a host copy of θ, made when it is first needed
 //! after an update and dropped by the next one.
 
+use super::snapshot::LaneParams;
 use super::store::Params;
-use crate::param::{HostPolicy, HostValue};
+use crate::param::{BatchedPolicy, BatchedValue, HostPolicy, HostValue};
 
 #[derive(Default)]
 pub(super) struct HostCache {
@@ -11,6 +12,12 @@ pub(super) struct HostCache {
     acting: Vec<Option<HostPolicy>>,
     /// Every lane's w on the host, when a snapshot copied the whole batch.
     values: Option<Vec<HostValue>>,
+    /// A run alone's snapshot (its modules, optimiser state and finiteness), made once between
+    /// updates however many of its episodes end (a rollout learner's end several at once).
+    pub(super) snapshot: Option<(LaneParams, bool)>,
+    /// A batch's Adam or RMSprop moments as modules, (m, v) of the policy and of the value, made
+    /// once between updates for every lane that ends an episode.
+    pub(super) moments: Option<((BatchedPolicy, BatchedPolicy), (BatchedValue, BatchedValue))>,
 }
 
 impl HostCache {
@@ -18,6 +25,8 @@ impl HostCache {
         HostCache {
             acting: vec![None; lanes],
             values: None,
+            snapshot: None,
+            moments: None,
         }
     }
 
@@ -57,11 +66,15 @@ impl HostCache {
     pub(super) fn clear(&mut self) {
         self.acting.iter_mut().for_each(|a| *a = None);
         self.values = None;
+        self.snapshot = None;
+        self.moments = None;
     }
 
     /// Keep only the lanes at positions `keep`.
     pub(super) fn retain(&mut self, keep: &[usize]) {
         self.acting = keep.iter().map(|&k| self.acting[k].take()).collect();
         self.values = None;
+        self.snapshot = None;
+        self.moments = None;
     }
 }

@@ -3,7 +3,6 @@
 
 use super::store::Params;
 use super::Agent;
-use crate::learn::optim::LaneAdam;
 use crate::learn::OptimizerState;
 use crate::param::{AnyPolicy, AnyValue, HostPolicy, HostValue};
 use burn::module::Module;
@@ -65,6 +64,9 @@ impl Agent {
     /// The parameters of the lane at `position`, and whether every one is finite.
     pub fn lane_params(&mut self, position: usize) -> std::io::Result<(LaneParams, bool)> {
         if self.modules().is_some() {
+            if let Some(snapshot) = &self.cache.snapshot {
+                return Ok(snapshot.clone());
+            }
             let finite = self.one_is_finite();
             let optimizers = self.optimizer_state()?;
             let (policy, value) = self.modules().expect("one");
@@ -73,29 +75,34 @@ impl Agent {
                 value: value.clone(),
                 optimizers,
             };
+            self.cache.snapshot = Some((params.clone(), finite));
             return Ok((params, finite));
         }
+        let adam = self.lane_adam(position);
         let params = self.params.as_ref().expect("parameters are present between updates");
         let policy = self.cache.policy(params, position).clone();
         let value = self.cache.value(params, position).expect("a lane of a batch");
         let finite = policy.is_finite() && value.is_finite();
-        let adam = self.adam().and_then(|adam| lane_adam(params, adam, position));
         Ok((LaneParams::Host { policy, value, adam }, finite))
     }
-}
 
-/// Lane `k`'s Adam state on the host, from a batch (`None` for a run alone).
-fn lane_adam(params: &Params, adam: &LaneAdam, k: usize) -> Option<HostAdam> {
-    match params {
-        Params::One { .. } => None,
-        Params::Lanes { policy: p, value: v } => {
-            let ((m_p, v_p), (m_v, v_v)) = (adam.moments_of(p), adam.moments_of(v));
-            Some(HostAdam {
-                steps: adam.steps[k],
-                m: (m_p.lane_host(k), m_v.lane_host(k)),
-                v: (v_p.lane_host(k), v_v.lane_host(k)),
-            })
+    /// Lane `k`'s Adam or RMSprop state on the host, from a batch (`None` for plain SGD).
+    fn lane_adam(&mut self, k: usize) -> Option<HostAdam> {
+        let params = self.params.as_ref().expect("parameters are present between updates");
+        let (Params::Lanes { policy: p, value: v }, super::descend::Optim::Moments(adam)) = (params, &self.optim)
+        else {
+            return None;
+        };
+        if self.cache.moments.is_none() {
+            self.cache.moments = Some((adam.moments_of(p), adam.moments_of(v)));
         }
+        let steps = adam.steps[k];
+        let ((m_p, v_p), (m_v, v_v)) = self.cache.moments.as_ref().expect("just made");
+        Some(HostAdam {
+            steps,
+            m: (m_p.lane_host(k), m_v.lane_host(k)),
+            v: (v_p.lane_host(k), v_v.lane_host(k)),
+        })
     }
 }
 
