@@ -33,7 +33,7 @@ pub use behaviour::{is_non_greedy, Behaviour};
 pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Event, Lane, Next, Snapshot};
 pub use on_policy::{Rollout, Schedule};
-pub use optim::{OptimizerKind, OptimizerState};
+pub use optim::{OptimizerKind, OptimizerState, SB3_ADAM_EPSILON};
 pub use pi::Pi;
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
 pub use score::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights, neg_score_weights};

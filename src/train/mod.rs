@@ -7,7 +7,7 @@ use crate::backend::in_pool;
 use crate::bail_usage;
 use crate::config::{Budget, RunConfig};
 use crate::env::VecEnv;
-use crate::learn::{lockstep, Agent, Event, Lane, Next, OptimizerState};
+use crate::learn::{lockstep, Agent, Event, Lane, Next, OptimizerState, SB3_ADAM_EPSILON};
 use crate::param::{AnyPolicy, AnyValue};
 use crate::run::checkpoint;
 use crate::run::fsio::write_json_atomic;
@@ -273,8 +273,8 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     )
     .with_study(cfg.study.code());
     if let Some(rollout) = cfg.rollout() {
-        // Stable-Baselines3's optimiser: Adam's ε 1e-5, the gradient norm clipped.
-        agent = agent.with_rollout_optimizer(cfg.optimizer, 1e-5, Some(rollout.max_grad_norm));
+        // Stable-Baselines3's optimiser: its Adam ε, the gradient norm clipped.
+        agent = agent.with_rollout_optimizer(cfg.optimizer, SB3_ADAM_EPSILON, Some(rollout.max_grad_norm));
     }
     if let Some(state) = restore {
         if let Err(e) = agent.restore_optimizers(cfg.optimizer, state) {

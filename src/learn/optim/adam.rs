@@ -32,6 +32,8 @@ const BETA_1: f32 = 0.9;
 const BETA_2: f32 = 0.999;
 /// PyTorch's default ε for Adam (Burn's own is 1e-5, as is Stable-Baselines3's).
 pub(crate) const ADAM_EPSILON: f32 = 1e-8;
+/// Stable-Baselines3's ε for Adam, which its rollout algorithms use.
+pub const SB3_ADAM_EPSILON: f32 = 1e-5;
 
 /// The update rule of a moment-keeping optimiser.
 #[derive(Clone, Copy, Debug, PartialEq)]

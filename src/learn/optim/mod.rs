@@ -4,6 +4,7 @@
 mod adam;
 mod sgd;
 
+pub use adam::SB3_ADAM_EPSILON;
 pub(crate) use adam::{host_gradients, Grads, LaneAdam, Rule, ADAM_EPSILON};
 pub(crate) use sgd::SgdFromGrads;
 
