@@ -474,18 +474,23 @@ greedy() { # greedy SWEEP TITLE: each run's greedy evaluation (20 episodes) afte
 
 rollouts() {
 # #26: A2C as Stable-Baselines3 runs it, on the zoo's settings: CartPole-v1 (8 envs, 5e5 steps,
-# SB3's defaults) and Acrobot-v1 (16 envs, 5e5 steps; the zoo also normalises, which pgrad does
-# not do yet), 5 seeds, each seed's greedy evaluation after training.
+# SB3's defaults) and Acrobot-v1 (16 envs, 5e5 steps, normalised as the zoo does; and without,
+# to measure what VecNormalize buys), 5 seeds, each seed's greedy evaluation after training.
 sweep a2c_cartpole_v1 --env cartpole --max-steps 500 --algo a2c --envs 8 --timesteps $T5E5
 sweep a2c_acrobot_v1 --env acrobot --algo a2c --envs 16 --timesteps $T5E5
+sweep a2c_acrobot_v1_normalize --env acrobot --algo a2c --envs 16 --timesteps $T5E5 --normalize
 table a2c_cartpole_v1
 table a2c_acrobot_v1
+table a2c_acrobot_v1_normalize
 greedy a2c_cartpole_v1 "A2C on CartPole-v1 (cap 500), the zoo's setting: 8 envs, $T5E5 steps"
 greedy a2c_acrobot_v1 "A2C on Acrobot-v1, the zoo's setting without --normalize: 16 envs, $T5E5 steps"
+greedy a2c_acrobot_v1_normalize "A2C on Acrobot-v1, the zoo's setting: 16 envs, --normalize, $T5E5 steps"
 plot a2c_cartpole_v1.png "$WORK/a2c_cartpole_v1" --x steps --smooth $SMOOTH --band std \
   --title "A2C (SB3's defaults), CartPole-v1, 8 envs: return against environment steps"
 plot a2c_acrobot_v1.png "$WORK/a2c_acrobot_v1" --x steps --smooth $SMOOTH --band std \
   --title "A2C (SB3's defaults), Acrobot-v1, 16 envs: return against environment steps"
+plot a2c_acrobot_v1_normalize.png "$WORK/a2c_acrobot_v1_normalize" --x steps --smooth $SMOOTH --band std \
+  --title "A2C (SB3's defaults), Acrobot-v1, 16 envs, --normalize: return against environment steps"
 }
 
 # PARTS (default "book study rollouts"): which reproductions to run. The study's sweeps go first:

@@ -179,6 +179,11 @@ pub struct SettingsArgs {
     /// a2c: normalise the advantages over each update's batch.
     #[arg(long)]
     pub normalize_advantage: bool,
+    /// a2c: normalise observations (running mean and variance, clipped at ±10) and rewards (by
+    /// the running standard deviation of the discounted return, clipped at ±10) as
+    /// Stable-Baselines3's VecNormalize does; the statistics are saved with the checkpoint.
+    #[arg(long)]
+    pub normalize: bool,
     /// a2c: the learning rate of its one optimiser, constant (0.0007) or linear to 0 over the
     /// budget as the zoo writes it (lin_0.0007) [default: 0.0007].
     #[arg(long, value_parser = parse_learning_rate, allow_negative_numbers = true)]
@@ -384,6 +389,7 @@ impl SettingsArgs {
             vf_coef: self.vf_coef,
             max_grad_norm: self.max_grad_norm,
             normalize_advantage: self.normalize_advantage.then_some(true),
+            normalize: self.normalize.then_some(true),
             lr_schedule: self.learning_rate.map(|(_, schedule)| schedule),
             seed,
             backend: self.backend,

@@ -81,7 +81,7 @@ pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
             confidence_threshold: None,
             greedy: opts.greedy,
         };
-        let mut actor = Actor::new(&loaded.policy, spec.distribution);
+        let mut actor = Actor::new(&loaded.policy, spec.distribution).normalized(loaded.meta.normalization.as_ref());
         let mut returns = Vec::with_capacity(opts.episodes);
         let mut lengths = Vec::with_capacity(opts.episodes);
         for e in 0..opts.episodes {

@@ -64,7 +64,8 @@ pub fn record_episode(path: &Path, opts: &RenderOptions) -> Result<Episode> {
             terminated: false,
             truncated: false,
         };
-        let mut actor = Actor::new(&loaded.policy, loaded.meta.model.distribution);
+        let mut actor =
+            Actor::new(&loaded.policy, loaded.meta.model.distribution).normalized(loaded.meta.normalization.as_ref());
         rollout(env.as_mut(), &mut actor, behaviour, &mut rng, |env, pi, a, step| {
             ep.actions.push(a);
             ep.pis.push(pi.clone());

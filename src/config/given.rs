@@ -110,6 +110,8 @@ pub struct Given {
     pub max_grad_norm: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normalize_advantage: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalize: Option<bool>,
     /// How the step size α_θ (a rollout algorithm's learning rate) moves over the run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lr_schedule: Option<Schedule>,
@@ -274,6 +276,7 @@ impl Given {
             ("vf-coef", self.vf_coef.is_some()),
             ("max-grad-norm", self.max_grad_norm.is_some()),
             ("normalize-advantage", self.normalize_advantage.is_some()),
+            ("normalize", self.normalize.is_some()),
             ("learning-rate", self.lr_schedule.is_some()),
         ];
         match rollout_only.iter().find(|(_, given)| *given) {
@@ -336,6 +339,7 @@ impl Given {
                 vf_coef: self.vf_coef.unwrap_or(0.5),
                 max_grad_norm: self.max_grad_norm.unwrap_or(0.5),
                 normalize_advantage: self.normalize_advantage.unwrap_or(false),
+                normalize: self.normalize.unwrap_or(false),
                 lr_schedule: self.lr_schedule.unwrap_or_default(),
             }),
         };

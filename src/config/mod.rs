@@ -321,6 +321,7 @@ pub(crate) fn test_given(policy: ParamKind, value: ParamKind) -> Given {
         vf_coef: None,
         max_grad_norm: None,
         normalize_advantage: None,
+        normalize: None,
         lr_schedule: None,
         seed: 3,
         backend: Backend::Ndarray,

@@ -189,6 +189,15 @@ pub const SETTINGS: &[Setting] = &[
         in_folder: NONE,
     },
     Setting {
+        table: Some("normalisation"),
+        legend: None,
+        always: false,
+        folder: None,
+        // Shown only when on, so the files of runs before it read as they did.
+        shown: |c| c.rollout().filter(|r| r.normalize).map(|_| "VecNormalize".to_string()),
+        in_folder: NONE,
+    },
+    Setting {
         table: Some("lr schedule"),
         legend: None,
         always: false,

@@ -9,6 +9,7 @@ mod cartpole;
 mod mountain_car;
 mod mountain_car_continuous;
 mod nep50;
+pub mod normalize;
 mod pendulum;
 pub mod scene;
 pub mod short_corridor;
@@ -18,9 +19,10 @@ pub mod verify;
 pub use acrobot::Acrobot;
 pub use cartpole::{CartPole, THETA_THRESHOLD as CARTPOLE_THETA_THRESHOLD, X_THRESHOLD as CARTPOLE_X_THRESHOLD};
 pub use mountain_car::MountainCar;
+pub use normalize::Normalization;
 pub use scene::Scene;
 pub use short_corridor::ShortCorridor;
-pub use vector::{VecEnv, VecStep};
+pub use vector::{VecEnv, VecEnvState, VecStep};
 
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
@@ -28,7 +30,7 @@ use serde::{Deserialize, Serialize};
 /// What an agent does in one step: an index into a discrete set, or a real number (the
 /// one-dimensional Box of MountainCarContinuous and Pendulum) as Gymnasium receives it, float32,
 /// unclipped: the environment clips it to its bounds where it applies it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Action {
     Discrete(usize),
     Continuous(f32),

@@ -7,6 +7,8 @@
 //!                                               (a done resets env i; its last observation kept)
 //!     Â_{t,i} ← GAE(γ, λ) over env i's n steps, a time-limit cut bootstrapped by γ v̂(S_cut, w)
 //!     G_{t,i} ← Â_{t,i} + v̂(S_{t,i}, w)
+//!     (with --normalize, S and R are VecNormalize's: standardised, and scaled by the spread of
+//!     the discounted return; episode returns stay the environment's)
 //!     Â ← (Â − mean Â) / (std Â + 1e-8)         (with --normalize-advantage)
 //!     L ← −mean(Â ln π(A|S, θ)) + vf_coef · mean((G − v̂(S, w))²) − ent_coef · mean(H(π(·|S, θ)))
 //!     one optimiser step on L over θ and w together, its global gradient norm clipped at
@@ -20,8 +22,8 @@
 //! advantages are known.
 
 use super::gae::{advantages, value_targets, RolloutStep, StepEnd};
-use super::{Agent, EpisodeStats, Lane, Learner, Pi, Tally, UpdateStats};
-use super::{Rollout, Schedule};
+use super::{Agent, EpisodeStats, Lane, Learner, Pi, UpdateStats};
+use super::{Rollout, RolloutState, Schedule};
 use crate::env::Action;
 use crate::rng::{self, Stream};
 
@@ -46,18 +48,13 @@ impl A2c {
     }
 }
 
-/// One lane's state between rollouts: each environment's episode in progress.
-struct Collecting {
-    tallies: Vec<Tally>,
-    /// Rollouts made so far (the next one draws from (seed, Rollout, rollouts)).
-    rollouts: u64,
-}
-
 /// One environment step of a rollout.
 struct Taken {
     pi: Pi,
     action: Action,
+    /// The environment's reward, and the one learnt from (normalised with `--normalize`).
     reward: f64,
+    normalized_reward: f64,
     terminated: bool,
     truncated: bool,
 }
@@ -74,14 +71,9 @@ impl Learner for A2c {
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
         let (k, n, envs) = (lanes.len(), self.rollout.n_steps, self.rollout.envs);
         let m = n * envs;
-        let states: Vec<Collecting> = lanes
+        let states: Vec<RolloutState> = lanes
             .iter_mut()
-            .map(|lane| {
-                lane.take_state().unwrap_or_else(|| Collecting {
-                    tallies: (0..envs).map(|_| Tally::default()).collect(),
-                    rollouts: 0,
-                })
-            })
+            .map(|lane| lane.take_state().unwrap_or_else(|| RolloutState::new(envs)))
             .collect();
         let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
         // Lane-major rows: the policy's and the value's M = n·N (t-major, then env). The N
@@ -139,6 +131,7 @@ impl Learner for A2c {
                         pi,
                         action: actions[i],
                         reward: step.reward,
+                        normalized_reward: step.normalized_reward,
                         terminated: step.terminated,
                         truncated: step.truncated,
                     });
@@ -184,7 +177,7 @@ impl Learner for A2c {
                         let row = t * envs + i;
                         let s = &taken[l][row];
                         RolloutStep {
-                            reward: s.reward,
+                            reward: s.normalized_reward,
                             value: v_lane[row] as f64,
                             end: if s.terminated {
                                 StepEnd::Terminated

@@ -8,7 +8,7 @@
 //! trained alone (tested); a lane that finishes or diverges leaves ([`lockstep`]) without
 //! touching the others.
 
-use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, Timing, UpdateStats};
+use super::{Agent, Behaviour, EpisodeStats, LaneParams, Learner, RolloutState, Timing, UpdateStats};
 use crate::env::{Env, VecEnv};
 use crate::rng::{self, Stream};
 use rand::rngs::StdRng;
@@ -100,6 +100,17 @@ impl Lane {
     fn next_episode(&mut self) {
         self.episode += 1;
         self.rng = rng::stream(self.seed, Stream::Episode, self.episode as u64);
+    }
+
+    /// A rollout learner's state between rollouts (what an interrupted run's checkpoint keeps).
+    pub fn rollout_state(&self) -> Option<&RolloutState> {
+        self.state.as_ref().and_then(|s| s.downcast_ref::<RolloutState>())
+    }
+
+    /// A resumed rollout run's lane: its learner's state as it was saved.
+    pub fn with_rollout_state(mut self, state: RolloutState) -> Self {
+        self.keep_state(state);
+        self
     }
 
     /// The learner's state of the episode in progress, taken out for one tick.

@@ -32,15 +32,16 @@ pub use agent::{Agent, HostAdam, LaneParams, Out, PolicyForm, PolicyOutputs, Tim
 pub use behaviour::{is_non_greedy, Behaviour};
 pub use direction::{LaneVectors, ParamVectors};
 pub use lanes::{cosine_scale, lockstep, Event, Lane, Next, Snapshot};
-pub use on_policy::{Rollout, Schedule};
+pub use on_policy::{Rollout, RolloutState, Schedule};
 pub use optim::{OptimizerKind, OptimizerState, SB3_ADAM_EPSILON};
 pub use pi::Pi;
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
 pub use score::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights, neg_score_weights};
+use serde::{Deserialize, Serialize};
 pub use study::{shifted_returns, StudyCode};
 
 /// What one training episode did, for `episodes.csv`.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeStats {
     pub episode_return: f64,
     pub length: usize,
@@ -63,9 +64,10 @@ pub struct EpisodeStats {
     pub ended_at_step: Option<u64>,
 }
 
-/// Running sums from which [`EpisodeStats`] is made.
-#[derive(Default)]
-pub(crate) struct Tally {
+/// Running sums from which [`EpisodeStats`] is made (saved mid-episode in a rollout run's
+/// checkpoint).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Tally {
     stats: EpisodeStats,
     /// Actions below the most probable; none for real actions, where "greedy" has no meaning.
     non_greedy: Option<usize>,

@@ -2,6 +2,7 @@
 //! `OnPolicyAlgorithm`): how they collect rollouts and weigh their loss, and how a quantity moves
 //! over a run.
 
+use super::Tally;
 use serde::{Deserialize, Serialize};
 
 /// How an algorithm shaped by rollouts collects and weighs them, with Stable-Baselines3's names.
@@ -22,8 +23,34 @@ pub struct Rollout {
     pub max_grad_norm: f64,
     /// Normalise the advantages over the update's batch.
     pub normalize_advantage: bool,
+    /// Normalise observations and rewards as Stable-Baselines3's `VecNormalize` does (left out
+    /// of `config.json` when off).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub normalize: bool,
     /// The step size over the run: constant, or linear to 0 over the budget.
     pub lr_schedule: Schedule,
+}
+
+/// A rollout learner's lane between rollouts: each environment's episode in progress. It is
+/// saved in the checkpoint of an interrupted run, which resumes from it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RolloutState {
+    pub(crate) tallies: Vec<Tally>,
+    /// Rollouts made so far (the next one draws from (seed, Rollout, rollouts)).
+    pub rollouts: u64,
+}
+
+impl RolloutState {
+    pub(crate) fn new(envs: usize) -> Self {
+        RolloutState {
+            tallies: (0..envs).map(|_| Tally::default()).collect(),
+            rollouts: 0,
+        }
+    }
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// A quantity over a run, as the zoo writes it (`lin_0.0007`).

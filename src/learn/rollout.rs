@@ -2,7 +2,7 @@
 //! `render` and the initialisation filter all run their episodes through [`rollout`].
 
 use super::{Behaviour, Pi};
-use crate::env::{Action, Env, Step};
+use crate::env::{Action, Env, Normalization, Step};
 use crate::param::{AnyPolicy, Distribution, HostPolicy, Policy};
 use rand::rngs::StdRng;
 
@@ -12,6 +12,8 @@ pub struct Actor<'a> {
     acting: HostPolicy,
     distribution: Distribution,
     phi: Vec<f32>,
+    /// A normalised run's statistics, frozen, and the observation they standardise.
+    normalization: Option<(Normalization, Vec<f32>)>,
 }
 
 impl<'a> Actor<'a> {
@@ -22,12 +24,28 @@ impl<'a> Actor<'a> {
             acting: policy.to_host(),
             distribution,
             phi: Vec::new(),
+            normalization: None,
         }
+    }
+
+    /// A policy trained on normalised observations sees each one standardised by these
+    /// statistics, which stay as they are (as Stable-Baselines3 evaluates a `VecNormalize` run).
+    pub fn normalized(mut self, normalization: Option<&Normalization>) -> Self {
+        self.normalization = normalization.map(|n| (n.clone(), Vec::new()));
+        self
     }
 
     /// π(·|s) for one observation.
     pub fn pi(&mut self, obs: &[f32]) -> Pi {
         self.phi.clear();
+        let obs = match &mut self.normalization {
+            Some((stats, seen)) => {
+                seen.resize(obs.len(), 0.0);
+                stats.normalize_obs(obs, seen);
+                &seen[..]
+            }
+            None => obs,
+        };
         self.policy.features(obs, &mut self.phi);
         Pi::of(self.distribution, &self.acting.outputs(&self.phi), None)
     }
@@ -55,5 +73,42 @@ pub fn rollout(
         if step.terminated || step.truncated {
             return ret;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::normalize::Normalizer;
+    use crate::param::{Activation, Hidden, Init, MlpSpec, ModelSpec, PolicySpec, ValueSpec};
+
+    /// A normalised actor's π of an observation is the plain actor's π of that observation
+    /// standardised by the frozen statistics.
+    #[test]
+    fn a_normalized_actor_sees_standardised_observations() {
+        let device = crate::backend::Backend::Ndarray.device();
+        let spec = ModelSpec {
+            obs_dim: 4,
+            n_actions: 2,
+            distribution: Distribution::Softmax,
+            policy: PolicySpec::Mlp(MlpSpec {
+                hidden: Hidden(vec![8]),
+                init: Init::Orthogonal,
+                activation: Activation::Tanh,
+            }),
+            value: ValueSpec::None,
+        };
+        let policy = spec.policy(Some(&mut crate::rng::stream(1, crate::rng::Stream::Init, 0)), &device);
+        let mut normalizer = Normalizer::new(4, 2, 0.99);
+        let mut seen = [0.0f32; 8];
+        normalizer.observe(&[0.1, 2.0, -0.3, 4.0, 0.5, -1.0, 0.2, 3.0], &mut seen);
+        let stats = normalizer.stats.clone();
+        let raw = [0.3f32, 1.0, 0.0, -2.0];
+        let mut standardised = [0.0f32; 4];
+        stats.normalize_obs(&raw, &mut standardised);
+        let mut normal = Actor::new(&policy, Distribution::Softmax).normalized(Some(&stats));
+        let mut plain = Actor::new(&policy, Distribution::Softmax);
+        assert_eq!(normal.pi(&raw), plain.pi(&standardised));
+        assert_ne!(plain.pi(&raw), plain.pi(&standardised));
     }
 }

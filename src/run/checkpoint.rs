@@ -6,6 +6,7 @@
 //! before it. A truncated or altered file fails the checksum instead of loading half a model.
 
 use crate::config::RunConfig;
+use crate::env::Normalization;
 use crate::learn::OptimizerState;
 use crate::param::{AnyPolicy, AnyValue, ModelSpec};
 use burn::module::Module;
@@ -40,6 +41,10 @@ pub struct CheckpointMeta {
     pub model: ModelSpec,
     /// Training episodes behind these parameters.
     pub episodes_trained: usize,
+    /// A normalised run's statistics (`--normalize`), which its policy's observations pass
+    /// through.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalization: Option<Normalization>,
 }
 
 impl CheckpointMeta {
@@ -50,7 +55,13 @@ impl CheckpointMeta {
             config: config.clone(),
             model: model.clone(),
             episodes_trained,
+            normalization: None,
         }
+    }
+
+    pub fn with_normalization(mut self, normalization: Option<Normalization>) -> Self {
+        self.normalization = normalization;
+        self
     }
 }
 

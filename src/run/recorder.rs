@@ -5,6 +5,7 @@ use super::fsio::{write_atomic, write_json_atomic};
 use super::record::{EpisodeRow, InitReport, RowLog, RunStatus, Summary, UpdateRow};
 use super::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, EPISODES_FILE, SUMMARY_FILE, UPDATES_FILE};
 use crate::config::RunConfig;
+use crate::env::Normalization;
 use crate::learn::{EpisodeStats, LaneParams, OptimizerState, Timing, UpdateStats};
 use crate::param::ModelSpec;
 use crate::stats::{mean, mean_std, trailing_mean};
@@ -137,8 +138,13 @@ pub struct Recorder {
 pub enum Kept {
     /// A checkpoint file's bytes (a resumed run's starting point).
     Encoded(Vec<u8>),
-    /// Parameters from the agent, after `episodes` episodes.
-    Params { params: LaneParams, episodes: usize },
+    /// Parameters from the agent, after `episodes` episodes, and a normalised run's statistics
+    /// then.
+    Params {
+        params: LaneParams,
+        episodes: usize,
+        normalization: Option<Normalization>,
+    },
 }
 
 /// What became of a run after an episode.
@@ -224,11 +230,15 @@ impl Recorder {
 
     /// The checkpoint bytes of kept parameters.
     fn bytes(&self, kept: &Kept) -> Result<Vec<u8>> {
-        let (params, episodes) = match kept {
+        let (params, episodes, normalization) = match kept {
             Kept::Encoded(bytes) => return Ok(bytes.clone()),
-            Kept::Params { params, episodes } => (params, *episodes),
+            Kept::Params {
+                params,
+                episodes,
+                normalization,
+            } => (params, *episodes, normalization),
         };
-        let meta = CheckpointMeta::new(&self.cfg, &self.spec, episodes);
+        let meta = CheckpointMeta::new(&self.cfg, &self.spec, episodes).with_normalization(normalization.clone());
         Ok(match params {
             LaneParams::Modules {
                 policy,

@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::backend::Backend;
-use crate::config::{Algo, Given, ParamKind, Schedule};
+use crate::config::{Algo, Given, ParamKind, Rollout, Schedule};
 use crate::learn::OptimizerKind;
 use crate::param::Hidden;
 use crate::run::fsio::ScratchDir;
@@ -31,6 +31,14 @@ fn a2c(timesteps: u64) -> Given {
         fourier_order: None,
         policy_features: None,
         ..crate::config::test_given(ParamKind::Mlp, ParamKind::Mlp)
+    }
+}
+
+/// A session that prints nothing.
+fn quiet() -> Session {
+    Session {
+        quiet: true,
+        ..Session::default()
     }
 }
 
@@ -76,16 +84,19 @@ fn first_difference(a: &(Vec<String>, Vec<String>, Vec<u32>), b: &(Vec<String>, 
 }
 
 /// Three lanes, one with its own learning rate, γ and budget, with a linear schedule: each
-/// lane's episodes, updates and final parameters equal those of its run alone, on both backends.
+/// lane's episodes, updates and final parameters equal those of its run alone, on both backends,
+/// and normalised (each lane with its own statistics).
 #[test]
 fn lanes_of_a2c_equal_runs_alone() {
-    let quiet = Session {
-        quiet: true,
-        ..Session::default()
-    };
-    for backend in [Backend::Ndarray, Backend::Flex] {
+    let quiet = quiet();
+    for (backend, normalize) in [
+        (Backend::Ndarray, false),
+        (Backend::Flex, false),
+        (Backend::Ndarray, true),
+    ] {
         let base = Given {
             backend,
+            normalize: Some(normalize),
             // A cap a random policy often reaches: rollouts hold truncations to bootstrap.
             max_steps: 15,
             lr_schedule: Some(Schedule::Linear),
@@ -128,7 +139,7 @@ fn lanes_of_a2c_equal_runs_alone() {
             );
             assert!(
                 together == alone,
-                "{backend:?} lane {i} differs from its run alone: {}",
+                "{backend:?} (normalised: {normalize}) lane {i} differs from its run alone: {}",
                 first_difference(&together, &alone)
             );
             let steps = read_updates(&solo.join(UPDATES_FILE))
@@ -156,11 +167,7 @@ fn a2c_learns_cartpole() {
     .resolve()
     .expect("valid");
     let scratch = ScratchDir::new().expect("scratch");
-    let quiet = Session {
-        quiet: true,
-        ..Session::default()
-    };
-    let summary = train(&cfg, scratch.path(), true, quiet).expect("trains");
+    let summary = train(&cfg, scratch.path(), true, quiet()).expect("trains");
     let rows = read_episodes(&scratch.path().join(EPISODES_FILE)).expect("episodes");
     let first100 = rows[..100].iter().map(|r| r.episode_return).sum::<f64>() / 100.0;
     assert!(first100 < 40.0, "the first episodes are a random policy's: {first100}");
@@ -171,4 +178,48 @@ fn a2c_learns_cartpole() {
     );
     assert_eq!(summary.total_steps, 20_000);
     assert_eq!(summary.updates, Some(500));
+}
+
+/// A normalised run records the environment's returns (CartPole's: its lengths), learns from
+/// normalised ones, and saves statistics that have merged every observation it was shown (the
+/// first N and one per step) and every step's discounted return.
+#[test]
+fn a_normalized_run_keeps_raw_returns_and_saves_its_statistics() {
+    let (timesteps, envs) = (400, 4);
+    let cfg = Given {
+        normalize: Some(true),
+        ..a2c(timesteps)
+    }
+    .resolve()
+    .expect("valid");
+    let scratch = ScratchDir::new().expect("scratch");
+    train(&cfg, scratch.path(), true, quiet()).expect("trains");
+    let rows = read_episodes(&scratch.path().join(EPISODES_FILE)).expect("episodes");
+    assert!(rows.len() > 10);
+    assert!(rows.iter().all(|r| r.episode_return == r.length as f64));
+    let device = Backend::Ndarray.device();
+    let loaded = checkpoint::load(&scratch.path().join(CHECKPOINT_FILE), &device).expect("checkpoint");
+    let stats = loaded
+        .meta
+        .normalization
+        .expect("a normalised run saves its statistics");
+    let prior = 1e-4;
+    assert_eq!(stats.obs.count, prior + (envs + timesteps) as f64);
+    assert_eq!(stats.ret.count, prior + timesteps as f64);
+    // CartPole's observations start near 0 and its returns grow: the statistics moved.
+    assert!(stats.ret.var[0] > 1.0 && stats.obs.var.iter().all(|&v| v != 1.0));
+
+    // The same run without normalisation saves none, and learns otherwise.
+    let plain = RunConfig {
+        algo: crate::config::Algorithm::A2c(Rollout {
+            normalize: false,
+            ..cfg.rollout().expect("a2c").clone()
+        }),
+        ..cfg.clone()
+    };
+    let other = scratch.path().join("plain");
+    train(&plain, &other, false, quiet()).expect("trains");
+    let loaded = checkpoint::load(&other.join(CHECKPOINT_FILE), &device).expect("checkpoint");
+    assert!(loaded.meta.normalization.is_none());
+    assert_ne!(records(&other).1, records(scratch.path()).1);
 }

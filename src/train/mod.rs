@@ -6,7 +6,7 @@ mod init_filter;
 use crate::backend::in_pool;
 use crate::bail_usage;
 use crate::config::{Budget, RunConfig};
-use crate::env::VecEnv;
+use crate::env::{Normalization, VecEnv};
 use crate::learn::{lockstep, Agent, Event, Lane, Next, OptimizerState, SB3_ADAM_EPSILON};
 use crate::param::{AnyPolicy, AnyValue};
 use crate::run::checkpoint;
@@ -149,7 +149,21 @@ struct Prepared {
     value: AnyValue,
     /// Optimiser state to restore (a resumed run).
     optimizers: Option<OptimizerState>,
+    /// The N environments of a rollout run, reset into their first episodes.
+    vector: Option<VecEnv>,
     recorder: Recorder,
+}
+
+/// The environments of a rollout run, as it starts.
+fn vector_of(cfg: &RunConfig) -> Option<VecEnv> {
+    let rollout = cfg.rollout()?;
+    let envs = (0..rollout.envs).map(|_| cfg.env.make(cfg.max_steps)).collect();
+    let vector = VecEnv::new(envs, cfg.seed);
+    Some(if rollout.normalize {
+        vector.normalized(cfg.gamma)
+    } else {
+        vector
+    })
 }
 
 /// Write the config, draw the initial parameters and open the records of a new run.
@@ -159,6 +173,7 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence
     let spec = cfg.model_spec();
     let (policy, value, init) = initial_modules(cfg, &spec, device)?;
     let optimizers = OptimizerState::fresh(cfg.optimizer, &policy, &value)?;
+    let vector = vector_of(cfg);
     let initial = Kept::Params {
         params: crate::learn::LaneParams::Modules {
             policy: policy.clone(),
@@ -166,6 +181,7 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence
             optimizers,
         },
         episodes: 0,
+        normalization: vector.as_ref().and_then(VecEnv::normalization).cloned(),
     };
     let recorder = Recorder::create(cfg, dir, init, initial, started, &[], cadence)?;
     Ok(Prepared {
@@ -173,6 +189,7 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence
         policy,
         value,
         optimizers: None,
+        vector,
         recorder,
     })
 }
@@ -205,6 +222,7 @@ fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant, caden
         policy: loaded.policy.train(),
         value: loaded.value.train(),
         optimizers: loaded.optimizers,
+        vector: None,
         recorder,
     })
 }
@@ -244,9 +262,8 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
             cfg.behaviour(),
         )
         .with_steps(p.recorder.total_steps(), cosine_period);
-        if let Some(rollout) = cfg.rollout() {
-            let envs = (0..rollout.envs).map(|_| cfg.env.make(cfg.max_steps)).collect();
-            lane = lane.with_vector(VecEnv::new(envs, cfg.seed), cfg.timesteps.unwrap_or_default());
+        if let Some(vector) = p.vector {
+            lane = lane.with_vector(vector, cfg.timesteps.unwrap_or_default());
         }
         lanes.push(lane);
         policies.push(p.policy);
@@ -320,7 +337,13 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                         .lane(position)
                         .map_err(anyhow::Error::from)
                         .and_then(|(params, finite)| {
-                            recorder.episode(stats, finite, |episodes| Ok(Kept::Params { params, episodes }))
+                            recorder.episode(stats, finite, |episodes| {
+                                Ok(Kept::Params {
+                                    params,
+                                    episodes,
+                                    normalization: normalization_of(lane),
+                                })
+                            })
                         })
                 }
                 Event::Update(update) => recorder.update(lane.steps, update),
@@ -376,7 +399,13 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                             .lane(position)
                             .map_err(anyhow::Error::from)
                             .and_then(|(params, finite)| {
-                                recorder.keep_final(finite, |episodes| Ok(Kept::Params { params, episodes }))
+                                recorder.keep_final(finite, |episodes| {
+                                    Ok(Kept::Params {
+                                        params,
+                                        episodes,
+                                        normalization: normalization_of(lane),
+                                    })
+                                })
                             });
                         if let Err(e) = kept {
                             results[id] = Some(Err(e));
@@ -395,6 +424,11 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     );
     bar.finish();
     finished(results)
+}
+
+/// A normalised lane's statistics as they stand, to keep beside its parameters.
+fn normalization_of(lane: &Lane) -> Option<Normalization> {
+    lane.vector.as_ref().and_then(VecEnv::normalization).cloned()
 }
 
 fn finished(results: Vec<Option<Result<Summary>>>) -> Vec<Result<Summary>> {

@@ -72,7 +72,7 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
     }
     // A2C on the zoo's settings: each seed's greedy evaluation, and curves against steps.
     let rollouts = results.join("rollouts");
-    for task in ["a2c_cartpole_v1", "a2c_acrobot_v1"] {
+    for task in ["a2c_cartpole_v1", "a2c_acrobot_v1", "a2c_acrobot_v1_normalize"] {
         let greedy = read(rollouts.join(format!("{task}_greedy.md")));
         assert_eq!(greedy.matches("| at0.0007__aw0.0007__h64x64__s").count(), 2, "{greedy}");
         assert!(read(rollouts.join(format!("{task}.md"))).contains("envs "), "{task}");
