@@ -402,12 +402,12 @@ impl SettingsArgs {
 /// When a run writes resumable checkpoints while it trains (none of this changes results).
 #[derive(clap::Args, Debug, Clone)]
 pub struct CheckpointArgs {
-    /// Also write a resumable checkpoint every N episodes (a run killed outright resumes from its
-    /// last one) [default: only by wall time].
+    /// Also write a resumable checkpoint every N episodes, or for a2c every N environment steps
+    /// (a run killed outright resumes from its last one) [default: only by wall time].
     #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub checkpoint_every: Option<usize>,
     /// Write a resumable checkpoint at least every M minutes of a run's wall time (0 = after
-    /// every episode).
+    /// every episode, or for a2c every update).
     #[arg(long, default_value_t = 5.0, value_parser = non_negative, allow_negative_numbers = true)]
     pub checkpoint_minutes: f64,
 }
@@ -454,7 +454,8 @@ pub struct TrainArgs {
     #[arg(long, conflicts_with_all = ["out", "force"])]
     pub resume: Option<PathBuf>,
     /// Stop after N episodes of this session exactly as Ctrl-C would (exit 130; continue with
-    /// --resume): for schedulers that grant time slots.
+    /// --resume): for schedulers that grant time slots. a2c stops at the end of the rollout in
+    /// which the N-th episode ended.
     #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub pause_after: Option<usize>,
 }

@@ -2,12 +2,12 @@
 //! the policy and value parameters in Burn's burnpack format.
 //!
 //! Layout: the magic `PGRADCK1`, then sections `[u16 name length][name][u64 length][bytes]`
-//! (`meta.json`, `policy.bpk`, `value.bpk`), then `END!` and the FNV-1a 64 checksum of everything
-//! before it. A truncated or altered file fails the checksum instead of loading half a model.
+//! (`meta.json`, `policy.bpk`, `value.bpk`, the optimiser's, and for an interrupted rollout run
+//! `rollout.msgpack`), then `END!` and the FNV-1a 64 checksum of everything before it. A truncated or altered file fails the checksum instead of loading half a model.
 
 use crate::config::RunConfig;
-use crate::env::Normalization;
-use crate::learn::OptimizerState;
+use crate::env::{Normalization, VecEnvState};
+use crate::learn::{OptimizerState, RolloutState};
 use crate::param::{AnyPolicy, AnyValue, ModelSpec};
 use burn::module::Module;
 use burn::prelude::Device;
@@ -65,6 +65,17 @@ impl CheckpointMeta {
     }
 }
 
+/// What a rollout run needs beyond its parameters to go on exactly where it stopped: the
+/// environments mid-episode, the learner's episodes in progress and where the run is. Saved as
+/// MessagePack, whose floats are exact.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RolloutResume {
+    pub timesteps: u64,
+    pub updates: usize,
+    pub lane: RolloutState,
+    pub vector: VecEnvState,
+}
+
 /// FNV-1a 64: the checkpoint's checksum (and the golden records' digest).
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf29ce484222325u64, |h, &b| {
@@ -87,12 +98,14 @@ struct AdamSteps {
     steps: u64,
 }
 
-/// The checkpoint file's bytes for these modules (and, to resume training, their optimisers).
+/// The checkpoint file's bytes for these modules (and, to resume training, their optimisers and
+/// a rollout run's state).
 pub fn encode(
     meta: &CheckpointMeta,
     policy: &AnyPolicy,
     value: &AnyValue,
     optimizers: Option<&OptimizerState>,
+    rollout: Option<&RolloutResume>,
 ) -> std::io::Result<Vec<u8>> {
     let meta_json = serde_json::to_vec_pretty(meta).map_err(std::io::Error::other)?;
     let mut out = MAGIC.to_vec();
@@ -115,6 +128,12 @@ pub fn encode(
             sections.push(("adam_v_policy.bpk", module_bytes(&v.0)?));
             sections.push(("adam_v_value.bpk", module_bytes(&v.1)?));
         }
+    }
+    if let Some(rollout) = rollout {
+        sections.push((
+            "rollout.msgpack",
+            rmp_serde::to_vec_named(rollout).map_err(std::io::Error::other)?,
+        ));
     }
     for (name, data) in sections {
         out.extend_from_slice(&(name.len() as u16).to_le_bytes());
@@ -190,6 +209,8 @@ pub struct Loaded {
     pub policy: AnyPolicy,
     pub value: AnyValue,
     pub optimizers: Option<OptimizerState>,
+    /// An interrupted rollout run's state.
+    pub rollout: Option<RolloutResume>,
 }
 
 pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
@@ -258,11 +279,19 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
             _ => None,
         }
     };
+    let rollout = match get("rollout.msgpack") {
+        Ok(bytes) => Some(rmp_serde::from_slice(&bytes).map_err(|e| CheckpointError::Corrupt {
+            path: p.clone(),
+            detail: format!("rollout.msgpack: {e}"),
+        })?),
+        Err(_) => None,
+    };
     Ok(Loaded {
         meta,
         policy,
         value,
         optimizers,
+        rollout,
     })
 }
 
@@ -292,8 +321,14 @@ mod tests {
             }
             let name = path.display().to_string();
             let loaded = load(&path, &crate::backend::Backend::Ndarray.device()).expect("loads");
-            let again =
-                encode(&loaded.meta, &loaded.policy, &loaded.value, loaded.optimizers.as_ref()).expect("encodes");
+            let again = encode(
+                &loaded.meta,
+                &loaded.policy,
+                &loaded.value,
+                loaded.optimizers.as_ref(),
+                loaded.rollout.as_ref(),
+            )
+            .expect("encodes");
             let file = std::fs::read(&path).expect("reads");
             let (before, after) = (
                 sections(&name, &file).expect("file"),
@@ -381,7 +416,7 @@ mod roundtrip {
             crate::learn::lanes::episode(cfg.learner().as_mut(), &mut agent, &mut lane);
             let (policy, value) = agent.modules().expect("a run alone");
             let path = dir.path().join("c.pgrad");
-            let bytes = encode(&CheckpointMeta::new(&cfg, &spec, 1), policy, value, None).expect("encode");
+            let bytes = encode(&CheckpointMeta::new(&cfg, &spec, 1), policy, value, None, None).expect("encode");
             std::fs::write(&path, &bytes).expect("write");
             let plain = Backend::Ndarray.device();
             let loaded = load(&path, &plain).expect("load");
@@ -402,6 +437,7 @@ mod roundtrip {
             &CheckpointMeta::new(&cfg, &spec, 0),
             &spec.policy(Some(&mut rng), &dev),
             &spec.value(None, &dev),
+            None,
             None,
         )
         .expect("encode");
@@ -439,7 +475,7 @@ mod roundtrip {
             let path = dir.path().join("c.pgrad");
             std::fs::write(
                 &path,
-                encode(&CheckpointMeta::new(cfg, &cfg.model_spec(), 0), &p8, &v8, None).expect("encode"),
+                encode(&CheckpointMeta::new(cfg, &cfg.model_spec(), 0), &p8, &v8, None, None).expect("encode"),
             )
             .expect("write");
             let err = load(&path, &dev).err().map(|e| e.to_string()).unwrap_or_default();

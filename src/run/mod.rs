@@ -10,7 +10,7 @@ pub mod fsio;
 pub mod record;
 mod recorder;
 
-pub use recorder::{Cadence, Kept, Recorded, Recorder};
+pub use recorder::{Cadence, Counts, Kept, Recorded, Recorder};
 
 pub const CONFIG_FILE: &str = "config.json";
 pub const EPISODES_FILE: &str = "episodes.csv";

@@ -121,6 +121,11 @@ pub fn read_updates(path: &Path) -> Result<Vec<UpdateRow>, csv::Error> {
     csv::Reader::from_path(path)?.deserialize().collect()
 }
 
+/// The first `n` rows of `updates.csv` (fewer if it has fewer), whatever follows them.
+pub fn read_update_prefix(path: &Path, n: usize) -> Result<Vec<UpdateRow>, csv::Error> {
+    csv::Reader::from_path(path)?.deserialize().take(n).collect()
+}
+
 pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRow>, csv::Error> {
     csv::Reader::from_path(path)?.deserialize().collect()
 }

@@ -1,6 +1,6 @@
 //! One run's records while it trains: `episodes.csv`, `summary.json` and the checkpoints.
 
-use super::checkpoint::{self, CheckpointMeta};
+use super::checkpoint::{self, CheckpointMeta, RolloutResume};
 use super::fsio::{write_atomic, write_json_atomic};
 use super::record::{EpisodeRow, InitReport, RowLog, RunStatus, Summary, UpdateRow};
 use super::{BEST_CHECKPOINT_FILE, CHECKPOINT_FILE, EPISODES_FILE, SUMMARY_FILE, UPDATES_FILE};
@@ -138,13 +138,22 @@ pub struct Recorder {
 pub enum Kept {
     /// A checkpoint file's bytes (a resumed run's starting point).
     Encoded(Vec<u8>),
-    /// Parameters from the agent, after `episodes` episodes, and a normalised run's statistics
-    /// then.
+    /// Parameters from the agent, after `episodes` episodes, a normalised run's statistics then,
+    /// and what a rollout run needs to resume from them.
     Params {
         params: LaneParams,
         episodes: usize,
         normalization: Option<Normalization>,
+        resume: Option<RolloutResume>,
     },
+}
+
+/// Where a run is when its parameters are kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Counts {
+    pub episodes: usize,
+    /// A rollout run's updates (0 for the others).
+    pub updates: usize,
 }
 
 /// What became of a run after an episode.
@@ -157,16 +166,18 @@ pub enum Recorded {
 
 impl Recorder {
     /// Start a run's records in `out` (its config is already written): `earlier` holds the rows
-    /// of a resumed run's previous sessions (empty for a fresh run), written again first.
+    /// of a resumed run's previous sessions (empty for a fresh run), its episodes and a rollout
+    /// run's updates, written again first.
     pub fn create(
         cfg: &RunConfig,
         out: &Path,
         init: Option<InitReport>,
         initial: Kept,
         started: Instant,
-        earlier: &[EpisodeRow],
+        earlier: (&[EpisodeRow], &[UpdateRow]),
         cadence: Cadence,
     ) -> Result<Self> {
+        let (earlier, earlier_updates) = earlier;
         let path = out.join(EPISODES_FILE);
         let log = RowLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
         let updates = match cfg.rollout() {
@@ -195,16 +206,34 @@ impl Recorder {
             cadence,
             last_checkpoint: Instant::now(),
         };
+        let rollout = cfg.rollout().is_some();
         for r in earlier {
             recorder
                 .log
                 .append(r)
                 .with_context(|| format!("cannot write {}", path.display()))?;
+            let ended_at = rollout.then_some(r.cumulative_steps);
             recorder
                 .progress
-                .push(r.episode_return, r.length, None, recorder.threshold);
+                .push(r.episode_return, r.length, ended_at, recorder.threshold);
         }
-        recorder.progress.wall_before = earlier.last().map_or(0.0, |r| r.wall_seconds);
+        if let Some((log, made)) = &mut recorder.updates {
+            for r in earlier_updates {
+                log.append(r)
+                    .with_context(|| format!("cannot write {}", out.join(UPDATES_FILE).display()))?;
+            }
+            *made = earlier_updates.len();
+            // A rollout run stops after an update, later than its last episode.
+            if let Some(last) = earlier_updates.last() {
+                recorder.progress.total_steps = last.timesteps;
+            }
+        }
+        recorder.progress.wall_before = earlier
+            .last()
+            .map(|r| r.wall_seconds)
+            .into_iter()
+            .chain(earlier_updates.last().map(|r| r.wall_seconds))
+            .fold(0.0, f64::max);
         recorder.write_summary(RunStatus::Running, Timing::default(), None)?;
         Ok(recorder)
     }
@@ -230,13 +259,14 @@ impl Recorder {
 
     /// The checkpoint bytes of kept parameters.
     fn bytes(&self, kept: &Kept) -> Result<Vec<u8>> {
-        let (params, episodes, normalization) = match kept {
+        let (params, episodes, normalization, resume) = match kept {
             Kept::Encoded(bytes) => return Ok(bytes.clone()),
             Kept::Params {
                 params,
                 episodes,
                 normalization,
-            } => (params, *episodes, normalization),
+                resume,
+            } => (params, *episodes, normalization, resume.as_ref()),
         };
         let meta = CheckpointMeta::new(&self.cfg, &self.spec, episodes).with_normalization(normalization.clone());
         Ok(match params {
@@ -244,7 +274,7 @@ impl Recorder {
                 policy,
                 value,
                 optimizers,
-            } => checkpoint::encode(&meta, policy, value, Some(optimizers))?,
+            } => checkpoint::encode(&meta, policy, value, Some(optimizers), resume)?,
             LaneParams::Host { policy, value, adam } => {
                 let device = self.cfg.backend.device();
                 let optimizers = match adam {
@@ -260,6 +290,7 @@ impl Recorder {
                     &policy.to_module(&device),
                     &value.to_module(&device),
                     Some(&optimizers),
+                    resume,
                 )?
             }
         })
@@ -271,7 +302,7 @@ impl Recorder {
         &mut self,
         stats: &EpisodeStats,
         finite: bool,
-        keep: impl FnOnce(usize) -> Result<Kept>,
+        keep: impl FnOnce(Counts) -> Result<Kept>,
     ) -> Result<Recorded> {
         let improved = self
             .progress
@@ -291,21 +322,39 @@ impl Recorder {
             self.diverged_at = Some(episode);
             return Ok(Recorded::Diverged);
         }
-        self.last_good = keep(episode)?;
+        self.last_good = keep(self.counts())?;
         if improved {
             self.best = Some(self.last_good.clone());
         }
+        // A rollout run's checkpoints are made between rollouts, after its updates.
         let due = self.cadence.every.is_some_and(|n| episode % n == 0)
             || self.last_checkpoint.elapsed().as_secs_f64() >= self.cadence.seconds;
-        if due && self.cfg.episodes.is_none_or(|total| episode < total) {
+        if due && self.updates.is_none() && self.cfg.episodes.is_none_or(|total| episode < total) {
             self.checkpoint(episode)?;
         }
         Ok(Recorded::Continue)
     }
 
+    /// Episodes and updates recorded so far.
+    fn counts(&self) -> Counts {
+        Counts {
+            episodes: self.episodes(),
+            updates: self.updates.as_ref().map_or(0, |(_, made)| *made),
+        }
+    }
+
     /// Record one update of a rollout algorithm, made when the run had taken `timesteps`
-    /// environment steps.
-    pub fn update(&mut self, timesteps: u64, update: &UpdateStats) -> Result<Recorded> {
+    /// environment steps (after the episodes that ended in its rollout). A periodic checkpoint
+    /// falls due here, every `--checkpoint-every` environment steps or by wall time: `keep` gives
+    /// the parameters and the state to resume from (called only then; none if a parameter is not
+    /// finite, which the next episode's record reports).
+    pub fn update(
+        &mut self,
+        timesteps: u64,
+        update: &UpdateStats,
+        keep: impl FnOnce(Counts) -> Result<Option<Kept>>,
+    ) -> Result<Recorded> {
+        let before = self.progress.total_steps;
         self.progress.total_steps = timesteps;
         let wall = self.wall();
         let (log, made) = self.updates.as_mut().expect("a rollout run records its updates");
@@ -316,14 +365,25 @@ impl Recorder {
             self.diverged_at = Some(self.episodes());
             return Ok(Recorded::Diverged);
         }
+        let due = self
+            .cadence
+            .every
+            .is_some_and(|n| timesteps / n as u64 > before / n as u64)
+            || self.last_checkpoint.elapsed().as_secs_f64() >= self.cadence.seconds;
+        if due && self.cfg.timesteps.is_some_and(|total| timesteps < total) {
+            if let Some(kept) = keep(self.counts())? {
+                self.last_good = kept;
+                self.checkpoint(self.episodes())?;
+            }
+        }
         Ok(Recorded::Continue)
     }
 
-    /// The parameters at the end of a rollout run's last update, kept as its final ones
-    /// (`keep` is called only if they are finite).
-    pub fn keep_final(&mut self, finite: bool, keep: impl FnOnce(usize) -> Result<Kept>) -> Result<()> {
+    /// The parameters at the end of a rollout run's last update in this session, kept as its
+    /// final ones (`keep` is called only if they are finite).
+    pub fn keep_final(&mut self, finite: bool, keep: impl FnOnce(Counts) -> Result<Kept>) -> Result<()> {
         if finite && self.diverged_at.is_none() {
-            self.last_good = keep(self.episodes())?;
+            self.last_good = keep(self.counts())?;
         }
         Ok(())
     }

@@ -223,3 +223,39 @@ fn a_normalized_run_keeps_raw_returns_and_saves_its_statistics() {
     assert!(loaded.meta.normalization.is_none());
     assert_ne!(records(&other).1, records(scratch.path()).1);
 }
+
+/// Paused twice between rollouts and resumed, a run's episodes, updates and final parameters
+/// equal those of the run never paused: the environments mid-episode, the episodes in progress,
+/// the normalisation, the optimiser's moments and the schedule all go on where they stopped.
+#[test]
+fn paused_and_resumed_a2c_runs_equal_straight_runs() {
+    for normalize in [false, true] {
+        let cfg = Given {
+            max_steps: 15,
+            normalize: Some(normalize),
+            lr_schedule: Some(Schedule::Linear),
+            ..a2c(1000)
+        }
+        .resolve()
+        .expect("valid");
+        let scratch = ScratchDir::new().expect("scratch");
+        let straight = scratch.path().join("straight");
+        train(&cfg, &straight, false, quiet()).expect("trains");
+        let paused = scratch.path().join("paused");
+        let pause = |n| Session {
+            pause_after: Some(n),
+            ..quiet()
+        };
+        let first = train(&cfg, &paused, false, pause(9)).expect("trains");
+        assert_eq!(first.status, RunStatus::Interrupted);
+        assert!(first.episodes >= 9 && first.total_steps < 1000 && first.total_steps % 20 == 0);
+        let second = resume(&paused, pause(13)).expect("resumes");
+        assert_eq!(second.status, RunStatus::Interrupted);
+        assert!(second.episodes >= first.episodes + 13 && second.total_steps > first.total_steps);
+        let last = resume(&paused, quiet()).expect("resumes");
+        assert_eq!(last.status, RunStatus::Complete);
+        let (a, b) = (records(&paused), records(&straight));
+        assert!(a == b, "normalised: {normalize}: {}", first_difference(&a, &b));
+        assert_eq!(last.updates, Some(50));
+    }
+}

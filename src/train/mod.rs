@@ -7,14 +7,14 @@ use crate::backend::in_pool;
 use crate::bail_usage;
 use crate::config::{Budget, RunConfig};
 use crate::env::{Normalization, VecEnv};
-use crate::learn::{lockstep, Agent, Event, Lane, Next, OptimizerState, SB3_ADAM_EPSILON};
+use crate::learn::{lockstep, Agent, Event, Lane, LaneParams, Next, OptimizerState, RolloutState, SB3_ADAM_EPSILON};
 use crate::param::{AnyPolicy, AnyValue};
-use crate::run::checkpoint;
+use crate::run::checkpoint::{self, RolloutResume};
 use crate::run::fsio::write_json_atomic;
-use crate::run::record::{read_episode_prefix, InitReport, RunStatus, Summary};
+use crate::run::record::{read_episode_prefix, read_update_prefix, InitReport, RunStatus, Summary};
 use crate::run::{
-    prepare_run_dir, read_config, read_summary, remove_if_unstarted, Cadence, Kept, Recorded, Recorder,
-    CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE,
+    prepare_run_dir, read_config, read_summary, remove_if_unstarted, Cadence, Counts, Kept, Recorded, Recorder,
+    CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE, UPDATES_FILE,
 };
 use anyhow::{bail, Context, Result};
 use burn::module::Module;
@@ -39,12 +39,6 @@ pub struct Session {
 /// Train `cfg` into the run folder `out` (created; must not hold another run unless `force`).
 pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Result<Summary> {
     cfg.validate()?;
-    if cfg.rollout().is_some() && session.pause_after.is_some() {
-        bail_usage!(
-            "--pause-after is for the episodic algorithms: {} runs cannot be resumed yet",
-            cfg.algo_kind().name()
-        );
-    }
     prepare_run_dir(out, force)?;
     let cfg = cfg.clone();
     let dir = out.to_path_buf();
@@ -70,13 +64,6 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
 pub fn resume(out: &Path, session: Session) -> Result<Summary> {
     let cfg = read_config(out).with_context(|| format!("{} holds no run to resume", out.display()))?;
     cfg.validate()?;
-    if cfg.rollout().is_some() {
-        bail_usage!(
-            "{} is a {} run, which cannot be resumed yet: train it again with --force",
-            out.display(),
-            cfg.algo_kind().name()
-        );
-    }
     let killed = match crate::run::status(out) {
         Some(RunStatus::Interrupted) => false,
         Some(RunStatus::Running) => true,
@@ -149,8 +136,10 @@ struct Prepared {
     value: AnyValue,
     /// Optimiser state to restore (a resumed run).
     optimizers: Option<OptimizerState>,
-    /// The N environments of a rollout run, reset into their first episodes.
+    /// The N environments of a rollout run, reset into their first episodes (or as a resumed
+    /// run left them), and a resumed rollout run's learner state.
     vector: Option<VecEnv>,
+    rollout_state: Option<RolloutState>,
     recorder: Recorder,
 }
 
@@ -182,20 +171,23 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence
         },
         episodes: 0,
         normalization: vector.as_ref().and_then(VecEnv::normalization).cloned(),
+        resume: None,
     };
-    let recorder = Recorder::create(cfg, dir, init, initial, started, &[], cadence)?;
+    let recorder = Recorder::create(cfg, dir, init, initial, started, (&[], &[]), cadence)?;
     Ok(Prepared {
         cfg: cfg.clone(),
         policy,
         value,
         optimizers: None,
         vector,
+        rollout_state: None,
         recorder,
     })
 }
 
 /// The parameters, optimiser state and records of an interrupted run, exactly as they were at
-/// its checkpoint; every later episode draws from its own (seed, episode) stream.
+/// its checkpoint; every later episode draws from its own (seed, episode) stream, and a rollout
+/// run's environments and episodes in progress are as they were.
 fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant, cadence: Cadence) -> Result<Prepared> {
     let checkpoint_path = out.join(CHECKPOINT_FILE);
     let episodes_path = out.join(EPISODES_FILE);
@@ -216,13 +208,48 @@ fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant, caden
     let init = read_summary(out)
         .and_then(|s| s.init_draws.zip(s.init_filter_steps))
         .map(|(draws, steps)| InitReport { draws, steps });
-    let recorder = Recorder::create(cfg, out, init, Kept::Encoded(initial), started, &rows, cadence)?;
+    let (mut vector, mut rollout_state, mut updates) = (None, None, Vec::new());
+    if let Some(rollout) = cfg.rollout() {
+        let Some(resume) = loaded.rollout else {
+            bail_usage!(
+                "{} holds no rollout state to resume from: train it again with --force",
+                checkpoint_path.display()
+            );
+        };
+        let updates_path = out.join(UPDATES_FILE);
+        updates = read_update_prefix(&updates_path, resume.updates)
+            .with_context(|| format!("cannot read {}", updates_path.display()))?;
+        if updates.len() < resume.updates {
+            bail!(
+                "{} has {} rows but the checkpoint is at update {}",
+                updates_path.display(),
+                updates.len(),
+                resume.updates
+            );
+        }
+        let envs = (0..rollout.envs).map(|_| cfg.env.make(cfg.max_steps)).collect();
+        vector = Some(
+            VecEnv::restore(envs, cfg.seed, resume.vector)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", checkpoint_path.display()))?,
+        );
+        rollout_state = Some(resume.lane);
+    }
+    let recorder = Recorder::create(
+        cfg,
+        out,
+        init,
+        Kept::Encoded(initial),
+        started,
+        (&rows, &updates),
+        cadence,
+    )?;
     Ok(Prepared {
         cfg: cfg.clone(),
         policy: loaded.policy.train(),
         value: loaded.value.train(),
         optimizers: loaded.optimizers,
-        vector: None,
+        vector,
+        rollout_state,
         recorder,
     })
 }
@@ -264,6 +291,9 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
         .with_steps(p.recorder.total_steps(), cosine_period);
         if let Some(vector) = p.vector {
             lane = lane.with_vector(vector, cfg.timesteps.unwrap_or_default());
+        }
+        if let Some(state) = p.rollout_state {
+            lane = lane.with_rollout_state(state);
         }
         lanes.push(lane);
         policies.push(p.policy);
@@ -337,16 +367,20 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                         .lane(position)
                         .map_err(anyhow::Error::from)
                         .and_then(|(params, finite)| {
-                            recorder.episode(stats, finite, |episodes| {
+                            recorder.episode(stats, finite, |at| {
                                 Ok(Kept::Params {
                                     params,
-                                    episodes,
+                                    episodes: at.episodes,
                                     normalization: normalization_of(lane),
+                                    resume: None,
                                 })
                             })
                         })
                 }
-                Event::Update(update) => recorder.update(lane.steps, update),
+                Event::Update(update) => recorder.update(lane.steps, update, |at| {
+                    let (params, finite) = snapshot.lane(position)?;
+                    Ok(finite.then(|| kept_to_resume(lane, params, at)))
+                }),
             };
             let interrupted = match recorded {
                 Err(e) => {
@@ -388,9 +422,10 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                     // A rollout run ends after the update that spends its budget, with the
                     // parameters of that update.
                     (Event::Update(_), Budget::Timesteps(total)) => {
+                        // A pause counts this session's episodes, and stops between rollouts.
                         let interrupted = if lane.steps >= total {
                             false
-                        } else if stop(0) {
+                        } else if stop(lane.episode - before[id]) {
                             true
                         } else {
                             return Next::Continue;
@@ -399,11 +434,16 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                             .lane(position)
                             .map_err(anyhow::Error::from)
                             .and_then(|(params, finite)| {
-                                recorder.keep_final(finite, |episodes| {
-                                    Ok(Kept::Params {
-                                        params,
-                                        episodes,
-                                        normalization: normalization_of(lane),
+                                recorder.keep_final(finite, |at| {
+                                    Ok(if interrupted {
+                                        kept_to_resume(lane, params, at)
+                                    } else {
+                                        Kept::Params {
+                                            params,
+                                            episodes: at.episodes,
+                                            normalization: normalization_of(lane),
+                                            resume: None,
+                                        }
                                     })
                                 })
                             });
@@ -424,6 +464,21 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     );
     bar.finish();
     finished(results)
+}
+
+/// A rollout lane's parameters with all it needs to resume from them, between rollouts.
+fn kept_to_resume(lane: &Lane, params: LaneParams, at: Counts) -> Kept {
+    Kept::Params {
+        params,
+        episodes: at.episodes,
+        normalization: normalization_of(lane),
+        resume: Some(RolloutResume {
+            timesteps: lane.steps,
+            updates: at.updates,
+            lane: lane.rollout_state().expect("a rollout lane keeps its state").clone(),
+            vector: lane.vector.as_ref().expect("a rollout lane has its vector").state(),
+        }),
+    }
 }
 
 /// A normalised lane's statistics as they stand, to keep beside its parameters.
@@ -447,8 +502,9 @@ pub fn describe(summary: &Summary, out: &Path) -> String {
     let status = match (summary.status, summary.diverged_at_episode) {
         (RunStatus::Diverged, Some(e)) => format!(" DIVERGED at episode {e}."),
         (RunStatus::Interrupted, _) if summary.updates.is_some() => format!(
-            " INTERRUPTED after {} steps (a rollout run cannot be resumed yet).",
-            summary.total_steps
+            " INTERRUPTED after {} steps; continue with `pgrad train --resume {}`.",
+            summary.total_steps,
+            out.display()
         ),
         (RunStatus::Interrupted, _) => format!(
             " INTERRUPTED after episode {}; continue with `pgrad train --resume {}`.",

@@ -100,10 +100,6 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             vec!["train", "--out", o, "--algo", "a2c", "--baseline", "none"],
             "--baseline",
         ),
-        (
-            vec!["train", "--out", o, "--algo", "a2c", "--pause-after", "3"],
-            "--pause-after",
-        ),
         (vec!["train", "--out", o, "--timesteps", "1000"], "--timesteps"),
         (vec!["train", "--out", o, "--n-steps", "5"], "--n-steps"),
         (

@@ -138,6 +138,26 @@ fn records(dir: &Path) -> (String, String) {
     (episodes_without_wall_clock(dir), summary)
 }
 
+/// Train `args` into `dir` with `--checkpoint-every every`, SIGKILL it once `dir` has `at`
+/// episode rows, and return its summary and rows then (after checking that it says `running`);
+/// then resume it to the end.
+fn kill_and_resume(dir: &Path, args: &[&str], every: &str, at: usize) -> (pgrad::run::record::Summary, usize) {
+    let child = pgrad()
+        .args(["train", "--quiet", "--checkpoint-every", every, "--out"])
+        .arg(dir)
+        .args(args)
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn");
+    kill_at(child.id(), at, || vec![dir.to_path_buf()]);
+    reap(child);
+    let (killed, rows) = (summary(dir), episode_rows(dir));
+    assert_eq!(killed.status, RunStatus::Running, "killed at {at}");
+    let o = run(&["train", "--quiet", "--resume", dir.to_str().expect("utf-8")]);
+    assert!(o.status.success(), "killed at {at}: {}", stderr(&o));
+    (killed, rows)
+}
+
 #[test]
 fn a_run_killed_by_sigkill_resumes_from_its_last_periodic_checkpoint_exactly() {
     let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
@@ -146,25 +166,53 @@ fn a_run_killed_by_sigkill_resumes_from_its_last_periodic_checkpoint_exactly() {
     let points = kill_points(3, 3, 110);
     for (i, &at) in points.iter().enumerate() {
         let dir = tmp.path().join(format!("killed{i}"));
-        let child = pgrad()
-            .args(["train", "--quiet", "--checkpoint-every", "7", "--out"])
-            .arg(&dir)
-            .args(RUN)
-            .stdout(Stdio::null())
-            .spawn()
-            .expect("spawn");
-        kill_at(child.id(), at, || vec![dir.clone()]);
-        reap(child);
-        let s = summary(&dir);
-        assert_eq!(s.status, RunStatus::Running, "killed at {at} (points {points:?})");
-        let checkpoint = s.checkpoint_episode.unwrap_or(0);
+        let (killed, rows) = kill_and_resume(&dir, &RUN, "7", at);
+        let checkpoint = killed.checkpoint_episode.unwrap_or(0);
         assert!(
-            checkpoint <= episode_rows(&dir) && checkpoint % 7 == 0,
+            checkpoint <= rows && checkpoint % 7 == 0,
             "killed at {at}: the checkpoint at {checkpoint} is a periodic one before the last row"
         );
-        let o = run(&["train", "--quiet", "--resume", dir.to_str().expect("utf-8")]);
-        assert!(o.status.success(), "killed at {at}: {}", stderr(&o));
         assert_eq!(records(&dir), records(&straight), "killed at {at} (points {points:?})");
+    }
+}
+
+/// An A2C run, 8 normalised environments, checkpointed every 2,000 environment steps: killed
+/// outright anywhere, it resumes from its last checkpoint (between rollouts, its environments
+/// mid-episode) to the episodes, updates and summary of the run never killed.
+#[test]
+fn a_killed_a2c_run_resumes_from_its_last_periodic_checkpoint_exactly() {
+    let a2c = [
+        "--algo",
+        "a2c",
+        "--normalize",
+        "--envs",
+        "8",
+        "--timesteps",
+        "60000",
+        "--max-steps",
+        "500",
+    ];
+    let updates = |dir: &Path| {
+        let rows = pgrad::run::record::read_updates(&dir.join("updates.csv")).expect("updates");
+        rows.into_iter()
+            .map(|r| format!("{:?}", pgrad::run::record::UpdateRow { wall_seconds: 0.0, ..r }))
+            .collect::<Vec<_>>()
+    };
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let straight = tmp.path().join("straight");
+    assert!(train_into(&straight, &a2c).status.success());
+    let total = episode_rows(&straight);
+    // In its second half, well after its first checkpoints.
+    let points = kill_points(2, total / 2, total - 20);
+    for (i, &at) in points.iter().enumerate() {
+        let dir = tmp.path().join(format!("killed{i}"));
+        let (killed, _) = kill_and_resume(&dir, &a2c, "2000", at);
+        assert!(
+            killed.checkpoint_episode.is_some(),
+            "killed at {at}: resumed from a checkpoint"
+        );
+        assert_eq!(records(&dir), records(&straight), "killed at {at} (points {points:?})");
+        assert_eq!(updates(&dir), updates(&straight), "killed at {at} (points {points:?})");
     }
 }
 

@@ -599,5 +599,5 @@ fn an_a2c_run_records_its_rollouts_and_evaluates() {
     ]);
     assert_input_error(&losses, "--x steps");
     let resume = run(&["train", "--resume", d]);
-    assert_input_error(&resume, "cannot be resumed yet");
+    assert_input_error(&resume, "complete: nothing to resume");
 }
