@@ -9,7 +9,7 @@ use pgrad::config::{
 };
 use pgrad::env::{ActionSpace, EnvKind};
 use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
-use pgrad::param::{Activation, Distribution, FourierKind, Hidden, Init};
+use pgrad::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 use pgrad::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, Grid, ShardArg, Sweep, Vectorise};
 use std::path::PathBuf;
 
@@ -124,6 +124,11 @@ pub struct SettingsArgs {
     /// (S&B §13.7: μ and ln σ as the policy's two outputs) [default: the environment's kind].
     #[arg(long, value_parser = choice::<Distribution>())]
     pub distribution: Option<Distribution>,
+    /// A Gaussian network's ln σ: its second output, ln σ(s, θ), or one parameter initialised at
+    /// 0, whatever the state (Stable-Baselines3's log_std) [default: parameter for a2c, output
+    /// for the others].
+    #[arg(long, value_parser = choice::<LogStd>())]
+    pub log_std: Option<LogStd>,
     /// Value parameterisation (overrides --param).
     #[arg(long, value_parser = choice::<ParamKind>())]
     pub value: Option<ParamKind>,
@@ -348,6 +353,7 @@ impl SettingsArgs {
                 ActionSpace::Discrete(_) => Distribution::Softmax,
                 ActionSpace::Interval { .. } => Distribution::Gaussian,
             }),
+            log_std: self.log_std,
             value,
             hidden: Some(hidden.unwrap_or(profile.hidden.clone())),
             activation: self.activation,

@@ -79,6 +79,7 @@ impl RunConfig {
             obs_dim: env.observation_dim(),
             n_actions: env.n_actions(),
             distribution: self.distribution,
+            log_std: self.log_std,
             policy,
             value,
         }
@@ -104,6 +105,7 @@ impl RunConfig {
         PolicyForm {
             distribution: self.distribution,
             pi_floor: self.pi_floor,
+            log_std: self.log_std,
         }
     }
 

@@ -13,7 +13,7 @@ use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;
 use crate::learn::{OptimizerKind, Rollout, Schedule, Truncation, UpdateMode};
-use crate::param::{Activation, Distribution, FourierKind, Hidden, Init};
+use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,6 +28,10 @@ pub struct Given {
     /// over a real one (left out of `config.json` for a softmax, as before Gaussians existed).
     #[serde(default, skip_serializing_if = "Distribution::is_softmax")]
     pub distribution: Distribution,
+    /// A Gaussian network's ln σ [default: one parameter for the rollout algorithms (SB3's),
+    /// the network's output for the others].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_std: Option<LogStd>,
     /// The value's parameterisation; none for REINFORCE without baseline (`--baseline none`):
     /// then there is no value module, no α_w and no value loss.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -374,6 +378,16 @@ impl Given {
             algo,
             policy,
             distribution: self.distribution,
+            log_std: self.log_std.unwrap_or(
+                if self.algo.is_rollout()
+                    && self.distribution == Distribution::Gaussian
+                    && self.policy == ParamKind::Mlp
+                {
+                    LogStd::Parameter
+                } else {
+                    LogStd::Output
+                },
+            ),
             value,
             alpha_theta: self.alpha_theta,
             gamma: self.gamma,

@@ -2,7 +2,7 @@
 //! reads, baseline), and how a step size is written.
 
 use crate::choices::Choices;
-use crate::param::Distribution;
+use crate::param::{Distribution, LogStd};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -95,6 +95,10 @@ impl Choices for Algo {
 
 impl Choices for Distribution {
     const ALL: &'static [Self] = &[Distribution::Softmax, Distribution::Gaussian];
+}
+
+impl Choices for LogStd {
+    const ALL: &'static [Self] = &[LogStd::Output, LogStd::Parameter];
 }
 
 impl Choices for ParamKind {

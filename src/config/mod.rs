@@ -21,7 +21,7 @@ use crate::env::EnvKind;
 use crate::learn::OptimizerKind;
 #[cfg(test)]
 use crate::learn::{Truncation, UpdateMode};
-use crate::param::{Distribution, Hidden};
+use crate::param::{Distribution, Hidden, LogStd};
 use serde::{Deserialize, Serialize};
 
 /// Largest Fourier order accepted. The uncoupled basis has 1 + M·n features; past a few dozen
@@ -59,6 +59,10 @@ pub struct RunConfig {
     /// over a real one (left out of `config.json` for a softmax).
     #[serde(default, skip_serializing_if = "Distribution::is_softmax")]
     pub distribution: Distribution,
+    /// A Gaussian network's ln σ: its output, or one parameter (left out of `config.json` when
+    /// it is the output).
+    #[serde(default, skip_serializing_if = "LogStd::is_output")]
+    pub log_std: LogStd,
     /// The value and α_w; none for REINFORCE without baseline (`--baseline none`): then there
     /// is no value module, no α_w and no value loss.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -290,6 +294,7 @@ pub(crate) fn test_given(policy: ParamKind, value: ParamKind) -> Given {
         algo: Algo::Reinforce,
         policy,
         distribution: Distribution::Softmax,
+        log_std: None,
         value: Some(value),
         hidden: Some(Hidden::one(16)),
         activation: None,

@@ -294,6 +294,15 @@ pub const SETTINGS: &[Setting] = &[
         in_folder: NONE,
     },
     Setting {
+        table: Some("ln σ"),
+        legend: None,
+        always: false,
+        folder: None,
+        // Shown only for the parameter, so the files of runs before it read as they did.
+        shown: |c| (!c.log_std.is_output()).then(|| "parameter".to_string()),
+        in_folder: NONE,
+    },
+    Setting {
         table: Some("policy features"),
         legend: None,
         always: false,

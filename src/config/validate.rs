@@ -4,12 +4,12 @@
 
 use super::sections::{Algorithm, PolicyParam};
 use super::{
-    RunConfig, ValueInput, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN, MAX_STEPS_LIMIT,
-    MAX_TIMESTEPS,
+    ParamKind, RunConfig, ValueInput, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN,
+    MAX_STEPS_LIMIT, MAX_TIMESTEPS,
 };
 use crate::env::ActionSpace;
 use crate::learn::Truncation;
-use crate::param::{Distribution, FourierKind, LinearPolicy, PolicySpec};
+use crate::param::{Distribution, FourierKind, LinearPolicy, LogStd, PolicySpec};
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ConfigError {
@@ -105,6 +105,13 @@ impl RunConfig {
                 ))
             }
             _ => {}
+        }
+        if self.log_std == LogStd::Parameter && !(gaussian && self.policy_kind() == ParamKind::Mlp) {
+            return Err(out_of_range(
+                "log-std",
+                "output unless the policy is a Gaussian network (--distribution gaussian, --param mlp)",
+                "parameter",
+            ));
         }
         if gaussian {
             // (flag, given, what was given)

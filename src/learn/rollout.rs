@@ -91,6 +91,7 @@ mod tests {
             obs_dim: 4,
             n_actions: 2,
             distribution: Distribution::Softmax,
+            log_std: Default::default(),
             policy: PolicySpec::Mlp(MlpSpec {
                 hidden: Hidden(vec![8]),
                 init: Init::Orthogonal,

@@ -135,6 +135,18 @@ pub enum BatchedValue {
 }
 
 impl BatchedPolicy {
+    /// Zero every lane's gradient of the output layer's weights into `output` (networks only).
+    pub fn hold_output_weights(&self, grads: &mut burn::tensor::Gradients, output: usize) {
+        if let BatchedPolicy::Mlp(net) = self {
+            let weight = net.layers.last().expect("a network has layers").w.val();
+            if let Some(g) = weight.grad(grads) {
+                let d_out = g.dims()[2];
+                let mask = super::mlp::output_mask(d_out, output, [1, 1, d_out], &g.device());
+                weight.grad_replace(grads, g * mask);
+            }
+        }
+    }
+
     /// Stack K solo policies of one spec (run order = slice order).
     pub fn stack(policies: &[AnyPolicy], device: &Device) -> Self {
         match &policies[0] {

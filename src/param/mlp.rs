@@ -241,6 +241,46 @@ pub struct Mlp {
 }
 
 impl Mlp {
+    /// Zero the output layer's weights into `output`, leaving its bias: that output is then the
+    /// bias alone, whatever the input.
+    pub fn zero_output_weights(&mut self, output: usize) {
+        let last = self.layers.last_mut().expect("a network has layers");
+        let [d_in, d_out] = last.weight.dims();
+        let mut w: Vec<f32> = last.weight.val().into_data().iter::<f32>().collect();
+        for row in w.chunks_mut(d_out) {
+            row[output] = 0.0;
+        }
+        let b = last
+            .bias
+            .as_ref()
+            .map_or(vec![0.0; d_out], |b| b.val().into_data().iter::<f32>().collect());
+        *last = dense(w, b, d_in, d_out, &last.weight.device());
+    }
+
+    /// Zero the gradient of the output layer's weights into `output`, so that no optimiser moves
+    /// them.
+    pub fn hold_output_weights(&self, grads: &mut burn::tensor::Gradients, output: usize) {
+        let weight = self.layers.last().expect("a network has layers").weight.val();
+        if let Some(g) = weight.grad(grads) {
+            let [_, d_out] = g.dims();
+            let mask = output_mask(d_out, output, [1, d_out], &g.device());
+            weight.grad_replace(grads, g * mask);
+        }
+    }
+}
+
+/// Ones with a zero at `output`, of `shape` (the output axis last), to multiply a gradient by.
+pub(crate) fn output_mask<const D: usize>(
+    d_out: usize,
+    output: usize,
+    shape: [usize; D],
+    device: &Device,
+) -> Tensor<D> {
+    let mask: Vec<f32> = (0..d_out).map(|j| if j == output { 0.0 } else { 1.0 }).collect();
+    Tensor::from_data(TensorData::new(mask, shape), device)
+}
+
+impl Mlp {
     pub fn d_in(&self) -> usize {
         self.layers[0].weight.dims()[0]
     }

@@ -23,7 +23,7 @@ pub use linear::LinearPolicy;
 pub use mlp::{serialize_written, Activation, Head, Hidden, Mlp, MlpSpec};
 pub use no_value::NoValue;
 pub use product::ProductOrder;
-pub use spec::{AnyPolicy, AnyValue, Distribution, ModelSpec, PolicySpec, ValueSpec};
+pub use spec::{AnyPolicy, AnyValue, Distribution, LogStd, ModelSpec, PolicySpec, ValueSpec, LN_SIGMA_OUTPUT};
 
 use burn::module::{Module, Param};
 use burn::prelude::*;

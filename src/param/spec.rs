@@ -3,6 +3,7 @@
 use super::{FourierBasis, FourierValue, Head, HostPolicy, LinearPolicy, Mlp, MlpSpec, NoValue, Policy, Value};
 use burn::module::Module;
 use burn::prelude::*;
+use burn::tensor::Gradients;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +53,28 @@ impl Distribution {
     }
 }
 
+/// Where a Gaussian network policy's ln σ comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LogStd {
+    /// The network's second output, ln σ(s, θ): a function of the state (S&B §13.7).
+    #[default]
+    Output,
+    /// One parameter, initialised at 0, whatever the state (Stable-Baselines3's `log_std`): the
+    /// output layer's bias for ln σ, its weights held at 0 (they start at 0 and their gradient is
+    /// zeroed before every step), so ln σ = b exactly.
+    Parameter,
+}
+
+impl LogStd {
+    pub fn is_output(&self) -> bool {
+        *self == LogStd::Output
+    }
+}
+
+/// The output of a Gaussian policy that is ln σ.
+pub const LN_SIGMA_OUTPUT: usize = 1;
+
 /// Input and output sizes plus the two parameterisations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModelSpec {
@@ -61,6 +84,9 @@ pub struct ModelSpec {
     /// Left out of the file for a softmax, so files written before Gaussian policies read the same.
     #[serde(default, skip_serializing_if = "Distribution::is_softmax")]
     pub distribution: Distribution,
+    /// A Gaussian network's ln σ (left out of the file when it is the network's output).
+    #[serde(default, skip_serializing_if = "LogStd::is_output")]
+    pub log_std: LogStd,
     pub policy: PolicySpec,
     pub value: ValueSpec,
 }
@@ -87,12 +113,21 @@ impl ModelSpec {
         }
     }
 
+    /// Whether the policy's ln σ weights are held at 0 (a state-independent ln σ).
+    pub fn holds_ln_sigma_weights(&self) -> bool {
+        self.distribution == Distribution::Gaussian && self.log_std == LogStd::Parameter
+    }
+
     /// The initial policy: random parts drawn from `rng`; with `None`, a zero shell of the right
     /// shapes to load a checkpoint into.
     pub fn policy(&self, rng: Option<&mut StdRng>, device: &Device) -> AnyPolicy {
         match self.policy {
             PolicySpec::Mlp(ref mlp) => {
-                AnyPolicy::Mlp(mlp.build(self.obs_dim, self.policy_outputs(), Head::Policy, rng, device))
+                let mut net = mlp.build(self.obs_dim, self.policy_outputs(), Head::Policy, rng, device);
+                if self.holds_ln_sigma_weights() {
+                    net.zero_output_weights(LN_SIGMA_OUTPUT);
+                }
+                AnyPolicy::Mlp(net)
             }
             PolicySpec::Linear {
                 bias,
@@ -114,6 +149,16 @@ impl ModelSpec {
             ValueSpec::Mlp(mlp) => AnyValue::Mlp(mlp.build(self.obs_dim, 1, Head::Value, rng, device)),
             ValueSpec::Fourier(basis) => AnyValue::Fourier(FourierValue::zeros(basis.clone(), device)),
             ValueSpec::None => AnyValue::None(NoValue { obs_dim: self.obs_dim }),
+        }
+    }
+}
+
+impl AnyPolicy {
+    /// Zero the gradient of the output layer's weights into `output` (a network's; a linear
+    /// policy's ln σ is never held).
+    pub fn hold_output_weights(&self, grads: &mut Gradients, output: usize) {
+        if let AnyPolicy::Mlp(net) = self {
+            net.hold_output_weights(grads, output);
         }
     }
 }

@@ -83,12 +83,38 @@ fn first_difference(a: &(Vec<String>, Vec<String>, Vec<u32>), b: &(Vec<String>, 
         .unwrap_or_else(|| "the final parameters".into())
 }
 
+/// Train `cfgs` as the lanes of one batch and each alone, in `scratch`: each lane's records must
+/// equal its run alone's (`what` names the case in a failure). Returns the folders of the runs
+/// alone.
+fn lanes_equal_runs_alone(cfgs: &[RunConfig], scratch: &ScratchDir, what: &str) -> Vec<PathBuf> {
+    let batch: Vec<PathBuf> = (0..cfgs.len())
+        .map(|i| scratch.path().join(format!("batch{i}")))
+        .collect();
+    for r in train_batch(cfgs, &batch, Cadence::default()) {
+        r.expect("trains");
+    }
+    let solos: Vec<PathBuf> = (0..cfgs.len())
+        .map(|i| scratch.path().join(format!("solo{i}")))
+        .collect();
+    for (i, (cfg, solo)) in cfgs.iter().zip(&solos).enumerate() {
+        train(cfg, solo, false, quiet()).expect("trains");
+        let (together, alone) = (records(&batch[i]), records(solo));
+        assert!(!alone.0.is_empty() && !alone.1.is_empty());
+        assert!(
+            together == alone,
+            "{what}: lane {i} differs from its run alone: {}",
+            first_difference(&together, &alone)
+        );
+    }
+    assert_ne!(records(&batch[0]).1, records(&batch[1]).1, "seeds must differ");
+    solos
+}
+
 /// Three lanes, one with its own learning rate, γ and budget, with a linear schedule: each
 /// lane's episodes, updates and final parameters equal those of its run alone, on both backends,
 /// and normalised (each lane with its own statistics).
 #[test]
 fn lanes_of_a2c_equal_runs_alone() {
-    let quiet = quiet();
     for (backend, normalize) in [
         (Backend::Ndarray, false),
         (Backend::Flex, false),
@@ -124,23 +150,12 @@ fn lanes_of_a2c_equal_runs_alone() {
             .with_alpha_w(2e-3),
         ];
         let scratch = ScratchDir::new().expect("scratch");
-        let batch: Vec<PathBuf> = (0..3).map(|i| scratch.path().join(format!("batch{i}"))).collect();
-        for r in train_batch(&cfgs, &batch, Cadence::default()) {
-            r.expect("trains");
-        }
-        for (i, cfg) in cfgs.iter().enumerate() {
-            let solo = scratch.path().join(format!("solo{i}"));
-            train(cfg, &solo, false, quiet).expect("trains");
-            let (together, alone) = (records(&batch[i]), records(&solo));
-            assert!(!alone.0.is_empty() && !alone.1.is_empty());
+        let what = format!("{backend:?} (normalised: {normalize})");
+        let solos = lanes_equal_runs_alone(&cfgs, &scratch, &what);
+        for (i, (cfg, solo)) in cfgs.iter().zip(&solos).enumerate() {
             assert!(
-                alone.0.iter().any(|r| r.contains("truncated: 1")),
+                records(solo).0.iter().any(|r| r.contains("truncated: 1")),
                 "lane {i}: a time limit must cut an episode, so its bootstrap is tested"
-            );
-            assert!(
-                together == alone,
-                "{backend:?} (normalised: {normalize}) lane {i} differs from its run alone: {}",
-                first_difference(&together, &alone)
             );
             let steps = read_updates(&solo.join(UPDATES_FILE))
                 .expect("updates")
@@ -149,7 +164,6 @@ fn lanes_of_a2c_equal_runs_alone() {
                 .timesteps;
             assert_eq!(steps, cfg.timesteps.expect("a budget"), "the budget is spent exactly");
         }
-        assert_ne!(records(&batch[0]).1, records(&batch[1]).1, "seeds must differ");
     }
 }
 
@@ -257,5 +271,44 @@ fn paused_and_resumed_a2c_runs_equal_straight_runs() {
         let (a, b) = (records(&paused), records(&straight));
         assert!(a == b, "normalised: {normalize}: {}", first_difference(&a, &b));
         assert_eq!(last.updates, Some(50));
+    }
+}
+
+/// On Pendulum, a2c's Gaussian takes Stable-Baselines3's state-independent ln σ by default: after
+/// training (alone and as lanes, equal), the output layer's ln σ weights are still exactly 0, so
+/// ln σ is its bias, which has moved from its initial 0.
+#[test]
+fn a_state_independent_log_std_is_one_parameter_that_learns() {
+    let base = Given {
+        env: crate::env::EnvKind::Pendulum,
+        distribution: crate::param::Distribution::Gaussian,
+        max_steps: 50,
+        ent_coef: Some(0.01),
+        ..a2c(600)
+    }
+    .resolve()
+    .expect("valid");
+    assert_eq!(base.log_std, crate::param::LogStd::Parameter);
+    let cfgs: Vec<RunConfig> = (1..3).map(|seed| RunConfig { seed, ..base.clone() }).collect();
+    let scratch = ScratchDir::new().expect("scratch");
+    let device = Backend::Ndarray.device();
+    for solo in lanes_equal_runs_alone(&cfgs, &scratch, "pendulum") {
+        let loaded = checkpoint::load(&solo.join(CHECKPOINT_FILE), &device).expect("checkpoint");
+        let AnyPolicy::Mlp(net) = loaded.policy else {
+            panic!("a network policy")
+        };
+        let last = net.layers.last().expect("layers");
+        let w: Vec<f32> = last.weight.val().into_data().iter::<f32>().collect();
+        let b: Vec<f32> = last
+            .bias
+            .as_ref()
+            .expect("bias")
+            .val()
+            .into_data()
+            .iter::<f32>()
+            .collect();
+        assert!(w.chunks(2).all(|row| row[1] == 0.0), "the ln σ weights stay 0");
+        assert!(w.chunks(2).any(|row| row[0] != 0.0), "μ's weights are the network's");
+        assert!(b[1] != 0.0, "ln σ learns");
     }
 }

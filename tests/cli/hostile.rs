@@ -259,6 +259,21 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             vec!["train", "--out", o, "--distribution", "gaussian"],
             "--distribution",
         ),
+        (vec!["train", "--out", o, "--log-std", "parameter"], "--log-std"),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--env",
+                "pendulum",
+                "--param",
+                "linear",
+                "--log-std",
+                "parameter",
+            ],
+            "--log-std",
+        ),
         (
             vec!["sweep", "--out", o, "--env", "pendulum", "--distribution", "softmax"],
             "--distribution",

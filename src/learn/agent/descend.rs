@@ -5,6 +5,7 @@ use super::loss::Loss;
 use super::store::Params;
 use super::Agent;
 use crate::learn::optim::{Grads, LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
+use crate::param::{Distribution, LogStd, LN_SIGMA_OUTPUT};
 use burn::module::Module;
 use burn::module::ParamId;
 use burn::optim::{GradientsParams, ModuleOptimizer};
@@ -93,6 +94,13 @@ impl Agent {
     pub(super) fn descend(&mut self, loss: Loss, live: &[bool]) {
         let t0 = Instant::now();
         let mut grads = loss.backward();
+        if self.form.distribution == Distribution::Gaussian && self.form.log_std == LogStd::Parameter {
+            // ln σ is the bias alone: its weights never move.
+            match self.params.as_ref().expect("params") {
+                Params::One { policy, .. } => policy.hold_output_weights(&mut grads, LN_SIGMA_OUTPUT),
+                Params::Lanes { policy, .. } => policy.hold_output_weights(&mut grads, LN_SIGMA_OUTPUT),
+            }
+        }
         let t1 = Instant::now();
         self.timing.forward_backward += t1 - t0;
         let scaled = self.rate_scales.take().map(|scales| {

@@ -24,7 +24,7 @@ pub use timing::Timing;
 
 use super::optim::{LaneRates, OptimizerKind};
 use super::StudyCode;
-use crate::param::{AnyPolicy, AnyValue, Distribution, ProductOrder};
+use crate::param::{AnyPolicy, AnyValue, Distribution, LogStd, ProductOrder};
 use burn::prelude::*;
 use cache::HostCache;
 use descend::Optim;
@@ -37,6 +37,8 @@ pub struct PolicyForm {
     pub distribution: Distribution,
     /// Act from, and form the score with, π floored at this ε (the book's authors' code).
     pub pi_floor: Option<f64>,
+    /// A Gaussian network's ln σ: its output, or a parameter (the output's weights held at 0).
+    pub log_std: LogStd,
 }
 
 impl PolicyForm {
@@ -44,11 +46,13 @@ impl PolicyForm {
     pub const SOFTMAX: PolicyForm = PolicyForm {
         distribution: Distribution::Softmax,
         pi_floor: None,
+        log_std: LogStd::Output,
     };
     /// A Gaussian over one real action.
     pub const GAUSSIAN: PolicyForm = PolicyForm {
         distribution: Distribution::Gaussian,
         pi_floor: None,
+        log_std: LogStd::Output,
     };
 }
 
