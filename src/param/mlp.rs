@@ -38,7 +38,7 @@ impl Activation {
     pub fn tensor<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
         match self {
             Activation::Relu => relu(x),
-            Activation::Tanh => tanh(x),
+            Activation::Tanh => tanh_once(x),
         }
     }
 
@@ -55,6 +55,22 @@ impl Activation {
             Activation::Tanh => host_tanh(x),
         }
     }
+}
+
+/// tanh x whose backward reuses the forward's value. Burn's own tanh computes tanh(x) again in
+/// its backward (libm's f64 tanh, the costliest operation of a tanh network's update), then
+/// multiplies the gradient by 1 − y² formed as `add_scalar(neg(powi(y, 2)), 1)`. Here y and that
+/// slope are formed once, by the same operations, and the result is y + (x − x̄)·slope with x̄
+/// the detached x: the value is y (x − x̄ is exactly 0) and the gradient is the gradient times
+/// the slope, Burn's bit for bit (tested), one tanh per element instead of two.
+pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    if !x.is_tracked() {
+        return tanh(x);
+    }
+    let y = tanh(x.clone().detach());
+    let slope = y.clone().powi_scalar(2).neg().add_scalar(1.0);
+    let zero = x.clone() - x.detach();
+    y + zero * slope
 }
 
 /// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 near 0, else (e − 1)/(e + 1) with e = e^{2x};

@@ -20,7 +20,7 @@ pub use fourier::{FourierBasis, FourierKind, FourierValue};
 pub use host::{softmax, HostLayer, HostMlp, HostPolicy, HostValue};
 pub use init::{orthogonal, xavier_uniform, Init};
 pub use linear::LinearPolicy;
-pub use mlp::{serialize_written, Activation, Head, Hidden, Mlp, MlpSpec};
+pub use mlp::{serialize_written, tanh_once, Activation, Head, Hidden, Mlp, MlpSpec};
 pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, Distribution, LogStd, ModelSpec, PolicySpec, ValueSpec, LN_SIGMA_OUTPUT};

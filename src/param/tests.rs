@@ -557,3 +557,48 @@ fn the_host_tanh_is_tanh_rounded() {
     assert_eq!(crate::param::mlp::host_tanh(-f32::INFINITY), -1.0);
     assert!(crate::param::mlp::host_tanh(f32::NAN).is_nan());
 }
+
+/// `tanh_once` gives Burn's tanh bit for bit, its values and the gradients through it (a weighted
+/// sum downstream, so the upstream gradient varies), on both backends; untracked, it is tanh.
+#[test]
+fn tanh_once_equals_burns_tanh_bit_for_bit() {
+    use burn::module::Param;
+    use burn::tensor::activation::tanh;
+    let xs: Vec<f32> = (0..64)
+        .map(|i| (i as f32 - 31.5) * 0.173 + 0.011 * (i * i) as f32 % 0.7)
+        .collect();
+    let weights: Vec<f32> = (0..64).map(|i| ((i * 37) % 11) as f32 * 0.3 - 1.4).collect();
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        let device = backend.train_device();
+        let run = |f: fn(Tensor<2>) -> Tensor<2>| {
+            let x = Param::from_data(TensorData::new(xs.clone(), [8, 8]), &device);
+            let w = Tensor::<2>::from_data(TensorData::new(weights.clone(), [8, 8]), &device);
+            assert!(x.val().is_tracked(), "the gradient path is the one tested");
+            let y = f(x.val());
+            let value: Vec<u32> = y.clone().into_data().iter::<f32>().map(f32::to_bits).collect();
+            let grads = (y * w).sum().backward();
+            let grad: Vec<u32> = x
+                .grad(&grads)
+                .expect("grad")
+                .into_data()
+                .iter::<f32>()
+                .map(f32::to_bits)
+                .collect();
+            (value, grad)
+        };
+        assert_eq!(run(tanh_once), run(tanh), "{backend:?}");
+        let plain = Tensor::<2>::from_data(TensorData::new(xs.clone(), [8, 8]), &device);
+        assert_eq!(
+            tanh_once(plain.clone())
+                .into_data()
+                .iter::<f32>()
+                .map(f32::to_bits)
+                .collect::<Vec<_>>(),
+            tanh(plain)
+                .into_data()
+                .iter::<f32>()
+                .map(f32::to_bits)
+                .collect::<Vec<_>>()
+        );
+    }
+}
