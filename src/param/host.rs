@@ -42,6 +42,25 @@ impl HostMlp {
     }
 
     pub fn forward(&self, x: &[f32]) -> Vec<f32> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { self.forward_avx(x) };
+        }
+        self.forward_scalar(x)
+    }
+
+    /// The same loops compiled for AVX: 8 outputs per instruction instead of SSE's 4. Each
+    /// output is still bias + Σ_i x_i·w_i in the order of i, one rounded product and one rounded
+    /// sum at a time (no fused multiply-add), so the results are the scalar code's bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn forward_avx(&self, x: &[f32]) -> Vec<f32> {
+        self.forward_scalar(x)
+    }
+
+    #[inline(always)]
+    fn forward_scalar(&self, x: &[f32]) -> Vec<f32> {
         debug_assert_eq!(x.len(), self.layers[0].d_in);
         let (first, rest) = self.layers.split_first().expect("a network has layers");
         let mut y = first.b.clone();
@@ -187,4 +206,38 @@ pub fn softmax(logits: &[f32]) -> Vec<f32> {
     let e: Vec<f64> = logits.iter().map(|&z| (z as f64 - max).exp()).collect();
     let sum: f64 = e.iter().sum();
     e.iter().map(|x| (x / sum) as f32).collect()
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod avx_tests {
+    use super::*;
+
+    /// The AVX forward pass is the scalar one bit for bit, through ReLU and tanh layers whose
+    /// widths are not multiples of 8.
+    #[test]
+    fn the_avx_forward_is_the_scalar_one() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let mut s = 12345u64;
+        let mut draw = move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 3.0
+        };
+        for activation in [Activation::Relu, Activation::Tanh] {
+            let dims = [(5, 67), (67, 64), (64, 3)];
+            let layers: Vec<(Vec<f32>, Vec<f32>)> = dims
+                .iter()
+                .map(|&(i, o)| ((0..i * o).map(|_| draw()).collect(), (0..o).map(|_| draw()).collect()))
+                .collect();
+            let net = HostMlp::of(activation, layers.into_iter());
+            for _ in 0..50 {
+                let x: Vec<f32> = (0..5).map(|_| draw()).collect();
+                // SAFETY: AVX is present (checked above).
+                let avx = unsafe { net.forward_avx(&x) };
+                let bits = |v: Vec<f32>| v.into_iter().map(f32::to_bits).collect::<Vec<_>>();
+                assert_eq!(bits(avx), bits(net.forward_scalar(&x)), "{activation:?}");
+            }
+        }
+    }
 }
