@@ -176,7 +176,6 @@ pub fn lockstep(
         if ended.is_empty() && updates.is_empty() {
             continue;
         }
-        agent.prepare_snapshot(ended.len());
         let mut snapshot = Snapshot { agent };
         let mut leave = Vec::new();
         for (position, stats) in ended {

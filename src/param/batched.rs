@@ -310,18 +310,6 @@ impl BatchedValue {
         }
     }
 
-    /// Run k's w on the host (only its slices are copied).
-    pub fn lane_host(&self, k: usize) -> HostValue {
-        match self {
-            BatchedValue::Mlp(m) => HostValue::Mlp(m.lane_host(k)),
-            BatchedValue::Fourier(f) => HostValue::Fourier {
-                w: lane_floats(&f.w, k),
-                basis: f.basis.clone(),
-            },
-            BatchedValue::None(none) => HostValue::None(*none),
-        }
-    }
-
     /// Every run's w on the host (run order): one copy per parameter tensor for the batch.
     pub fn to_host(&self, runs: usize) -> Vec<HostValue> {
         match self {

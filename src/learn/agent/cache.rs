@@ -10,14 +10,30 @@ use crate::param::{BatchedPolicy, BatchedValue, HostPolicy, HostValue};
 pub(super) struct HostCache {
     /// Every lane's θ on the host, to act from; a lane's copy is made when it is first needed.
     acting: Vec<Option<HostPolicy>>,
-    /// Every lane's w on the host, when a snapshot copied the whole batch.
+    /// Every lane's w on the host, once a snapshot has asked for one since the last update.
     values: Option<Vec<HostValue>>,
     /// A run alone's snapshot (its modules, optimiser state and finiteness), made once between
     /// updates however many of its episodes end (a rollout learner's end several at once).
     pub(super) snapshot: Option<(LaneParams, bool)>,
-    /// A batch's Adam or RMSprop moments as modules, (m, v) of the policy and of the value, made
-    /// once between updates for every lane that ends an episode.
-    pub(super) moments: Option<((BatchedPolicy, BatchedPolicy), (BatchedValue, BatchedValue))>,
+    /// A batch's Adam or RMSprop moments on the host, each lane's (m, v) of the policy and of
+    /// the value, copied once between updates (one copy per batched tensor: a lane's slice of one
+    /// leaves burn-ndarray element by element, ~80 instructions a float) for every lane that
+    /// ends an episode.
+    pub(super) moments: Option<Vec<LaneMoments>>,
+}
+
+/// One lane's moments on the host: (m, v) of its policy, (m, v) of its value.
+pub(super) type LaneMoments = ((HostPolicy, HostPolicy), (HostValue, HostValue));
+
+/// Every lane's moments on the host from the batched moment modules, one copy per tensor.
+pub(super) fn moments_to_host(
+    policy: &(BatchedPolicy, BatchedPolicy),
+    value: &(BatchedValue, BatchedValue),
+    lanes: usize,
+) -> Vec<LaneMoments> {
+    let (m_p, v_p) = (policy.0.to_host(), policy.1.to_host());
+    let (m_v, v_v) = (value.0.to_host(lanes), value.1.to_host(lanes));
+    m_p.into_iter().zip(v_p).zip(m_v.into_iter().zip(v_v)).collect()
 }
 
 impl HostCache {
@@ -30,36 +46,35 @@ impl HostCache {
         }
     }
 
-    /// The host copy of lane `k`'s θ (only its slices are copied).
+    /// The host copy of lane `k`'s θ. When no lane has one (after an update), every lane's is
+    /// made, one copy of each batched tensor: every lane acts from it next, and a lane's slice
+    /// of a tensor leaves burn-ndarray element by element (~80 instructions a float).
     pub(super) fn policy(&mut self, params: &Params, k: usize) -> &HostPolicy {
+        if self.acting.iter().all(Option::is_none) {
+            self.acting = params.policies_to_host().into_iter().map(Some).collect();
+        }
         if self.acting[k].is_none() {
             self.acting[k] = Some(params.policy_to_host(k));
         }
         self.acting[k].as_ref().expect("just set")
     }
 
-    /// Every lane's host copy of θ: one copy of each batched tensor when none is there yet.
+    /// Every lane's host copy of θ.
     pub(super) fn policies(&mut self, params: &Params) -> &[Option<HostPolicy>] {
-        if self.acting.iter().all(Option::is_none) {
-            self.acting = params.policies_to_host().into_iter().map(Some).collect();
-        }
         for k in 0..self.acting.len() {
             self.policy(params, k);
         }
         &self.acting
     }
 
-    /// Copy every lane's w out at once (a batch only).
-    pub(super) fn copy_values(&mut self, params: &Params) {
-        self.values = params.values_to_host();
-    }
-
-    /// Lane `k`'s w on the host, from the whole-batch copy if there is one (a batch only).
-    pub(super) fn value(&self, params: &Params, k: usize) -> Option<HostValue> {
-        match &self.values {
-            Some(values) => Some(values[k].clone()),
-            None => params.value_to_host(k),
+    /// Lane `k`'s w on the host (a batch only), from a copy of every lane's made when the
+    /// first is asked for after an update: one copy of each batched tensor costs less than one
+    /// lane's slice of it.
+    pub(super) fn value(&mut self, params: &Params, k: usize) -> Option<HostValue> {
+        if self.values.is_none() {
+            self.values = params.values_to_host();
         }
+        self.values.as_ref().map(|values| values[k].clone())
     }
 
     /// The parameters moved: every copy is stale.

@@ -51,16 +51,6 @@ impl Agent {
         check.0
     }
 
-    /// Before the lanes that ended an episode are copied out: when most of a batch ended at once
-    /// (REINFORCE's rounds), one copy of each batched tensor is cheaper than a slice per lane.
-    pub(crate) fn prepare_snapshot(&mut self, ended: usize) {
-        let params = self.params.as_ref().expect("parameters are present between updates");
-        if params.modules().is_none() && 2 * ended >= params.lanes() {
-            self.cache.copy_values(params);
-            self.cache.policies(params);
-        }
-    }
-
     /// The parameters of the lane at `position`, and whether every one is finite.
     pub fn lane_params(&mut self, position: usize) -> std::io::Result<(LaneParams, bool)> {
         if self.modules().is_some() {
@@ -94,14 +84,19 @@ impl Agent {
             return None;
         };
         if self.cache.moments.is_none() {
-            self.cache.moments = Some((adam.moments_of(p), adam.moments_of(v)));
+            let lanes = params.lanes();
+            self.cache.moments = Some(super::cache::moments_to_host(
+                &adam.moments_of(p),
+                &adam.moments_of(v),
+                lanes,
+            ));
         }
         let steps = adam.steps[k];
-        let ((m_p, v_p), (m_v, v_v)) = self.cache.moments.as_ref().expect("just made");
+        let ((m_p, v_p), (m_v, v_v)) = self.cache.moments.as_ref().expect("just made")[k].clone();
         Some(HostAdam {
             steps,
-            m: (m_p.lane_host(k), m_v.lane_host(k)),
-            v: (v_p.lane_host(k), v_v.lane_host(k)),
+            m: (m_p, m_v),
+            v: (v_p, v_v),
         })
     }
 }

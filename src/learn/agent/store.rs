@@ -142,14 +142,6 @@ impl Params {
         }
     }
 
-    /// Lane `k`'s w on the host, from a batch (`None` for a run alone).
-    pub(super) fn value_to_host(&self, k: usize) -> Option<HostValue> {
-        match self {
-            Params::One { .. } => None,
-            Params::Lanes { value, .. } => Some(value.lane_host(k)),
-        }
-    }
-
     /// The forward pass of `which` module on the autodiff device for `rows` feature rows per lane
     /// (lane-major), as tensors.
     pub(super) fn forward(&self, which: Which, phi: &[f32], rows: usize, device: &Device) -> Out {
