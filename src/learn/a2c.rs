@@ -15,17 +15,16 @@
 //!     max_grad_norm, at the learning rate of the schedule
 //! ```
 //!
-//! One call of [`Learner::advance`] is one rollout and its update in every lane. Lane k's
+//! The rollout, its advantages and its episodes are [`super::collect`]'s, which PPO shares. One
+//! call of [`Learner::advance`] is one rollout and its update in every lane. Lane k's
 //! environments, its action stream (seed, `Rollout`, rollout) and its parameters are its own,
 //! and its loss is summed with the others', never averaged with them: a lane is its run alone.
 //! The episodes that ended in a rollout are reported after its update, when their steps'
 //! advantages are known.
 
-use super::gae::{advantages, value_targets, RolloutStep, StepEnd};
-use super::{Agent, EpisodeStats, Lane, Learner, Pi, UpdateStats};
-use super::{Rollout, RolloutState, Schedule};
-use crate::env::Action;
-use crate::rng::{self, Stream};
+use super::collect::collect;
+use super::{Agent, EpisodeStats, Lane, Learner, UpdateStats};
+use super::{Rollout, Schedule};
 
 #[derive(Clone, Debug)]
 pub struct A2c {
@@ -48,17 +47,6 @@ impl A2c {
     }
 }
 
-/// One environment step of a rollout.
-struct Taken {
-    pi: Pi,
-    action: Action,
-    /// The environment's reward, and the one learnt from (normalised with `--normalize`).
-    reward: f64,
-    normalized_reward: f64,
-    terminated: bool,
-    truncated: bool,
-}
-
 impl A2c {
     /// The multiple of its learning rate a lane takes now, after its steps so far.
     fn rate_scale(&self, lane: &Lane) -> f64 {
@@ -69,137 +57,13 @@ impl A2c {
 
 impl Learner for A2c {
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
-        let (k, n, envs) = (lanes.len(), self.rollout.n_steps, self.rollout.envs);
-        let m = n * envs;
-        let states: Vec<RolloutState> = lanes
-            .iter_mut()
-            .map(|lane| lane.take_state().unwrap_or_else(|| RolloutState::new(envs)))
-            .collect();
-        let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
-        // Lane-major rows: the policy's and the value's M = n·N (t-major, then env). The N
-        // observations the next rollout starts from, and those time limits cut (rare, zero-padded
-        // rows, evaluated only when there is one), are only bootstraps: evaluated untracked.
-        let mut last_phi = vec![0.0f32; k * envs * dv];
-        let mut policy_phi = vec![0.0f32; k * m * dp];
-        let mut value_phi = vec![0.0f32; k * m * dv];
-        let mut cut_phi = vec![0.0f32; k * self.cut_rows * dv];
-        let mut taken: Vec<Vec<Taken>> = (0..k).map(|_| Vec::with_capacity(m)).collect();
-        // Each lane's cut steps: (the step's row, its terminal observation's row among the cut rows).
-        let mut cut_at: Vec<Vec<(usize, usize)>> = vec![Vec::new(); k];
+        let k = lanes.len();
+        let collected = collect(&self.rollout, self.cut_rows, agent, lanes);
+        let (m, taken) = (collected.m, &collected.taken);
 
-        // Collect n steps in every environment of every lane.
-        agent.copy_policies_out();
-        let mut rngs: Vec<_> = lanes
-            .iter()
-            .zip(&states)
-            .map(|(lane, st)| rng::stream(lane.seed, Stream::Rollout, st.rollouts))
-            .collect();
-        let mut phi = Vec::with_capacity(dp.max(dv));
-        for t in 0..n {
-            for (l, lane) in lanes.iter_mut().enumerate() {
-                let vector = lane
-                    .vector
-                    .as_mut()
-                    .expect("a rollout lane steps a vector of environments");
-                let mut actions = Vec::with_capacity(envs);
-                let mut pis = Vec::with_capacity(envs);
-                for i in 0..envs {
-                    let obs = vector.observation(i);
-                    phi.clear();
-                    agent.policy_features(obs, &mut phi);
-                    let row = (l * m + t * envs + i) * dp;
-                    policy_phi[row..row + dp].copy_from_slice(&phi);
-                    let pi = agent.lane_pi(l, &phi);
-                    actions.push(pi.choose(&lane.behaviour, &mut rngs[l]));
-                    pis.push(pi);
-                    let row = (l * m + t * envs + i) * dv;
-                    phi.clear();
-                    agent.value_features(obs, &mut phi);
-                    value_phi[row..row + dv].copy_from_slice(&phi);
-                }
-                for (i, (step, pi)) in vector.step(&actions).into_iter().zip(pis).enumerate() {
-                    if step.truncated && !step.terminated {
-                        let cut = cut_at[l].len();
-                        let obs = step.terminal_obs.as_deref().expect("a done keeps its observation");
-                        let row = (l * self.cut_rows + cut) * dv;
-                        phi.clear();
-                        agent.value_features(obs, &mut phi);
-                        cut_phi[row..row + dv].copy_from_slice(&phi);
-                        cut_at[l].push((t * envs + i, cut));
-                    }
-                    taken[l].push(Taken {
-                        pi,
-                        action: actions[i],
-                        reward: step.reward,
-                        normalized_reward: step.normalized_reward,
-                        terminated: step.terminated,
-                        truncated: step.truncated,
-                    });
-                }
-                lane.steps += envs as u64;
-            }
-        }
-        for (l, lane) in lanes.iter().enumerate() {
-            let vector = lane
-                .vector
-                .as_ref()
-                .expect("a rollout lane steps a vector of environments");
-            for i in 0..envs {
-                let row = (l * envs + i) * dv;
-                phi.clear();
-                agent.value_features(vector.observation(i), &mut phi);
-                last_phi[row..row + dv].copy_from_slice(&phi);
-            }
-        }
-
-        // Â and G of every step, environment by environment.
-        let (v, v_host) = agent.values(&value_phi, m);
-        let last_values = agent.values_untracked_rows(&last_phi, envs);
-        let cut_values = if cut_at.iter().any(|c| !c.is_empty()) {
-            agent.values_untracked_rows(&cut_phi, self.cut_rows)
-        } else {
-            Vec::new()
-        };
-        let mut adv = vec![0.0f64; k * m];
-        let mut targets = vec![0.0f64; k * m];
-        for l in 0..k {
-            let v_lane = &v_host[l * m..(l + 1) * m];
-            let cut_value = |row: usize| {
-                let &(_, cut) = cut_at[l]
-                    .iter()
-                    .find(|(r, _)| *r == row)
-                    .expect("a cut step has its row");
-                cut_values[l * self.cut_rows + cut] as f64
-            };
-            for i in 0..envs {
-                let steps: Vec<RolloutStep> = (0..n)
-                    .map(|t| {
-                        let row = t * envs + i;
-                        let s = &taken[l][row];
-                        RolloutStep {
-                            reward: s.normalized_reward,
-                            value: v_lane[row] as f64,
-                            end: if s.terminated {
-                                StepEnd::Terminated
-                            } else if s.truncated {
-                                StepEnd::Truncated {
-                                    terminal_value: cut_value(row),
-                                }
-                            } else {
-                                StepEnd::Continues
-                            },
-                        }
-                    })
-                    .collect();
-                let last = last_values[l * envs + i] as f64;
-                let a = advantages(&steps, last, lanes[l].gamma, self.rollout.gae_lambda);
-                let g = value_targets(&steps, &a);
-                for t in 0..n {
-                    adv[l * m + t * envs + i] = a[t];
-                    targets[l * m + t * envs + i] = g[t];
-                }
-            }
-        }
+        // Â and G of every step, from the value pass the update differentiates.
+        let (v, v_host) = agent.values(&collected.value_phi, m);
+        let (adv, targets) = collected.advantages(agent, &v_host, lanes, self.rollout.gae_lambda);
         let used: Vec<f64> = if self.rollout.normalize_advantage && m > 1 {
             (0..k).flat_map(|l| normalised(&adv[l * m..(l + 1) * m])).collect()
         } else {
@@ -208,7 +72,7 @@ impl Learner for A2c {
 
         // L's weights: on ln π, Â/M; on v̂(S), 2·vf_coef·(G − v̂)/M (the gradient of the MSE);
         // on H, ent_coef/M. J = −L is what the agent ascends.
-        let outputs = agent.policy_outputs(&policy_phi, m);
+        let outputs = agent.policy_outputs(&collected.policy_phi, m);
         let mf = m as f64;
         let mut c_theta = vec![0.0f32; k * m];
         let mut c_entropy = vec![0.0f32; k * m];
@@ -275,29 +139,7 @@ impl Learner for A2c {
             .collect();
 
         // The episodes of this rollout, each step with the advantage and error the update used.
-        let mut ended = Vec::new();
-        for (l, (lane, mut st)) in lanes.iter_mut().zip(states).enumerate() {
-            let before = lane.steps - m as u64;
-            for t in 0..n {
-                for i in 0..envs {
-                    let (row, at) = (t * envs + i, l * m + t * envs + i);
-                    let s = &taken[l][row];
-                    let tally = &mut st.tallies[i];
-                    tally.act(&s.pi, s.action, s.reward);
-                    let error = targets[at] - v_host[l * m + row] as f64;
-                    tally.update(used[at], s.pi.log_prob(s.action), Some(error));
-                    if s.terminated || s.truncated {
-                        let mut episode = std::mem::take(tally).finish(s.terminated, s.truncated);
-                        episode.env = Some(i);
-                        episode.ended_at_step = Some(before + ((t + 1) * envs) as u64);
-                        ended.push((l, episode));
-                    }
-                }
-            }
-            st.rollouts += 1;
-            lane.keep_state(st);
-        }
-        ended
+        collected.finish(lanes, &used, &targets, &v_host)
     }
 
     fn take_updates(&mut self) -> Vec<(usize, UpdateStats)> {

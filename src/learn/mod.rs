@@ -14,6 +14,7 @@ mod a2c;
 mod actor_critic;
 mod agent;
 mod behaviour;
+mod collect;
 mod direction;
 pub mod gae;
 pub mod lanes;

@@ -2,9 +2,9 @@
 //! several µs of per-op overhead, so lanes act from a host copy of θ, made when it is first needed
 //! after an update and dropped by the next one.
 
-use super::snapshot::LaneParams;
+use super::snapshot::{LaneMoments, LaneParams};
 use super::store::Params;
-use crate::param::{BatchedPolicy, BatchedValue, HostPolicy, HostValue};
+use crate::param::{HostPolicy, HostValue};
 
 #[derive(Default)]
 pub(super) struct HostCache {
@@ -20,20 +20,6 @@ pub(super) struct HostCache {
     /// leaves burn-ndarray element by element, ~80 instructions a float) for every lane that
     /// ends an episode.
     pub(super) moments: Option<Vec<LaneMoments>>,
-}
-
-/// One lane's moments on the host: (m, v) of its policy, (m, v) of its value.
-pub(super) type LaneMoments = ((HostPolicy, HostPolicy), (HostValue, HostValue));
-
-/// Every lane's moments on the host from the batched moment modules, one copy per tensor.
-pub(super) fn moments_to_host(
-    policy: &(BatchedPolicy, BatchedPolicy),
-    value: &(BatchedValue, BatchedValue),
-    lanes: usize,
-) -> Vec<LaneMoments> {
-    let (m_p, v_p) = (policy.0.to_host(), policy.1.to_host());
-    let (m_v, v_v) = (value.0.to_host(lanes), value.1.to_host(lanes));
-    m_p.into_iter().zip(v_p).zip(m_v.into_iter().zip(v_v)).collect()
 }
 
 impl HostCache {

@@ -4,7 +4,7 @@
 use super::store::Params;
 use super::Agent;
 use crate::learn::OptimizerState;
-use crate::param::{AnyPolicy, AnyValue, HostPolicy, HostValue};
+use crate::param::{AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue};
 use burn::module::Module;
 use burn::prelude::*;
 
@@ -85,11 +85,7 @@ impl Agent {
         };
         if self.cache.moments.is_none() {
             let lanes = params.lanes();
-            self.cache.moments = Some(super::cache::moments_to_host(
-                &adam.moments_of(p),
-                &adam.moments_of(v),
-                lanes,
-            ));
+            self.cache.moments = Some(moments_to_host(&adam.moments_of(p), &adam.moments_of(v), lanes));
         }
         let steps = adam.steps[k];
         let ((m_p, v_p), (m_v, v_v)) = self.cache.moments.as_ref().expect("just made")[k].clone();
@@ -99,6 +95,20 @@ impl Agent {
             v: (v_p, v_v),
         })
     }
+}
+
+/// One lane's moments on the host: (m, v) of its policy, (m, v) of its value.
+pub(super) type LaneMoments = ((HostPolicy, HostPolicy), (HostValue, HostValue));
+
+/// Every lane's moments on the host from the batched moment modules, one copy per tensor.
+fn moments_to_host(
+    policy: &(BatchedPolicy, BatchedPolicy),
+    value: &(BatchedValue, BatchedValue),
+    lanes: usize,
+) -> Vec<LaneMoments> {
+    let (m_p, v_p) = (policy.0.to_host(), policy.1.to_host());
+    let (m_v, v_v) = (value.0.to_host(lanes), value.1.to_host(lanes));
+    m_p.into_iter().zip(v_p).zip(m_v.into_iter().zip(v_v)).collect()
 }
 
 struct FiniteCheck(bool);
