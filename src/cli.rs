@@ -656,8 +656,8 @@ pub struct PlotArgs {
     /// "-11.6=v*(s0)"); repeatable. Curves only.
     #[arg(long, value_parser = pgrad::plot::parse_hline, allow_hyphen_values = true)]
     pub hline: Vec<(f64, String)>,
-    /// The curves' x axis: episodes, or the runs' environment steps (over all their
-    /// environments; runs compared on one budget). Curves only.
+    /// The x axis: episodes, or the runs' environment steps (over all their environments; runs
+    /// compared on one budget). Curves and losses.
     #[arg(long, value_parser = choice::<pgrad::plot::Axis>(), default_value = "episodes")]
     pub x: pgrad::plot::Axis,
 }

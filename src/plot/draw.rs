@@ -67,11 +67,12 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
 }
 
-/// A group's curve against environment steps: at each of [`STEP_POINTS`] steps up to the
-/// shortest run's last episode, each run's (smoothed) return of the last episode it had finished
-/// by then, from the first point where every run has finished one; the mean and band over runs.
-fn on_steps(group: &Group, opts: &PlotOptions) -> (Vec<(f64, f64, f64)>, Vec<f64>) {
-    let smooth = smoothed(&group.runs, opts.smooth, |r| r.episode_return);
+/// A group's curve of `f` (per episode) against environment steps: at each of [`STEP_POINTS`]
+/// steps up to the shortest run's last episode, each run's (smoothed) `f` of the last episode it
+/// had finished by then, from the first point where every run has finished one; the mean and
+/// band over runs.
+fn on_steps(group: &Group, opts: &PlotOptions, f: impl Fn(&EpisodeRow) -> f64) -> (Vec<(f64, f64, f64)>, Vec<f64>) {
+    let smooth = smoothed(&group.runs, opts.smooth, f);
     let end = group
         .runs
         .iter()
@@ -217,7 +218,7 @@ where
             None,
         ),
         Axis::Steps => {
-            let (series, xs) = groups.iter().map(|g| on_steps(g, opts)).unzip();
+            let (series, xs) = groups.iter().map(|g| on_steps(g, opts, |r| r.episode_return)).unzip();
             (series, Some(xs))
         }
     };
@@ -381,11 +382,24 @@ where
         // A group without a value (REINFORCE without baseline) has no value-loss line,
         // rather than a line of zeros.
         let has = |g: &&Group| name == "policy loss" || g.runs.iter().flatten().any(|r| r.value_loss.is_some());
-        let series: Vec<_> = groups
-            .iter()
-            .filter(has)
-            .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, f), opts.band))
-            .collect();
+        let (series, xs): (Vec<_>, Option<Vec<Vec<f64>>>) = match opts.x {
+            Axis::Episodes => (
+                groups
+                    .iter()
+                    .filter(has)
+                    .map(|g| mean_and_band(&smoothed(&g.runs, opts.smooth, f), opts.band))
+                    .collect(),
+                None,
+            ),
+            Axis::Steps => {
+                let (series, xs) = groups.iter().filter(has).map(|g| on_steps(g, opts, f)).unzip();
+                (series, Some(xs))
+            }
+        };
+        let (x_lo, x_hi) = match &xs {
+            None => (1.0, episodes.max(2.0)),
+            Some(xs) => (0.0, xs.iter().flatten().copied().fold(1.0, f64::max)),
+        };
         let labels: Vec<String> = groups
             .iter()
             .zip(labels.iter())
@@ -403,18 +417,22 @@ where
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(90)
-            .build_cartesian_2d(1.0..episodes.max(2.0), lo..hi)
+            .build_cartesian_2d(x_lo..x_hi, lo..hi)
             .map_err(err)?;
+        let x_desc = match opts.x {
+            Axis::Episodes => "episode",
+            Axis::Steps => "environment steps",
+        };
         chart
             .configure_mesh()
-            .x_desc("episode")
+            .x_desc(x_desc)
             .y_desc(format!("{name} ({})", smoothing_note(opts.smooth)))
             .x_label_formatter(&|v| format!("{v:.0}"))
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
             .draw()
             .map_err(err)?;
-        draw_mean_lines(&mut chart, &series, &labels, None)?;
+        draw_mean_lines(&mut chart, &series, &labels, xs.as_deref())?;
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)

@@ -190,7 +190,7 @@ pub fn labels(groups: &[Group]) -> Vec<String> {
 
 pub struct PlotOptions {
     pub kind: Kind,
-    /// Curves only: episodes or environment steps on the x axis.
+    /// Episodes or environment steps on the x axis (curves and losses).
     pub x: Axis,
     pub smooth: usize,
     pub band: Band,
@@ -219,8 +219,8 @@ pub fn register_font() -> Result<()> {
 
 /// Draw `groups` into `out` (.png or .svg), written whole or not at all.
 pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
-    if opts.x == Axis::Steps && opts.kind != Kind::Curves {
-        bail_usage!("--x steps draws learning curves only (--kind curves)");
+    if opts.x == Axis::Steps && opts.kind == Kind::Exploration {
+        bail_usage!("--x steps draws learning curves and losses, not --kind exploration");
     }
     register_font()?;
     let ext = out.extension().and_then(|e| e.to_str()).map(str::to_lowercase);

@@ -587,17 +587,23 @@ fn an_a2c_run_records_its_rollouts_and_evaluates() {
     let png = tmp.path().join("steps.png");
     let p = run(&["plot", d, "--x", "steps", "--out", png.to_str().expect("utf-8")]);
     assert!(p.status.success() && png.exists(), "{}", stderr(&p));
-    let losses = run(&[
-        "plot",
-        d,
-        "--x",
-        "steps",
-        "--kind",
-        "losses",
-        "--out",
-        png.to_str().expect("utf-8"),
-    ]);
-    assert_input_error(&losses, "--x steps");
+    let on_steps = |kind: &str| {
+        let png = tmp.path().join(format!("{kind}_steps.png"));
+        let args = [
+            "plot",
+            d,
+            "--x",
+            "steps",
+            "--kind",
+            kind,
+            "--out",
+            png.to_str().expect("utf-8"),
+        ];
+        (run(&args), png)
+    };
+    let (losses, png) = on_steps("losses");
+    assert!(losses.status.success() && png.exists(), "{}", stderr(&losses));
+    assert_input_error(&on_steps("exploration").0, "--x steps");
     let resume = run(&["train", "--resume", d]);
     assert_input_error(&resume, "complete: nothing to resume");
 }
