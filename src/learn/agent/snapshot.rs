@@ -7,6 +7,7 @@ use crate::learn::OptimizerState;
 use crate::param::{AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue};
 use burn::module::Module;
 use burn::prelude::*;
+use std::sync::Arc;
 
 /// One lane's parameters copied out after an episode.
 #[derive(Clone)]
@@ -19,10 +20,11 @@ pub enum LaneParams {
         value: AnyValue,
         optimizers: OptimizerState,
     },
-    /// A lane of a batch, made into modules only for a file.
+    /// A lane of a batch, made into modules only for a file (shared with the batch's host
+    /// copies until the next update: a snapshot copies nothing).
     Host {
-        policy: HostPolicy,
-        value: HostValue,
+        policy: Arc<HostPolicy>,
+        value: Arc<HostValue>,
         /// Adam's state of the lane (none for plain SGD).
         adam: Option<HostAdam>,
     },
@@ -32,8 +34,8 @@ pub enum LaneParams {
 #[derive(Clone)]
 pub struct HostAdam {
     pub steps: u64,
-    pub m: (HostPolicy, HostValue),
-    pub v: (HostPolicy, HostValue),
+    pub m: (Arc<HostPolicy>, Arc<HostValue>),
+    pub v: (Arc<HostPolicy>, Arc<HostValue>),
 }
 
 impl Agent {
@@ -72,7 +74,7 @@ impl Agent {
         let params = self.params.as_ref().expect("parameters are present between updates");
         let policy = self.cache.policy(params, position).clone();
         let value = self.cache.value(params, position).expect("a lane of a batch");
-        let finite = policy.is_finite() && value.is_finite();
+        let finite = *self.cache.finite[position].get_or_insert_with(|| policy.is_finite() && value.is_finite());
         Ok((LaneParams::Host { policy, value, adam }, finite))
     }
 
@@ -98,7 +100,7 @@ impl Agent {
 }
 
 /// One lane's moments on the host: (m, v) of its policy, (m, v) of its value.
-pub(super) type LaneMoments = ((HostPolicy, HostPolicy), (HostValue, HostValue));
+pub(super) type LaneMoments = ((Arc<HostPolicy>, Arc<HostPolicy>), (Arc<HostValue>, Arc<HostValue>));
 
 /// Every lane's moments on the host from the batched moment modules, one copy per tensor.
 fn moments_to_host(
@@ -108,7 +110,11 @@ fn moments_to_host(
 ) -> Vec<LaneMoments> {
     let (m_p, v_p) = (policy.0.to_host(), policy.1.to_host());
     let (m_v, v_v) = (value.0.to_host(lanes), value.1.to_host(lanes));
-    m_p.into_iter().zip(v_p).zip(m_v.into_iter().zip(v_v)).collect()
+    m_p.into_iter()
+        .zip(v_p)
+        .zip(m_v.into_iter().zip(v_v))
+        .map(|((m_p, v_p), (m_v, v_v))| ((Arc::new(m_p), Arc::new(v_p)), (Arc::new(m_v), Arc::new(v_v))))
+        .collect()
 }
 
 struct FiniteCheck(bool);
