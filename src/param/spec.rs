@@ -70,6 +70,11 @@ impl LogStd {
     pub fn is_output(&self) -> bool {
         *self == LogStd::Output
     }
+
+    /// Whether a policy of `distribution` holds its ln σ weights at 0 (a state-independent ln σ).
+    pub fn holds_weights(self, distribution: Distribution) -> bool {
+        distribution == Distribution::Gaussian && self == LogStd::Parameter
+    }
 }
 
 /// The output of a Gaussian policy that is ln σ.
@@ -115,7 +120,7 @@ impl ModelSpec {
 
     /// Whether the policy's ln σ weights are held at 0 (a state-independent ln σ).
     pub fn holds_ln_sigma_weights(&self) -> bool {
-        self.distribution == Distribution::Gaussian && self.log_std == LogStd::Parameter
+        self.log_std.holds_weights(self.distribution)
     }
 
     /// The initial policy: random parts drawn from `rng`; with `None`, a zero shell of the right

@@ -6,7 +6,7 @@ mod init_filter;
 use crate::backend::in_pool;
 use crate::bail_usage;
 use crate::config::{Budget, RunConfig};
-use crate::env::{Normalization, VecEnv};
+use crate::env::VecEnv;
 use crate::learn::{lockstep, Agent, Event, Lane, LaneParams, Next, OptimizerState, RolloutState, SB3_ADAM_EPSILON};
 use crate::param::{AnyPolicy, AnyValue};
 use crate::run::checkpoint::{self, RolloutResume};
@@ -367,19 +367,12 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                         .lane(position)
                         .map_err(anyhow::Error::from)
                         .and_then(|(params, finite)| {
-                            recorder.episode(stats, finite, |at| {
-                                Ok(Kept::Params {
-                                    params,
-                                    episodes: at.episodes,
-                                    normalization: normalization_of(lane),
-                                    resume: None,
-                                })
-                            })
+                            recorder.episode(stats, finite, |at| Ok(kept(lane, params, at, false)))
                         })
                 }
                 Event::Update(update) => recorder.update(lane.steps, update, |at| {
                     let (params, finite) = snapshot.lane(position)?;
-                    Ok(finite.then(|| kept_to_resume(lane, params, at)))
+                    Ok(finite.then(|| kept(lane, params, at, true)))
                 }),
             };
             let interrupted = match recorded {
@@ -430,24 +423,15 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                         } else {
                             return Next::Continue;
                         };
-                        let kept = snapshot
-                            .lane(position)
-                            .map_err(anyhow::Error::from)
-                            .and_then(|(params, finite)| {
-                                recorder.keep_final(finite, |at| {
-                                    Ok(if interrupted {
-                                        kept_to_resume(lane, params, at)
-                                    } else {
-                                        Kept::Params {
-                                            params,
-                                            episodes: at.episodes,
-                                            normalization: normalization_of(lane),
-                                            resume: None,
-                                        }
-                                    })
-                                })
-                            });
-                        if let Err(e) = kept {
+                        // An interrupted run keeps what it needs to resume.
+                        let finals =
+                            snapshot
+                                .lane(position)
+                                .map_err(anyhow::Error::from)
+                                .and_then(|(params, finite)| {
+                                    recorder.keep_final(finite, |at| Ok(kept(lane, params, at, interrupted)))
+                                });
+                        if let Err(e) = finals {
                             results[id] = Some(Err(e));
                             recorders[id] = None;
                             return Next::Leave;
@@ -466,24 +450,20 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
     finished(results)
 }
 
-/// A rollout lane's parameters with all it needs to resume from them, between rollouts.
-fn kept_to_resume(lane: &Lane, params: LaneParams, at: Counts) -> Kept {
+/// A lane's parameters as its records keep them, with a normalised lane's statistics and, to
+/// `resume` from them (a rollout lane between rollouts), its environments and episodes.
+fn kept(lane: &Lane, params: LaneParams, at: Counts, resume: bool) -> Kept {
     Kept::Params {
         params,
         episodes: at.episodes,
-        normalization: normalization_of(lane),
-        resume: Some(RolloutResume {
+        normalization: lane.vector.as_ref().and_then(VecEnv::normalization).cloned(),
+        resume: resume.then(|| RolloutResume {
             timesteps: lane.steps,
             updates: at.updates,
             lane: lane.rollout_state().expect("a rollout lane keeps its state").clone(),
             vector: lane.vector.as_ref().expect("a rollout lane has its vector").state(),
         }),
     }
-}
-
-/// A normalised lane's statistics as they stand, to keep beside its parameters.
-fn normalization_of(lane: &Lane) -> Option<Normalization> {
-    lane.vector.as_ref().and_then(VecEnv::normalization).cloned()
 }
 
 fn finished(results: Vec<Option<Result<Summary>>>) -> Vec<Result<Summary>> {

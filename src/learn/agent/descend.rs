@@ -5,7 +5,7 @@ use super::loss::Loss;
 use super::store::Params;
 use super::Agent;
 use crate::learn::optim::{Grads, LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
-use crate::param::{Distribution, LogStd, LN_SIGMA_OUTPUT};
+use crate::param::LN_SIGMA_OUTPUT;
 use burn::module::Module;
 use burn::module::ParamId;
 use burn::optim::{GradientsParams, ModuleOptimizer};
@@ -94,7 +94,7 @@ impl Agent {
     pub(super) fn descend(&mut self, loss: Loss, live: &[bool]) {
         let t0 = Instant::now();
         let mut grads = loss.backward();
-        if self.form.distribution == Distribution::Gaussian && self.form.log_std == LogStd::Parameter {
+        if self.form.log_std.holds_weights(self.form.distribution) {
             // ln σ is the bias alone: its weights never move.
             match self.params.as_ref().expect("params") {
                 Params::One { policy, .. } => policy.hold_output_weights(&mut grads, LN_SIGMA_OUTPUT),
