@@ -60,10 +60,19 @@ pub struct VecEnv {
 impl VecEnv {
     /// Reset every copy in `envs` (at least one, all of one environment) into its first episode.
     pub fn new(envs: Vec<Box<dyn Env>>, seed: u64) -> Self {
+        let mut vec_env = VecEnv::unstarted(envs, seed);
+        for i in 0..vec_env.len() {
+            vec_env.reset(i);
+        }
+        vec_env
+    }
+
+    /// The copies in `envs` before any has begun an episode.
+    fn unstarted(envs: Vec<Box<dyn Env>>, seed: u64) -> Self {
         assert!(!envs.is_empty(), "a vector of environments has at least one");
         let dim = envs[0].observation_dim();
         let n = envs.len();
-        let mut vec_env = VecEnv {
+        VecEnv {
             envs,
             seed,
             begun: vec![0; n],
@@ -71,11 +80,7 @@ impl VecEnv {
             dim,
             obs: vec![0.0; n * dim],
             normalizer: None,
-        };
-        for i in 0..n {
-            vec_env.reset(i);
         }
-        vec_env
     }
 
     /// Normalise the observations and rewards as `VecNormalize` does, the returns discounted by
@@ -128,17 +133,9 @@ impl VecEnv {
                 state.begun.len()
             ));
         }
-        let dim = envs[0].observation_dim();
-        let n = envs.len();
-        let mut vec_env = VecEnv {
-            envs,
-            seed,
-            begun: state.begun.iter().map(|b| b - 1).collect(),
-            taken: vec![Vec::new(); n],
-            dim,
-            obs: vec![0.0; n * dim],
-            normalizer: None,
-        };
+        let mut vec_env = VecEnv::unstarted(envs, seed);
+        // Each copy's episode in progress is the one before the count it saved.
+        vec_env.begun = state.begun.iter().map(|b| b - 1).collect();
         for (i, actions) in state.taken.into_iter().enumerate() {
             vec_env.reset(i);
             for &action in &actions {
@@ -151,7 +148,7 @@ impl VecEnv {
             vec_env.write_obs(i);
         }
         if let Some(normalizer) = state.normalizer {
-            if normalizer.stats.obs.mean.len() != dim {
+            if normalizer.stats.obs.mean.len() != vec_env.dim {
                 return Err("the saved normalisation is for another observation".into());
             }
             let mut seen = vec![0.0; vec_env.obs.len()];
