@@ -53,7 +53,12 @@ fn assert_one_line_error(o: &Output, code: i32, mentions: &str) {
 
 /// episodes.csv without its wall-clock column.
 pub fn episodes_without_wall_clock(dir: &Path) -> String {
-    let text = std::fs::read_to_string(dir.join("episodes.csv")).expect("episodes.csv");
+    csv_without_wall_clock(&dir.join("episodes.csv"))
+}
+
+/// A record file (`episodes.csv`, `updates.csv`) without its last column, the wall clock.
+pub fn csv_without_wall_clock(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).expect("a record file");
     text.lines()
         .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
         .collect::<Vec<_>>()

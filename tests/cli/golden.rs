@@ -351,6 +351,76 @@ const STUDY_AND_BOOK: &[Case] = &[
     ),
 ];
 
+/// The algorithms shaped by rollouts: their updates.csv is in the digest too.
+const ROLLOUTS: &[Case] = &[
+    (
+        "a2c-cartpole-rmsprop",
+        &[
+            "--algo",
+            "a2c",
+            "--envs",
+            "4",
+            "--max-steps",
+            "500",
+            "--timesteps",
+            "3000",
+        ],
+    ),
+    (
+        "a2c-acrobot-normalize-adam-linear-rate",
+        &[
+            "--algo",
+            "a2c",
+            "--env",
+            "acrobot",
+            "--envs",
+            "4",
+            "--max-steps",
+            "40",
+            "--normalize",
+            "--normalize-advantage",
+            "--optimizer",
+            "adam",
+            "--learning-rate",
+            "lin_0.001",
+            "--gae-lambda",
+            "0.9",
+            "--ent-coef",
+            "0.01",
+            "--n-steps",
+            "8",
+            "--timesteps",
+            "2000",
+        ],
+    ),
+    (
+        "a2c-pendulum-log-std-parameter",
+        &[
+            "--algo",
+            "a2c",
+            "--env",
+            "pendulum",
+            "--envs",
+            "2",
+            "--timesteps",
+            "2000",
+        ],
+    ),
+    (
+        "a2c-flex-cartpole",
+        &[
+            "--backend",
+            "flex",
+            "--algo",
+            "a2c",
+            "--envs",
+            "2",
+            "--timesteps",
+            "2000",
+        ],
+    ),
+];
+
 const FLEX: &[Case] = &[
     (
         "flex-reinforce-mlp-adam",
@@ -460,6 +530,26 @@ const BATCHES: &[Case] = &[
         ],
     ),
     (
+        "batch-a2c-normalize",
+        &[
+            "--algo",
+            "a2c",
+            "--envs",
+            "2",
+            "--normalize",
+            "--alpha-theta",
+            "7e-4,1e-3",
+            "--seeds",
+            "0..2",
+            "--timesteps",
+            "1500",
+            "--vectorise",
+            "4",
+            "--jobs",
+            "1",
+        ],
+    ),
+    (
         "batch-flex-reinforce-mlp-episode",
         &[
             "--backend",
@@ -503,6 +593,11 @@ fn golden_study_and_book() {
 }
 
 #[test]
+fn golden_rollouts() {
+    check("rollouts", &train_all(ROLLOUTS));
+}
+
+#[test]
 fn golden_flex() {
     check("flex", &train_all(FLEX));
 }
@@ -541,14 +636,23 @@ fn train_all(cases: &[Case]) -> Vec<(String, String)> {
         .collect()
 }
 
-/// `episodes=… summary=… params=…` of one run folder.
+/// `episodes=… summary=… params=…` of one run folder, and ` updates=…` where it has an
+/// `updates.csv` (a rollout algorithm's).
 fn digest(dir: &Path) -> String {
-    format!(
+    let mut digest = format!(
         "episodes={:016x} summary={:016x} params={:016x}",
         checkpoint::fnv1a(episodes_without_wall_clock(dir).as_bytes()),
         checkpoint::fnv1a(summary_numbers(dir).as_bytes()),
         checkpoint::fnv1a(&parameter_bits(&dir.join("checkpoint.pgrad"))),
-    )
+    );
+    if dir.join("updates.csv").exists() {
+        let _ = write!(
+            digest,
+            " updates={:016x}",
+            checkpoint::fnv1a(csv_without_wall_clock(&dir.join("updates.csv")).as_bytes())
+        );
+    }
+    digest
 }
 
 /// What `summary.json` says that depends only on config and seed, one `key=value` per line in a
