@@ -114,7 +114,7 @@ pub struct SettingsArgs {
     pub env: EnvKind,
     #[arg(long, value_parser = choice::<Algo>(), default_value = "reinforce")]
     pub algo: Algo,
-    /// Parameterisation of both policy and value [default: linear; mlp for a2c].
+    /// Parameterisation of both policy and value [default: linear; mlp for a2c and ppo].
     #[arg(long, value_parser = choice::<ParamKind>())]
     pub param: Option<ParamKind>,
     /// Policy parameterisation (overrides --param).
@@ -125,8 +125,8 @@ pub struct SettingsArgs {
     #[arg(long, value_parser = choice::<Distribution>())]
     pub distribution: Option<Distribution>,
     /// A Gaussian network's ln σ: its second output, ln σ(s, θ), or one parameter initialised at
-    /// 0, whatever the state (Stable-Baselines3's log_std) [default: parameter for a2c, output
-    /// for the others].
+    /// 0, whatever the state (Stable-Baselines3's log_std) [default: parameter for a2c and ppo,
+    /// output for the others].
     #[arg(long, value_parser = choice::<LogStd>())]
     pub log_std: Option<LogStd>,
     /// Value parameterisation (overrides --param).
@@ -152,47 +152,67 @@ pub struct SettingsArgs {
     #[arg(long, value_parser = choice::<ValueInput>(), default_value = "obs")]
     pub value_input: ValueInput,
     /// Discount γ in [0, 1] [default: 0.99; 1 on the short corridor, as in the book; 0.99 for
-    /// a2c everywhere, as Stable-Baselines3].
+    /// a2c and ppo everywhere, as Stable-Baselines3].
     #[arg(long, allow_negative_numbers = true)]
     pub gamma: Option<f64>,
     /// The budget of reinforce and actor-critic, in episodes [default: 500].
     #[arg(long, allow_negative_numbers = true)]
     pub episodes: Option<usize>,
-    /// The budget of a2c, in environment steps over all its environments (the last rollout is
+    /// The budget of a2c and ppo, in environment steps over all its environments (the last rollout is
     /// finished) [default: 100000].
     #[arg(long, value_parser = parse_count, allow_negative_numbers = true)]
     pub timesteps: Option<u64>,
-    /// a2c: environments stepped in lock-step, each with its own reset stream [default: 1].
+    /// a2c, ppo: environments stepped in lock-step, each with its own reset stream [default: 1].
     #[arg(long, allow_negative_numbers = true)]
     pub envs: Option<usize>,
-    /// a2c: steps of each environment per rollout [default: 5].
+    /// a2c, ppo: steps of each environment per rollout [default: 5; 2048 for ppo].
     #[arg(long, allow_negative_numbers = true)]
     pub n_steps: Option<usize>,
-    /// a2c: GAE's λ in [0, 1] (1: n-step returns; 0: one-step TD) [default: 1].
+    /// a2c, ppo: GAE's λ in [0, 1] (1: n-step returns; 0: one-step TD) [default: 1; 0.95 for
+    /// ppo].
     #[arg(long, allow_negative_numbers = true)]
     pub gae_lambda: Option<f64>,
-    /// a2c: the entropy bonus's weight [default: 0].
+    /// a2c, ppo: the entropy bonus's weight [default: 0].
     #[arg(long, allow_negative_numbers = true)]
     pub ent_coef: Option<f64>,
-    /// a2c: the value loss's weight [default: 0.5].
+    /// a2c, ppo: the value loss's weight [default: 0.5].
     #[arg(long, allow_negative_numbers = true)]
     pub vf_coef: Option<f64>,
-    /// a2c: clip each update's global gradient norm (policy and value together) at this
+    /// a2c, ppo: clip each gradient step's global norm (policy and value together) at this
     /// [default: 0.5].
     #[arg(long, allow_negative_numbers = true)]
     pub max_grad_norm: Option<f64>,
-    /// a2c: normalise the advantages over each update's batch.
-    #[arg(long)]
-    pub normalize_advantage: bool,
-    /// a2c: normalise observations (running mean and variance, clipped at ±10) and rewards (by
+    /// a2c, ppo: normalise the advantages over each update's batch (PPO's: each minibatch of
+    /// more than one sample); `--normalize-advantage false` turns it off [default: off for a2c,
+    /// on for ppo].
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_parser = clap::value_parser!(bool))]
+    pub normalize_advantage: Option<bool>,
+    /// a2c, ppo: normalise observations (running mean and variance, clipped at ±10) and rewards (by
     /// the running standard deviation of the discounted return, clipped at ±10) as
     /// Stable-Baselines3's VecNormalize does; the statistics are saved with the checkpoint.
     #[arg(long)]
     pub normalize: bool,
-    /// a2c: the learning rate of its one optimiser, constant (0.0007) or linear to 0 over the
-    /// budget as the zoo writes it (lin_0.0007) [default: 0.0007].
-    #[arg(long, value_parser = parse_learning_rate, allow_negative_numbers = true)]
+    /// a2c, ppo: the learning rate of its one optimiser, constant (0.0007) or linear to 0 over
+    /// the budget as the zoo writes it (lin_0.0007) [default: 0.0007 for a2c, 0.0003 for ppo].
+    #[arg(long, value_parser = parse_schedule, allow_negative_numbers = true)]
     pub learning_rate: Option<(f64, Schedule)>,
+    /// ppo: samples per gradient step; each epoch's last minibatch may be short [default: 64].
+    #[arg(long, allow_negative_numbers = true)]
+    pub batch_size: Option<usize>,
+    /// ppo: passes over each rollout [default: 10].
+    #[arg(long, allow_negative_numbers = true)]
+    pub n_epochs: Option<usize>,
+    /// ppo: ε of the clipped surrogate, constant (0.2) or linear to 0 over the budget (lin_0.2)
+    /// [default: 0.2].
+    #[arg(long, value_parser = parse_schedule, allow_negative_numbers = true)]
+    pub clip_range: Option<(f64, Schedule)>,
+    /// ppo: clip each value prediction to ± this around the rollout's [default: no clipping].
+    #[arg(long, allow_negative_numbers = true)]
+    pub clip_range_vf: Option<f64>,
+    /// ppo: stop training on a rollout once a minibatch's approx_kl exceeds 1.5 × this, checked
+    /// before each step [default: no limit].
+    #[arg(long, allow_negative_numbers = true)]
+    pub target_kl: Option<f64>,
     /// Episode cap (a time limit: truncation, not termination) [default: the environment's: 200
     /// CartPole, 500 Acrobot, 1000 short corridor, 200 MountainCar, 999 MountainCarContinuous,
     /// 200 Pendulum].
@@ -214,15 +234,15 @@ pub struct SettingsArgs {
     /// Actor-critic: decay λ^w of the value's eligibility trace, in [0, 1] [default: 0, one-step].
     #[arg(long, allow_negative_numbers = true)]
     pub lambda_w: Option<f64>,
-    /// [default: sgd; with --profile study, adam for networks; rmsprop for a2c]
+    /// [default: sgd; with --profile study, adam for networks; rmsprop for a2c; adam for ppo]
     #[arg(long, value_parser = choice::<OptimizerKind>())]
     pub optimizer: Option<OptimizerKind>,
-    /// The networks' nonlinearity after each hidden layer [default: relu; tanh for a2c].
+    /// The networks' nonlinearity after each hidden layer [default: relu; tanh for a2c and ppo].
     #[arg(long, value_parser = choice::<Activation>())]
     pub activation: Option<Activation>,
     /// How the networks' layers start: Xavier-uniform with zero biases, or orthogonal with zero
     /// biases and Stable-Baselines3's gains (√2 hidden, 0.01 the policy's output, 1 the value's)
-    /// [default: xavier; orthogonal for a2c].
+    /// [default: xavier; orthogonal for a2c and ppo].
     #[arg(long, value_parser = choice::<Init>())]
     pub init: Option<Init>,
     /// Floor π at ε for acting and in ∇ln π, as the book's authors' short-corridor code does
@@ -271,8 +291,8 @@ fn parse_count(s: &str) -> Result<u64, String> {
     Ok(x as u64)
 }
 
-/// A learning rate and its schedule: 0.0007 (constant) or lin_0.0007 (linear to 0).
-fn parse_learning_rate(s: &str) -> Result<(f64, Schedule), String> {
+/// A quantity and its schedule over the run: 0.0007 (constant) or lin_0.0007 (linear to 0).
+fn parse_schedule(s: &str) -> Result<(f64, Schedule), String> {
     let (schedule, value) = match s.trim().strip_prefix("lin_") {
         Some(rest) => (Schedule::Linear, rest),
         None => (Schedule::Constant, s.trim()),
@@ -281,7 +301,7 @@ fn parse_learning_rate(s: &str) -> Result<(f64, Schedule), String> {
 }
 
 impl SettingsArgs {
-    /// The parameterisation of both modules unless one is given: linear, or networks for a2c.
+    /// The parameterisation of both modules unless one is given: linear, or networks for a2c and ppo.
     fn param(&self) -> ParamKind {
         self.param.unwrap_or(if self.algo.is_rollout() {
             ParamKind::Mlp
@@ -338,7 +358,9 @@ impl SettingsArgs {
             });
         }
         let (alpha_theta, alpha_w) = if rollout {
-            let lr = alpha_theta.or(self.learning_rate.map(|(lr, _)| lr)).unwrap_or(7e-4);
+            let lr = alpha_theta
+                .or(self.learning_rate.map(|(lr, _)| lr))
+                .unwrap_or(self.algo.default_learning_rate());
             (lr, lr)
         } else {
             (alpha_theta.unwrap_or(0.01), alpha_w.unwrap_or(0.001))
@@ -394,9 +416,15 @@ impl SettingsArgs {
             ent_coef: self.ent_coef,
             vf_coef: self.vf_coef,
             max_grad_norm: self.max_grad_norm,
-            normalize_advantage: self.normalize_advantage.then_some(true),
+            normalize_advantage: self.normalize_advantage,
             normalize: self.normalize.then_some(true),
             lr_schedule: self.learning_rate.map(|(_, schedule)| schedule),
+            batch_size: self.batch_size,
+            n_epochs: self.n_epochs,
+            clip_range: self.clip_range.map(|(eps, _)| eps),
+            clip_schedule: self.clip_range.map(|(_, schedule)| schedule),
+            clip_range_vf: self.clip_range_vf,
+            target_kl: self.target_kl,
             seed,
             backend: self.backend,
             study,
@@ -408,12 +436,13 @@ impl SettingsArgs {
 /// When a run writes resumable checkpoints while it trains (none of this changes results).
 #[derive(clap::Args, Debug, Clone)]
 pub struct CheckpointArgs {
-    /// Also write a resumable checkpoint every N episodes, or for a2c every N environment steps
+    /// Also write a resumable checkpoint every N episodes, or for a2c and ppo every N environment
+    /// steps
     /// (a run killed outright resumes from its last one) [default: only by wall time].
     #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub checkpoint_every: Option<usize>,
     /// Write a resumable checkpoint at least every M minutes of a run's wall time (0 = after
-    /// every episode, or for a2c every update).
+    /// every episode, or for a2c and ppo every update).
     #[arg(long, default_value_t = 5.0, value_parser = non_negative, allow_negative_numbers = true)]
     pub checkpoint_minutes: f64,
 }
@@ -441,7 +470,7 @@ pub struct TrainArgs {
     /// and 3 for actor-critic].
     #[arg(long, allow_negative_numbers = true)]
     pub fourier_order: Option<usize>,
-    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12) [default: 0.01; a2c: see --learning-rate].
+    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12) [default: 0.01; a2c, ppo: see --learning-rate].
     #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
     pub alpha_theta: Option<f64>,
     /// Value step size α_w [default: 0.001].
@@ -460,7 +489,7 @@ pub struct TrainArgs {
     #[arg(long, conflicts_with_all = ["out", "force"])]
     pub resume: Option<PathBuf>,
     /// Stop after N episodes of this session exactly as Ctrl-C would (exit 130; continue with
-    /// --resume): for schedulers that grant time slots. a2c stops at the end of the rollout in
+    /// --resume): for schedulers that grant time slots. a2c and ppo stop at the end of the rollout in
     /// which the N-th episode ended.
     #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
     pub pause_after: Option<usize>,
@@ -576,7 +605,7 @@ impl SweepArgs {
         // A rollout algorithm's α_θ is its learning rate (α_w follows it).
         let alpha_theta = match (self.settings.algo.is_rollout(), self.settings.learning_rate) {
             (true, Some((lr, _))) => lr,
-            (true, None) => 7e-4,
+            (true, None) => self.settings.algo.default_learning_rate(),
             (false, _) => 0.01,
         };
         Grid {

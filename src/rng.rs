@@ -25,6 +25,8 @@ pub enum Stream {
     Reset = 6,
     /// Rollout `index` of a run shaped by rollouts: its action samples.
     Rollout = 7,
+    /// Rollout `index`'s minibatches (PPO): each epoch's permutation of its samples, in turn.
+    Minibatch = 8,
 }
 
 /// The ChaCha12 stream keyed by `(seed, purpose, index)`.

@@ -6,7 +6,7 @@ use super::study::facts;
 use super::{RunConfig, ValueInput, FLEX_EXACT_ROWS};
 use crate::backend::Backend;
 use crate::env::EnvKind;
-use crate::learn::{A2c, ActorCritic, Behaviour, Learner, PolicyForm, Reinforce, Truncation, UpdateMode};
+use crate::learn::{A2c, ActorCritic, Behaviour, Learner, PolicyForm, Ppo, Reinforce, Truncation, UpdateMode};
 use crate::param::{FourierBasis, Init, MlpSpec, ModelSpec, PolicySpec, ValueSpec};
 
 /// The Fourier basis `fourier` describes on `env` (the study's scaling with `study_fourier`); a
@@ -130,6 +130,7 @@ impl RunConfig {
                 lambda_w,
             }),
             Algorithm::A2c(ref rollout) => Box::new(A2c::new(rollout.clone(), self.max_steps)),
+            Algorithm::Ppo(ref ppo) => Box::new(Ppo::new(ppo.clone(), self.max_steps)),
         }
     }
 
@@ -141,7 +142,7 @@ impl RunConfig {
                 truncation,
                 gamma_t,
             } => Some(self.reinforce_with(update, truncation, gamma_t)),
-            Algorithm::ActorCritic { .. } | Algorithm::A2c(_) => None,
+            Algorithm::ActorCritic { .. } | Algorithm::A2c(_) | Algorithm::Ppo(_) => None,
         }
     }
 

@@ -6,13 +6,13 @@
 use super::sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 use super::validate::{check_fourier_order, check_hidden, out_of_range};
 use super::{
-    Algo, ConfigError, ParamKind, PolicyFeatures, RunConfig, Study, ValueInput, DEFAULT_FOURIER_ORDER, MAX_ENVS,
-    MAX_N_STEPS,
+    Algo, ConfigError, ParamKind, PolicyFeatures, RunConfig, Study, ValueInput, DEFAULT_FOURIER_ORDER, MAX_BATCH_SIZE,
+    MAX_ENVS, MAX_EPOCHS, MAX_N_STEPS,
 };
 use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;
-use crate::learn::{OptimizerKind, Rollout, Schedule, Truncation, UpdateMode};
+use crate::learn::{OptimizerKind, PpoSettings, Rollout, Schedule, Truncation, UpdateMode};
 use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 use serde::{Deserialize, Serialize};
 
@@ -119,6 +119,19 @@ pub struct Given {
     /// How the step size α_θ (a rollout algorithm's learning rate) moves over the run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lr_schedule: Option<Schedule>,
+    /// PPO only: its settings, with Stable-Baselines3's names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub batch_size: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub n_epochs: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_range: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_schedule: Option<Schedule>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_range_vf: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_kl: Option<f64>,
     pub seed: u64,
     pub backend: Backend,
     /// The study's implementation choices this run makes (none: the book; left out of
@@ -254,8 +267,37 @@ impl Given {
                 return Err(out_of_range(flag, "a finite number ≥ 0", c));
             }
         }
-        if let Some(c) = self.max_grad_norm.filter(|c| !(c.is_finite() && *c > 0.0)) {
-            return Err(out_of_range("max-grad-norm", "a finite number > 0", c));
+        for (flag, c) in [
+            ("max-grad-norm", self.max_grad_norm),
+            ("clip-range", self.clip_range),
+            ("clip-range-vf", self.clip_range_vf),
+            ("target-kl", self.target_kl),
+        ] {
+            if let Some(c) = c.filter(|c| !(c.is_finite() && *c > 0.0)) {
+                return Err(out_of_range(flag, "a finite number > 0", c));
+            }
+        }
+        if let Some(b) = self.batch_size.filter(|&b| b == 0 || b > MAX_BATCH_SIZE) {
+            return Err(out_of_range("batch-size", format!("between 1 and {MAX_BATCH_SIZE}"), b));
+        }
+        if let Some(e) = self.n_epochs.filter(|&e| e == 0 || e > MAX_EPOCHS) {
+            return Err(out_of_range("n-epochs", format!("between 1 and {MAX_EPOCHS}"), e));
+        }
+        let ppo_only = [
+            ("batch-size", self.batch_size.is_some()),
+            ("n-epochs", self.n_epochs.is_some()),
+            ("clip-range", self.clip_range.is_some() || self.clip_schedule.is_some()),
+            ("clip-range-vf", self.clip_range_vf.is_some()),
+            ("target-kl", self.target_kl.is_some()),
+        ];
+        if self.algo != Algo::Ppo {
+            if let Some((flag, _)) = ppo_only.iter().find(|(_, given)| *given) {
+                return Err(out_of_range(
+                    flag,
+                    format!("left out for {}: it is a setting of ppo", self.algo.name()),
+                    "given",
+                ));
+            }
         }
         if self.algo.is_rollout() {
             let episodic = [
@@ -287,7 +329,7 @@ impl Given {
             Some((flag, _)) => Err(out_of_range(
                 flag,
                 format!(
-                    "left out for {}: it is a setting of the rollout algorithms (a2c)",
+                    "left out for {}: it is a setting of the rollout algorithms (a2c, ppo)",
                     self.algo.name()
                 ),
                 "given",
@@ -345,6 +387,26 @@ impl Given {
                 normalize_advantage: self.normalize_advantage.unwrap_or(false),
                 normalize: self.normalize.unwrap_or(false),
                 lr_schedule: self.lr_schedule.unwrap_or_default(),
+            }),
+            // Stable-Baselines3's PPO defaults.
+            Algo::Ppo => Algorithm::Ppo(PpoSettings {
+                rollout: Rollout {
+                    envs: self.envs.unwrap_or(1),
+                    n_steps: self.n_steps.unwrap_or(2048),
+                    gae_lambda: self.gae_lambda.unwrap_or(0.95),
+                    ent_coef: self.ent_coef.unwrap_or(0.0),
+                    vf_coef: self.vf_coef.unwrap_or(0.5),
+                    max_grad_norm: self.max_grad_norm.unwrap_or(0.5),
+                    normalize_advantage: self.normalize_advantage.unwrap_or(true),
+                    normalize: self.normalize.unwrap_or(false),
+                    lr_schedule: self.lr_schedule.unwrap_or_default(),
+                },
+                batch_size: self.batch_size.unwrap_or(64),
+                n_epochs: self.n_epochs.unwrap_or(10),
+                clip_range: self.clip_range.unwrap_or(0.2),
+                clip_schedule: self.clip_schedule.unwrap_or_default(),
+                clip_range_vf: self.clip_range_vf,
+                target_kl: self.target_kl,
             }),
         };
         let policy = match self.policy {

@@ -14,6 +14,8 @@ pub enum Algo {
     ActorCritic,
     /// Advantage actor-critic on rollouts of N environments, as Stable-Baselines3 runs it.
     A2c,
+    /// Proximal policy optimisation (clipped surrogate) on rollouts, as Stable-Baselines3 runs it.
+    Ppo,
 }
 
 impl Algo {
@@ -22,13 +24,22 @@ impl Algo {
             Algo::Reinforce => "reinforce",
             Algo::ActorCritic => "actor-critic",
             Algo::A2c => "a2c",
+            Algo::Ppo => "ppo",
         }
     }
 
     /// Shaped by rollouts of N environments, its budget counted in environment steps (not in
     /// episodes).
     pub fn is_rollout(self) -> bool {
-        self == Algo::A2c
+        matches!(self, Algo::A2c | Algo::Ppo)
+    }
+
+    /// The learning rate of a rollout algorithm when none is given (Stable-Baselines3's).
+    pub fn default_learning_rate(self) -> f64 {
+        match self {
+            Algo::Ppo => 3e-4,
+            _ => 7e-4,
+        }
     }
 }
 
@@ -90,7 +101,7 @@ impl Choices for Baseline {
 }
 
 impl Choices for Algo {
-    const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic, Algo::A2c];
+    const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic, Algo::A2c, Algo::Ppo];
 }
 
 impl Choices for Distribution {

@@ -36,6 +36,9 @@ pub const MAX_TIMESTEPS: u64 = 10_000_000_000;
 /// Environments of one run, and steps of each per rollout.
 pub const MAX_ENVS: usize = 1024;
 pub const MAX_N_STEPS: usize = 1_000_000;
+/// PPO's minibatch size and passes per rollout.
+pub const MAX_BATCH_SIZE: usize = 1_000_000;
+pub const MAX_EPOCHS: usize = 10_000;
 pub const MAX_STEPS_LIMIT: usize = 1_000_000;
 /// Largest coupled Fourier basis: (M + 1)ⁿ features cost that many cosines per value call.
 pub const MAX_FOURIER_FEATURES: usize = 100_000;
@@ -118,7 +121,7 @@ impl RunConfig {
         match algo {
             Algo::Reinforce => Hidden::one(128),
             Algo::ActorCritic => Hidden::one(study::facts::actor_critic_hidden(env)),
-            Algo::A2c => Hidden(vec![64, 64]),
+            Algo::A2c | Algo::Ppo => Hidden(vec![64, 64]),
         }
     }
 
@@ -180,7 +183,7 @@ impl RunConfig {
     pub fn lambdas(&self) -> Option<(f64, f64)> {
         match self.algo {
             Algorithm::ActorCritic { lambda_theta, lambda_w } => Some((lambda_theta, lambda_w)),
-            Algorithm::Reinforce { .. } | Algorithm::A2c(_) => None,
+            Algorithm::Reinforce { .. } | Algorithm::A2c(_) | Algorithm::Ppo(_) => None,
         }
     }
 
@@ -328,6 +331,12 @@ pub(crate) fn test_given(policy: ParamKind, value: ParamKind) -> Given {
         normalize_advantage: None,
         normalize: None,
         lr_schedule: None,
+        batch_size: None,
+        n_epochs: None,
+        clip_range: None,
+        clip_schedule: None,
+        clip_range_vf: None,
+        target_kl: None,
         seed: 3,
         backend: Backend::Ndarray,
         study: Default::default(),

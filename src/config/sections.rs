@@ -4,7 +4,7 @@
 //! the value's step size with the value.
 
 use super::{Algo, ParamKind, PolicyFeatures, ValueInput};
-use crate::learn::{Rollout, Truncation, UpdateMode};
+use crate::learn::{PpoSettings, Rollout, Truncation, UpdateMode};
 use crate::param::{Activation, FourierKind, Hidden, Init};
 use serde::{Deserialize, Serialize};
 
@@ -29,6 +29,9 @@ pub enum Algorithm {
     /// A2C: one update per rollout of n steps × N environments (its step size is α_θ, shared
     /// by the value).
     A2c(Rollout),
+    /// PPO: n_epochs passes over each rollout in minibatches, with the clipped surrogate (its
+    /// step size is α_θ, shared by the value).
+    Ppo(PpoSettings),
 }
 
 impl Algorithm {
@@ -37,6 +40,7 @@ impl Algorithm {
             Algorithm::Reinforce { .. } => Algo::Reinforce,
             Algorithm::ActorCritic { .. } => Algo::ActorCritic,
             Algorithm::A2c(_) => Algo::A2c,
+            Algorithm::Ppo(_) => Algo::Ppo,
         }
     }
 
@@ -44,7 +48,16 @@ impl Algorithm {
     pub fn rollout(&self) -> Option<&Rollout> {
         match self {
             Algorithm::A2c(rollout) => Some(rollout),
+            Algorithm::Ppo(ppo) => Some(&ppo.rollout),
             Algorithm::Reinforce { .. } | Algorithm::ActorCritic { .. } => None,
+        }
+    }
+
+    /// PPO's own settings.
+    pub fn ppo(&self) -> Option<&PpoSettings> {
+        match self {
+            Algorithm::Ppo(ppo) => Some(ppo),
+            _ => None,
         }
     }
 }

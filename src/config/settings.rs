@@ -206,6 +206,52 @@ pub const SETTINGS: &[Setting] = &[
         in_folder: NONE,
     },
     Setting {
+        table: Some("batch_size"),
+        legend: Some("batch="),
+        always: false,
+        folder: None,
+        shown: |c| c.algo.ppo().map(|p| p.batch_size.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("n_epochs"),
+        legend: Some("epochs="),
+        always: false,
+        folder: None,
+        shown: |c| c.algo.ppo().map(|p| p.n_epochs.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("clip_range"),
+        legend: Some("clip="),
+        always: false,
+        folder: None,
+        // As the zoo writes it: 0.2, or lin_0.2 for a linear schedule.
+        shown: |c| {
+            c.algo.ppo().map(|p| match p.clip_schedule {
+                crate::learn::Schedule::Constant => p.clip_range.to_string(),
+                crate::learn::Schedule::Linear => format!("lin_{}", p.clip_range),
+            })
+        },
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("clip_range_vf"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| c.algo.ppo().and_then(|p| p.clip_range_vf).map(|v| v.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
+        table: Some("target_kl"),
+        legend: None,
+        always: false,
+        folder: None,
+        shown: |c| c.algo.ppo().and_then(|p| p.target_kl).map(|v| v.to_string()),
+        in_folder: NONE,
+    },
+    Setting {
         table: Some("cap"),
         legend: None,
         always: false,

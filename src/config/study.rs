@@ -174,7 +174,11 @@ impl Profile {
             // The study ran no rollout algorithm: both profiles take Stable-Baselines3's.
             return ProfileDefaults {
                 study: Study::default(),
-                optimizer: crate::learn::OptimizerKind::Rmsprop,
+                optimizer: if algo == Algo::Ppo {
+                    crate::learn::OptimizerKind::Adam
+                } else {
+                    crate::learn::OptimizerKind::Rmsprop
+                },
                 hidden: super::RunConfig::default_hidden(algo, env),
                 fourier_order: super::DEFAULT_FOURIER_ORDER,
             };

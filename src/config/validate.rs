@@ -142,9 +142,9 @@ impl RunConfig {
                 "value for actor-critic (its critic is the value)",
                 "none",
             )),
-            Algorithm::A2c(_) => Err(out_of_range(
+            Algorithm::A2c(_) | Algorithm::Ppo(_) => Err(out_of_range(
                 "baseline",
-                "value for a2c (its critic is the value)",
+                format!("value for {} (its critic is the value)", self.algo_kind().name()),
                 "none",
             )),
             Algorithm::Reinforce {

@@ -105,6 +105,7 @@ impl Learner for A2c {
                 grad_norm: None,
                 learning_rate: agent.alpha_theta(l) * scale,
                 diverged: false,
+                clipping: None,
             };
             let finite = [update.policy_loss, update.value_loss, update.entropy]
                 .iter()

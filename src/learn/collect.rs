@@ -136,6 +136,11 @@ pub(crate) fn collect(rollout: &Rollout, cut_rows: usize, agent: &mut Agent, lan
 }
 
 impl Collected {
+    /// Lane `l`'s rollouts before this one (this one's index in its streams).
+    pub(crate) fn rollout_index(&self, l: usize) -> u64 {
+        self.states[l].rollouts
+    }
+
     /// Â and G = Â + v̂ of every row, environment by environment, from `v_host`, the value of
     /// every row as the learner evaluated it; the bootstraps (the next rollout's first
     /// observations, the cut ones) are evaluated here, untracked.

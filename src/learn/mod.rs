@@ -21,6 +21,7 @@ pub mod lanes;
 mod on_policy;
 mod optim;
 mod pi;
+mod ppo;
 mod reinforce;
 pub mod rollout;
 mod score;
@@ -36,6 +37,7 @@ pub use lanes::{cosine_scale, lockstep, Event, Lane, Next, Snapshot};
 pub use on_policy::{Rollout, RolloutState, Schedule};
 pub use optim::{OptimizerKind, OptimizerState, SB3_ADAM_EPSILON};
 pub use pi::Pi;
+pub use ppo::{approx_kl, minibatches, surrogate, Ppo, PpoSettings, Surrogate};
 pub use reinforce::{returns, Reinforce, Truncation, UpdateMode};
 pub use score::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights, neg_score_weights};
 use serde::{Deserialize, Serialize};
@@ -135,6 +137,19 @@ pub struct UpdateStats {
     pub learning_rate: f64,
     /// A loss or statistic was NaN or infinite: the run cannot go on.
     pub diverged: bool,
+    /// PPO's clipping (none for A2C).
+    pub clipping: Option<Clipping>,
+}
+
+/// What PPO's clipping did in one update.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Clipping {
+    /// ε of the surrogate at this update.
+    pub clip_range: f64,
+    /// mean((r − 1) − ln r) over the minibatches of the last epoch.
+    pub approx_kl: f64,
+    /// The fraction of samples with |r − 1| > ε, over every minibatch.
+    pub clip_fraction: f64,
 }
 
 /// A learning algorithm over lanes.

@@ -98,6 +98,14 @@ pub struct UpdateRow {
     /// Before clipping; empty without clipping or in a step that did not move.
     pub grad_norm: Option<f64>,
     pub learning_rate: f64,
+    /// PPO's ε at this update, its approx_kl (mean over the last epoch's minibatches) and clip
+    /// fraction; columns absent for A2C.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_range: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approx_kl: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_fraction: Option<f64>,
     pub wall_seconds: f64,
 }
 
@@ -112,6 +120,9 @@ impl UpdateRow {
             explained_variance: u.explained_variance,
             grad_norm: u.grad_norm,
             learning_rate: u.learning_rate,
+            clip_range: u.clipping.map(|c| c.clip_range),
+            approx_kl: u.clipping.map(|c| c.approx_kl),
+            clip_fraction: u.clipping.map(|c| c.clip_fraction),
             wall_seconds: (wall_seconds * 1000.0).round() / 1000.0,
         }
     }

@@ -35,7 +35,7 @@ fn a2c(timesteps: u64) -> Given {
 }
 
 /// A session that prints nothing.
-fn quiet() -> Session {
+pub(super) fn quiet() -> Session {
     Session {
         quiet: true,
         ..Session::default()
@@ -44,7 +44,7 @@ fn quiet() -> Session {
 
 /// A run's records as they depend on its config and seed: its rows without the wall clock, and
 /// the bits of its final parameters.
-fn records(dir: &Path) -> (Vec<String>, Vec<String>, Vec<u32>) {
+pub(super) fn records(dir: &Path) -> (Vec<String>, Vec<String>, Vec<u32>) {
     let episodes = read_episodes(&dir.join(EPISODES_FILE))
         .expect("episodes")
         .into_iter()
@@ -70,7 +70,10 @@ fn records(dir: &Path) -> (Vec<String>, Vec<String>, Vec<u32>) {
 }
 
 /// The first place two runs' records differ, for a short message.
-fn first_difference(a: &(Vec<String>, Vec<String>, Vec<u32>), b: &(Vec<String>, Vec<String>, Vec<u32>)) -> String {
+pub(super) fn first_difference(
+    a: &(Vec<String>, Vec<String>, Vec<u32>),
+    b: &(Vec<String>, Vec<String>, Vec<u32>),
+) -> String {
     let first = |x: &[String], y: &[String], what: &str| {
         x.iter()
             .zip(y)
@@ -86,7 +89,7 @@ fn first_difference(a: &(Vec<String>, Vec<String>, Vec<u32>), b: &(Vec<String>, 
 /// Train `cfgs` as the lanes of one batch and each alone, in `scratch`: each lane's records must
 /// equal its run alone's (`what` names the case in a failure). Returns the folders of the runs
 /// alone.
-fn lanes_equal_runs_alone(cfgs: &[RunConfig], scratch: &ScratchDir, what: &str) -> Vec<PathBuf> {
+pub(super) fn lanes_equal_runs_alone(cfgs: &[RunConfig], scratch: &ScratchDir, what: &str) -> Vec<PathBuf> {
     let batch: Vec<PathBuf> = (0..cfgs.len())
         .map(|i| scratch.path().join(format!("batch{i}")))
         .collect();

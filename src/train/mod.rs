@@ -512,4 +512,6 @@ pub fn describe(summary: &Summary, out: &Path) -> String {
 #[cfg(test)]
 mod a2c_tests;
 #[cfg(test)]
+mod ppo_tests;
+#[cfg(test)]
 mod tests;

@@ -48,7 +48,7 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
         (vec!["frobnicate"], "unrecognized subcommand"),
         (vec!["train", "--bogus"], "unexpected argument"),
         (vec!["train", "--out", o, "--env", "mountaincar"], "mountaincar"),
-        (vec!["train", "--out", o, "--algo", "ppo"], "ppo"),
+        (vec!["train", "--out", o, "--algo", "trpo"], "trpo"),
         (vec!["train", "--out", o, "--param", "tabular"], "tabular"),
         (vec!["train", "--out", o, "--episodes", "0"], "--episodes"),
         (vec!["train", "--out", o, "--algo", "a2c", "--envs", "0"], "--envs"),
@@ -100,6 +100,47 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             vec!["train", "--out", o, "--algo", "a2c", "--baseline", "none"],
             "--baseline",
         ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--batch-size", "0"],
+            "--batch-size",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--n-epochs", "0"],
+            "--n-epochs",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--clip-range", "-0.2"],
+            "--clip-range",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--clip-range", "lin_x"],
+            "--clip-range",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--clip-range-vf", "nan"],
+            "--clip-range-vf",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--target-kl", "0"],
+            "--target-kl",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--normalize-advantage", "maybe"],
+            "--normalize-advantage",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "ppo", "--episodes", "10"],
+            "--episodes",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--target-kl", "0.01"],
+            "--target-kl",
+        ),
+        (
+            vec!["train", "--out", o, "--algo", "a2c", "--n-epochs", "4"],
+            "--n-epochs",
+        ),
+        (vec!["train", "--out", o, "--batch-size", "64"], "--batch-size"),
         (vec!["train", "--out", o, "--timesteps", "1000"], "--timesteps"),
         (vec!["train", "--out", o, "--n-steps", "5"], "--n-steps"),
         (

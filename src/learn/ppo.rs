@@ -1,0 +1,378 @@
+//! PPO, proximal policy optimisation with the clipped surrogate (Schulman et al. 2017), on
+//! rollouts of N environments, as Stable-Baselines3 runs it, for every lane.
+//!
+//! ```text
+//! repeat until the budget of environment steps is spent:
+//!     collect n steps in each of N environments, as A2C does, keeping ln π_old(A|S) and v̂_old(S)
+//!     Â ← GAE(γ, λ), G ← Â + v̂_old                     (a time-limit cut bootstrapped)
+//!     ε, α ← their schedules at the budget's progress
+//!     for epoch = 1 … n_epochs:
+//!         shuffle the n·N samples; for each minibatch B of batch_size, in order (the last may be short):
+//!             Â_B ← (Â_B − mean) / (std + 1e-8)          (if normalize_advantage and |B| > 1)
+//!             r ← π(A|S, θ) / π_old(A|S)
+//!             stop this rollout's training if mean((r − 1) − ln r) > 1.5 · target_kl
+//!             L ← −mean(min(r Â, clip(r, 1 − ε, 1 + ε) Â)) + vf_coef · mean((G − v̂(S, w))²)
+//!                 − ent_coef · mean(H(π(·|S, θ)))
+//!             (with clip_range_vf, v̂ ← v̂_old + clip(v̂ − v̂_old, ±ε_vf) in the value term)
+//!             one Adam step on L over θ and w together, its global norm clipped at max_grad_norm
+//! ```
+//!
+//! As in [`super::a2c`], ln π's weight is the surrogate's derivative, so the one optimiser path
+//! serves: ∂/∂ln π of min(r Â, clip(r) Â) is r Â where the unclipped term is the smaller one or r
+//! lies in [1 − ε, 1 + ε], and 0 where the clip holds (PyTorch's `min` and `clamp` give the same).
+//! Lane k shuffles from (seed, `Minibatch`, its rollout), so a lane is its run alone; a lane that
+//! stops early takes no further step in this rollout while the others go on.
+
+use super::a2c::{explained_variance, normalised};
+use super::collect::collect;
+use super::{Agent, EpisodeStats, Lane, Learner, Rollout, Schedule, UpdateStats};
+use crate::rng::{self, Stream};
+use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+/// PPO's settings beyond the rollout's, with Stable-Baselines3's names.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PpoSettings {
+    pub rollout: Rollout,
+    /// Samples per gradient step (the last minibatch of an epoch may be short).
+    pub batch_size: usize,
+    /// Passes over each rollout.
+    pub n_epochs: usize,
+    /// ε of the clipped surrogate, at the start of the run.
+    pub clip_range: f64,
+    /// How ε moves over the run: constant, or linear to 0 over the budget.
+    pub clip_schedule: Schedule,
+    /// Clip each value prediction to ±this around the rollout's (none: no value clipping).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_range_vf: Option<f64>,
+    /// Stop a rollout's training when a minibatch's approx_kl exceeds 1.5 × this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_kl: Option<f64>,
+}
+
+/// One sample's clipped surrogate at ratio r = π/π_old and advantage Â.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surrogate {
+    /// −min(r Â, clip(r, 1 ± ε) Â): the sample's term of the policy loss.
+    pub loss: f64,
+    /// ∂min(r Â, clip(r) Â)/∂ln π: the weight of ∇ln π in the ascent.
+    pub weight: f64,
+    /// |r − 1| > ε: counted in the clip fraction.
+    pub clipped: bool,
+}
+
+/// The clipped surrogate of one sample (see the module's note on its derivative).
+pub fn surrogate(ratio: f64, advantage: f64, epsilon: f64) -> Surrogate {
+    let unclipped = ratio * advantage;
+    let clamped = ratio.clamp(1.0 - epsilon, 1.0 + epsilon) * advantage;
+    let inside = (1.0 - epsilon..=1.0 + epsilon).contains(&ratio);
+    Surrogate {
+        loss: -unclipped.min(clamped),
+        weight: if inside || unclipped < clamped { unclipped } else { 0.0 },
+        clipped: (ratio - 1.0).abs() > epsilon,
+    }
+}
+
+/// Schulman's low-variance estimator of KL(π_old ‖ π) from ln r = ln π − ln π_old: (r − 1) − ln r,
+/// averaged.
+pub fn approx_kl(log_ratios: &[f64]) -> f64 {
+    log_ratios.iter().map(|&l| (l.exp() - 1.0) - l).sum::<f64>() / log_ratios.len() as f64
+}
+
+/// One epoch's minibatches of `m` samples: a fresh permutation from `rng`, sliced in order into
+/// runs of `batch_size`, the last one short if `batch_size` does not divide `m`.
+pub fn minibatches(m: usize, batch_size: usize, rng: &mut StdRng) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..m).collect();
+    order.shuffle(rng);
+    order.chunks(batch_size.max(1)).map(<[usize]>::to_vec).collect()
+}
+
+#[derive(Clone, Debug)]
+pub struct Ppo {
+    pub settings: PpoSettings,
+    /// Rows kept for the observations that time limits cut, per rollout (as A2C's).
+    pub cut_rows: usize,
+    updates: Vec<(usize, UpdateStats)>,
+}
+
+impl Ppo {
+    pub fn new(settings: PpoSettings, max_steps: usize) -> Self {
+        let rollout = &settings.rollout;
+        let cut_rows = rollout.envs * rollout.n_steps.div_ceil(max_steps.max(1));
+        Ppo {
+            settings,
+            cut_rows,
+            updates: Vec::new(),
+        }
+    }
+}
+
+/// A lane's sums over one rollout's training, for its row of `updates.csv`.
+#[derive(Clone, Debug, Default)]
+struct Sums {
+    /// Minibatches evaluated (the one that stopped training included, as SB3 logs it).
+    minibatches: usize,
+    policy_loss: f64,
+    value_loss: f64,
+    entropy: f64,
+    clip_fraction: f64,
+    /// approx_kl of each minibatch of the last epoch evaluated.
+    last_epoch_kl: Vec<f64>,
+    grad_norms: Vec<f64>,
+    diverged: bool,
+}
+
+impl Learner for Ppo {
+    fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
+        let s = &self.settings;
+        let rollout = &s.rollout;
+        let k = lanes.len();
+        let collected = collect(rollout, self.cut_rows, agent, lanes);
+        let (m, taken) = (collected.m, &collected.taken);
+        let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
+
+        // v̂_old and ln π_old of every sample: θ and w as they collected the rollout.
+        let v_old = agent.values_untracked_rows(&collected.value_phi, m);
+        let (adv, targets) = collected.advantages(agent, &v_old, lanes, rollout.gae_lambda);
+        let old_log_prob: Vec<f64> = taken.iter().flatten().map(|t| t.pi.log_prob(t.action)).collect();
+
+        let horizon = |lane: &Lane| lane.timesteps.expect("a rollout lane has a budget");
+        let lr_scales: Vec<f64> = lanes
+            .iter()
+            .map(|lane| rollout.lr_schedule.scale(lane.steps, horizon(lane)))
+            .collect();
+        let epsilon: Vec<f64> = lanes
+            .iter()
+            .map(|lane| s.clip_range * s.clip_schedule.scale(lane.steps, horizon(lane)))
+            .collect();
+        let mut rngs: Vec<StdRng> = (0..k)
+            .map(|l| rng::stream(lanes[l].seed, Stream::Minibatch, collected.rollout_index(l)))
+            .collect();
+
+        let mut sums = vec![Sums::default(); k];
+        let mut training = vec![true; k];
+        let mut phi_p = Vec::new();
+        let mut phi_v = Vec::new();
+        'epochs: for _ in 0..s.n_epochs {
+            let epochs: Vec<Vec<Vec<usize>>> = rngs.iter_mut().map(|rng| minibatches(m, s.batch_size, rng)).collect();
+            // SB3 logs the approx_kl of the last epoch a lane began.
+            for (sum, _) in sums.iter_mut().zip(&training).filter(|(_, &t)| t) {
+                sum.last_epoch_kl.clear();
+            }
+            for j in 0..epochs[0].len() {
+                let b = epochs[0][j].len();
+                phi_p.clear();
+                phi_v.clear();
+                for (l, epoch) in epochs.iter().enumerate() {
+                    for &row in &epoch[j] {
+                        let at = l * m + row;
+                        phi_p.extend_from_slice(&collected.policy_phi[at * dp..(at + 1) * dp]);
+                        phi_v.extend_from_slice(&collected.value_phi[at * dv..(at + 1) * dv]);
+                    }
+                }
+                let outputs = agent.policy_outputs(&phi_p, b);
+                let (v, v_host) = agent.values(&phi_v, b);
+
+                let bf = b as f64;
+                let mut c_theta = vec![0.0f32; k * b];
+                let mut c_entropy = vec![0.0f32; k * b];
+                let mut c_w = vec![0.0f32; k * b];
+                let mut actions = Vec::with_capacity(k * b);
+                let mut live = vec![false; k];
+                for (l, epoch) in epochs.iter().enumerate() {
+                    let rows = &epoch[j];
+                    actions.extend(rows.iter().map(|&row| taken[l][row].action));
+                    if !training[l] {
+                        continue;
+                    }
+                    let raw: Vec<f64> = rows.iter().map(|&row| adv[l * m + row]).collect();
+                    let a_hat = if rollout.normalize_advantage && b > 1 {
+                        normalised(&raw)
+                    } else {
+                        raw
+                    };
+                    let log_ratio: Vec<f64> = rows
+                        .iter()
+                        .enumerate()
+                        .map(|(i, &row)| {
+                            let new = outputs.pi(l * b + i).log_prob(taken[l][row].action);
+                            new - old_log_prob[l * m + row]
+                        })
+                        .collect();
+                    let (mut policy_loss, mut value_loss, mut entropy, mut clipped) = (0.0, 0.0, 0.0, 0usize);
+                    for (i, &row) in rows.iter().enumerate() {
+                        let at = l * b + i;
+                        let term = surrogate(log_ratio[i].exp(), a_hat[i], epsilon[l]);
+                        policy_loss += term.loss;
+                        clipped += term.clipped as usize;
+                        let v = v_host[at] as f64;
+                        let (v_pred, moves) = match s.clip_range_vf {
+                            None => (v, true),
+                            Some(eps_vf) => {
+                                let old = v_old[l * m + row] as f64;
+                                let d = v - old;
+                                (old + d.clamp(-eps_vf, eps_vf), d.abs() <= eps_vf)
+                            }
+                        };
+                        let error = targets[l * m + row] - v_pred;
+                        value_loss += error * error;
+                        entropy += outputs.pi(at).entropy();
+                        c_theta[at] = (term.weight / bf) as f32;
+                        c_entropy[at] = (rollout.ent_coef / bf) as f32;
+                        c_w[at] = if moves {
+                            (2.0 * rollout.vf_coef * error / bf) as f32
+                        } else {
+                            0.0
+                        };
+                    }
+                    let kl = approx_kl(&log_ratio);
+                    let sum = &mut sums[l];
+                    sum.minibatches += 1;
+                    sum.policy_loss += policy_loss / bf;
+                    sum.value_loss += value_loss / bf;
+                    sum.entropy += entropy / bf;
+                    sum.clip_fraction += clipped as f64 / bf;
+                    sum.last_epoch_kl.push(kl);
+                    let finite = [policy_loss, value_loss, entropy, kl].iter().all(|x| x.is_finite());
+                    let stop = s.target_kl.is_some_and(|target| kl > 1.5 * target);
+                    if !finite || stop {
+                        sum.diverged |= !finite;
+                        training[l] = false;
+                        c_theta[l * b..(l + 1) * b].fill(0.0);
+                        c_entropy[l * b..(l + 1) * b].fill(0.0);
+                        c_w[l * b..(l + 1) * b].fill(0.0);
+                    } else {
+                        live[l] = true;
+                    }
+                }
+                if !live.iter().any(|&l| l) {
+                    break 'epochs;
+                }
+                if rollout.lr_schedule != Schedule::Constant {
+                    agent.scale_rates_once(lr_scales.clone());
+                }
+                agent.ascend_with_entropy(outputs, &actions, &c_theta, &c_entropy, Some((v, &c_w)), &live);
+                let norms = agent.grad_norms();
+                for l in (0..k).filter(|&l| live[l]) {
+                    if let Some(&norm) = norms.get(l) {
+                        sums[l].grad_norms.push(norm);
+                    }
+                }
+            }
+        }
+
+        self.updates = sums
+            .into_iter()
+            .enumerate()
+            .map(|(l, sum)| {
+                let n = sum.minibatches.max(1) as f64;
+                let values: Vec<f64> = v_old[l * m..(l + 1) * m].iter().map(|&v| v as f64).collect();
+                let update = UpdateStats {
+                    policy_loss: sum.policy_loss / n,
+                    value_loss: sum.value_loss / n,
+                    entropy: sum.entropy / n,
+                    explained_variance: explained_variance(&values, &targets[l * m..(l + 1) * m]),
+                    grad_norm: (!sum.grad_norms.is_empty())
+                        .then(|| sum.grad_norms.iter().sum::<f64>() / sum.grad_norms.len() as f64),
+                    learning_rate: agent.alpha_theta(l) * lr_scales[l],
+                    diverged: sum.diverged,
+                    clipping: Some(super::Clipping {
+                        clip_range: epsilon[l],
+                        approx_kl: sum.last_epoch_kl.iter().sum::<f64>() / sum.last_epoch_kl.len().max(1) as f64,
+                        clip_fraction: sum.clip_fraction / n,
+                    }),
+                };
+                (l, update)
+            })
+            .collect();
+
+        // The episodes of this rollout, each step tallied with its GAE advantage and v̂_old's error.
+        collected.finish(lanes, &adv, &targets, &v_old)
+    }
+
+    fn take_updates(&mut self) -> Vec<(usize, UpdateStats)> {
+        std::mem::take(&mut self.updates)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// Inside the clip range the weight is r Â; outside, it is r Â where the unclipped term is the
+    /// smaller (r above 1 + ε with Â < 0, r below 1 − ε with Â > 0) and 0 where the clip holds.
+    #[test]
+    fn the_surrogates_weight_by_hand() {
+        let eps = 0.2;
+        let cases = [
+            // (r, Â, loss, weight, clipped)
+            (1.1, 2.0, -2.2, 2.2, false),
+            (0.9, -2.0, 1.8, -1.8, false),
+            (1.5, 2.0, -2.4, 0.0, true),  // min is clip(r) Â = 1.2 · 2: held
+            (1.5, -2.0, 3.0, -3.0, true), // min is r Â = −3: the gradient flows
+            (0.5, 2.0, -1.0, 1.0, true),  // min is r Â = 1: flows
+            (0.5, -2.0, 1.6, 0.0, true),  // min is clip(r) Â = −1.6: held
+            (1.2, 1.0, -1.2, 1.2, false), // on the edge: clamp passes the gradient
+        ];
+        for (r, a, loss, weight, clipped) in cases {
+            let s = surrogate(r, a, eps);
+            assert!((s.loss - loss).abs() < 1e-12, "r {r} Â {a}: loss {}", s.loss);
+            assert!((s.weight - weight).abs() < 1e-12, "r {r} Â {a}: weight {}", s.weight);
+            assert_eq!(s.clipped, clipped, "r {r} Â {a}");
+        }
+    }
+
+    /// The weight is the derivative of −loss in ln π, by central differences (r = e^{ln π − ln π_old}).
+    #[test]
+    fn the_surrogates_weight_is_its_derivative() {
+        for (r, a) in [
+            (1.05, 1.3),
+            (0.7, 0.8),
+            (0.7, -0.8),
+            (1.4, 0.8),
+            (1.4, -0.8),
+            (0.95, -2.0),
+        ] {
+            let f = |l: f64| -surrogate(l.exp(), a, 0.2).loss;
+            let h = 1e-6;
+            let numeric = (f(f64::ln(r) + h) - f(f64::ln(r) - h)) / (2.0 * h);
+            let w = surrogate(r, a, 0.2).weight;
+            assert!((numeric - w).abs() < 1e-6, "r {r} Â {a}: {numeric} vs {w}");
+        }
+    }
+
+    /// approx_kl = mean((r − 1) − ln r): ln r = ln 2 and 0 give ((1 − ln 2) + 0)/2.
+    #[test]
+    fn approx_kl_on_numbers() {
+        let got = approx_kl(&[2f64.ln(), 0.0]);
+        assert!((got - (1.0 - 2f64.ln()) / 2.0).abs() < 1e-15, "{got}");
+        assert_eq!(approx_kl(&[0.0, 0.0, 0.0]), 0.0);
+        assert!(approx_kl(&[-0.3, 0.4]) > 0.0);
+    }
+
+    /// Every sample once per epoch, the last minibatch short, the order the seed's and fresh each
+    /// epoch.
+    #[test]
+    fn minibatches_cover_every_sample_once_in_the_seeds_order() {
+        let mut rng = rng::stream(3, Stream::Minibatch, 0);
+        let first = minibatches(10, 4, &mut rng);
+        assert_eq!(first.iter().map(Vec::len).collect::<Vec<_>>(), vec![4, 4, 2]);
+        let mut seen: Vec<usize> = first.concat();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..10).collect::<Vec<_>>());
+        let second = minibatches(10, 4, &mut rng);
+        assert_ne!(first, second, "each epoch shuffles afresh");
+        let mut again = rng::stream(3, Stream::Minibatch, 0);
+        assert_eq!(minibatches(10, 4, &mut again), first);
+        let other = minibatches(10, 4, &mut StdRng::seed_from_u64(4));
+        assert_ne!(other, first);
+        assert_eq!(
+            minibatches(3, 64, &mut rng).len(),
+            1,
+            "a batch larger than the rollout is one minibatch"
+        );
+    }
+}
