@@ -6,7 +6,7 @@
 //! same layer list and call the same [`Activation`], so a new option is written here once.
 
 use super::init::{orthogonal, torch_uniform};
-use super::{host_param, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
+use super::{host_param, tanh_and_slope, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
 use burn::module::{Content, Devices, Module, ModuleDisplay, ModuleDisplayDefault, ModuleMapper, ModuleVisitor, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -63,14 +63,40 @@ impl Activation {
 /// slope are formed once, by the same operations, and the result is y + (x − x̄)·slope with x̄
 /// the detached x: the value is y (x − x̄ is exactly 0) and the gradient is the gradient times
 /// the slope, Burn's bit for bit (tested), one tanh per element instead of two.
+///
+/// On burn-ndarray, y and the slope are computed on the host by [`tanh_and_slope`], which gives
+/// burn-ndarray's tanh bit for bit at a fraction of libm's cost (the tensor is copied out once,
+/// as a fresh array, so the copy is one `memcpy`).
 pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     if !x.is_tracked() {
         return tanh(x);
     }
-    let y = tanh(x.clone().detach());
-    let slope = y.clone().powi_scalar(2).neg().add_scalar(1.0);
+    let device = x.device();
+    let (y, slope) = if is_ndarray(&device) {
+        let dims = x.dims();
+        // `mul_scalar(1.0)` is exact and leaves a fresh array, whose copy out is one memcpy
+        // (a shared one is copied element by element).
+        let fresh = x.clone().detach().mul_scalar(1.0).into_data();
+        let values = fresh.as_slice::<f32>().expect("an f32 tensor");
+        let (mut y, mut slope) = (vec![0.0f32; values.len()], vec![0.0f32; values.len()]);
+        tanh_and_slope(values, &mut y, &mut slope);
+        (
+            Tensor::from_data(TensorData::new(y, dims), &device),
+            Tensor::from_data(TensorData::new(slope, dims), &device),
+        )
+    } else {
+        let y = tanh(x.clone().detach());
+        let slope = y.clone().powi_scalar(2).neg().add_scalar(1.0);
+        (y, slope)
+    };
     let zero = x.clone() - x.detach();
     y + zero * slope
+}
+
+/// Whether `device` (autodiff or not) is burn-ndarray's.
+#[allow(deprecated)] // Device::ndarray: deprecated in Burn 0.22, still the default backend.
+fn is_ndarray(device: &Device) -> bool {
+    device.clone().without_autodiff() == Device::ndarray()
 }
 
 /// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 near 0, else (e − 1)/(e + 1) with e = e^{2x};

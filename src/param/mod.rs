@@ -14,6 +14,7 @@ mod mlp;
 mod no_value;
 mod product;
 mod spec;
+mod tanh;
 
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
@@ -24,6 +25,7 @@ pub use mlp::{serialize_written, tanh_once, Activation, Head, Hidden, Mlp, MlpSp
 pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, Distribution, LogStd, ModelSpec, PolicySpec, ValueSpec, LN_SIGMA_OUTPUT};
+pub use tanh::{libm_tanh, tanh_and_slope};
 
 use burn::module::{Module, Param};
 use burn::prelude::*;

@@ -1,0 +1,223 @@
+//! burn-ndarray's tanh, `(x as f64).tanh() as f32`, bit for bit at a fraction of its cost.
+//!
+//! libm's f64 tanh is within an ulp of tanh; rounded to f32, its result is the f32 nearest tanh
+//! unless tanh lies within ~1e-16 (relative) of a midpoint between two floats. Here tanh is
+//! computed in f64 by a branch-free polynomial exp that vectorises, within [`ERROR`] of it; where
+//! that value is farther than [`ERROR`] from every f32 midpoint, libm's result and this one round
+//! to the same float, so the rounded value is returned; elsewhere (about 3 in 10⁶ elements) libm
+//! itself is called. The result is libm's, rounded, for every input (tested on millions of
+//! values, and at constructed midpoints, on both code paths).
+
+/// A bound on |t − tanh x|/|tanh x| for the fast value t, and on libm's own error, with a wide
+/// margin: both are below 2e-15.
+const ERROR: f64 = 1e-13;
+
+/// burn-ndarray's tanh of one float.
+pub fn libm_tanh(x: f32) -> f32 {
+    let t = fast_tanh::<false>(x as f64);
+    if near_midpoint(t) {
+        libm(x)
+    } else {
+        t as f32
+    }
+}
+
+/// y = tanh x as burn-ndarray computes it, and the slope 1 − y² formed as Burn forms it
+/// (`add_scalar(neg(powi(y, 2)), 1)`, exact in f32 as 1 − y·y), element by element.
+pub fn tanh_and_slope(x: &[f32], y: &mut [f32], slope: &mut [f32]) {
+    debug_assert!(x.len() == y.len() && y.len() == slope.len());
+    let mut doubtful = vec![false; x.len().div_ceil(CHUNK)];
+    fill(x, y, slope, &mut doubtful);
+    // Rare: the elements the fast value cannot round with certainty go to libm.
+    for (c, _) in doubtful.iter().enumerate().filter(|(_, &d)| d) {
+        for i in c * CHUNK..((c + 1) * CHUNK).min(x.len()) {
+            if near_midpoint(fast_tanh::<false>(x[i] as f64)) {
+                y[i] = libm(x[i]);
+                slope[i] = 1.0 - y[i] * y[i];
+            }
+        }
+    }
+}
+
+/// Elements per flag of doubt (a doubtful chunk is checked again element by element).
+const CHUNK: usize = 64;
+
+fn libm(x: f32) -> f32 {
+    (x as f64).tanh() as f32
+}
+
+/// The fast tanh of every element, rounded into `y` with its slope, by the widest code path this
+/// CPU has; each chunk of [`CHUNK`] flagged if one of its elements is near a midpoint.
+fn fill(x: &[f32], y: &mut [f32], slope: &mut [f32], doubtful: &mut [bool]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features it is compiled for were just detected.
+            return unsafe { fill_avx2(x, y, slope, doubtful) };
+        }
+    }
+    fill_plain::<false>(x, y, slope, doubtful)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn fill_avx2(x: &[f32], y: &mut [f32], slope: &mut [f32], doubtful: &mut [bool]) {
+    fill_plain::<true>(x, y, slope, doubtful)
+}
+
+#[inline(always)]
+fn fill_plain<const FMA: bool>(x: &[f32], y: &mut [f32], slope: &mut [f32], doubtful: &mut [bool]) {
+    let chunks = x.chunks(CHUNK).zip(y.chunks_mut(CHUNK)).zip(slope.chunks_mut(CHUNK));
+    for (((x, y), slope), flag) in chunks.zip(doubtful) {
+        let mut any = false;
+        for ((y, slope), &x) in y.iter_mut().zip(slope.iter_mut()).zip(x) {
+            let v = fast_tanh::<FMA>(x as f64);
+            let r = v as f32;
+            *y = r;
+            *slope = 1.0 - r * r;
+            any |= near_midpoint(v);
+        }
+        *flag = any;
+    }
+}
+
+/// Whether `t` may round to another f32 than tanh does: within [`ERROR`] of a midpoint between
+/// two floats (its low 29 mantissa bits, below f32's 23, within 2·ERROR·2⁵² of 2²⁸), or in
+/// f32's subnormal range, or no number. Branch-free, so that the loop above vectorises.
+#[inline(always)]
+fn near_midpoint(t: f64) -> bool {
+    const LOW: u64 = (1 << 29) - 1;
+    const HALF: i64 = 1 << 28;
+    const SLACK: i64 = (2.0 * ERROR * 4_503_599_627_370_496.0) as i64 + 1;
+    let bits = t.to_bits();
+    let low = (bits & LOW) as i64;
+    let a = t.abs();
+    let tiny = a < 2.0 * f32::MIN_POSITIVE as f64 && a != 0.0;
+    ((low - HALF).abs() < SLACK) | tiny | t.is_nan()
+}
+
+/// tanh x in f64 within 2e-15 relative for |x| < 10, branch-free: E/(E + 2) with E = e^{2a} − 1
+/// ([`expm1_reduced`]), no cancellation anywhere; ±1 beyond 10, where tanh rounds to ±1 in f32
+/// with a margin of 7 ulp. NaN stays NaN.
+#[inline(always)]
+fn fast_tanh<const FMA: bool>(x: f64) -> f64 {
+    let a = x.abs();
+    let e = expm1_reduced::<FMA>(2.0 * a.min(10.0));
+    let t = e / (e + 2.0);
+    let t = if a < 10.0 { t } else { 1.0 };
+    // NaN fails the comparison above: keep it NaN.
+    let t = if a.is_nan() { f64::NAN } else { t };
+    t.copysign(x)
+}
+
+/// e^y − 1 for y in [0, 20] within 1e-15 relative: y = k ln 2 + r with |r| ≤ ln 2 / 2 (ln 2 in
+/// two parts, so r is exact to 1e-19), e^r − 1 = r·P(r) by its Taylor series to r¹² (next term
+/// below 4e-17 of it), then 2^k (e^r − 1) + (2^k − 1), whose terms never cancel by more than a
+/// factor 3.4, with 2^k built from its bits.
+#[inline(always)]
+fn expm1_reduced<const FMA: bool>(y: f64) -> f64 {
+    // a·b + c, fused where the CPU has FMA (either way within the bound).
+    let mla = |a: f64, b: f64, c: f64| if FMA { a.mul_add(b, c) } else { a * b + c };
+    const LN2_HI: f64 = 0.693_147_180_369_123_816_49;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    // Rounds y/ln 2 to an integer in the low bits of the sum (1.5·2⁵²: the round-to-nearest trick).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let z = mla(y, std::f64::consts::LOG2_E, SHIFT);
+    let k = z - SHIFT;
+    let r = mla(-k, LN2_LO, mla(-k, LN2_HI, y));
+    // P(r) = Σ_{j=0..11} r^j/(j+1)!, by Estrin's scheme (short dependency chains).
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = mla(r, 0.5, 1.0);
+    let p23 = mla(r, 1.0 / 24.0, 1.0 / 6.0);
+    let p45 = mla(r, 1.0 / 720.0, 1.0 / 120.0);
+    let p67 = mla(r, 1.0 / 40_320.0, 1.0 / 5_040.0);
+    let p89 = mla(r, 1.0 / 3_628_800.0, 1.0 / 362_880.0);
+    let p1011 = mla(r, 1.0 / 479_001_600.0, 1.0 / 39_916_800.0);
+    let p0_3 = mla(r2, p23, p01);
+    let p4_7 = mla(r2, p67, p45);
+    let p8_11 = mla(r2, p1011, p89);
+    let p = mla(r8, p8_11, mla(r4, p4_7, p0_3));
+    let q = r * p;
+    let k_bits = (z.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
+    let scale = f64::from_bits(((k_bits + 1023) as u64) << 52);
+    mla(scale, q, scale - 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// Bit for bit libm's, rounded: every float on a fine grid of [−12, 12], millions of random
+    /// floats of every magnitude, and the special values; by the scalar path and the slice path
+    /// (AVX2 where the CPU has it).
+    #[test]
+    fn equals_libm_rounded_everywhere() {
+        let mut xs: Vec<f32> = (-1_200_000..=1_200_000).map(|i| i as f32 * 1e-5).collect();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        for _ in 0..2_000_000 {
+            let exponent = rng.random_range(-40.0f32..4.0);
+            let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
+            xs.push(sign * rng.random::<f32>() * 2f32.powf(exponent));
+        }
+        xs.extend([
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            1e-45,
+            -1e-45,
+            0.04,
+            -0.04,
+            9.99,
+            10.0,
+            10.01,
+            20.0,
+        ]);
+        xs.extend([f32::INFINITY, f32::NEG_INFINITY, f32::MAX, f32::MIN, 88.7, -88.7]);
+        let (mut y, mut slope) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
+        tanh_and_slope(&xs, &mut y, &mut slope);
+        let (mut y_plain, mut slope_plain) = (y.clone(), slope.clone());
+        fill_plain::<false>(
+            &xs,
+            &mut y_plain,
+            &mut slope_plain,
+            &mut vec![false; xs.len().div_ceil(CHUNK)],
+        );
+        let mut doubtful = 0;
+        for (i, &x) in xs.iter().enumerate() {
+            let want = libm(x);
+            assert_eq!(libm_tanh(x).to_bits(), want.to_bits(), "scalar, x = {x:e}");
+            assert_eq!(y[i].to_bits(), want.to_bits(), "slice, x = {x:e}");
+            assert_eq!(slope[i].to_bits(), (1.0 - want * want).to_bits(), "slope, x = {x:e}");
+            if near_midpoint(fast_tanh::<false>(x as f64)) {
+                doubtful += 1;
+            } else {
+                assert_eq!(y_plain[i].to_bits(), want.to_bits(), "plain path, x = {x:e}");
+            }
+        }
+        assert!(doubtful < xs.len() / 10_000, "{doubtful} of {} sent to libm", xs.len());
+        assert!(libm_tanh(f32::NAN).is_nan());
+    }
+
+    /// The fast value is within its bound, and the check finds midpoints.
+    #[test]
+    fn the_fast_value_is_within_its_bound_and_midpoints_fall_back() {
+        let mut worst = 0.0f64;
+        for i in 1..400_000 {
+            let x = i as f64 * 2.5e-5;
+            let (fast, exact) = (fast_tanh::<false>(x), x.tanh());
+            let fused = fast_tanh::<true>(x);
+            worst = worst.max((fused - exact).abs() / exact);
+            worst = worst.max((fast - exact).abs() / exact);
+        }
+        assert!(worst < 2e-15, "relative error {worst:e}");
+        // A midpoint between two floats, and values just off it, by the check.
+        let r = 0.5f32;
+        let midpoint = 0.5 * (r as f64 + f32::from_bits(r.to_bits() + 1) as f64);
+        assert!(near_midpoint(midpoint) && near_midpoint(midpoint * (1.0 + 1e-14)));
+        assert!(!near_midpoint(midpoint * (1.0 + 1e-12)) && !near_midpoint(r as f64));
+        assert!(near_midpoint(1e-40) && !near_midpoint(0.0) && near_midpoint(f64::NAN));
+    }
+}
