@@ -118,8 +118,8 @@ fn fast_tanh<const FMA: bool>(x: f64) -> f64 {
 fn expm1_reduced<const FMA: bool>(y: f64) -> f64 {
     // a·b + c, fused where the CPU has FMA (either way within the bound).
     let mla = |a: f64, b: f64, c: f64| if FMA { a.mul_add(b, c) } else { a * b + c };
-    const LN2_HI: f64 = 0.693_147_180_369_123_816_49;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const LN2_HI: f64 = 0.693_147_180_369_123_8;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     // Rounds y/ln 2 to an integer in the low bits of the sum (1.5·2⁵²: the round-to-nearest trick).
     const SHIFT: f64 = 6_755_399_441_055_744.0;
     let z = mla(y, std::f64::consts::LOG2_E, SHIFT);
