@@ -6,7 +6,8 @@
 #                    and 2 with 10 seeds beside the study's own numbers, the figures with 5 seeds, and
 #                    an ablation: each of the study's choices off alone;
 #   results/rollouts/ the methods researchers compare against, as Stable-Baselines3 and the zoo run
-#                    them: A2C on CartPole-v1 and Acrobot-v1, 5 seeds, greedy evaluations.
+#                    them: A2C on CartPole-v1 and Acrobot-v1, PPO on CartPole-v1, Acrobot-v1,
+#                    MountainCar-v0 and Pendulum-v1, 5 seeds, greedy evaluations.
 #
 #   scripts/reproduce.sh            everything
 #   scripts/reproduce.sh --quick    the same pipeline with a few episodes and one or two seeds
@@ -32,10 +33,10 @@ START=$(date +%s)
 # Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
   E200=6; E300=8; E600=9; E1000=10; E1500=12; E5000=15; SEEDS=0..2; SEEDS3=0..2; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3; CONFIRM=2
-  T5E5=10000
+  T5E5=10000; T1E5=4096; T1E6=8192
 else
   E200=200; E300=300; E600=600; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS3=0..3; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20; CONFIRM=10
-  T5E5=500000
+  T5E5=500000; T1E5=100000; T1E6=1000000
 fi
 
 # Which reproduction the functions below write: `part book` or `part study`.
@@ -491,6 +492,29 @@ plot a2c_acrobot_v1.png "$WORK/a2c_acrobot_v1" --x steps --smooth $SMOOTH --band
   --title "A2C (SB3's defaults), Acrobot-v1, 16 envs: return against environment steps"
 plot a2c_acrobot_v1_normalize.png "$WORK/a2c_acrobot_v1_normalize" --x steps --smooth $SMOOTH --band std \
   --title "A2C (SB3's defaults), Acrobot-v1, 16 envs, --normalize: return against environment steps"
+# #27: PPO as Stable-Baselines3 runs it, on the zoo's settings (Pendulum's without gSDE, which
+# pgrad does not have: a plain Gaussian with a state-independent ln σ), 5 seeds each.
+sweep ppo_cartpole_v1 --env cartpole --max-steps 500 --algo ppo --envs 8 --timesteps $T1E5 --n-steps 32 \
+  --batch-size 256 --gae-lambda 0.8 --gamma 0.98 --n-epochs 20 --learning-rate lin_0.001 --clip-range lin_0.2
+sweep ppo_acrobot_v1 --env acrobot --algo ppo --normalize --envs 16 --timesteps $T1E6 --n-steps 256 \
+  --gae-lambda 0.94 --gamma 0.99 --n-epochs 4
+sweep ppo_mountaincar_v0 --env mountain-car --algo ppo --normalize --envs 16 --timesteps $T1E6 --n-steps 16 \
+  --gae-lambda 0.98 --gamma 0.99 --n-epochs 4
+sweep ppo_pendulum_v1 --env pendulum --algo ppo --envs 4 --timesteps $T1E5 --n-steps 1024 --gae-lambda 0.95 \
+  --gamma 0.9 --n-epochs 10 --learning-rate 0.001 --clip-range 0.2
+for t in ppo_cartpole_v1 ppo_acrobot_v1 ppo_mountaincar_v0 ppo_pendulum_v1; do table $t; done
+greedy ppo_cartpole_v1 "PPO on CartPole-v1 (cap 500), the zoo's setting: 8 envs, $T1E5 steps"
+greedy ppo_acrobot_v1 "PPO on Acrobot-v1, the zoo's setting: 16 envs, --normalize, $T1E6 steps"
+greedy ppo_mountaincar_v0 "PPO on MountainCar-v0, the zoo's setting: 16 envs, --normalize, $T1E6 steps"
+greedy ppo_pendulum_v1 "PPO on Pendulum-v1, the zoo's setting without gSDE: 4 envs, $T1E5 steps"
+plot ppo_cartpole_v1.png "$WORK/ppo_cartpole_v1" --x steps --smooth $SMOOTH --band std \
+  --title "PPO (the zoo's setting), CartPole-v1, 8 envs: return against environment steps"
+plot ppo_acrobot_v1.png "$WORK/ppo_acrobot_v1" --x steps --smooth $SMOOTH --band std \
+  --title "PPO (the zoo's setting), Acrobot-v1, 16 envs, --normalize: return against environment steps"
+plot ppo_mountaincar_v0.png "$WORK/ppo_mountaincar_v0" --x steps --smooth $SMOOTH --band std \
+  --title "PPO (the zoo's setting), MountainCar-v0, 16 envs, --normalize: return against environment steps"
+plot ppo_pendulum_v1.png "$WORK/ppo_pendulum_v1" --x steps --smooth $SMOOTH --band std \
+  --title "PPO (the zoo's setting, no gSDE), Pendulum-v1, 4 envs: return against environment steps"
 }
 
 # PARTS (default "book study rollouts"): which reproductions to run. The study's sweeps go first:
@@ -513,6 +537,6 @@ WALL=$(( $(date +%s) - START ))
   echo "- command: \`scripts/reproduce.sh$([ "$QUICK" = 1 ] && echo " --quick")\`"
   echo "- finished: $(date -u '+%Y-%m-%d %H:%M UTC'), wall time ${WALL} s on $(nproc 2>/dev/null || echo '?') cores, $JOBS jobs"
   echo "- pgrad: $("$PGRAD" --version)"
-  echo "- seeds: $SEEDS ($SEEDS10 for the study's Tables 1 and 2 under \`--profile study\`); episodes: $E300 / $E1000 / $E1500 / $E5000 for the study's 300 / 1000 / 1500 / 5000; A2C: $T5E5 environment steps"
+  echo "- seeds: $SEEDS ($SEEDS10 for the study's Tables 1 and 2 under \`--profile study\`); episodes: $E300 / $E1000 / $E1500 / $E5000 for the study's 300 / 1000 / 1500 / 5000; A2C: $T5E5 environment steps; PPO: $T1E5 (CartPole-v1, Pendulum-v1) and $T1E6 (Acrobot-v1, MountainCar-v0)"
 } > "$RESULTS_ROOT/RUN.md"
 log "done in ${WALL} s; results in $RESULTS_ROOT/"

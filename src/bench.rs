@@ -43,6 +43,32 @@ const A2C_CARTPOLE: &[&str] = &[
     "1e5",
 ];
 
+/// The zoo's PPO CartPole-v1 run, cut to 2e4 of its 1e5 steps.
+const PPO_CARTPOLE: &[&str] = &[
+    "--algo",
+    "ppo",
+    "--envs",
+    "8",
+    "--max-steps",
+    "500",
+    "--n-steps",
+    "32",
+    "--batch-size",
+    "256",
+    "--gae-lambda",
+    "0.8",
+    "--gamma",
+    "0.98",
+    "--n-epochs",
+    "20",
+    "--learning-rate",
+    "lin_0.001",
+    "--clip-range",
+    "lin_0.2",
+    "--timesteps",
+    "2e4",
+];
+
 pub const WORKLOADS: &[Workload] = &[
     Workload {
         name: "actor-critic, MLP 64",
@@ -138,6 +164,10 @@ pub const WORKLOADS: &[Workload] = &[
     Workload {
         name: "A2C, MLP 64x64 tanh, 8 envs, CartPole-v1 (cap 500), 1e5 steps",
         args: A2C_CARTPOLE,
+    },
+    Workload {
+        name: "PPO, MLP 64x64 tanh, 8 envs, CartPole-v1 zoo, 2e4 steps",
+        args: PPO_CARTPOLE,
     },
 ];
 
@@ -279,6 +309,10 @@ pub const VECTORISED_WORKLOADS: &[Workload] = &[
     Workload {
         name: "A2C, MLP 64x64 tanh, 8 envs, CartPole-v1 (cap 500), 1e5 steps",
         args: A2C_CARTPOLE,
+    },
+    Workload {
+        name: "PPO, MLP 64x64 tanh, 8 envs, CartPole-v1 zoo, 2e4 steps",
+        args: PPO_CARTPOLE,
     },
 ];
 

@@ -155,11 +155,12 @@ pub struct SettingsArgs {
     /// a2c and ppo everywhere, as Stable-Baselines3].
     #[arg(long, allow_negative_numbers = true)]
     pub gamma: Option<f64>,
-    /// The budget of reinforce and actor-critic, in episodes [default: 500].
+    /// The budget of reinforce and actor-critic, in episodes [default: 500, unless --timesteps].
     #[arg(long, allow_negative_numbers = true)]
     pub episodes: Option<usize>,
     /// The budget of a2c and ppo, in environment steps over all its environments (the last rollout is
-    /// finished) [default: 100000].
+    /// finished) [default: 100000]; reinforce and actor-critic take it instead of --episodes (the
+    /// episode in which the run's steps reach it is finished).
     #[arg(long, value_parser = parse_count, allow_negative_numbers = true)]
     pub timesteps: Option<u64>,
     /// a2c, ppo: environments stepped in lock-step, each with its own reset stream [default: 1].
@@ -400,7 +401,8 @@ impl SettingsArgs {
             confidence_threshold: self.confidence_threshold,
             init_filter: self.init_filter,
             init_filter_tries: self.init_filter_tries,
-            episodes: if rollout {
+            // An episodic run's budget is --episodes, or --timesteps instead where given.
+            episodes: if rollout || self.timesteps.is_some() {
                 self.episodes
             } else {
                 Some(self.episodes.unwrap_or(500))

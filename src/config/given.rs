@@ -243,9 +243,9 @@ impl Given {
                 format!("left out for {name}: its budget is --timesteps, environment steps"),
                 e,
             )),
-            (false, _, Some(t)) => Err(out_of_range(
+            (false, Some(_), Some(t)) => Err(out_of_range(
                 "timesteps",
-                format!("left out for {name}: its budget is --episodes"),
+                format!("left out with --episodes: {name} trains for one budget, episodes or environment steps"),
                 t,
             )),
             (true, None, None) => Err(out_of_range("timesteps", format!("given for {name}"), "none")),

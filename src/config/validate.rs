@@ -175,6 +175,19 @@ impl RunConfig {
                     return Err(out_of_range("timesteps", format!("between 1 and {MAX_TIMESTEPS}"), t));
                 }
             }
+            (false, None, Some(t)) => {
+                if t == 0 || t > MAX_TIMESTEPS {
+                    return Err(out_of_range("timesteps", format!("between 1 and {MAX_TIMESTEPS}"), t));
+                }
+                if self.study.cosine_lr {
+                    // Its period is the run's episodes.
+                    return Err(out_of_range(
+                        "study",
+                        "without cosine-lr under --timesteps (its period is --episodes)",
+                        "cosine-lr",
+                    ));
+                }
+            }
             (false, _, _) => {
                 return Err(out_of_range(
                     "episodes",

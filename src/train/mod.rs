@@ -274,7 +274,12 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
             }
         };
         let cfg = &p.cfg;
-        if cfg.episodes.is_some_and(|total| p.recorder.episodes() >= total) {
+        let spent = match cfg.budget() {
+            Budget::Episodes(total) => p.recorder.episodes() >= total,
+            // A rollout run's last update may have been written but not its end.
+            Budget::Timesteps(total) => cfg.rollout().is_none() && p.recorder.total_steps() >= total,
+        };
+        if spent {
             // Killed while it wrote its last files: every episode is done, only the end is left.
             results[i] = Some(p.recorder.finish(false, Default::default(), None));
             continue;
@@ -402,15 +407,26 @@ fn train_lanes(prepared: Vec<Result<Prepared>>, session: Session, batch: bool) -
                             return Next::Continue;
                         }
                     }
-                    (Event::Episode(stats), Budget::Timesteps(_)) => {
+                    (Event::Episode(stats), Budget::Timesteps(total)) => {
+                        let rollout = lane.vector.is_some();
                         bar.episode(
-                            lane.steps,
+                            if rollout { lane.steps } else { recorder.total_steps() },
                             stats.episode_return,
                             recorder.last100(),
                             recorder.total_steps(),
                             recorder.wall(),
                         );
-                        return Next::Continue;
+                        // A rollout run ends after an update; an episodic one after the episode
+                        // in which its steps reach the budget.
+                        if rollout {
+                            return Next::Continue;
+                        } else if recorder.total_steps() >= total {
+                            false
+                        } else if stop(lane.episode - before[id]) {
+                            true
+                        } else {
+                            return Next::Continue;
+                        }
                     }
                     // A rollout run ends after the update that spends its budget, with the
                     // parameters of that update.

@@ -141,7 +141,24 @@ fn every_bad_input_is_one_clear_line_and_writes_nothing() {
             "--n-epochs",
         ),
         (vec!["train", "--out", o, "--batch-size", "64"], "--batch-size"),
-        (vec!["train", "--out", o, "--timesteps", "1000"], "--timesteps"),
+        (
+            vec!["train", "--out", o, "--timesteps", "1000", "--episodes", "5"],
+            "--timesteps",
+        ),
+        (
+            vec![
+                "train",
+                "--out",
+                o,
+                "--timesteps",
+                "1000",
+                "--profile",
+                "study",
+                "--algo",
+                "actor-critic",
+            ],
+            "cosine-lr",
+        ),
         (vec!["train", "--out", o, "--n-steps", "5"], "--n-steps"),
         (
             vec!["train", "--out", o, "--algo", "actor-critic", "--envs", "4"],

@@ -78,6 +78,22 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         assert!(read(rollouts.join(format!("{task}.md"))).contains("envs "), "{task}");
         assert!(rollouts.join(format!("{task}.png")).exists(), "{task}");
     }
+    // PPO on the zoo's settings, the same way.
+    for (task, lr) in [
+        ("ppo_cartpole_v1", "0.001"),
+        ("ppo_acrobot_v1", "0.0003"),
+        ("ppo_mountaincar_v0", "0.0003"),
+        ("ppo_pendulum_v1", "0.001"),
+    ] {
+        let greedy = read(rollouts.join(format!("{task}_greedy.md")));
+        let run = format!("| at{lr}__aw{lr}__h64x64__s");
+        assert_eq!(greedy.matches(&run).count(), 2, "{greedy}");
+        assert!(
+            read(rollouts.join(format!("{task}.md"))).contains("n_epochs "),
+            "{task}"
+        );
+        assert!(rollouts.join(format!("{task}.png")).exists(), "{task}");
+    }
     // Tables 1 and 2 are the study's full grids, and every one of its numbers has a row beside it.
     for (table, rows) in [("table1", 27), ("table2", 8)] {
         for dir in [&book, &study] {

@@ -607,3 +607,55 @@ fn an_a2c_run_records_its_rollouts_and_evaluates() {
     let resume = run(&["train", "--resume", d]);
     assert_input_error(&resume, "complete: nothing to resume");
 }
+
+/// An episodic run on a budget of environment steps (`--timesteps`, for comparisons with the
+/// rollout algorithms) ends with the episode in which its steps reach the budget, and is the run
+/// of that many episodes, record for record; so also for actor-critic, paused and resumed.
+#[test]
+fn an_episodic_run_on_a_step_budget_is_the_run_of_its_episodes() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    for (algo, budget) in [("reinforce", "3000"), ("actor-critic", "2500")] {
+        let steps = tmp.path().join(format!("{algo}-steps"));
+        let o = train_into(&steps, &["--algo", algo, "--timesteps", budget]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let s = summary(&steps);
+        let budget: u64 = budget.parse().expect("a number");
+        let rows = read_episodes(&steps.join("episodes.csv")).expect("episodes");
+        assert!(s.total_steps >= budget, "{algo}: {} steps", s.total_steps);
+        assert!(
+            rows[rows.len() - 2].cumulative_steps < budget,
+            "{algo}: the last episode is the one that reached it"
+        );
+        let episodes = tmp.path().join(format!("{algo}-episodes"));
+        let n = s.episodes.to_string();
+        let o = train_into(&episodes, &["--algo", algo, "--episodes", &n]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            episodes_without_wall_clock(&steps),
+            episodes_without_wall_clock(&episodes),
+            "{algo}"
+        );
+
+        let paused = tmp.path().join(format!("{algo}-paused"));
+        let o = run(&[
+            "train",
+            "--quiet",
+            "--out",
+            paused.to_str().expect("utf-8"),
+            "--algo",
+            algo,
+            "--timesteps",
+            &budget.to_string(),
+            "--pause-after",
+            "7",
+        ]);
+        assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+        let o = run(&["train", "--quiet", "--resume", paused.to_str().expect("utf-8")]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            episodes_without_wall_clock(&steps),
+            episodes_without_wall_clock(&paused),
+            "{algo} resumed"
+        );
+    }
+}
