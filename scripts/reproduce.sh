@@ -7,7 +7,10 @@
 #                    an ablation: each of the study's choices off alone;
 #   results/rollouts/ the methods researchers compare against, as Stable-Baselines3 and the zoo run
 #                    them: A2C on CartPole-v1 and Acrobot-v1, PPO on CartPole-v1, Acrobot-v1,
-#                    MountainCar-v0 and Pendulum-v1, 5 seeds, greedy evaluations.
+#                    MountainCar-v0 and Pendulum-v1, 5 seeds, greedy evaluations;
+#   results/family/  REINFORCE, actor-critic with traces, A2C and PPO on one budget of environment
+#                    steps per task (CartPole-v1, Acrobot-v1, MountainCar-v0), 10 seeds, with the
+#                    statistics of `pgrad report`.
 #
 #   scripts/reproduce.sh            everything
 #   scripts/reproduce.sh --quick    the same pipeline with a few episodes and one or two seeds
@@ -33,10 +36,10 @@ START=$(date +%s)
 # Episode counts and seeds: the study's, or tiny ones for --quick. SEEDS10: the study's tables.
 if [ "$QUICK" = 1 ]; then
   E200=6; E300=8; E600=9; E1000=10; E1500=12; E5000=15; SEEDS=0..2; SEEDS3=0..2; SEEDS10=0..2; SEEDS100=0..2; SMOOTH=3; CONFIRM=2
-  T5E5=10000; T1E5=4096; T1E6=8192
+  T5E5=10000; T1E5=4096; T1E6=8192; TF5E5=4096; TF1E6=6144
 else
   E200=200; E300=300; E600=600; E1000=1000; E1500=1500; E5000=5000; SEEDS=0..5; SEEDS3=0..3; SEEDS10=0..10; SEEDS100=0..100; SMOOTH=20; CONFIRM=10
-  T5E5=500000; T1E5=100000; T1E6=1000000
+  T5E5=500000; T1E5=100000; T1E6=1000000; TF5E5=500000; TF1E6=1000000
 fi
 
 # Which reproduction the functions below write: `part book` or `part study`.
@@ -517,13 +520,70 @@ plot ppo_pendulum_v1.png "$WORK/ppo_pendulum_v1" --x steps --smooth $SMOOTH --ba
   --title "PPO (the zoo's setting, no gSDE), Pendulum-v1, 4 envs: return against environment steps"
 }
 
-# PARTS (default "book study rollouts"): which reproductions to run. The study's sweeps go first:
-# its longest ones (Acrobot networks with Adam, one update per step) then start early.
-PARTS=${PARTS:-book study rollouts}
-for p in $PARTS; do
-  case $p in book | study | rollouts) ;; *) echo "PARTS: book, study and/or rollouts, not $p" >&2; exit 2 ;; esac
+family() {
+# #27: the policy-gradient family on one budget of environment steps per task, 10 seeds each:
+# REINFORCE with baseline and actor-critic with eligibility traces at pgrad's best known settings
+# (results/book), A2C and PPO at the zoo's. The episodic learners take the budget by --timesteps.
+local t task budget sweeps=() reinforce=() traces=() a2c=() ppo=()
+for t in cartpole:$TF5E5 acrobot:$TF5E5 mountaincar:$TF1E6; do
+  task=${t%%:*} budget=${t#*:}
+  case $task in
+    cartpole)
+      local env=(--env cartpole --max-steps 500)
+      local r=(--truncation bootstrap)
+      local ac=(--fourier-order 5 --alpha-theta 0.03 --alpha-w 0.01 --lambda-theta 0.9 --lambda-w 0.9)
+      local a=(--envs 8)
+      local pp=(--envs 8 --n-steps 32 --batch-size 256 --gae-lambda 0.8 --gamma 0.98 --n-epochs 20
+        --learning-rate lin_0.001 --clip-range lin_0.2) ;;
+    acrobot)
+      local env=(--env acrobot)
+      local r=(--param mlp --update episode --optimizer adam --truncation bootstrap --no-gamma-t
+        --alpha-theta 1e-3 --alpha-w 1e-2)
+      local ac=(--fourier-order 10 --alpha-theta 0.01 --alpha-w 0.003 --lambda-theta 0.9 --lambda-w 0.9)
+      local a=(--envs 16 --normalize)
+      local pp=(--normalize --envs 16 --n-steps 256 --gae-lambda 0.94 --n-epochs 4) ;;
+    mountaincar)
+      local env=(--env mountain-car)
+      local r=(--policy-features fourier --fourier-basis coupled --fourier-order 7 --gamma 1
+        --truncation bootstrap --alpha-theta 0.003 --alpha-w 0.01)
+      local ac=(--policy-features fourier --fourier-basis coupled --fourier-order 7 --alpha-theta 0.003
+        --alpha-w 0.01 --lambda-theta 0.9 --lambda-w 0.9 --gamma 1)
+      local a=(--envs 16 --normalize)
+      local pp=(--normalize --envs 16 --n-steps 16 --gae-lambda 0.98 --n-epochs 4) ;;
+  esac
+  SWEEP_SEEDS=$SEEDS10 sweep "${task}_reinforce" "${env[@]}" --algo reinforce "${r[@]}" --timesteps "$budget"
+  SWEEP_SEEDS=$SEEDS10 sweep "${task}_ac_traces" "${env[@]}" --algo actor-critic "${ac[@]}" --timesteps "$budget"
+  SWEEP_SEEDS=$SEEDS10 sweep "${task}_a2c" "${env[@]}" --algo a2c "${a[@]}" --timesteps "$budget"
+  SWEEP_SEEDS=$SEEDS10 sweep "${task}_ppo" "${env[@]}" --algo ppo "${pp[@]}" --timesteps "$budget"
+  reinforce+=("${task}_reinforce") traces+=("${task}_ac_traces") a2c+=("${task}_a2c") ppo+=("${task}_ppo")
+  if outputs; then
+    local m
+    for m in reinforce ac_traces a2c ppo; do
+      table "${task}_$m"
+      greedy "${task}_$m" "$m on $task, $budget environment steps"
+    done
+    plot "$task.png" "$WORK/${task}_reinforce" "$WORK/${task}_ac_traces" "$WORK/${task}_a2c" "$WORK/${task}_ppo" \
+      --x steps --smooth $SMOOTH --band std \
+      --title "$task, $budget environment steps: REINFORCE, actor-critic with traces, A2C, PPO (mean ± std of seeds)"
+  fi
 done
-for p in study book rollouts; do
+if outputs; then
+  printf 'task,low,high\ncartpole,22.14,475\nacrobot,-498.96,-100\nmountain-car,-200,-110\n' > "$RESULTS/normalization.csv"
+  local list
+  list() { local IFS=,; echo "$*"; }
+  report report --score eval --normalize "$(cd "$RESULTS" && pwd)/normalization.csv" --x steps \
+    --method "reinforce=$(list "${reinforce[@]}")" --method "ac-traces=$(list "${traces[@]}")" \
+    --method "a2c=$(list "${a2c[@]}")" --method "ppo=$(list "${ppo[@]}")"
+fi
+}
+
+# PARTS (default "book study rollouts family"): which reproductions to run. The study's sweeps go first:
+# its longest ones (Acrobot networks with Adam, one update per step) then start early.
+PARTS=${PARTS:-book study rollouts family}
+for p in $PARTS; do
+  case $p in book | study | rollouts | family) ;; *) echo "PARTS: book, study, rollouts and/or family, not $p" >&2; exit 2 ;; esac
+done
+for p in study book rollouts family; do
   if [[ " $PARTS " == *" $p "* ]]; then part $p; $p; fi
 done
 for pid in ${PIDS[@]+"${PIDS[@]}"}; do wait "$pid"; done

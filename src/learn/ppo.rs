@@ -24,8 +24,8 @@
 //! stops early takes no further step in this rollout while the others go on.
 
 use super::a2c::{explained_variance, normalised};
-use super::collect::collect;
-use super::{Agent, EpisodeStats, Lane, Learner, Rollout, Schedule, UpdateStats};
+use super::collect::{collect, Taken};
+use super::{Agent, EpisodeStats, Lane, Learner, Pi, Rollout, Schedule, UpdateStats};
 use crate::rng::{self, Stream};
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
@@ -124,6 +124,84 @@ struct Sums {
     diverged: bool,
 }
 
+/// One lane's samples of a rollout, row by row.
+struct Samples<'a> {
+    advantages: &'a [f64],
+    targets: &'a [f64],
+    v_old: &'a [f32],
+    old_log_prob: &'a [f64],
+    taken: &'a [Taken],
+}
+
+/// What one lane's minibatch adds to its update's row: means over the minibatch.
+struct Terms {
+    policy_loss: f64,
+    value_loss: f64,
+    entropy: f64,
+    clip_fraction: f64,
+    approx_kl: f64,
+}
+
+impl Ppo {
+    /// One lane's minibatch `rows` (of its samples), with its policy's outputs and v̂ on them:
+    /// the weights of −L's gradient on ln π, H and v̂ for each row (into `weights`), and its terms.
+    fn minibatch(
+        &self,
+        lane: &Samples,
+        rows: &[usize],
+        (outputs, values): (&[Pi], &[f32]),
+        epsilon: f64,
+        (c_theta, c_entropy, c_w): (&mut [f32], &mut [f32], &mut [f32]),
+    ) -> Terms {
+        let rollout = &self.settings.rollout;
+        let b = rows.len() as f64;
+        let raw: Vec<f64> = rows.iter().map(|&row| lane.advantages[row]).collect();
+        // SB3 skips a minibatch of one sample, whose std is 0/0.
+        let a_hat = if rollout.normalize_advantage && rows.len() > 1 {
+            normalised(&raw)
+        } else {
+            raw
+        };
+        let log_ratio: Vec<f64> = rows
+            .iter()
+            .zip(outputs)
+            .map(|(&row, pi)| pi.log_prob(lane.taken[row].action) - lane.old_log_prob[row])
+            .collect();
+        let (mut policy_loss, mut value_loss, mut entropy, mut clipped) = (0.0, 0.0, 0.0, 0usize);
+        for (i, &row) in rows.iter().enumerate() {
+            let term = surrogate(log_ratio[i].exp(), a_hat[i], epsilon);
+            policy_loss += term.loss;
+            clipped += term.clipped as usize;
+            let v = values[i] as f64;
+            // v̂_old + clip(v̂ − v̂_old, ±ε_vf), whose gradient is 0 where the clip holds.
+            let (v_pred, moves) = match self.settings.clip_range_vf {
+                None => (v, true),
+                Some(eps_vf) => {
+                    let (old, d) = (lane.v_old[row] as f64, v - lane.v_old[row] as f64);
+                    (old + d.clamp(-eps_vf, eps_vf), d.abs() <= eps_vf)
+                }
+            };
+            let error = lane.targets[row] - v_pred;
+            value_loss += error * error;
+            entropy += outputs[i].entropy();
+            c_theta[i] = (term.weight / b) as f32;
+            c_entropy[i] = (rollout.ent_coef / b) as f32;
+            c_w[i] = if moves {
+                (2.0 * rollout.vf_coef * error / b) as f32
+            } else {
+                0.0
+            };
+        }
+        Terms {
+            policy_loss: policy_loss / b,
+            value_loss: value_loss / b,
+            entropy: entropy / b,
+            clip_fraction: clipped as f64 / b,
+            approx_kl: approx_kl(&log_ratio),
+        }
+    }
+}
+
 impl Learner for Ppo {
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
         let s = &self.settings;
@@ -175,7 +253,6 @@ impl Learner for Ppo {
                 let outputs = agent.policy_outputs(&phi_p, b);
                 let (v, v_host) = agent.values(&phi_v, b);
 
-                let bf = b as f64;
                 let mut c_theta = vec![0.0f32; k * b];
                 let mut c_entropy = vec![0.0f32; k * b];
                 let mut c_w = vec![0.0f32; k * b];
@@ -187,56 +264,28 @@ impl Learner for Ppo {
                     if !training[l] {
                         continue;
                     }
-                    let raw: Vec<f64> = rows.iter().map(|&row| adv[l * m + row]).collect();
-                    let a_hat = if rollout.normalize_advantage && b > 1 {
-                        normalised(&raw)
-                    } else {
-                        raw
+                    let lane = Samples {
+                        advantages: &adv[l * m..(l + 1) * m],
+                        targets: &targets[l * m..(l + 1) * m],
+                        v_old: &v_old[l * m..(l + 1) * m],
+                        old_log_prob: &old_log_prob[l * m..(l + 1) * m],
+                        taken: &taken[l],
                     };
-                    let log_ratio: Vec<f64> = rows
-                        .iter()
-                        .enumerate()
-                        .map(|(i, &row)| {
-                            let new = outputs.pi(l * b + i).log_prob(taken[l][row].action);
-                            new - old_log_prob[l * m + row]
-                        })
-                        .collect();
-                    let (mut policy_loss, mut value_loss, mut entropy, mut clipped) = (0.0, 0.0, 0.0, 0usize);
-                    for (i, &row) in rows.iter().enumerate() {
-                        let at = l * b + i;
-                        let term = surrogate(log_ratio[i].exp(), a_hat[i], epsilon[l]);
-                        policy_loss += term.loss;
-                        clipped += term.clipped as usize;
-                        let v = v_host[at] as f64;
-                        let (v_pred, moves) = match s.clip_range_vf {
-                            None => (v, true),
-                            Some(eps_vf) => {
-                                let old = v_old[l * m + row] as f64;
-                                let d = v - old;
-                                (old + d.clamp(-eps_vf, eps_vf), d.abs() <= eps_vf)
-                            }
-                        };
-                        let error = targets[l * m + row] - v_pred;
-                        value_loss += error * error;
-                        entropy += outputs.pi(at).entropy();
-                        c_theta[at] = (term.weight / bf) as f32;
-                        c_entropy[at] = (rollout.ent_coef / bf) as f32;
-                        c_w[at] = if moves {
-                            (2.0 * rollout.vf_coef * error / bf) as f32
-                        } else {
-                            0.0
-                        };
-                    }
-                    let kl = approx_kl(&log_ratio);
+                    let at = l * b..(l + 1) * b;
+                    let weights = (&mut c_theta[at.clone()], &mut c_entropy[at.clone()], &mut c_w[at]);
+                    let (pis, values) = (outputs.pis(l * b, b), &v_host[l * b..(l + 1) * b]);
+                    let t = self.minibatch(&lane, rows, (&pis, values), epsilon[l], weights);
                     let sum = &mut sums[l];
                     sum.minibatches += 1;
-                    sum.policy_loss += policy_loss / bf;
-                    sum.value_loss += value_loss / bf;
-                    sum.entropy += entropy / bf;
-                    sum.clip_fraction += clipped as f64 / bf;
-                    sum.last_epoch_kl.push(kl);
-                    let finite = [policy_loss, value_loss, entropy, kl].iter().all(|x| x.is_finite());
-                    let stop = s.target_kl.is_some_and(|target| kl > 1.5 * target);
+                    sum.policy_loss += t.policy_loss;
+                    sum.value_loss += t.value_loss;
+                    sum.entropy += t.entropy;
+                    sum.clip_fraction += t.clip_fraction;
+                    sum.last_epoch_kl.push(t.approx_kl);
+                    let finite = [t.policy_loss, t.value_loss, t.entropy, t.approx_kl]
+                        .iter()
+                        .all(|x| x.is_finite());
+                    let stop = s.target_kl.is_some_and(|target| t.approx_kl > 1.5 * target);
                     if !finite || stop {
                         sum.diverged |= !finite;
                         training[l] = false;

@@ -78,6 +78,31 @@ fn reproduce_quick_regenerates_every_table_and_figure() {
         assert!(read(rollouts.join(format!("{task}.md"))).contains("envs "), "{task}");
         assert!(rollouts.join(format!("{task}.png")).exists(), "{task}");
     }
+    // The family on one budget per task: each method's table and greedy evaluations, each task's
+    // curves, and the report over the three tasks.
+    let family = results.join("family");
+    for task in ["cartpole", "acrobot", "mountaincar"] {
+        for method in ["reinforce", "ac_traces", "a2c", "ppo"] {
+            assert!(
+                read(family.join(format!("{task}_{method}.md"))).contains("timesteps "),
+                "{task} {method}"
+            );
+            assert!(
+                family.join(format!("{task}_{method}_greedy.md")).exists(),
+                "{task} {method}"
+            );
+        }
+        assert!(family.join(format!("{task}.png")).exists(), "{task}");
+    }
+    let scores = read(family.join("report").join("scores.csv"));
+    for method in ["reinforce", "ac-traces", "a2c", "ppo"] {
+        for task in ["cartpole", "acrobot", "mountain-car"] {
+            assert!(
+                scores.contains(&format!("{method},{task},")),
+                "{method} on {task}: {scores}"
+            );
+        }
+    }
     // PPO on the zoo's settings, the same way.
     for (task, lr) in [
         ("ppo_cartpole_v1", "0.001"),

@@ -25,6 +25,11 @@ impl PolicyOutputs {
         let n = self.width;
         Pi::of(self.distribution, &self.host[row * n..(row + 1) * n], self.pi_floor)
     }
+
+    /// π(·|S) of `count` rows from `first` on.
+    pub fn pis(&self, first: usize, count: usize) -> Vec<Pi> {
+        (first..first + count).map(|row| self.pi(row)).collect()
+    }
 }
 
 impl Agent {
