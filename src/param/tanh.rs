@@ -4,8 +4,8 @@
 //! unless tanh lies within ~1e-16 (relative) of a midpoint between two floats. Here tanh is
 //! computed in f64 by a branch-free polynomial exp that vectorises, within [`ERROR`] of it; where
 //! that value is farther than [`ERROR`] from every f32 midpoint, libm's result and this one round
-//! to the same float, so the rounded value is returned; elsewhere (about 3 in 10⁶ elements) libm
-//! itself is called. The result is libm's, rounded, for every input (tested on millions of
+//! to the same float, so the rounded value is returned; elsewhere (about 3 elements in 10⁶, each
+//! taking its chunk of 64 with it) libm itself is called. The result is libm's, rounded, for every input (tested on millions of
 //! values, and at constructed midpoints, on both code paths).
 
 /// A bound on |t − tanh x|/|tanh x| for the fast value t, and on libm's own error, with a wide
@@ -28,13 +28,12 @@ pub fn tanh_and_slope(x: &[f32], y: &mut [f32], slope: &mut [f32]) {
     debug_assert!(x.len() == y.len() && y.len() == slope.len());
     let mut doubtful = vec![false; x.len().div_ceil(CHUNK)];
     fill(x, y, slope, &mut doubtful);
-    // Rare: the elements the fast value cannot round with certainty go to libm.
+    // Rare: a chunk with an element the fast value cannot round with certainty goes to libm
+    // whole (re-deciding element by element would need the very value `fill` computed).
     for (c, _) in doubtful.iter().enumerate().filter(|(_, &d)| d) {
         for i in c * CHUNK..((c + 1) * CHUNK).min(x.len()) {
-            if near_midpoint(fast_tanh::<false>(x[i] as f64)) {
-                y[i] = libm(x[i]);
-                slope[i] = 1.0 - y[i] * y[i];
-            }
+            y[i] = libm(x[i]);
+            slope[i] = 1.0 - y[i] * y[i];
         }
     }
 }
