@@ -9,6 +9,7 @@ pub mod checkpoint;
 pub mod fsio;
 pub mod record;
 mod recorder;
+pub mod tensorboard;
 
 pub use recorder::{Cadence, Counts, Kept, Recorded, Recorder};
 
