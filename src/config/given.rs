@@ -338,6 +338,22 @@ impl Given {
         }
     }
 
+    /// The rollout settings given, with Stable-Baselines3's defaults where not (those that differ
+    /// by algorithm passed in).
+    fn rollout(&self, n_steps: usize, gae_lambda: f64, normalize_advantage: bool) -> Rollout {
+        Rollout {
+            envs: self.envs.unwrap_or(1),
+            n_steps: self.n_steps.unwrap_or(n_steps),
+            gae_lambda: self.gae_lambda.unwrap_or(gae_lambda),
+            ent_coef: self.ent_coef.unwrap_or(0.0),
+            vf_coef: self.vf_coef.unwrap_or(0.5),
+            max_grad_norm: self.max_grad_norm.unwrap_or(0.5),
+            normalize_advantage: self.normalize_advantage.unwrap_or(normalize_advantage),
+            normalize: self.normalize.unwrap_or(false),
+            lr_schedule: self.lr_schedule.unwrap_or_default(),
+        }
+    }
+
     /// What applies, in sections, with defaults for what applies but was not given.
     fn sections(self) -> RunConfig {
         let network = Network {
@@ -376,31 +392,11 @@ impl Given {
                 lambda_theta: self.lambda_theta.unwrap_or(0.0),
                 lambda_w: self.lambda_w.unwrap_or(0.0),
             },
-            // Stable-Baselines3's A2C defaults.
-            Algo::A2c => Algorithm::A2c(Rollout {
-                envs: self.envs.unwrap_or(1),
-                n_steps: self.n_steps.unwrap_or(5),
-                gae_lambda: self.gae_lambda.unwrap_or(1.0),
-                ent_coef: self.ent_coef.unwrap_or(0.0),
-                vf_coef: self.vf_coef.unwrap_or(0.5),
-                max_grad_norm: self.max_grad_norm.unwrap_or(0.5),
-                normalize_advantage: self.normalize_advantage.unwrap_or(false),
-                normalize: self.normalize.unwrap_or(false),
-                lr_schedule: self.lr_schedule.unwrap_or_default(),
-            }),
+            // Stable-Baselines3's A2C defaults: n_steps 5, λ 1, advantages as they are.
+            Algo::A2c => Algorithm::A2c(self.rollout(5, 1.0, false)),
             // Stable-Baselines3's PPO defaults.
             Algo::Ppo => Algorithm::Ppo(PpoSettings {
-                rollout: Rollout {
-                    envs: self.envs.unwrap_or(1),
-                    n_steps: self.n_steps.unwrap_or(2048),
-                    gae_lambda: self.gae_lambda.unwrap_or(0.95),
-                    ent_coef: self.ent_coef.unwrap_or(0.0),
-                    vf_coef: self.vf_coef.unwrap_or(0.5),
-                    max_grad_norm: self.max_grad_norm.unwrap_or(0.5),
-                    normalize_advantage: self.normalize_advantage.unwrap_or(true),
-                    normalize: self.normalize.unwrap_or(false),
-                    lr_schedule: self.lr_schedule.unwrap_or_default(),
-                },
+                rollout: self.rollout(2048, 0.95, true),
                 batch_size: self.batch_size.unwrap_or(64),
                 n_epochs: self.n_epochs.unwrap_or(10),
                 clip_range: self.clip_range.unwrap_or(0.2),
