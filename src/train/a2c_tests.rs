@@ -86,6 +86,29 @@ pub(super) fn first_difference(
         .unwrap_or_else(|| "the final parameters".into())
 }
 
+/// Three lanes of `base`: seeds 1 and 2, and seed 3 with its own learning rate `rate`, γ 0.9 and
+/// budget `timesteps`.
+pub(super) fn three_lanes(base: &RunConfig, rate: f64, timesteps: u64) -> Vec<RunConfig> {
+    vec![
+        RunConfig {
+            seed: 1,
+            ..base.clone()
+        },
+        RunConfig {
+            seed: 2,
+            ..base.clone()
+        },
+        RunConfig {
+            seed: 3,
+            alpha_theta: rate,
+            gamma: 0.9,
+            timesteps: Some(timesteps),
+            ..base.clone()
+        }
+        .with_alpha_w(rate),
+    ]
+}
+
 /// Train `cfgs` as the lanes of one batch and each alone, in `scratch`: each lane's records must
 /// equal its run alone's (`what` names the case in a failure). Returns the folders of the runs
 /// alone.
@@ -134,24 +157,7 @@ fn lanes_of_a2c_equal_runs_alone() {
         }
         .resolve()
         .expect("valid");
-        let cfgs = vec![
-            RunConfig {
-                seed: 1,
-                ..base.clone()
-            },
-            RunConfig {
-                seed: 2,
-                ..base.clone()
-            },
-            RunConfig {
-                seed: 3,
-                alpha_theta: 2e-3,
-                gamma: 0.9,
-                timesteps: Some(800),
-                ..base.clone()
-            }
-            .with_alpha_w(2e-3),
-        ];
+        let cfgs = three_lanes(&base, 2e-3, 800);
         let scratch = ScratchDir::new().expect("scratch");
         let what = format!("{backend:?} (normalised: {normalize})");
         let solos = lanes_equal_runs_alone(&cfgs, &scratch, &what);

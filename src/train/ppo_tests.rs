@@ -1,7 +1,7 @@
 //! PPO through the run loop: lanes equal runs alone, the early stop, the schedules, the
 //! advantage normalisation of a minibatch of one, resume, and a short seeded run that learns.
 
-use super::a2c_tests::{first_difference, lanes_equal_runs_alone, quiet, records};
+use super::a2c_tests::{first_difference, lanes_equal_runs_alone, quiet, records, three_lanes};
 use super::*;
 use crate::backend::Backend;
 use crate::config::{Algo, Given, ParamKind, Schedule};
@@ -73,24 +73,7 @@ fn lanes_of_ppo_equal_runs_alone() {
         }
         .resolve()
         .expect("valid");
-        let cfgs = vec![
-            RunConfig {
-                seed: 1,
-                ..base.clone()
-            },
-            RunConfig {
-                seed: 2,
-                ..base.clone()
-            },
-            RunConfig {
-                seed: 3,
-                alpha_theta: 3e-3,
-                gamma: 0.9,
-                timesteps: Some(768),
-                ..base.clone()
-            }
-            .with_alpha_w(3e-3),
-        ];
+        let cfgs = three_lanes(&base, 3e-3, 768);
         let scratch = ScratchDir::new().expect("scratch");
         let what = format!("{backend:?} (normalised: {normalize})");
         let solos = lanes_equal_runs_alone(&cfgs, &scratch, &what);
