@@ -568,10 +568,12 @@ for t in cartpole:$TF5E5 acrobot:$TF5E5 mountaincar:$TF1E6; do
   fi
 done
 if outputs; then
-  printf 'task,low,high\ncartpole,22.14,475\nacrobot,-498.96,-100\nmountain-car,-200,-110\n' > "$RESULTS/normalization.csv"
+  # Beside the runs (the report names it relative to them) and in the results.
+  printf 'task,low,high\ncartpole,22.14,475\nacrobot,-498.96,-100\nmountain-car,-200,-110\n' > "$WORK/normalization.csv"
+  cp "$WORK/normalization.csv" "$RESULTS/normalization.csv"
   local list
   list() { local IFS=,; echo "$*"; }
-  report report --score eval --normalize "$(cd "$RESULTS" && pwd)/normalization.csv" --x steps \
+  report report --score eval --normalize normalization.csv --x steps \
     --method "reinforce=$(list "${reinforce[@]}")" --method "ac-traces=$(list "${traces[@]}")" \
     --method "a2c=$(list "${a2c[@]}")" --method "ppo=$(list "${ppo[@]}")"
 fi
