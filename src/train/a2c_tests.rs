@@ -42,6 +42,14 @@ pub(super) fn quiet() -> Session {
     }
 }
 
+/// A quiet session that stops as Ctrl-C would after `n` episodes of its own.
+pub(super) fn pausing(n: usize) -> Session {
+    Session {
+        pause_after: Some(n),
+        ..quiet()
+    }
+}
+
 /// A run's records as they depend on its config and seed: its rows without the wall clock, and
 /// the bits of its final parameters.
 pub(super) fn records(dir: &Path) -> (Vec<String>, Vec<String>, Vec<u32>) {
@@ -265,14 +273,10 @@ fn paused_and_resumed_a2c_runs_equal_straight_runs() {
         let straight = scratch.path().join("straight");
         train(&cfg, &straight, false, quiet()).expect("trains");
         let paused = scratch.path().join("paused");
-        let pause = |n| Session {
-            pause_after: Some(n),
-            ..quiet()
-        };
-        let first = train(&cfg, &paused, false, pause(9)).expect("trains");
+        let first = train(&cfg, &paused, false, pausing(9)).expect("trains");
         assert_eq!(first.status, RunStatus::Interrupted);
         assert!(first.episodes >= 9 && first.total_steps < 1000 && first.total_steps % 20 == 0);
-        let second = resume(&paused, pause(13)).expect("resumes");
+        let second = resume(&paused, pausing(13)).expect("resumes");
         assert_eq!(second.status, RunStatus::Interrupted);
         assert!(second.episodes >= first.episodes + 13 && second.total_steps > first.total_steps);
         let last = resume(&paused, quiet()).expect("resumes");

@@ -1,7 +1,7 @@
 //! PPO through the run loop: lanes equal runs alone, the early stop, the schedules, the
 //! advantage normalisation of a minibatch of one, resume, and a short seeded run that learns.
 
-use super::a2c_tests::{first_difference, lanes_equal_runs_alone, quiet, records, three_lanes};
+use super::a2c_tests::{first_difference, lanes_equal_runs_alone, pausing, quiet, records, three_lanes};
 use super::*;
 use crate::backend::Backend;
 use crate::config::{Algo, Given, ParamKind, Schedule};
@@ -200,11 +200,7 @@ fn paused_and_resumed_ppo_runs_equal_straight_runs() {
     let straight = scratch.path().join("straight");
     train(&cfg, &straight, false, quiet()).expect("trains");
     let paused = scratch.path().join("paused");
-    let pause = |n| Session {
-        pause_after: Some(n),
-        ..quiet()
-    };
-    let first = train(&cfg, &paused, false, pause(12)).expect("trains");
+    let first = train(&cfg, &paused, false, pausing(12)).expect("trains");
     assert_eq!(first.status, RunStatus::Interrupted);
     assert!(first.total_steps < 1024 && first.total_steps % 64 == 0);
     let last = resume(&paused, quiet()).expect("resumes");
