@@ -435,9 +435,10 @@ impl SettingsArgs {
     }
 }
 
-/// When a run writes resumable checkpoints while it trains (none of this changes results).
+/// What a run writes besides its records: resumable checkpoints while it trains, and its
+/// TensorBoard log (none of this changes results).
 #[derive(clap::Args, Debug, Clone)]
-pub struct CheckpointArgs {
+pub struct OutputArgs {
     /// Also write a resumable checkpoint every N episodes, or for a2c and ppo every N environment
     /// steps
     /// (a run killed outright resumes from its last one) [default: only by wall time].
@@ -447,13 +448,19 @@ pub struct CheckpointArgs {
     /// every episode, or for a2c and ppo every update).
     #[arg(long, default_value_t = 5.0, value_parser = non_negative, allow_negative_numbers = true)]
     pub checkpoint_minutes: f64,
+    /// Write no TensorBoard log (by default each run logs into tb/ in its folder).
+    #[arg(long)]
+    pub no_tensorboard: bool,
 }
 
-impl CheckpointArgs {
-    pub fn cadence(&self) -> pgrad::run::Cadence {
-        pgrad::run::Cadence {
-            every: self.checkpoint_every,
-            seconds: self.checkpoint_minutes * 60.0,
+impl OutputArgs {
+    pub fn outputs(&self) -> pgrad::run::Outputs {
+        pgrad::run::Outputs {
+            checkpoints: pgrad::run::Cadence {
+                every: self.checkpoint_every,
+                seconds: self.checkpoint_minutes * 60.0,
+            },
+            tensorboard: !self.no_tensorboard,
         }
     }
 }
@@ -463,7 +470,7 @@ pub struct TrainArgs {
     #[command(flatten)]
     pub settings: SettingsArgs,
     #[command(flatten)]
-    pub checkpoints: CheckpointArgs,
+    pub outputs: OutputArgs,
     /// Hidden units of the MLPs, layer by layer: 128, or 64x64 for two layers [default: 128 for
     /// REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
     #[arg(long, value_parser = Hidden::parse, allow_negative_numbers = true)]
@@ -568,7 +575,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     #[command(flatten)]
-    pub checkpoints: CheckpointArgs,
+    pub outputs: OutputArgs,
     /// Then re-run the selected configuration (the best mean return) on K fresh seeds into
     /// <out>/confirm, and print its score beside the sweep's: the best-of-sweep bias.
     #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]

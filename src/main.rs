@@ -109,7 +109,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
     let session = Session {
         quiet: args.settings.quiet,
         pause_after: args.pause_after,
-        checkpoints: args.checkpoints.cadence(),
+        outputs: args.outputs.outputs(),
     };
     pgrad::stop::install_handler();
     let (summary, out) = match &args.resume {
@@ -153,8 +153,8 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         }
     };
     pgrad::stop::install_handler();
-    let cadence = args.checkpoints.cadence();
-    let outcome = sweep::run_sweep(&sweep, &out, jobs, shard, args.vectorise, args.settings.quiet, cadence)?;
+    let outputs = args.outputs.outputs();
+    let outcome = sweep::run_sweep(&sweep, &out, jobs, shard, args.vectorise, args.settings.quiet, outputs)?;
     let stopped = pgrad::stop::requested();
     let (runs, unfinished) = match table::collect_runs(std::slice::from_ref(&out)) {
         Ok(found) => found,
@@ -190,7 +190,7 @@ fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode> {
         return Ok(exit_code());
     }
     if let (Some(k), Some(best)) = (args.confirm, rows.first()) {
-        confirm(&sweep, best, k, &out, jobs, args, cadence)?;
+        confirm(&sweep, best, k, &out, jobs, args, outputs)?;
     }
     Ok(exit_code())
 }
@@ -204,7 +204,7 @@ fn confirm(
     out: &std::path::Path,
     jobs: usize,
     args: &SweepArgs,
-    cadence: pgrad::run::Cadence,
+    outputs: pgrad::run::Outputs,
 ) -> Result<()> {
     let fresh = sweep.confirmation(&best.config, k);
     let folder = out.join(pgrad::sweep::CONFIRM_FOLDER);
@@ -215,7 +215,7 @@ fn confirm(
         None,
         args.vectorise,
         args.settings.quiet,
-        cadence,
+        outputs,
     )?;
     if pgrad::stop::requested() {
         println!("interrupted: run the same sweep again to finish its confirmation");

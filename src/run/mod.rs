@@ -3,15 +3,17 @@
 //! A run folder holds `config.json` (written first), `episodes.csv` (a row per episode, flushed as
 //! it goes), `summary.json` (its `status` says running, complete, diverged or interrupted) and the
 //! checkpoints `checkpoint.pgrad` (last) and `best.pgrad` (best 100-episode mean); a rollout
-//! algorithm's run also `updates.csv` (a row per update).
+//! algorithm's run also `updates.csv` (a row per update); and, unless turned off, a TensorBoard
+//! log in `tb/`.
 
+pub mod board;
 pub mod checkpoint;
 pub mod fsio;
 pub mod record;
 mod recorder;
 pub mod tensorboard;
 
-pub use recorder::{Cadence, Counts, Kept, Recorded, Recorder};
+pub use recorder::{Cadence, Counts, Kept, Outputs, Recorded, Recorder};
 
 pub const CONFIG_FILE: &str = "config.json";
 pub const EPISODES_FILE: &str = "episodes.csv";
@@ -54,9 +56,7 @@ pub fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
                 }
             );
         }
-        for f in RUN_FILES {
-            let _ = std::fs::remove_file(out.join(f));
-        }
+        remove_run_files(out);
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create run folder {}", out.display()))?;
     Ok(())
@@ -66,11 +66,17 @@ pub fn prepare_run_dir(out: &Path, force: bool) -> Result<()> {
 /// half-made run folder behind.
 pub fn remove_if_unstarted(out: &Path) {
     if read_episodes(&out.join(EPISODES_FILE)).map_or(true, |rows| rows.is_empty()) {
-        for f in RUN_FILES {
-            let _ = std::fs::remove_file(out.join(f));
-        }
+        remove_run_files(out);
         let _ = std::fs::remove_dir(out);
     }
+}
+
+/// A run's files, its TensorBoard log included (nothing else in its folder).
+fn remove_run_files(out: &Path) {
+    for f in RUN_FILES {
+        let _ = std::fs::remove_file(out.join(f));
+    }
+    board::remove_event_files(out);
 }
 
 /// The status a run folder's summary records, if it has one.

@@ -1,5 +1,6 @@
 //! One run's records while it trains: `episodes.csv`, `summary.json` and the checkpoints.
 
+use super::board::{Board, TB_DIR};
 use super::checkpoint::{self, CheckpointMeta, RolloutResume};
 use super::fsio::{write_atomic, write_json_atomic};
 use super::record::{EpisodeRow, InitReport, RowLog, RunStatus, Summary, UpdateRow};
@@ -29,6 +30,23 @@ impl Default for Cadence {
         Cadence {
             every: None,
             seconds: 300.0,
+        }
+    }
+}
+
+/// What a run writes besides its records (none of it changes its results): periodic
+/// checkpoints, and a TensorBoard log in `tb/` (on by default).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    pub checkpoints: Cadence,
+    pub tensorboard: bool,
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Outputs {
+            checkpoints: Cadence::default(),
+            tensorboard: true,
         }
     }
 }
@@ -116,6 +134,8 @@ pub struct Recorder {
     log: RowLog,
     /// A rollout algorithm's `updates.csv`, and the updates recorded.
     updates: Option<(RowLog, usize)>,
+    /// The TensorBoard log, unless turned off.
+    board: Option<Board>,
     init: Option<InitReport>,
     /// The parameters after the last finite episode, so divergence never loses them; encoded
     /// only when a file needs them (encoding every episode cost ~12% of a short-episode run).
@@ -175,7 +195,7 @@ impl Recorder {
         initial: Kept,
         started: Instant,
         earlier: (&[EpisodeRow], &[UpdateRow]),
-        cadence: Cadence,
+        outputs: Outputs,
     ) -> Result<Self> {
         let (earlier, earlier_updates) = earlier;
         let path = out.join(EPISODES_FILE);
@@ -190,6 +210,10 @@ impl Recorder {
             }
             None => None,
         };
+        let board = match outputs.tensorboard {
+            true => Some(Board::open(out, cfg).with_context(|| board_error(out))?),
+            false => None,
+        };
         let mut recorder = Recorder {
             cfg: cfg.clone(),
             spec: cfg.model_spec(),
@@ -198,12 +222,13 @@ impl Recorder {
             progress: Progress::default(),
             log,
             updates,
+            board,
             init,
             last_good: initial,
             best: None,
             diverged_at: None,
             started,
-            cadence,
+            cadence: outputs.checkpoints,
             last_checkpoint: Instant::now(),
         };
         let rollout = cfg.rollout().is_some();
@@ -216,6 +241,9 @@ impl Recorder {
             recorder
                 .progress
                 .push(r.episode_return, r.length, ended_at, recorder.threshold);
+            if let Some(board) = &mut recorder.board {
+                board.seen(r);
+            }
         }
         if let Some((log, made)) = &mut recorder.updates {
             for r in earlier_updates {
@@ -309,15 +337,19 @@ impl Recorder {
             .push(stats.episode_return, stats.length, stats.ended_at_step, self.threshold);
         let episode = self.episodes();
         let path = self.out.join(EPISODES_FILE);
+        let row = EpisodeRow::new(
+            episode,
+            stats,
+            self.progress.total_steps,
+            self.wall(),
+            self.cfg.study.fraction_over_t_minus_1,
+        );
         self.log
-            .append(&EpisodeRow::new(
-                episode,
-                stats,
-                self.progress.total_steps,
-                self.wall(),
-                self.cfg.study.fraction_over_t_minus_1,
-            ))
+            .append(&row)
             .with_context(|| format!("cannot write {}", path.display()))?;
+        if let Some(board) = &mut self.board {
+            board.episode(&row).with_context(|| board_error(&self.out))?;
+        }
         if stats.diverged || !finite {
             self.diverged_at = Some(episode);
             return Ok(Recorded::Diverged);
@@ -359,8 +391,12 @@ impl Recorder {
         let wall = self.wall();
         let (log, made) = self.updates.as_mut().expect("a rollout run records its updates");
         *made += 1;
-        log.append(&UpdateRow::new(*made, timesteps, update, wall))
+        let row = UpdateRow::new(*made, timesteps, update, wall);
+        log.append(&row)
             .with_context(|| format!("cannot write {}", self.out.join(UPDATES_FILE).display()))?;
+        if let Some(board) = &mut self.board {
+            board.update(&row).with_context(|| board_error(&self.out))?;
+        }
         if update.diverged {
             self.diverged_at = Some(self.episodes());
             return Ok(Recorded::Diverged);
@@ -448,6 +484,10 @@ impl Recorder {
             self.cfg.alpha_w().map(|a| format!(" alpha_w={a}")).unwrap_or_default()
         )
     }
+}
+
+fn board_error(out: &Path) -> String {
+    format!("cannot write the TensorBoard log in {}", out.join(TB_DIR).display())
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@ use crate::error::Usage;
 use crate::param::Hidden;
 use crate::run::fsio::{create_json_once, write_json_atomic};
 use crate::run::record::{RunStatus, Summary};
-use crate::run::Cadence;
+use crate::run::Outputs;
 use crate::train::{self, Session};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -227,7 +227,7 @@ pub fn run_sweep(
     shard: Option<(Shard, String)>,
     vectorise: Vectorise,
     quiet: bool,
-    checkpoints: Cadence,
+    outputs: Outputs,
 ) -> Result<SweepOutcome> {
     sweep.validate()?;
     if out.exists() && !out.is_dir() {
@@ -292,9 +292,9 @@ pub fn run_sweep(
                     }
                     let t0 = Instant::now();
                     let results = if in_children {
-                        children.run(item, out, checkpoints)
+                        children.run(item, out, outputs)
                     } else {
-                        execute(item, out, checkpoints)
+                        execute(item, out, outputs)
                     };
                     let seconds = t0.elapsed().as_secs_f64();
                     for (cfg, result) in results {
@@ -322,11 +322,11 @@ pub fn run_sweep(
 }
 
 /// Run one work item in this process: each of its runs and what became of it.
-pub fn execute(item: &Work, out: &Path, checkpoints: Cadence) -> Vec<(RunConfig, Result<Summary>)> {
+pub fn execute(item: &Work, out: &Path, outputs: Outputs) -> Vec<(RunConfig, Result<Summary>)> {
     let session = Session {
         quiet: true,
         pause_after: None,
-        checkpoints,
+        outputs,
     };
     let dir = |cfg: &RunConfig| out.join("runs").join(run_name(cfg));
     match item {
@@ -334,7 +334,7 @@ pub fn execute(item: &Work, out: &Path, checkpoints: Cadence) -> Vec<(RunConfig,
         Work::Resume(cfg) => vec![(cfg.clone(), train::resume(&dir(cfg), session))],
         Work::Batch(cfgs) => {
             let dirs: Vec<PathBuf> = cfgs.iter().map(dir).collect();
-            let results = train::train_batch(cfgs, &dirs, checkpoints);
+            let results = train::train_batch(cfgs, &dirs, outputs);
             cfgs.iter().cloned().zip(results).collect()
         }
     }

@@ -9,7 +9,7 @@
 use super::{execute, Work};
 use crate::config::RunConfig;
 use crate::run::record::Summary;
-use crate::run::Cadence;
+use crate::run::Outputs;
 use anyhow::{anyhow, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
@@ -25,7 +25,7 @@ use std::time::Duration;
 pub struct Order {
     pub out: PathBuf,
     pub work: Work,
-    pub checkpoints: Cadence,
+    pub outputs: Outputs,
 }
 
 /// What became of one run of an order.
@@ -45,7 +45,7 @@ pub fn serve() -> Result<()> {
     let order: Order = serde_json::from_str(&text).context("sweep-worker: not a work order")?;
     crate::stop::install_handler();
     let mut stdout = std::io::stdout().lock();
-    for (config, result) in execute(&order.work, &order.out, order.checkpoints) {
+    for (config, result) in execute(&order.work, &order.out, order.outputs) {
         let (summary, error) = match result {
             Ok(s) => (Some(s), None),
             Err(e) => (None, Some(format!("{e:#}"))),
@@ -73,19 +73,19 @@ pub struct Children {
 
 impl Children {
     /// Run `item` in a child process: each of its runs and what became of it.
-    pub fn run(&self, item: &Work, out: &Path, checkpoints: Cadence) -> Vec<(RunConfig, Result<Summary>)> {
-        match self.try_run(item, out, checkpoints) {
+    pub fn run(&self, item: &Work, out: &Path, outputs: Outputs) -> Vec<(RunConfig, Result<Summary>)> {
+        match self.try_run(item, out, outputs) {
             Ok(results) => results,
             Err(e) => configs(item).into_iter().map(|c| (c, Err(anyhow!("{e:#}")))).collect(),
         }
     }
 
-    fn try_run(&self, item: &Work, out: &Path, checkpoints: Cadence) -> Result<Vec<(RunConfig, Result<Summary>)>> {
+    fn try_run(&self, item: &Work, out: &Path, outputs: Outputs) -> Result<Vec<(RunConfig, Result<Summary>)>> {
         let exe = std::env::current_exe().context("cannot find the pgrad executable for a sweep worker")?;
         let order = serde_json::to_string(&Order {
             out: out.to_path_buf(),
             work: item.clone(),
-            checkpoints,
+            outputs,
         })?;
         let mut child = Command::new(exe)
             .arg("sweep-worker")

@@ -124,7 +124,7 @@ pub(super) fn lanes_equal_runs_alone(cfgs: &[RunConfig], scratch: &ScratchDir, w
     let batch: Vec<PathBuf> = (0..cfgs.len())
         .map(|i| scratch.path().join(format!("batch{i}")))
         .collect();
-    for r in train_batch(cfgs, &batch, Cadence::default()) {
+    for r in train_batch(cfgs, &batch, Outputs::default()) {
         r.expect("trains");
     }
     let solos: Vec<PathBuf> = (0..cfgs.len())

@@ -13,7 +13,7 @@ use crate::run::checkpoint::{self, RolloutResume};
 use crate::run::fsio::write_json_atomic;
 use crate::run::record::{read_episode_prefix, read_update_prefix, InitReport, RunStatus, Summary};
 use crate::run::{
-    prepare_run_dir, read_config, read_summary, remove_if_unstarted, Cadence, Counts, Kept, Recorded, Recorder,
+    prepare_run_dir, read_config, read_summary, remove_if_unstarted, Counts, Kept, Outputs, Recorded, Recorder,
     CHECKPOINT_FILE, CONFIG_FILE, EPISODES_FILE, UPDATES_FILE,
 };
 use anyhow::{bail, Context, Result};
@@ -32,8 +32,8 @@ pub struct Session {
     /// Stop after this many episodes of this session, exactly as if interrupted (for schedulers
     /// that grant time slots; continue with `--resume`).
     pub pause_after: Option<usize>,
-    /// When to write periodic checkpoints.
-    pub checkpoints: Cadence,
+    /// Periodic checkpoints, and the TensorBoard log.
+    pub outputs: Outputs,
 }
 
 /// Train `cfg` into the run folder `out` (created; must not hold another run unless `force`).
@@ -45,7 +45,7 @@ pub fn train(cfg: &RunConfig, out: &Path, force: bool, session: Session) -> Resu
     let mut results = in_pool(move || {
         let started = Instant::now();
         let device = cfg.backend.train_device();
-        let prepared = fresh(&cfg, &dir, &device, started, session.checkpoints);
+        let prepared = fresh(&cfg, &dir, &device, started, session.outputs);
         train_lanes(vec![prepared], session, false)
     });
     let result = results
@@ -83,9 +83,9 @@ pub fn resume(out: &Path, session: Session) -> Result<Summary> {
         let started = Instant::now();
         let device = cfg.backend.train_device();
         let prepared = if from_start {
-            fresh(&cfg, &out, &device, started, session.checkpoints)
+            fresh(&cfg, &out, &device, started, session.outputs)
         } else {
-            resumed(&cfg, &out, &device, started, session.checkpoints)
+            resumed(&cfg, &out, &device, started, session.outputs)
         };
         train_lanes(vec![prepared], session, false)
     });
@@ -97,7 +97,7 @@ pub fn resume(out: &Path, session: Session) -> Result<Summary> {
 /// Train fresh runs `cfgs` into `dirs` (replacing what they hold) as the lanes of one batch, one
 /// result per run in the same order. Their parameters must have one shape (see
 /// [`RunConfig::batch_key`]); each lane's records equal those of its run alone.
-pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf], checkpoints: Cadence) -> Vec<Result<Summary>> {
+pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf], outputs: Outputs) -> Vec<Result<Summary>> {
     in_pool(|| {
         let started = Instant::now();
         let Some(first) = cfgs.first() else {
@@ -117,13 +117,13 @@ pub fn train_batch(cfgs: &[RunConfig], dirs: &[PathBuf], checkpoints: Cadence) -
             .map(|(cfg, dir)| {
                 cfg.validate()?;
                 prepare_run_dir(dir, true)?;
-                fresh(cfg, dir, &device, started, checkpoints).inspect_err(|_| remove_if_unstarted(dir))
+                fresh(cfg, dir, &device, started, outputs).inspect_err(|_| remove_if_unstarted(dir))
             })
             .collect();
         let quiet = Session {
             quiet: true,
             pause_after: None,
-            checkpoints,
+            outputs,
         };
         train_lanes(prepared, quiet, true)
     })
@@ -156,7 +156,7 @@ fn vector_of(cfg: &RunConfig) -> Option<VecEnv> {
 }
 
 /// Write the config, draw the initial parameters and open the records of a new run.
-fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence: Cadence) -> Result<Prepared> {
+fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, outputs: Outputs) -> Result<Prepared> {
     write_json_atomic(&dir.join(CONFIG_FILE), cfg)
         .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))?;
     let spec = cfg.model_spec();
@@ -173,7 +173,7 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence
         normalization: vector.as_ref().and_then(VecEnv::normalization).cloned(),
         resume: None,
     };
-    let recorder = Recorder::create(cfg, dir, init, initial, started, (&[], &[]), cadence)?;
+    let recorder = Recorder::create(cfg, dir, init, initial, started, (&[], &[]), outputs)?;
     Ok(Prepared {
         cfg: cfg.clone(),
         policy,
@@ -188,7 +188,7 @@ fn fresh(cfg: &RunConfig, dir: &Path, device: &Device, started: Instant, cadence
 /// The parameters, optimiser state and records of an interrupted run, exactly as they were at
 /// its checkpoint; every later episode draws from its own (seed, episode) stream, and a rollout
 /// run's environments and episodes in progress are as they were.
-fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant, cadence: Cadence) -> Result<Prepared> {
+fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant, outputs: Outputs) -> Result<Prepared> {
     let checkpoint_path = out.join(CHECKPOINT_FILE);
     let episodes_path = out.join(EPISODES_FILE);
     let initial =
@@ -241,7 +241,7 @@ fn resumed(cfg: &RunConfig, out: &Path, device: &Device, started: Instant, caden
         Kept::Encoded(initial),
         started,
         (&rows, &updates),
-        cadence,
+        outputs,
     )?;
     Ok(Prepared {
         cfg: cfg.clone(),

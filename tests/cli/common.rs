@@ -90,3 +90,83 @@ pub fn run_dirs(sweep: &Path) -> Vec<PathBuf> {
 pub fn episode_rows(dir: &Path) -> usize {
     std::fs::read_to_string(dir.join("episodes.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
 }
+
+/// What a run folder's TensorBoard log holds, its event files read in name order (as
+/// TensorBoard reads them).
+#[derive(Debug, Default)]
+pub struct Logged {
+    pub files: usize,
+    /// (step, return, length) of each episode event.
+    pub episodes: Vec<(i64, f32, f32)>,
+    /// (step, value loss, learning rate) of each update event.
+    pub updates: Vec<(i64, f32, f32)>,
+    /// The step of every summary, in order.
+    pub steps: Vec<i64>,
+    /// The config text summaries.
+    pub configs: Vec<String>,
+}
+
+pub fn tensorboard_log(dir: &Path) -> Logged {
+    use pgrad::run::board;
+    use pgrad::run::tensorboard::{read_events, Kind, What};
+    let files = board::event_files(&dir.join(board::TB_DIR));
+    let mut logged = Logged {
+        files: files.len(),
+        ..Logged::default()
+    };
+    for path in files {
+        for event in read_events(&path).expect("an event file reads back") {
+            let Some(What::Summary(s)) = event.what else { continue };
+            logged.steps.push(event.step);
+            let scalar = |tag: &str| {
+                s.value.iter().find(|v| v.tag == tag).map(|v| match &v.kind {
+                    Some(Kind::SimpleValue(x)) => *x,
+                    other => panic!("{tag} is not a scalar: {other:?}"),
+                })
+            };
+            if let (Some(r), Some(l)) = (scalar(board::RETURN), scalar(board::LENGTH)) {
+                logged.episodes.push((event.step, r, l));
+            }
+            if let (Some(v), Some(lr)) = (scalar(board::TRAIN_VALUE_LOSS), scalar(board::LEARNING_RATE)) {
+                logged.updates.push((event.step, v, lr));
+            }
+            for v in &s.value {
+                if let (board::CONFIG, Some(Kind::Tensor(t))) = (v.tag.as_str(), &v.kind) {
+                    logged
+                        .configs
+                        .push(t.string_val.iter().map(|b| String::from_utf8_lossy(b)).collect());
+                }
+            }
+        }
+    }
+    logged
+}
+
+/// A run's TensorBoard log holds each row of its `episodes.csv` (and `updates.csv`) once, in
+/// order, at its environment step, as f32; its steps never go back; the config once.
+pub fn assert_log_matches_records(dir: &Path) {
+    let logged = tensorboard_log(dir);
+    let episodes = pgrad::run::record::read_episodes(&dir.join("episodes.csv")).expect("episodes");
+    let want: Vec<_> = episodes
+        .iter()
+        .map(|r| (r.cumulative_steps as i64, r.episode_return as f32, r.length as f32))
+        .collect();
+    assert_eq!(logged.episodes, want, "{}: episodes", dir.display());
+    let updates = pgrad::run::record::read_updates(&dir.join("updates.csv")).unwrap_or_default();
+    let want: Vec<_> = updates
+        .iter()
+        .map(|r| (r.timesteps as i64, r.value_loss as f32, r.learning_rate as f32))
+        .collect();
+    assert_eq!(logged.updates, want, "{}: updates", dir.display());
+    assert!(
+        logged.steps.windows(2).all(|w| w[0] <= w[1]),
+        "{}: the steps go back",
+        dir.display()
+    );
+    assert_eq!(logged.configs.len(), 1, "{}: the config once", dir.display());
+    let config = std::fs::read_to_string(dir.join("config.json")).expect("config");
+    let config: serde_json::Value = serde_json::from_str(&config).expect("json");
+    let text: String = logged.configs[0].lines().map(|l| l.trim_start()).collect();
+    let shown: serde_json::Value = serde_json::from_str(&text).expect("the config text is its JSON");
+    assert_eq!(shown, config, "{}: the config text", dir.display());
+}

@@ -173,6 +173,8 @@ fn a_run_killed_by_sigkill_resumes_from_its_last_periodic_checkpoint_exactly() {
             "killed at {at}: the checkpoint at {checkpoint} is a periodic one before the last row"
         );
         assert_eq!(records(&dir), records(&straight), "killed at {at} (points {points:?})");
+        // The episodes re-run after the checkpoint are in the killed session's log already.
+        assert_log_matches_records(&dir);
     }
 }
 
@@ -213,6 +215,7 @@ fn a_killed_a2c_run_resumes_from_its_last_periodic_checkpoint_exactly() {
         );
         assert_eq!(records(&dir), records(&straight), "killed at {at} (points {points:?})");
         assert_eq!(updates(&dir), updates(&straight), "killed at {at} (points {points:?})");
+        assert_log_matches_records(&dir);
     }
 }
 

@@ -13,6 +13,7 @@ mod render;
 mod report;
 mod reproduce;
 mod sweep;
+mod tensorboard;
 mod train;
 mod vectorise;
 mod verify_env;
