@@ -4,8 +4,9 @@
 //!
 //! Every session of a run writes its own event file (TensorBoard joins a folder's files in name
 //! order). A session resumed after a kill re-runs, bit for bit, the episodes after the last
-//! checkpoint that the killed session had already logged: they are not logged twice, so the
-//! steps never go back.
+//! checkpoint that the killed session may have logged already: a row is logged only if the
+//! earlier files lack it, so none is logged twice and the steps never go back. Records are
+//! flushed at least every second, at checkpoints and at the end.
 
 use super::record::{EpisodeRow, UpdateRow};
 use super::tensorboard::{read_events, EventWriter, What};
@@ -13,7 +14,11 @@ use crate::config::{Algo, RunConfig};
 use std::collections::VecDeque;
 use std::io;
 use std::path::Path;
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// How long records may wait in the buffer: a flush per record cost 3 % of a vectorised sweep
+/// of short episodes (BENCHMARKS.md).
+const FLUSH_EVERY: Duration = Duration::from_secs(1);
 
 /// The folder of a run's event files.
 pub const TB_DIR: &str = "tb";
@@ -60,6 +65,7 @@ pub struct Board {
     /// Episodes and updates the folder's earlier event files already log.
     logged_episodes: usize,
     logged_updates: usize,
+    flushed: Instant,
 }
 
 fn now() -> f64 {
@@ -84,6 +90,7 @@ impl Board {
             lengths: VecDeque::with_capacity(WINDOW + 1),
             logged_episodes,
             logged_updates,
+            flushed: Instant::now(),
         };
         if !has_config {
             let json = serde_json::to_string_pretty(cfg).map_err(io::Error::other)?;
@@ -94,18 +101,30 @@ impl Board {
         Ok(board)
     }
 
-    /// An episode of an earlier session (a resumed run's), in the windows but not logged again.
-    pub fn seen(&mut self, row: &EpisodeRow) {
+    /// Log the rows of a resumed run's earlier sessions that its earlier files lack (all of them
+    /// for a run that had no log), in step order, and take its episodes into the windows.
+    pub fn earlier(&mut self, episodes: &[EpisodeRow], updates: &[UpdateRow]) -> io::Result<()> {
+        let mut updates = updates.iter().peekable();
+        for row in episodes {
+            // An update comes after the episodes that ended in its rollout.
+            while let Some(u) = updates.next_if(|u| u.timesteps < row.cumulative_steps) {
+                self.update(u)?;
+            }
+            self.episode(row)?;
+        }
+        for u in updates {
+            self.update(u)?;
+        }
+        self.flush()
+    }
+
+    pub fn episode(&mut self, row: &EpisodeRow) -> io::Result<()> {
         self.returns.push_back(row.episode_return);
         self.lengths.push_back(row.length);
         if self.returns.len() > WINDOW {
             self.returns.pop_front();
             self.lengths.pop_front();
         }
-    }
-
-    pub fn episode(&mut self, row: &EpisodeRow) -> io::Result<()> {
-        self.seen(row);
         if row.episode <= self.logged_episodes {
             return Ok(());
         }
@@ -120,7 +139,8 @@ impl Board {
         values.extend(row.value_loss.map(|v| (VALUE_LOSS, v)));
         values.extend(row.non_greedy_fraction.map(|f| (NON_GREEDY_FRACTION, f)));
         values.push((WALL_SECONDS, row.wall_seconds));
-        self.writer.scalars(row.cumulative_steps, now(), &values)
+        self.writer.scalars(row.cumulative_steps, now(), &values)?;
+        self.flush_if_due()
     }
 
     pub fn update(&mut self, row: &UpdateRow) -> io::Result<()> {
@@ -140,7 +160,21 @@ impl Board {
         values.extend(row.clip_fraction.map(|c| (CLIP_FRACTION, c)));
         values.push((FPS, row.timesteps as f64 / row.wall_seconds.max(1e-3)));
         values.push((WALL_SECONDS, row.wall_seconds));
-        self.writer.scalars(row.timesteps, now(), &values)
+        self.writer.scalars(row.timesteps, now(), &values)?;
+        self.flush_if_due()
+    }
+
+    fn flush_if_due(&mut self) -> io::Result<()> {
+        if self.flushed.elapsed() >= FLUSH_EVERY {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Write out what is buffered (at checkpoints and at the end of a session).
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.flushed = Instant::now();
+        self.writer.flush()
     }
 }
 

@@ -241,9 +241,6 @@ impl Recorder {
             recorder
                 .progress
                 .push(r.episode_return, r.length, ended_at, recorder.threshold);
-            if let Some(board) = &mut recorder.board {
-                board.seen(r);
-            }
         }
         if let Some((log, made)) = &mut recorder.updates {
             for r in earlier_updates {
@@ -255,6 +252,11 @@ impl Recorder {
             if let Some(last) = earlier_updates.last() {
                 recorder.progress.total_steps = last.timesteps;
             }
+        }
+        if let Some(board) = &mut recorder.board {
+            board
+                .earlier(earlier, earlier_updates)
+                .with_context(|| board_error(out))?;
         }
         recorder.progress.wall_before = earlier
             .last()
@@ -367,6 +369,13 @@ impl Recorder {
         Ok(Recorded::Continue)
     }
 
+    fn flush_board(&mut self) -> Result<()> {
+        match &mut self.board {
+            Some(board) => board.flush().with_context(|| board_error(&self.out)),
+            None => Ok(()),
+        }
+    }
+
     /// Episodes and updates recorded so far.
     fn counts(&self) -> Counts {
         Counts {
@@ -429,6 +438,7 @@ impl Recorder {
     /// it in `episodes.csv` are what a resume drops.
     fn checkpoint(&mut self, episode: usize) -> Result<()> {
         self.save_parameters()?;
+        self.flush_board()?;
         let mut summary = self
             .progress
             .summary(&self.cfg, RunStatus::Running, None, &self.init, self.wall());
@@ -455,6 +465,7 @@ impl Recorder {
     /// before its last episode; `vectorised`: the size of the batch it trained in.
     pub fn finish(mut self, interrupted: bool, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
         self.save_parameters()?;
+        self.flush_board()?;
         let status = match (self.diverged_at, interrupted) {
             (Some(_), _) => RunStatus::Diverged,
             (None, true) => RunStatus::Interrupted,

@@ -2,8 +2,8 @@
 //! declared for `prost`) in TFRecord framing (each record its length and data, each followed by
 //! its masked CRC-32C, from the `crc32c` crate), the format TensorBoard, SB3 and CleanRL write.
 //!
-//! A writer flushes after every event it is given, so a killed run leaves a file that reads up to
-//! its last whole record; [`read_events`] reads one back, checking every CRC.
+//! A writer buffers its records until [`EventWriter::flush`], so a killed run leaves a file that
+//! reads up to its last flush; [`read_events`] reads one back, checking every CRC.
 
 use std::fs::File;
 use std::io::{BufWriter, Read, Write};
@@ -124,6 +124,7 @@ impl EventWriter {
             step: 0,
             what: Some(What::FileVersion("brain.Event:2".into())),
         })?;
+        writer.flush()?;
         Ok(writer)
     }
 
@@ -171,14 +172,19 @@ impl EventWriter {
         })
     }
 
-    /// One record, flushed: the file is whole after every event.
+    /// One record, buffered: see [`EventWriter::flush`].
     fn write(&mut self, event: &Event) -> std::io::Result<()> {
         let data = prost::Message::encode_to_vec(event);
         let len = (data.len() as u64).to_le_bytes();
         self.file.write_all(&len)?;
         self.file.write_all(&masked_crc(&len).to_le_bytes())?;
         self.file.write_all(&data)?;
-        self.file.write_all(&masked_crc(&data).to_le_bytes())?;
+        self.file.write_all(&masked_crc(&data).to_le_bytes())
+    }
+
+    /// Hand the buffered records to the file: a killed writer's file reads up to its last flush
+    /// (a record the buffer had partly written out is cut, and left out by readers).
+    pub fn flush(&mut self) -> std::io::Result<()> {
         self.file.flush()
     }
 }
@@ -257,6 +263,7 @@ mod tests {
         .expect("write");
         w.text(0, 1_700_000_001.5, "config", "`{\"env\": \"cartpole\"}`")
             .expect("write");
+        w.flush().expect("flush");
         let path = w.path().to_path_buf();
         assert!(path
             .file_name()
