@@ -1,16 +1,19 @@
 //! Command-line definitions; turns flags into configs.
 
-use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
-use pgrad::backend::Backend;
-use pgrad::choices::Choices;
-use pgrad::config::{
+// The doc comments here are `--help` text, where `<env>` is a placeholder, not HTML.
+#![allow(rustdoc::invalid_html_tags)]
+
+use crate::backend::Backend;
+use crate::choices::Choices;
+use crate::config::{
     parse_step_size, Algo, Baseline, ConfigError, Given, ParamKind, PolicyFeatures, Profile, ProfileDefaults,
     RunConfig, Schedule, Study, StudyChoice, ValueInput,
 };
-use pgrad::env::{ActionSpace, EnvKind};
-use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
-use pgrad::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
-use pgrad::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, Grid, ShardArg, Sweep, Vectorise};
+use crate::env::{ActionSpace, EnvKind};
+use crate::learn::{OptimizerKind, Truncation, UpdateMode};
+use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
+use crate::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, Grid, ShardArg, Sweep, Vectorise};
+use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
 use std::path::PathBuf;
 
 /// A count of at least `min`, checked by clap: the one home of a flag's range.
@@ -97,7 +100,7 @@ pub struct BenchArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "solo,vectorised")]
     pub suite: Vec<Suite>,
     /// Seeds of the vectorised suite.
-    #[arg(long, default_value_t = 16, value_parser = RangedU64ValueParser::<usize>::new().range(2..=pgrad::sweep::MAX_VECTORISE as u64), allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 16, value_parser = RangedU64ValueParser::<usize>::new().range(2..=crate::sweep::MAX_VECTORISE as u64), allow_negative_numbers = true)]
     pub seeds: usize,
 }
 
@@ -454,9 +457,9 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
-    pub fn outputs(&self) -> pgrad::run::Outputs {
-        pgrad::run::Outputs {
-            checkpoints: pgrad::run::Cadence {
+    pub fn outputs(&self) -> crate::run::Outputs {
+        crate::run::Outputs {
+            checkpoints: crate::run::Cadence {
                 every: self.checkpoint_every,
                 seconds: self.checkpoint_minutes * 60.0,
             },
@@ -470,23 +473,9 @@ pub struct TrainArgs {
     #[command(flatten)]
     pub settings: SettingsArgs,
     #[command(flatten)]
+    pub run: RunArgs,
+    #[command(flatten)]
     pub outputs: OutputArgs,
-    /// Hidden units of the MLPs, layer by layer: 128, or 64x64 for two layers [default: 128 for
-    /// REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
-    #[arg(long, value_parser = Hidden::parse, allow_negative_numbers = true)]
-    pub hidden: Option<Hidden>,
-    /// Fourier order M of the linear value [default: 15; with --profile study, 5 for REINFORCE
-    /// and 3 for actor-critic].
-    #[arg(long, allow_negative_numbers = true)]
-    pub fourier_order: Option<usize>,
-    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12) [default: 0.01; a2c, ppo: see --learning-rate].
-    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
-    pub alpha_theta: Option<f64>,
-    /// Value step size α_w [default: 0.001].
-    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
-    pub alpha_w: Option<f64>,
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-    pub seed: u64,
     /// Run folder [default: runs/<env>__<algo>__<param>__s<seed>].
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -504,19 +493,46 @@ pub struct TrainArgs {
     pub pause_after: Option<usize>,
 }
 
+/// The settings of one run that a sweep makes a grid of.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Hidden units of the MLPs, layer by layer: 128, or 64x64 for two layers [default: 128 for
+    /// REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
+    #[arg(long, value_parser = Hidden::parse, allow_negative_numbers = true)]
+    pub hidden: Option<Hidden>,
+    /// Fourier order M of the linear value [default: 15; with --profile study, 5 for REINFORCE
+    /// and 3 for actor-critic].
+    #[arg(long, allow_negative_numbers = true)]
+    pub fourier_order: Option<usize>,
+    /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12) [default: 0.01; a2c, ppo: see --learning-rate].
+    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
+    pub alpha_theta: Option<f64>,
+    /// Value step size α_w [default: 0.001].
+    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
+    pub alpha_w: Option<f64>,
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub seed: u64,
+}
+
 impl TrainArgs {
     pub fn config(&self) -> Result<RunConfig, ConfigError> {
-        if let (true, Some(at)) = (self.settings.algo.is_rollout(), self.alpha_theta) {
+        self.run.config(&self.settings)
+    }
+}
+
+impl RunArgs {
+    fn config(&self, settings: &SettingsArgs) -> Result<RunConfig, ConfigError> {
+        if let (true, Some(at)) = (settings.algo.is_rollout(), self.alpha_theta) {
             return Err(ConfigError::OutOfRange {
                 flag: "alpha-theta",
                 rule: format!(
                     "left out for {}: its step size is --learning-rate",
-                    self.settings.algo.name()
+                    settings.algo.name()
                 ),
                 value: at.to_string(),
             });
         }
-        self.settings.config(
+        settings.config(
             self.alpha_theta,
             self.alpha_w,
             self.fourier_order,
@@ -524,6 +540,37 @@ impl TrainArgs {
             self.seed,
         )
     }
+}
+
+/// The flags of a run's config, as a library call takes them.
+#[derive(clap::Parser, Debug)]
+#[command(name = "pgrad::run_config")]
+struct ConfigFlags {
+    #[command(flatten)]
+    settings: SettingsArgs,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+/// The config that `pgrad train --env <env> FLAGS…` would train, on `env`: one of pgrad's
+/// environments or one made known by [`crate::env::register`]. `flags` are `train`'s
+/// settings, with the same defaults and checks (the README's `train` table), e.g.
+/// `["--algo", "ppo", "--timesteps", "20000", "--seed", "3"]`; where a run goes and how it
+/// is logged are the arguments of [`crate::train::train`] instead, and `--env` is `env`.
+pub fn run_config(env: EnvKind, flags: &[&str]) -> anyhow::Result<RunConfig> {
+    if let Some(f) = flags.iter().find(|f| **f == "--env" || f.starts_with("--env=")) {
+        crate::bail_usage!("{f}: the environment is run_config's first argument");
+    }
+    let parsed = <ConfigFlags as clap::Parser>::try_parse_from(std::iter::once("pgrad").chain(flags.iter().copied()))
+        .map_err(|e| {
+        let text = e.to_string();
+        let line = text.lines().next().unwrap_or("bad flags").trim_start_matches("error: ");
+        crate::error::usage(line)
+    })?;
+    let mut settings = parsed.settings;
+    settings.env = env;
+    settings.check().map_err(crate::error::usage)?;
+    Ok(parsed.run.config(&settings)?)
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -676,8 +723,8 @@ pub struct PlotArgs {
     /// Run or sweep folders; runs that differ only by seed are drawn as one mean line.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    #[arg(long, value_parser = choice::<pgrad::plot::Kind>(), default_value = "curves")]
-    pub kind: pgrad::plot::Kind,
+    #[arg(long, value_parser = choice::<crate::plot::Kind>(), default_value = "curves")]
+    pub kind: crate::plot::Kind,
     /// Output file: .png or .svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -685,19 +732,19 @@ pub struct PlotArgs {
     #[arg(long, default_value_t = 1, value_parser = at_least(1), allow_negative_numbers = true)]
     pub smooth: usize,
     /// Band across seeds: ±1 std, a 95% bootstrap confidence interval of the mean, or none.
-    #[arg(long, value_parser = choice::<pgrad::plot::Band>(), default_value = "std")]
-    pub band: pgrad::plot::Band,
+    #[arg(long, value_parser = choice::<crate::plot::Band>(), default_value = "std")]
+    pub band: crate::plot::Band,
     /// Figure title [default: from the runs].
     #[arg(long)]
     pub title: Option<String>,
     /// A horizontal reference line on the return axis, VALUE or VALUE=LABEL (e.g.
     /// "-11.6=v*(s0)"); repeatable. Curves only.
-    #[arg(long, value_parser = pgrad::plot::parse_hline, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::plot::parse_hline, allow_hyphen_values = true)]
     pub hline: Vec<(f64, String)>,
     /// The x axis: episodes, or the runs' environment steps (over all their environments; runs
     /// compared on one budget). Curves and losses.
-    #[arg(long, value_parser = choice::<pgrad::plot::Axis>(), default_value = "episodes")]
-    pub x: pgrad::plot::Axis,
+    #[arg(long, value_parser = choice::<crate::plot::Axis>(), default_value = "episodes")]
+    pub x: crate::plot::Axis,
 }
 
 #[derive(clap::Args, Debug)]
@@ -741,11 +788,11 @@ fn finite(s: &str) -> Result<f64, String> {
 }
 
 /// `none`, `table`, or a CSV file `task,low,high`.
-fn parse_normalize(s: &str) -> Result<pgrad::report::Normalize, String> {
+fn parse_normalize(s: &str) -> Result<crate::report::Normalize, String> {
     Ok(match s {
-        "none" => pgrad::report::Normalize::None,
-        "table" => pgrad::report::Normalize::Table,
-        path => pgrad::report::Normalize::File(PathBuf::from(path)),
+        "none" => crate::report::Normalize::None,
+        "table" => crate::report::Normalize::Table,
+        path => crate::report::Normalize::File(PathBuf::from(path)),
     })
 }
 
@@ -753,12 +800,12 @@ fn parse_normalize(s: &str) -> Result<pgrad::report::Normalize, String> {
 pub struct ReportArgs {
     /// A method: a name and its run folders, sweep folders or subsets of a sweep's runs
     /// (NAME=DIR[,DIR…]); repeatable. Its runs on one task must differ only in their seed.
-    #[arg(long = "method", value_parser = pgrad::report::parse_method)]
+    #[arg(long = "method", value_parser = crate::report::parse_method)]
     pub methods: Vec<(String, Vec<PathBuf>)>,
     /// A run's score: its mean return over all training episodes, over the last 100, or an
     /// evaluation of its checkpoint.
-    #[arg(long, value_parser = choice::<pgrad::report::ScoreKind>(), default_value = "mean")]
-    pub score: pgrad::report::ScoreKind,
+    #[arg(long, value_parser = choice::<crate::report::ScoreKind>(), default_value = "mean")]
+    pub score: crate::report::ScoreKind,
     /// `--score eval`: evaluation episodes per run.
     #[arg(long, default_value_t = 100, value_parser = at_least(1), allow_negative_numbers = true)]
     pub eval_episodes: usize,
@@ -766,15 +813,15 @@ pub struct ReportArgs {
     #[arg(long)]
     pub stochastic: bool,
     /// `--score eval`: the final checkpoint or the best one.
-    #[arg(long, value_parser = choice::<pgrad::report::CheckpointKind>(), default_value = "final")]
-    pub checkpoint: pgrad::report::CheckpointKind,
+    #[arg(long, value_parser = choice::<crate::report::CheckpointKind>(), default_value = "final")]
+    pub checkpoint: crate::report::CheckpointKind,
     /// `--score eval`: the seed of the evaluation episodes.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub eval_seed: u64,
     /// Per-task normalisation: none, pgrad's table (a random policy's return to the solved
     /// threshold), or a CSV file with columns task,low,high.
     #[arg(long, value_parser = parse_normalize, default_value = "table")]
-    pub normalize: pgrad::report::Normalize,
+    pub normalize: crate::report::Normalize,
     /// Bootstrap replications of the aggregates and the probabilities of improvement.
     #[arg(long, default_value_t = 50_000, value_parser = at_least(100), allow_negative_numbers = true)]
     pub reps: usize,
@@ -794,8 +841,8 @@ pub struct ReportArgs {
     #[arg(long, default_value_t = 20, value_parser = at_least(1), allow_negative_numbers = true)]
     pub points: usize,
     /// What the sample-efficiency curves' x counts.
-    #[arg(long, value_parser = choice::<pgrad::report::Axis>(), default_value = "episodes")]
-    pub x: pgrad::report::Axis,
+    #[arg(long, value_parser = choice::<crate::report::Axis>(), default_value = "episodes")]
+    pub x: crate::report::Axis,
     /// The difference Welch's power analysis asks seeds for, in the score's units [default:
     /// each pair's observed difference].
     #[arg(long, value_parser = finite, allow_negative_numbers = true)]
@@ -813,9 +860,9 @@ pub struct ReportArgs {
 }
 
 impl ReportArgs {
-    pub fn options(&self) -> pgrad::report::ReportOptions {
-        let defaults = pgrad::report::ReportOptions::new(self.methods.clone());
-        pgrad::report::ReportOptions {
+    pub fn options(&self) -> crate::report::ReportOptions {
+        let defaults = crate::report::ReportOptions::new(self.methods.clone());
+        crate::report::ReportOptions {
             score: self.score,
             eval_episodes: self.eval_episodes,
             stochastic: self.stochastic,

@@ -10,29 +10,55 @@ use crate::stats::mean_std;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
+/// How [`evaluate`] runs a saved policy.
 #[derive(Clone, Debug)]
 pub struct EvalOptions {
+    /// Episodes to run.
     pub episodes: usize,
+    /// Take the most probable action (the mean of a Gaussian) instead of sampling π.
     pub greedy: bool,
+    /// The seed of the evaluation episodes' own streams (not the training run's).
     pub seed: u64,
     /// Episode cap; the one the policy was trained with when `None`.
     pub max_steps: Option<usize>,
+    /// The Burn backend to run the policy on.
     pub backend: Backend,
 }
 
+impl Default for EvalOptions {
+    /// `pgrad evaluate`'s defaults: 20 greedy episodes, seed 0, the training cap, ndarray.
+    fn default() -> Self {
+        EvalOptions {
+            episodes: 20,
+            greedy: true,
+            seed: 0,
+            max_steps: None,
+            backend: Backend::default(),
+        }
+    }
+}
+
+/// What [`evaluate`] saw.
 #[derive(Clone, Debug)]
 pub struct Evaluation {
+    /// The environment the checkpoint was trained on.
     pub env: EnvKind,
+    /// The episode cap used.
     pub max_steps: usize,
+    /// Each episode's return and length, in order.
     pub returns: Vec<f64>,
     pub lengths: Vec<usize>,
+    /// The mean and population standard deviation of the returns.
     pub mean: f64,
     pub std: f64,
+    /// The environment's solved threshold under `max_steps`.
     pub solved_threshold: f64,
+    /// The checkpoint file evaluated.
     pub checkpoint: PathBuf,
 }
 
 impl Evaluation {
+    /// The mean return reached the solved threshold.
     pub fn solved(&self) -> bool {
         self.mean >= self.solved_threshold
     }
@@ -64,6 +90,9 @@ pub fn checkpoint_file(path: &Path) -> Result<PathBuf> {
     Ok(file)
 }
 
+/// Run the policy saved at `path` (a `.pgrad` file or a run folder, whose `checkpoint.pgrad` is
+/// used) without learning. A checkpoint of a registered environment reads only in a program
+/// that has registered it.
 pub fn evaluate(path: &Path, opts: &EvalOptions) -> Result<Evaluation> {
     let file = checkpoint_file(path)?;
     let opts = opts.clone();

@@ -2,8 +2,6 @@
 //! table): 0 done, 1 the work failed (an I/O error, a failed run, a failed check), 2 bad input or
 //! configuration (nothing was done), 130 interrupted.
 
-mod cli;
-
 /// mimalloc: every update makes many small allocations (Burn's per-op bookkeeping, ndarray's
 /// per-matrix views in a batched product); with it, per-step workloads ran 9–22% faster than
 /// with glibc's malloc (BENCHMARKS.md), and no result changes.
@@ -12,11 +10,11 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use cli::{
+use pgrad::bail_usage;
+use pgrad::cli::{
     BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, ReportArgs, SweepArgs, TableArgs, TrainArgs,
     VerifyArgs,
 };
-use pgrad::bail_usage;
 use pgrad::config::ConfigError;
 use pgrad::env::verify;
 use pgrad::error::{usage, Usage};
@@ -373,12 +371,12 @@ fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
     if args.backend.is_empty() {
         bail_usage!("--backend needs at least one backend");
     }
-    let solo = if args.suite.contains(&cli::Suite::Solo) {
+    let solo = if args.suite.contains(&pgrad::cli::Suite::Solo) {
         pgrad::bench::bench(args.episodes, args.repeats, &args.backend, !args.json)?
     } else {
         Vec::new()
     };
-    let vectorised = if args.suite.contains(&cli::Suite::Vectorised) {
+    let vectorised = if args.suite.contains(&pgrad::cli::Suite::Vectorised) {
         pgrad::bench::bench_vectorised(args.episodes, args.repeats, args.seeds, &args.backend, !args.json)?
     } else {
         Vec::new()

@@ -6,6 +6,7 @@
 
 mod acrobot;
 mod cartpole;
+pub mod custom;
 mod mountain_car;
 mod mountain_car_continuous;
 mod nep50;
@@ -18,6 +19,7 @@ pub mod verify;
 
 pub use acrobot::Acrobot;
 pub use cartpole::{CartPole, THETA_THRESHOLD as CARTPOLE_THETA_THRESHOLD, X_THRESHOLD as CARTPOLE_X_THRESHOLD};
+pub use custom::{register, Environment, Transition};
 pub use mountain_car::MountainCar;
 pub use normalize::Normalization;
 pub use scene::Scene;
@@ -135,9 +137,9 @@ impl Clock {
     }
 }
 
-/// Which environment, with its episode cap: the part of a config that builds one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// Which environment: the part of a config that builds one. In `config.json` it is the
+/// environment's name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EnvKind {
     Cartpole,
     Acrobot,
@@ -145,6 +147,40 @@ pub enum EnvKind {
     MountainCar,
     MountainCarContinuous,
     Pendulum,
+    /// An environment defined outside pgrad, made known by [`register`].
+    Custom(custom::CustomId),
+}
+
+impl Serialize for EnvKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for EnvKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        EnvKind::from_name(&name).ok_or_else(|| serde::de::Error::custom(unknown_env(&name)))
+    }
+}
+
+/// The one-line error for an environment name neither pgrad's nor registered.
+pub fn unknown_env(name: &str) -> String {
+    let ours: Vec<&str> = <EnvKind as crate::choices::Choices>::ALL
+        .iter()
+        .map(|k| k.name())
+        .collect();
+    format!(
+        "environment {name:?} is not one of pgrad's ({}): a custom environment's runs and checkpoints are read by a program that registers it (pgrad::register), not by the pgrad command",
+        ours.join(", ")
+    )
+}
+
+/// The environment name a config's JSON holds under `env`, if no environment of that name is
+/// known here (a registered one's config read by a program that has not registered it).
+pub fn foreign_env(config: &serde_json::Value) -> Option<String> {
+    let name = config.get("env")?.as_str()?;
+    EnvKind::from_name(name).is_none().then(|| name.to_string())
 }
 
 /// The raw state as a Fourier basis reads it: the (cos, sin) index pairs of the observation to
@@ -152,8 +188,8 @@ pub enum EnvKind {
 pub type StateInput = (Vec<[usize; 2]>, Vec<f32>, Vec<f32>);
 
 /// Everything pgrad knows of an environment besides its dynamics; one per environment, in its
-/// file. A new environment is its file, its variant of [`EnvKind`] and one arm of
-/// [`EnvKind::spec`].
+/// file. A new environment of pgrad's own is its file, its variant of [`EnvKind`] and one arm of
+/// [`EnvKind::spec`]; one defined outside pgrad gets its spec from [`register`].
 pub struct EnvSpec {
     pub kind: EnvKind,
     pub name: &'static str,
@@ -201,7 +237,22 @@ impl EnvKind {
             EnvKind::MountainCar => &mountain_car::SPEC,
             EnvKind::MountainCarContinuous => &mountain_car_continuous::SPEC,
             EnvKind::Pendulum => &pendulum::SPEC,
+            EnvKind::Custom(id) => custom::spec(id),
         }
+    }
+
+    /// pgrad's environment or the registered one of this name.
+    pub fn from_name(name: &str) -> Option<EnvKind> {
+        <EnvKind as crate::choices::Choices>::ALL
+            .iter()
+            .copied()
+            .find(|k| k.name() == name)
+            .or_else(|| custom::find(name))
+    }
+
+    /// Whether it is one of pgrad's own environments (not a registered one).
+    pub fn is_builtin(self) -> bool {
+        !matches!(self, EnvKind::Custom(_))
     }
 
     pub fn name(self) -> &'static str {

@@ -25,6 +25,8 @@ pub enum CheckpointError {
     Io { path: String, source: std::io::Error },
     #[error("{path} is not a pgrad checkpoint (no PGRADCK1 header)")]
     NotACheckpoint { path: String },
+    #[error("{path}: {detail}")]
+    ForeignEnv { path: String, detail: String },
     #[error("{path} is truncated or corrupt ({detail})")]
     Corrupt { path: String, detail: String },
     #[error("{path}: the saved parameters do not fit the model it describes: {detail}")]
@@ -230,9 +232,19 @@ pub fn load(path: &Path, device: &Device) -> Result<Loaded, CheckpointError> {
                 detail: format!("no {name} section"),
             })
     };
-    let meta: CheckpointMeta = serde_json::from_slice(&get("meta.json")?).map_err(|e| CheckpointError::Corrupt {
-        path: p.clone(),
-        detail: format!("meta.json: {e}"),
+    let meta_bytes = get("meta.json")?;
+    let meta: CheckpointMeta = serde_json::from_slice(&meta_bytes).map_err(|e| {
+        let value: Option<serde_json::Value> = serde_json::from_slice(&meta_bytes).ok();
+        match value.as_ref().and_then(|v| crate::env::foreign_env(v.get("config")?)) {
+            Some(name) => CheckpointError::ForeignEnv {
+                path: p.clone(),
+                detail: crate::env::unknown_env(&name),
+            },
+            None => CheckpointError::Corrupt {
+                path: p.clone(),
+                detail: format!("meta.json: {e}"),
+            },
+        }
     })?;
     let mismatch = |e: burn::store::RecordError| CheckpointError::Mismatch {
         path: p.clone(),

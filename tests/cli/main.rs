@@ -7,6 +7,7 @@ mod exit_codes;
 mod golden;
 mod hostile;
 mod killed;
+mod library;
 mod readme;
 mod reliability;
 mod render;

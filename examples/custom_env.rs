@@ -1,0 +1,114 @@
+//! pgrad on an environment of your own: a corridor of 8 cells, defined here, outside pgrad.
+//!
+//! The agent starts in one of the first three cells (drawn from the episode's seed) and steps
+//! left or right (a wall stops it at cell 0); every step costs −1 and the episode terminates at
+//! cell 7. The optimal policy always steps right: it reaches the goal in 7 − start ≤ 7 steps,
+//! while a random walk needs about 40. This trains REINFORCE with baseline on it, checks that
+//! greedy evaluation of the saved checkpoint is optimal, and leaves the usual run folder.
+//!
+//! ```text
+//! cargo run --release --example custom_env [RUN_DIR [FLAGS…]]
+//! ```
+
+use pgrad::{Action, ActionSpace, Environment, EvalOptions, Session, Transition};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+const CELLS: usize = 8;
+const GOAL: usize = CELLS - 1;
+
+struct Corridor {
+    position: usize,
+}
+
+impl Corridor {
+    fn observation(&self) -> Vec<f32> {
+        vec![self.position as f32 / GOAL as f32]
+    }
+}
+
+impl Environment for Corridor {
+    const NAME: &'static str = "corridor";
+    const MAX_STEPS: usize = 100;
+
+    fn new() -> Self {
+        Corridor { position: 0 }
+    }
+
+    fn observation_space() -> (Vec<f32>, Vec<f32>) {
+        (vec![0.0], vec![1.0])
+    }
+
+    fn action_space() -> ActionSpace {
+        ActionSpace::Discrete(2)
+    }
+
+    /// Every episode at its optimum would average −6; within half a step of it.
+    fn solved_threshold(_max_steps: usize) -> f64 {
+        -6.5
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.position = (seed % 3) as usize;
+        self.observation()
+    }
+
+    fn step(&mut self, action: Action) -> Transition {
+        self.position = match action {
+            Action::Discrete(0) => self.position.saturating_sub(1),
+            _ => self.position + 1,
+        };
+        Transition {
+            observation: self.observation(),
+            reward: -1.0,
+            terminated: self.position == GOAL,
+            truncated: false,
+        }
+    }
+}
+
+/// REINFORCE with baseline, networks of 16 units.
+const DEFAULT_FLAGS: &str = "--param mlp --hidden 16 --alpha-theta 2^-8 --alpha-w 2^-6 --episodes 300";
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("custom_env: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    // [RUN_DIR [FLAGS…]]: any of `pgrad train`'s settings, e.g. `--algo ppo --timesteps 20000`.
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let out = args
+        .first()
+        .map_or_else(|| PathBuf::from("runs/corridor__reinforce"), PathBuf::from);
+    let mut flags: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
+    if flags.is_empty() {
+        flags = DEFAULT_FLAGS.split_whitespace().collect();
+    }
+    let corridor = pgrad::register::<Corridor>()?;
+    let cfg = pgrad::run_config(corridor, &flags)?;
+    let summary = pgrad::train(&cfg, &out, true, Session::default())?;
+    println!("{}", pgrad::describe(&summary, &out));
+
+    let ev = pgrad::evaluate(&out, &EvalOptions::default())?;
+    println!(
+        "greedy evaluation of {}: {} episodes, return {:.2} (lengths {:?})",
+        ev.checkpoint.display(),
+        ev.returns.len(),
+        ev.mean,
+        ev.lengths
+    );
+    // The greedy policy is a function of the cell: one step left anywhere would loop (or stand
+    // at the wall) until the cap of 100, so episodes of at most 7 steps are optimal ones.
+    let optimal = ev.lengths.iter().all(|&l| l <= GOAL) && ev.solved();
+    if !optimal {
+        anyhow::bail!("the greedy policy is not optimal: lengths {:?}", ev.lengths);
+    }
+    println!("learned: the greedy policy walks straight to the goal from every start");
+    Ok(())
+}

@@ -1,0 +1,207 @@
+//! pgrad as a library on an environment defined here, outside the crate: registered, trained by
+//! every learner into the usual run folder, reproducible, resumed, batched as lanes and
+//! evaluated through the library; the `pgrad` command refuses its checkpoint in one line.
+
+use crate::common::*;
+use pgrad::{Action, ActionSpace, Environment, EvalOptions, Session, Transition};
+
+/// Cells 0..=4 on a line, from cell 0 or 1 (by the seed) to cell 4; −1 a step.
+struct Line(usize);
+
+impl Environment for Line {
+    const NAME: &'static str = "test-line";
+    const MAX_STEPS: usize = 40;
+    fn new() -> Self {
+        Line(0)
+    }
+    fn observation_space() -> (Vec<f32>, Vec<f32>) {
+        (vec![0.0, -1.0], vec![1.0, 1.0])
+    }
+    fn action_space() -> ActionSpace {
+        ActionSpace::Discrete(2)
+    }
+    fn solved_threshold(_: usize) -> f64 {
+        -4.0
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.0 = (seed % 2) as usize;
+        self.observation()
+    }
+    fn step(&mut self, action: Action) -> Transition {
+        self.0 = if action == Action::Discrete(1) {
+            self.0 + 1
+        } else {
+            self.0.saturating_sub(1)
+        };
+        Transition {
+            observation: self.observation(),
+            reward: -1.0,
+            terminated: self.0 == 4,
+            truncated: false,
+        }
+    }
+}
+
+impl Line {
+    fn observation(&self) -> Vec<f32> {
+        vec![self.0 as f32 / 4.0, if self.0 % 2 == 0 { 1.0 } else { -1.0 }]
+    }
+}
+
+/// An environment that only has a name: registration refuses it before it could run.
+macro_rules! named {
+    ($ty:ident, $name:literal) => {
+        struct $ty;
+
+        impl Environment for $ty {
+            const NAME: &'static str = $name;
+            const MAX_STEPS: usize = 1;
+            fn new() -> Self {
+                $ty
+            }
+            fn observation_space() -> (Vec<f32>, Vec<f32>) {
+                (vec![0.0], vec![1.0])
+            }
+            fn action_space() -> ActionSpace {
+                ActionSpace::Discrete(2)
+            }
+            fn reset(&mut self, _: u64) -> Vec<f32> {
+                vec![0.0]
+            }
+            fn step(&mut self, _: Action) -> Transition {
+                unreachable!("never registered")
+            }
+        }
+    };
+}
+
+// Another type claiming the line's name, and one claiming pgrad's own CartPole's.
+named!(Impostor, "test-line");
+named!(Cartpole, "cartpole");
+
+fn line() -> pgrad::EnvKind {
+    pgrad::register::<Line>().expect("registers")
+}
+
+fn config(flags: &[&str]) -> pgrad::RunConfig {
+    pgrad::run_config(line(), flags).expect("a config")
+}
+
+/// Each learner's flags, a word at a time.
+const LEARNERS: [&str; 4] = [
+    "--param mlp --hidden 16 --alpha-theta 2^-7 --alpha-w 2^-6 --episodes 150",
+    "--algo actor-critic --param mlp --hidden 16 --alpha-theta 2^-7 --alpha-w 2^-6 --episodes 150",
+    "--algo a2c --envs 4 --timesteps 8000",
+    "--algo ppo --n-steps 256 --batch-size 64 --timesteps 6144",
+];
+
+fn words(flags: &str) -> Vec<&str> {
+    flags.split_whitespace().collect()
+}
+
+#[test]
+fn registration_checks_names_and_spaces() {
+    assert_eq!(line(), line(), "the same type twice is the same environment");
+    let taken = pgrad::register::<Impostor>().expect_err("a taken name");
+    assert!(taken.to_string().contains("already taken"), "{taken}");
+    let builtin = pgrad::register::<Cartpole>().expect_err("pgrad's own name");
+    assert!(builtin.to_string().contains("already taken"), "{builtin}");
+    let e = pgrad::run_config(line(), &["--env", "cartpole"]).expect_err("--env");
+    assert!(e.to_string().contains("first argument"), "{e}");
+    let e = pgrad::run_config(line(), &["--no-such-flag"]).expect_err("a bad flag");
+    assert!(!e.to_string().contains('\n'), "one line: {e}");
+    let cfg = config(&[]);
+    assert_eq!((cfg.env.name(), cfg.max_steps), ("test-line", 40));
+    let back = pgrad::RunConfig::from_json(&serde_json::to_string(&cfg).expect("json")).expect("reads back");
+    assert_eq!(back, cfg);
+}
+
+/// Each learner learns the line (greedy: the optimum from both starts) and writes the usual
+/// run folder; the same config and seed give the same records.
+#[test]
+fn every_learner_trains_on_a_registered_environment_and_learns_it() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    for (i, flags) in LEARNERS.iter().enumerate() {
+        let cfg = config(&words(flags));
+        let (a, b) = (tmp.path().join(format!("{i}a")), tmp.path().join(format!("{i}b")));
+        let quiet = Session {
+            quiet: true,
+            ..Session::default()
+        };
+        let summary = pgrad::train(&cfg, &a, false, quiet).expect("trains");
+        pgrad::train(&cfg, &b, false, quiet).expect("trains");
+        assert_eq!(
+            episodes_without_wall_clock(&a),
+            episodes_without_wall_clock(&b),
+            "{flags:?}"
+        );
+        for f in [
+            "config.json",
+            "episodes.csv",
+            "summary.json",
+            "checkpoint.pgrad",
+            "best.pgrad",
+        ] {
+            assert!(a.join(f).exists(), "{flags:?}: {f} ({summary:?})");
+        }
+        assert_log_matches_records(&a);
+        assert!(summary.solved_at_episode.is_some(), "{flags:?}: {summary:?}");
+        let ev = pgrad::evaluate(&a, &EvalOptions::default()).expect("evaluates");
+        assert!(
+            ev.lengths.iter().all(|&l| l <= 4) && ev.mean >= -3.6,
+            "{flags:?}: greedy lengths {:?}",
+            ev.lengths
+        );
+    }
+}
+
+/// Paused and resumed equals straight; two seeds as lanes equal each alone; the command line
+/// refuses the checkpoint in one line.
+#[test]
+fn a_registered_environment_resumes_runs_as_lanes_and_is_refused_by_the_command() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    for flags in [words(LEARNERS[0]), words(LEARNERS[3])] {
+        let cfg = config(&flags);
+        let straight = tmp.path().join("straight");
+        let paused = tmp.path().join("paused");
+        let quiet = Session {
+            quiet: true,
+            ..Session::default()
+        };
+        pgrad::train(&cfg, &straight, true, quiet).expect("trains");
+        let pausing = Session {
+            pause_after: Some(20),
+            ..quiet
+        };
+        pgrad::train(&cfg, &paused, true, pausing).expect("trains");
+        let s = pgrad::resume(&paused, quiet).expect("resumes");
+        assert_eq!(s.status, pgrad::run::record::RunStatus::Complete);
+        assert_eq!(
+            episodes_without_wall_clock(&paused),
+            episodes_without_wall_clock(&straight),
+            "{flags:?}"
+        );
+
+        let seeds = [
+            config(&[&flags[..], &["--seed", "1"]].concat()),
+            config(&[&flags[..], &["--seed", "2"]].concat()),
+        ];
+        let lanes = [tmp.path().join("lane1"), tmp.path().join("lane2")];
+        for r in pgrad::train_batch(&seeds, &lanes, pgrad::Outputs::default()) {
+            r.expect("a lane trains");
+        }
+        for (cfg, lane) in seeds.iter().zip(&lanes) {
+            let alone = tmp.path().join("alone");
+            pgrad::train(cfg, &alone, true, quiet).expect("trains");
+            assert_eq!(
+                episodes_without_wall_clock(lane),
+                episodes_without_wall_clock(&alone),
+                "{flags:?}"
+            );
+        }
+    }
+    let o = run(&["evaluate", tmp.path().join("straight").to_str().expect("utf-8")]);
+    assert_input_error(&o, "pgrad::register");
+    let o = run(&["table", tmp.path().join("straight").to_str().expect("utf-8")]);
+    assert_input_error(&o, "pgrad::register");
+}
