@@ -48,6 +48,72 @@ impl Line {
     }
 }
 
+/// A point on [−1, 1] pushed by a real action (clipped to [−1, 1] where applied), from a start
+/// drawn from the seed; −|x| a step, 20 steps.
+struct Point {
+    x: f32,
+}
+
+impl Environment for Point {
+    const NAME: &'static str = "test-point";
+    const MAX_STEPS: usize = 20;
+    fn new() -> Self {
+        Point { x: 0.0 }
+    }
+    fn observation_space() -> (Vec<f32>, Vec<f32>) {
+        (vec![-1.0], vec![1.0])
+    }
+    fn action_space() -> ActionSpace {
+        ActionSpace::Interval { low: -1.0, high: 1.0 }
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.x = (seed % 1000) as f32 / 500.0 - 1.0;
+        vec![self.x]
+    }
+    fn step(&mut self, action: Action) -> Transition {
+        let Action::Continuous(u) = action else {
+            panic!("a real action")
+        };
+        self.x = (self.x + 0.25 * u.clamp(-1.0, 1.0)).clamp(-1.0, 1.0);
+        Transition {
+            observation: vec![self.x],
+            reward: -(self.x.abs() as f64),
+            terminated: false,
+            truncated: false,
+        }
+    }
+}
+
+/// A real action: a Gaussian policy (SB3's state-independent ln σ under PPO) learns to hold
+/// the point near 0; every episode is cut by the cap, a truncation.
+#[test]
+fn a_registered_environment_with_a_real_action_trains_a_gaussian_policy() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let point = pgrad::register::<Point>().expect("registers");
+    let cfg = pgrad::run_config(
+        point,
+        &words("--algo ppo --n-steps 512 --timesteps 16384 --learning-rate 1e-3"),
+    )
+    .expect("a config");
+    let dir = tmp.path().join("point");
+    let quiet = Session {
+        quiet: true,
+        ..Session::default()
+    };
+    pgrad::train(&cfg, &dir, false, quiet).expect("trains");
+    let rows = pgrad::run::record::read_episodes(&dir.join("episodes.csv")).expect("episodes");
+    assert!(rows
+        .iter()
+        .all(|r| r.truncated == 1 && r.terminated == 0 && r.length == 20));
+    assert!(
+        rows.iter().all(|r| r.non_greedy_fraction.is_none()),
+        "no greedy fraction for a real action"
+    );
+    let ev = pgrad::evaluate(&dir, &EvalOptions::default()).expect("evaluates");
+    // From a start uniform on [−1, 1] the best return is about −1.2, doing nothing about −10.
+    assert!(ev.mean > -2.5, "greedy mean {}", ev.mean);
+}
+
 /// An environment that only has a name: registration refuses it before it could run.
 macro_rules! named {
     ($ty:ident, $name:literal) => {
