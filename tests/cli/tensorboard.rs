@@ -121,3 +121,18 @@ fn a_sweep_passes_no_tensorboard_to_its_runs() {
         }
     }
 }
+
+/// A log that cannot be written fails the run in one line, and leaves no half-made run.
+#[test]
+fn an_unwritable_log_is_a_one_line_failure_that_leaves_nothing() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let dir = tmp.path().join("run");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    std::fs::write(dir.join("tb"), b"not a folder").expect("write");
+    assert_failure(&train_into(&dir, &["--episodes", "5"]), "TensorBoard log");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("tb")], "only what was there before");
+}
