@@ -95,13 +95,17 @@ pub fn read_summary(dir: &Path) -> Option<Summary> {
 pub fn read_config(dir: &Path) -> Result<RunConfig> {
     let path = dir.join(CONFIG_FILE);
     let text = std::fs::read_to_string(&path).with_context(|| Usage(format!("{} holds no run", dir.display())))?;
-    let foreign = serde_json::from_str(&text)
-        .ok()
-        .and_then(|v| crate::env::foreign_env(&v));
-    if let Some(name) = foreign {
-        crate::bail_usage!("{}: {}", path.display(), crate::env::unknown_env(&name));
-    }
-    RunConfig::from_json(&text).with_context(|| Usage(format!("{} is not a pgrad config", path.display())))
+    RunConfig::from_json(&text).map_err(|e| {
+        // A custom environment's run, read where that environment is not registered.
+        let foreign = serde_json::from_str(&text)
+            .ok()
+            .and_then(|v| crate::env::foreign_env(&v));
+        let message = match foreign {
+            Some(name) => format!("{}: {}", path.display(), crate::env::unknown_env(&name)),
+            None => format!("{} is not a pgrad config: {e}", path.display()),
+        };
+        anyhow::Error::new(Usage(message))
+    })
 }
 
 /// `dirs` as one comma-separated list, for messages.
