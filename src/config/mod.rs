@@ -53,10 +53,13 @@ pub const FLEX_EXACT_ROWS: usize = 256;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
+    /// The environment.
     pub env: EnvKind,
     /// Episode cap: reaching it truncates the episode (not a terminal state).
     pub max_steps: usize,
+    /// The algorithm and only its settings.
     pub algo: Algorithm,
+    /// The policy's parameterisation.
     pub policy: PolicyParam,
     /// What the policy's outputs parameterise: a softmax over discrete actions, or a Gaussian
     /// over a real one (left out of `config.json` for a softmax).
@@ -70,16 +73,21 @@ pub struct RunConfig {
     /// is no value module, no α_w and no value loss.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value: Option<ValueSettings>,
+    /// The policy's step size α_θ (a rollout algorithm's learning rate).
     pub alpha_theta: f64,
+    /// The discount γ.
     pub gamma: f64,
+    /// SGD, Adam or RMSprop.
     pub optimizer: OptimizerKind,
     /// Act from, and form ∇ln π with, π floored at this ε (the book's authors' short-corridor
     /// code, ε = 0.05); none: the softmax itself.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pi_floor: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The study's exploration experiment: act greedily where max_a π(a|s) reaches it, else sample.
     pub confidence_threshold: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The study's Acrobot filter of initial parameters.
     pub init_filter: Option<InitFilter>,
     /// The budget of an episodic algorithm: episodes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -88,7 +96,9 @@ pub struct RunConfig {
     /// environments (the last rollout is finished, as Stable-Baselines3 does).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timesteps: Option<u64>,
+    /// The run's seed: every random draw of the run comes from streams derived from it.
     pub seed: u64,
+    /// The Burn backend it trains on.
     pub backend: Backend,
     /// The study's implementation choices this run makes (none: the book; left out of
     /// `config.json` then).

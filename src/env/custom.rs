@@ -32,6 +32,7 @@ pub trait Environment: Send + 'static {
     /// The lower and upper bound of each observation entry (finite: the Fourier basis scales
     /// observations by them).
     fn observation_space() -> (Vec<f32>, Vec<f32>);
+    /// Its actions: `Discrete(n)` for 0 … n − 1 (n ≥ 2), or one real number in an interval.
     fn action_space() -> ActionSpace;
     /// The mean return over 100 episodes at which the task counts as solved under the episode
     /// cap `max_steps` (`summary.json`'s `solved_at_episode`, `evaluate`'s verdict); never, by
@@ -51,7 +52,9 @@ pub trait Environment: Send + 'static {
 /// What one [`Environment::step`] returned.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Transition {
+    /// The observation after the step (of `observation_space`'s length).
     pub observation: Vec<f32>,
+    /// The reward of the step.
     pub reward: f64,
     /// The MDP reached a terminal state: v(S') = 0.
     pub terminated: bool,
@@ -73,10 +76,13 @@ static REGISTRY: RwLock<Vec<Entry>> = RwLock::new(Vec::new());
 /// Why an environment could not be registered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RegisterError {
+    /// The name is empty or has characters other than letters, digits, `-` and `_`.
     #[error("environment name {0:?}: use letters, digits, '-' and '_' only")]
     BadName(String),
+    /// One of pgrad's environments, or another registered type, has the name.
     #[error("environment name {0:?} is already taken (by one of pgrad's or another registered environment)")]
     NameTaken(String),
+    /// The observation bounds, the action space or `MAX_STEPS` cannot be used.
     #[error("environment {name}: {problem}")]
     BadSpace { name: String, problem: String },
 }

@@ -34,7 +34,9 @@ use serde::{Deserialize, Serialize};
 /// unclipped: the environment clips it to its bounds where it applies it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Action {
+    /// Action `i` of a discrete set.
     Discrete(usize),
+    /// A real action, unclipped.
     Continuous(f32),
 }
 
@@ -141,11 +143,17 @@ impl Clock {
 /// environment's name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EnvKind {
+    /// Gymnasium's CartPole.
     Cartpole,
+    /// Gymnasium's Acrobot-v1.
     Acrobot,
+    /// Sutton & Barto's short corridor (Example 13.1).
     ShortCorridor,
+    /// Gymnasium's MountainCar-v0.
     MountainCar,
+    /// Gymnasium's MountainCarContinuous-v0.
     MountainCarContinuous,
+    /// Gymnasium's Pendulum-v1.
     Pendulum,
     /// An environment defined outside pgrad, made known by [`register`].
     Custom(custom::CustomId),

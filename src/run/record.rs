@@ -165,33 +165,43 @@ pub enum RunStatus {
     Interrupted,
 }
 
-/// `summary.json`.
+/// What a run's `summary.json` holds (README: "What a run folder holds").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
+    /// Running, complete, diverged or interrupted.
     pub status: RunStatus,
+    /// Episodes recorded.
     pub episodes: usize,
     /// NaN (JSON `null`) before the first episode, as in a `running` summary.
     #[serde(deserialize_with = "nan_if_null")]
     pub mean_return: f64,
+    /// The population standard deviation of the returns.
     #[serde(deserialize_with = "nan_if_null")]
     pub std_return: f64,
     /// NaN before the first episode; ±∞ (also `null`) are possible once a diverging Gaussian's
     /// returns overflow their squares.
     #[serde(deserialize_with = "nan_if_null")]
     pub last100_mean: f64,
+    /// The environment's solved threshold under the run's cap.
     pub solved_threshold: f64,
     /// First episode (1-based) at which the mean of the last 100 episodes reached the threshold.
     pub solved_at_episode: Option<usize>,
+    /// The best mean of 100 consecutive episodes, and the episode that ended them.
     pub best100_mean: Option<f64>,
     pub best100_episode: Option<usize>,
+    /// The episode in which a NaN or infinity appeared.
     pub diverged_at_episode: Option<usize>,
+    /// The policy's step size (a rollout run's learning rate).
     pub alpha_theta: f64,
     /// None without a value.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alpha_w: Option<f64>,
+    /// Environment steps, over all its sessions and environments.
     pub total_steps: u64,
+    /// Wall seconds over all its sessions, and steps per wall second.
     pub wall_seconds: f64,
     pub steps_per_second: f64,
+    /// The pgrad that wrote it.
     pub pgrad_version: String,
     /// With `--init-filter`: parameter draws made (1 = the first was kept) and the environment
     /// steps its evaluation episodes took.

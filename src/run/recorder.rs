@@ -20,7 +20,9 @@ use std::time::Instant;
 /// at least every `seconds` of wall time. Never changes a run's results.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cadence {
+    /// Every this many episodes (a rollout run's: environment steps).
     pub every: Option<usize>,
+    /// At least every this many seconds of wall time.
     pub seconds: f64,
 }
 
@@ -38,7 +40,9 @@ impl Default for Cadence {
 /// checkpoints, and a TensorBoard log in `tb/` (on by default).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outputs {
+    /// When to write periodic checkpoints.
     pub checkpoints: Cadence,
+    /// Write the TensorBoard log.
     pub tensorboard: bool,
 }
 
