@@ -28,6 +28,16 @@ def rows(path):
         return list(csv.DictReader(f))
 
 
+def compare(events, records, tag, what, step_column, value_column):
+    """Each record logged once, in order, at its step, with its value: the problems found."""
+    if len(events) != len(records):
+        return [f"{len(events)} {tag} events for {len(records)} {what}s"]
+    for ev, row in zip(events, records):
+        if ev.step != int(row[step_column]) or not close(float(row[value_column]), ev.value):
+            return [f"{what} {row[what]}: step {ev.step} value {ev.value} vs {row}"]
+    return []
+
+
 def check(run):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -43,22 +53,12 @@ def check(run):
 
     episodes = rows(os.path.join(run, "episodes.csv"))
     returns = acc.Scalars("episode/return") if "episode/return" in tags["scalars"] else []
-    if len(returns) != len(episodes):
-        problems.append(f"{len(returns)} episode/return events for {len(episodes)} episodes")
-    for ev, row in zip(returns, episodes):
-        if ev.step != int(row["cumulative_steps"]) or not close(float(row["return"]), ev.value):
-            problems.append(f"episode {row['episode']}: step {ev.step} value {ev.value} vs {row}")
-            break
+    problems += compare(returns, episodes, "episode/return", "episode", "cumulative_steps", "return")
 
     updates = rows(os.path.join(run, "updates.csv"))
     loss_tag = next((t for t in ("train/policy_loss", "train/policy_gradient_loss") if t in tags["scalars"]), None)
     logged = acc.Scalars(loss_tag) if loss_tag else []
-    if len(logged) != len(updates):
-        problems.append(f"{len(logged)} {loss_tag} events for {len(updates)} updates")
-    for ev, row in zip(logged, updates):
-        if ev.step != int(row["timesteps"]) or not close(float(row["policy_loss"]), ev.value):
-            problems.append(f"update {row['update']}: step {ev.step} value {ev.value} vs {row}")
-            break
+    problems += compare(logged, updates, loss_tag, "update", "timesteps", "policy_loss")
 
     steps = [e.step for tag in tags["scalars"] for e in acc.Scalars(tag)]
     config = acc.Tensors("config") if "config" in tags["tensors"] else []
