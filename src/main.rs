@@ -28,6 +28,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    tune_the_process();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version print in full; usage errors become one line.
@@ -55,6 +56,18 @@ fn main() -> ExitCode {
             eprintln!("error: {}", one_line(&e));
             ExitCode::from(if is_usage(&e) { 2 } else { 1 })
         }
+    }
+}
+
+/// matrixmultiply splits a product over every physical core, so on two cores each of an update's
+/// products woke a second thread and waited for it (PPO's zoo run: ~10 % longer, a tenth of its
+/// time in the kernel), and a sweep's `--jobs` already fills the cores. One thread changes no bit
+/// of any result (each output element is computed the same way); `MATMUL_NUM_THREADS` overrides.
+/// Measured in BENCHMARKS.md ("Matrix-product threads").
+fn tune_the_process() {
+    if std::env::var_os("MATMUL_NUM_THREADS").is_none() {
+        // Read once, at the first product; no other thread exists yet.
+        std::env::set_var("MATMUL_NUM_THREADS", "1");
     }
 }
 
