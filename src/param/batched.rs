@@ -22,7 +22,12 @@ pub struct BatchedLinear {
 
 impl BatchedLinear {
     fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        x.matmul(self.w.val()) + self.b.val()
+        let (xw, b) = (x.matmul(self.w.val()), self.b.val());
+        if super::mlp::bias_by_product(xw.dims()[1], &b) {
+            super::mlp::ones_product_bias(xw, b)
+        } else {
+            xw + b
+        }
     }
 
     fn stack(layers: &[&Linear], device: &Device) -> Self {

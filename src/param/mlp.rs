@@ -271,6 +271,55 @@ pub(crate) fn dense(weights: Vec<f32>, bias: Vec<f32>, d_in: usize, d_out: usize
     }
 }
 
+/// `layer.forward(x)`, or the same through [`ones_product_bias`] where that pays.
+fn dense_forward(layer: &Linear, x: Tensor<2>) -> Tensor<2> {
+    let rows = x.dims()[0];
+    match &layer.bias {
+        // `val()` only when the rows allow it: each call adds a node to the graph.
+        Some(b) if rows_allow_product(rows) && bias_by_product(rows, &b.val()) => {
+            let d_out = b.dims()[0];
+            ones_product_bias(x.matmul(layer.weight.val()), b.val().reshape([1, d_out]))
+        }
+        _ => layer.forward(x),
+    }
+}
+
+/// Rows up to which Σ over rows of a gradient equals the product 1ᵀ·g bit for bit: matrixmultiply's
+/// depth block (`S_KC` of its f32 kernels), within which each output is one chain of
+/// multiply-adds in row order starting from +0, as ndarray's row-by-row `sum_axis` is (adding ×1
+/// is exact, so fused or not, each step rounds g + acc once).
+pub(crate) const ONES_PRODUCT_ROWS: usize = 256;
+
+/// Rows from which the product pays: below, its fixed cost (two more products and their graph
+/// nodes) is more than the sum's, ~750 instructions a row (callgrind: one row, as actor-critic's
+/// per-step update, +25 % on the whole run; 40, as A2C's, +0.7 %; 256, as PPO's, −6.7 %).
+pub(crate) const ONES_PRODUCT_MIN_ROWS: usize = 64;
+
+/// Whether a bias b added to `rows` rows goes in by [`ones_product_bias`]: only where b's
+/// gradient is computed, on burn-ndarray (other backends' sums and products may round
+/// differently), and between [`ONES_PRODUCT_MIN_ROWS`] and [`ONES_PRODUCT_ROWS`].
+pub(crate) fn bias_by_product<const D: usize>(rows: usize, b: &Tensor<D>) -> bool {
+    rows_allow_product(rows) && b.is_tracked() && is_ndarray(&b.device())
+}
+
+fn rows_allow_product(rows: usize) -> bool {
+    (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows)
+}
+
+/// xw + b, b broadcast over the rows (of each lane), entered as the product 1·b. Burn's backward
+/// of a broadcast sums the gradient over rows with ndarray's `sum_axis` on dynamic-rank views, a
+/// tenth of PPO's update (`BENCHMARKS.md`); as a product, b's gradient is the product 1ᵀ·g, the
+/// same sums ([`ONES_PRODUCT_ROWS`]). The forward is the same bits too: 1·b is b (a −0 would
+/// become +0, and no bias is ever −0: each starts at +0 or a uniform draw and moves by
+/// subtraction).
+pub(crate) fn ones_product_bias<const D: usize>(xw: Tensor<D>, b: Tensor<D>) -> Tensor<D> {
+    let mut shape = b.dims();
+    shape[D - 2] = xw.dims()[D - 2];
+    shape[D - 1] = 1;
+    let ones = Tensor::ones(shape, &b.device());
+    xw + ones.matmul(b)
+}
+
 /// obs → Linear → activation → … → Linear. As a policy its outputs are the action preferences
 /// (softmax applied by the learner) or (μ, ln σ); as a value, v̂.
 ///
@@ -331,8 +380,8 @@ impl Mlp {
         let (last, hidden) = self.layers.split_last().expect("a network has layers");
         let h = hidden
             .iter()
-            .fold(x, |x, layer| self.activation.tensor(layer.forward(x)));
-        last.forward(h)
+            .fold(x, |x, layer| self.activation.tensor(dense_forward(layer, x)));
+        dense_forward(last, h)
     }
 
     /// The same function on the host.

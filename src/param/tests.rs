@@ -602,3 +602,71 @@ fn tanh_once_equals_burns_tanh_bit_for_bit() {
         );
     }
 }
+
+/// A bias entered as the product 1·b gives the broadcast's bits, its output and every gradient
+/// (x, W, b), for 2-d rows and 3-d lanes, up to matrixmultiply's depth block of 256 rows; beyond
+/// it the two sums round differently on these numbers, so the equality is not a coincidence of
+/// the data.
+#[test]
+fn a_bias_by_the_ones_product_is_the_broadcasts_bits() {
+    use crate::param::mlp::{bias_by_product, ones_product_bias, ONES_PRODUCT_ROWS};
+    use burn::module::Param;
+    let device = dev();
+    // Mixed magnitudes and signs, so that the order of a sum shows in its rounding.
+    let noise = |n: usize, salt: usize| -> Vec<f32> {
+        (0..n)
+            .map(|i| {
+                let h = (i * 2654435761 + salt * 40503) % 1000003;
+                (h as f32 / 1000003.0 - 0.5) * if h % 7 == 0 { 1e3 } else { 1.0 }
+            })
+            .collect()
+    };
+    let bits = |t: Tensor<3>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
+    let run = |lanes: usize, rows: usize, by_product: bool| {
+        let (d_in, d_out) = (5, 64);
+        let x = Param::from_data(
+            TensorData::new(noise(lanes * rows * d_in, 1), [lanes, rows, d_in]),
+            &device,
+        );
+        let w = Param::from_data(
+            TensorData::new(noise(lanes * d_in * d_out, 2), [lanes, d_in, d_out]),
+            &device,
+        );
+        let b = Param::from_data(TensorData::new(noise(lanes * d_out, 3), [lanes, 1, d_out]), &device);
+        let up = Tensor::<3>::from_data(
+            TensorData::new(noise(lanes * rows * d_out, 4), [lanes, rows, d_out]),
+            &device,
+        );
+        let xw = x.val().matmul(w.val());
+        let y = if by_product {
+            ones_product_bias(xw, b.val())
+        } else {
+            xw + b.val()
+        };
+        let grads = (y.clone() * up).sum().backward();
+        let grad = |p: &Param<Tensor<3>>| bits(p.grad(&grads).expect("a gradient"));
+        (bits(y), grad(&x), grad(&w), grad(&b))
+    };
+    for (lanes, rows) in [(1, 64), (1, 173), (1, ONES_PRODUCT_ROWS), (3, 100)] {
+        assert_eq!(
+            run(lanes, rows, true),
+            run(lanes, rows, false),
+            "{lanes} lanes × {rows} rows"
+        );
+    }
+    let (beyond, broadcast) = (run(1, 300, true), run(1, 300, false));
+    assert_eq!(beyond.0, broadcast.0, "the forward is the same at any size");
+    assert_ne!(beyond.3, broadcast.3, "beyond 256 rows the product sums in two blocks");
+
+    let tracked: Tensor<2> = Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &device).val();
+    assert!(bias_by_product(64, &tracked) && bias_by_product(256, &tracked));
+    assert!(!bias_by_product(63, &tracked) && !bias_by_product(257, &tracked) && !bias_by_product(1, &tracked));
+    let plain: Tensor<2> = Tensor::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &device.without_autodiff());
+    assert!(
+        !bias_by_product(64, &plain),
+        "untracked (a module's `valid()`): no gradient to form"
+    );
+    let flex: Tensor<2> =
+        Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &Backend::Flex.train_device()).val();
+    assert!(!bias_by_product(64, &flex), "flex keeps its own sums");
+}
