@@ -68,22 +68,17 @@ impl Activation {
 /// burn-ndarray's tanh bit for bit at a fraction of libm's cost (the tensor is copied out once,
 /// as a fresh array, so the copy is one `memcpy`).
 pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
-    if !x.is_tracked() {
-        return tanh(x);
-    }
     let device = x.device();
+    if !x.is_tracked() {
+        // No backward: only y, and on burn-ndarray from the host too (libm's tanh costs ~4× more).
+        return if is_ndarray(&device) {
+            host_tanh_and_slope(&x).0
+        } else {
+            tanh(x)
+        };
+    }
     let (y, slope) = if is_ndarray(&device) {
-        let dims = x.dims();
-        // `mul_scalar(1.0)` is exact and leaves a fresh array, whose copy out is one memcpy
-        // (a shared one is copied element by element).
-        let fresh = x.clone().detach().mul_scalar(1.0).into_data();
-        let values = fresh.as_slice::<f32>().expect("an f32 tensor");
-        let (mut y, mut slope) = (vec![0.0f32; values.len()], vec![0.0f32; values.len()]);
-        tanh_and_slope(values, &mut y, &mut slope);
-        (
-            Tensor::from_data(TensorData::new(y, dims), &device),
-            Tensor::from_data(TensorData::new(slope, dims), &device),
-        )
+        host_tanh_and_slope(&x)
     } else {
         let y = tanh(x.clone().detach());
         let slope = y.clone().powi_scalar(2).neg().add_scalar(1.0);
@@ -91,6 +86,22 @@ pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     };
     let zero = x.clone() - x.detach();
     y + zero * slope
+}
+
+/// burn-ndarray's tanh of `x` and its slope 1 − y², computed on the host by [`tanh_and_slope`]
+/// (the tensor copied out once, as a fresh array, so the copy is one `memcpy`).
+fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>) -> (Tensor<D>, Tensor<D>) {
+    let (dims, device) = (x.dims(), x.device());
+    // `mul_scalar(1.0)` is exact and leaves a fresh array, whose copy out is one memcpy
+    // (a shared one is copied element by element).
+    let fresh = x.clone().detach().mul_scalar(1.0).into_data();
+    let values = fresh.as_slice::<f32>().expect("an f32 tensor");
+    let (mut y, mut slope) = (vec![0.0f32; values.len()], vec![0.0f32; values.len()]);
+    tanh_and_slope(values, &mut y, &mut slope);
+    (
+        Tensor::from_data(TensorData::new(y, dims), &device),
+        Tensor::from_data(TensorData::new(slope, dims), &device),
+    )
 }
 
 /// Whether `device` (autodiff or not) is burn-ndarray's.
