@@ -110,9 +110,13 @@ fn is_ndarray(device: &Device) -> bool {
     device.clone().without_autodiff() == Device::ndarray()
 }
 
-/// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 near 0, else (e − 1)/(e + 1) with e = e^{2x};
-/// both within ~1e-15 of tanh, so the f32 result is tanh rounded (tested). glibc's `tanhf`,
-/// through `expm1f`, cost a sixth of an A2C run's acting; one f64 `exp` costs less than half.
+/// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 near 0, else (e − 1)/(e + 1) with e = e^{2x}.
+/// glibc's `tanhf`, through `expm1f`, cost a sixth of an A2C run's acting; one f64 `exp` costs
+/// less than half. Within one ulp of libm's tanh rounded (burn-ndarray's, tested), and equal to
+/// it on every float but 9,100 of the 2³², all with 0.0087 < |x| < 0.04, where the series'
+/// missing x⁷ term (relative 2e-10 at 0.04) tips the rounding (an exhaustive comparison, session
+/// 14): there the acting pass's tanh is one ulp from the module's. Making the two equal would
+/// change the records of every tanh network, so it is a change of its own, not made here.
 pub fn host_tanh(x: f32) -> f32 {
     let x = x as f64;
     if x.abs() < 0.04 {
