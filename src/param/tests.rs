@@ -604,9 +604,9 @@ fn tanh_once_equals_burns_tanh_bit_for_bit() {
 }
 
 /// A bias entered as the product 1·b gives the broadcast's bits, its output and every gradient
-/// (x, W, b), for 2-d rows and 3-d lanes, up to matrixmultiply's depth block of 256 rows; beyond
-/// it the two sums round differently on these numbers, so the equality is not a coincidence of
-/// the data.
+/// (x, W, b), for one lane and for three (a run alone's 2-d layers: the golden records), up to
+/// matrixmultiply's depth block of 256 rows; beyond it the two sums round differently on these
+/// numbers, so the equality is not a coincidence of the data.
 #[test]
 fn a_bias_by_the_ones_product_is_the_broadcasts_bits() {
     use crate::param::mlp::{bias_by_product, ones_product_bias, ONES_PRODUCT_ROWS};
