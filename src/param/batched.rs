@@ -22,11 +22,11 @@ pub struct BatchedLinear {
 
 impl BatchedLinear {
     fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let (xw, b) = (x.matmul(self.w.val()), self.b.val());
-        if super::mlp::bias_by_product(xw.dims()[1], &b) {
-            super::mlp::ones_product_bias(xw, b)
+        let xw = x.matmul(self.w.val());
+        if super::mlp::bias_by_product(xw.dims()[1], &self.b) {
+            super::mlp::ones_product_bias(xw, self.b.val())
         } else {
-            xw + b
+            xw + self.b.val()
         }
     }
 

@@ -288,10 +288,8 @@ pub(crate) fn dense(weights: Vec<f32>, bias: Vec<f32>, d_in: usize, d_out: usize
 
 /// `layer.forward(x)`, or the same through [`ones_product_bias`] where that pays.
 fn dense_forward(layer: &Linear, x: Tensor<2>) -> Tensor<2> {
-    let rows = x.dims()[0];
     match &layer.bias {
-        // `val()` only when the rows allow it: called for every layer, it cost a per-step run 0.5 %.
-        Some(b) if rows_allow_product(rows) && bias_by_product(rows, &b.val()) => {
+        Some(b) if bias_by_product(x.dims()[0], b) => {
             let d_out = b.dims()[0];
             ones_product_bias(x.matmul(layer.weight.val()), b.val().reshape([1, d_out]))
         }
@@ -313,12 +311,12 @@ pub(crate) const ONES_PRODUCT_MIN_ROWS: usize = 64;
 /// Whether a bias b added to `rows` rows goes in by [`ones_product_bias`]: only where b's
 /// gradient is computed, on burn-ndarray (other backends' sums and products may round
 /// differently), and between [`ONES_PRODUCT_MIN_ROWS`] and [`ONES_PRODUCT_ROWS`].
-pub(crate) fn bias_by_product<const D: usize>(rows: usize, b: &Tensor<D>) -> bool {
-    rows_allow_product(rows) && b.is_tracked() && is_ndarray(&b.device())
-}
-
-fn rows_allow_product(rows: usize) -> bool {
-    (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows)
+/// The rows are asked first: `val()` called for every layer cost a per-step run 0.5 %.
+pub(crate) fn bias_by_product<const D: usize>(rows: usize, b: &Param<Tensor<D>>) -> bool {
+    (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows) && {
+        let b = b.val();
+        b.is_tracked() && is_ndarray(&b.device())
+    }
 }
 
 /// xw + b, b broadcast over the rows (of each lane), entered as the product 1·b. Burn's backward

@@ -658,15 +658,16 @@ fn a_bias_by_the_ones_product_is_the_broadcasts_bits() {
     assert_eq!(beyond.0, broadcast.0, "the forward is the same at any size");
     assert_ne!(beyond.3, broadcast.3, "beyond 256 rows the product sums in two blocks");
 
-    let tracked: Tensor<2> = Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &device).val();
+    let tracked: Param<Tensor<2>> = Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &device);
     assert!(bias_by_product(64, &tracked) && bias_by_product(256, &tracked));
     assert!(!bias_by_product(63, &tracked) && !bias_by_product(257, &tracked) && !bias_by_product(1, &tracked));
-    let plain: Tensor<2> = Tensor::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &device.without_autodiff());
+    let plain: Param<Tensor<2>> =
+        Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &device.without_autodiff());
     assert!(
         !bias_by_product(64, &plain),
         "untracked (a module's `valid()`): no gradient to form"
     );
-    let flex: Tensor<2> =
-        Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &Backend::Flex.train_device()).val();
+    let flex: Param<Tensor<2>> =
+        Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &Backend::Flex.train_device());
     assert!(!bias_by_product(64, &flex), "flex keeps its own sums");
 }
