@@ -62,8 +62,8 @@ fn main() -> ExitCode {
 /// matrixmultiply splits a product over every physical core, so on two cores each of an update's
 /// products woke a second thread and waited for it (PPO's zoo run, not pinned: 3.65 s against
 /// 3.03 s on one thread, 15 % of its samples in `sched_yield` and futex wake-ups), and a sweep's
-/// `--jobs` already fills the cores. One thread changes no bit
-/// of any result (each output element is computed the same way); `MATMUL_NUM_THREADS` overrides.
+/// `--jobs` already fills the cores. One thread changes no bit of any result (each output element
+/// is computed the same way); `MATMUL_NUM_THREADS` overrides.
 /// Measured in BENCHMARKS.md ("Matrix-product threads").
 fn tune_the_process() {
     if std::env::var_os("MATMUL_NUM_THREADS").is_none() {

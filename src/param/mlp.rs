@@ -72,13 +72,18 @@ pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     if !x.is_tracked() {
         // No backward: only y, and on burn-ndarray from the host too (libm's tanh costs ~4× more).
         return if is_ndarray(&device) {
-            host_tanh_and_slope(&x).0
+            let (y, _, dims) = host_tanh_and_slope(&x);
+            Tensor::from_data(TensorData::new(y, dims), &device)
         } else {
             tanh(x)
         };
     }
     let (y, slope) = if is_ndarray(&device) {
-        host_tanh_and_slope(&x)
+        let (y, slope, dims) = host_tanh_and_slope(&x);
+        (
+            Tensor::from_data(TensorData::new(y, dims), &device),
+            Tensor::from_data(TensorData::new(slope, dims), &device),
+        )
     } else {
         let y = tanh(x.clone().detach());
         let slope = y.clone().powi_scalar(2).neg().add_scalar(1.0);
@@ -89,19 +94,15 @@ pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
 }
 
 /// burn-ndarray's tanh of `x` and its slope 1 − y², computed on the host by [`tanh_and_slope`]
-/// (the tensor copied out once, as a fresh array, so the copy is one `memcpy`).
-fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>) -> (Tensor<D>, Tensor<D>) {
-    let (dims, device) = (x.dims(), x.device());
+/// (the tensor copied out once, as a fresh array, so the copy is one `memcpy`), with `x`'s shape.
+fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>) -> (Vec<f32>, Vec<f32>, [usize; D]) {
     // `mul_scalar(1.0)` is exact and leaves a fresh array, whose copy out is one memcpy
     // (a shared one is copied element by element).
     let fresh = x.clone().detach().mul_scalar(1.0).into_data();
     let values = fresh.as_slice::<f32>().expect("an f32 tensor");
     let (mut y, mut slope) = (vec![0.0f32; values.len()], vec![0.0f32; values.len()]);
     tanh_and_slope(values, &mut y, &mut slope);
-    (
-        Tensor::from_data(TensorData::new(y, dims), &device),
-        Tensor::from_data(TensorData::new(slope, dims), &device),
-    )
+    (y, slope, x.dims())
 }
 
 /// Whether `device` (autodiff or not) is burn-ndarray's.
