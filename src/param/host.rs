@@ -70,9 +70,8 @@ impl HostMlp {
             }
         }
         for layer in rest {
-            let h = std::mem::replace(&mut y, layer.b.clone());
-            for (j, &hj) in h.iter().enumerate() {
-                let a = self.activation.host(hj);
+            let h = self.activation.host(&std::mem::replace(&mut y, layer.b.clone()));
+            for (j, &a) in h.iter().enumerate() {
                 // An inactive unit adds nothing (ReLU's zeros, most of a hidden layer).
                 if a == 0.0 {
                     continue;

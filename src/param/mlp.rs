@@ -6,7 +6,9 @@
 //! same layer list and call the same [`Activation`], so a new option is written here once.
 
 use super::init::{orthogonal, torch_uniform};
-use super::{host_param, tanh_and_slope, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value};
+use super::{
+    host_param, host_tanh_into, tanh_and_slope, tanh_into, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value,
+};
 use burn::module::{Content, Devices, Module, ModuleDisplay, ModuleDisplayDefault, ModuleMapper, ModuleVisitor, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -42,17 +44,16 @@ impl Activation {
         }
     }
 
-    /// Applied to one float (the host form's forward pass). ReLU as Burn's: a NaN passes through.
-    pub fn host(self, x: f32) -> f32 {
+    /// Applied to a layer's pre-activations (the host form's forward pass). ReLU as Burn's: a
+    /// NaN passes through.
+    pub fn host(self, x: &[f32]) -> Vec<f32> {
         match self {
-            Activation::Relu => {
-                if x <= 0.0 {
-                    0.0
-                } else {
-                    x
-                }
+            Activation::Relu => x.iter().map(|&x| if x <= 0.0 { 0.0 } else { x }).collect(),
+            Activation::Tanh => {
+                let mut y = vec![0.0; x.len()];
+                host_tanh_into(x, &mut y);
+                y
             }
-            Activation::Tanh => host_tanh(x),
         }
     }
 }
@@ -72,14 +73,14 @@ pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     if !x.is_tracked() {
         // No backward: only y, and on burn-ndarray from the host too (libm's tanh costs ~4× more).
         return if is_ndarray(&device) {
-            let (y, _, dims) = host_tanh_and_slope(&x);
+            let (y, _, dims) = host_tanh_and_slope(&x, false);
             Tensor::from_data(TensorData::new(y, dims), &device)
         } else {
             tanh(x)
         };
     }
     let (y, slope) = if is_ndarray(&device) {
-        let (y, slope, dims) = host_tanh_and_slope(&x);
+        let (y, slope, dims) = host_tanh_and_slope(&x, true);
         (
             Tensor::from_data(TensorData::new(y, dims), &device),
             Tensor::from_data(TensorData::new(slope, dims), &device),
@@ -93,15 +94,22 @@ pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     y + zero * slope
 }
 
-/// burn-ndarray's tanh of `x` and its slope 1 − y², computed on the host by [`tanh_and_slope`]
-/// (the tensor copied out once, as a fresh array, so the copy is one `memcpy`), with `x`'s shape.
-fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>) -> (Vec<f32>, Vec<f32>, [usize; D]) {
+/// burn-ndarray's tanh of `x`, and with `with_slope` its slope 1 − y² (else no slope), computed
+/// on the host by [`tanh_and_slope`] (the tensor copied out once, as a fresh array, so the copy
+/// is one `memcpy`), with `x`'s shape.
+fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>, with_slope: bool) -> (Vec<f32>, Vec<f32>, [usize; D]) {
     // `mul_scalar(1.0)` is exact and leaves a fresh array, whose copy out is one memcpy
     // (a shared one is copied element by element).
     let fresh = x.clone().detach().mul_scalar(1.0).into_data();
     let values = fresh.as_slice::<f32>().expect("an f32 tensor");
-    let (mut y, mut slope) = (vec![0.0f32; values.len()], vec![0.0f32; values.len()]);
-    tanh_and_slope(values, &mut y, &mut slope);
+    let mut y = vec![0.0f32; values.len()];
+    let mut slope = Vec::new();
+    if with_slope {
+        slope = vec![0.0f32; values.len()];
+        tanh_and_slope(values, &mut y, &mut slope);
+    } else {
+        tanh_into(values, &mut y);
+    }
     (y, slope, x.dims())
 }
 
@@ -109,26 +117,6 @@ fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>) -> (Vec<f32>, Vec<f32>, [u
 #[allow(deprecated)] // Device::ndarray: deprecated in Burn 0.22, still the default backend.
 fn is_ndarray(device: &Device) -> bool {
     device.clone().without_autodiff() == Device::ndarray()
-}
-
-/// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 near 0, else (e − 1)/(e + 1) with e = e^{2x}.
-/// glibc's `tanhf`, through `expm1f`, cost a sixth of an A2C run's acting; one f64 `exp` costs
-/// less than half. Within one ulp of libm's tanh rounded (burn-ndarray's, tested), and equal to
-/// it on every float but 9,100 of the 2³², all with 0.0087 < |x| < 0.04, where the series'
-/// missing x⁷ term (relative 2e-10 at 0.04) tips the rounding (an exhaustive comparison, session
-/// 14): there the acting pass's tanh is one ulp from the module's. Making the two equal would
-/// change the records of every tanh network, so it is a change of its own, not made here.
-pub fn host_tanh(x: f32) -> f32 {
-    let x = x as f64;
-    if x.abs() < 0.04 {
-        let x2 = x * x;
-        return (x * (1.0 - x2 * (1.0 / 3.0 - x2 * (2.0 / 15.0)))) as f32;
-    }
-    if x.abs() > 20.0 {
-        return x.signum() as f32;
-    }
-    let e = (2.0 * x).exp();
-    ((e - 1.0) / (e + 1.0)) as f32
 }
 
 /// The widths of a network's hidden layers, in order. One layer is written as a bare number, so

@@ -1,15 +1,18 @@
-//! burn-ndarray's tanh, `(x as f64).tanh() as f32`, bit for bit at a fraction of its cost.
+//! burn-ndarray's tanh, `(x as f64).tanh() as f32`, bit for bit at a fraction of its cost; and
+//! the host form's tanh ([`host_tanh`], which acting uses), bit for bit, vectorised.
 //!
 //! libm's f64 tanh is within an ulp of tanh; rounded to f32, its result is the f32 nearest tanh
 //! unless tanh lies within ~1e-16 (relative) of a midpoint between two floats. Here tanh is
 //! computed in f64 by a branch-free polynomial exp that vectorises, within [`ERROR`] of it; where
 //! that value is farther than [`ERROR`] from every f32 midpoint, libm's result and this one round
 //! to the same float, so the rounded value is returned; elsewhere (about 3 elements in 10⁶, each
-//! taking its chunk of 64 with it) libm itself is called. The result is libm's, rounded, for every input (tested on millions of
-//! values, and at constructed midpoints, on both code paths).
+//! taking its chunk of 64 with it) libm itself is called. The result is libm's, rounded, for
+//! every input (tested on millions of values, and at constructed midpoints, on both code paths).
+//! [`host_tanh`]'s f64 value, one `exp` and a division, is also within [`ERROR`] of tanh (4e-15
+//! at worst, where e^{2x} − 1 loses a factor 13 at x = 0.04), so the same check gives its bits.
 
-/// A bound on |t − tanh x|/|tanh x| for the fast value t, and on libm's own error, with a wide
-/// margin: both are below 2e-15.
+/// A bound on |t − tanh x|/|tanh x| for the fast value t, and on libm's and [`host_tanh`]'s own
+/// errors, with a wide margin: they are below 2e-15, 2e-15 and 4e-15.
 const ERROR: f64 = 1e-13;
 
 /// burn-ndarray's tanh of one float.
@@ -25,59 +28,118 @@ pub fn libm_tanh(x: f32) -> f32 {
 /// y = tanh x as burn-ndarray computes it, and the slope 1 − y² formed as Burn forms it
 /// (`add_scalar(neg(powi(y, 2)), 1)`, exact in f32 as 1 − y·y), element by element.
 pub fn tanh_and_slope(x: &[f32], y: &mut [f32], slope: &mut [f32]) {
-    debug_assert!(x.len() == y.len() && y.len() == slope.len());
-    let mut doubtful = vec![false; x.len().div_ceil(CHUNK)];
-    fill(x, y, slope, &mut doubtful);
-    // Rare: a chunk with an element the fast value cannot round with certainty goes to libm
-    // whole (re-deciding element by element would need the very value `fill` computed).
-    for (c, _) in doubtful.iter().enumerate().filter(|(_, &d)| d) {
-        for i in c * CHUNK..((c + 1) * CHUNK).min(x.len()) {
-            y[i] = libm(x[i]);
-            slope[i] = 1.0 - y[i] * y[i];
-        }
+    debug_assert_eq!(y.len(), slope.len());
+    tanh_into(x, y);
+    for (slope, &y) in slope.iter_mut().zip(y.iter()) {
+        *slope = 1.0 - y * y;
     }
 }
 
-/// Elements per flag of doubt (a doubtful chunk is checked again element by element).
+/// y = tanh x as burn-ndarray computes it ([`libm_tanh`]), element by element.
+pub fn tanh_into(x: &[f32], y: &mut [f32]) {
+    into::<false>(x, y)
+}
+
+/// y = [`host_tanh`] of every element: the host form's tanh, bit for bit, vectorised.
+pub fn host_tanh_into(x: &[f32], y: &mut [f32]) {
+    into::<true>(x, y)
+}
+
+/// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 below [`SERIES_BELOW`], else (e − 1)/(e + 1)
+/// with e = e^{2x}: the host form's tanh, which acting uses. glibc's `tanhf`, through `expm1f`,
+/// cost a sixth of an A2C run's acting; one f64 `exp` costs less than half. Within one ulp of
+/// libm's tanh rounded (burn-ndarray's, tested), and equal to it on every float but 9,100 of the
+/// 2³², all with 0.0087 < |x| < 0.04, where the series' missing x⁷ term (relative 2e-10 at 0.04)
+/// tips the rounding (an exhaustive comparison, session 14). Acting needs the module's function,
+/// not its bits (its products are summed in another order than matrixmultiply's too); changing
+/// this tanh would change the records of every tanh network.
+pub fn host_tanh(x: f32) -> f32 {
+    let x = x as f64;
+    if x.abs() < SERIES_BELOW {
+        return series(x) as f32;
+    }
+    if x.abs() > 20.0 {
+        return x.signum() as f32;
+    }
+    host_value(x) as f32
+}
+
+/// (e − 1)/(e + 1) with e = e^{2x}: [`host_tanh`] away from 0.
+fn host_value(x: f64) -> f64 {
+    let e = (2.0 * x).exp();
+    (e - 1.0) / (e + 1.0)
+}
+
+/// Where [`host_tanh`] takes its series.
+const SERIES_BELOW: f64 = 0.04;
+
+/// x − x³/3 + 2x⁵/15, the same operations in [`host_tanh`] and its vectorised form.
+#[inline(always)]
+fn series(x: f64) -> f64 {
+    let x2 = x * x;
+    x * (1.0 - x2 * (1.0 / 3.0 - x2 * (2.0 / 15.0)))
+}
+
+/// Elements per check of doubt (a doubtful chunk is computed again by the reference).
 const CHUNK: usize = 64;
 
 fn libm(x: f32) -> f32 {
     (x as f64).tanh() as f32
 }
 
-/// The fast tanh of every element, rounded into `y` with its slope, by the widest code path this
-/// CPU has; each chunk of [`CHUNK`] flagged if one of its elements is near a midpoint.
-fn fill(x: &[f32], y: &mut [f32], slope: &mut [f32], doubtful: &mut [bool]) {
+/// The fast tanh of every element, rounded into `y`, by the widest code path this CPU has; a
+/// chunk with an element near a midpoint is computed again by the reference: libm, or with
+/// `HOST` [`host_tanh`].
+fn into<const HOST: bool>(x: &[f32], y: &mut [f32]) {
+    debug_assert_eq!(x.len(), y.len());
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
             // SAFETY: the features it is compiled for were just detected.
-            return unsafe { fill_avx2(x, y, slope, doubtful) };
+            return unsafe { into_avx2::<HOST>(x, y) };
         }
     }
-    fill_plain::<false>(x, y, slope, doubtful)
+    into_plain::<false, HOST>(x, y)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn fill_avx2(x: &[f32], y: &mut [f32], slope: &mut [f32], doubtful: &mut [bool]) {
-    fill_plain::<true>(x, y, slope, doubtful)
+unsafe fn into_avx2<const HOST: bool>(x: &[f32], y: &mut [f32]) {
+    into_plain::<true, HOST>(x, y)
 }
 
 #[inline(always)]
-fn fill_plain<const FMA: bool>(x: &[f32], y: &mut [f32], slope: &mut [f32], doubtful: &mut [bool]) {
-    let chunks = x.chunks(CHUNK).zip(y.chunks_mut(CHUNK)).zip(slope.chunks_mut(CHUNK));
-    for (((x, y), slope), flag) in chunks.zip(doubtful) {
-        let mut any = false;
-        for ((y, slope), &x) in y.iter_mut().zip(slope.iter_mut()).zip(x) {
-            let v = fast_tanh::<FMA>(x as f64);
-            let r = v as f32;
-            *y = r;
-            *slope = 1.0 - r * r;
-            any |= near_midpoint(v);
+fn into_plain<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) {
+    for (x, y) in x.chunks(CHUNK).zip(y.chunks_mut(CHUNK)) {
+        // Rare (about 3 elements in 10⁶): re-deciding element by element would need the very
+        // value the chunk's loop computed, so the whole chunk goes to the reference.
+        if fill::<FMA, HOST>(x, y) {
+            for (y, &x) in y.iter_mut().zip(x) {
+                *y = if HOST { host_tanh(x) } else { libm(x) };
+            }
         }
-        *flag = any;
     }
+}
+
+/// One chunk's fast values, rounded into `y` (branch-free, so that it vectorises); whether one
+/// of them may round otherwise than the reference's. With `HOST`, below [`SERIES_BELOW`] the
+/// value is [`host_tanh`]'s own series, exact by construction.
+#[inline(always)]
+fn fill<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) -> bool {
+    let mut any = false;
+    for (y, &x) in y.iter_mut().zip(x) {
+        let x = x as f64;
+        let v = fast_tanh::<FMA>(x);
+        let (v, doubt) = if HOST {
+            let small = x.abs() < SERIES_BELOW;
+            (if small { series(x) } else { v }, !small & near_midpoint(v))
+        } else {
+            (v, near_midpoint(v))
+        };
+        *y = v as f32;
+        any |= doubt;
+    }
+    any
 }
 
 /// Whether `t` may round to another f32 than tanh does: within [`ERROR`] of a midpoint between
@@ -149,12 +211,11 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    /// Bit for bit libm's, rounded: every float on a fine grid of [−12, 12], millions of random
-    /// floats of every magnitude, and the special values; by the scalar path and the slice path
-    /// (AVX2 where the CPU has it).
-    #[test]
-    fn equals_libm_rounded_everywhere() {
+    /// A fine grid of [−12, 12] and of [10, 25], millions of random floats of every magnitude,
+    /// and the special values.
+    fn inputs() -> Vec<f32> {
         let mut xs: Vec<f32> = (-1_200_000..=1_200_000).map(|i| i as f32 * 1e-5).collect();
+        xs.extend((10_000..=25_000).map(|i| i as f32 * 1e-3));
         let mut rng = rand::rngs::StdRng::seed_from_u64(5);
         for _ in 0..2_000_000 {
             let exponent = rng.random_range(-40.0f32..4.0);
@@ -169,49 +230,76 @@ mod tests {
             -1e-45,
             0.04,
             -0.04,
+            0.04f32.next_down(),
             9.99,
             10.0,
             10.01,
             20.0,
+            20.0f32.next_up(),
         ]);
         xs.extend([f32::INFINITY, f32::NEG_INFINITY, f32::MAX, f32::MIN, 88.7, -88.7]);
+        xs
+    }
+
+    /// Bit for bit libm's, rounded, on [`inputs`]: by the scalar path and the slice path (AVX2
+    /// where the CPU has it), and by the plain path; the slope is 1 − y·y of it.
+    #[test]
+    fn equals_libm_rounded_everywhere() {
+        let xs = inputs();
         let (mut y, mut slope) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
         tanh_and_slope(&xs, &mut y, &mut slope);
-        let (mut y_plain, mut slope_plain) = (y.clone(), slope.clone());
-        fill_plain::<false>(
-            &xs,
-            &mut y_plain,
-            &mut slope_plain,
-            &mut vec![false; xs.len().div_ceil(CHUNK)],
-        );
+        let mut y_plain = vec![0.0; xs.len()];
+        into_plain::<false, false>(&xs, &mut y_plain);
         let mut doubtful = 0;
         for (i, &x) in xs.iter().enumerate() {
             let want = libm(x);
             assert_eq!(libm_tanh(x).to_bits(), want.to_bits(), "scalar, x = {x:e}");
             assert_eq!(y[i].to_bits(), want.to_bits(), "slice, x = {x:e}");
             assert_eq!(slope[i].to_bits(), (1.0 - want * want).to_bits(), "slope, x = {x:e}");
-            if near_midpoint(fast_tanh::<false>(x as f64)) {
-                doubtful += 1;
-            } else {
-                assert_eq!(y_plain[i].to_bits(), want.to_bits(), "plain path, x = {x:e}");
-            }
+            assert_eq!(y_plain[i].to_bits(), want.to_bits(), "plain path, x = {x:e}");
+            doubtful += near_midpoint(fast_tanh::<false>(x as f64)) as usize;
         }
         assert!(doubtful < xs.len() / 10_000, "{doubtful} of {} sent to libm", xs.len());
         assert!(libm_tanh(f32::NAN).is_nan());
     }
 
-    /// The fast value is within its bound, and the check finds midpoints.
+    /// The vectorised host tanh is [`host_tanh`] bit for bit on [`inputs`], by the slice path
+    /// and the plain path; NaN stays NaN, ±∞ gives ±1. (Session 15 also compared all 2³²
+    /// floats: equal everywhere.)
+    #[test]
+    fn the_host_tanh_slice_is_host_tanh() {
+        let mut xs = inputs();
+        xs.push(f32::NAN);
+        let mut y = vec![0.0; xs.len()];
+        host_tanh_into(&xs, &mut y);
+        let mut y_plain = vec![0.0; xs.len()];
+        into_plain::<false, true>(&xs, &mut y_plain);
+        for (i, &x) in xs.iter().enumerate() {
+            let want = host_tanh(x).to_bits();
+            assert_eq!(y[i].to_bits(), want, "slice, x = {x:e}");
+            assert_eq!(y_plain[i].to_bits(), want, "plain path, x = {x:e}");
+        }
+        assert_eq!((host_tanh(f32::INFINITY), host_tanh(f32::NEG_INFINITY)), (1.0, -1.0));
+        assert!(host_tanh(f32::NAN).is_nan());
+    }
+
+    /// The fast value and [`host_tanh`]'s f64 value are within their bounds, and the check finds
+    /// midpoints.
     #[test]
     fn the_fast_value_is_within_its_bound_and_midpoints_fall_back() {
-        let mut worst = 0.0f64;
+        let (mut worst, mut worst_host) = (0.0f64, 0.0f64);
         for i in 1..400_000 {
             let x = i as f64 * 2.5e-5;
             let (fast, exact) = (fast_tanh::<false>(x), x.tanh());
             let fused = fast_tanh::<true>(x);
             worst = worst.max((fused - exact).abs() / exact);
             worst = worst.max((fast - exact).abs() / exact);
+            if x >= SERIES_BELOW {
+                worst_host = worst_host.max((host_value(x) - exact).abs() / exact);
+            }
         }
         assert!(worst < 2e-15, "relative error {worst:e}");
+        assert!(worst_host < 4e-15, "host's relative error {worst_host:e}");
         // A midpoint between two floats, and values just off it, by the check.
         let r = 0.5f32;
         let midpoint = 0.5 * (r as f64 + f32::from_bits(r.to_bits() + 1) as f64);

@@ -549,13 +549,13 @@ fn the_host_tanh_is_tanh_rounded() {
     for i in -300_000..=300_000 {
         for scale in [1e-4f32, 1e-7, 1e-12, 3e-2] {
             let x = i as f32 * scale;
-            worst = worst.max(ulps(crate::param::mlp::host_tanh(x), (x as f64).tanh() as f32));
+            worst = worst.max(ulps(crate::param::host_tanh(x), (x as f64).tanh() as f32));
         }
     }
     assert!(worst <= 1, "{worst} ulps");
-    assert_eq!(crate::param::mlp::host_tanh(f32::INFINITY), 1.0);
-    assert_eq!(crate::param::mlp::host_tanh(-f32::INFINITY), -1.0);
-    assert!(crate::param::mlp::host_tanh(f32::NAN).is_nan());
+    assert_eq!(crate::param::host_tanh(f32::INFINITY), 1.0);
+    assert_eq!(crate::param::host_tanh(-f32::INFINITY), -1.0);
+    assert!(crate::param::host_tanh(f32::NAN).is_nan());
 }
 
 /// `tanh_once` gives Burn's tanh bit for bit, its values and the gradients through it (a weighted
