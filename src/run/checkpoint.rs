@@ -9,8 +9,8 @@ use crate::config::RunConfig;
 use crate::env::{Normalization, VecEnvState};
 use crate::learn::{OptimizerState, RolloutState};
 use crate::param::{AnyPolicy, AnyValue, ModelSpec};
-use burn::module::Module;
-use burn::prelude::Device;
+use burn::module::{Module, ModuleMapper, Param, ParamId};
+use burn::prelude::{Device, Tensor};
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
 use serde::{Deserialize, Serialize};
@@ -85,13 +85,35 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-fn module_bytes<M: Module>(m: &M) -> std::io::Result<Vec<u8>> {
+/// Section `name`: the burnpack bytes of `m`. Each parameter is saved under an id made from the
+/// section's name and the parameter's place in the module: Burn draws ids at random, so two runs
+/// of the same config and seed would otherwise write different bytes. (A loaded module's
+/// parameters are matched by name, and an optimiser's moments by place.)
+fn module_section<M: Module>(name: &'static str, m: &M) -> std::io::Result<(&'static str, Vec<u8>)> {
     let bytes = m
         .clone()
+        .map(&mut IdsByPlace {
+            base: fnv1a(name.as_bytes()) << 16,
+            place: 0,
+        })
         .into_record()
         .into_bytes()
         .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
-    Ok(bytes.to_vec())
+    Ok((name, bytes.to_vec()))
+}
+
+/// Gives the parameters the ids `base + place`, in the module's order.
+struct IdsByPlace {
+    base: u64,
+    place: u64,
+}
+
+impl ModuleMapper for IdsByPlace {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let (_, tensor, mapper) = param.consume();
+        self.place += 1;
+        Param::from_mapped_value(ParamId::from(self.base.wrapping_add(self.place)), tensor, mapper)
+    }
 }
 
 /// The `adam.json` section: Adam's updates so far (its moments are modules of their own).
@@ -113,8 +135,8 @@ pub fn encode(
     let mut out = MAGIC.to_vec();
     let mut sections = vec![
         ("meta.json", meta_json),
-        ("policy.bpk", module_bytes(policy)?),
-        ("value.bpk", module_bytes(value)?),
+        module_section("policy.bpk", policy)?,
+        module_section("value.bpk", value)?,
     ];
     match optimizers {
         None => {}
@@ -125,10 +147,10 @@ pub fn encode(
         Some(OptimizerState::Adam { steps, m, v }) => {
             let steps = serde_json::to_vec(&AdamSteps { steps: *steps }).map_err(std::io::Error::other)?;
             sections.push(("adam.json", steps));
-            sections.push(("adam_m_policy.bpk", module_bytes(&m.0)?));
-            sections.push(("adam_m_value.bpk", module_bytes(&m.1)?));
-            sections.push(("adam_v_policy.bpk", module_bytes(&v.0)?));
-            sections.push(("adam_v_value.bpk", module_bytes(&v.1)?));
+            sections.push(module_section("adam_m_policy.bpk", &m.0)?);
+            sections.push(module_section("adam_m_value.bpk", &m.1)?);
+            sections.push(module_section("adam_v_policy.bpk", &v.0)?);
+            sections.push(module_section("adam_v_value.bpk", &v.1)?);
         }
     }
     if let Some(rollout) = rollout {
@@ -318,10 +340,9 @@ mod tests {
         assert_eq!(fnv1a(b"foobar"), 0x85944171f73967e8);
     }
 
-    /// Every checkpoint shipped in `models/` (written by earlier versions, with configs in the
-    /// flat layout) loads and writes back its parameter sections byte for byte and its model
-    /// spec unchanged: the parameter names and the spec's form hold. Its config is written in
-    /// sections, as the flat one reads.
+    /// Every checkpoint shipped in `models/` loads and writes back to its own bytes, every
+    /// section: the parameter names, their numbered ids, the model spec and the config hold.
+    /// (Configs in the flat layout of older files: `tests/data/adam-run-before-lane-adam`.)
     #[test]
     fn shipped_models_encode_back_to_their_own_bytes() {
         let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
@@ -351,17 +372,9 @@ mod tests {
                 after.iter().map(|s| &s.0).collect::<Vec<_>>()
             );
             for ((section, a), (_, b)) in before.iter().zip(&after) {
-                if section != "meta.json" {
-                    assert!(a == b, "{name}: {section}");
-                    continue;
-                }
-                let json = |bytes: &[u8]| serde_json::from_slice::<serde_json::Value>(bytes).expect("json");
-                let (a, b) = (json(a), json(b));
-                assert_eq!(a["model"], b["model"], "{name}");
-                assert!(a["config"]["algo"].is_string(), "{name}: a flat config");
-                let config = RunConfig::from_json(&a["config"].to_string()).expect("config");
-                assert_eq!(serde_json::to_value(config).expect("json"), b["config"], "{name}");
+                assert!(a == b, "{name}: {section}");
             }
+            assert!(file == again, "{name}");
             checked += 1;
         }
         assert!(checked >= 8, "{checked} models");

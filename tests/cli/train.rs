@@ -2,7 +2,7 @@ use crate::common::*;
 use pgrad::run::record::{read_episodes, Summary};
 
 #[test]
-fn same_config_and_seed_give_identical_episode_records() {
+fn same_config_and_seed_give_identical_records_and_checkpoint_bytes() {
     let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let cases: [&[&str]; 4] = [
         &["--episodes", "40"],
@@ -61,6 +61,16 @@ fn same_config_and_seed_give_identical_episode_records() {
             std::fs::read(a.join("config.json")).expect("config"),
             std::fs::read(b.join("config.json")).expect("config")
         );
+        // The checkpoints too, byte for byte (Burn's parameter ids are random unless pgrad
+        // numbers them); the Adam case's include the optimiser's moments.
+        for file in ["checkpoint.pgrad", "best.pgrad"] {
+            let (fa, fb) = (std::fs::read(a.join(file)), std::fs::read(b.join(file)));
+            assert_eq!(fa.is_ok(), fb.is_ok(), "{extra:?}: {file}");
+            if let (Ok(fa), Ok(fb)) = (fa, fb) {
+                assert!(fa == fb, "{extra:?}: {file} differs between two identical runs");
+            }
+        }
+        assert!(a.join("checkpoint.pgrad").exists());
         // and another seed gives another run
         let c = tmp.path().join(format!("c{i}"));
         let mut other = extra.to_vec();

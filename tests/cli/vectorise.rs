@@ -60,6 +60,8 @@ fn assert_same_runs(a: &Path, b: &Path) {
             "the checkpoints of {} act differently",
             x.display()
         );
+        let bytes = |d: &Path| std::fs::read(d.join("checkpoint.pgrad")).expect("a checkpoint");
+        assert!(bytes(x) == bytes(y), "the checkpoints of {} differ", x.display());
     }
     assert_eq!(
         std::fs::read_to_string(a.join("table.csv")).expect("table"),
