@@ -7,7 +7,8 @@
 //! that value is farther than [`ERROR`] from every f32 midpoint, libm's result and this one round
 //! to the same float, so the rounded value is returned; elsewhere (about 3 elements in 10⁶, each
 //! taking its chunk of 64 with it) libm itself is called. The result is libm's, rounded, for
-//! every input (tested on millions of values, and at constructed midpoints, on both code paths).
+//! every input: tested on millions of values and at constructed midpoints, on both code paths,
+//! and compared on all 2³² floats (session 15: equal everywhere, NaN to NaN).
 //! [`host_tanh`]'s f64 value, one `exp` and a division, is also within [`ERROR`] of tanh (4e-15
 //! at worst, where e^{2x} − 1 loses a factor 13 at x = 0.04), so the same check gives its bits.
 
@@ -121,23 +122,31 @@ fn into_plain<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) {
     }
 }
 
-/// One chunk's fast values, rounded into `y` (branch-free, so that it vectorises); whether one
+/// One chunk's fast values, rounded into `y` (in loops that vectorise); whether one
 /// of them may round otherwise than the reference's. With `HOST`, below [`SERIES_BELOW`] the
-/// value is [`host_tanh`]'s own series, exact by construction.
+/// value is [`host_tanh`]'s own series, exact by construction (a doubt there only costs the
+/// chunk a call of the reference).
 #[inline(always)]
 fn fill<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) -> bool {
+    // In passes: one long chain of dependent operations per element would leave the CPU's
+    // schedulers too few independent elements to overlap (one pass took 1.3× as long).
+    let mut e = [0.0f64; CHUNK];
+    for (e, &x) in e.iter_mut().zip(x) {
+        *e = expm1_of_2a::<FMA>(x as f64);
+    }
     let mut any = false;
-    for (y, &x) in y.iter_mut().zip(x) {
-        let x = x as f64;
-        let v = fast_tanh::<FMA>(x);
-        let (v, doubt) = if HOST {
-            let small = x.abs() < SERIES_BELOW;
-            (if small { series(x) } else { v }, !small & near_midpoint(v))
-        } else {
-            (v, near_midpoint(v))
-        };
+    for ((y, &x), &e) in y.iter_mut().zip(x).zip(&e) {
+        let v = tanh_of_expm1(x as f64, e);
         *y = v as f32;
-        any |= doubt;
+        any |= near_midpoint(v);
+    }
+    if HOST {
+        for (y, &x) in y.iter_mut().zip(x) {
+            let x = x as f64;
+            if x.abs() < SERIES_BELOW {
+                *y = series(x) as f32;
+            }
+        }
     }
     any
 }
@@ -162,8 +171,19 @@ fn near_midpoint(t: f64) -> bool {
 /// with a margin of 7 ulp. NaN stays NaN.
 #[inline(always)]
 fn fast_tanh<const FMA: bool>(x: f64) -> f64 {
+    tanh_of_expm1(x, expm1_of_2a::<FMA>(x))
+}
+
+/// E = e^{2a} − 1 for a = min(|x|, 10), the first half of [`fast_tanh`].
+#[inline(always)]
+fn expm1_of_2a<const FMA: bool>(x: f64) -> f64 {
+    expm1_reduced::<FMA>(2.0 * x.abs().min(10.0))
+}
+
+/// tanh x from E = [`expm1_of_2a`] of x, the second half of [`fast_tanh`].
+#[inline(always)]
+fn tanh_of_expm1(x: f64, e: f64) -> f64 {
     let a = x.abs();
-    let e = expm1_reduced::<FMA>(2.0 * a.min(10.0));
     let t = e / (e + 2.0);
     let t = if a < 10.0 { t } else { 1.0 };
     // NaN fails the comparison above: keep it NaN.
