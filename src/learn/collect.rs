@@ -81,22 +81,19 @@ pub(crate) fn collect(rollout: &Rollout, cut_rows: usize, agent: &mut Agent, lan
                 .vector
                 .as_mut()
                 .expect("a rollout lane steps a vector of environments");
-            let mut actions = Vec::with_capacity(envs);
-            let mut pis = Vec::with_capacity(envs);
-            for i in 0..envs {
+            // This step's rows of the lane, one per environment, in order.
+            let rows = l * m + t * envs..l * m + (t + 1) * envs;
+            for (i, row) in rows.clone().enumerate() {
                 let obs = vector.observation(i);
                 phi.clear();
                 agent.policy_features(obs, &mut phi);
-                let row = (l * m + t * envs + i) * dp;
-                c.policy_phi[row..row + dp].copy_from_slice(&phi);
-                let pi = agent.lane_pi(l, &phi);
-                actions.push(pi.choose(&lane.behaviour, &mut rngs[l]));
-                pis.push(pi);
-                let row = (l * m + t * envs + i) * dv;
+                c.policy_phi[row * dp..(row + 1) * dp].copy_from_slice(&phi);
                 phi.clear();
                 agent.value_features(obs, &mut phi);
-                c.value_phi[row..row + dv].copy_from_slice(&phi);
+                c.value_phi[row * dv..(row + 1) * dv].copy_from_slice(&phi);
             }
+            let pis = agent.lane_pis(l, &c.policy_phi[rows.start * dp..rows.end * dp], envs);
+            let actions: Vec<Action> = pis.iter().map(|pi| pi.choose(&lane.behaviour, &mut rngs[l])).collect();
             for (i, (step, pi)) in vector.step(&actions).into_iter().zip(pis).enumerate() {
                 if step.truncated && !step.terminated {
                     let cut = c.cut_at[l].len();

@@ -43,12 +43,25 @@ impl Agent {
 
     /// π(·|s) of lane `k` for the features `phi` of one state, from its host copy of θ.
     pub fn lane_pi(&mut self, k: usize, phi: &[f32]) -> Pi {
+        self.acting(k, |pi_of| pi_of(phi))
+    }
+
+    /// π(·|s) of lane `k` for `count` states' features `phis` (row after row), from its host
+    /// copy of θ, with one look-up and one clock reading.
+    pub fn lane_pis(&mut self, k: usize, phis: &[f32], count: usize) -> Vec<Pi> {
+        let d = (phis.len() / count.max(1)).max(1);
+        self.acting(k, |pi_of| phis.chunks(d).take(count).map(pi_of).collect())
+    }
+
+    /// `act` given π(·|s) of lane `k` as a function of a state's features, timed as acting.
+    fn acting<R>(&mut self, k: usize, act: impl FnOnce(&dyn Fn(&[f32]) -> Pi) -> R) -> R {
         let t0 = Instant::now();
         let (distribution, floor) = (self.form.distribution, self.form.pi_floor);
         let params = self.params.as_ref().expect("parameters are present between updates");
-        let pi = Pi::of(distribution, &self.cache.policy(params, k).outputs(phi), floor);
+        let policy = self.cache.policy(params, k);
+        let out = act(&|phi: &[f32]| Pi::of(distribution, &policy.outputs(phi), floor));
         self.timing.act += t0.elapsed();
-        pi
+        out
     }
 
     /// The forward pass of `which` module on the autodiff device for `rows` feature rows per lane
