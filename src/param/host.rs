@@ -20,6 +20,47 @@ pub struct HostLayer {
     pub d_out: usize,
 }
 
+/// Outputs per block of [`HostLayer::affine`]: 8 AVX registers of sums.
+const BLOCK: usize = 64;
+
+impl HostLayer {
+    /// b + Σ_i a_i·W_i, each output summed in the order of i, one rounded product and one
+    /// rounded sum at a time; with `skip_zeros`, an a_i of 0 adds nothing. Outputs go in blocks
+    /// of [`BLOCK`] whose sums stay in registers over the whole of `a`, the rest one row of W at
+    /// a time: the same operations on each output either way.
+    #[inline(always)]
+    fn affine(&self, a: &[f32], skip_zeros: bool) -> Vec<f32> {
+        let mut y = self.b.clone();
+        let whole = self.d_out / BLOCK * BLOCK;
+        for (o, block) in y[..whole].chunks_exact_mut(BLOCK).enumerate() {
+            let mut sums: [f32; BLOCK] = (&*block).try_into().expect("a whole block");
+            for (i, &ai) in a.iter().enumerate() {
+                if skip_zeros && ai == 0.0 {
+                    continue;
+                }
+                let at = i * self.d_out + o * BLOCK;
+                let w: &[f32; BLOCK] = self.w[at..at + BLOCK].try_into().expect("a whole block");
+                for (s, &w) in sums.iter_mut().zip(w) {
+                    *s += ai * w;
+                }
+            }
+            block.copy_from_slice(&sums);
+        }
+        if whole < self.d_out {
+            for (i, &ai) in a.iter().enumerate() {
+                if skip_zeros && ai == 0.0 {
+                    continue;
+                }
+                let row = &self.w[i * self.d_out + whole..(i + 1) * self.d_out];
+                for (y, &w) in y[whole..].iter_mut().zip(row) {
+                    *y += ai * w;
+                }
+            }
+        }
+        y
+    }
+}
+
 /// A network as [`super::Mlp`] computes it: dense layers with the activation between them.
 #[derive(Clone, Debug)]
 pub struct HostMlp {
@@ -63,23 +104,10 @@ impl HostMlp {
     fn forward_scalar(&self, x: &[f32]) -> Vec<f32> {
         debug_assert_eq!(x.len(), self.layers[0].d_in);
         let (first, rest) = self.layers.split_first().expect("a network has layers");
-        let mut y = first.b.clone();
-        for (i, &xi) in x.iter().enumerate() {
-            for (yo, &w) in y.iter_mut().zip(&first.w[i * first.d_out..(i + 1) * first.d_out]) {
-                *yo += xi * w;
-            }
-        }
+        let mut y = first.affine(x, false);
         for layer in rest {
-            let h = self.activation.host(&std::mem::replace(&mut y, layer.b.clone()));
-            for (j, &a) in h.iter().enumerate() {
-                // An inactive unit adds nothing (ReLU's zeros, most of a hidden layer).
-                if a == 0.0 {
-                    continue;
-                }
-                for (yo, &w) in y.iter_mut().zip(&layer.w[j * layer.d_out..(j + 1) * layer.d_out]) {
-                    *yo += a * w;
-                }
-            }
+            // An inactive unit adds nothing (ReLU's zeros, most of a hidden layer).
+            y = layer.affine(&self.activation.host(&y), true);
         }
         y
     }
@@ -236,6 +264,55 @@ mod avx_tests {
                 let avx = unsafe { net.forward_avx(&x) };
                 let bits = |v: Vec<f32>| v.into_iter().map(f32::to_bits).collect::<Vec<_>>();
                 assert_eq!(bits(avx), bits(net.forward_scalar(&x)), "{activation:?}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each output of a layer is b + Σ_i a_i·w_io summed in the order of i, one rounded product
+    /// and one rounded sum at a time, zeros skipped where asked: bit for bit, for widths below,
+    /// at and across the register blocks, with zeros and negative zeros among the inputs.
+    #[test]
+    fn a_layer_sums_each_output_in_input_order() {
+        let mut s = 99u64;
+        let mut draw = move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 4.0
+        };
+        for d_out in [1, 2, 63, 64, 65, 100, 128, 130] {
+            for d_in in [1, 4, 37] {
+                let layer = HostLayer {
+                    w: (0..d_in * d_out).map(|_| draw()).collect(),
+                    b: (0..d_out).map(|_| draw()).collect(),
+                    d_in,
+                    d_out,
+                };
+                let a: Vec<f32> = (0..d_in)
+                    .map(|i| match i % 5 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        _ => draw(),
+                    })
+                    .collect();
+                for skip_zeros in [false, true] {
+                    let want: Vec<u32> = (0..d_out)
+                        .map(|o| {
+                            let mut y = layer.b[o];
+                            for (i, &ai) in a.iter().enumerate() {
+                                if !(skip_zeros && ai == 0.0) {
+                                    y += ai * layer.w[i * d_out + o];
+                                }
+                            }
+                            y.to_bits()
+                        })
+                        .collect();
+                    let got: Vec<u32> = layer.affine(&a, skip_zeros).iter().map(|y| y.to_bits()).collect();
+                    assert_eq!(got, want, "{d_in} → {d_out}, skip {skip_zeros}");
+                }
             }
         }
     }
