@@ -46,7 +46,7 @@ pub fn host_tanh_into(x: &[f32], y: &mut [f32]) {
     into::<true>(x, y)
 }
 
-/// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 below [`SERIES_BELOW`], else (e − 1)/(e + 1)
+/// tanh of an f32 through f64: x − x³/3 + 2x⁵/15 below 0.04, else (e − 1)/(e + 1)
 /// with e = e^{2x}: the host form's tanh, which acting uses. glibc's `tanhf`, through `expm1f`,
 /// cost a sixth of an A2C run's acting; one f64 `exp` costs less than half. Within one ulp of
 /// libm's tanh rounded (burn-ndarray's, tested), and equal to it on every float but 9,100 of the
