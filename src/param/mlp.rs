@@ -81,6 +81,7 @@ pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     }
     let (y, slope) = if is_ndarray(&device) {
         let (y, slope, dims) = host_tanh_and_slope(&x, true);
+        let slope = slope.expect("the slope was asked for");
         (
             Tensor::from_data(TensorData::new(y, dims), &device),
             Tensor::from_data(TensorData::new(slope, dims), &device),
@@ -94,22 +95,23 @@ pub fn tanh_once<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     y + zero * slope
 }
 
-/// burn-ndarray's tanh of `x`, and with `with_slope` its slope 1 − y² (else no slope), computed
+/// burn-ndarray's tanh of `x`, and with `with_slope` its slope 1 − y², computed
 /// on the host by [`tanh_and_slope`] (the tensor copied out once, as a fresh array, so the copy
 /// is one `memcpy`), with `x`'s shape.
-fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>, with_slope: bool) -> (Vec<f32>, Vec<f32>, [usize; D]) {
+fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>, with_slope: bool) -> (Vec<f32>, Option<Vec<f32>>, [usize; D]) {
     // `mul_scalar(1.0)` is exact and leaves a fresh array, whose copy out is one memcpy
     // (a shared one is copied element by element).
     let fresh = x.clone().detach().mul_scalar(1.0).into_data();
     let values = fresh.as_slice::<f32>().expect("an f32 tensor");
     let mut y = vec![0.0f32; values.len()];
-    let mut slope = Vec::new();
-    if with_slope {
-        slope = vec![0.0f32; values.len()];
+    let slope = if with_slope {
+        let mut slope = vec![0.0f32; values.len()];
         tanh_and_slope(values, &mut y, &mut slope);
+        Some(slope)
     } else {
         tanh_into(values, &mut y);
-    }
+        None
+    };
     (y, slope, x.dims())
 }
 
