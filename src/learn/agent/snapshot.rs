@@ -122,8 +122,7 @@ struct FiniteCheck(bool);
 impl burn::module::ModuleVisitor for FiniteCheck {
     fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
         if self.0 {
-            let data = param.val().into_data();
-            self.0 = data.iter::<f32>().all(f32::is_finite);
+            self.0 = crate::param::host_param(param).iter().all(|x| x.is_finite());
         }
     }
 }
