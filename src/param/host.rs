@@ -23,16 +23,53 @@ pub struct HostLayer {
 /// Outputs per block of [`HostLayer::affine`]: 8 AVX registers of sums.
 const BLOCK: usize = 64;
 
+/// Rows whose narrow tails [`HostLayer::affine`] sums side by side, one register of 8 outputs
+/// each: a network's head (one output per action, or one value) is a single chain of dependent
+/// sums per row, so rows are what can overlap.
+const TAIL_ROWS: usize = 8;
+
 impl HostLayer {
-    /// b + Σ_i a_i·W_i, each output summed in the order of i, one rounded product and one
-    /// rounded sum at a time; with `skip_zeros`, an a_i of 0 adds nothing. Outputs go in blocks
-    /// of [`BLOCK`] whose sums stay in registers over the whole of `a`, the rest one row of W at
-    /// a time: the same operations on each output either way.
+    /// For each of the `rows` rows of `a` (row-major, `d_in` wide): b + Σ_i a_i·W_i, each
+    /// output summed in the order of i, one rounded product and one rounded sum at a time; with
+    /// `skip_zeros`, an a_i of 0 adds nothing. Outputs go in blocks of [`BLOCK`] whose sums stay
+    /// in registers over the whole of a row, a tail of at most 8 outputs of 4 rows or more in
+    /// registers of [`TAIL_ROWS`] rows, any other tail one row of W at a time: the same operations
+    /// on each output every way.
     #[inline(always)]
-    fn affine(&self, a: &[f32], skip_zeros: bool) -> Vec<f32> {
-        let mut y = self.b.clone();
+    fn affine(&self, a: &[f32], rows: usize, skip_zeros: bool) -> Vec<f32> {
+        debug_assert_eq!(a.len(), rows * self.d_in);
         let whole = self.d_out / BLOCK * BLOCK;
-        for (o, block) in y[..whole].chunks_exact_mut(BLOCK).enumerate() {
+        if rows == 1 {
+            // Acting in an episode, one state at a time: nothing to share between rows.
+            let mut y = self.b.clone();
+            self.blocks(a, &mut y[..whole], skip_zeros);
+            if whole < self.d_out {
+                self.wide_tail(a, &mut y[whole..], skip_zeros);
+            }
+            return y;
+        }
+        let mut y = self.b.repeat(rows);
+        for (a, y) in a.chunks_exact(self.d_in).zip(y.chunks_exact_mut(self.d_out)) {
+            self.blocks(a, &mut y[..whole], skip_zeros);
+        }
+        match self.d_out - whole {
+            0 => {}
+            // A group pays for its copies from a few rows on (one row alone, as acting in an
+            // episode, would sum 7 rows for nothing).
+            1..=8 if rows >= TAIL_ROWS / 2 => self.narrow_tail(a, rows, &mut y, skip_zeros),
+            _ => {
+                for (a, y) in a.chunks_exact(self.d_in).zip(y.chunks_exact_mut(self.d_out)) {
+                    self.wide_tail(a, &mut y[whole..], skip_zeros);
+                }
+            }
+        }
+        y
+    }
+
+    /// The whole blocks of one row's outputs, `y` holding their biases.
+    #[inline(always)]
+    fn blocks(&self, a: &[f32], y: &mut [f32], skip_zeros: bool) {
+        for (o, block) in y.chunks_exact_mut(BLOCK).enumerate() {
             let mut sums: [f32; BLOCK] = (&*block).try_into().expect("a whole block");
             for (i, &ai) in a.iter().enumerate() {
                 if skip_zeros && ai == 0.0 {
@@ -46,18 +83,125 @@ impl HostLayer {
             }
             block.copy_from_slice(&sums);
         }
-        if whole < self.d_out {
-            for (i, &ai) in a.iter().enumerate() {
-                if skip_zeros && ai == 0.0 {
-                    continue;
+    }
+
+    /// One row's outputs after the whole blocks, one row of W at a time.
+    #[inline(always)]
+    fn wide_tail(&self, a: &[f32], y: &mut [f32], skip_zeros: bool) {
+        let whole = self.d_out - y.len();
+        for (i, &ai) in a.iter().enumerate() {
+            if skip_zeros && ai == 0.0 {
+                continue;
+            }
+            let row = &self.w[i * self.d_out + whole..(i + 1) * self.d_out];
+            for (y, &w) in y.iter_mut().zip(row) {
+                *y += ai * w;
+            }
+        }
+    }
+
+    /// The last 1–8 outputs of every row (`y` all rows, holding the biases), [`TAIL_ROWS`] rows
+    /// at a time: a register holds one output of the group's 8 rows, so each output's sum over
+    /// i is one chain per register and the group's chains overlap. Places past the last row or
+    /// output sum numbers nobody reads.
+    #[inline(always)]
+    fn narrow_tail(&self, a: &[f32], rows: usize, y: &mut [f32], skip_zeros: bool) {
+        let width = self.d_out % BLOCK;
+        let whole = self.d_out - width;
+        let mut w_tail = vec![[0.0f32; 8]; self.d_in];
+        for (i, w) in w_tail.iter_mut().enumerate() {
+            w[..width].copy_from_slice(&self.w[i * self.d_out + whole..(i + 1) * self.d_out]);
+        }
+        let mut a_t = vec![[0.0f32; TAIL_ROWS]; self.d_in];
+        for first in (0..rows).step_by(TAIL_ROWS) {
+            let group = (rows - first).min(TAIL_ROWS);
+            // sums[j][r]: output whole + j of row first + r.
+            let mut sums = [[0.0f32; TAIL_ROWS]; 8];
+            for r in 0..group {
+                let at = (first + r) * self.d_out + whole;
+                for (j, s) in sums.iter_mut().enumerate().take(width) {
+                    s[r] = y[at + j];
                 }
-                let row = &self.w[i * self.d_out + whole..(i + 1) * self.d_out];
-                for (y, &w) in y[whole..].iter_mut().zip(row) {
-                    *y += ai * w;
+                for (i, a_i) in a_t.iter_mut().enumerate() {
+                    a_i[r] = a[(first + r) * self.d_in + i];
+                }
+            }
+            sum_group(&a_t, &w_tail, &mut sums, width, skip_zeros);
+            for r in 0..group {
+                let at = (first + r) * self.d_out + whole;
+                for (j, s) in sums.iter().enumerate().take(width) {
+                    y[at + j] = s[r];
                 }
             }
         }
-        y
+    }
+}
+
+/// sums[j][r] += a_t[i][r]·w_tail[i][j] over i in order, for the first `width` outputs j; with
+/// `skip_zeros`, an a of 0 adds nothing.
+#[inline(always)]
+fn sum_group(a_t: &[[f32; 8]], w_tail: &[[f32; 8]], sums: &mut [[f32; 8]; 8], width: usize, skip_zeros: bool) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX (checked just above).
+        unsafe {
+            match width {
+                1 => sum_group_avx::<1>(a_t, w_tail, sums, skip_zeros),
+                2 => sum_group_avx::<2>(a_t, w_tail, sums, skip_zeros),
+                3 => sum_group_avx::<3>(a_t, w_tail, sums, skip_zeros),
+                4 => sum_group_avx::<4>(a_t, w_tail, sums, skip_zeros),
+                _ => sum_group_avx::<8>(a_t, w_tail, sums, skip_zeros),
+            }
+        }
+        return;
+    }
+    sum_group_plain(a_t, w_tail, sums, width, skip_zeros);
+}
+
+/// [`sum_group`] one place at a time.
+#[inline(always)]
+fn sum_group_plain(a_t: &[[f32; 8]], w_tail: &[[f32; 8]], sums: &mut [[f32; 8]; 8], width: usize, skip_zeros: bool) {
+    for (a_i, w_i) in a_t.iter().zip(w_tail) {
+        for (s, &w) in sums.iter_mut().zip(w_i).take(width) {
+            for (s, &ai) in s.iter_mut().zip(a_i) {
+                if !(skip_zeros && ai == 0.0) {
+                    *s += ai * w;
+                }
+            }
+        }
+    }
+}
+
+/// [`sum_group`] for `W` outputs, each a register of the group's 8 rows: a rounded product and
+/// a rounded sum per place (no fused multiply-add), a blend keeping the old sum where a is 0.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn sum_group_avx<const W: usize>(
+    a_t: &[[f32; 8]],
+    w_tail: &[[f32; 8]],
+    sums: &mut [[f32; 8]; 8],
+    skip_zeros: bool,
+) {
+    use std::arch::x86_64::*;
+    let mut acc = [_mm256_setzero_ps(); W];
+    for (acc, s) in acc.iter_mut().zip(sums.iter()) {
+        *acc = _mm256_loadu_ps(s.as_ptr());
+    }
+    let zero = _mm256_setzero_ps();
+    for (a_i, w_i) in a_t.iter().zip(w_tail) {
+        let a = _mm256_loadu_ps(a_i.as_ptr());
+        let zeros = if skip_zeros {
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(a, zero)
+        } else {
+            zero
+        };
+        for (acc, w) in acc.iter_mut().zip(w_i) {
+            let sum = _mm256_add_ps(*acc, _mm256_mul_ps(a, _mm256_broadcast_ss(w)));
+            *acc = _mm256_blendv_ps(sum, *acc, zeros);
+        }
+    }
+    for (acc, s) in acc.iter().zip(sums.iter_mut()) {
+        _mm256_storeu_ps(s.as_mut_ptr(), *acc);
     }
 }
 
@@ -83,12 +227,18 @@ impl HostMlp {
     }
 
     pub fn forward(&self, x: &[f32]) -> Vec<f32> {
+        self.forward_rows(x, 1)
+    }
+
+    /// The outputs of `rows` inputs (row-major), row after row: each row's are
+    /// [`HostMlp::forward`]'s of it, bit for bit.
+    pub fn forward_rows(&self, x: &[f32], rows: usize) -> Vec<f32> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX (checked just above).
-            return unsafe { self.forward_avx(x) };
+            return unsafe { self.forward_avx(x, rows) };
         }
-        self.forward_scalar(x)
+        self.forward_scalar(x, rows)
     }
 
     /// The same loops compiled for AVX: 8 outputs per instruction instead of SSE's 4. Each
@@ -96,18 +246,21 @@ impl HostMlp {
     /// sum at a time (no fused multiply-add), so the results are the scalar code's bit for bit.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    unsafe fn forward_avx(&self, x: &[f32]) -> Vec<f32> {
-        self.forward_scalar(x)
+    unsafe fn forward_avx(&self, x: &[f32], rows: usize) -> Vec<f32> {
+        self.forward_scalar(x, rows)
     }
 
     #[inline(always)]
-    fn forward_scalar(&self, x: &[f32]) -> Vec<f32> {
-        debug_assert_eq!(x.len(), self.layers[0].d_in);
+    fn forward_scalar(&self, x: &[f32], rows: usize) -> Vec<f32> {
+        debug_assert_eq!(x.len(), rows * self.layers[0].d_in);
+        if rows == 0 {
+            return Vec::new();
+        }
         let (first, rest) = self.layers.split_first().expect("a network has layers");
-        let mut y = first.affine(x, false);
+        let mut y = first.affine(x, rows, false);
         for layer in rest {
             // An inactive unit adds nothing (ReLU's zeros, most of a hidden layer).
-            y = layer.affine(&self.activation.host(&y), true);
+            y = layer.affine(&self.activation.host(&y), rows, true);
         }
         y
     }
@@ -157,6 +310,21 @@ impl HostPolicy {
                 debug_assert_eq!(phi.len(), *d);
                 (0..*n_actions)
                     .map(|a| theta[a * d..(a + 1) * d].iter().zip(phi).map(|(t, x)| t * x).sum())
+                    .collect()
+            }
+        }
+    }
+
+    /// h(s, ·, θ) of `rows` states' features (row after row), each row's [`Self::outputs`]
+    /// bit for bit.
+    pub fn outputs_rows(&self, phi: &[f32], rows: usize) -> Vec<f32> {
+        match self {
+            HostPolicy::Mlp(mlp) => mlp.forward_rows(phi, rows),
+            HostPolicy::Linear { .. } => {
+                let d = phi.len() / rows.max(1);
+                phi.chunks(d.max(1))
+                    .take(rows)
+                    .flat_map(|phi| self.outputs(phi))
                     .collect()
             }
         }
@@ -239,6 +407,43 @@ pub fn softmax(logits: &[f32]) -> Vec<f32> {
 mod avx_tests {
     use super::*;
 
+    /// The registers' sums of a group of rows are the plain loop's bit for bit, for every
+    /// width they are compiled for, with zeros (skipped or not) among the inputs.
+    #[test]
+    fn a_groups_registers_sum_as_the_plain_loop() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let mut s = 4242u64;
+        let mut draw = move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 4.0
+        };
+        let d_in = 37;
+        let a_t: Vec<[f32; 8]> = (0..d_in)
+            .map(|i| std::array::from_fn(|r| if (i + r) % 4 == 0 { [0.0, -0.0][r % 2] } else { draw() }))
+            .collect();
+        let w_tail: Vec<[f32; 8]> = (0..d_in).map(|_| std::array::from_fn(|_| draw())).collect();
+        // An infinite last weight: 0·∞ is NaN, so a zero skipped or not shows.
+        let mut w_infinite = w_tail.clone();
+        w_infinite[d_in - 1] = [f32::INFINITY; 8];
+        let start: [[f32; 8]; 8] = std::array::from_fn(|_| std::array::from_fn(|_| draw()));
+        for width in [1, 2, 3, 4, 5, 8] {
+            for (w_tail, skip_zeros) in [
+                (&w_tail, false),
+                (&w_tail, true),
+                (&w_infinite, false),
+                (&w_infinite, true),
+            ] {
+                let (mut plain, mut avx) = (start, start);
+                sum_group_plain(&a_t, w_tail, &mut plain, width, skip_zeros);
+                sum_group(&a_t, w_tail, &mut avx, width, skip_zeros);
+                let bits = |s: &[[f32; 8]; 8]| s[..width].iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&avx), bits(&plain), "width {width}, skip {skip_zeros}");
+            }
+        }
+    }
+
     /// The AVX forward pass is the scalar one bit for bit, through ReLU and tanh layers whose
     /// widths are not multiples of 8.
     #[test]
@@ -258,12 +463,20 @@ mod avx_tests {
                 .map(|&(i, o)| ((0..i * o).map(|_| draw()).collect(), (0..o).map(|_| draw()).collect()))
                 .collect();
             let net = HostMlp::of(activation, layers.into_iter());
+            let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
             for _ in 0..50 {
                 let x: Vec<f32> = (0..5).map(|_| draw()).collect();
                 // SAFETY: AVX is present (checked above).
-                let avx = unsafe { net.forward_avx(&x) };
-                let bits = |v: Vec<f32>| v.into_iter().map(f32::to_bits).collect::<Vec<_>>();
-                assert_eq!(bits(avx), bits(net.forward_scalar(&x)), "{activation:?}");
+                let avx = unsafe { net.forward_avx(&x, 1) };
+                assert_eq!(bits(&avx), bits(&net.forward_scalar(&x, 1)), "{activation:?}");
+            }
+            // Rows at once: each row's outputs are its own pass's, across the tail's groups.
+            for rows in [1, 2, 7, 8, 9, 17] {
+                let x: Vec<f32> = (0..5 * rows).map(|_| draw()).collect();
+                // SAFETY: AVX is present (checked above).
+                let together = unsafe { net.forward_avx(&x, rows) };
+                let alone: Vec<f32> = x.chunks(5).flat_map(|x| net.forward_scalar(x, 1)).collect();
+                assert_eq!(bits(&together), bits(&alone), "{activation:?}, {rows} rows");
             }
         }
     }
@@ -283,7 +496,7 @@ mod tests {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 4.0
         };
-        for d_out in [1, 2, 63, 64, 65, 100, 128, 130] {
+        for d_out in [1, 2, 8, 9, 63, 64, 65, 72, 100, 128, 130] {
             for d_in in [1, 4, 37] {
                 let layer = HostLayer {
                     w: (0..d_in * d_out).map(|_| draw()).collect(),
@@ -310,8 +523,17 @@ mod tests {
                             y.to_bits()
                         })
                         .collect();
-                    let got: Vec<u32> = layer.affine(&a, skip_zeros).iter().map(|y| y.to_bits()).collect();
+                    let got: Vec<u32> = layer.affine(&a, 1, skip_zeros).iter().map(|y| y.to_bits()).collect();
                     assert_eq!(got, want, "{d_in} → {d_out}, skip {skip_zeros}");
+                    // The same row among others, first, inside and last in a group of rows, and alone in a
+                    // group of its own.
+                    for (rows, at) in [(3, 1), (8, 7), (9, 8), (17, 12)] {
+                        let mut many: Vec<f32> = (0..rows * d_in).map(|_| draw()).collect();
+                        many[at * d_in..(at + 1) * d_in].copy_from_slice(&a);
+                        let y = layer.affine(&many, rows, skip_zeros);
+                        let got: Vec<u32> = y[at * d_out..(at + 1) * d_out].iter().map(|y| y.to_bits()).collect();
+                        assert_eq!(got, want, "{d_in} → {d_out}, skip {skip_zeros}, row {at} of {rows}");
+                    }
                 }
             }
         }

@@ -5,7 +5,7 @@
 use super::store::{Out, Which};
 use super::Agent;
 use crate::learn::Pi;
-use crate::param::{host, Distribution};
+use crate::param::{host, Distribution, HostPolicy};
 use std::time::Instant;
 
 /// A policy forward pass and its host copy (lane-major rows of the policy's outputs).
@@ -43,23 +43,30 @@ impl Agent {
 
     /// π(·|s) of lane `k` for the features `phi` of one state, from its host copy of θ.
     pub fn lane_pi(&mut self, k: usize, phi: &[f32]) -> Pi {
-        self.acting(k, |pi_of| pi_of(phi))
+        let (distribution, floor) = (self.form.distribution, self.form.pi_floor);
+        self.acting(k, |policy| Pi::of(distribution, &policy.outputs(phi), floor))
     }
 
     /// π(·|s) of lane `k` for `count` states' features `phis` (row after row), from its host
-    /// copy of θ, with one look-up and one clock reading.
+    /// copy of θ, in one pass over the rows.
     pub fn lane_pis(&mut self, k: usize, phis: &[f32], count: usize) -> Vec<Pi> {
-        let d = (phis.len() / count.max(1)).max(1);
-        self.acting(k, |pi_of| phis.chunks(d).take(count).map(pi_of).collect())
+        let (distribution, floor) = (self.form.distribution, self.form.pi_floor);
+        self.acting(k, |policy| {
+            let outputs = policy.outputs_rows(phis, count);
+            let width = outputs.len() / count.max(1);
+            outputs
+                .chunks(width.max(1))
+                .take(count)
+                .map(|h| Pi::of(distribution, h, floor))
+                .collect()
+        })
     }
 
-    /// `act` given π(·|s) of lane `k` as a function of a state's features, timed as acting.
-    fn acting<R>(&mut self, k: usize, act: impl FnOnce(&dyn Fn(&[f32]) -> Pi) -> R) -> R {
+    /// `act` given lane `k`'s host copy of θ, timed as acting.
+    fn acting<R>(&mut self, k: usize, act: impl FnOnce(&HostPolicy) -> R) -> R {
         let t0 = Instant::now();
-        let (distribution, floor) = (self.form.distribution, self.form.pi_floor);
         let params = self.params.as_ref().expect("parameters are present between updates");
-        let policy = self.cache.policy(params, k);
-        let out = act(&|phi: &[f32]| Pi::of(distribution, &policy.outputs(phi), floor));
+        let out = act(self.cache.policy(params, k));
         self.timing.act += t0.elapsed();
         out
     }
