@@ -5,7 +5,7 @@
 use super::store::{Out, Which};
 use super::Agent;
 use crate::learn::Pi;
-use crate::param::{host, Distribution, HostPolicy};
+use crate::param::{host_shared, Distribution, HostPolicy};
 use std::time::Instant;
 
 /// A policy forward pass and its host copy (lane-major rows of the policy's outputs).
@@ -86,9 +86,11 @@ impl Agent {
             );
         }
         let out = self.params().forward(which, phi, rows, &self.device);
+        // The graph keeps the output, so it leaves through a fresh array (one memcpy), not
+        // element by element.
         let host = match &out {
-            Out::One(t) => host(t.clone()),
-            Out::Lanes(t) => host(t.clone()),
+            Out::One(t) => host_shared(t.clone()),
+            Out::Lanes(t) => host_shared(t.clone()),
             Out::Host { .. } => unreachable!("a tensor forward pass"),
         };
         (out, host)
