@@ -39,15 +39,6 @@ impl HostLayer {
     fn affine(&self, a: &[f32], rows: usize, skip_zeros: bool) -> Vec<f32> {
         debug_assert_eq!(a.len(), rows * self.d_in);
         let whole = self.d_out / BLOCK * BLOCK;
-        if rows == 1 {
-            // Acting in an episode, one state at a time: nothing to share between rows.
-            let mut y = self.b.clone();
-            self.blocks(a, &mut y[..whole], skip_zeros);
-            if whole < self.d_out {
-                self.wide_tail(a, &mut y[whole..], skip_zeros);
-            }
-            return y;
-        }
         let mut y = self.b.repeat(rows);
         for (a, y) in a.chunks_exact(self.d_in).zip(y.chunks_exact_mut(self.d_out)) {
             self.blocks(a, &mut y[..whole], skip_zeros);
