@@ -394,6 +394,16 @@ pub fn softmax(logits: &[f32]) -> Vec<f32> {
     e.iter().map(|x| (x / sum) as f32).collect()
 }
 
+/// A seeded stream of floats spread evenly over ±`scale`/2, for the tests' layers and inputs.
+#[cfg(test)]
+fn draws(seed: u64, scale: f32) -> impl FnMut() -> f32 {
+    let mut s = seed;
+    move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * scale
+    }
+}
+
 #[cfg(all(test, target_arch = "x86_64"))]
 mod avx_tests {
     use super::*;
@@ -405,11 +415,7 @@ mod avx_tests {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
         }
-        let mut s = 4242u64;
-        let mut draw = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 4.0
-        };
+        let mut draw = draws(4242, 4.0);
         let d_in = 37;
         let a_t: Vec<[f32; 8]> = (0..d_in)
             .map(|i| std::array::from_fn(|r| if (i + r) % 4 == 0 { [0.0, -0.0][r % 2] } else { draw() }))
@@ -442,11 +448,7 @@ mod avx_tests {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
         }
-        let mut s = 12345u64;
-        let mut draw = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 3.0
-        };
+        let mut draw = draws(12345, 3.0);
         for activation in [Activation::Relu, Activation::Tanh] {
             let dims = [(5, 67), (67, 64), (64, 3)];
             let layers: Vec<(Vec<f32>, Vec<f32>)> = dims
@@ -482,11 +484,7 @@ mod tests {
     /// at and across the register blocks, with zeros and negative zeros among the inputs.
     #[test]
     fn a_layer_sums_each_output_in_input_order() {
-        let mut s = 99u64;
-        let mut draw = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 4.0
-        };
+        let mut draw = draws(99, 4.0);
         for d_out in [1, 2, 8, 9, 63, 64, 65, 72, 100, 128, 130] {
             for d_in in [1, 4, 37] {
                 let layer = HostLayer {
