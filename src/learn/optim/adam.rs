@@ -215,57 +215,122 @@ impl ModuleMapper for Step<'_> {
             v: vec![0.0; g.len()],
         });
         for k in (0..lanes).filter(|&k| self.live[k]) {
-            let rate = self.lr.0[k] as f32;
             let lane = k * per..(k + 1) * per;
-            let scaled: Vec<f32>;
-            let g = match self.scales {
-                // PyTorch's clip_grad_norm_ multiplies every gradient by its factor, 1 included.
-                Some(scales) => {
-                    scaled = g[lane.clone()].iter().map(|x| x * scales[k]).collect();
-                    &scaled[..]
-                }
-                None => &g[lane.clone()],
-            };
-            let (theta, m, v) = (&mut theta[lane.clone()], &mut m[lane.clone()], &mut v[lane]);
-            match self.rule {
+            let (theta, m, v, g) = (
+                &mut theta[lane.clone()],
+                &mut m[lane.clone()],
+                &mut v[lane.clone()],
+                &g[lane],
+            );
+            let rate = self.lr.0[k] as f32;
+            // PyTorch's clip_grad_norm_ multiplies every gradient by its factor, 1 included.
+            let scale = self.scales.map(|scales| scales[k]);
+            let step = match self.rule {
                 Rule::Adam { epsilon } => {
                     // The bias corrections in f32, as Burn computes them, for the lane's step t.
                     let t = (self.steps[k] + 1) as i32;
                     let bias_sqrt = (1.0 - BETA_2.powi(t)).sqrt();
-                    let factor = bias_sqrt / (1.0 - BETA_1.powi(t));
-                    let eps = epsilon * bias_sqrt;
-                    // Burn's first step sets m = (1 − β₁) g; later ones β₁ m + (1 − β₁) g (the
-                    // two differ only in the sign of a zero, which Burn's bits keep).
-                    let first = fresh || self.first[k];
-                    let step = |(((theta, m), v), &gi): (((&mut f32, &mut f32), &mut f32), &f32)| {
-                        let square = gi * gi;
-                        if first {
-                            (*m, *v) = (gi * (1.0 - BETA_1), square * (1.0 - BETA_2));
-                        } else {
-                            (*m, *v) = (*m * BETA_1 + gi * (1.0 - BETA_1), *v * BETA_2 + square * (1.0 - BETA_2));
-                        }
-                        *theta -= *m * factor / (v.sqrt() + eps) * rate;
-                    };
-                    theta
-                        .iter_mut()
-                        .zip(m.iter_mut())
-                        .zip(v.iter_mut())
-                        .zip(g)
-                        .for_each(step);
-                }
-                Rule::Rmsprop { alpha, epsilon } => {
-                    // PyTorch's kernels: addcmul v·α + ((1 − α)·g)·g, then addcdiv
-                    // θ + ((−lr)·g) / (√v + ε).
-                    for ((theta, v), &gi) in theta.iter_mut().zip(v.iter_mut()).zip(g) {
-                        *v = *v * alpha + (1.0 - alpha) * gi * gi;
-                        *theta += -rate * gi / (v.sqrt() + epsilon);
+                    LaneStep::Adam {
+                        factor: bias_sqrt / (1.0 - BETA_1.powi(t)),
+                        eps: epsilon * bias_sqrt,
+                        rate,
+                        first: fresh || self.first[k],
                     }
                 }
-            }
+                Rule::Rmsprop { alpha, epsilon } => LaneStep::Rmsprop { alpha, epsilon, rate },
+            };
+            step.apply(theta, m, v, g, scale);
         }
         self.moments.insert(id, Moments { m, v });
         let theta = Tensor::<D>::from_data(TensorData::new(theta, shape), &device);
         Param::from_mapped_value(id, theta.autodiff().require_grad(), mapper)
+    }
+}
+
+/// One lane's step of one parameter, with the constants of that step.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum LaneStep {
+    Adam {
+        factor: f32,
+        eps: f32,
+        rate: f32,
+        first: bool,
+    },
+    Rmsprop {
+        alpha: f32,
+        epsilon: f32,
+        rate: f32,
+    },
+}
+
+impl LaneStep {
+    /// θ, m and v of one lane moved by the gradient g (times `scale`, if given), by the widest
+    /// code path this CPU has: AVX2 holds 8 floats where SSE2 holds 4, and each element takes
+    /// the same IEEE operations in the same order on both (no FMA), so the bits are the same.
+    pub(super) fn apply(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the feature it is compiled for was just detected.
+                return unsafe { self.apply_avx2(theta, m, v, g, scale) };
+            }
+        }
+        self.apply_plain(theta, m, v, g, scale)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn apply_avx2(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
+        self.apply_plain(theta, m, v, g, scale)
+    }
+
+    #[inline(always)]
+    pub(super) fn apply_plain(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
+        // One loop per case, with nothing left to decide inside it, so that each vectorises.
+        match scale {
+            Some(s) => self.elements(theta, m, v, g, |gi| gi * s),
+            None => self.elements(theta, m, v, g, |gi| gi),
+        }
+    }
+
+    #[inline(always)]
+    fn elements(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scaled: impl Fn(f32) -> f32) {
+        let n = theta.len();
+        let (m, v, g) = (&mut m[..n], &mut v[..n], &g[..n]);
+        match self {
+            // Burn's first step sets m = (1 − β₁) g; later ones β₁ m + (1 − β₁) g (the two
+            // differ only in the sign of a zero, which Burn's bits keep).
+            LaneStep::Adam {
+                factor,
+                eps,
+                rate,
+                first,
+            } => {
+                let theta_step = |m: f32, v: f32| m * factor / (v.sqrt() + eps) * rate;
+                if first {
+                    for i in 0..n {
+                        let gi = scaled(g[i]);
+                        (m[i], v[i]) = (gi * (1.0 - BETA_1), gi * gi * (1.0 - BETA_2));
+                        theta[i] -= theta_step(m[i], v[i]);
+                    }
+                } else {
+                    for i in 0..n {
+                        let gi = scaled(g[i]);
+                        m[i] = m[i] * BETA_1 + gi * (1.0 - BETA_1);
+                        v[i] = v[i] * BETA_2 + gi * gi * (1.0 - BETA_2);
+                        theta[i] -= theta_step(m[i], v[i]);
+                    }
+                }
+            }
+            // PyTorch's kernels: addcmul v·α + ((1 − α)·g)·g, then addcdiv θ + ((−lr)·g) / (√v + ε).
+            LaneStep::Rmsprop { alpha, epsilon, rate } => {
+                for i in 0..n {
+                    let gi = scaled(g[i]);
+                    v[i] = v[i] * alpha + (1.0 - alpha) * gi * gi;
+                    theta[i] += -rate * gi / (v[i].sqrt() + epsilon);
+                }
+            }
+        }
     }
 }
 

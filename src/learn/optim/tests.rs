@@ -1,6 +1,7 @@
 //! The moment optimisers' steps against their formulas, on numbers, and the clipping of the
 //! global gradient norm.
 
+use super::adam::LaneStep;
 use super::{Grads, LaneAdam, LaneRates, Rule};
 use crate::backend::Backend;
 use crate::param::{host, FourierBasis, FourierValue};
@@ -160,5 +161,65 @@ fn clipping_scales_the_step_by_the_global_norm() {
     );
     for (m, g) in moved.iter().zip(&flat) {
         assert!((m - 0.1 * factor * g).abs() < 1e-6, "{m} vs {}", 0.1 * factor * g);
+    }
+}
+
+/// A lane's step by the widest code path (AVX2 where the CPU has it, whole vectors and a tail)
+/// gives each element the bits of that element stepped alone, for Adam's first and later steps
+/// and RMSprop, with and without a clip factor.
+#[test]
+fn a_lane_step_is_each_element_stepped_alone() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let n = 1003; // whole vectors of 8 and of 4, and a tail
+    let mut draw = |scale: f32| -> Vec<f32> {
+        (0..n)
+            .map(|i| {
+                if i % 17 == 0 {
+                    0.0
+                } else {
+                    scale * (rng.random::<f32>() * 2.0 - 1.0)
+                }
+            })
+            .collect()
+    };
+    let (theta, m, g) = (draw(1.0), draw(0.1), draw(3.0));
+    let v: Vec<f32> = draw(0.01).iter().map(|x| x * x).collect();
+    let steps = [
+        LaneStep::Adam {
+            factor: 0.3162,
+            eps: 3.16e-10,
+            rate: 1e-3,
+            first: true,
+        },
+        LaneStep::Adam {
+            factor: 1.0541,
+            eps: 1e-8,
+            rate: 3e-4,
+            first: false,
+        },
+        LaneStep::Rmsprop {
+            alpha: 0.99,
+            epsilon: 1e-5,
+            rate: 7e-4,
+        },
+    ];
+    for step in steps {
+        for scale in [None, Some(0.37f32)] {
+            let (mut t1, mut m1, mut v1) = (theta.clone(), m.clone(), v.clone());
+            step.apply(&mut t1, &mut m1, &mut v1, &g, scale);
+            for i in 0..n {
+                let (mut t0, mut m0, mut v0) = ([theta[i]], [m[i]], [v[i]]);
+                step.apply_plain(&mut t0, &mut m0, &mut v0, &g[i..=i], scale);
+                let bits = |x: [f32; 1]| x[0].to_bits();
+                let want = (bits(t0), bits(m0), bits(v0));
+                assert_eq!(
+                    (t1[i].to_bits(), m1[i].to_bits(), v1[i].to_bits()),
+                    want,
+                    "{step:?} {scale:?} at {i}"
+                );
+            }
+            assert_ne!(t1, theta, "{step:?} moved nothing");
+        }
     }
 }
