@@ -76,14 +76,11 @@ impl BatchedMlp {
         HostMlp::of(self.activation, layers)
     }
 
-    /// Every run's network on the host: one copy per parameter tensor for the batch.
-    fn to_host(&self) -> Vec<HostMlp> {
+    /// Every run's network on the host, each parameter tensor's floats (for the whole batch) as
+    /// `floats` gives them.
+    fn to_host_by(&self, floats: &mut Floats) -> Vec<HostMlp> {
         let runs = self.layers[0].w.dims()[0];
-        let copied: Vec<(Vec<f32>, Vec<f32>)> = self
-            .layers
-            .iter()
-            .map(|l| (floats(l.w.val()), floats(l.b.val())))
-            .collect();
+        let copied: Vec<(Vec<f32>, Vec<f32>)> = self.layers.iter().map(|l| (floats(&l.w), floats(&l.b))).collect();
         (0..runs)
             .map(|r| {
                 let lane = |v: &[f32]| v[r * v.len() / runs..(r + 1) * v.len() / runs].to_vec();
@@ -235,11 +232,17 @@ impl BatchedPolicy {
     /// Every run's θ on the host (run order), to act from until the next update: one copy per
     /// parameter tensor for the whole batch.
     pub fn to_host(&self) -> Vec<HostPolicy> {
+        self.to_host_by(&mut |p| floats(p.val()))
+    }
+
+    /// Every run's policy on the host (run order), made of the floats that `floats` gives for
+    /// each parameter tensor of the batch (its values, or an optimiser's moments of it).
+    pub fn to_host_by(&self, floats: &mut Floats) -> Vec<HostPolicy> {
         match self {
-            BatchedPolicy::Mlp(m) => m.to_host().into_iter().map(HostPolicy::Mlp).collect(),
+            BatchedPolicy::Mlp(m) => m.to_host_by(floats).into_iter().map(HostPolicy::Mlp).collect(),
             BatchedPolicy::Linear(l) => {
                 let [k, n_actions, d] = l.theta.dims();
-                let theta = floats(l.theta.val());
+                let theta = floats(&l.theta);
                 (0..k)
                     .map(|r| HostPolicy::Linear {
                         theta: theta[r * n_actions * d..(r + 1) * n_actions * d].to_vec(),
@@ -317,12 +320,18 @@ impl BatchedValue {
 
     /// Every run's w on the host (run order): one copy per parameter tensor for the batch.
     pub fn to_host(&self, runs: usize) -> Vec<HostValue> {
+        self.to_host_by(runs, &mut |p| floats(p.val()))
+    }
+
+    /// Every run's value on the host (run order), made of the floats that `floats` gives for
+    /// each parameter tensor of the batch.
+    pub fn to_host_by(&self, runs: usize, floats: &mut Floats) -> Vec<HostValue> {
         match self {
             BatchedValue::None(none) => vec![HostValue::None(*none); runs],
-            BatchedValue::Mlp(m) => m.to_host().into_iter().map(HostValue::Mlp).collect(),
+            BatchedValue::Mlp(m) => m.to_host_by(floats).into_iter().map(HostValue::Mlp).collect(),
             BatchedValue::Fourier(f) => {
                 let [k, d, _] = f.w.dims();
-                let w = floats(f.w.val());
+                let w = floats(&f.w);
                 (0..k)
                     .map(|r| HostValue::Fourier {
                         w: w[r * d..(r + 1) * d].to_vec(),
@@ -357,6 +366,9 @@ impl ModuleMapper for Select {
         Param::from_mapped_value(id, kept, mapper)
     }
 }
+
+/// The floats of one batched parameter tensor, for the whole batch, row-major in its shape.
+pub type Floats<'a> = dyn FnMut(&Param<Tensor<3>>) -> Vec<f32> + 'a;
 
 fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     super::host_shared(t)

@@ -3,6 +3,7 @@
 
 use super::store::Params;
 use super::Agent;
+use crate::learn::optim::LaneAdam;
 use crate::learn::OptimizerState;
 use crate::param::{AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue};
 use burn::module::Module;
@@ -86,8 +87,7 @@ impl Agent {
             return None;
         };
         if self.cache.moments.is_none() {
-            let lanes = params.lanes();
-            self.cache.moments = Some(moments_to_host(&adam.moments_of(p), &adam.moments_of(v), lanes));
+            self.cache.moments = Some(moments_to_host(adam, p, v, params.lanes()));
         }
         let steps = adam.steps[k];
         let ((m_p, v_p), (m_v, v_v)) = self.cache.moments.as_ref().expect("just made")[k].clone();
@@ -102,14 +102,12 @@ impl Agent {
 /// One lane's moments on the host: (m, v) of its policy, (m, v) of its value.
 pub(super) type LaneMoments = ((Arc<HostPolicy>, Arc<HostPolicy>), (Arc<HostValue>, Arc<HostValue>));
 
-/// Every lane's moments on the host from the batched moment modules, one copy per tensor.
-fn moments_to_host(
-    policy: &(BatchedPolicy, BatchedPolicy),
-    value: &(BatchedValue, BatchedValue),
-    lanes: usize,
-) -> Vec<LaneMoments> {
-    let (m_p, v_p) = (policy.0.to_host(), policy.1.to_host());
-    let (m_v, v_v) = (value.0.to_host(lanes), value.1.to_host(lanes));
+/// Every lane's moments on the host, straight from the optimiser's own host copies of them.
+fn moments_to_host(adam: &LaneAdam, policy: &BatchedPolicy, value: &BatchedValue, lanes: usize) -> Vec<LaneMoments> {
+    let policy_moment = |second: bool| policy.to_host_by(&mut |p| adam.moment_floats(p, second));
+    let value_moment = |second: bool| value.to_host_by(lanes, &mut |p| adam.moment_floats(p, second));
+    let (m_p, v_p) = (policy_moment(false), policy_moment(true));
+    let (m_v, v_v) = (value_moment(false), value_moment(true));
     m_p.into_iter()
         .zip(v_p)
         .zip(m_v.into_iter().zip(v_v))

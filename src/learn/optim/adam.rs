@@ -135,6 +135,15 @@ impl LaneAdam {
         (pick(false), pick(true))
     }
 
+    /// The first (`second` false) or second moment of `param`, row-major in its shape: zeros
+    /// if it made no step. The same floats as [`LaneAdam::moments_of`]'s module holds for it.
+    pub(crate) fn moment_floats<const D: usize>(&self, param: &Param<Tensor<D>>, second: bool) -> Vec<f32> {
+        match self.moments.get(&param.id) {
+            Some(s) => (if second { &s.v } else { &s.m }).clone(),
+            None => vec![0.0; param.shape().num_elements()],
+        }
+    }
+
     /// Restore the moments `m` and `v` (modules of `module`'s type, as [`LaneAdam::moments_of`]
     /// gives them) of `module`'s parameters, matched by their place in the module.
     pub(crate) fn restore<M: Module>(&mut self, module: &M, m: &M, v: &M) {
