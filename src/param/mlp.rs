@@ -381,11 +381,26 @@ impl Mlp {
     }
 
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        self.forward_by(x, true)
+    }
+
+    /// The forward pass, each layer (where it applies) one fused node of the graph
+    /// (`param/dense.rs`) if `fused`, else the tensor operations that node stands for.
+    pub(super) fn forward_by(&self, x: Tensor<2>, fused: bool) -> Tensor<2> {
         let (last, hidden) = self.layers.split_last().expect("a network has layers");
-        let h = hidden
-            .iter()
-            .fold(x, |x, layer| self.activation.tensor(dense_forward(layer, x)));
-        dense_forward(last, h)
+        let tanh = self.activation == Activation::Tanh;
+        let by_product = |rows| (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows);
+        let layer = |layer: &Linear, x: &Tensor<2>, tanh: bool| {
+            fused
+                .then(|| super::dense::forward(layer, x, tanh, by_product))
+                .flatten()
+        };
+        let h = hidden.iter().fold(x, |x, l| match layer(l, &x, tanh) {
+            Some(h) if tanh => h,
+            Some(z) => self.activation.tensor(z),
+            None => self.activation.tensor(dense_forward(l, x)),
+        });
+        layer(last, &h, false).unwrap_or_else(|| dense_forward(last, h))
     }
 
     /// The same function on the host.

@@ -6,6 +6,7 @@
 //! flows through features), then applies its trainable part as Burn tensor ops.
 
 mod batched;
+mod dense;
 mod fourier;
 mod host;
 mod init;

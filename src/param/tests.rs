@@ -603,6 +603,17 @@ fn tanh_once_equals_burns_tanh_bit_for_bit() {
     }
 }
 
+/// n floats in (−½, ½), one in 7 of them times `big`: mixed magnitudes and signs, so that the
+/// order of a sum shows in its rounding.
+fn noise(n: usize, salt: usize, big: f32) -> Vec<f32> {
+    (0..n)
+        .map(|i| {
+            let h = (i * 2654435761 + salt * 40503) % 1000003;
+            (h as f32 / 1000003.0 - 0.5) * if h % 7 == 0 { big } else { 1.0 }
+        })
+        .collect()
+}
+
 /// A bias entered as the product 1·b gives the broadcast's bits, its output and every gradient
 /// (x, W, b), for one lane and for three (a run alone's 2-d layers: the golden records), up to
 /// matrixmultiply's depth block of 256 rows; beyond it the two sums round differently on these
@@ -612,15 +623,7 @@ fn a_bias_by_the_ones_product_is_the_broadcasts_bits() {
     use crate::param::mlp::{bias_by_product, ones_product_bias, ONES_PRODUCT_ROWS};
     use burn::module::Param;
     let device = dev();
-    // Mixed magnitudes and signs, so that the order of a sum shows in its rounding.
-    let noise = |n: usize, salt: usize| -> Vec<f32> {
-        (0..n)
-            .map(|i| {
-                let h = (i * 2654435761 + salt * 40503) % 1000003;
-                (h as f32 / 1000003.0 - 0.5) * if h % 7 == 0 { 1e3 } else { 1.0 }
-            })
-            .collect()
-    };
+    let noise = |n: usize, salt: usize| noise(n, salt, 1e3);
     let bits = |t: Tensor<3>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
     let run = |lanes: usize, rows: usize, by_product: bool| {
         let (d_in, d_out) = (5, 64);
@@ -670,4 +673,68 @@ fn a_bias_by_the_ones_product_is_the_broadcasts_bits() {
     let flex: Param<Tensor<2>> =
         Param::from_data(TensorData::new(vec![0.0f32; 4], [1, 4]), &Backend::Flex.train_device());
     assert!(!bias_by_product(64, &flex), "flex keeps its own sums");
+}
+
+/// A network whose dense layers are each one fused node (`param/dense.rs`) gives the bits of the
+/// tensor operations they stand for: outputs, and the gradients of every weight, bias and of
+/// the input, for tanh and ReLU, one output and several, a tracked input and an untracked one,
+/// and row counts on each side of the bias's two sums (the product 1ᵀ·g for 64..=256 rows,
+/// ndarray's sum over rows elsewhere, whose order differs for one output); and on flex, where
+/// no node is fused, the same path.
+#[test]
+fn fused_dense_layers_give_the_bits_of_the_unfused_ones() {
+    use burn::module::Param;
+    let noise = |n: usize, salt: usize| noise(n, salt, 30.0);
+    let bits = |t: Tensor<2>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
+    let mut fused_somewhere = false;
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        let device = backend.train_device();
+        for activation in [Activation::Tanh, Activation::Relu] {
+            let spec = MlpSpec {
+                hidden: Hidden(vec![16, 16]),
+                init: Init::Xavier,
+                activation,
+            };
+            for d_out in [1, 3] {
+                let mlp = network(&spec, 5, d_out, 7, &device);
+                for rows in [1, 40, 64, 256, 300] {
+                    for x_tracked in [false, true] {
+                        let run = |fused: bool| {
+                            let data = TensorData::new(noise(rows * 5, rows), [rows, 5]);
+                            let x: Param<Tensor<2>> = Param::from_data(data.clone(), &device);
+                            let input = if x_tracked {
+                                x.val()
+                            } else {
+                                Tensor::from_data(data, &device)
+                            };
+                            let up =
+                                Tensor::<2>::from_data(TensorData::new(noise(rows * d_out, 9), [rows, d_out]), &device);
+                            let y = mlp.forward_by(input, fused);
+                            let grads = (y.clone() * up).sum().backward();
+                            let input_grad = x.grad(&grads).map(bits);
+                            let params: Vec<Vec<u32>> = network_grads(&mlp, &grads)
+                                .into_iter()
+                                .map(|g| g.iter().map(|x| x.to_bits()).collect())
+                                .collect();
+                            (bits(y), params, input_grad)
+                        };
+                        let (fused, unfused) = (run(true), run(false));
+                        assert_eq!(
+                            x_tracked,
+                            fused.2.is_some(),
+                            "the input's gradient exactly when tracked"
+                        );
+                        assert_eq!(
+                            fused, unfused,
+                            "{backend:?} {activation:?} {d_out} outputs, {rows} rows, input tracked {x_tracked}"
+                        );
+                    }
+                }
+                fused_somewhere |= backend == Backend::Ndarray
+                    && crate::param::dense::forward(&mlp.layers[0], &Tensor::zeros([2, 5], &device), true, |_| false)
+                        .is_some();
+            }
+        }
+    }
+    assert!(fused_somewhere, "the fused node is the path tested on ndarray");
 }
