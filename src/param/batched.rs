@@ -59,11 +59,26 @@ pub struct BatchedMlp {
 
 impl BatchedMlp {
     fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        self.forward_by(x, true)
+    }
+
+    /// The forward pass, each layer one fused node of the graph (`param/dense.rs`) where that
+    /// applies if `fused`, else the tensor operations that node stands for.
+    pub(super) fn forward_by(&self, x: Tensor<3>, fused: bool) -> Tensor<3> {
         let (last, hidden) = self.layers.split_last().expect("a network has layers");
-        let h = hidden
-            .iter()
-            .fold(x, |x, layer| self.activation.tensor(layer.forward(x)));
-        last.forward(h)
+        let tanh = self.activation == Activation::Tanh;
+        let by_product = |rows| (super::mlp::ONES_PRODUCT_MIN_ROWS..=super::mlp::ONES_PRODUCT_ROWS).contains(&rows);
+        let layer = |l: &BatchedLinear, x: &Tensor<3>, tanh: bool| {
+            fused
+                .then(|| super::dense::forward(x, &l.w.val(), &l.b.val(), tanh, by_product))
+                .flatten()
+        };
+        let h = hidden.iter().fold(x, |x, l| match layer(l, &x, tanh) {
+            Some(h) if tanh => h,
+            Some(z) => self.activation.tensor(z),
+            None => self.activation.tensor(l.forward(x)),
+        });
+        layer(last, &h, false).unwrap_or_else(|| last.forward(h))
     }
 
     fn d_in(&self) -> usize {
@@ -90,7 +105,7 @@ impl BatchedMlp {
     }
 
     /// Stack K networks of one shape (run order = slice order).
-    fn stack(nets: &[&Mlp], device: &Device) -> Self {
+    pub(super) fn stack(nets: &[&Mlp], device: &Device) -> Self {
         let layers = (0..nets[0].layers.len())
             .map(|i| {
                 let layer: Vec<&Linear> = nets.iter().map(|n| &n.layers[i]).collect();

@@ -21,7 +21,8 @@
 //!
 //! The products and the sums are ndarray's `general_mat_mul` and `sum_axis`, the functions
 //! burn-ndarray calls, so every bit is Burn's (tested against the unfused layer, values and
-//! gradients, for every row count's case).
+//! gradients, for every row count's case). A batch of K lanes, x [K, B, in], W [K, in, out] and
+//! b [K, 1, out], is K such layers: burn-ndarray's batched product is a 2-d product per lane too.
 
 // burn-ndarray, pgrad's default backend, is deprecated in Burn 0.22 and still its CPU reference.
 #![allow(deprecated)]
@@ -33,44 +34,48 @@ use burn::backend::autodiff::grads::Gradients;
 use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
 use burn::backend::ndarray::NdArrayTensor;
 use burn::backend::{Autodiff, NdArray};
-use burn::nn::Linear;
 use burn::prelude::*;
 use ndarray::linalg::general_mat_mul;
-use ndarray::{Array1, Array2, ArrayView1, ArrayView2, Axis, CowArray, Ix1, Ix2};
+use ndarray::{Array2, Array3, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
 
 type Tracked = Autodiff<NdArray>;
 
 /// `activation(x·W + b)` (tanh, or none) as one node, where that node applies: burn-ndarray's
-/// tensors in f32, a bias, and a weight whose gradient is asked for. `None` elsewhere, and the
-/// caller computes the layer as before. `by_product(rows)`: whether the layer without this node
-/// enters its bias as the product 1·b for that many rows.
-pub(crate) fn forward(
-    layer: &Linear,
-    x: &Tensor<2>,
+/// tensors in f32, and a weight whose gradient is asked for. `None` elsewhere, and the caller
+/// computes the layer as before. Rank 2: x [B, in], W [in, out], b [out] (a run alone's
+/// `Linear`); rank 3: x [K, B, in], W [K, in, out], b [K, 1, out] (K lanes). `by_product(rows)`:
+/// whether the layer without this node enters its bias as the product 1·b for that many rows.
+pub(crate) fn forward<const D: usize, const DB: usize>(
+    x: &Tensor<D>,
+    weight: &Tensor<D>,
+    bias: &Tensor<DB>,
     tanh: bool,
     by_product: impl Fn(usize) -> bool,
-) -> Option<Tensor<2>> {
-    let bias = layer.bias.as_ref()?;
-    let weight = layer.weight.val();
+) -> Option<Tensor<D>> {
     if !weight.is_tracked() {
         return None;
     }
     let x = x.clone().try_into_primitive::<Tracked>().ok()?;
-    let w = weight.try_into_primitive::<Tracked>().ok()?;
-    let b = bias.val().try_into_primitive::<Tracked>().ok()?;
-    let (xv, wv, bv) = (view2(x.primitive())?, view2(w.primitive())?, view1(b.primitive())?);
-    let rows = xv.nrows();
+    let w = weight.clone().try_into_primitive::<Tracked>().ok()?;
+    let b = bias.clone().try_into_primitive::<Tracked>().ok()?;
+    let (xv, wv) = (lanes(x.primitive())?, lanes(w.primitive())?);
+    let bv = f32_view(b.primitive())?;
+    let (k, rows, d_out) = (xv.dim().0, xv.dim().1, wv.dim().2);
+    let bv = bv.into_shape_with_order((k, d_out)).ok()?;
     let by_product = by_product(rows);
 
-    let mut z = Array2::<f32>::zeros((rows, wv.ncols()));
-    general_mat_mul(1.0, &xv, &wv, 0.0, &mut z);
-    // 1·b is b + 0 (a −0 becomes +0); Burn's linear adds b itself.
-    let b_added: Array1<f32> = if by_product {
-        bv.mapv(|b| b + 0.0)
-    } else {
-        bv.to_owned()
-    };
-    z += &b_added;
+    let mut z = Array3::<f32>::zeros((k, rows, d_out));
+    for (mut z, (x, w)) in z.outer_iter_mut().zip(xv.outer_iter().zip(wv.outer_iter())) {
+        general_mat_mul(1.0, &x, &w, 0.0, &mut z);
+    }
+    // 1·b is b + 0 (a −0 becomes +0); Burn's linear and the broadcast add b itself.
+    for (mut z, b) in z.outer_iter_mut().zip(bv.outer_iter()) {
+        if by_product {
+            z += &b.mapv(|b| b + 0.0);
+        } else {
+            z += &b;
+        }
+    }
     let (y, slope) = if tanh {
         let zs = z.as_slice().expect("a fresh array is contiguous");
         let (mut t, mut s) = (vec![0.0f32; zs.len()], vec![0.0f32; zs.len()]);
@@ -81,14 +86,14 @@ pub(crate) fn forward(
             *t += (z - z) * s;
         }
         let shape = z.raw_dim();
-        let array = |v: Vec<f32>| Array2::from_shape_vec(shape, v).expect("the layer's shape");
+        let array = |v: Vec<f32>| Array3::from_shape_vec(shape, v).expect("the layer's shape");
         (array(t), Some(array(s)))
     } else {
         (z, None)
     };
 
     let (x_tracked, w_tracked) = (x.is_tracked(), w.is_tracked());
-    let output = primitive(y);
+    let output = primitive(y, D);
     let kind = Dense
         .prepare::<NoCheckpointing>([x.node(), w.node(), b.node()])
         .compute_bound()
@@ -98,7 +103,7 @@ pub(crate) fn forward(
             let state = DenseState {
                 x: w_tracked.then(|| x.primitive().clone()),
                 w: x_tracked.then(|| w.primitive().clone()),
-                slope: slope.map(primitive),
+                slope: slope.map(|s| primitive(s, D)),
                 by_product,
             };
             prep.finish(state, output)
@@ -128,53 +133,78 @@ impl Backward<NdArray, 3> for Dense {
         let [node_x, node_w, node_b] = ops.parents;
         let grad = grads.consume::<NdArray>(&ops.node);
         let state = ops.state;
-        let g = view2(&grad).expect("the gradient of an f32 layer");
+        let g = f32_view(&grad).expect("the gradient of an f32 layer");
+        let rank = g.ndim();
+        let g = as_lanes(g).expect("a layer's gradient");
         // ∂y ⊙ s: the product of tanh_once's backward, element by element. Without an
         // activation, ∂y itself, in its own layout: the sum over rows follows the layout.
-        let dz: CowArray<f32, Ix2> = match &state.slope {
-            Some(s) => (&g * &view2(s).expect("an f32 slope")).into(),
+        let dz3: CowArray<f32, Ix3> = match &state.slope {
+            Some(s) => (&g * &lanes(s).expect("an f32 slope")).into(),
             None => g.into(),
         };
+        let (k, rows, d_out) = dz3.dim();
         if let Some(node) = node_w {
-            let x = view2(state.x.as_ref().expect("kept for a tracked weight")).expect("f32");
-            let mut dw = Array2::<f32>::zeros((x.ncols(), dz.ncols()));
-            general_mat_mul(1.0, &x.t(), &dz, 0.0, &mut dw);
-            grads.register::<NdArray>(node.id, primitive(dw));
+            let x = lanes(state.x.as_ref().expect("kept for a tracked weight")).expect("f32");
+            let mut dw = Array3::<f32>::zeros((k, x.dim().2, d_out));
+            for (mut dw, (x, dz)) in dw.outer_iter_mut().zip(x.outer_iter().zip(dz3.outer_iter())) {
+                general_mat_mul(1.0, &x.t(), &dz, 0.0, &mut dw);
+            }
+            grads.register::<NdArray>(node.id, primitive(dw, rank));
         }
         if let Some(node) = node_b {
-            let db: Array1<f32> = if state.by_product {
-                let ones = Array2::<f32>::ones((1, dz.nrows()));
-                let mut db = Array2::<f32>::zeros((1, dz.ncols()));
-                general_mat_mul(1.0, &ones, &dz, 0.0, &mut db);
-                db.index_axis_move(Axis(0), 0)
+            let db = if state.by_product {
+                let ones = Array2::<f32>::ones((1, rows));
+                let mut db = Array3::<f32>::zeros((k, 1, d_out));
+                for (mut db, dz) in db.outer_iter_mut().zip(dz3.outer_iter()) {
+                    general_mat_mul(1.0, &ones, &dz, 0.0, &mut db);
+                }
+                db.into_dyn()
+            } else if rank == 2 {
+                // The rows' axis of the gradient as Burn sums it (its reduction of a broadcast,
+                // in the gradient's rank: the order of the sum follows the strides).
+                dz3.index_axis(Axis(0), 0).sum_axis(Axis(0)).into_dyn()
             } else {
-                dz.sum_axis(Axis(0))
+                dz3.sum_axis(Axis(1)).into_dyn()
             };
-            grads.register::<NdArray>(node.id, NdArrayTensor::from(db.into_dyn().into_shared()));
+            // b is [out] alone, [K, 1, out] in lanes.
+            let shape: Vec<usize> = if rank == 2 { vec![d_out] } else { vec![k, 1, d_out] };
+            let db = db.into_shape_with_order(IxDyn(&shape)).expect("the bias's shape");
+            grads.register::<NdArray>(node.id, NdArrayTensor::from(db.into_shared()));
         }
         if let Some(node) = node_x {
-            let w = view2(state.w.as_ref().expect("kept for a tracked input")).expect("f32");
-            let mut dx = Array2::<f32>::zeros((dz.nrows(), w.nrows()));
-            general_mat_mul(1.0, &dz, &w.t(), 0.0, &mut dx);
-            grads.register::<NdArray>(node.id, primitive(dx));
+            let w = lanes(state.w.as_ref().expect("kept for a tracked input")).expect("f32");
+            let mut dx = Array3::<f32>::zeros((k, rows, w.dim().1));
+            for (mut dx, (dz, w)) in dx.outer_iter_mut().zip(dz3.outer_iter().zip(w.outer_iter())) {
+                general_mat_mul(1.0, &dz, &w.t(), 0.0, &mut dx);
+            }
+            grads.register::<NdArray>(node.id, primitive(dx, rank));
         }
     }
 }
 
-fn primitive(a: Array2<f32>) -> NdArrayTensor {
-    NdArrayTensor::from(a.into_dyn().into_shared())
+/// A [K, ·, ·] array as a tensor of `rank` 3, or of rank 2 when K is a run alone's 1.
+fn primitive(a: Array3<f32>, rank: usize) -> NdArrayTensor {
+    let a = a.into_dyn();
+    let a = if rank == 2 { a.index_axis_move(Axis(0), 0) } else { a };
+    NdArrayTensor::from(a.into_shared())
 }
 
-fn view2(t: &NdArrayTensor) -> Option<ArrayView2<'_, f32>> {
+fn f32_view(t: &NdArrayTensor) -> Option<ArrayViewD<'_, f32>> {
     match t {
-        NdArrayTensor::F32(s) => s.view().into_dimensionality::<Ix2>().ok(),
+        NdArrayTensor::F32(s) => Some(s.view()),
         _ => None,
     }
 }
 
-fn view1(t: &NdArrayTensor) -> Option<ArrayView1<'_, f32>> {
-    match t {
-        NdArrayTensor::F32(s) => s.view().into_dimensionality::<Ix1>().ok(),
+/// A rank-2 or rank-3 tensor as lanes [K, ·, ·] (K = 1 for rank 2).
+fn lanes(t: &NdArrayTensor) -> Option<ArrayView3<'_, f32>> {
+    as_lanes(f32_view(t)?)
+}
+
+fn as_lanes(v: ArrayViewD<'_, f32>) -> Option<ArrayView3<'_, f32>> {
+    match v.ndim() {
+        2 => Some(v.into_dimensionality::<Ix2>().ok()?.insert_axis(Axis(0))),
+        3 => v.into_dimensionality::<Ix3>().ok(),
         _ => None,
     }
 }

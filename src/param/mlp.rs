@@ -390,10 +390,9 @@ impl Mlp {
         let (last, hidden) = self.layers.split_last().expect("a network has layers");
         let tanh = self.activation == Activation::Tanh;
         let by_product = |rows| (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows);
-        let layer = |layer: &Linear, x: &Tensor<2>, tanh: bool| {
-            fused
-                .then(|| super::dense::forward(layer, x, tanh, by_product))
-                .flatten()
+        let layer = |layer: &Linear, x: &Tensor<2>, tanh: bool| match &layer.bias {
+            Some(b) if fused => super::dense::forward(x, &layer.weight.val(), &b.val(), tanh, by_product),
+            _ => None,
         };
         let h = hidden.iter().fold(x, |x, l| match layer(l, &x, tanh) {
             Some(h) if tanh => h,

@@ -675,6 +675,15 @@ fn a_bias_by_the_ones_product_is_the_broadcasts_bits() {
     assert!(!bias_by_product(64, &flex), "flex keeps its own sums");
 }
 
+/// Two hidden layers of 16, tanh and ReLU.
+fn two_layers_of_16() -> [MlpSpec; 2] {
+    [Activation::Tanh, Activation::Relu].map(|activation| MlpSpec {
+        hidden: Hidden(vec![16, 16]),
+        init: Init::Xavier,
+        activation,
+    })
+}
+
 /// A network whose dense layers are each one fused node (`param/dense.rs`) gives the bits of the
 /// tensor operations they stand for: outputs, and the gradients of every weight, bias and of
 /// the input, for tanh and ReLU, one output and several, a tracked input and an untracked one,
@@ -689,12 +698,8 @@ fn fused_dense_layers_give_the_bits_of_the_unfused_ones() {
     let mut fused_somewhere = false;
     for backend in [Backend::Ndarray, Backend::Flex] {
         let device = backend.train_device();
-        for activation in [Activation::Tanh, Activation::Relu] {
-            let spec = MlpSpec {
-                hidden: Hidden(vec![16, 16]),
-                init: Init::Xavier,
-                activation,
-            };
+        for spec in two_layers_of_16() {
+            let activation = spec.activation;
             for d_out in [1, 3] {
                 let mlp = network(&spec, 5, d_out, 7, &device);
                 for rows in [1, 40, 64, 256, 300] {
@@ -730,11 +735,55 @@ fn fused_dense_layers_give_the_bits_of_the_unfused_ones() {
                         );
                     }
                 }
-                fused_somewhere |= backend == Backend::Ndarray
-                    && crate::param::dense::forward(&mlp.layers[0], &Tensor::zeros([2, 5], &device), true, |_| false)
-                        .is_some();
+                fused_somewhere |= backend == Backend::Ndarray && {
+                    let l = &mlp.layers[0];
+                    let b = l.bias.as_ref().expect("a bias").val();
+                    crate::param::dense::forward(&Tensor::zeros([2, 5], &device), &l.weight.val(), &b, true, |_| false)
+                        .is_some()
+                };
             }
         }
     }
     assert!(fused_somewhere, "the fused node is the path tested on ndarray");
+}
+
+/// Lanes too: K networks as one batch with fused layers give the unfused batch's bits, outputs
+/// and the gradients of every lane's weights, biases and inputs (tanh and ReLU, 1 and 3
+/// outputs, rows on each side of the bias's two sums).
+#[test]
+fn fused_dense_lanes_give_the_bits_of_the_unfused_ones() {
+    use super::batched::BatchedMlp;
+    use burn::module::Param;
+    let device = dev();
+    let bits = |t: Tensor<3>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
+    for spec in two_layers_of_16() {
+        let activation = spec.activation;
+        for d_out in [1, 3] {
+            let nets: Vec<Mlp> = (0..3).map(|seed| network(&spec, 5, d_out, seed, &device)).collect();
+            let batch = BatchedMlp::stack(&nets.iter().collect::<Vec<_>>(), &device);
+            let l = &batch.layers[0];
+            let zeros = Tensor::<3>::zeros([3, 2, 5], &device);
+            assert!(
+                super::dense::forward(&zeros, &l.w.val(), &l.b.val(), true, |_| false).is_some(),
+                "the fused node is the path tested"
+            );
+            for rows in [1, 40, 64, 300] {
+                let run = |fused: bool| {
+                    let x: Param<Tensor<3>> =
+                        Param::from_data(TensorData::new(noise(3 * rows * 5, rows, 30.0), [3, rows, 5]), &device);
+                    let up = Tensor::<3>::from_data(
+                        TensorData::new(noise(3 * rows * d_out, 9, 30.0), [3, rows, d_out]),
+                        &device,
+                    );
+                    let y = batch.forward_by(x.val(), fused);
+                    let grads = (y.clone() * up).sum().backward();
+                    let grad = |p: &Param<Tensor<3>>| bits(p.grad(&grads).expect("a gradient"));
+                    let params: Vec<(Vec<u32>, Vec<u32>)> =
+                        batch.layers.iter().map(|l| (grad(&l.w), grad(&l.b))).collect();
+                    (bits(y), params, grad(&x))
+                };
+                assert_eq!(run(true), run(false), "{activation:?} {d_out} outputs, {rows} rows");
+            }
+        }
+    }
 }
