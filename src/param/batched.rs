@@ -67,10 +67,9 @@ impl BatchedMlp {
     pub(super) fn forward_by(&self, x: Tensor<3>, fused: bool) -> Tensor<3> {
         let (last, hidden) = self.layers.split_last().expect("a network has layers");
         let tanh = self.activation == Activation::Tanh;
-        let by_product = |rows| (super::mlp::ONES_PRODUCT_MIN_ROWS..=super::mlp::ONES_PRODUCT_ROWS).contains(&rows);
         let layer = |l: &BatchedLinear, x: &Tensor<3>, tanh: bool| {
             fused
-                .then(|| super::dense::forward(x, &l.w.val(), &l.b.val(), tanh, by_product))
+                .then(|| super::dense::forward(x, &l.w.val(), &l.b.val(), tanh, super::mlp::rows_by_product))
                 .flatten()
         };
         let h = hidden.iter().fold(x, |x, l| match layer(l, &x, tanh) {

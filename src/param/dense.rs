@@ -61,6 +61,10 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
     let (xv, wv) = (lanes(x.primitive())?, lanes(w.primitive())?);
     let bv = f32_view(b.primitive())?;
     let (k, rows, d_out) = (xv.dim().0, xv.dim().1, wv.dim().2);
+    if wv.dim().0 != k || wv.dim().1 != xv.dim().2 {
+        // Shapes that do not go together: Burn's own operations say so.
+        return None;
+    }
     let bv = bv.into_shape_with_order((k, d_out)).ok()?;
     let by_product = by_product(rows);
 

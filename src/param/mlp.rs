@@ -299,12 +299,19 @@ pub(crate) const ONES_PRODUCT_ROWS: usize = 256;
 /// per-step update, +25 % on the whole run; 40, as A2C's, +0.7 %; 256, as PPO's, −6.7 %).
 pub(crate) const ONES_PRODUCT_MIN_ROWS: usize = 64;
 
+/// Whether `rows` rows are few enough and many enough for a tracked bias on burn-ndarray to go
+/// in by [`ones_product_bias`] ([`bias_by_product`]'s count of rows alone, which the fused layer
+/// asks too).
+pub(crate) fn rows_by_product(rows: usize) -> bool {
+    (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows)
+}
+
 /// Whether a bias b added to `rows` rows goes in by [`ones_product_bias`]: only where b's
 /// gradient is computed, on burn-ndarray (other backends' sums and products may round
 /// differently), and between [`ONES_PRODUCT_MIN_ROWS`] and [`ONES_PRODUCT_ROWS`].
 /// The rows are asked first: `val()` called for every layer cost a per-step run 0.5 %.
 pub(crate) fn bias_by_product<const D: usize>(rows: usize, b: &Param<Tensor<D>>) -> bool {
-    (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows) && {
+    rows_by_product(rows) && {
         let b = b.val();
         b.is_tracked() && is_ndarray(&b.device())
     }
@@ -389,9 +396,8 @@ impl Mlp {
     pub(super) fn forward_by(&self, x: Tensor<2>, fused: bool) -> Tensor<2> {
         let (last, hidden) = self.layers.split_last().expect("a network has layers");
         let tanh = self.activation == Activation::Tanh;
-        let by_product = |rows| (ONES_PRODUCT_MIN_ROWS..=ONES_PRODUCT_ROWS).contains(&rows);
         let layer = |layer: &Linear, x: &Tensor<2>, tanh: bool| match &layer.bias {
-            Some(b) if fused => super::dense::forward(x, &layer.weight.val(), &b.val(), tanh, by_product),
+            Some(b) if fused => super::dense::forward(x, &layer.weight.val(), &b.val(), tanh, rows_by_product),
             _ => None,
         };
         let h = hidden.iter().fold(x, |x, l| match layer(l, &x, tanh) {
