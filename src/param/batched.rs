@@ -65,19 +65,12 @@ impl BatchedMlp {
     /// The forward pass, each layer one fused node of the graph (`param/dense.rs`) where that
     /// applies if `fused`, else the tensor operations that node stands for.
     pub(super) fn forward_by(&self, x: Tensor<3>, fused: bool) -> Tensor<3> {
-        let (last, hidden) = self.layers.split_last().expect("a network has layers");
-        let tanh = self.activation == Activation::Tanh;
-        let layer = |l: &BatchedLinear, x: &Tensor<3>, tanh: bool| {
+        let node = |l: &BatchedLinear, x: &Tensor<3>, tanh: bool| {
             fused
                 .then(|| super::dense::forward(x, &l.w.val(), &l.b.val(), tanh, super::mlp::rows_by_product))
                 .flatten()
         };
-        let h = hidden.iter().fold(x, |x, l| match layer(l, &x, tanh) {
-            Some(h) if tanh => h,
-            Some(z) => self.activation.tensor(z),
-            None => self.activation.tensor(l.forward(x)),
-        });
-        layer(last, &h, false).unwrap_or_else(|| last.forward(h))
+        super::mlp::forward_layers(&self.layers, self.activation, x, node, |l, x| l.forward(x))
     }
 
     fn d_in(&self) -> usize {

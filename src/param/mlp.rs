@@ -288,6 +288,26 @@ fn dense_forward(layer: &Linear, x: Tensor<2>) -> Tensor<2> {
     }
 }
 
+/// x through `layers` with `activation` after each but the last: each layer by `node` (the fused
+/// node of `param/dense.rs`, told whether to take the tanh too) where it gives one, else by
+/// `plain` and the activation. The one walk over layers of [`Mlp`] and the batched form.
+pub(super) fn forward_layers<L, const D: usize>(
+    layers: &[L],
+    activation: Activation,
+    x: Tensor<D>,
+    node: impl Fn(&L, &Tensor<D>, bool) -> Option<Tensor<D>>,
+    plain: impl Fn(&L, Tensor<D>) -> Tensor<D>,
+) -> Tensor<D> {
+    let (last, hidden) = layers.split_last().expect("a network has layers");
+    let tanh = activation == Activation::Tanh;
+    let h = hidden.iter().fold(x, |x, l| match node(l, &x, tanh) {
+        Some(h) if tanh => h,
+        Some(z) => activation.tensor(z),
+        None => activation.tensor(plain(l, x)),
+    });
+    node(last, &h, false).unwrap_or_else(|| plain(last, h))
+}
+
 /// Rows up to which Σ over rows of a gradient equals the product 1ᵀ·g bit for bit: matrixmultiply's
 /// depth block (`S_KC` of its f32 kernels), within which each output is one chain of
 /// multiply-adds in row order starting from +0, as ndarray's row-by-row `sum_axis` is (adding ×1
@@ -394,18 +414,11 @@ impl Mlp {
     /// The forward pass, each layer (where it applies) one fused node of the graph
     /// (`param/dense.rs`) if `fused`, else the tensor operations that node stands for.
     pub(super) fn forward_by(&self, x: Tensor<2>, fused: bool) -> Tensor<2> {
-        let (last, hidden) = self.layers.split_last().expect("a network has layers");
-        let tanh = self.activation == Activation::Tanh;
-        let layer = |layer: &Linear, x: &Tensor<2>, tanh: bool| match &layer.bias {
+        let node = |layer: &Linear, x: &Tensor<2>, tanh: bool| match &layer.bias {
             Some(b) if fused => super::dense::forward(x, &layer.weight.val(), &b.val(), tanh, rows_by_product),
             _ => None,
         };
-        let h = hidden.iter().fold(x, |x, l| match layer(l, &x, tanh) {
-            Some(h) if tanh => h,
-            Some(z) => self.activation.tensor(z),
-            None => self.activation.tensor(dense_forward(l, x)),
-        });
-        layer(last, &h, false).unwrap_or_else(|| dense_forward(last, h))
+        forward_layers(&self.layers, self.activation, x, node, dense_forward)
     }
 
     /// The same function on the host.
