@@ -6,8 +6,8 @@
 //! output array and backward step. Their backward also copies the layer's input, transposed,
 //! into a fresh array before the weight gradient's product (burn-ndarray's matmul reshapes every
 //! operand to a standard layout): 6 % of PPO's run. Here the same arithmetic is done in one
-//! node, and the products read the transposed input in place (matrixmultiply packs its operands
-//! from any strides into the same panels, so the bits do not depend on the layout).
+//! node, and the products read the transposed input in place (each element of a product is
+//! formed the same way from any strides, so the bits do not depend on the layout).
 //!
 //! Operation for operation, as the layer without this node computes it:
 //!
@@ -19,14 +19,16 @@
 //! ∂b = 1ᵀ·∂z for 64..=256 rows, else ndarray's sum over rows (Burn's linear)
 //! ```
 //!
-//! The products and the sums are ndarray's `general_mat_mul` and `sum_axis`, the functions
-//! burn-ndarray calls, so every bit is Burn's (tested against the unfused layer, values and
+//! The products are matrixmultiply's, which burn-ndarray calls, by [`products`]' own tiles (its
+//! bits, tested on every shape and layout), and the sums ndarray's `sum_axis`, so every bit is
+//! Burn's (tested against the unfused layer, values and
 //! gradients, for every row count's case). A batch of K lanes, x [K, B, in], W [K, in, out] and
 //! b [K, 1, out], is K such layers: burn-ndarray's batched product is a 2-d product per lane too.
 
 // burn-ndarray, pgrad's default backend, is deprecated in Burn 0.22 and still its CPU reference.
 #![allow(deprecated)]
 
+use super::gemm::products;
 use super::tanh_and_slope;
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
@@ -35,8 +37,7 @@ use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
 use burn::backend::ndarray::NdArrayTensor;
 use burn::backend::{Autodiff, NdArray};
 use burn::prelude::*;
-use ndarray::linalg::general_mat_mul;
-use ndarray::{Array2, Array3, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
+use ndarray::{Array3, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
 
 type Tracked = Autodiff<NdArray>;
 
@@ -68,10 +69,7 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
     let bv = bv.into_shape_with_order((k, d_out)).ok()?;
     let by_product = by_product(rows);
 
-    let mut z = Array3::<f32>::zeros((k, rows, d_out));
-    for (mut z, (x, w)) in z.outer_iter_mut().zip(xv.outer_iter().zip(wv.outer_iter())) {
-        general_mat_mul(1.0, &x, &w, 0.0, &mut z);
-    }
+    let mut z = products(xv, wv);
     // 1·b is b + 0 (a −0 becomes +0); Burn's linear and the broadcast add b itself.
     for (mut z, b) in z.outer_iter_mut().zip(bv.outer_iter()) {
         if by_product {
@@ -149,20 +147,14 @@ impl Backward<NdArray, 3> for Dense {
         let (k, rows, d_out) = dz3.dim();
         if let Some(node) = node_w {
             let x = lanes(state.x.as_ref().expect("kept for a tracked weight")).expect("f32");
-            let mut dw = Array3::<f32>::zeros((k, x.dim().2, d_out));
-            for (mut dw, (x, dz)) in dw.outer_iter_mut().zip(x.outer_iter().zip(dz3.outer_iter())) {
-                general_mat_mul(1.0, &x.t(), &dz, 0.0, &mut dw);
-            }
+            let dw = products(x.permuted_axes([0, 2, 1]), dz3.view());
             grads.register::<NdArray>(node.id, primitive(dw, rank));
         }
         if let Some(node) = node_b {
             let db = if state.by_product {
-                let ones = Array2::<f32>::ones((1, rows));
-                let mut db = Array3::<f32>::zeros((k, 1, d_out));
-                for (mut db, dz) in db.outer_iter_mut().zip(dz3.outer_iter()) {
-                    general_mat_mul(1.0, &ones, &dz, 0.0, &mut db);
-                }
-                db.into_dyn()
+                let ones = Array3::<f32>::ones((1, 1, rows));
+                let ones = ones.broadcast((k, 1, rows)).expect("one row of ones per lane");
+                products(ones, dz3.view()).into_dyn()
             } else if rank == 2 {
                 // The rows' axis of the gradient as Burn sums it (its reduction of a broadcast,
                 // in the gradient's rank: the order of the sum follows the strides).
@@ -177,10 +169,7 @@ impl Backward<NdArray, 3> for Dense {
         }
         if let Some(node) = node_x {
             let w = lanes(state.w.as_ref().expect("kept for a tracked input")).expect("f32");
-            let mut dx = Array3::<f32>::zeros((k, rows, w.dim().1));
-            for (mut dx, (dz, w)) in dx.outer_iter_mut().zip(dz3.outer_iter().zip(w.outer_iter())) {
-                general_mat_mul(1.0, &dz, &w.t(), 0.0, &mut dx);
-            }
+            let dx = products(dz3.view(), w.permuted_axes([0, 2, 1]));
             grads.register::<NdArray>(node.id, primitive(dx, rank));
         }
     }

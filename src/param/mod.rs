@@ -8,6 +8,7 @@
 mod batched;
 mod dense;
 mod fourier;
+mod gemm;
 mod host;
 mod init;
 mod linear;

@@ -1,0 +1,463 @@
+//! The dense layer's products, C = A·B in f32, with matrixmultiply's bits, by register tiles read
+//! in place from A and B.
+//!
+//! matrixmultiply's sgemm, which burn-ndarray's matmul and ndarray's `general_mat_mul` call,
+//! forms each element of C the same way whatever the shapes and strides: for each block of
+//! [`KC`] terms along k, one accumulator from +0 takes fma(a_ik, b_kj) for k in order (its
+//! FMA/AVX2 kernel); the first block is stored, later ones are added to C. It first packs A and
+//! B into panels of 8 rows and 8 columns, and computes whole 8 × 8 tiles: the dense layers' 2- and
+//! 1-column heads fill a quarter and an eighth of them, and packing is a tenth of a PPO run.
+//! Here the same chain of fused multiply-adds is taken for each element, by tiles of up to 6 rows
+//! × 16 columns (8 rows × 8 for narrower products), A's elements broadcast from where they are
+//! and B's rows loaded in place. So the products are the same f32s bit for bit (tested against
+//! `general_mat_mul` on every shape and layout the learners give it), where matrixmultiply
+//! itself would run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
+
+use ndarray::linalg::general_mat_mul;
+#[cfg(test)]
+use ndarray::{Array2, Axis};
+use ndarray::{Array3, ArrayView2, ArrayView3};
+use std::sync::OnceLock;
+
+/// matrixmultiply's sgemm block length along the summed axis (its `S_KC`).
+const KC: usize = 256;
+
+/// The run of terms each tile takes at a time within the first block.
+const KB: usize = 64;
+
+/// Where a tile's accumulators start, and where they go.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Start {
+    /// From +0, stored: the first run of the first block.
+    Zero,
+    /// From C, stored: a later run of the first block, going on with its chains.
+    Go,
+    /// From +0, added to C: a later block of [`KC`] terms.
+    Block,
+}
+
+/// Whether matrixmultiply runs its FMA/AVX2 kernel on this CPU (the same feature tests as its
+/// dispatch; its test switch `MMTEST_FEATURE`, which forces another kernel, leaves the products
+/// to it), so that the tiles here give its bits.
+pub(crate) fn mirrors_matrixmultiply() -> bool {
+    static FUSED: OnceLock<bool> = OnceLock::new();
+    *FUSED.get_or_init(|| {
+        if std::env::var_os("MMTEST_FEATURE").is_some() {
+            return false;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    })
+}
+
+/// C = A·B, a fresh array in standard layout.
+#[cfg(test)]
+fn product(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>) -> Array2<f32> {
+    let p = products(a.insert_axis(Axis(0)), b.insert_axis(Axis(0)));
+    p.index_axis_move(Axis(0), 0)
+}
+
+/// C_l = A_l·B_l for each lane l of A [K, m, k] and B [K, k, n], into one fresh [K, m, n]
+/// array in standard layout.
+pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3<f32> {
+    let (lanes, m, k) = a.dim();
+    let n = b.dim().2;
+    assert_eq!(
+        (b.dim().0, b.dim().1),
+        (lanes, k),
+        "products of shapes that do not go together"
+    );
+    if !mirrors_matrixmultiply() || m == 0 || k == 0 || n == 0 {
+        let mut c = Array3::<f32>::zeros((lanes, m, n));
+        for (mut c, (a, b)) in c.outer_iter_mut().zip(a.outer_iter().zip(b.outer_iter())) {
+            general_mat_mul(1.0, &a, &b, 0.0, &mut c);
+        }
+        return c;
+    }
+    let size = m * n;
+    let mut c: Vec<f32> = Vec::with_capacity(lanes * size);
+    let mut scratch = Scratch::default();
+    for (l, (a, b)) in a.outer_iter().zip(b.outer_iter()).enumerate() {
+        // SAFETY: the features `tiles` is compiled for were detected; lane l's m × n elements
+        // lie within the capacity, and `tiles` writes each of them.
+        unsafe { tiles(a, b, c.as_mut_ptr().add(l * size), &mut scratch) };
+    }
+    // SAFETY: every lane wrote its m·n elements.
+    unsafe { c.set_len(lanes * size) };
+    Array3::from_shape_vec((lanes, m, n), c).expect("lanes × m × n elements")
+}
+
+/// C = A·B into `c` (m × n, row-major, every element written): A's elements broadcast from any
+/// strides, B's rows in place where their elements are contiguous, else from a contiguous copy.
+/// A product of fewer than 8 columns whose A has contiguous columns (a weight gradient xᵀ·∂z of
+/// a narrow head) is computed as Cᵀ = Bᵀ·Aᵀ, whose rows are A's columns: the same products of
+/// the same pairs, summed in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
+    let ((m, k), n) = (a.dim(), b.dim().1);
+    let (sa, sb) = (a.strides(), b.strides());
+    if n < 8 && m >= 8 && sa[0] == 1 {
+        // Cᵀ [n × m] = Bᵀ·Aᵀ: Aᵀ's row k is A's column k, in place.
+        let mut t = std::mem::take(&mut scratch.transposed);
+        t.clear();
+        t.reserve(n * m);
+        let bt = Matrix {
+            ptr: b.as_ptr(),
+            rs: sb[1],
+            cs: sb[0],
+        };
+        let at = Matrix {
+            ptr: a.as_ptr(),
+            rs: sa[1],
+            cs: 1,
+        };
+        gemm((n, k, m), bt, at, t.as_mut_ptr(), m, scratch);
+        t.set_len(n * m);
+        for i in 0..m {
+            for j in 0..n {
+                *c.add(i * n + j) = t[j * m + i];
+            }
+        }
+        scratch.transposed = t;
+        return;
+    }
+    let a = Matrix {
+        ptr: a.as_ptr(),
+        rs: sa[0],
+        cs: sa[1],
+    };
+    let b = Matrix {
+        ptr: b.as_ptr(),
+        rs: sb[0],
+        cs: sb[1],
+    };
+    gemm((m, k, n), a, b, c, n, scratch);
+}
+
+/// Buffers that outlive one product: B's rows made contiguous (and its last columns padded to
+/// 8), and a narrow product's Cᵀ.
+#[derive(Default)]
+struct Scratch {
+    b: Vec<f32>,
+    tail: Vec<f32>,
+    transposed: Vec<f32>,
+}
+
+/// A matrix's first element and its row and column strides, in elements.
+#[derive(Clone, Copy)]
+struct Matrix {
+    ptr: *const f32,
+    rs: isize,
+    cs: isize,
+}
+
+impl Matrix {
+    /// Element (i, j).
+    unsafe fn at(self, i: usize, j: usize) -> *const f32 {
+        self.ptr.offset(i as isize * self.rs + j as isize * self.cs)
+    }
+}
+
+/// Columns j0..j0 + w (w ≤ 8) of B's k rows into `out`, 8 floats a row, zeros after w.
+unsafe fn pad(b: Matrix, k: usize, j0: usize, w: usize, out: &mut Vec<f32>) {
+    out.clear();
+    out.reserve(k * 8);
+    let dst = out.as_mut_ptr();
+    for kk in 0..k {
+        for j in 0..8 {
+            *dst.add(kk * 8 + j) = if j < w { *b.at(kk, j0 + j) } else { 0.0 };
+        }
+    }
+    out.set_len(k * 8);
+}
+
+/// B's k × n elements into `out`, rows contiguous: read along B's smaller stride.
+unsafe fn contiguous(b: Matrix, k: usize, n: usize, out: &mut Vec<f32>) {
+    out.clear();
+    out.reserve(k * n);
+    let dst = out.as_mut_ptr();
+    if b.cs.unsigned_abs() <= b.rs.unsigned_abs() {
+        for kk in 0..k {
+            for j in 0..n {
+                *dst.add(kk * n + j) = *b.at(kk, j);
+            }
+        }
+    } else {
+        for j in 0..n {
+            for kk in 0..k {
+                *dst.add(kk * n + j) = *b.at(kk, j);
+            }
+        }
+    }
+    out.set_len(k * n);
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+unsafe fn tiles(_: ArrayView2<'_, f32>, _: ArrayView2<'_, f32>, _: *mut f32, _: &mut Scratch) {
+    unreachable!("mirrors_matrixmultiply is false off x86_64")
+}
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::{
+    __m256, __m256i, _mm256_add_ps, _mm256_broadcast_ss, _mm256_cmpgt_epi32, _mm256_fmadd_ps, _mm256_loadu_ps,
+    _mm256_maskload_ps, _mm256_maskstore_ps, _mm256_set1_epi32, _mm256_setr_epi32, _mm256_setzero_ps, _mm256_storeu_ps,
+};
+
+/// C [m × n, row stride ldc] = A·B, in blocks of [`KC`] along k as sgemm: the first stored, the
+/// others added. B's rows are read in place where contiguous (else from a copy), its last
+/// columns short of 8 from a padded copy.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn gemm((m, k, n): (usize, usize, usize), a: Matrix, b: Matrix, c: *mut f32, ldc: usize, scratch: &mut Scratch) {
+    let mut copy = std::mem::take(&mut scratch.b);
+    let b = if b.cs == 1 {
+        b
+    } else {
+        contiguous(b, k, n, &mut copy);
+        Matrix {
+            ptr: copy.as_ptr(),
+            rs: n as isize,
+            cs: 1,
+        }
+    };
+    let mut tail = std::mem::take(&mut scratch.tail);
+    let (full, w_tail) = (n / 8 * 8, n % 8);
+    let mask = mask(w_tail);
+    // Within the first block, in runs of KB terms: each element's chain goes on from the value
+    // the run before stored in C (a store and a load change no bits), so that a run's B rows
+    // and A columns stay in L1.
+    let mut k0 = 0;
+    while k0 < k {
+        let block_end = if k0 < KC { KC.min(k) } else { (k0 + KC).min(k) };
+        let kc = if k0 < KC {
+            KB.min(block_end - k0)
+        } else {
+            block_end - k0
+        };
+        let start = if k0 == 0 {
+            Start::Zero
+        } else if k0 < KC {
+            Start::Go
+        } else {
+            Start::Block
+        };
+        if w_tail != 0 {
+            pad(Matrix { ptr: b.at(k0, 0), ..b }, kc, full, w_tail, &mut tail);
+        }
+        let panel = |b: *const f32, rsb: isize, j: usize| Panel {
+            kc,
+            a: Matrix { ptr: a.at(0, k0), ..a },
+            b,
+            rsb,
+            c: c.add(j),
+            ldc,
+            start,
+            mask,
+        };
+        let mut j = 0;
+        while j + 16 <= full {
+            rows::<2, false>(m, &panel(b.at(k0, j), b.rs, j));
+            j += 16;
+        }
+        if j < full {
+            rows::<1, false>(m, &panel(b.at(k0, j), b.rs, j));
+        }
+        if w_tail != 0 {
+            rows::<1, true>(m, &panel(tail.as_ptr(), 8, full));
+        }
+        k0 += kc;
+    }
+    scratch.b = copy;
+    scratch.tail = tail;
+}
+
+/// The first `w` of 8 lanes (w in 1..8), as a mask of maskload and maskstore.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn mask(w: usize) -> __m256i {
+    _mm256_cmpgt_epi32(_mm256_set1_epi32(w as i32), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7))
+}
+
+/// One column panel of C: 1 or 2 vectors of 8 columns over kc terms, for all rows; a masked
+/// panel stores only its first columns (its B is padded to 8).
+#[cfg(target_arch = "x86_64")]
+struct Panel {
+    kc: usize,
+    a: Matrix,
+    b: *const f32,
+    rsb: isize,
+    c: *mut f32,
+    ldc: usize,
+    start: Start,
+    mask: __m256i,
+}
+
+/// The panel's rows in tiles of `R` rows (6 for two vectors, 8 for one: enough independent
+/// chains to keep both FMA units busy), and the remainder in one smaller tile.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn rows<const V: usize, const MASKED: bool>(m: usize, p: &Panel) {
+    const fn tile_rows(v: usize) -> usize {
+        if v == 2 {
+            6
+        } else {
+            8
+        }
+    }
+    let r_max = tile_rows(V);
+    let mut i = 0;
+    while i < m {
+        let r = r_max.min(m - i);
+        let a = p.a.at(i, 0);
+        let c = p.c.add(i * p.ldc);
+        match r {
+            1 => tile::<1, V, MASKED>(p, a, c),
+            2 => tile::<2, V, MASKED>(p, a, c),
+            3 => tile::<3, V, MASKED>(p, a, c),
+            4 => tile::<4, V, MASKED>(p, a, c),
+            5 => tile::<5, V, MASKED>(p, a, c),
+            6 => tile::<6, V, MASKED>(p, a, c),
+            7 => tile::<7, V, MASKED>(p, a, c),
+            _ => tile::<8, V, MASKED>(p, a, c),
+        }
+        i += r;
+    }
+}
+
+/// R rows × V vectors of C: each element's chain of fused multiply-adds in k order over the
+/// panel's terms, from +0 or going on from C, stored or added to C ([`Start`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn tile<const R: usize, const V: usize, const MASKED: bool>(p: &Panel, a: *const f32, c: *mut f32) {
+    let mut acc = [[_mm256_setzero_ps(); V]; R];
+    if p.start == Start::Go {
+        for (r, acc) in acc.iter_mut().enumerate() {
+            for (v, acc) in acc.iter_mut().enumerate() {
+                let ptr = c.add(r * p.ldc + 8 * v);
+                *acc = if MASKED && v == V - 1 {
+                    _mm256_maskload_ps(ptr, p.mask)
+                } else {
+                    _mm256_loadu_ps(ptr)
+                };
+            }
+        }
+    }
+    let (mut a, mut b) = (a, p.b);
+    for _ in 0..p.kc {
+        let mut bv: [__m256; V] = [_mm256_setzero_ps(); V];
+        for (v, bv) in bv.iter_mut().enumerate() {
+            *bv = _mm256_loadu_ps(b.add(8 * v));
+        }
+        for (r, acc) in acc.iter_mut().enumerate() {
+            let av = _mm256_broadcast_ss(&*a.offset(r as isize * p.a.rs));
+            for (acc, &bv) in acc.iter_mut().zip(&bv) {
+                *acc = _mm256_fmadd_ps(av, bv, *acc);
+            }
+        }
+        a = a.offset(p.a.cs);
+        b = b.offset(p.rsb);
+    }
+    for (r, acc) in acc.iter().enumerate() {
+        for (v, &acc) in acc.iter().enumerate() {
+            let ptr = c.add(r * p.ldc + 8 * v);
+            let masked = MASKED && v == V - 1;
+            let value = if p.start != Start::Block {
+                acc
+            } else if masked {
+                _mm256_add_ps(_mm256_maskload_ps(ptr, p.mask), acc)
+            } else {
+                _mm256_add_ps(_mm256_loadu_ps(ptr), acc)
+            };
+            if masked {
+                _mm256_maskstore_ps(ptr, p.mask, value);
+            } else {
+                _mm256_storeu_ps(ptr, value);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::{s, Array};
+    use rand::{RngExt, SeedableRng};
+
+    fn random(rng: &mut rand::rngs::StdRng, shape: (usize, usize)) -> Array2<f32> {
+        Array::from_shape_fn(shape, |_| {
+            // Mixed magnitudes and signs, exact zeros among them: sums that round differently
+            // in any other order.
+            let x: f32 = rng.random_range(-1.0..1.0);
+            if rng.random_range(0..10) == 0 {
+                0.0
+            } else {
+                x * 2f32.powi(rng.random_range(-6..6))
+            }
+        })
+    }
+
+    fn reference(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>) -> Array2<f32> {
+        let mut c = Array2::zeros((a.dim().0, b.dim().1));
+        general_mat_mul(1.0, &a, &b, 0.0, &mut c);
+        c
+    }
+
+    fn assert_bits(got: &Array2<f32>, want: &Array2<f32>, what: &str) {
+        assert_eq!(got.dim(), want.dim(), "{what}");
+        for (g, w) in got.iter().zip(want) {
+            assert_eq!(g.to_bits(), w.to_bits(), "{what}: {g:e} against {w:e}");
+        }
+    }
+
+    /// Every shape a layer gives (1 to 300 rows, 1 to 64 columns, sums of 1 to 600 terms,
+    /// across matrixmultiply's 256-term blocks) and every layout (A and B as stored or as
+    /// transposed views, B with stride-2 rows), bit for bit against `general_mat_mul`.
+    #[test]
+    fn products_equal_general_mat_mul_bit_for_bit() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        let sizes = [1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 24, 40, 64];
+        let sums = [1, 2, 4, 5, 64, 255, 256, 257, 600];
+        for &m in sizes.iter().chain(&[256, 300]) {
+            for &n in &sizes {
+                for &k in &sums {
+                    if m * n * k > 3_000_000 {
+                        continue;
+                    }
+                    let (a, at) = (random(&mut rng, (m, k)), random(&mut rng, (k, m)));
+                    let (b, bt) = (random(&mut rng, (k, n)), random(&mut rng, (n, k)));
+                    let wide = random(&mut rng, (k, 2 * n));
+                    let b_strided = wide.slice(s![.., ..;2]);
+                    for (a, an) in [(a.view(), "A"), (at.t(), "Aᵀ")] {
+                        for (b, bn) in [(b.view(), "B"), (bt.t(), "Bᵀ"), (b_strided, "B strided")] {
+                            let what = format!("{m} × {k} · {k} × {n}, {an}, {bn}");
+                            assert_bits(&product(a, b), &reference(a, b), &what);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Lanes are each their own product, whatever their layout.
+    #[test]
+    fn lanes_are_each_their_own_product() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(12);
+        let (lanes, m, k, n) = (3, 40, 64, 2);
+        let a = Array3::from_shape_fn((lanes, k, m), |_| rng.random_range(-1.0f32..1.0));
+        let b = Array3::from_shape_fn((lanes, k, n), |_| rng.random_range(-1.0f32..1.0));
+        let a = a.permuted_axes([0, 2, 1]);
+        let c = products(a.view(), b.view());
+        for l in 0..lanes {
+            let want = reference(a.index_axis(Axis(0), l), b.index_axis(Axis(0), l));
+            assert_bits(&c.index_axis(Axis(0), l).to_owned(), &want, &format!("lane {l}"));
+        }
+    }
+}
