@@ -28,8 +28,8 @@
 // burn-ndarray, pgrad's default backend, is deprecated in Burn 0.22 and still its CPU reference.
 #![allow(deprecated)]
 
+use super::biased_tanh_once;
 use super::gemm::products;
-use super::tanh_and_slope;
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
 use burn::backend::autodiff::grads::Gradients;
@@ -70,29 +70,34 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
     let by_product = by_product(rows);
 
     let mut z = products(xv, wv);
-    // 1·b is b + 0 (a −0 becomes +0); Burn's linear and the broadcast add b itself.
-    for (mut z, b) in z.outer_iter_mut().zip(bv.outer_iter()) {
-        if by_product {
-            z += &b.mapv(|b| b + 0.0);
-        } else {
-            z += &b;
-        }
-    }
-    let (y, slope) = if tanh {
-        let zs = z.as_slice().expect("a fresh array is contiguous");
-        let (mut t, mut s) = (vec![0.0f32; zs.len()], vec![0.0f32; zs.len()]);
-        tanh_and_slope(zs, &mut t, &mut s);
-        // tanh_once's value: z − z is +0, or NaN where z is not finite, which then stays NaN.
-        #[allow(clippy::eq_op)]
-        for ((t, &s), &z) in t.iter_mut().zip(&s).zip(zs) {
-            *t += (z - z) * s;
+    let slope = {
+        let mut slope = tanh.then(|| vec![0.0f32; z.len()]);
+        let size = rows * d_out;
+        let zs = z.as_slice_mut().expect("a fresh array is contiguous");
+        for (l, b) in bv.outer_iter().enumerate() {
+            // 1·b is b + 0 (a −0 becomes +0); Burn's linear and the broadcast add b itself.
+            let b: Vec<f32> = if by_product {
+                b.iter().map(|b| b + 0.0).collect()
+            } else {
+                b.to_vec()
+            };
+            let z = &mut zs[l * size..(l + 1) * size];
+            match &mut slope {
+                Some(s) => biased_tanh_once(z, &b, &mut s[l * size..(l + 1) * size]),
+                None if d_out > 0 => {
+                    for z in z.chunks_mut(d_out) {
+                        for (z, &b) in z.iter_mut().zip(&b) {
+                            *z += b;
+                        }
+                    }
+                }
+                None => {}
+            }
         }
         let shape = z.raw_dim();
-        let array = |v: Vec<f32>| Array3::from_shape_vec(shape, v).expect("the layer's shape");
-        (array(t), Some(array(s)))
-    } else {
-        (z, None)
+        slope.map(|s| Array3::from_shape_vec(shape, s).expect("the layer's shape"))
     };
+    let y = z;
 
     let (x_tracked, w_tracked) = (x.is_tracked(), w.is_tracked());
     let output = primitive(y, D);

@@ -262,6 +262,11 @@ unsafe fn gemm((m, k, n): (usize, usize, usize), a: Matrix, b: Matrix, c: *mut f
             mask,
         };
         let mut j = 0;
+        // One or two rows (a bias gradient 1ᵀ·∂z): four vectors a tile, for 4 to 8 chains.
+        while m <= 2 && j + 32 <= full {
+            rows::<4, false>(m, &panel(b.at(k0, j), b.rs, j));
+            j += 32;
+        }
         while j + 16 <= full {
             rows::<2, false>(m, &panel(b.at(k0, j), b.rs, j));
             j += 16;
@@ -285,7 +290,7 @@ unsafe fn mask(w: usize) -> __m256i {
     _mm256_cmpgt_epi32(_mm256_set1_epi32(w as i32), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7))
 }
 
-/// One column panel of C: 1 or 2 vectors of 8 columns over kc terms, for all rows; a masked
+/// One column panel of C: 1, 2 or 4 vectors of 8 columns over kc terms, for all rows; a masked
 /// panel stores only its first columns (its B is padded to 8).
 #[cfg(target_arch = "x86_64")]
 struct Panel {
@@ -299,16 +304,16 @@ struct Panel {
     mask: __m256i,
 }
 
-/// The panel's rows in tiles of `R` rows (6 for two vectors, 8 for one: enough independent
-/// chains to keep both FMA units busy), and the remainder in one smaller tile.
+/// The panel's rows in tiles of `R` rows (8 for one vector, 6 for two, 2 for four: enough
+/// independent chains to keep both FMA units busy), and the remainder in one smaller tile.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn rows<const V: usize, const MASKED: bool>(m: usize, p: &Panel) {
     const fn tile_rows(v: usize) -> usize {
-        if v == 2 {
-            6
-        } else {
-            8
+        match v {
+            1 => 8,
+            2 => 6,
+            _ => 2,
         }
     }
     let r_max = tile_rows(V);

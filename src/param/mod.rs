@@ -27,7 +27,7 @@ pub use mlp::{serialize_written, tanh_once, Activation, Head, Hidden, Mlp, MlpSp
 pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, Distribution, LogStd, ModelSpec, PolicySpec, ValueSpec, LN_SIGMA_OUTPUT};
-pub use tanh::{host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
+pub use tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
 
 use burn::module::{Module, Param};
 use burn::prelude::*;

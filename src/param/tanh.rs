@@ -36,6 +36,54 @@ pub fn tanh_and_slope(x: &[f32], y: &mut [f32], slope: &mut [f32]) {
     }
 }
 
+/// A tanh layer's values in place, as the layer without a fused node forms them (z + b, then
+/// `tanh_once`): each row of `z` (rows of `bias.len()` elements) gets the bias added, then with
+/// t = tanh z (burn-ndarray's) the slope s = 1 − t² goes into `slope` and z becomes
+/// t + (z − z)·s. A row at a time, in chunks that stay in L1 from one step to the next (as
+/// separate passes over the layer, the bias and the last step cost more than the tanh's first
+/// pass).
+pub fn biased_tanh_once(z: &mut [f32], bias: &[f32], slope: &mut [f32]) {
+    debug_assert_eq!(z.len(), slope.len());
+    if bias.is_empty() {
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features it is compiled for were just detected.
+            return unsafe { biased_avx2(z, bias, slope) };
+        }
+    }
+    biased_plain::<false>(z, bias, slope)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn biased_avx2(z: &mut [f32], bias: &[f32], slope: &mut [f32]) {
+    biased_plain::<true>(z, bias, slope)
+}
+
+#[inline(always)]
+fn biased_plain<const FMA: bool>(z: &mut [f32], bias: &[f32], slope: &mut [f32]) {
+    let mut t = [0.0f32; CHUNK];
+    for (z, slope) in z.chunks_mut(bias.len()).zip(slope.chunks_mut(bias.len())) {
+        let pieces = z.chunks_mut(CHUNK).zip(slope.chunks_mut(CHUNK)).zip(bias.chunks(CHUNK));
+        for ((z, slope), bias) in pieces {
+            for (z, &b) in z.iter_mut().zip(bias) {
+                *z += b;
+            }
+            let t = &mut t[..z.len()];
+            into_plain::<FMA, false>(z, t);
+            // z − z is +0, or NaN where z is not finite, which then stays NaN.
+            #[allow(clippy::eq_op)]
+            for ((z, s), &t) in z.iter_mut().zip(slope.iter_mut()).zip(t.iter()) {
+                *s = 1.0 - t * t;
+                *z = t + (*z - *z) * *s;
+            }
+        }
+    }
+}
+
 /// y = tanh x as burn-ndarray computes it ([`libm_tanh`]), element by element.
 pub fn tanh_into(x: &[f32], y: &mut [f32]) {
     into::<false>(x, y)
@@ -281,6 +329,38 @@ mod tests {
         }
         assert!(doubtful < xs.len() / 10_000, "{doubtful} of {} sent to libm", xs.len());
         assert!(libm_tanh(f32::NAN).is_nan());
+    }
+
+    /// A tanh layer in place, row by row and chunk by chunk, equals its steps one pass each
+    /// (the bias added, burn-ndarray's tanh and its slope, t + (z − z)·s), for rows shorter and
+    /// longer than a chunk, with ±0, ±∞ and NaN among the values and the biases.
+    #[test]
+    fn the_biased_tanh_in_place_equals_its_steps() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(6);
+        for width in [1, 5, 16, 63, 64, 65, 100, 130] {
+            for rows in [1, 3, 40] {
+                let mut z: Vec<f32> = (0..rows * width).map(|_| rng.random_range(-12.0f32..12.0)).collect();
+                let mut bias: Vec<f32> = (0..width).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+                let specials = [0.0, -0.0, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 1e-40];
+                for (i, &v) in specials.iter().enumerate() {
+                    let at = (i * 7) % z.len();
+                    z[at] = v;
+                }
+                bias[0] = if width % 2 == 0 { -0.0 } else { f32::NAN };
+                let mut biased: Vec<f32> = z.iter().enumerate().map(|(i, &z)| z + bias[i % width]).collect();
+                let (mut t, mut want_slope) = (vec![0.0; z.len()], vec![0.0; z.len()]);
+                tanh_and_slope(&biased, &mut t, &mut want_slope);
+                #[allow(clippy::eq_op)]
+                for ((b, &t), &s) in biased.iter_mut().zip(&t).zip(&want_slope) {
+                    *b = t + (*b - *b) * s;
+                }
+                let mut slope = vec![0.0; z.len()];
+                biased_tanh_once(&mut z, &bias, &mut slope);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&z), bits(&biased), "values, {rows} rows of {width}");
+                assert_eq!(bits(&slope), bits(&want_slope), "slopes, {rows} rows of {width}");
+            }
+        }
     }
 
     /// The vectorised host tanh is [`host_tanh`] bit for bit on [`inputs`], by the slice path
