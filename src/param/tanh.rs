@@ -207,11 +207,12 @@ fn near_midpoint(t: f64) -> bool {
     const LOW: u64 = (1 << 29) - 1;
     const HALF: i64 = 1 << 28;
     const SLACK: i64 = (2.0 * ERROR * 4_503_599_627_370_496.0) as i64 + 1;
-    let bits = t.to_bits();
-    let low = (bits & LOW) as i64;
     let a = t.abs();
     let tiny = a < 2.0 * f32::MIN_POSITIVE as f64 && a != 0.0;
-    ((low - HALF).abs() < SLACK) | tiny | t.is_nan()
+    // |low − HALF| < SLACK as one window of the low bits moved down by HALF − SLACK + 1: no
+    // 64-bit abs, which AVX2 lacks (the same answer on all 2²⁹ low bits).
+    let moved = (t.to_bits() as i64).wrapping_sub(HALF - SLACK + 1) & LOW as i64;
+    (moved < 2 * SLACK - 1) | tiny | t.is_nan()
 }
 
 /// tanh x in f64 within 2e-15 relative for |x| < 10, branch-free: E/(E + 2) with E = e^{2a} − 1
