@@ -103,8 +103,34 @@ pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3
 unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
     let ((m, k), n) = (a.dim(), b.dim().1);
     let (sa, sb) = (a.strides(), b.strides());
-    if n < 8 && m >= 8 && sa[0] == 1 {
-        // Cᵀ [n × m] = Bᵀ·Aᵀ: Aᵀ's row k is A's column k, in place.
+    if n < 8 && m >= 8 && (sa[0] == 1 || sa[1] == 1) {
+        // Cᵀ [n × m] = Bᵀ·Aᵀ, whose rows are A's columns: in place where A's columns are
+        // contiguous (a weight gradient xᵀ·∂z), else from A transposed (a narrow head's x·W,
+        // where one broadcast a multiply-add would halve the rate).
+        let mut a_t = std::mem::take(&mut scratch.a);
+        let at = if sa[0] == 1 {
+            Matrix {
+                ptr: a.as_ptr(),
+                rs: sa[1],
+                cs: 1,
+            }
+        } else {
+            let rs = transpose(
+                Matrix {
+                    ptr: a.as_ptr(),
+                    rs: sa[0],
+                    cs: 1,
+                },
+                m,
+                k,
+                &mut a_t,
+            );
+            Matrix {
+                ptr: a_t.as_ptr(),
+                rs,
+                cs: 1,
+            }
+        };
         let mut t = std::mem::take(&mut scratch.transposed);
         t.clear();
         t.reserve(n * m);
@@ -112,11 +138,6 @@ unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scr
             ptr: b.as_ptr(),
             rs: sb[1],
             cs: sb[0],
-        };
-        let at = Matrix {
-            ptr: a.as_ptr(),
-            rs: sa[1],
-            cs: 1,
         };
         gemm((n, k, m), bt, at, t.as_mut_ptr(), m, scratch);
         t.set_len(n * m);
@@ -126,6 +147,7 @@ unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scr
             }
         }
         scratch.transposed = t;
+        scratch.a = a_t;
         return;
     }
     let a = Matrix {
@@ -141,10 +163,11 @@ unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scr
     gemm((m, k, n), a, b, c, n, scratch);
 }
 
-/// Buffers that outlive one product: B's rows made contiguous (and its last columns padded to
-/// 8), and a narrow product's Cᵀ.
+/// Buffers that outlive one product: A transposed, B's rows made contiguous (and its last
+/// columns padded to 8), and a narrow product's Cᵀ.
 #[derive(Default)]
 struct Scratch {
+    a: Vec<f32>,
     b: Vec<f32>,
     tail: Vec<f32>,
     transposed: Vec<f32>,
@@ -199,6 +222,71 @@ unsafe fn contiguous(b: Matrix, k: usize, n: usize, out: &mut Vec<f32>) {
     out.set_len(k * n);
 }
 
+/// A [m × k, rows contiguous] transposed into `out`, k rows of m floats each, by 8 × 8 blocks of
+/// AVX shuffles (the edges element by element); its row stride, returned, is m + 16, so that a
+/// block's eight stores do not fall in the same few L1 sets (at a stride of 1 KB they did: half
+/// the speed).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn transpose(a: Matrix, m: usize, k: usize, out: &mut Vec<f32>) -> isize {
+    let ld = m + 16;
+    out.clear();
+    out.reserve(ld * k);
+    let dst = out.as_mut_ptr();
+    let (m8, k8) = (m / 8 * 8, k / 8 * 8);
+    for i0 in (0..m8).step_by(8) {
+        for k0 in (0..k8).step_by(8) {
+            let mut r = [_mm256_setzero_ps(); 8];
+            for (i, r) in r.iter_mut().enumerate() {
+                *r = _mm256_loadu_ps(a.at(i0 + i, k0));
+            }
+            let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+            let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+            let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+            let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+            let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+            let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+            let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+            let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+            let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+            let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+            let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+            let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+            let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+            let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+            let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+            let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+            let columns = [
+                _mm256_permute2f128_ps::<0x20>(u0, u4),
+                _mm256_permute2f128_ps::<0x20>(u1, u5),
+                _mm256_permute2f128_ps::<0x20>(u2, u6),
+                _mm256_permute2f128_ps::<0x20>(u3, u7),
+                _mm256_permute2f128_ps::<0x31>(u0, u4),
+                _mm256_permute2f128_ps::<0x31>(u1, u5),
+                _mm256_permute2f128_ps::<0x31>(u2, u6),
+                _mm256_permute2f128_ps::<0x31>(u3, u7),
+            ];
+            for (j, column) in columns.into_iter().enumerate() {
+                _mm256_storeu_ps(dst.add((k0 + j) * ld + i0), column);
+            }
+        }
+    }
+    for i in 0..m {
+        let from = if i < m8 { k8 } else { 0 };
+        for kk in from..k {
+            *dst.add(kk * ld + i) = *a.at(i, kk);
+        }
+    }
+    // The 16 floats after each row's m are never read, but zeros, so every float is written.
+    for kk in 0..k {
+        for p in m..ld {
+            *dst.add(kk * ld + p) = 0.0;
+        }
+    }
+    out.set_len(ld * k);
+    ld as isize
+}
+
 #[cfg(not(target_arch = "x86_64"))]
 unsafe fn tiles(_: ArrayView2<'_, f32>, _: ArrayView2<'_, f32>, _: *mut f32, _: &mut Scratch) {
     unreachable!("mirrors_matrixmultiply is false off x86_64")
@@ -207,7 +295,8 @@ unsafe fn tiles(_: ArrayView2<'_, f32>, _: ArrayView2<'_, f32>, _: *mut f32, _: 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::{
     __m256, __m256i, _mm256_add_ps, _mm256_broadcast_ss, _mm256_cmpgt_epi32, _mm256_fmadd_ps, _mm256_loadu_ps,
-    _mm256_maskload_ps, _mm256_maskstore_ps, _mm256_set1_epi32, _mm256_setr_epi32, _mm256_setzero_ps, _mm256_storeu_ps,
+    _mm256_maskload_ps, _mm256_maskstore_ps, _mm256_permute2f128_ps, _mm256_set1_epi32, _mm256_setr_epi32,
+    _mm256_setzero_ps, _mm256_shuffle_ps, _mm256_storeu_ps, _mm256_unpackhi_ps, _mm256_unpacklo_ps,
 };
 
 /// C [m × n, row stride ldc] = A·B, in blocks of [`KC`] along k as sgemm: the first stored, the
