@@ -84,14 +84,7 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
             let z = &mut zs[l * size..(l + 1) * size];
             match &mut slope {
                 Some(s) => biased_tanh_once(z, &b, &mut s[l * size..(l + 1) * size]),
-                None if d_out > 0 => {
-                    for z in z.chunks_mut(d_out) {
-                        for (z, &b) in z.iter_mut().zip(&b) {
-                            *z += b;
-                        }
-                    }
-                }
-                None => {}
+                None => add_to_rows(z, &b),
             }
         }
         let shape = z.raw_dim();
@@ -176,6 +169,18 @@ impl Backward<NdArray, 3> for Dense {
             let w = lanes(state.w.as_ref().expect("kept for a tracked input")).expect("f32");
             let dx = products(dz3.view(), w.permuted_axes([0, 2, 1]));
             grads.register::<NdArray>(node.id, primitive(dx, rank));
+        }
+    }
+}
+
+/// `b` added to each row of `z` (rows of `b.len()` elements).
+fn add_to_rows(z: &mut [f32], b: &[f32]) {
+    if b.is_empty() {
+        return;
+    }
+    for row in z.chunks_mut(b.len()) {
+        for (z, &b) in row.iter_mut().zip(b) {
+            *z += b;
         }
     }
 }

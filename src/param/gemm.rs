@@ -7,9 +7,10 @@
 //! FMA/AVX2 kernel); the first block is stored, later ones are added to C. It first packs A and
 //! B into panels of 8 rows and 8 columns, and computes whole 8 × 8 tiles: the dense layers' 2- and
 //! 1-column heads fill a quarter and an eighth of them, and packing is a tenth of a PPO run.
-//! Here the same chain of fused multiply-adds is taken for each element, by tiles of up to 6 rows
-//! × 16 columns (8 rows × 8 for narrower products), A's elements broadcast from where they are
-//! and B's rows loaded in place. So the products are the same f32s bit for bit (tested against
+//! Here the same chain of fused multiply-adds is taken for each element, by tiles of 6 rows × 16
+//! columns (8 × 8 for narrower products, 2 × 32 for one or two rows), A's elements broadcast
+//! from where they are and B's rows loaded in place; a product of fewer than 8 columns is
+//! computed transposed. So the products are the same f32s bit for bit (tested against
 //! `general_mat_mul` on every shape and layout the learners give it), where matrixmultiply
 //! itself would run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
 
