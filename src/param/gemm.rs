@@ -14,14 +14,11 @@
 //! `general_mat_mul` on every shape and layout the learners give it), where matrixmultiply
 //! itself would run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
 
+use super::product::{fused_kernel, KC};
 use ndarray::linalg::general_mat_mul;
 #[cfg(test)]
 use ndarray::{Array2, Axis};
 use ndarray::{Array3, ArrayView2, ArrayView3};
-use std::sync::OnceLock;
-
-/// matrixmultiply's sgemm block length along the summed axis (its `S_KC`).
-const KC: usize = 256;
 
 /// The run of terms each tile takes at a time within the first block.
 const KB: usize = 64;
@@ -35,26 +32,6 @@ enum Start {
     Go,
     /// From +0, added to C: a later block of [`KC`] terms.
     Block,
-}
-
-/// Whether matrixmultiply runs its FMA/AVX2 kernel on this CPU (the same feature tests as its
-/// dispatch; its test switch `MMTEST_FEATURE`, which forces another kernel, leaves the products
-/// to it), so that the tiles here give its bits.
-pub(crate) fn mirrors_matrixmultiply() -> bool {
-    static FUSED: OnceLock<bool> = OnceLock::new();
-    *FUSED.get_or_init(|| {
-        if std::env::var_os("MMTEST_FEATURE").is_some() {
-            return false;
-        }
-        #[cfg(target_arch = "x86_64")]
-        {
-            std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2")
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
-    })
 }
 
 /// C = A·B, a fresh array in standard layout.
@@ -74,7 +51,7 @@ pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3
         (lanes, k),
         "products of shapes that do not go together"
     );
-    if !mirrors_matrixmultiply() || m == 0 || k == 0 || n == 0 {
+    if !fused_kernel() || m == 0 || k == 0 || n == 0 {
         let mut c = Array3::<f32>::zeros((lanes, m, n));
         for (mut c, (a, b)) in c.outer_iter_mut().zip(a.outer_iter().zip(b.outer_iter())) {
             general_mat_mul(1.0, &a, &b, 0.0, &mut c);
@@ -96,36 +73,23 @@ pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3
 
 /// C = A·B into `c` (m × n, row-major, every element written): A's elements broadcast from any
 /// strides, B's rows in place where their elements are contiguous, else from a contiguous copy.
-/// A product of fewer than 8 columns whose A has contiguous columns (a weight gradient xᵀ·∂z of
-/// a narrow head) is computed as Cᵀ = Bᵀ·Aᵀ, whose rows are A's columns: the same products of
-/// the same pairs, summed in the same order.
+/// A product of fewer than 8 columns is computed as Cᵀ = Bᵀ·Aᵀ, whose rows are A's columns (in
+/// place where they are contiguous, else from A transposed): the same products of the same
+/// pairs, summed in the same order.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
     let ((m, k), n) = (a.dim(), b.dim().1);
-    let (sa, sb) = (a.strides(), b.strides());
-    if n < 8 && m >= 8 && (sa[0] == 1 || sa[1] == 1) {
+    let (a, b) = (Matrix::of(&a), Matrix::of(&b));
+    if n < 8 && m >= 8 && (a.rs == 1 || a.cs == 1) {
         // Cᵀ [n × m] = Bᵀ·Aᵀ, whose rows are A's columns: in place where A's columns are
         // contiguous (a weight gradient xᵀ·∂z), else from A transposed (a narrow head's x·W,
         // where one broadcast a multiply-add would halve the rate).
         let mut a_t = std::mem::take(&mut scratch.a);
-        let at = if sa[0] == 1 {
-            Matrix {
-                ptr: a.as_ptr(),
-                rs: sa[1],
-                cs: 1,
-            }
+        let at = if a.rs == 1 {
+            a.t()
         } else {
-            let rs = transpose(
-                Matrix {
-                    ptr: a.as_ptr(),
-                    rs: sa[0],
-                    cs: 1,
-                },
-                m,
-                k,
-                &mut a_t,
-            );
+            let rs = transpose(a, m, k, &mut a_t);
             Matrix {
                 ptr: a_t.as_ptr(),
                 rs,
@@ -135,12 +99,7 @@ unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scr
         let mut t = std::mem::take(&mut scratch.transposed);
         t.clear();
         t.reserve(n * m);
-        let bt = Matrix {
-            ptr: b.as_ptr(),
-            rs: sb[1],
-            cs: sb[0],
-        };
-        gemm((n, k, m), bt, at, t.as_mut_ptr(), m, scratch);
+        gemm((n, k, m), b.t(), at, t.as_mut_ptr(), m, scratch);
         t.set_len(n * m);
         for i in 0..m {
             for j in 0..n {
@@ -151,16 +110,6 @@ unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scr
         scratch.a = a_t;
         return;
     }
-    let a = Matrix {
-        ptr: a.as_ptr(),
-        rs: sa[0],
-        cs: sa[1],
-    };
-    let b = Matrix {
-        ptr: b.as_ptr(),
-        rs: sb[0],
-        cs: sb[1],
-    };
     gemm((m, k, n), a, b, c, n, scratch);
 }
 
@@ -183,6 +132,24 @@ struct Matrix {
 }
 
 impl Matrix {
+    fn of(v: &ArrayView2<'_, f32>) -> Matrix {
+        let s = v.strides();
+        Matrix {
+            ptr: v.as_ptr(),
+            rs: s[0],
+            cs: s[1],
+        }
+    }
+
+    /// The transposed view: rows and columns swapped.
+    fn t(self) -> Matrix {
+        Matrix {
+            rs: self.cs,
+            cs: self.rs,
+            ..self
+        }
+    }
+
     /// Element (i, j).
     unsafe fn at(self, i: usize, j: usize) -> *const f32 {
         self.ptr.offset(i as isize * self.rs + j as isize * self.cs)
@@ -290,7 +257,7 @@ unsafe fn transpose(a: Matrix, m: usize, k: usize, out: &mut Vec<f32>) -> isize 
 
 #[cfg(not(target_arch = "x86_64"))]
 unsafe fn tiles(_: ArrayView2<'_, f32>, _: ArrayView2<'_, f32>, _: *mut f32, _: &mut Scratch) {
-    unreachable!("mirrors_matrixmultiply is false off x86_64")
+    unreachable!("fused_kernel is false off x86_64")
 }
 
 #[cfg(target_arch = "x86_64")]

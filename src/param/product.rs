@@ -15,7 +15,7 @@
 use burn::prelude::Device;
 
 /// matrixmultiply's sgemm block length along the summed axis (its `S_KC`).
-const KC: usize = 256;
+pub(super) const KC: usize = 256;
 
 /// How one element of a product is accumulated, as this CPU's matmul kernel does it. Only
 /// [`ProductOrder::of`] makes one, after testing the CPU, so safe code cannot hold a fused order
@@ -31,6 +31,34 @@ enum Order {
     Unfused,
 }
 
+/// The order of matrixmultiply's sgemm kernel on this CPU, where it is one mirrored here (the
+/// same feature tests as its own dispatch; its test switch `MMTEST_FEATURE`, which forces one
+/// kernel, leaves the products to it). Tested once per process.
+fn cpu_kernel() -> Option<Order> {
+    static KERNEL: std::sync::OnceLock<Option<Order>> = std::sync::OnceLock::new();
+    *KERNEL.get_or_init(|| {
+        if std::env::var_os("MMTEST_FEATURE").is_some() {
+            return None;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+                return Some(Order::Fused);
+            }
+            if std::is_x86_feature_detected!("avx") {
+                return Some(Order::Unfused);
+            }
+        }
+        None
+    })
+}
+
+/// Whether matrixmultiply runs its FMA/AVX2 kernel on this CPU: each element one chain of
+/// fused multiply-adds per [`KC`] terms, which the dense layer's own tiles give bit for bit.
+pub(super) fn fused_kernel() -> bool {
+    cpu_kernel() == Some(Order::Fused)
+}
+
 impl ProductOrder {
     /// The order of the matmul on `device`, when it is burn-ndarray's on a CPU whose kernel is
     /// mirrored here (the same feature tests as matrixmultiply's own dispatch).
@@ -39,20 +67,7 @@ impl ProductOrder {
         if device.clone().without_autodiff() != Device::ndarray() {
             return None;
         }
-        // matrixmultiply's test switch that forces one kernel: leave its products to it.
-        if std::env::var_os("MMTEST_FEATURE").is_some() {
-            return None;
-        }
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
-                return Some(ProductOrder(Order::Fused));
-            }
-            if std::is_x86_feature_detected!("avx") {
-                return Some(ProductOrder(Order::Unfused));
-            }
-        }
-        None
+        cpu_kernel().map(ProductOrder)
     }
 
     /// Σ_i a[i·sa]·b[i·sb] for i < n, accumulated as sgemm does.
