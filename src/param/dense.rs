@@ -71,7 +71,8 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
 
     let mut z = products(xv, wv);
     let slope = {
-        let mut slope = tanh.then(|| vec![0.0f32; z.len()]);
+        let n = z.len();
+        let mut slope = tanh.then(|| Vec::<f32>::with_capacity(n));
         let size = rows * d_out;
         let zs = z.as_slice_mut().expect("a fresh array is contiguous");
         for (l, b) in bv.outer_iter().enumerate() {
@@ -83,12 +84,16 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
             };
             let z = &mut zs[l * size..(l + 1) * size];
             match &mut slope {
-                Some(s) => biased_tanh_once(z, &b, &mut s[l * size..(l + 1) * size]),
+                Some(s) => biased_tanh_once(z, &b, &mut s.spare_capacity_mut()[l * size..(l + 1) * size]),
                 None => add_to_rows(z, &b),
             }
         }
         let shape = z.raw_dim();
-        slope.map(|s| Array3::from_shape_vec(shape, s).expect("the layer's shape"))
+        slope.map(|mut s| {
+            // SAFETY: each lane's pass wrote its rows × d_out slopes: all n.
+            unsafe { s.set_len(n) };
+            Array3::from_shape_vec(shape, s).expect("the layer's shape")
+        })
     };
     let y = z;
 

@@ -12,6 +12,8 @@
 //! [`host_tanh`]'s f64 value, one `exp` and a division, is also within [`ERROR`] of tanh (4e-15
 //! at worst, where e^{2x} − 1 loses a factor 13 at x = 0.04), so the same check gives its bits.
 
+use std::mem::MaybeUninit;
+
 /// A bound on |t − tanh x|/|tanh x| for the fast value t, and on libm's and [`host_tanh`]'s own
 /// errors, with a wide margin: they are below 2e-15, 2e-15 and 4e-15.
 const ERROR: f64 = 1e-13;
@@ -38,11 +40,12 @@ pub fn tanh_and_slope(x: &[f32], y: &mut [f32], slope: &mut [f32]) {
 
 /// A tanh layer's values in place, as the layer without a fused node forms them (z + b, then
 /// `tanh_once`): each row of `z` (rows of `bias.len()` elements) gets the bias added, then with
-/// t = tanh z (burn-ndarray's) the slope s = 1 − t² goes into `slope` and z becomes
+/// t = tanh z (burn-ndarray's) the slope s = 1 − t² is written into `slope` (every element, so
+/// it may start uninitialised: a zeroed buffer cost a pass over the layer) and z becomes
 /// t + (z − z)·s. A row at a time, in chunks that stay in L1 from one step to the next (as
 /// separate passes over the layer, the bias and the last step cost more than the tanh's first
 /// pass).
-pub fn biased_tanh_once(z: &mut [f32], bias: &[f32], slope: &mut [f32]) {
+pub fn biased_tanh_once(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
     debug_assert_eq!(z.len(), slope.len());
     if bias.is_empty() {
         return;
@@ -59,12 +62,12 @@ pub fn biased_tanh_once(z: &mut [f32], bias: &[f32], slope: &mut [f32]) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn biased_avx2(z: &mut [f32], bias: &[f32], slope: &mut [f32]) {
+unsafe fn biased_avx2(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
     biased_plain::<true>(z, bias, slope)
 }
 
 #[inline(always)]
-fn biased_plain<const FMA: bool>(z: &mut [f32], bias: &[f32], slope: &mut [f32]) {
+fn biased_plain<const FMA: bool>(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
     let mut t = [0.0f32; CHUNK];
     for (z, slope) in z.chunks_mut(bias.len()).zip(slope.chunks_mut(bias.len())) {
         let pieces = z.chunks_mut(CHUNK).zip(slope.chunks_mut(CHUNK)).zip(bias.chunks(CHUNK));
@@ -77,8 +80,8 @@ fn biased_plain<const FMA: bool>(z: &mut [f32], bias: &[f32], slope: &mut [f32])
             // z − z is +0, or NaN where z is not finite, which then stays NaN.
             #[allow(clippy::eq_op)]
             for ((z, s), &t) in z.iter_mut().zip(slope.iter_mut()).zip(t.iter()) {
-                *s = 1.0 - t * t;
-                *z = t + (*z - *z) * *s;
+                let s = *s.write(1.0 - t * t);
+                *z = t + (*z - *z) * s;
             }
         }
     }
@@ -355,8 +358,11 @@ mod tests {
                 for ((b, &t), &s) in biased.iter_mut().zip(&t).zip(&want_slope) {
                     *b = t + (*b - *b) * s;
                 }
-                let mut slope = vec![0.0; z.len()];
-                biased_tanh_once(&mut z, &bias, &mut slope);
+                let n = z.len();
+                let mut slope = Vec::with_capacity(n);
+                biased_tanh_once(&mut z, &bias, &mut slope.spare_capacity_mut()[..n]);
+                // SAFETY: the pass writes every element of the slope.
+                unsafe { slope.set_len(n) };
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&z), bits(&biased), "values, {rows} rows of {width}");
                 assert_eq!(bits(&slope), bits(&want_slope), "slopes, {rows} rows of {width}");
