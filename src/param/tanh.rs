@@ -8,7 +8,8 @@
 //! to the same float, so the rounded value is returned; elsewhere (about 3 elements in 10⁶, each
 //! taking its chunk of 64 with it) libm itself is called. The result is libm's, rounded, for
 //! every input: tested on millions of values and at constructed midpoints, on both code paths,
-//! and compared on all 2³² floats (session 15: equal everywhere, NaN to NaN).
+//! and compared on all 2³² floats (session 15, and again in session 20 for today's
+//! [`expm1_of_2a`], by the slice path and the plain path: equal everywhere, NaN to NaN).
 //! [`host_tanh`]'s f64 value, one `exp` and a division, is also within [`ERROR`] of tanh (4e-15
 //! at worst, where e^{2x} − 1 loses a factor 13 at x = 0.04), so the same check gives its bits.
 
@@ -219,17 +220,54 @@ fn near_midpoint(t: f64) -> bool {
 }
 
 /// tanh x in f64 within 2e-15 relative for |x| < 10, branch-free: E/(E + 2) with E = e^{2a} − 1
-/// ([`expm1_reduced`]), no cancellation anywhere; ±1 beyond 10, where tanh rounds to ±1 in f32
+/// ([`expm1_of_2a`]), no cancellation anywhere; ±1 beyond 10, where tanh rounds to ±1 in f32
 /// with a margin of 7 ulp. NaN stays NaN.
 #[inline(always)]
 fn fast_tanh<const FMA: bool>(x: f64) -> f64 {
     tanh_of_expm1(x, expm1_of_2a::<FMA>(x))
 }
 
-/// E = e^{2a} − 1 for a = min(|x|, 10), the first half of [`fast_tanh`].
+/// E = e^{2a} − 1 for a = min(|x|, 10) within 2e-15 relative, the first half of [`fast_tanh`].
+/// 2a = k ln 2 + r with |r| ≤ ln 2 / 2, reduced from a itself, a = k (ln 2)/2 + s with r = 2s,
+/// by one multiply-add: ln 2's rounding (2.3e-17) times k moves r by at most 7e-16 at k = 28,
+/// where E is 2⁴⁰ and tanh's error a factor 2/E of E's. e^r − 1 = r·P(r) by its Taylor series
+/// to r¹² (the next term below 5e-16 of it), P in s with the coefficients scaled by 2^j (exact).
+/// Then E = 2^k (e^r − 1) + (2^k − 1) as one multiply-add from 2^{k+1}·s (exact) and P, its
+/// terms never cancelling by more than a factor 3.4, the powers of 2 built from their bits.
+/// Its chain of dependent operations is what this costs, and three changes shorten it: the
+/// reduction from a (not 2a), one constant for ln 2 (not two), and r·P folded into the last
+/// multiply-add. Together they cut the pass 4.1 → 3.5 ns an element (session 20, in process),
+/// and tanh's worst error stays 1.1e-15 (a grid of 4·10⁷ points on (0, 10)). Unfused, the
+/// product k·(ln 2)/2 also rounds: within 2e-15 of r where E is 2⁴⁰, and 1e-16 at k = 1.
 #[inline(always)]
 fn expm1_of_2a<const FMA: bool>(x: f64) -> f64 {
-    expm1_reduced::<FMA>(2.0 * x.abs().min(10.0))
+    // a·b + c, fused where the CPU has FMA (either way within the bound).
+    let mla = |a: f64, b: f64, c: f64| if FMA { a.mul_add(b, c) } else { a * b + c };
+    // Rounds 2a/ln 2 to an integer in the low bits of the sum (1.5·2⁵²: the round-to-nearest trick).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    const HALF_LN2: f64 = std::f64::consts::LN_2 / 2.0;
+    let a = x.abs().min(10.0);
+    let z = mla(a, 2.0 * std::f64::consts::LOG2_E, SHIFT);
+    let k = z - SHIFT;
+    let s = mla(-k, HALF_LN2, a);
+    // P(2s) = Σ_{j=0..11} 2^j s^j/(j+1)!, by Estrin's scheme (short dependency chains).
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let p01 = s + 1.0;
+    let p23 = mla(s, 8.0 / 24.0, 4.0 / 6.0);
+    let p45 = mla(s, 32.0 / 720.0, 16.0 / 120.0);
+    let p67 = mla(s, 128.0 / 40_320.0, 64.0 / 5_040.0);
+    let p89 = mla(s, 512.0 / 3_628_800.0, 256.0 / 362_880.0);
+    let p1011 = mla(s, 2_048.0 / 479_001_600.0, 1_024.0 / 39_916_800.0);
+    let p0_3 = mla(s2, p23, p01);
+    let p4_7 = mla(s2, p67, p45);
+    let p8_11 = mla(s2, p1011, p89);
+    let p = mla(s8, p8_11, mla(s4, p4_7, p0_3));
+    let k_bits = (z.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
+    let scale = f64::from_bits(((k_bits + 1023) as u64) << 52);
+    let twice = f64::from_bits(((k_bits + 1024) as u64) << 52);
+    mla(twice * s, p, scale - 1.0)
 }
 
 /// tanh x from E = [`expm1_of_2a`] of x, the second half of [`fast_tanh`].
@@ -241,41 +279,6 @@ fn tanh_of_expm1(x: f64, e: f64) -> f64 {
     // NaN fails the comparison above: keep it NaN.
     let t = if a.is_nan() { f64::NAN } else { t };
     t.copysign(x)
-}
-
-/// e^y − 1 for y in [0, 20] within 1e-15 relative: y = k ln 2 + r with |r| ≤ ln 2 / 2 (ln 2 in
-/// two parts, so r is exact to 1e-19), e^r − 1 = r·P(r) by its Taylor series to r¹² (next term
-/// below 4e-17 of it), then 2^k (e^r − 1) + (2^k − 1), whose terms never cancel by more than a
-/// factor 3.4, with 2^k built from its bits.
-#[inline(always)]
-fn expm1_reduced<const FMA: bool>(y: f64) -> f64 {
-    // a·b + c, fused where the CPU has FMA (either way within the bound).
-    let mla = |a: f64, b: f64, c: f64| if FMA { a.mul_add(b, c) } else { a * b + c };
-    const LN2_HI: f64 = 0.693_147_180_369_123_8;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    // Rounds y/ln 2 to an integer in the low bits of the sum (1.5·2⁵²: the round-to-nearest trick).
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
-    let z = mla(y, std::f64::consts::LOG2_E, SHIFT);
-    let k = z - SHIFT;
-    let r = mla(-k, LN2_LO, mla(-k, LN2_HI, y));
-    // P(r) = Σ_{j=0..11} r^j/(j+1)!, by Estrin's scheme (short dependency chains).
-    let r2 = r * r;
-    let r4 = r2 * r2;
-    let r8 = r4 * r4;
-    let p01 = mla(r, 0.5, 1.0);
-    let p23 = mla(r, 1.0 / 24.0, 1.0 / 6.0);
-    let p45 = mla(r, 1.0 / 720.0, 1.0 / 120.0);
-    let p67 = mla(r, 1.0 / 40_320.0, 1.0 / 5_040.0);
-    let p89 = mla(r, 1.0 / 3_628_800.0, 1.0 / 362_880.0);
-    let p1011 = mla(r, 1.0 / 479_001_600.0, 1.0 / 39_916_800.0);
-    let p0_3 = mla(r2, p23, p01);
-    let p4_7 = mla(r2, p67, p45);
-    let p8_11 = mla(r2, p1011, p89);
-    let p = mla(r8, p8_11, mla(r4, p4_7, p0_3));
-    let q = r * p;
-    let k_bits = (z.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
-    let scale = f64::from_bits(((k_bits + 1023) as u64) << 52);
-    mla(scale, q, scale - 1.0)
 }
 
 #[cfg(test)]
