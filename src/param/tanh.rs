@@ -227,7 +227,7 @@ fn fast_tanh<const FMA: bool>(x: f64) -> f64 {
     tanh_of_expm1(x, expm1_of_2a::<FMA>(x))
 }
 
-/// E = e^{2a} − 1 for a = min(|x|, 10) within 2e-15 relative, the first half of [`fast_tanh`].
+/// E = e^{2a} − 1 for a = min(|x|, 10), the first half of [`fast_tanh`].
 /// 2a = k ln 2 + r with |r| ≤ ln 2 / 2, reduced from a itself, a = k (ln 2)/2 + s with r = 2s,
 /// by one multiply-add: ln 2's rounding (2.3e-17) times k moves r by at most 7e-16 at k = 28,
 /// where E is 2⁴⁰ and tanh's error a factor 2/E of E's. e^r − 1 = r·P(r) by its Taylor series
