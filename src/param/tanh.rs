@@ -233,7 +233,7 @@ fn fast_tanh<const FMA: bool>(x: f64) -> f64 {
 /// where E is 2⁴⁰ and tanh's error a factor 2/E of E's. e^r − 1 = r·P(r) by its Taylor series
 /// to r¹² (the next term below 5e-16 of it), P in s with the coefficients scaled by 2^j (exact).
 /// Then E = 2^k (e^r − 1) + (2^k − 1) as one multiply-add from 2^{k+1}·s (exact) and P, its
-/// terms never cancelling by more than a factor 3.4, the powers of 2 built from their bits.
+/// terms never cancelling by more than a factor 3.4, 2^k built from its bits.
 /// Its chain of dependent operations is what this costs, and three changes shorten it: the
 /// reduction from a (not 2a), one constant for ln 2 (not two), and r·P folded into the last
 /// multiply-add. Together they cut the pass 4.1 → 3.5 ns an element (session 20, in process),
@@ -266,8 +266,7 @@ fn expm1_of_2a<const FMA: bool>(x: f64) -> f64 {
     let p = mla(s8, p8_11, mla(s4, p4_7, p0_3));
     let k_bits = (z.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
     let scale = f64::from_bits(((k_bits + 1023) as u64) << 52);
-    let twice = f64::from_bits(((k_bits + 1024) as u64) << 52);
-    mla(twice * s, p, scale - 1.0)
+    mla((2.0 * scale) * s, p, scale - 1.0)
 }
 
 /// tanh x from E = [`expm1_of_2a`] of x, the second half of [`fast_tanh`].
