@@ -186,11 +186,19 @@ fn fill<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) -> bool {
     for (e, &x) in e.iter_mut().zip(x) {
         *e = expm1_of_2a::<FMA>(x as f64);
     }
+    // This pass is [`tanh_of_expm1`] and [`near_midpoint`] without their selects, which cost
+    // four f64s an operation: |x| ≥ 10 needs none (E is e^20 − 1 there, and E/(E + 2) rounds to
+    // 1 as tanh does), the sign goes on in f32 (tanh is odd, and rounding to nearest
+    // symmetric), and NaN and the inputs whose tanh lies in f32's subnormal range send the chunk
+    // to the reference, decided on the f32 inputs, eight an operation.
     let mut any = false;
     for ((y, &x), &e) in y.iter_mut().zip(x).zip(&e) {
-        let v = tanh_of_expm1(x as f64, e);
-        *y = v as f32;
-        any |= near_midpoint(v);
+        let t = e / (e + 2.0);
+        *y = (t as f32).copysign(x);
+        any |= near_midpoint_of_normal(t);
+    }
+    for &x in x {
+        any |= outside_normal_range(x);
     }
     if HOST {
         for (y, &x) in y.iter_mut().zip(x) {
@@ -208,15 +216,35 @@ fn fill<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) -> bool {
 /// f32's subnormal range, or no number. Branch-free, so that the loop above vectorises.
 #[inline(always)]
 fn near_midpoint(t: f64) -> bool {
-    const LOW: u64 = (1 << 29) - 1;
-    const HALF: i64 = 1 << 28;
-    const SLACK: i64 = (2.0 * ERROR * 4_503_599_627_370_496.0) as i64 + 1;
     let a = t.abs();
     let tiny = a < 2.0 * f32::MIN_POSITIVE as f64 && a != 0.0;
     // |low − HALF| < SLACK as one window of the low bits moved down by HALF − SLACK + 1: no
     // 64-bit abs, which AVX2 lacks (the same answer on all 2²⁹ low bits).
-    let moved = (t.to_bits() as i64).wrapping_sub(HALF - SLACK + 1) & LOW as i64;
-    (moved < 2 * SLACK - 1) | tiny | t.is_nan()
+    let moved = (t.to_bits() as i64).wrapping_sub(MIDPOINT_HALF - MIDPOINT_SLACK + 1) & MIDPOINT_LOW;
+    (moved < 2 * MIDPOINT_SLACK - 1) | tiny | t.is_nan()
+}
+
+/// [`near_midpoint`]'s window: f64's low 29 bits (those below f32's 23), the value there of a
+/// midpoint between two floats, and [`ERROR`] in their units.
+const MIDPOINT_LOW: i64 = (1 << 29) - 1;
+const MIDPOINT_HALF: i64 = 1 << 28;
+const MIDPOINT_SLACK: i64 = (2.0 * ERROR * 4_503_599_627_370_496.0) as i64 + 1;
+
+/// Whether tanh x is NaN, or in f32's subnormal range or near it: x is NaN, or 0 < |x| < 2⁻¹²⁴
+/// (|tanh x| ≥ |x|(1 − x²/3) reaches 2·[`f32::MIN_POSITIVE`] = 2⁻¹²⁵ before |x| is above it;
+/// tanh ±0 = ±0 is exact on the fast path). [`near_midpoint`]'s other two tests, on the input.
+#[inline(always)]
+fn outside_normal_range(x: f32) -> bool {
+    const BELOW: u32 = 0x0180_0000; // the bits of 2⁻¹²⁴
+    let bits = x.to_bits() & 0x7fff_ffff;
+    bits.wrapping_sub(1) < BELOW - 1 || bits > f32::INFINITY.to_bits()
+}
+
+/// [`near_midpoint`] for a t ≥ 0 that is neither NaN nor below 2·[`f32::MIN_POSITIVE`]: its
+/// test of the low bits alone.
+#[inline(always)]
+fn near_midpoint_of_normal(t: f64) -> bool {
+    (t.to_bits() as i64).wrapping_sub(MIDPOINT_HALF - MIDPOINT_SLACK + 1) & MIDPOINT_LOW < 2 * MIDPOINT_SLACK - 1
 }
 
 /// tanh x in f64 within 2e-15 relative for |x| < 10, branch-free: E/(E + 2) with E = e^{2a} − 1
@@ -312,6 +340,16 @@ mod tests {
             20.0f32.next_up(),
         ]);
         xs.extend([f32::INFINITY, f32::NEG_INFINITY, f32::MAX, f32::MIN, 88.7, -88.7]);
+        // Where the slice path's check of the inputs sends a chunk to the reference.
+        let below = 2f32.powi(-124);
+        xs.extend([
+            below,
+            below.next_down(),
+            below.next_up(),
+            -below,
+            2f32.powi(-125),
+            -2f32.powi(-126),
+        ]);
         xs
     }
 
@@ -319,7 +357,8 @@ mod tests {
     /// where the CPU has it), and by the plain path; the slope is 1 − y·y of it.
     #[test]
     fn equals_libm_rounded_everywhere() {
-        let xs = inputs();
+        let mut xs = inputs();
+        xs.extend([f32::NAN, -f32::NAN]);
         let (mut y, mut slope) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
         tanh_and_slope(&xs, &mut y, &mut slope);
         let mut y_plain = vec![0.0; xs.len()];
