@@ -7,14 +7,18 @@
 //! FMA/AVX2 kernel); the first block is stored, later ones are added to C. It first packs A and
 //! B into panels of 8 rows and 8 columns, and computes whole 8 × 8 tiles: the dense layers' 2- and
 //! 1-column heads fill a quarter and an eighth of them, and packing is a tenth of a PPO run.
-//! Here the same chain of fused multiply-adds is taken for each element, by tiles of 6 rows × 16
-//! columns (8 × 8 for narrower products, 2 × 32 for one or two rows), A's elements broadcast
-//! from where they are and B's rows loaded in place; a product of fewer than 8 columns is
-//! computed transposed. So the products are the same f32s bit for bit (tested against
+//! Here the same chain of fused multiply-adds is taken for each element, by tiles of 6 rows × 2
+//! registers of columns (8 rows × 1 register for narrower products, 2 × 4 for one or two rows),
+//! A's elements broadcast from where they are and B's rows loaded in place; a product of fewer
+//! than 8 columns is computed transposed. A register is 8 columns (AVX2) or 16 (AVX-512, where
+//! the CPU has it: [`Width`]); only which elements share an instruction changes with it. So the products are the same f32s bit for bit (tested against
 //! `general_mat_mul` on every shape and layout the learners give it), where matrixmultiply
 //! itself would run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
 
 use super::product::{fused_kernel, KC};
+#[cfg(target_arch = "x86_64")]
+use super::width::Lanes;
+use super::width::Width;
 use ndarray::linalg::general_mat_mul;
 #[cfg(test)]
 use ndarray::{Array2, Axis};
@@ -34,16 +38,21 @@ enum Start {
     Block,
 }
 
-/// C = A·B, a fresh array in standard layout.
+/// C = A·B by `width`'s tiles, a fresh array in standard layout.
 #[cfg(test)]
-fn product(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>) -> Array2<f32> {
-    let p = products(a.insert_axis(Axis(0)), b.insert_axis(Axis(0)));
+fn product(width: Width, a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>) -> Array2<f32> {
+    let p = products_at(Some(width), a.insert_axis(Axis(0)), b.insert_axis(Axis(0)));
     p.index_axis_move(Axis(0), 0)
 }
 
 /// C_l = A_l·B_l for each lane l of A [K, m, k] and B [K, k, n], into one fresh [K, m, n]
 /// array in standard layout.
 pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3<f32> {
+    products_at(Width::widest(), a, b)
+}
+
+/// [`products`] by tiles of `width`'s registers.
+fn products_at(width: Option<Width>, a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3<f32> {
     let (lanes, m, k) = a.dim();
     let n = b.dim().2;
     assert_eq!(
@@ -51,24 +60,48 @@ pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3
         (lanes, k),
         "products of shapes that do not go together"
     );
-    if !fused_kernel() || m == 0 || k == 0 || n == 0 {
-        let mut c = Array3::<f32>::zeros((lanes, m, n));
-        for (mut c, (a, b)) in c.outer_iter_mut().zip(a.outer_iter().zip(b.outer_iter())) {
-            general_mat_mul(1.0, &a, &b, 0.0, &mut c);
+    let width = match width {
+        Some(width) if fused_kernel() && m > 0 && k > 0 && n > 0 => width,
+        _ => {
+            let mut c = Array3::<f32>::zeros((lanes, m, n));
+            for (mut c, (a, b)) in c.outer_iter_mut().zip(a.outer_iter().zip(b.outer_iter())) {
+                general_mat_mul(1.0, &a, &b, 0.0, &mut c);
+            }
+            return c;
         }
-        return c;
-    }
+    };
     let size = m * n;
     let mut c: Vec<f32> = Vec::with_capacity(lanes * size);
     let mut scratch = Scratch::default();
     for (l, (a, b)) in a.outer_iter().zip(b.outer_iter()).enumerate() {
-        // SAFETY: the features `tiles` is compiled for were detected; lane l's m × n elements
-        // lie within the capacity, and `tiles` writes each of them.
-        unsafe { tiles(a, b, c.as_mut_ptr().add(l * size), &mut scratch) };
+        // SAFETY: `width` is one the CPU has; lane l's m × n elements lie within the capacity,
+        // and the tiles write each of them.
+        unsafe { tiles_at(width, a, b, c.as_mut_ptr().add(l * size), &mut scratch) };
     }
     // SAFETY: every lane wrote its m·n elements.
     unsafe { c.set_len(lanes * size) };
     Array3::from_shape_vec((lanes, m, n), c).expect("lanes × m × n elements")
+}
+
+/// [`tiles`] in `width`'s registers, which the CPU must have.
+#[cfg(target_arch = "x86_64")]
+unsafe fn tiles_at(width: Width, a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
+    match width {
+        Width::Avx2 => tiles_avx2(a, b, c, scratch),
+        Width::Avx512 => tiles_avx512(a, b, c, scratch),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tiles_avx2(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
+    tiles::<__m256>(a, b, c, scratch)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+unsafe fn tiles_avx512(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
+    tiles::<__m512>(a, b, c, scratch)
 }
 
 /// C = A·B into `c` (m × n, row-major, every element written): A's elements broadcast from any
@@ -77,8 +110,8 @@ pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3
 /// place where they are contiguous, else from A transposed): the same products of the same
 /// pairs, summed in the same order.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
+#[inline(always)]
+unsafe fn tiles<S: Lanes>(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
     let ((m, k), n) = (a.dim(), b.dim().1);
     let (a, b) = (Matrix::of(&a), Matrix::of(&b));
     if n < 8 && m >= 8 && (a.rs == 1 || a.cs == 1) {
@@ -99,7 +132,7 @@ unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scr
         let mut t = std::mem::take(&mut scratch.transposed);
         t.clear();
         t.reserve(n * m);
-        gemm((n, k, m), b.t(), at, t.as_mut_ptr(), m, scratch);
+        gemm::<S>((n, k, m), b.t(), at, t.as_mut_ptr(), m, scratch);
         t.set_len(n * m);
         for i in 0..m {
             for j in 0..n {
@@ -110,11 +143,11 @@ unsafe fn tiles(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scr
         scratch.a = a_t;
         return;
     }
-    gemm((m, k, n), a, b, c, n, scratch);
+    gemm::<S>((m, k, n), a, b, c, n, scratch);
 }
 
 /// Buffers that outlive one product: A transposed, B's rows made contiguous (and its last
-/// columns padded to 8), and a narrow product's Cᵀ.
+/// columns padded to a register), and a narrow product's Cᵀ.
 #[derive(Default)]
 struct Scratch {
     a: Vec<f32>,
@@ -156,17 +189,17 @@ impl Matrix {
     }
 }
 
-/// Columns j0..j0 + w (w ≤ 8) of B's k rows into `out`, 8 floats a row, zeros after w.
-unsafe fn pad(b: Matrix, k: usize, j0: usize, w: usize, out: &mut Vec<f32>) {
+/// Columns j0..j0 + w (w ≤ width) of B's k rows into `out`, `width` floats a row, zeros after w.
+unsafe fn pad(b: Matrix, k: usize, j0: usize, w: usize, width: usize, out: &mut Vec<f32>) {
     out.clear();
-    out.reserve(k * 8);
+    out.reserve(k * width);
     let dst = out.as_mut_ptr();
     for kk in 0..k {
-        for j in 0..8 {
-            *dst.add(kk * 8 + j) = if j < w { *b.at(kk, j0 + j) } else { 0.0 };
+        for j in 0..width {
+            *dst.add(kk * width + j) = if j < w { *b.at(kk, j0 + j) } else { 0.0 };
         }
     }
-    out.set_len(k * 8);
+    out.set_len(k * width);
 }
 
 /// B's k × n elements into `out`, rows contiguous: read along B's smaller stride.
@@ -256,23 +289,29 @@ unsafe fn transpose(a: Matrix, m: usize, k: usize, out: &mut Vec<f32>) -> isize 
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-unsafe fn tiles(_: ArrayView2<'_, f32>, _: ArrayView2<'_, f32>, _: *mut f32, _: &mut Scratch) {
+unsafe fn tiles_at(_: Width, _: ArrayView2<'_, f32>, _: ArrayView2<'_, f32>, _: *mut f32, _: &mut Scratch) {
     unreachable!("fused_kernel is false off x86_64")
 }
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::{
-    __m256, __m256i, _mm256_add_ps, _mm256_broadcast_ss, _mm256_cmpgt_epi32, _mm256_fmadd_ps, _mm256_loadu_ps,
-    _mm256_maskload_ps, _mm256_maskstore_ps, _mm256_permute2f128_ps, _mm256_set1_epi32, _mm256_setr_epi32,
-    _mm256_setzero_ps, _mm256_shuffle_ps, _mm256_storeu_ps, _mm256_unpackhi_ps, _mm256_unpacklo_ps,
+    __m256, __m512, _mm256_loadu_ps, _mm256_permute2f128_ps, _mm256_setzero_ps, _mm256_shuffle_ps, _mm256_storeu_ps,
+    _mm256_unpackhi_ps, _mm256_unpacklo_ps,
 };
 
 /// C [m × n, row stride ldc] = A·B, in blocks of [`KC`] along k as sgemm: the first stored, the
 /// others added. B's rows are read in place where contiguous (else from a copy), its last
-/// columns short of 8 from a padded copy.
+/// columns short of a register from a padded copy.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn gemm((m, k, n): (usize, usize, usize), a: Matrix, b: Matrix, c: *mut f32, ldc: usize, scratch: &mut Scratch) {
+#[inline(always)]
+unsafe fn gemm<S: Lanes>(
+    (m, k, n): (usize, usize, usize),
+    a: Matrix,
+    b: Matrix,
+    c: *mut f32,
+    ldc: usize,
+    scratch: &mut Scratch,
+) {
     let mut copy = std::mem::take(&mut scratch.b);
     let b = if b.cs == 1 {
         b
@@ -285,8 +324,8 @@ unsafe fn gemm((m, k, n): (usize, usize, usize), a: Matrix, b: Matrix, c: *mut f
         }
     };
     let mut tail = std::mem::take(&mut scratch.tail);
-    let (full, w_tail) = (n / 8 * 8, n % 8);
-    let mask = mask(w_tail);
+    let (full, w_tail) = (n / S::W * S::W, n % S::W);
+    let mask = if w_tail != 0 { S::first(w_tail) } else { S::first(1) };
     // Within the first block, in runs of KB terms: each element's chain goes on from the value
     // the run before stored in C (a store and a load change no bits), so that a run's B rows
     // and A columns stay in L1.
@@ -306,9 +345,9 @@ unsafe fn gemm((m, k, n): (usize, usize, usize), a: Matrix, b: Matrix, c: *mut f
             Start::Block
         };
         if w_tail != 0 {
-            pad(Matrix { ptr: b.at(k0, 0), ..b }, kc, full, w_tail, &mut tail);
+            pad(Matrix { ptr: b.at(k0, 0), ..b }, kc, full, w_tail, S::W, &mut tail);
         }
-        let panel = |b: *const f32, rsb: isize, j: usize| Panel {
+        let panel = |b: *const f32, rsb: isize, j: usize| Panel::<S> {
             kc,
             a: Matrix { ptr: a.at(0, k0), ..a },
             b,
@@ -320,19 +359,19 @@ unsafe fn gemm((m, k, n): (usize, usize, usize), a: Matrix, b: Matrix, c: *mut f
         };
         let mut j = 0;
         // One or two rows (a bias gradient 1ᵀ·∂z): four vectors a tile, for 4 to 8 chains.
-        while m <= 2 && j + 32 <= full {
-            rows::<4, false>(m, &panel(b.at(k0, j), b.rs, j));
-            j += 32;
+        while m <= 2 && j + 4 * S::W <= full {
+            rows::<S, 4, false>(m, &panel(b.at(k0, j), b.rs, j));
+            j += 4 * S::W;
         }
-        while j + 16 <= full {
-            rows::<2, false>(m, &panel(b.at(k0, j), b.rs, j));
-            j += 16;
+        while j + 2 * S::W <= full {
+            rows::<S, 2, false>(m, &panel(b.at(k0, j), b.rs, j));
+            j += 2 * S::W;
         }
         if j < full {
-            rows::<1, false>(m, &panel(b.at(k0, j), b.rs, j));
+            rows::<S, 1, false>(m, &panel(b.at(k0, j), b.rs, j));
         }
         if w_tail != 0 {
-            rows::<1, true>(m, &panel(tail.as_ptr(), 8, full));
+            rows::<S, 1, true>(m, &panel(tail.as_ptr(), S::W as isize, full));
         }
         k0 += kc;
     }
@@ -340,17 +379,10 @@ unsafe fn gemm((m, k, n): (usize, usize, usize), a: Matrix, b: Matrix, c: *mut f
     scratch.tail = tail;
 }
 
-/// The first `w` of 8 lanes (w in 1..8), as a mask of maskload and maskstore.
+/// One column panel of C: 1, 2 or 4 registers of columns over kc terms, for all rows; a masked
+/// panel stores only its first columns (its B is padded to a register).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn mask(w: usize) -> __m256i {
-    _mm256_cmpgt_epi32(_mm256_set1_epi32(w as i32), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7))
-}
-
-/// One column panel of C: 1, 2 or 4 vectors of 8 columns over kc terms, for all rows; a masked
-/// panel stores only its first columns (its B is padded to 8).
-#[cfg(target_arch = "x86_64")]
-struct Panel {
+struct Panel<S: Lanes> {
     kc: usize,
     a: Matrix,
     b: *const f32,
@@ -358,14 +390,14 @@ struct Panel {
     c: *mut f32,
     ldc: usize,
     start: Start,
-    mask: __m256i,
+    mask: S::Mask,
 }
 
 /// The panel's rows in tiles of `R` rows (8 for one vector, 6 for two, 2 for four: enough
 /// independent chains to keep both FMA units busy), and the remainder in one smaller tile.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn rows<const V: usize, const MASKED: bool>(m: usize, p: &Panel) {
+#[inline(always)]
+unsafe fn rows<S: Lanes, const V: usize, const MASKED: bool>(m: usize, p: &Panel<S>) {
     const fn tile_rows(v: usize) -> usize {
         match v {
             1 => 8,
@@ -380,14 +412,14 @@ unsafe fn rows<const V: usize, const MASKED: bool>(m: usize, p: &Panel) {
         let a = p.a.at(i, 0);
         let c = p.c.add(i * p.ldc);
         match r {
-            1 => tile::<1, V, MASKED>(p, a, c),
-            2 => tile::<2, V, MASKED>(p, a, c),
-            3 => tile::<3, V, MASKED>(p, a, c),
-            4 => tile::<4, V, MASKED>(p, a, c),
-            5 => tile::<5, V, MASKED>(p, a, c),
-            6 => tile::<6, V, MASKED>(p, a, c),
-            7 => tile::<7, V, MASKED>(p, a, c),
-            _ => tile::<8, V, MASKED>(p, a, c),
+            1 => tile::<S, 1, V, MASKED>(p, a, c),
+            2 => tile::<S, 2, V, MASKED>(p, a, c),
+            3 => tile::<S, 3, V, MASKED>(p, a, c),
+            4 => tile::<S, 4, V, MASKED>(p, a, c),
+            5 => tile::<S, 5, V, MASKED>(p, a, c),
+            6 => tile::<S, 6, V, MASKED>(p, a, c),
+            7 => tile::<S, 7, V, MASKED>(p, a, c),
+            _ => tile::<S, 8, V, MASKED>(p, a, c),
         }
         i += r;
     }
@@ -396,32 +428,31 @@ unsafe fn rows<const V: usize, const MASKED: bool>(m: usize, p: &Panel) {
 /// R rows × V vectors of C: each element's chain of fused multiply-adds in k order over the
 /// panel's terms, from +0 or going on from C, stored or added to C ([`Start`]).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-unsafe fn tile<const R: usize, const V: usize, const MASKED: bool>(p: &Panel, a: *const f32, c: *mut f32) {
-    let mut acc = [[_mm256_setzero_ps(); V]; R];
+#[inline(always)]
+unsafe fn tile<S: Lanes, const R: usize, const V: usize, const MASKED: bool>(p: &Panel<S>, a: *const f32, c: *mut f32) {
+    let mut acc = [[S::zero(); V]; R];
     if p.start == Start::Go {
         for (r, acc) in acc.iter_mut().enumerate() {
             for (v, acc) in acc.iter_mut().enumerate() {
-                let ptr = c.add(r * p.ldc + 8 * v);
+                let ptr = c.add(r * p.ldc + S::W * v);
                 *acc = if MASKED && v == V - 1 {
-                    _mm256_maskload_ps(ptr, p.mask)
+                    S::load_first(ptr, p.mask)
                 } else {
-                    _mm256_loadu_ps(ptr)
+                    S::load(ptr)
                 };
             }
         }
     }
     let (mut a, mut b) = (a, p.b);
     for _ in 0..p.kc {
-        let mut bv: [__m256; V] = [_mm256_setzero_ps(); V];
+        let mut bv = [S::zero(); V];
         for (v, bv) in bv.iter_mut().enumerate() {
-            *bv = _mm256_loadu_ps(b.add(8 * v));
+            *bv = S::load(b.add(S::W * v));
         }
         for (r, acc) in acc.iter_mut().enumerate() {
-            let av = _mm256_broadcast_ss(&*a.offset(r as isize * p.a.rs));
+            let av = S::splat(a.offset(r as isize * p.a.rs));
             for (acc, &bv) in acc.iter_mut().zip(&bv) {
-                *acc = _mm256_fmadd_ps(av, bv, *acc);
+                *acc = S::mul_add(av, bv, *acc);
             }
         }
         a = a.offset(p.a.cs);
@@ -429,19 +460,19 @@ unsafe fn tile<const R: usize, const V: usize, const MASKED: bool>(p: &Panel, a:
     }
     for (r, acc) in acc.iter().enumerate() {
         for (v, &acc) in acc.iter().enumerate() {
-            let ptr = c.add(r * p.ldc + 8 * v);
+            let ptr = c.add(r * p.ldc + S::W * v);
             let masked = MASKED && v == V - 1;
             let value = if p.start != Start::Block {
                 acc
             } else if masked {
-                _mm256_add_ps(_mm256_maskload_ps(ptr, p.mask), acc)
+                S::load_first(ptr, p.mask).add(acc)
             } else {
-                _mm256_add_ps(_mm256_loadu_ps(ptr), acc)
+                S::load(ptr).add(acc)
             };
             if masked {
-                _mm256_maskstore_ps(ptr, p.mask, value);
+                value.store_first(ptr, p.mask);
             } else {
-                _mm256_storeu_ps(ptr, value);
+                value.store(ptr);
             }
         }
     }
@@ -481,11 +512,16 @@ mod tests {
 
     /// Every shape a layer gives (1 to 300 rows, 1 to 64 columns, sums of 1 to 600 terms,
     /// across matrixmultiply's 256-term blocks) and every layout (A and B as stored or as
-    /// transposed views, B with stride-2 rows), bit for bit against `general_mat_mul`.
+    /// transposed views, B with stride-2 rows), by every register width the CPU has, bit for
+    /// bit against `general_mat_mul`.
     #[test]
     fn products_equal_general_mat_mul_bit_for_bit() {
+        let widths = Width::available();
+        if !fused_kernel() {
+            return; // `products` is `general_mat_mul` itself here
+        }
         let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-        let sizes = [1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 24, 40, 64];
+        let sizes = [1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 24, 31, 33, 40, 48, 64];
         let sums = [1, 2, 4, 5, 64, 255, 256, 257, 600];
         for &m in sizes.iter().chain(&[256, 300]) {
             for &n in &sizes {
@@ -499,8 +535,11 @@ mod tests {
                     let b_strided = wide.slice(s![.., ..;2]);
                     for (a, an) in [(a.view(), "A"), (at.t(), "Aᵀ")] {
                         for (b, bn) in [(b.view(), "B"), (bt.t(), "Bᵀ"), (b_strided, "B strided")] {
-                            let what = format!("{m} × {k} · {k} × {n}, {an}, {bn}");
-                            assert_bits(&product(a, b), &reference(a, b), &what);
+                            let want = reference(a, b);
+                            for &width in &widths {
+                                let what = format!("{m} × {k} · {k} × {n}, {an}, {bn}, {width:?}");
+                                assert_bits(&product(width, a, b), &want, &what);
+                            }
                         }
                     }
                 }

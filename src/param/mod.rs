@@ -17,6 +17,7 @@ mod no_value;
 mod product;
 mod spec;
 mod tanh;
+mod width;
 
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};

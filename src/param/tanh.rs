@@ -7,12 +7,15 @@
 //! that value is farther than [`ERROR`] from every f32 midpoint, libm's result and this one round
 //! to the same float, so the rounded value is returned; elsewhere (about 3 elements in 10⁶, each
 //! taking its chunk of 64 with it) libm itself is called. The result is libm's, rounded, for
-//! every input: tested on millions of values and at constructed midpoints, on both code paths,
-//! and compared on all 2³² floats (session 15, and again in session 20 for today's
-//! [`expm1_of_2a`], by the slice path and the plain path: equal everywhere, NaN to NaN).
+//! every input: tested on millions of values and at constructed midpoints, on the plain path and
+//! in every register width the CPU has ([`Width`]: the same code, compiled for AVX2 or AVX-512),
+//! and compared on all 2³² floats (session 15; again in session 20 for today's [`expm1_of_2a`],
+//! by the slice path and the plain path; and in session 22 in both widths, also for
+//! [`host_tanh`]: equal everywhere, NaN to NaN).
 //! [`host_tanh`]'s f64 value, one `exp` and a division, is also within [`ERROR`] of tanh (4e-15
 //! at worst, where e^{2x} − 1 loses a factor 13 at x = 0.04), so the same check gives its bits.
 
+use super::width::Width;
 use std::mem::MaybeUninit;
 
 /// A bound on |t − tanh x|/|tanh x| for the fast value t, and on libm's and [`host_tanh`]'s own
@@ -47,23 +50,34 @@ pub fn tanh_and_slope(x: &[f32], y: &mut [f32], slope: &mut [f32]) {
 /// separate passes over the layer, the bias and the last step cost more than the tanh's first
 /// pass).
 pub fn biased_tanh_once(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
+    biased_at(Width::widest(), z, bias, slope)
+}
+
+/// [`biased_tanh_once`] in `width`'s registers (`None`: plain code, unfused).
+fn biased_at(width: Option<Width>, z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
     debug_assert_eq!(z.len(), slope.len());
     if bias.is_empty() {
         return;
     }
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the features it is compiled for were just detected.
-            return unsafe { biased_avx2(z, bias, slope) };
-        }
+    match width {
+        // SAFETY: the widths' features are the CPU's (`Width`).
+        #[cfg(target_arch = "x86_64")]
+        Some(Width::Avx2) => unsafe { biased_avx2(z, bias, slope) },
+        #[cfg(target_arch = "x86_64")]
+        Some(Width::Avx512) => unsafe { biased_avx512(z, bias, slope) },
+        _ => biased_plain::<false>(z, bias, slope),
     }
-    biased_plain::<false>(z, bias, slope)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn biased_avx2(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
+    biased_plain::<true>(z, bias, slope)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+unsafe fn biased_avx512(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
     biased_plain::<true>(z, bias, slope)
 }
 
@@ -144,20 +158,31 @@ fn libm(x: f32) -> f32 {
 /// chunk with an element near a midpoint is computed again by the reference: libm, or with
 /// `HOST` [`host_tanh`].
 fn into<const HOST: bool>(x: &[f32], y: &mut [f32]) {
+    into_at::<HOST>(Width::widest(), x, y)
+}
+
+/// [`into`] in `width`'s registers (`None`: plain code, unfused).
+fn into_at<const HOST: bool>(width: Option<Width>, x: &[f32], y: &mut [f32]) {
     debug_assert_eq!(x.len(), y.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the features it is compiled for were just detected.
-            return unsafe { into_avx2::<HOST>(x, y) };
-        }
+    match width {
+        // SAFETY: the widths' features are the CPU's (`Width`).
+        #[cfg(target_arch = "x86_64")]
+        Some(Width::Avx2) => unsafe { into_avx2::<HOST>(x, y) },
+        #[cfg(target_arch = "x86_64")]
+        Some(Width::Avx512) => unsafe { into_avx512::<HOST>(x, y) },
+        _ => into_plain::<false, HOST>(x, y),
     }
-    into_plain::<false, HOST>(x, y)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn into_avx2<const HOST: bool>(x: &[f32], y: &mut [f32]) {
+    into_plain::<true, HOST>(x, y)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+unsafe fn into_avx512<const HOST: bool>(x: &[f32], y: &mut [f32]) {
     into_plain::<true, HOST>(x, y)
 }
 
@@ -313,6 +338,13 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
+    /// The plain path (unfused) and every register width this CPU has.
+    fn paths() -> Vec<Option<Width>> {
+        std::iter::once(None)
+            .chain(Width::available().into_iter().map(Some))
+            .collect()
+    }
+
     /// A fine grid of [−12, 12] and of [10, 25], millions of random floats of every magnitude,
     /// and the special values.
     fn inputs() -> Vec<f32> {
@@ -361,16 +393,20 @@ mod tests {
         xs.extend([f32::NAN, -f32::NAN]);
         let (mut y, mut slope) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
         tanh_and_slope(&xs, &mut y, &mut slope);
-        let mut y_plain = vec![0.0; xs.len()];
-        into_plain::<false, false>(&xs, &mut y_plain);
         let mut doubtful = 0;
         for (i, &x) in xs.iter().enumerate() {
             let want = libm(x);
             assert_eq!(libm_tanh(x).to_bits(), want.to_bits(), "scalar, x = {x:e}");
             assert_eq!(y[i].to_bits(), want.to_bits(), "slice, x = {x:e}");
             assert_eq!(slope[i].to_bits(), (1.0 - want * want).to_bits(), "slope, x = {x:e}");
-            assert_eq!(y_plain[i].to_bits(), want.to_bits(), "plain path, x = {x:e}");
             doubtful += near_midpoint(fast_tanh::<false>(x as f64)) as usize;
+        }
+        for width in paths() {
+            let mut y = vec![0.0; xs.len()];
+            into_at::<false>(width, &xs, &mut y);
+            for (&x, &y) in xs.iter().zip(&y) {
+                assert_eq!(y.to_bits(), libm(x).to_bits(), "{width:?}, x = {x:e}");
+            }
         }
         assert!(doubtful < xs.len() / 10_000, "{doubtful} of {} sent to libm", xs.len());
         assert!(libm_tanh(f32::NAN).is_nan());
@@ -400,13 +436,19 @@ mod tests {
                     *b = t + (*b - *b) * s;
                 }
                 let n = z.len();
-                let mut slope = Vec::with_capacity(n);
-                biased_tanh_once(&mut z, &bias, &mut slope.spare_capacity_mut()[..n]);
-                // SAFETY: the pass writes every element of the slope.
-                unsafe { slope.set_len(n) };
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&z), bits(&biased), "values, {rows} rows of {width}");
-                assert_eq!(bits(&slope), bits(&want_slope), "slopes, {rows} rows of {width}");
+                for path in paths() {
+                    let (mut z, mut slope) = (z.clone(), Vec::with_capacity(n));
+                    biased_at(path, &mut z, &bias, &mut slope.spare_capacity_mut()[..n]);
+                    // SAFETY: the pass writes every element of the slope.
+                    unsafe { slope.set_len(n) };
+                    assert_eq!(bits(&z), bits(&biased), "values, {rows} rows of {width}, {path:?}");
+                    assert_eq!(
+                        bits(&slope),
+                        bits(&want_slope),
+                        "slopes, {rows} rows of {width}, {path:?}"
+                    );
+                }
             }
         }
     }
@@ -420,12 +462,15 @@ mod tests {
         xs.push(f32::NAN);
         let mut y = vec![0.0; xs.len()];
         host_tanh_into(&xs, &mut y);
-        let mut y_plain = vec![0.0; xs.len()];
-        into_plain::<false, true>(&xs, &mut y_plain);
-        for (i, &x) in xs.iter().enumerate() {
-            let want = host_tanh(x).to_bits();
-            assert_eq!(y[i].to_bits(), want, "slice, x = {x:e}");
-            assert_eq!(y_plain[i].to_bits(), want, "plain path, x = {x:e}");
+        for (&x, &y) in xs.iter().zip(&y) {
+            assert_eq!(y.to_bits(), host_tanh(x).to_bits(), "slice, x = {x:e}");
+        }
+        for width in paths() {
+            let mut y = vec![0.0; xs.len()];
+            into_at::<true>(width, &xs, &mut y);
+            for (&x, &y) in xs.iter().zip(&y) {
+                assert_eq!(y.to_bits(), host_tanh(x).to_bits(), "{width:?}, x = {x:e}");
+            }
         }
         assert_eq!((host_tanh(f32::INFINITY), host_tanh(f32::NEG_INFINITY)), (1.0, -1.0));
         assert!(host_tanh(f32::NAN).is_nan());

@@ -609,7 +609,7 @@ fn noise(n: usize, salt: usize, big: f32) -> Vec<f32> {
     (0..n)
         .map(|i| {
             let h = (i * 2654435761 + salt * 40503) % 1000003;
-            (h as f32 / 1000003.0 - 0.5) * if h % 7 == 0 { big } else { 1.0 }
+            (h as f32 / 1000003.0 - 0.5) * if h.is_multiple_of(7) { big } else { 1.0 }
         })
         .collect()
 }

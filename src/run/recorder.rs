@@ -365,7 +365,7 @@ impl Recorder {
             self.best = Some(self.last_good.clone());
         }
         // A rollout run's checkpoints are made between rollouts, after its updates.
-        let due = self.cadence.every.is_some_and(|n| episode % n == 0)
+        let due = self.cadence.every.is_some_and(|n| episode.is_multiple_of(n))
             || self.last_checkpoint.elapsed().as_secs_f64() >= self.cadence.seconds;
         if due && self.updates.is_none() && self.cfg.episodes.is_none_or(|total| episode < total) {
             self.checkpoint(episode)?;

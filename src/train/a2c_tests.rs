@@ -275,7 +275,7 @@ fn paused_and_resumed_a2c_runs_equal_straight_runs() {
         let paused = scratch.path().join("paused");
         let first = train(&cfg, &paused, false, pausing(9)).expect("trains");
         assert_eq!(first.status, RunStatus::Interrupted);
-        assert!(first.episodes >= 9 && first.total_steps < 1000 && first.total_steps % 20 == 0);
+        assert!(first.episodes >= 9 && first.total_steps < 1000 && first.total_steps.is_multiple_of(20));
         let second = resume(&paused, pausing(13)).expect("resumes");
         assert_eq!(second.status, RunStatus::Interrupted);
         assert!(second.episodes >= first.episodes + 13 && second.total_steps > first.total_steps);

@@ -202,7 +202,7 @@ fn paused_and_resumed_ppo_runs_equal_straight_runs() {
     let paused = scratch.path().join("paused");
     let first = train(&cfg, &paused, false, pausing(12)).expect("trains");
     assert_eq!(first.status, RunStatus::Interrupted);
-    assert!(first.total_steps < 1024 && first.total_steps % 64 == 0);
+    assert!(first.total_steps < 1024 && first.total_steps.is_multiple_of(64));
     let last = resume(&paused, quiet()).expect("resumes");
     assert_eq!(last.status, RunStatus::Complete);
     let (a, b) = (records(&paused), records(&straight));

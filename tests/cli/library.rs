@@ -44,7 +44,7 @@ impl Environment for Line {
 
 impl Line {
     fn observation(&self) -> Vec<f32> {
-        vec![self.0 as f32 / 4.0, if self.0 % 2 == 0 { 1.0 } else { -1.0 }]
+        vec![self.0 as f32 / 4.0, if self.0.is_multiple_of(2) { 1.0 } else { -1.0 }]
     }
 }
 
