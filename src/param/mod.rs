@@ -80,6 +80,55 @@ pub fn host_shared<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     host(t.inner().mul_scalar(1.0))
 }
 
+/// A parameter's floats taken to be moved in place, and put back as a tensor: on burn-ndarray
+/// its own array, written where it lies when nothing else holds it (else copied first, as
+/// copy-on-write does); on another backend a host copy. The same floats either way.
+pub enum Floats<const D: usize> {
+    #[allow(deprecated)] // NdArray: deprecated in Burn 0.22, still the default backend.
+    InPlace(ndarray::ArcArray<f32, ndarray::IxDyn>),
+    Host(Vec<f32>, [usize; D], Device),
+}
+
+impl<const D: usize> Floats<D> {
+    /// The floats of `t` (a tensor of the inner backend), in row-major order.
+    #[allow(deprecated)]
+    pub fn of(t: Tensor<D>) -> Floats<D> {
+        use burn::backend::ndarray::NdArrayTensor;
+        let (dims, device) = (t.dims(), t.device());
+        if device != Device::ndarray() {
+            return Floats::Host(host_shared(t), dims, device);
+        }
+        match t.try_into_primitive::<burn::backend::NdArray>() {
+            Ok(NdArrayTensor::F32(storage)) if storage.view().is_standard_layout() => {
+                Floats::InPlace(storage.into_owned())
+            }
+            Ok(other) => {
+                let t = Tensor::<D>::from_primitive::<burn::backend::NdArray>(other);
+                Floats::Host(host_shared(t), dims, device)
+            }
+            Err(e) => unreachable!("a tensor on the ndarray device is burn-ndarray's: {e:?}"),
+        }
+    }
+
+    pub fn as_mut_slice(&mut self) -> &mut [f32] {
+        match self {
+            Floats::InPlace(a) => a.as_slice_mut().expect("a standard-layout array"),
+            Floats::Host(v, ..) => v,
+        }
+    }
+
+    /// The floats as a tensor of the inner backend again.
+    #[allow(deprecated)]
+    pub fn into_tensor(self) -> Tensor<D> {
+        match self {
+            Floats::InPlace(a) => {
+                Tensor::from_primitive::<burn::backend::NdArray>(burn::backend::ndarray::NdArrayTensor::from(a))
+            }
+            Floats::Host(v, dims, device) => Tensor::from_data(TensorData::new(v, dims), &device),
+        }
+    }
+}
+
 /// Every float of a parameter, copied to the host.
 pub fn host_param<const D: usize>(p: &Param<Tensor<D>>) -> Vec<f32> {
     host_shared(p.val())

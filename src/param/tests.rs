@@ -787,3 +787,23 @@ fn fused_dense_lanes_give_the_bits_of_the_unfused_ones() {
         }
     }
 }
+
+/// A parameter's floats moved in place come back as the tensor with those floats, on both
+/// backends; a tensor that another holder shares is copied before it is written, so the other
+/// holder keeps its values.
+#[test]
+fn floats_moved_in_place_leave_a_shared_tensor_alone() {
+    for backend in [Backend::Ndarray, Backend::Flex] {
+        let device = backend.train_device().without_autodiff();
+        let t = Tensor::<2>::from_data(TensorData::new(vec![1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0], [2, 3]), &device);
+        let kept = t.clone();
+        let mut floats = Floats::of(t);
+        for x in floats.as_mut_slice() {
+            *x *= 10.0;
+        }
+        let moved = floats.into_tensor();
+        assert_eq!(moved.dims(), [2, 3], "{backend:?}");
+        assert_eq!(host(moved), vec![10.0, 20.0, 30.0, 40.0, 50.0, 60.0], "{backend:?}");
+        assert_eq!(host(kept), vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "{backend:?}");
+    }
+}

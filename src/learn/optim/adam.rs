@@ -23,7 +23,7 @@
 //! A lane's gradient can be scaled first (its global norm clipped), by a factor per lane.
 
 use super::LaneRates;
-use crate::param::{host, host_param, host_shared};
+use crate::param::{host, host_param, Floats};
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::prelude::*;
 use std::collections::HashMap;
@@ -211,10 +211,8 @@ impl ModuleMapper for Step<'_> {
         let Some(g) = g else {
             return Param::from_mapped_value(id, tensor, mapper);
         };
-        let shape = tensor.dims();
-        let theta_tensor = tensor.inner();
-        let device = theta_tensor.device();
-        let mut theta = host_shared(theta_tensor);
+        let mut floats = Floats::of(tensor.inner());
+        let theta = floats.as_mut_slice();
         let lanes = self.live.len();
         let per = g.len() / lanes;
         let old = self.moments.remove(&id);
@@ -251,8 +249,7 @@ impl ModuleMapper for Step<'_> {
             step.apply(theta, m, v, g, scale);
         }
         self.moments.insert(id, Moments { m, v });
-        let theta = Tensor::<D>::from_data(TensorData::new(theta, shape), &device);
-        Param::from_mapped_value(id, theta.autodiff().require_grad(), mapper)
+        Param::from_mapped_value(id, floats.into_tensor().autodiff().require_grad(), mapper)
     }
 }
 
