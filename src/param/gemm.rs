@@ -11,9 +11,10 @@
 //! registers of columns (8 rows × 1 register for narrower products, 2 × 4 for one or two rows),
 //! A's elements broadcast from where they are and B's rows loaded in place; a product of fewer
 //! than 8 columns is computed transposed. A register is 8 columns (AVX2) or 16 (AVX-512, where
-//! the CPU has it: [`Width`]); only which elements share an instruction changes with it. So the products are the same f32s bit for bit (tested against
-//! `general_mat_mul` on every shape and layout the learners give it), where matrixmultiply
-//! itself would run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
+//! the CPU has it: [`Width`]); only which elements share an instruction changes with it. So the
+//! products are the same f32s bit for bit (tested against `general_mat_mul` on every shape and
+//! layout the learners give it, in every width the CPU has), where matrixmultiply itself would
+//! run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
 
 use super::product::{fused_kernel, KC};
 #[cfg(target_arch = "x86_64")]
@@ -325,7 +326,7 @@ unsafe fn gemm<S: Lanes>(
     };
     let mut tail = std::mem::take(&mut scratch.tail);
     let (full, w_tail) = (n / S::W * S::W, n % S::W);
-    let mask = if w_tail != 0 { S::first(w_tail) } else { S::first(1) };
+    let mask = S::first(w_tail);
     // Within the first block, in runs of KB terms: each element's chain goes on from the value
     // the run before stored in C (a store and a load change no bits), so that a run's B rows
     // and A columns stay in L1.

@@ -84,14 +84,13 @@ pub fn host_shared<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 /// its own array, written where it lies when nothing else holds it (else copied first, as
 /// copy-on-write does); on another backend a host copy. The same floats either way.
 pub enum Floats<const D: usize> {
-    #[allow(deprecated)] // NdArray: deprecated in Burn 0.22, still the default backend.
     InPlace(ndarray::ArcArray<f32, ndarray::IxDyn>),
     Host(Vec<f32>, [usize; D], Device),
 }
 
 impl<const D: usize> Floats<D> {
     /// The floats of `t` (a tensor of the inner backend), in row-major order.
-    #[allow(deprecated)]
+    #[allow(deprecated)] // Device::ndarray, NdArray: deprecated in Burn 0.22, still the default backend.
     pub fn of(t: Tensor<D>) -> Floats<D> {
         use burn::backend::ndarray::NdArrayTensor;
         let (dims, device) = (t.dims(), t.device());
@@ -118,7 +117,7 @@ impl<const D: usize> Floats<D> {
     }
 
     /// The floats as a tensor of the inner backend again.
-    #[allow(deprecated)]
+    #[allow(deprecated)] // NdArray: deprecated in Burn 0.22, still the default backend.
     pub fn into_tensor(self) -> Tensor<D> {
         match self {
             Floats::InPlace(a) => {

@@ -57,7 +57,7 @@ pub(super) trait Lanes: Copy {
     /// a·b + c, rounded once.
     unsafe fn mul_add(a: Self, b: Self, c: Self) -> Self;
     unsafe fn add(self, other: Self) -> Self;
-    /// The first `w` lanes, w in 1..W.
+    /// The first `w` lanes, w in 0..W.
     unsafe fn first(w: usize) -> Self::Mask;
 }
 
