@@ -3,6 +3,7 @@
 
 use super::super::direction::{LaneVectors, ParamVectors};
 use super::forward::PolicyOutputs;
+use super::seed::seeded;
 use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
@@ -144,11 +145,22 @@ impl Agent {
             let h = neg_entropy_weights(&outputs.host, width, gaussian, c_h);
             g.iter_mut().zip(h).for_each(|(g, h)| *g += h);
         }
+        let neg_c_w: Option<Vec<f32>> = value.as_ref().map(|(_, c_w)| c_w.iter().map(|x| -x).collect());
+        let seed = match (&outputs.z, &value, &neg_c_w) {
+            (Out::One(z), None, _) => seeded([(z, &g[..])]),
+            (Out::One(z), Some((Out::One(v), _)), Some(c)) => seeded([(z, &g[..]), (v, &c[..])]),
+            (Out::Lanes(z), None, _) => seeded([(z, &g[..])]),
+            (Out::Lanes(z), Some((Out::Lanes(v), _)), Some(c)) => seeded([(z, &g[..]), (v, &c[..])]),
+            _ => None,
+        };
+        if let Some(seed) = seed {
+            self.timing.forward_backward += t0.elapsed();
+            return Loss::Sum(seed);
+        }
         let policy_term = self.term(outputs.z, &g, width, Which::Policy);
-        let value_term = value.map(|(v, c_w)| {
-            let neg_c_w: Vec<f32> = c_w.iter().map(|x| -x).collect();
-            self.term(v, &neg_c_w, 1, Which::Value)
-        });
+        let value_term = value
+            .zip(neg_c_w)
+            .map(|((v, _), neg_c_w)| self.term(v, &neg_c_w, 1, Which::Value));
         self.timing.forward_backward += t0.elapsed();
         match value_term {
             None => policy_term,

@@ -11,6 +11,7 @@ mod cache;
 mod descend;
 mod forward;
 mod loss;
+mod seed;
 mod snapshot;
 mod store;
 mod timing;
