@@ -28,8 +28,8 @@
 // burn-ndarray, pgrad's default backend, is deprecated in Burn 0.22 and still its CPU reference.
 #![allow(deprecated)]
 
-use super::biased_tanh_once;
 use super::gemm::products;
+use super::{biased_tanh_once, tanh_into};
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
 use burn::backend::autodiff::grads::Gradients;
@@ -42,8 +42,9 @@ use ndarray::{Array3, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
 type Tracked = Autodiff<NdArray>;
 
 /// `activation(x·W + b)` (tanh, or none) as one node, where that node applies: burn-ndarray's
-/// tensors in f32, and a weight whose gradient is asked for. `None` elsewhere, and the caller
-/// computes the layer as before. Rank 2: x [B, in], W [in, out], b [out] (a run alone's
+/// tensors in f32, and a weight whose gradient is asked for. Without autodiff at all (a module's
+/// `valid()` form: v̂ of a rollout, evaluation) the same values with no node. `None` elsewhere,
+/// and the caller computes the layer as before. Rank 2: x [B, in], W [in, out], b [out] (a run alone's
 /// `Linear`); rank 3: x [K, B, in], W [K, in, out], b [K, 1, out] (K lanes). `by_product(rows)`:
 /// whether the layer without this node enters its bias as the product 1·b for that many rows.
 pub(crate) fn forward<const D: usize, const DB: usize>(
@@ -54,7 +55,7 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
     by_product: impl Fn(usize) -> bool,
 ) -> Option<Tensor<D>> {
     if !weight.is_tracked() {
-        return None;
+        return untracked(x, weight, bias, tanh);
     }
     let x = x.clone().try_into_primitive::<Tracked>().ok()?;
     let w = weight.clone().try_into_primitive::<Tracked>().ok()?;
@@ -116,6 +117,36 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
         OpsKind::UnTracked(prep) => prep.finish(output),
     };
     Some(Tensor::from_primitive::<Tracked>(out))
+}
+
+/// The layer on burn-ndarray's tensors without autodiff: the products, the bias added to each
+/// row and burn-ndarray's tanh, as its matmul, add and tanh give them (the layer without this
+/// path adds the bias by a product only where b's gradient is asked for, never here).
+fn untracked<const D: usize, const DB: usize>(
+    x: &Tensor<D>,
+    weight: &Tensor<D>,
+    bias: &Tensor<DB>,
+    tanh: bool,
+) -> Option<Tensor<D>> {
+    let x = x.clone().try_into_primitive::<NdArray>().ok()?;
+    let w = weight.clone().try_into_primitive::<NdArray>().ok()?;
+    let b = bias.clone().try_into_primitive::<NdArray>().ok()?;
+    let (xv, wv) = (lanes(&x)?, lanes(&w)?);
+    let (k, rows, d_out) = (xv.dim().0, xv.dim().1, wv.dim().2);
+    if wv.dim().0 != k || wv.dim().1 != xv.dim().2 {
+        return None;
+    }
+    let bv = f32_view(&b)?.into_shape_with_order((k, d_out)).ok()?;
+    let mut z = products(xv, wv);
+    let zs = z.as_slice_mut().expect("a fresh array is contiguous");
+    for (z, b) in zs.chunks_mut(rows * d_out).zip(bv.outer_iter()) {
+        add_to_rows(z, &b.to_vec());
+    }
+    if tanh {
+        let pre = zs.to_vec();
+        tanh_into(&pre, zs);
+    }
+    Some(Tensor::from_primitive::<NdArray>(primitive(z, D)))
 }
 
 #[derive(Debug)]

@@ -807,3 +807,43 @@ fn floats_moved_in_place_leave_a_shared_tensor_alone() {
         assert_eq!(host(kept), vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "{backend:?}");
     }
 }
+
+/// Without autodiff (a module's `valid()` form), the dense layers by pgrad's own products and
+/// tanh give the bits of Burn's operations: a run alone and lanes, tanh and ReLU, 1 and 3
+/// outputs, row counts on each side of the products' blocks, and that path is the one taken.
+#[test]
+fn untracked_dense_layers_give_the_bits_of_burns_operations() {
+    use super::batched::BatchedMlp;
+    use burn::module::Module;
+    let plain = dev().without_autodiff();
+    let bits2 = |t: Tensor<2>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
+    let bits3 = |t: Tensor<3>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
+    for spec in two_layers_of_16() {
+        for d_out in [1, 3] {
+            let nets: Vec<Mlp> = (0..3).map(|seed| network(&spec, 5, d_out, seed, &dev())).collect();
+            let batch = BatchedMlp::stack(&nets.iter().collect::<Vec<_>>(), &dev()).valid();
+            let mlp = nets[0].valid();
+            let l = &mlp.layers[0];
+            let b = l.bias.as_ref().expect("a bias").val();
+            assert!(
+                super::dense::forward(&Tensor::zeros([2, 5], &plain), &l.weight.val(), &b, true, |_| false).is_some(),
+                "the untracked path is the one tested"
+            );
+            for rows in [1, 40, 257, 300] {
+                let x = Tensor::<2>::from_data(TensorData::new(noise(rows * 5, rows, 30.0), [rows, 5]), &plain);
+                let what = format!("{:?} {d_out} outputs, {rows} rows", spec.activation);
+                assert_eq!(
+                    bits2(mlp.forward_by(x.clone(), true)),
+                    bits2(mlp.forward_by(x, false)),
+                    "{what}"
+                );
+                let x = Tensor::<3>::from_data(TensorData::new(noise(3 * rows * 5, rows, 30.0), [3, rows, 5]), &plain);
+                assert_eq!(
+                    bits3(batch.forward_by(x.clone(), true)),
+                    bits3(batch.forward_by(x, false)),
+                    "lanes, {what}"
+                );
+            }
+        }
+    }
+}
