@@ -389,7 +389,17 @@ impl HostValue {
 /// softmax(h) = exp(h − max h) / Σ exp(h − max h), in f64 and rounded once to f32.
 pub fn softmax(logits: &[f32]) -> Vec<f32> {
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
-    let e: Vec<f64> = logits.iter().map(|&z| (z as f64 - max).exp()).collect();
+    // A few actions' e^z on the stack: this runs for every sample of every minibatch.
+    let (mut few, mut many) = ([0.0f64; 8], Vec::new());
+    let e: &mut [f64] = if logits.len() <= few.len() {
+        &mut few[..logits.len()]
+    } else {
+        many.resize(logits.len(), 0.0);
+        &mut many
+    };
+    for (e, &z) in e.iter_mut().zip(logits) {
+        *e = (z as f64 - max).exp();
+    }
     let sum: f64 = e.iter().sum();
     e.iter().map(|x| (x / sum) as f32).collect()
 }
