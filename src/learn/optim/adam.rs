@@ -215,9 +215,8 @@ impl ModuleMapper for Step<'_> {
         let theta = floats.as_mut_slice();
         let lanes = self.live.len();
         let per = g.len() / lanes;
-        let old = self.moments.remove(&id);
-        let fresh = old.is_none();
-        let Moments { mut m, mut v } = old.unwrap_or_else(|| Moments {
+        let fresh = !self.moments.contains_key(&id);
+        let Moments { m, v } = self.moments.entry(id).or_insert_with(|| Moments {
             m: vec![0.0; g.len()],
             v: vec![0.0; g.len()],
         });
@@ -248,7 +247,6 @@ impl ModuleMapper for Step<'_> {
             };
             step.apply(theta, m, v, g, scale);
         }
-        self.moments.insert(id, Moments { m, v });
         Param::from_mapped_value(id, floats.into_tensor().autodiff().require_grad(), mapper)
     }
 }
