@@ -37,7 +37,7 @@ use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
 use burn::backend::ndarray::NdArrayTensor;
 use burn::backend::{Autodiff, NdArray};
 use burn::prelude::*;
-use ndarray::{Array3, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
+use ndarray::{Array3, ArrayView2, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
 
 type Tracked = Autodiff<NdArray>;
 
@@ -60,14 +60,8 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
     let x = x.clone().try_into_primitive::<Tracked>().ok()?;
     let w = weight.clone().try_into_primitive::<Tracked>().ok()?;
     let b = bias.clone().try_into_primitive::<Tracked>().ok()?;
-    let (xv, wv) = (lanes(x.primitive())?, lanes(w.primitive())?);
-    let bv = f32_view(b.primitive())?;
-    let (k, rows, d_out) = (xv.dim().0, xv.dim().1, wv.dim().2);
-    if wv.dim().0 != k || wv.dim().1 != xv.dim().2 {
-        // Shapes that do not go together: Burn's own operations say so.
-        return None;
-    }
-    let bv = bv.into_shape_with_order((k, d_out)).ok()?;
+    let (xv, wv, bv) = layer_views(x.primitive(), w.primitive(), b.primitive())?;
+    let (rows, d_out) = (xv.dim().1, wv.dim().2);
     let by_product = by_product(rows);
 
     let mut z = products(xv, wv);
@@ -131,12 +125,8 @@ fn untracked<const D: usize, const DB: usize>(
     let x = x.clone().try_into_primitive::<NdArray>().ok()?;
     let w = weight.clone().try_into_primitive::<NdArray>().ok()?;
     let b = bias.clone().try_into_primitive::<NdArray>().ok()?;
-    let (xv, wv) = (lanes(&x)?, lanes(&w)?);
-    let (k, rows, d_out) = (xv.dim().0, xv.dim().1, wv.dim().2);
-    if wv.dim().0 != k || wv.dim().1 != xv.dim().2 {
-        return None;
-    }
-    let bv = f32_view(&b)?.into_shape_with_order((k, d_out)).ok()?;
+    let (xv, wv, bv) = layer_views(&x, &w, &b)?;
+    let (rows, d_out) = (xv.dim().1, wv.dim().2);
     let mut z = products(xv, wv);
     let zs = z.as_slice_mut().expect("a fresh array is contiguous");
     for (z, b) in zs.chunks_mut(rows * d_out).zip(bv.outer_iter()) {
@@ -147,6 +137,20 @@ fn untracked<const D: usize, const DB: usize>(
         tanh_into(&pre, zs);
     }
     Some(Tensor::from_primitive::<NdArray>(primitive(z, D)))
+}
+
+/// x, W and b as lanes: [K, B, in], [K, in, out] and [K, out], where they are f32 and their
+/// shapes go together (where they do not, Burn's own operations say so).
+type LayerViews<'a> = (ArrayView3<'a, f32>, ArrayView3<'a, f32>, ArrayView2<'a, f32>);
+
+fn layer_views<'a>(x: &'a NdArrayTensor, w: &'a NdArrayTensor, b: &'a NdArrayTensor) -> Option<LayerViews<'a>> {
+    let (xv, wv) = (lanes(x)?, lanes(w)?);
+    let k = xv.dim().0;
+    if wv.dim().0 != k || wv.dim().1 != xv.dim().2 {
+        return None;
+    }
+    let bv = f32_view(b)?.into_shape_with_order((k, wv.dim().2)).ok()?;
+    Some((xv, wv, bv))
 }
 
 #[derive(Debug)]
