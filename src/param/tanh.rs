@@ -243,10 +243,7 @@ fn fill<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) -> bool {
 fn near_midpoint(t: f64) -> bool {
     let a = t.abs();
     let tiny = a < 2.0 * f32::MIN_POSITIVE as f64 && a != 0.0;
-    // |low − HALF| < SLACK as one window of the low bits moved down by HALF − SLACK + 1: no
-    // 64-bit abs, which AVX2 lacks (the same answer on all 2²⁹ low bits).
-    let moved = (t.to_bits() as i64).wrapping_sub(MIDPOINT_HALF - MIDPOINT_SLACK + 1) & MIDPOINT_LOW;
-    (moved < 2 * MIDPOINT_SLACK - 1) | tiny | t.is_nan()
+    near_midpoint_of_normal(t) | tiny | t.is_nan()
 }
 
 /// [`near_midpoint`]'s window: f64's low 29 bits (those below f32's 23), the value there of a
@@ -265,10 +262,12 @@ fn outside_normal_range(x: f32) -> bool {
     bits.wrapping_sub(1) < BELOW - 1 || bits > f32::INFINITY.to_bits()
 }
 
-/// [`near_midpoint`] for a t ≥ 0 that is neither NaN nor below 2·[`f32::MIN_POSITIVE`]: its
-/// test of the low bits alone.
+/// [`near_midpoint`] for a t (of either sign) that is neither NaN nor below
+/// 2·[`f32::MIN_POSITIVE`]: its test of the low bits alone.
 #[inline(always)]
 fn near_midpoint_of_normal(t: f64) -> bool {
+    // |low − HALF| < SLACK as one window of the low bits moved down by HALF − SLACK + 1: no
+    // 64-bit abs, which AVX2 lacks (the same answer on all 2²⁹ low bits; the mask drops the sign).
     (t.to_bits() as i64).wrapping_sub(MIDPOINT_HALF - MIDPOINT_SLACK + 1) & MIDPOINT_LOW < 2 * MIDPOINT_SLACK - 1
 }
 
