@@ -87,18 +87,29 @@ fn biased_plain<const FMA: bool>(z: &mut [f32], bias: &[f32], slope: &mut [Maybe
     for (z, slope) in z.chunks_mut(bias.len()).zip(slope.chunks_mut(bias.len())) {
         let pieces = z.chunks_mut(CHUNK).zip(slope.chunks_mut(CHUNK)).zip(bias.chunks(CHUNK));
         for ((z, slope), bias) in pieces {
-            for (z, &b) in z.iter_mut().zip(bias) {
-                *z += b;
-            }
-            let t = &mut t[..z.len()];
-            into_plain::<FMA, false>(z, t);
-            // z − z is +0, or NaN where z is not finite, which then stays NaN.
-            #[allow(clippy::eq_op)]
-            for ((z, s), &t) in z.iter_mut().zip(slope.iter_mut()).zip(t.iter()) {
-                let s = *s.write(1.0 - t * t);
-                *z = t + (*z - *z) * s;
+            // A whole chunk by loops of a known length (no remainders, no checks of overlap).
+            match (
+                <&mut [f32; CHUNK]>::try_from(&mut *z),
+                <&mut [MaybeUninit<f32>; CHUNK]>::try_from(&mut *slope),
+            ) {
+                (Ok(z), Ok(slope)) => biased_piece::<FMA>(z, slope, &bias[..CHUNK], &mut t),
+                _ => biased_piece::<FMA>(z, slope, bias, &mut t[..z.len()]),
             }
         }
+    }
+}
+
+#[inline(always)]
+fn biased_piece<const FMA: bool>(z: &mut [f32], slope: &mut [MaybeUninit<f32>], bias: &[f32], t: &mut [f32]) {
+    for (z, &b) in z.iter_mut().zip(bias) {
+        *z += b;
+    }
+    into_plain::<FMA, false>(z, t);
+    // z − z is +0, or NaN where z is not finite, which then stays NaN.
+    #[allow(clippy::eq_op)]
+    for ((z, s), &t) in z.iter_mut().zip(slope.iter_mut()).zip(t.iter()) {
+        let s = *s.write(1.0 - t * t);
+        *z = t + (*z - *z) * s;
     }
 }
 
@@ -189,9 +200,14 @@ unsafe fn into_avx512<const HOST: bool>(x: &[f32], y: &mut [f32]) {
 #[inline(always)]
 fn into_plain<const FMA: bool, const HOST: bool>(x: &[f32], y: &mut [f32]) {
     for (x, y) in x.chunks(CHUNK).zip(y.chunks_mut(CHUNK)) {
+        // A whole chunk by loops of a known length (no remainders, no checks of overlap).
+        let doubt = match (<&[f32; CHUNK]>::try_from(x), <&mut [f32; CHUNK]>::try_from(&mut *y)) {
+            (Ok(x), Ok(y)) => fill::<FMA, HOST>(x, y),
+            _ => fill::<FMA, HOST>(x, y),
+        };
         // Rare (about 3 elements in 10⁶): re-deciding element by element would need the very
         // value the chunk's loop computed, so the whole chunk goes to the reference.
-        if fill::<FMA, HOST>(x, y) {
+        if doubt {
             for (y, &x) in y.iter_mut().zip(x) {
                 *y = if HOST { host_tanh(x) } else { libm(x) };
             }
