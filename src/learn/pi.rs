@@ -70,6 +70,25 @@ impl Pi {
         }
     }
 
+    /// ln π(a|s) and H(π(·|s)) together, the same bits as [`Pi::log_prob`] and [`Pi::entropy`]: a
+    /// softmax's ln π(a|s) is the one its entropy takes anyway.
+    pub fn log_prob_and_entropy(&self, action: Action) -> (f64, f64) {
+        match self {
+            Pi::Softmax(probs) => {
+                let a = action.index();
+                let log_prob = (probs[a] as f64).ln();
+                let sum = probs
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &p)| p > 0.0)
+                    .map(|(j, &p)| p as f64 * if j == a { log_prob } else { (p as f64).ln() })
+                    .sum::<f64>();
+                (log_prob, -sum)
+            }
+            Pi::Gaussian { .. } => (self.log_prob(action), self.entropy()),
+        }
+    }
+
     /// Whether the action was not a most probable one; none for a real action, where every
     /// sample differs from μ with probability 1 and the count would say nothing.
     pub fn is_non_greedy(&self, action: Action) -> Option<bool> {
@@ -121,6 +140,33 @@ mod tests {
         let got = pi.density(Action::Continuous(0.7));
         assert!((got - expected).abs() < 1e-5 * expected, "{got} vs {expected}");
         assert_eq!(pi.is_non_greedy(Action::Continuous(0.7)), None);
+    }
+
+    /// ln π and H together are the bits of each alone, for every action, with a zero
+    /// probability among them, and for a Gaussian.
+    #[test]
+    fn log_prob_and_entropy_are_each_alones_bits() {
+        let pis = [
+            Pi::Softmax(vec![0.3, 0.0, 0.7]),
+            Pi::Softmax(vec![1e-30, 1.0 - 1e-7, 1e-7]),
+            Pi::Softmax(vec![0.25; 4]),
+        ];
+        for pi in &pis {
+            let Pi::Softmax(probs) = pi else { unreachable!() };
+            for a in 0..probs.len() {
+                let action = Action::Discrete(a);
+                let (log_prob, entropy) = pi.log_prob_and_entropy(action);
+                assert_eq!(log_prob.to_bits(), pi.log_prob(action).to_bits(), "{pi:?} {a}");
+                assert_eq!(entropy.to_bits(), pi.entropy().to_bits(), "{pi:?} {a}");
+            }
+        }
+        let gaussian = Pi::Gaussian { mu: 0.2, sigma: 0.7 };
+        let action = Action::Continuous(0.5);
+        let (log_prob, entropy) = gaussian.log_prob_and_entropy(action);
+        assert_eq!(
+            (log_prob.to_bits(), entropy.to_bits()),
+            (gaussian.log_prob(action).to_bits(), gaussian.entropy().to_bits())
+        );
     }
 
     /// Greedy or not, a Gaussian step takes two uniforms and a softmax step one.

@@ -78,7 +78,13 @@ pub fn surrogate(ratio: f64, advantage: f64, epsilon: f64) -> Surrogate {
 /// Schulman's low-variance estimator of KL(π_old ‖ π) from ln r = ln π − ln π_old: (r − 1) − ln r,
 /// averaged.
 pub fn approx_kl(log_ratios: &[f64]) -> f64 {
-    log_ratios.iter().map(|&l| (l.exp() - 1.0) - l).sum::<f64>() / log_ratios.len() as f64
+    let ratios: Vec<f64> = log_ratios.iter().map(|l| l.exp()).collect();
+    approx_kl_of(log_ratios, &ratios)
+}
+
+/// [`approx_kl`] from ln r and r = e^{ln r} both (the surrogate has r already).
+fn approx_kl_of(log_ratios: &[f64], ratios: &[f64]) -> f64 {
+    log_ratios.iter().zip(ratios).map(|(&l, &r)| (r - 1.0) - l).sum::<f64>() / log_ratios.len() as f64
 }
 
 /// One epoch's minibatches of `m` samples: a fresh permutation from `rng`, sliced in order into
@@ -162,14 +168,18 @@ impl Ppo {
         } else {
             raw
         };
-        let log_ratio: Vec<f64> = rows
+        let (log_ratio, entropies): (Vec<f64>, Vec<f64>) = rows
             .iter()
             .zip(outputs)
-            .map(|(&row, pi)| pi.log_prob(lane.taken[row].action) - lane.old_log_prob[row])
-            .collect();
+            .map(|(&row, pi)| {
+                let (log_prob, entropy) = pi.log_prob_and_entropy(lane.taken[row].action);
+                (log_prob - lane.old_log_prob[row], entropy)
+            })
+            .unzip();
+        let ratio: Vec<f64> = log_ratio.iter().map(|l| l.exp()).collect();
         let (mut policy_loss, mut value_loss, mut entropy, mut clipped) = (0.0, 0.0, 0.0, 0usize);
         for (i, &row) in rows.iter().enumerate() {
-            let term = surrogate(log_ratio[i].exp(), a_hat[i], epsilon);
+            let term = surrogate(ratio[i], a_hat[i], epsilon);
             policy_loss += term.loss;
             clipped += term.clipped as usize;
             let v = values[i] as f64;
@@ -183,7 +193,7 @@ impl Ppo {
             };
             let error = lane.targets[row] - v_pred;
             value_loss += error * error;
-            entropy += outputs[i].entropy();
+            entropy += entropies[i];
             c_theta[i] = (term.weight / b) as f32;
             c_entropy[i] = (rollout.ent_coef / b) as f32;
             c_w[i] = if moves {
@@ -197,7 +207,7 @@ impl Ppo {
             value_loss: value_loss / b,
             entropy: entropy / b,
             clip_fraction: clipped as f64 / b,
-            approx_kl: approx_kl(&log_ratio),
+            approx_kl: approx_kl_of(&log_ratio, &ratio),
         }
     }
 }

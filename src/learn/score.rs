@@ -6,6 +6,8 @@
 //! differentiates only the forward pass of the logits: no log-softmax and no gather in the graph,
 //! the same gradient (tested against the analytic score and against Burn's `log_softmax`).
 
+use crate::param::exp_below_max;
+
 /// −g_t for every row (the loss is −J), row-major [rows, n_actions], from the logits of the
 /// forward pass. π is computed in f64, and 1 − π(a|s) as Σ_{b≠a} π(b|s), so a near-greedy
 /// policy keeps its small gradient. A row with c_t = 0 (padding, a run that stopped) is zero.
@@ -30,7 +32,7 @@ pub fn neg_score_weights(
         let z = &logits[t * n_actions..(t + 1) * n_actions];
         let max = z.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
         for (p, &zj) in pi.iter_mut().zip(z) {
-            *p = (zj as f64 - max).exp();
+            *p = exp_below_max(zj as f64 - max);
         }
         let sum: f64 = pi.iter().sum();
         if let Some(eps) = floor_at {
@@ -91,7 +93,7 @@ pub fn neg_entropy_weights(outputs: &[f32], width: usize, gaussian: bool, c: &[f
         }
         let z = &outputs[t * width..(t + 1) * width];
         let max = z.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
-        let e: Vec<f64> = z.iter().map(|&zj| (zj as f64 - max).exp()).collect();
+        let e: Vec<f64> = z.iter().map(|&zj| exp_below_max(zj as f64 - max)).collect();
         let sum: f64 = e.iter().sum();
         // ln p_j = z_j − max − ln Σ, exact where p_j underflows.
         let ln_p: Vec<f64> = z.iter().map(|&zj| zj as f64 - max - sum.ln()).collect();

@@ -386,6 +386,17 @@ impl HostValue {
     }
 }
 
+/// e^d for d = z − max z of a softmax: the maximum's own term, d = ±0, is 1 without a call
+/// (libm's e^±0 is exactly 1), which halves the calls of a two-action softmax.
+#[inline]
+pub fn exp_below_max(d: f64) -> f64 {
+    if d == 0.0 {
+        1.0
+    } else {
+        d.exp()
+    }
+}
+
 /// softmax(h) = exp(h − max h) / Σ exp(h − max h), in f64 and rounded once to f32.
 pub fn softmax(logits: &[f32]) -> Vec<f32> {
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
@@ -398,7 +409,7 @@ pub fn softmax(logits: &[f32]) -> Vec<f32> {
         &mut many
     };
     for (e, &z) in e.iter_mut().zip(logits) {
-        *e = (z as f64 - max).exp();
+        *e = exp_below_max(z as f64 - max);
     }
     let sum: f64 = e.iter().sum();
     e.iter().map(|x| (x / sum) as f32).collect()
@@ -488,6 +499,23 @@ mod avx_tests {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// e^d without the call at d = ±0 is libm's e^d, bit for bit, there and around it.
+    #[test]
+    fn exp_below_max_is_libms() {
+        for d in [
+            0.0,
+            -0.0,
+            -f64::MIN_POSITIVE,
+            -1e-300,
+            -0.5,
+            -745.2,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ] {
+            assert_eq!(exp_below_max(d).to_bits(), d.exp().to_bits(), "{d}");
+        }
+    }
 
     /// Each output of a layer is b + Σ_i a_i·w_io summed in the order of i, one rounded product
     /// and one rounded sum at a time, zeros skipped where asked: bit for bit, for widths below,
