@@ -173,15 +173,16 @@ impl Backward<NdArray, 3> for Dense {
         let [node_x, node_w, node_b] = ops.parents;
         let grad = grads.consume::<NdArray>(&ops.node);
         let state = ops.state;
+        // ∂y ⊙ s: the product of tanh_once's backward, element by element, written over ∂y
+        // where nothing else holds it (a fresh array's pass costs more than the products).
+        // Without an activation, ∂y itself, in its own layout: the sum over rows follows it.
+        let grad = match &state.slope {
+            Some(s) => times_slope(grad, s),
+            None => grad,
+        };
         let g = f32_view(&grad).expect("the gradient of an f32 layer");
         let rank = g.ndim();
-        let g = as_lanes(g).expect("a layer's gradient");
-        // ∂y ⊙ s: the product of tanh_once's backward, element by element. Without an
-        // activation, ∂y itself, in its own layout: the sum over rows follows the layout.
-        let dz3: CowArray<f32, Ix3> = match &state.slope {
-            Some(s) => (&g * &lanes(s).expect("an f32 slope")).into(),
-            None => g.into(),
-        };
+        let dz3: CowArray<f32, Ix3> = as_lanes(g).expect("a layer's gradient").into();
         let (k, rows, d_out) = dz3.dim();
         if let Some(node) = node_w {
             let x = lanes(state.x.as_ref().expect("kept for a tracked weight")).expect("f32");
@@ -209,6 +210,31 @@ impl Backward<NdArray, 3> for Dense {
             let w = lanes(state.w.as_ref().expect("kept for a tracked input")).expect("f32");
             let dx = products(dz3.view(), w.permuted_axes([0, 2, 1]));
             grads.register::<NdArray>(node.id, primitive(dx, rank));
+        }
+    }
+}
+
+/// ∂y ⊙ s, in ∂y's array where it is a standard layout of s's shape (copied first if shared,
+/// as copy-on-write does), else a fresh array: f32 products either way, the same bits.
+fn times_slope(grad: NdArrayTensor, slope: &NdArrayTensor) -> NdArrayTensor {
+    let s = f32_view(slope).expect("an f32 slope");
+    match grad {
+        NdArrayTensor::F32(storage)
+            if storage.view().is_standard_layout() && s.is_standard_layout() && storage.shape() == s.shape() =>
+        {
+            let mut g = storage.into_owned();
+            let (g_floats, s_floats) = (
+                g.as_slice_mut().expect("a standard layout"),
+                s.as_slice().expect("a standard layout"),
+            );
+            for (g, &s) in g_floats.iter_mut().zip(s_floats) {
+                *g *= s;
+            }
+            NdArrayTensor::from(g)
+        }
+        grad => {
+            let g = f32_view(&grad).expect("the gradient of an f32 layer");
+            NdArrayTensor::from((&g * &s).into_shared())
         }
     }
 }
