@@ -85,11 +85,11 @@ impl Learner for A2c {
             for row in 0..m {
                 let at = l * m + row;
                 let s = &taken[l][row];
-                let pi = outputs.pi(at);
+                let (log_prob, h) = outputs.log_prob_and_entropy(at, s.action);
                 let error = targets[at] - v_host[l * m + row] as f64;
-                policy_loss -= used[at] * pi.log_prob(s.action);
+                policy_loss -= used[at] * log_prob;
                 value_loss += error * error;
-                entropy += pi.entropy();
+                entropy += h;
                 c_theta[at] = (used[at] / mf) as f32;
                 c_entropy[at] = (self.rollout.ent_coef / mf) as f32;
                 c_w[l * m + row] = (2.0 * self.rollout.vf_coef * error / mf) as f32;

@@ -4,7 +4,7 @@
 use super::behaviour::{is_non_greedy, Behaviour};
 use super::score::acting_probs;
 use crate::env::Action;
-use crate::param::{softmax, Distribution};
+use crate::param::{softmax, softmax_into, Distribution, FEW_ACTIONS};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -74,19 +74,26 @@ impl Pi {
     /// softmax's ln π(a|s) is the one its entropy takes anyway.
     pub fn log_prob_and_entropy(&self, action: Action) -> (f64, f64) {
         match self {
-            Pi::Softmax(probs) => {
-                let a = action.index();
-                let log_prob = (probs[a] as f64).ln();
-                let sum = probs
-                    .iter()
-                    .enumerate()
-                    .filter(|&(_, &p)| p > 0.0)
-                    .map(|(j, &p)| p as f64 * if j == a { log_prob } else { (p as f64).ln() })
-                    .sum::<f64>();
-                (log_prob, -sum)
-            }
+            Pi::Softmax(probs) => softmax_log_prob_and_entropy(probs, action.index()),
             Pi::Gaussian { .. } => (self.log_prob(action), self.entropy()),
         }
+    }
+
+    /// [`Pi::of`]'s ln π(a|s) and H(π(·|s)) ([`Pi::log_prob_and_entropy`]), with a few actions'
+    /// probabilities on the stack: an update asks this of every sample.
+    pub fn log_prob_and_entropy_of(
+        distribution: Distribution,
+        outputs: &[f32],
+        floor: Option<f64>,
+        action: Action,
+    ) -> (f64, f64) {
+        if distribution == Distribution::Softmax && floor.is_none() && outputs.len() <= FEW_ACTIONS {
+            let mut probs = [0.0f32; FEW_ACTIONS];
+            let probs = &mut probs[..outputs.len()];
+            softmax_into(outputs, probs);
+            return softmax_log_prob_and_entropy(probs, action.index());
+        }
+        Pi::of(distribution, outputs, floor).log_prob_and_entropy(action)
     }
 
     /// Whether the action was not a most probable one; none for a real action, where every
@@ -112,6 +119,18 @@ impl Pi {
             Pi::Gaussian { .. } => self.log_prob(action).exp(),
         }
     }
+}
+
+/// ln p_a and −Σ p ln p (over p > 0) of a softmax's probabilities.
+fn softmax_log_prob_and_entropy(probs: &[f32], a: usize) -> (f64, f64) {
+    let log_prob = (probs[a] as f64).ln();
+    let sum = probs
+        .iter()
+        .enumerate()
+        .filter(|&(_, &p)| p > 0.0)
+        .map(|(j, &p)| p as f64 * if j == a { log_prob } else { (p as f64).ln() })
+        .sum::<f64>();
+    (log_prob, -sum)
 }
 
 #[cfg(test)]
@@ -158,6 +177,19 @@ mod tests {
                 let (log_prob, entropy) = pi.log_prob_and_entropy(action);
                 assert_eq!(log_prob.to_bits(), pi.log_prob(action).to_bits(), "{pi:?} {a}");
                 assert_eq!(entropy.to_bits(), pi.entropy().to_bits(), "{pi:?} {a}");
+            }
+        }
+        // From the outputs, on the stack or not, floored or not: the bits of π's own.
+        let logits: Vec<f32> = (0..10).map(|j| (j as f32 * 0.7).sin() * 3.0).collect();
+        for (n, floor) in [(2, None), (3, Some(0.05)), (8, None), (10, None), (2, Some(0.2))] {
+            let pi = Pi::of(Distribution::Softmax, &logits[..n], floor);
+            for a in 0..n {
+                let action = Action::Discrete(a);
+                let (lp, h) = Pi::log_prob_and_entropy_of(Distribution::Softmax, &logits[..n], floor, action);
+                assert_eq!(
+                    (lp.to_bits(), h.to_bits()),
+                    (pi.log_prob(action).to_bits(), pi.entropy().to_bits())
+                );
             }
         }
         let gaussian = Pi::Gaussian { mu: 0.2, sigma: 0.7 };

@@ -25,7 +25,7 @@
 
 use super::a2c::{explained_variance, normalised};
 use super::collect::{collect, Taken};
-use super::{Agent, EpisodeStats, Lane, Learner, Pi, Rollout, Schedule, UpdateStats};
+use super::{Agent, EpisodeStats, Lane, Learner, PolicyOutputs, Rollout, Schedule, UpdateStats};
 use crate::rng::{self, Stream};
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
@@ -155,7 +155,7 @@ impl Ppo {
         &self,
         lane: &Samples,
         rows: &[usize],
-        (outputs, values): (&[Pi], &[f32]),
+        (outputs, first, values): (&PolicyOutputs, usize, &[f32]),
         epsilon: f64,
         (c_theta, c_entropy, c_w): (&mut [f32], &mut [f32], &mut [f32]),
     ) -> Terms {
@@ -170,9 +170,9 @@ impl Ppo {
         };
         let (log_ratio, entropies): (Vec<f64>, Vec<f64>) = rows
             .iter()
-            .zip(outputs)
-            .map(|(&row, pi)| {
-                let (log_prob, entropy) = pi.log_prob_and_entropy(lane.taken[row].action);
+            .enumerate()
+            .map(|(i, &row)| {
+                let (log_prob, entropy) = outputs.log_prob_and_entropy(first + i, lane.taken[row].action);
                 (log_prob - lane.old_log_prob[row], entropy)
             })
             .unzip();
@@ -283,8 +283,8 @@ impl Learner for Ppo {
                     };
                     let at = l * b..(l + 1) * b;
                     let weights = (&mut c_theta[at.clone()], &mut c_entropy[at.clone()], &mut c_w[at]);
-                    let (pis, values) = (outputs.pis(l * b, b), &v_host[l * b..(l + 1) * b]);
-                    let t = self.minibatch(&lane, rows, (&pis, values), epsilon[l], weights);
+                    let values = &v_host[l * b..(l + 1) * b];
+                    let t = self.minibatch(&lane, rows, (&outputs, l * b, values), epsilon[l], weights);
                     let sum = &mut sums[l];
                     sum.minibatches += 1;
                     sum.policy_loss += t.policy_loss;

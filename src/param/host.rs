@@ -399,9 +399,17 @@ pub fn exp_below_max(d: f64) -> f64 {
 
 /// softmax(h) = exp(h − max h) / Σ exp(h − max h), in f64 and rounded once to f32.
 pub fn softmax(logits: &[f32]) -> Vec<f32> {
+    let mut probs = vec![0.0; logits.len()];
+    softmax_into(logits, &mut probs);
+    probs
+}
+
+/// [`softmax`] into `probs` (as many as the logits).
+pub fn softmax_into(logits: &[f32], probs: &mut [f32]) {
+    debug_assert_eq!(logits.len(), probs.len());
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
     // A few actions' e^z on the stack: this runs for every sample of every minibatch.
-    let (mut few, mut many) = ([0.0f64; 8], Vec::new());
+    let (mut few, mut many) = ([0.0f64; FEW_ACTIONS], Vec::new());
     let e: &mut [f64] = if logits.len() <= few.len() {
         &mut few[..logits.len()]
     } else {
@@ -412,8 +420,13 @@ pub fn softmax(logits: &[f32]) -> Vec<f32> {
         *e = exp_below_max(z as f64 - max);
     }
     let sum: f64 = e.iter().sum();
-    e.iter().map(|x| (x / sum) as f32).collect()
+    for (p, x) in probs.iter_mut().zip(e.iter()) {
+        *p = (x / sum) as f32;
+    }
 }
+
+/// Up to this many actions, a softmax's working values stay on the stack.
+pub const FEW_ACTIONS: usize = 8;
 
 /// A seeded stream of floats spread evenly over ±`scale`/2, for the tests' layers and inputs.
 #[cfg(test)]

@@ -4,6 +4,7 @@
 
 use super::store::{Out, Which};
 use super::Agent;
+use crate::env::Action;
 use crate::learn::Pi;
 use crate::param::{host_shared, Distribution, HostPolicy};
 use std::time::Instant;
@@ -26,9 +27,16 @@ impl PolicyOutputs {
         Pi::of(self.distribution, &self.host[row * n..(row + 1) * n], self.pi_floor)
     }
 
-    /// π(·|S) of `count` rows from `first` on.
-    pub fn pis(&self, first: usize, count: usize) -> Vec<Pi> {
-        (first..first + count).map(|row| self.pi(row)).collect()
+    /// ln π(A|S) and H(π(·|S)) of row `row`, as [`PolicyOutputs::pi`]'s π gives them
+    /// ([`Pi::log_prob_and_entropy_of`]).
+    pub fn log_prob_and_entropy(&self, row: usize, action: Action) -> (f64, f64) {
+        let n = self.width;
+        Pi::log_prob_and_entropy_of(
+            self.distribution,
+            &self.host[row * n..(row + 1) * n],
+            self.pi_floor,
+            action,
+        )
     }
 }
 
