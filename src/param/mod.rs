@@ -109,6 +109,14 @@ impl<const D: usize> Floats<D> {
         }
     }
 
+    /// The floats alone, for reading: the array itself where it is burn-ndarray's, no copy.
+    pub fn into_read(self) -> ReadFloats {
+        match self {
+            Floats::InPlace(a) => ReadFloats::Array(a),
+            Floats::Host(v, ..) => ReadFloats::Copy(v),
+        }
+    }
+
     pub fn as_mut_slice(&mut self) -> &mut [f32] {
         match self {
             Floats::InPlace(a) => a.as_slice_mut().expect("a standard-layout array"),
@@ -124,6 +132,23 @@ impl<const D: usize> Floats<D> {
                 Tensor::from_primitive::<burn::backend::NdArray>(burn::backend::ndarray::NdArrayTensor::from(a))
             }
             Floats::Host(v, dims, device) => Tensor::from_data(TensorData::new(v, dims), &device),
+        }
+    }
+}
+
+/// A tensor's floats to read, in row-major order, of any rank ([`Floats::into_read`]).
+pub enum ReadFloats {
+    Array(ndarray::ArcArray<f32, ndarray::IxDyn>),
+    Copy(Vec<f32>),
+}
+
+impl std::ops::Deref for ReadFloats {
+    type Target = [f32];
+
+    fn deref(&self) -> &[f32] {
+        match self {
+            ReadFloats::Array(a) => a.as_slice().expect("a standard-layout array"),
+            ReadFloats::Copy(v) => v,
         }
     }
 }

@@ -5,7 +5,7 @@ use super::loss::Loss;
 use super::store::Params;
 use super::Agent;
 use crate::learn::optim::{Grads, LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
-use crate::param::LN_SIGMA_OUTPUT;
+use crate::param::{ReadFloats, LN_SIGMA_OUTPUT};
 use burn::module::Module;
 use burn::module::ParamId;
 use burn::optim::{GradientsParams, ModuleOptimizer};
@@ -116,7 +116,7 @@ impl Agent {
         &self,
         grads: &mut burn::tensor::Gradients,
         max: f64,
-        copies: &mut Vec<(ParamId, Vec<f32>)>,
+        copies: &mut Vec<(ParamId, ReadFloats)>,
     ) -> (Vec<f64>, Vec<f32>) {
         let lanes = self.lanes();
         let mut squares = vec![0.0f64; lanes];
@@ -281,7 +281,7 @@ fn step<M: Module>(
     optim: &mut Optim,
     module: M,
     grads: &mut burn::tensor::Gradients,
-    copies: &mut Vec<(ParamId, Vec<f32>)>,
+    copies: &mut Vec<(ParamId, ReadFloats)>,
     lr: &LaneRates,
     live: &[bool],
     factors: Option<&[f32]>,

@@ -228,7 +228,7 @@ impl Params {
     pub(super) fn host_gradients(
         &self,
         grads: &mut burn::tensor::Gradients,
-        into: &mut Vec<(burn::module::ParamId, Vec<f32>)>,
+        into: &mut Vec<(burn::module::ParamId, crate::param::ReadFloats)>,
     ) {
         use crate::learn::optim::host_gradients;
         match self {

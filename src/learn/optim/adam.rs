@@ -23,7 +23,7 @@
 //! A lane's gradient can be scaled first (its global norm clipped), by a factor per lane.
 
 use super::LaneRates;
-use crate::param::{host, host_param, Floats};
+use crate::param::{host, host_param, Floats, ReadFloats};
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::prelude::*;
 use std::collections::HashMap;
@@ -87,6 +87,16 @@ impl LaneAdam {
     ) -> M {
         let lanes = live.len();
         let first: Vec<bool> = (0..lanes).map(|k| self.steps[k] == 0).collect();
+        // The bias corrections in f32, as Burn computes them, for each lane's step t.
+        let corrections: Vec<(f32, f32)> = self
+            .steps
+            .iter()
+            .map(|&steps| {
+                let t = (steps + 1) as i32;
+                let bias_sqrt = (1.0 - BETA_2.powi(t)).sqrt();
+                (bias_sqrt / (1.0 - BETA_1.powi(t)), bias_sqrt)
+            })
+            .collect();
         let mut mapper = Step {
             rule: self.rule,
             moments: &mut self.moments,
@@ -94,7 +104,7 @@ impl LaneAdam {
             lr,
             live,
             first: &first,
-            steps: &self.steps,
+            corrections: &corrections,
             scales,
         };
         module.map(&mut mapper)
@@ -162,25 +172,25 @@ impl LaneAdam {
 /// Where a step finds each parameter's gradient.
 pub(crate) enum Grads<'a> {
     Tensors(&'a mut burn::tensor::Gradients),
-    /// Host copies with their parameters, as [`host_gradients`] took them.
-    Host(&'a mut Vec<(ParamId, Vec<f32>)>),
+    /// The gradients' floats with their parameters, as [`host_gradients`] took them.
+    Host(&'a mut Vec<(ParamId, ReadFloats)>),
 }
 
-/// Take every gradient of `module`'s parameters out of `grads` to the host, in the module's
-/// order. (A gradient taken out is copied whole; one read in place is copied element by element.)
+/// Take every gradient of `module`'s parameters out of `grads` to be read on the host, in the
+/// module's order: burn-ndarray's own arrays (no copy), or copies on another backend.
 pub(crate) fn host_gradients<M: Module>(
     module: &M,
     grads: &mut burn::tensor::Gradients,
-    into: &mut Vec<(ParamId, Vec<f32>)>,
+    into: &mut Vec<(ParamId, ReadFloats)>,
 ) {
     struct Take<'a> {
         grads: &'a mut burn::tensor::Gradients,
-        into: &'a mut Vec<(ParamId, Vec<f32>)>,
+        into: &'a mut Vec<(ParamId, ReadFloats)>,
     }
     impl ModuleVisitor for Take<'_> {
         fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
             if let Some(g) = param.val().grad_remove(self.grads) {
-                self.into.push((param.id, host(g)));
+                self.into.push((param.id, Floats::of(g).into_read()));
             }
         }
     }
@@ -195,14 +205,15 @@ struct Step<'a> {
     lr: &'a LaneRates,
     live: &'a [bool],
     first: &'a [bool],
-    steps: &'a [u64],
+    /// Each lane's √(1 − β₂ᵗ)/(1 − β₁ᵗ) and √(1 − β₂ᵗ).
+    corrections: &'a [(f32, f32)],
 }
 
 impl ModuleMapper for Step<'_> {
     fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
         let (id, tensor, mapper) = param.consume();
         let g = match &mut self.grads {
-            Grads::Tensors(grads) => tensor.grad_remove(grads).map(host),
+            Grads::Tensors(grads) => tensor.grad_remove(grads).map(|g| ReadFloats::Copy(host(g))),
             Grads::Host(copies) => copies
                 .iter()
                 .position(|(p, _)| *p == id)
@@ -233,11 +244,9 @@ impl ModuleMapper for Step<'_> {
             let scale = self.scales.map(|scales| scales[k]);
             let step = match self.rule {
                 Rule::Adam { epsilon } => {
-                    // The bias corrections in f32, as Burn computes them, for the lane's step t.
-                    let t = (self.steps[k] + 1) as i32;
-                    let bias_sqrt = (1.0 - BETA_2.powi(t)).sqrt();
+                    let (factor, bias_sqrt) = self.corrections[k];
                     LaneStep::Adam {
-                        factor: bias_sqrt / (1.0 - BETA_1.powi(t)),
+                        factor,
                         eps: epsilon * bias_sqrt,
                         rate,
                         first: fresh || self.first[k],
