@@ -70,7 +70,12 @@ impl BatchedMlp {
                 .then(|| super::dense::forward(x, &l.w.val(), &l.b.val(), tanh, super::mlp::rows_by_product))
                 .flatten()
         };
-        super::mlp::forward_layers(&self.layers, self.activation, x, node, |l, x| l.forward(x))
+        let stack = |layers: &[BatchedLinear], x: &Tensor<3>| {
+            let values: Vec<_> = layers.iter().map(|l| (l.w.val(), l.b.val())).collect();
+            let by_product = super::mlp::rows_by_product;
+            fused.then(|| super::dense::forward_stack(x, &super::mlp::stacked(&values), by_product))?
+        };
+        super::mlp::forward_layers(&self.layers, self.activation, x, stack, node, |l, x| l.forward(x))
     }
 
     fn d_in(&self) -> usize {

@@ -1,5 +1,8 @@
-//! A dense layer, x·W + b and its activation, as one node of Burn's autodiff graph on
-//! burn-ndarray, with the bits of the operations it stands for.
+//! Dense layers, x·W + b and its activation, as one node of Burn's autodiff graph on
+//! burn-ndarray, with the bits of the operations they stand for: one layer a node, or a tanh
+//! network's layers together ([`forward_stack`]), whose backward multiplies each hidden layer's
+//! slope into the products of ∂x as they are stored (`products_times`): that pass over ∂y was
+//! 3 % of PPO's run.
 //!
 //! A tanh layer of an update is otherwise eight tracked operations (the product, the bias by
 //! `ones_product_bias` or Burn's `linear`, and [`tanh_once`](super::tanh_once)'s four), each with its own node,
@@ -28,7 +31,7 @@
 // burn-ndarray, pgrad's default backend, is deprecated in Burn 0.22 and still its CPU reference.
 #![allow(deprecated)]
 
-use super::gemm::products;
+use super::gemm::{products, products_times};
 use super::{biased_tanh_once, tanh_into};
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
@@ -54,63 +57,121 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
     tanh: bool,
     by_product: impl Fn(usize) -> bool,
 ) -> Option<Tensor<D>> {
-    if !weight.is_tracked() {
-        return untracked(x, weight, bias, tanh);
+    forward_stack(x, &[(weight, bias, tanh)], by_product)
+}
+
+/// Layers one after another, each (W, b, whether tanh follows), as one node: [`forward`]'s
+/// arithmetic layer by layer, with the values between layers kept inside the node, so that its
+/// backward forms each hidden layer's ∂z = (∂z·Wᵀ) ⊙ s of the layer above in the products'
+/// stores (fewer nodes alone saved PPO 0.4 %; the slope in the products 3 % in all). Up to
+/// [`STACKED`] layers, every weight tracked or none; `None` elsewhere, and the caller takes the
+/// layers one at a time.
+pub(crate) fn forward_stack<const D: usize, const DB: usize>(
+    x: &Tensor<D>,
+    layers: &[(&Tensor<D>, &Tensor<DB>, bool)],
+    by_product: impl Fn(usize) -> bool,
+) -> Option<Tensor<D>> {
+    let tracked = layers.iter().filter(|(w, ..)| w.is_tracked()).count();
+    if tracked == 0 {
+        return layers
+            .iter()
+            .try_fold(x.clone(), |x, &(w, b, tanh)| untracked(&x, w, b, tanh));
+    }
+    if tracked < layers.len() || layers.len() > STACKED {
+        return None;
     }
     let x = x.clone().try_into_primitive::<Tracked>().ok()?;
-    let w = weight.clone().try_into_primitive::<Tracked>().ok()?;
-    let b = bias.clone().try_into_primitive::<Tracked>().ok()?;
-    let (xv, wv, bv) = layer_views(x.primitive(), w.primitive(), b.primitive())?;
-    let (rows, d_out) = (xv.dim().1, wv.dim().2);
-    let by_product = by_product(rows);
-
-    let mut z = products(xv, wv);
-    let slope = {
-        let n = z.len();
-        let mut slope = tanh.then(|| Vec::<f32>::with_capacity(n));
-        let size = rows * d_out;
-        let zs = z.as_slice_mut().expect("a fresh array is contiguous");
-        for (l, b) in bv.outer_iter().enumerate() {
-            // 1·b is b + 0 (a −0 becomes +0); Burn's linear and the broadcast add b itself.
-            let b: Vec<f32> = if by_product {
-                b.iter().map(|b| b + 0.0).collect()
-            } else {
-                b.to_vec()
-            };
-            let z = &mut zs[l * size..(l + 1) * size];
-            match &mut slope {
-                Some(s) => biased_tanh_once(z, &b, &mut s.spare_capacity_mut()[l * size..(l + 1) * size]),
-                None => add_to_rows(z, &b),
-            }
-        }
-        let shape = z.raw_dim();
-        slope.map(|mut s| {
-            // SAFETY: each lane's pass wrote its rows × d_out slopes: all n.
-            unsafe { s.set_len(n) };
-            Array3::from_shape_vec(shape, s).expect("the layer's shape")
+    let params = layers
+        .iter()
+        .map(|&(w, b, _)| {
+            let w = w.clone().try_into_primitive::<Tracked>().ok()?;
+            Some((w, b.clone().try_into_primitive::<Tracked>().ok()?))
         })
+        .collect::<Option<Vec<_>>>()?;
+    // Whether anything before layer l asks for a gradient, so that ∂x_l is needed.
+    let mut before = x.is_tracked();
+    let mut input = x.primitive().clone();
+    let mut by = None;
+    let mut kept = Vec::with_capacity(layers.len());
+    for ((w, b), &(_, _, tanh)) in params.iter().zip(layers) {
+        let (xv, wv, bv) = layer_views(&input, w.primitive(), b.primitive())?;
+        let by_product = *by.get_or_insert_with(|| by_product(xv.dim().1));
+        let (y, slope) = layer(xv, wv, bv, tanh, by_product);
+        let output = primitive(y, D);
+        kept.push(Kept {
+            x: w.is_tracked().then_some(input),
+            w: before.then(|| w.primitive().clone()),
+            slope: slope.map(|s| primitive(s, D)),
+        });
+        before |= w.is_tracked() || b.is_tracked();
+        input = output;
+    }
+    let state = DenseState {
+        layers: kept,
+        by_product: by.unwrap_or(false),
     };
-    let y = z;
+    let mut nodes = vec![x.node()];
+    nodes.extend(params.iter().flat_map(|(w, b)| [w.node(), b.node()]));
+    Some(match layers.len() {
+        1 => node::<3, D>(nodes, state, input),
+        2 => node::<5, D>(nodes, state, input),
+        3 => node::<7, D>(nodes, state, input),
+        _ => node::<9, D>(nodes, state, input),
+    })
+}
 
-    let (x_tracked, w_tracked) = (x.is_tracked(), w.is_tracked());
-    let output = primitive(y, D);
-    let kind = Dense
-        .prepare::<NoCheckpointing>([x.node(), w.node(), b.node()])
-        .compute_bound()
-        .stateful();
-    let out = match kind {
-        OpsKind::Tracked(prep) => {
-            let state = DenseState {
-                x: w_tracked.then(|| x.primitive().clone()),
-                w: x_tracked.then(|| w.primitive().clone()),
-                slope: slope.map(|s| primitive(s, D)),
-                by_product,
-            };
-            prep.finish(state, output)
-        }
+/// Layers up to which [`forward_stack`] makes one node (x and each layer's W and b its parents).
+pub(crate) const STACKED: usize = 4;
+
+/// The node of `N` parents (x, then each layer's W and b) whose output is `output`.
+fn node<const N: usize, const D: usize>(
+    nodes: Vec<burn::backend::autodiff::ops::NodeGuard>,
+    state: DenseState,
+    output: NdArrayTensor,
+) -> Tensor<D> {
+    let nodes: [_; N] = nodes.try_into().expect("x and two parameters a layer");
+    let out = match Dense.prepare::<NoCheckpointing>(nodes).compute_bound().stateful() {
+        OpsKind::Tracked(prep) => prep.finish(state, output),
         OpsKind::UnTracked(prep) => prep.finish(output),
     };
-    Some(Tensor::from_primitive::<Tracked>(out))
+    Tensor::from_primitive::<Tracked>(out)
+}
+
+/// One layer's values: z = x·W + b' and, with `tanh`, y = t + (z − z)·s written over z, with its
+/// slope s.
+fn layer(
+    xv: ArrayView3<'_, f32>,
+    wv: ArrayView3<'_, f32>,
+    bv: ArrayView2<'_, f32>,
+    tanh: bool,
+    by_product: bool,
+) -> (Array3<f32>, Option<Array3<f32>>) {
+    let (rows, d_out) = (xv.dim().1, wv.dim().2);
+    let mut z = products(xv, wv);
+    let n = z.len();
+    let mut slope = tanh.then(|| Vec::<f32>::with_capacity(n));
+    let size = rows * d_out;
+    let zs = z.as_slice_mut().expect("a fresh array is contiguous");
+    for (l, b) in bv.outer_iter().enumerate() {
+        // 1·b is b + 0 (a −0 becomes +0); Burn's linear and the broadcast add b itself.
+        let b: Vec<f32> = if by_product {
+            b.iter().map(|b| b + 0.0).collect()
+        } else {
+            b.to_vec()
+        };
+        let z = &mut zs[l * size..(l + 1) * size];
+        match &mut slope {
+            Some(s) => biased_tanh_once(z, &b, &mut s.spare_capacity_mut()[l * size..(l + 1) * size]),
+            None => add_to_rows(z, &b),
+        }
+    }
+    let shape = z.raw_dim();
+    let slope = slope.map(|mut s| {
+        // SAFETY: each lane's pass wrote its rows × d_out slopes: all n.
+        unsafe { s.set_len(n) };
+        Array3::from_shape_vec(shape, s).expect("the layer's shape")
+    });
+    (z, slope)
 }
 
 /// The layer on burn-ndarray's tensors without autodiff: the products, the bias added to each
@@ -156,60 +217,80 @@ fn layer_views<'a>(x: &'a NdArrayTensor, w: &'a NdArrayTensor, b: &'a NdArrayTen
 #[derive(Debug)]
 struct Dense;
 
-/// What the backward needs: x for ∂W, W for ∂x (each only if the other is tracked), the slope
-/// of a tanh layer, and which sum gives ∂b.
+/// What the backward needs of each layer, and which sum gives ∂b.
 #[derive(Clone, Debug)]
 struct DenseState {
-    x: Option<NdArrayTensor>,
-    w: Option<NdArrayTensor>,
-    slope: Option<NdArrayTensor>,
+    layers: Vec<Kept>,
     by_product: bool,
 }
 
-impl Backward<NdArray, 3> for Dense {
+/// Of one layer: x for ∂W (if W is tracked), W for ∂x (if anything before asks for a
+/// gradient), and the slope of a tanh layer.
+#[derive(Clone, Debug)]
+struct Kept {
+    x: Option<NdArrayTensor>,
+    w: Option<NdArrayTensor>,
+    slope: Option<NdArrayTensor>,
+}
+
+impl<const N: usize> Backward<NdArray, N> for Dense {
     type State = DenseState;
 
-    fn backward(self, ops: Ops<Self::State, 3>, grads: &mut Gradients, _: &mut Checkpointer) {
-        let [node_x, node_w, node_b] = ops.parents;
-        let grad = grads.consume::<NdArray>(&ops.node);
+    fn backward(self, ops: Ops<Self::State, N>, grads: &mut Gradients, _: &mut Checkpointer) {
+        let parents = ops.parents;
+        let mut grad = grads.consume::<NdArray>(&ops.node);
         let state = ops.state;
-        // ∂y ⊙ s: the product of tanh_once's backward, element by element, written over ∂y
-        // where nothing else holds it (a fresh array's pass costs more than the products).
-        // Without an activation, ∂y itself, in its own layout: the sum over rows follows it.
-        let grad = match &state.slope {
-            Some(s) => times_slope(grad, s),
-            None => grad,
-        };
-        let g = f32_view(&grad).expect("the gradient of an f32 layer");
-        let rank = g.ndim();
-        let dz3: CowArray<f32, Ix3> = as_lanes(g).expect("a layer's gradient").into();
-        let (k, rows, d_out) = dz3.dim();
-        if let Some(node) = node_w {
-            let x = lanes(state.x.as_ref().expect("kept for a tracked weight")).expect("f32");
-            let dw = products(x.permuted_axes([0, 2, 1]), dz3.view());
-            grads.register::<NdArray>(node.id, primitive(dw, rank));
-        }
-        if let Some(node) = node_b {
-            let db = if state.by_product {
-                let ones = Array3::<f32>::ones((1, 1, rows));
-                let ones = ones.broadcast((k, 1, rows)).expect("one row of ones per lane");
-                products(ones, dz3.view()).into_dyn()
-            } else if rank == 2 {
-                // The rows' axis of the gradient as Burn sums it (its reduction of a broadcast,
-                // in the gradient's rank: the order of the sum follows the strides).
-                dz3.index_axis(Axis(0), 0).sum_axis(Axis(0)).into_dyn()
-            } else {
-                dz3.sum_axis(Axis(1)).into_dyn()
+        // Whether ∂y of the layer below came from the products with its slope multiplied in.
+        let mut sloped = false;
+        for (l, kept) in state.layers.iter().enumerate().rev() {
+            let (node_w, node_b) = (&parents[1 + 2 * l], &parents[2 + 2 * l]);
+            // ∂y ⊙ s: the product of tanh_once's backward, element by element, written over ∂y
+            // where nothing else holds it (a fresh array's pass costs more than the products).
+            // Without an activation, ∂y itself, in its own layout: the sum over rows follows it.
+            if let (Some(s), false) = (&kept.slope, sloped) {
+                grad = times_slope(grad, s);
+            }
+            let g = f32_view(&grad).expect("the gradient of an f32 layer");
+            let rank = g.ndim();
+            let dz3: CowArray<f32, Ix3> = as_lanes(g).expect("a layer's gradient").into();
+            let (k, rows, d_out) = dz3.dim();
+            if let Some(node) = node_w {
+                let x = lanes(kept.x.as_ref().expect("kept for a tracked weight")).expect("f32");
+                let dw = products(x.permuted_axes([0, 2, 1]), dz3.view());
+                grads.register::<NdArray>(node.id, primitive(dw, rank));
+            }
+            if let Some(node) = node_b {
+                let db = if state.by_product {
+                    let ones = Array3::<f32>::ones((1, 1, rows));
+                    let ones = ones.broadcast((k, 1, rows)).expect("one row of ones per lane");
+                    products(ones, dz3.view()).into_dyn()
+                } else if rank == 2 {
+                    // The rows' axis of the gradient as Burn sums it (its reduction of a broadcast,
+                    // in the gradient's rank: the order of the sum follows the strides).
+                    dz3.index_axis(Axis(0), 0).sum_axis(Axis(0)).into_dyn()
+                } else {
+                    dz3.sum_axis(Axis(1)).into_dyn()
+                };
+                // b is [out] alone, [K, 1, out] in lanes.
+                let shape: Vec<usize> = if rank == 2 { vec![d_out] } else { vec![k, 1, d_out] };
+                let db = db.into_shape_with_order(IxDyn(&shape)).expect("the bias's shape");
+                grads.register::<NdArray>(node.id, NdArrayTensor::from(db.into_shared()));
+            }
+            let Some(w) = &kept.w else { break };
+            let (dz, wt) = (dz3.view(), lanes(w).expect("f32").permuted_axes([0, 2, 1]));
+            // The layer below's ∂z = (∂z·Wᵀ) ⊙ s as the products store it, where it has a slope.
+            let below = l.checked_sub(1).and_then(|b| state.layers[b].slope.as_ref());
+            sloped = below.is_some();
+            let dx = match below {
+                Some(s) => products_times(dz, wt, lanes(s).expect("an f32 slope")),
+                None => products(dz, wt),
             };
-            // b is [out] alone, [K, 1, out] in lanes.
-            let shape: Vec<usize> = if rank == 2 { vec![d_out] } else { vec![k, 1, d_out] };
-            let db = db.into_shape_with_order(IxDyn(&shape)).expect("the bias's shape");
-            grads.register::<NdArray>(node.id, NdArrayTensor::from(db.into_shared()));
-        }
-        if let Some(node) = node_x {
-            let w = lanes(state.w.as_ref().expect("kept for a tracked input")).expect("f32");
-            let dx = products(dz3.view(), w.permuted_axes([0, 2, 1]));
-            grads.register::<NdArray>(node.id, primitive(dx, rank));
+            let dx = primitive(dx, rank);
+            match (l, &parents[0]) {
+                (0, Some(node)) => grads.register::<NdArray>(node.id, dx),
+                (0, None) => {}
+                _ => grad = dx,
+            }
         }
     }
 }

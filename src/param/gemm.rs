@@ -22,8 +22,8 @@ use super::width::Lanes;
 use super::width::Width;
 use ndarray::linalg::general_mat_mul;
 #[cfg(test)]
-use ndarray::{Array2, Axis};
-use ndarray::{Array3, ArrayView2, ArrayView3};
+use ndarray::Array2;
+use ndarray::{Array3, ArrayView2, ArrayView3, Axis};
 
 /// The run of terms each tile takes at a time within the first block.
 const KB: usize = 64;
@@ -42,18 +42,30 @@ enum Start {
 /// C = A·B by `width`'s tiles, a fresh array in standard layout.
 #[cfg(test)]
 fn product(width: Width, a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>) -> Array2<f32> {
-    let p = products_at(Some(width), a.insert_axis(Axis(0)), b.insert_axis(Axis(0)));
+    let p = products_at(Some(width), a.insert_axis(Axis(0)), b.insert_axis(Axis(0)), None);
     p.index_axis_move(Axis(0), 0)
 }
 
 /// C_l = A_l·B_l for each lane l of A [K, m, k] and B [K, k, n], into one fresh [K, m, n]
 /// array in standard layout.
 pub(crate) fn products(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3<f32> {
-    products_at(Width::widest(), a, b)
+    products_at(Width::widest(), a, b, None)
 }
 
-/// [`products`] by tiles of `width`'s registers.
-fn products_at(width: Option<Width>, a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>) -> Array3<f32> {
+/// [`products`] ⊙ S, S [K, m, n]: each element multiplied by S's as it is stored, one f32
+/// product, the bits of a pass of its own after the products (a pass that cost more than the
+/// products of a 64-wide layer's rows).
+pub(crate) fn products_times(a: ArrayView3<'_, f32>, b: ArrayView3<'_, f32>, s: ArrayView3<'_, f32>) -> Array3<f32> {
+    products_at(Width::widest(), a, b, Some(s))
+}
+
+/// [`products`] by tiles of `width`'s registers, times `scale` where given.
+fn products_at(
+    width: Option<Width>,
+    a: ArrayView3<'_, f32>,
+    b: ArrayView3<'_, f32>,
+    scale: Option<ArrayView3<'_, f32>>,
+) -> Array3<f32> {
     let (lanes, m, k) = a.dim();
     let n = b.dim().2;
     assert_eq!(
@@ -61,6 +73,9 @@ fn products_at(width: Option<Width>, a: ArrayView3<'_, f32>, b: ArrayView3<'_, f
         (lanes, k),
         "products of shapes that do not go together"
     );
+    if let Some(s) = &scale {
+        assert_eq!(s.dim(), (lanes, m, n), "a scale of the products' shape");
+    }
     let width = match width {
         Some(width) if fused_kernel() && m > 0 && k > 0 && n > 0 => width,
         _ => {
@@ -68,41 +83,67 @@ fn products_at(width: Option<Width>, a: ArrayView3<'_, f32>, b: ArrayView3<'_, f
             for (mut c, (a, b)) in c.outer_iter_mut().zip(a.outer_iter().zip(b.outer_iter())) {
                 general_mat_mul(1.0, &a, &b, 0.0, &mut c);
             }
+            if let Some(s) = scale {
+                c *= &s;
+            }
             return c;
         }
+    };
+    // The tiles read S in rows of n; another layout is multiplied in afterwards.
+    let (in_tiles, after) = match scale {
+        Some(s) if s.is_standard_layout() => (Some(s), None),
+        s => (None, s),
     };
     let size = m * n;
     let mut c: Vec<f32> = Vec::with_capacity(lanes * size);
     let mut scratch = Scratch::default();
     for (l, (a, b)) in a.outer_iter().zip(b.outer_iter()).enumerate() {
+        let scale = in_tiles
+            .as_ref()
+            .map_or(std::ptr::null(), |s| s.index_axis(Axis(0), l).as_ptr());
         // SAFETY: `width` is one the CPU has; lane l's m × n elements lie within the capacity,
-        // and the tiles write each of them.
-        unsafe { tiles_at(width, a, b, c.as_mut_ptr().add(l * size), &mut scratch) };
+        // and the tiles write each of them; the scale's lane is m × n floats in rows of n.
+        unsafe {
+            let c = c.as_mut_ptr().add(l * size);
+            tiles_at(width, Operands { a, b, c, scale }, &mut scratch)
+        };
     }
     // SAFETY: every lane wrote its m·n elements.
     unsafe { c.set_len(lanes * size) };
-    Array3::from_shape_vec((lanes, m, n), c).expect("lanes × m × n elements")
+    let mut c = Array3::from_shape_vec((lanes, m, n), c).expect("lanes × m × n elements");
+    if let Some(s) = after {
+        c *= &s;
+    }
+    c
 }
 
 /// [`tiles`] in `width`'s registers, which the CPU must have.
 #[cfg(target_arch = "x86_64")]
-unsafe fn tiles_at(width: Width, a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
+unsafe fn tiles_at(width: Width, operands: Operands<'_>, scratch: &mut Scratch) {
     match width {
-        Width::Avx2 => tiles_avx2(a, b, c, scratch),
-        Width::Avx512 => tiles_avx512(a, b, c, scratch),
+        Width::Avx2 => tiles_avx2(operands, scratch),
+        Width::Avx512 => tiles_avx512(operands, scratch),
     }
+}
+
+/// One lane's A and B, where its C goes, and its scale S (null for none) in C's layout.
+struct Operands<'a> {
+    a: ArrayView2<'a, f32>,
+    b: ArrayView2<'a, f32>,
+    c: *mut f32,
+    scale: *const f32,
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn tiles_avx2(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
-    tiles::<__m256>(a, b, c, scratch)
+unsafe fn tiles_avx2(o: Operands<'_>, scratch: &mut Scratch) {
+    tiles::<__m256>(o.a, o.b, o.c, o.scale, scratch)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
-unsafe fn tiles_avx512(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
-    tiles::<__m512>(a, b, c, scratch)
+unsafe fn tiles_avx512(o: Operands<'_>, scratch: &mut Scratch) {
+    tiles::<__m512>(o.a, o.b, o.c, o.scale, scratch)
 }
 
 /// C = A·B into `c` (m × n, row-major, every element written): A's elements broadcast from any
@@ -112,7 +153,13 @@ unsafe fn tiles_avx512(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f
 /// pairs, summed in the same order.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn tiles<S: Lanes>(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mut f32, scratch: &mut Scratch) {
+unsafe fn tiles<S: Lanes>(
+    a: ArrayView2<'_, f32>,
+    b: ArrayView2<'_, f32>,
+    c: *mut f32,
+    scale: *const f32,
+    scratch: &mut Scratch,
+) {
     let ((m, k), n) = (a.dim(), b.dim().1);
     let (a, b) = (Matrix::of(&a), Matrix::of(&b));
     if n < 8 && m >= 8 && (a.rs == 1 || a.cs == 1) {
@@ -133,18 +180,23 @@ unsafe fn tiles<S: Lanes>(a: ArrayView2<'_, f32>, b: ArrayView2<'_, f32>, c: *mu
         let mut t = std::mem::take(&mut scratch.transposed);
         t.clear();
         t.reserve(n * m);
-        gemm::<S>((n, k, m), b.t(), at, t.as_mut_ptr(), m, scratch);
+        gemm::<S>((n, k, m), b.t(), at, t.as_mut_ptr(), m, std::ptr::null(), scratch);
         t.set_len(n * m);
         for i in 0..m {
             for j in 0..n {
-                *c.add(i * n + j) = t[j * m + i];
+                let cij = t[j * m + i];
+                *c.add(i * n + j) = if scale.is_null() {
+                    cij
+                } else {
+                    cij * *scale.add(i * n + j)
+                };
             }
         }
         scratch.transposed = t;
         scratch.a = a_t;
         return;
     }
-    gemm::<S>((m, k, n), a, b, c, n, scratch);
+    gemm::<S>((m, k, n), a, b, c, n, scale, scratch);
 }
 
 /// Buffers that outlive one product: A transposed, B's rows made contiguous (and its last
@@ -290,7 +342,7 @@ unsafe fn transpose(a: Matrix, m: usize, k: usize, out: &mut Vec<f32>) -> isize 
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-unsafe fn tiles_at(_: Width, _: ArrayView2<'_, f32>, _: ArrayView2<'_, f32>, _: *mut f32, _: &mut Scratch) {
+unsafe fn tiles_at(_: Width, _: Operands<'_>, _: &mut Scratch) {
     unreachable!("fused_kernel is false off x86_64")
 }
 
@@ -301,8 +353,9 @@ use std::arch::x86_64::{
 };
 
 /// C [m × n, row stride ldc] = A·B, in blocks of [`KC`] along k as sgemm: the first stored, the
-/// others added. B's rows are read in place where contiguous (else from a copy), its last
-/// columns short of a register from a padded copy.
+/// others added; times S (rows of stride ldc) as the last run stores it, where `scale` is not
+/// null. B's rows are read in place where contiguous (else from a copy), its last columns short
+/// of a register from a padded copy.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn gemm<S: Lanes>(
@@ -311,6 +364,7 @@ unsafe fn gemm<S: Lanes>(
     b: Matrix,
     c: *mut f32,
     ldc: usize,
+    scale: *const f32,
     scratch: &mut Scratch,
 ) {
     let mut copy = std::mem::take(&mut scratch.b);
@@ -348,6 +402,7 @@ unsafe fn gemm<S: Lanes>(
         if w_tail != 0 {
             pad(Matrix { ptr: b.at(k0, 0), ..b }, kc, full, w_tail, S::W, &mut tail);
         }
+        let last = k0 + kc == k;
         let panel = |b: *const f32, rsb: isize, j: usize| Panel::<S> {
             kc,
             a: Matrix { ptr: a.at(0, k0), ..a },
@@ -355,6 +410,11 @@ unsafe fn gemm<S: Lanes>(
             rsb,
             c: c.add(j),
             ldc,
+            scale: if last && !scale.is_null() {
+                scale.add(j)
+            } else {
+                std::ptr::null()
+            },
             start,
             mask,
         };
@@ -390,6 +450,8 @@ struct Panel<S: Lanes> {
     rsb: isize,
     c: *mut f32,
     ldc: usize,
+    /// S's element for C's first, in rows of ldc: null but in the last run, with a scale.
+    scale: *const f32,
     start: Start,
     mask: S::Mask,
 }
@@ -470,6 +532,13 @@ unsafe fn tile<S: Lanes, const R: usize, const V: usize, const MASKED: bool>(p: 
             } else {
                 S::load(ptr).add(acc)
             };
+            let value = if p.scale.is_null() {
+                value
+            } else {
+                // The tile's rows begin where its C does, counted from the panel's first.
+                let at = p.scale.offset(c.offset_from(p.c)).add(r * p.ldc + S::W * v);
+                value.mul(if masked { S::load_first(at, p.mask) } else { S::load(at) })
+            };
             if masked {
                 value.store_first(ptr, p.mask);
             } else {
@@ -542,6 +611,48 @@ mod tests {
                                 assert_bits(&product(width, a, b), &want, &what);
                             }
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The products times S as they are stored are the products, then multiplied by S, bit for
+    /// bit: every width, narrow products (computed transposed), masked tails, sums across the
+    /// first block's runs and later blocks, lanes, and S in another layout.
+    #[test]
+    fn products_times_a_scale_are_the_products_then_multiplied() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(13);
+        let widths: Vec<Option<Width>> = std::iter::once(None)
+            .chain(Width::available().into_iter().map(Some))
+            .collect();
+        for &(m, k, n) in &[
+            (256, 64, 64),
+            (40, 2, 64),
+            (9, 300, 17),
+            (256, 70, 5),
+            (3, 600, 33),
+            (1, 1, 1),
+        ] {
+            let lanes = 2;
+            let a = Array3::from_shape_fn((lanes, m, k), |_| rng.random_range(-1.0f32..1.0));
+            let b = Array3::from_shape_fn((lanes, k, n), |_| {
+                rng.random_range(-1.0f32..1.0) * 2f32.powi(rng.random_range(-6..6))
+            });
+            let s = Array3::from_shape_fn((lanes, m, n), |_| rng.random_range(-1.0f32..1.0));
+            let s_t = s
+                .clone()
+                .reversed_axes()
+                .as_standard_layout()
+                .to_owned()
+                .reversed_axes();
+            for width in &widths {
+                let want = products_at(*width, a.view(), b.view(), None) * &s;
+                for (scale, layout) in [(s.view(), "S"), (s_t.view(), "S transposed")] {
+                    let got = products_at(*width, a.view(), b.view(), Some(scale));
+                    let what = format!("{m} × {k} · {k} × {n}, {width:?}, {layout}");
+                    for (g, w) in got.iter().zip(&want) {
+                        assert_eq!(g.to_bits(), w.to_bits(), "{what}: {g:e} against {w:e}");
                     }
                 }
             }

@@ -295,17 +295,34 @@ pub(super) fn forward_layers<L, const D: usize>(
     layers: &[L],
     activation: Activation,
     x: Tensor<D>,
+    stack: impl Fn(&[L], &Tensor<D>) -> Option<Tensor<D>>,
     node: impl Fn(&L, &Tensor<D>, bool) -> Option<Tensor<D>>,
     plain: impl Fn(&L, Tensor<D>) -> Tensor<D>,
 ) -> Tensor<D> {
     let (last, hidden) = layers.split_last().expect("a network has layers");
     let tanh = activation == Activation::Tanh;
+    // A tanh network's layers as one node where that applies (`dense::forward_stack`).
+    if let Some(y) = tanh.then(|| stack(layers, &x)).flatten() {
+        return y;
+    }
     let h = hidden.iter().fold(x, |x, l| match node(l, &x, tanh) {
         Some(h) if tanh => h,
         Some(z) => activation.tensor(z),
         None => activation.tensor(plain(l, x)),
     });
     node(last, &h, false).unwrap_or_else(|| plain(last, h))
+}
+
+/// Each layer's (W, b) with whether tanh follows it: every layer's but the last.
+pub(super) fn stacked<const D: usize, const DB: usize>(
+    values: &[(Tensor<D>, Tensor<DB>)],
+) -> Vec<(&Tensor<D>, &Tensor<DB>, bool)> {
+    let hidden = values.len().saturating_sub(1);
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, (w, b))| (w, b, i < hidden))
+        .collect()
 }
 
 /// Rows up to which Σ over rows of a gradient equals the product 1ᵀ·g bit for bit: matrixmultiply's
@@ -418,7 +435,14 @@ impl Mlp {
             Some(b) if fused => super::dense::forward(x, &layer.weight.val(), &b.val(), tanh, rows_by_product),
             _ => None,
         };
-        forward_layers(&self.layers, self.activation, x, node, dense_forward)
+        let stack = |layers: &[Linear], x: &Tensor<2>| {
+            let values = layers
+                .iter()
+                .map(|l| Some((l.weight.val(), l.bias.as_ref()?.val())))
+                .collect::<Option<Vec<_>>>()?;
+            fused.then(|| super::dense::forward_stack(x, &stacked(&values), rows_by_product))?
+        };
+        forward_layers(&self.layers, self.activation, x, stack, node, dense_forward)
     }
 
     /// The same function on the host.

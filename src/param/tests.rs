@@ -675,18 +675,31 @@ fn a_bias_by_the_ones_product_is_the_broadcasts_bits() {
     assert!(!bias_by_product(64, &flex), "flex keeps its own sums");
 }
 
-/// Two hidden layers of 16, tanh and ReLU.
-fn two_layers_of_16() -> [MlpSpec; 2] {
-    [Activation::Tanh, Activation::Relu].map(|activation| MlpSpec {
-        hidden: Hidden(vec![16, 16]),
+/// Two hidden layers of 16, tanh and ReLU; and tanh networks of one, three and four hidden
+/// layers (the last beyond `dense::STACKED` layers, which go one node a layer).
+fn layers_of_16() -> Vec<MlpSpec> {
+    let spec = |hidden: Vec<usize>, activation| MlpSpec {
+        hidden: Hidden(hidden),
         init: Init::Xavier,
         activation,
-    })
+    };
+    let mut specs = vec![
+        spec(vec![16, 16], Activation::Tanh),
+        spec(vec![16, 16], Activation::Relu),
+    ];
+    specs.extend([1, 3, 4].map(|n| spec(vec![16; n], Activation::Tanh)));
+    assert_eq!(
+        super::dense::STACKED,
+        4,
+        "the deepest network is one layer beyond a stack"
+    );
+    specs
 }
 
-/// A network whose dense layers are each one fused node (`param/dense.rs`) gives the bits of the
-/// tensor operations they stand for: outputs, and the gradients of every weight, bias and of
-/// the input, for tanh and ReLU, one output and several, a tracked input and an untracked one,
+/// A network whose dense layers are fused nodes (`param/dense.rs`: a tanh network's layers one
+/// node, a ReLU network's one node a layer) gives the bits of the tensor operations they stand
+/// for: outputs, and the gradients of every weight, bias and of the input, for tanh and ReLU,
+/// one to four hidden layers, one output and several, a tracked input and an untracked one,
 /// and row counts on each side of the bias's two sums (the product 1ᵀ·g for 64..=256 rows,
 /// ndarray's sum over rows elsewhere, whose order differs for one output); and on flex, where
 /// no node is fused, the same path.
@@ -698,7 +711,7 @@ fn fused_dense_layers_give_the_bits_of_the_unfused_ones() {
     let mut fused_somewhere = false;
     for backend in [Backend::Ndarray, Backend::Flex] {
         let device = backend.train_device();
-        for spec in two_layers_of_16() {
+        for spec in layers_of_16() {
             let activation = spec.activation;
             for d_out in [1, 3] {
                 let mlp = network(&spec, 5, d_out, 7, &device);
@@ -756,7 +769,7 @@ fn fused_dense_lanes_give_the_bits_of_the_unfused_ones() {
     use burn::module::Param;
     let device = dev();
     let bits = |t: Tensor<3>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
-    for spec in two_layers_of_16() {
+    for spec in layers_of_16() {
         let activation = spec.activation;
         for d_out in [1, 3] {
             let nets: Vec<Mlp> = (0..3).map(|seed| network(&spec, 5, d_out, seed, &device)).collect();
@@ -818,7 +831,7 @@ fn untracked_dense_layers_give_the_bits_of_burns_operations() {
     let plain = dev().without_autodiff();
     let bits2 = |t: Tensor<2>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
     let bits3 = |t: Tensor<3>| -> Vec<u32> { t.into_data().iter::<f32>().map(f32::to_bits).collect() };
-    for spec in two_layers_of_16() {
+    for spec in layers_of_16() {
         for d_out in [1, 3] {
             let nets: Vec<Mlp> = (0..3).map(|seed| network(&spec, 5, d_out, seed, &dev())).collect();
             let batch = BatchedMlp::stack(&nets.iter().collect::<Vec<_>>(), &dev()).valid();

@@ -57,6 +57,7 @@ pub(super) trait Lanes: Copy {
     /// a·b + c, rounded once.
     unsafe fn mul_add(a: Self, b: Self, c: Self) -> Self;
     unsafe fn add(self, other: Self) -> Self;
+    unsafe fn mul(self, other: Self) -> Self;
     /// The first `w` lanes, w in 0..W.
     unsafe fn first(w: usize) -> Self::Mask;
 }
@@ -102,6 +103,10 @@ mod x86 {
             _mm256_add_ps(self, other)
         }
         #[inline(always)]
+        unsafe fn mul(self, other: Self) -> Self {
+            _mm256_mul_ps(self, other)
+        }
+        #[inline(always)]
         unsafe fn first(w: usize) -> __m256i {
             _mm256_cmpgt_epi32(_mm256_set1_epi32(w as i32), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7))
         }
@@ -141,6 +146,10 @@ mod x86 {
         #[inline(always)]
         unsafe fn add(self, other: Self) -> Self {
             _mm512_add_ps(self, other)
+        }
+        #[inline(always)]
+        unsafe fn mul(self, other: Self) -> Self {
+            _mm512_mul_ps(self, other)
         }
         #[inline(always)]
         unsafe fn first(w: usize) -> __mmask16 {
