@@ -4,7 +4,7 @@
 use super::behaviour::{is_non_greedy, Behaviour};
 use super::score::acting_probs;
 use crate::env::Action;
-use crate::param::{softmax, softmax_into, Distribution, FEW_ACTIONS};
+use crate::param::{softmax, softmax_exps, softmax_of_exps, Distribution, FEW_ACTIONS};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -88,10 +88,10 @@ impl Pi {
         action: Action,
     ) -> (f64, f64) {
         if distribution == Distribution::Softmax && floor.is_none() && outputs.len() <= FEW_ACTIONS {
-            let mut probs = [0.0f32; FEW_ACTIONS];
-            let probs = &mut probs[..outputs.len()];
-            softmax_into(outputs, probs);
-            return softmax_log_prob_and_entropy(probs, action.index());
+            let mut e = [0.0f64; FEW_ACTIONS];
+            let e = &mut e[..outputs.len()];
+            let sum = softmax_exps(outputs, e);
+            return log_prob_and_entropy_of_exps(e, sum, action);
         }
         Pi::of(distribution, outputs, floor).log_prob_and_entropy(action)
     }
@@ -119,6 +119,15 @@ impl Pi {
             Pi::Gaussian { .. } => self.log_prob(action).exp(),
         }
     }
+}
+
+/// [`Pi::log_prob_and_entropy_of`] an unfloored softmax of at most [`FEW_ACTIONS`] actions,
+/// from its terms e^{z − max z} and their sum ([`softmax_exps`]).
+pub fn log_prob_and_entropy_of_exps(e: &[f64], sum: f64, action: Action) -> (f64, f64) {
+    let mut probs = [0.0f32; FEW_ACTIONS];
+    let probs = &mut probs[..e.len()];
+    softmax_of_exps(e, sum, probs);
+    softmax_log_prob_and_entropy(probs, action.index())
 }
 
 /// ln p_a and −Σ p ln p (over p > 0) of a softmax's probabilities.

@@ -6,7 +6,7 @@
 //! differentiates only the forward pass of the logits: no log-softmax and no gather in the graph,
 //! the same gradient (tested against the analytic score and against Burn's `log_softmax`).
 
-use crate::param::exp_below_max;
+use crate::param::{exp_below_max, softmax_exps};
 
 /// −g_t for every row (the loss is −J), row-major [rows, n_actions], from the logits of the
 /// forward pass. π is computed in f64, and 1 − π(a|s) as Σ_{b≠a} π(b|s), so a near-greedy
@@ -22,19 +22,27 @@ pub fn neg_score_weights(
     floor_at: Option<f64>,
 ) -> Vec<f32> {
     debug_assert_eq!(logits.len(), actions.len() * n_actions);
+    let exps = |t: usize, e: &mut [f64]| softmax_exps(&logits[t * n_actions..(t + 1) * n_actions], e);
+    neg_score_weights_by(n_actions, actions, c, floor_at, exps)
+}
+
+/// [`neg_score_weights`] with row t's softmax terms e^{z − max z} written into the slice given
+/// and their sum returned by `exps(t, ·)`: computed again, or kept from an earlier use.
+pub fn neg_score_weights_by(
+    n_actions: usize,
+    actions: &[usize],
+    c: &[f32],
+    floor_at: Option<f64>,
+    mut exps: impl FnMut(usize, &mut [f64]) -> f64,
+) -> Vec<f32> {
     debug_assert_eq!(c.len(), actions.len());
-    let mut out = vec![0.0f32; logits.len()];
+    let mut out = vec![0.0f32; actions.len() * n_actions];
     let mut pi = vec![0.0f64; n_actions];
     for (t, (&a, &c_t)) in actions.iter().zip(c).enumerate() {
         if c_t == 0.0 {
             continue;
         }
-        let z = &logits[t * n_actions..(t + 1) * n_actions];
-        let max = z.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
-        for (p, &zj) in pi.iter_mut().zip(z) {
-            *p = exp_below_max(zj as f64 - max);
-        }
-        let sum: f64 = pi.iter().sum();
+        let sum = exps(t, &mut pi);
         if let Some(eps) = floor_at {
             pi.iter_mut().for_each(|p| *p /= sum);
             floor(&mut pi, eps);

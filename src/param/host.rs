@@ -405,9 +405,8 @@ pub fn softmax(logits: &[f32]) -> Vec<f32> {
 }
 
 /// [`softmax`] into `probs` (as many as the logits).
-pub fn softmax_into(logits: &[f32], probs: &mut [f32]) {
+fn softmax_into(logits: &[f32], probs: &mut [f32]) {
     debug_assert_eq!(logits.len(), probs.len());
-    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
     // A few actions' e^z on the stack: this runs for every sample of every minibatch.
     let (mut few, mut many) = ([0.0f64; FEW_ACTIONS], Vec::new());
     let e: &mut [f64] = if logits.len() <= few.len() {
@@ -416,11 +415,22 @@ pub fn softmax_into(logits: &[f32], probs: &mut [f32]) {
         many.resize(logits.len(), 0.0);
         &mut many
     };
+    let sum = softmax_exps(logits, e);
+    softmax_of_exps(e, sum, probs);
+}
+
+/// [`softmax`]'s terms: e^{z − max z} of each logit into `e`, and their sum.
+pub fn softmax_exps(logits: &[f32], e: &mut [f64]) -> f64 {
+    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
     for (e, &z) in e.iter_mut().zip(logits) {
         *e = exp_below_max(z as f64 - max);
     }
-    let sum: f64 = e.iter().sum();
-    for (p, x) in probs.iter_mut().zip(e.iter()) {
+    e.iter().sum()
+}
+
+/// [`softmax`] from its terms ([`softmax_exps`]): each e / Σ, rounded once to f32.
+pub fn softmax_of_exps(e: &[f64], sum: f64, probs: &mut [f32]) {
+    for (p, x) in probs.iter_mut().zip(e) {
         *p = (x / sum) as f32;
     }
 }

@@ -21,7 +21,9 @@ mod width;
 
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
-pub use host::{exp_below_max, softmax, softmax_into, HostLayer, HostMlp, HostPolicy, HostValue, FEW_ACTIONS};
+pub use host::{
+    exp_below_max, softmax, softmax_exps, softmax_of_exps, HostLayer, HostMlp, HostPolicy, HostValue, FEW_ACTIONS,
+};
 pub use init::{orthogonal, xavier_uniform, Init};
 pub use linear::LinearPolicy;
 pub use mlp::{serialize_written, tanh_once, Activation, Head, Hidden, Mlp, MlpSpec};

@@ -5,8 +5,11 @@
 use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
+use crate::learn::pi::log_prob_and_entropy_of_exps;
+use crate::learn::score::neg_score_weights_by;
 use crate::learn::Pi;
-use crate::param::{host_shared, Distribution, HostPolicy};
+use crate::param::{host_shared, softmax_exps, Distribution, HostPolicy, FEW_ACTIONS};
+use std::cell::OnceCell;
 use std::time::Instant;
 
 /// A policy forward pass and its host copy (lane-major rows of the policy's outputs).
@@ -18,6 +21,9 @@ pub struct PolicyOutputs {
     distribution: Distribution,
     /// The floor on π the agent acts with.
     pi_floor: Option<f64>,
+    /// A softmax's terms e^{z − max z} of every row and their sums, once asked for: the
+    /// update's ln π and its weights on the outputs both start from them.
+    exps: OnceCell<(Vec<f64>, Vec<f64>)>,
 }
 
 impl PolicyOutputs {
@@ -31,12 +37,41 @@ impl PolicyOutputs {
     /// ([`Pi::log_prob_and_entropy_of`]).
     pub fn log_prob_and_entropy(&self, row: usize, action: Action) -> (f64, f64) {
         let n = self.width;
+        if self.distribution == Distribution::Softmax && self.pi_floor.is_none() && n <= FEW_ACTIONS {
+            let (e, sums) = self.exps();
+            return log_prob_and_entropy_of_exps(&e[row * n..(row + 1) * n], sums[row], action);
+        }
         Pi::log_prob_and_entropy_of(
             self.distribution,
             &self.host[row * n..(row + 1) * n],
             self.pi_floor,
             action,
         )
+    }
+
+    /// −g_t of a softmax's rows ([`neg_score_weights`]), from the terms kept.
+    pub fn neg_score_weights(&self, actions: &[usize], c: &[f32]) -> Vec<f32> {
+        let n = self.width;
+        let (e, sums) = self.exps();
+        neg_score_weights_by(n, actions, c, self.pi_floor, |t, pi| {
+            pi.copy_from_slice(&e[t * n..(t + 1) * n]);
+            sums[t]
+        })
+    }
+
+    /// Every row's softmax terms and their sums ([`softmax_exps`]), computed at the first call.
+    fn exps(&self) -> &(Vec<f64>, Vec<f64>) {
+        self.exps.get_or_init(|| {
+            let n = self.width;
+            let mut e = vec![0.0; self.host.len()];
+            let sums = self
+                .host
+                .chunks(n.max(1))
+                .zip(e.chunks_mut(n.max(1)))
+                .map(|(z, e)| softmax_exps(z, e))
+                .collect();
+            (e, sums)
+        })
     }
 }
 
@@ -118,6 +153,7 @@ impl Agent {
             width,
             distribution: self.form.distribution,
             pi_floor: self.form.pi_floor,
+            exps: OnceCell::new(),
         }
     }
 

@@ -7,7 +7,7 @@ use super::seed::seeded;
 use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
-use crate::learn::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights, neg_score_weights};
+use crate::learn::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights};
 use crate::param::{rows_tensor, runs_tensor, Distribution};
 use burn::prelude::*;
 use std::time::Instant;
@@ -136,7 +136,7 @@ impl Agent {
                 if self.study.logit_ascent {
                     neg_logit_weights(width, &a, c_theta)
                 } else {
-                    neg_score_weights(&outputs.host, width, &a, c_theta, self.form.pi_floor)
+                    outputs.neg_score_weights(&a, c_theta)
                 }
             }
         };
