@@ -77,22 +77,41 @@ pub(crate) fn forward_stack<const D: usize, const DB: usize>(
             .iter()
             .try_fold(x.clone(), |x, &(w, b, tanh)| untracked(&x, w, b, tanh));
     }
-    if tracked < layers.len() || layers.len() > STACKED {
+    if tracked < layers.len() {
         return None;
     }
+    match layers.len() {
+        1 => stack::<D, DB, 1, 3>(x, layers, by_product),
+        2 => stack::<D, DB, 2, 5>(x, layers, by_product),
+        3 => stack::<D, DB, 3, 7>(x, layers, by_product),
+        STACKED => stack::<D, DB, STACKED, { 2 * STACKED + 1 }>(x, layers, by_product),
+        _ => None,
+    }
+}
+
+/// [`forward_stack`] of `L` tracked layers, a node of `N` = 1 + 2L parents (x, then each
+/// layer's W and b), in arrays: a per-step update's layers are small enough for a Vec's
+/// allocation to show.
+fn stack<const D: usize, const DB: usize, const L: usize, const N: usize>(
+    x: &Tensor<D>,
+    layers: &[(&Tensor<D>, &Tensor<DB>, bool)],
+    by_product: impl Fn(usize) -> bool,
+) -> Option<Tensor<D>> {
     let x = x.clone().try_into_primitive::<Tracked>().ok()?;
-    let params = layers
-        .iter()
-        .map(|&(w, b, _)| {
-            let w = w.clone().try_into_primitive::<Tracked>().ok()?;
-            Some((w, b.clone().try_into_primitive::<Tracked>().ok()?))
-        })
-        .collect::<Option<Vec<_>>>()?;
+    let params = std::array::from_fn::<_, L, _>(|l| {
+        let (w, b, _) = layers[l];
+        let w = w.clone().try_into_primitive::<Tracked>().ok()?;
+        Some((w, b.clone().try_into_primitive::<Tracked>().ok()?))
+    });
+    if params.iter().any(Option::is_none) {
+        return None;
+    }
+    let params = params.map(|p| p.expect("every layer's parameters, checked above"));
     // Whether anything before layer l asks for a gradient, so that ∂x_l is needed.
     let mut before = x.is_tracked();
     let mut input = x.primitive().clone();
     let mut by = None;
-    let mut kept = Vec::with_capacity(layers.len());
+    let mut kept = Vec::with_capacity(L);
     for ((w, b), &(_, _, tanh)) in params.iter().zip(layers) {
         let (xv, wv, bv) = layer_views(&input, w.primitive(), b.primitive())?;
         let by_product = *by.get_or_insert_with(|| by_product(xv.dim().1));
@@ -110,32 +129,20 @@ pub(crate) fn forward_stack<const D: usize, const DB: usize>(
         layers: kept,
         by_product: by.unwrap_or(false),
     };
-    let mut nodes = vec![x.node()];
-    nodes.extend(params.iter().flat_map(|(w, b)| [w.node(), b.node()]));
-    Some(match layers.len() {
-        1 => node::<3, D>(nodes, state, input),
-        2 => node::<5, D>(nodes, state, input),
-        3 => node::<7, D>(nodes, state, input),
-        _ => node::<9, D>(nodes, state, input),
-    })
+    let nodes = std::array::from_fn::<_, N, _>(|i| match i {
+        0 => x.node(),
+        i if i % 2 == 1 => params[i / 2].0.node(),
+        i => params[i / 2 - 1].1.node(),
+    });
+    let out = match Dense.prepare::<NoCheckpointing>(nodes).compute_bound().stateful() {
+        OpsKind::Tracked(prep) => prep.finish(state, input),
+        OpsKind::UnTracked(prep) => prep.finish(input),
+    };
+    Some(Tensor::from_primitive::<Tracked>(out))
 }
 
 /// Layers up to which [`forward_stack`] makes one node (x and each layer's W and b its parents).
 pub(crate) const STACKED: usize = 4;
-
-/// The node of `N` parents (x, then each layer's W and b) whose output is `output`.
-fn node<const N: usize, const D: usize>(
-    nodes: Vec<burn::backend::autodiff::ops::NodeGuard>,
-    state: DenseState,
-    output: NdArrayTensor,
-) -> Tensor<D> {
-    let nodes: [_; N] = nodes.try_into().expect("x and two parameters a layer");
-    let out = match Dense.prepare::<NoCheckpointing>(nodes).compute_bound().stateful() {
-        OpsKind::Tracked(prep) => prep.finish(state, output),
-        OpsKind::UnTracked(prep) => prep.finish(output),
-    };
-    Tensor::from_primitive::<Tracked>(out)
-}
 
 /// One layer's values: z = x·W + b' and, with `tanh`, y = t + (z − z)·s written over z, with its
 /// slope s.
