@@ -4,7 +4,7 @@
 use super::behaviour::{is_non_greedy, Behaviour};
 use super::score::acting_probs;
 use crate::env::Action;
-use crate::param::{softmax, softmax_exps, softmax_of_exps, Distribution, FEW_ACTIONS};
+use crate::param::{softmax, softmax_of_exps, Distribution, FEW_ACTIONS};
 use rand::rngs::StdRng;
 use rand::RngExt;
 
@@ -79,23 +79,6 @@ impl Pi {
         }
     }
 
-    /// [`Pi::of`]'s ln π(a|s) and H(π(·|s)) ([`Pi::log_prob_and_entropy`]), with a few actions'
-    /// probabilities on the stack: an update asks this of every sample.
-    pub fn log_prob_and_entropy_of(
-        distribution: Distribution,
-        outputs: &[f32],
-        floor: Option<f64>,
-        action: Action,
-    ) -> (f64, f64) {
-        if distribution == Distribution::Softmax && floor.is_none() && outputs.len() <= FEW_ACTIONS {
-            let mut e = [0.0f64; FEW_ACTIONS];
-            let e = &mut e[..outputs.len()];
-            let sum = softmax_exps(outputs, e);
-            return log_prob_and_entropy_of_exps(e, sum, action);
-        }
-        Pi::of(distribution, outputs, floor).log_prob_and_entropy(action)
-    }
-
     /// Whether the action was not a most probable one; none for a real action, where every
     /// sample differs from μ with probability 1 and the count would say nothing.
     pub fn is_non_greedy(&self, action: Action) -> Option<bool> {
@@ -121,8 +104,9 @@ impl Pi {
     }
 }
 
-/// [`Pi::log_prob_and_entropy_of`] an unfloored softmax of at most [`FEW_ACTIONS`] actions,
-/// from its terms e^{z − max z} and their sum ([`softmax_exps`]).
+/// [`Pi::log_prob_and_entropy`] of an unfloored softmax of at most [`FEW_ACTIONS`] actions, from
+/// its terms e^{z − max z} and their sum (`param::softmax_exps`), with π on the stack: an update
+/// asks this of every sample.
 pub fn log_prob_and_entropy_of_exps(e: &[f64], sum: f64, action: Action) -> (f64, f64) {
     let mut probs = [0.0f32; FEW_ACTIONS];
     let probs = &mut probs[..e.len()];
@@ -188,13 +172,15 @@ mod tests {
                 assert_eq!(entropy.to_bits(), pi.entropy().to_bits(), "{pi:?} {a}");
             }
         }
-        // From the outputs, on the stack or not, floored or not: the bits of π's own.
-        let logits: Vec<f32> = (0..10).map(|j| (j as f32 * 0.7).sin() * 3.0).collect();
-        for (n, floor) in [(2, None), (3, Some(0.05)), (8, None), (10, None), (2, Some(0.2))] {
-            let pi = Pi::of(Distribution::Softmax, &logits[..n], floor);
+        // From a softmax's terms, π on the stack: the bits of π's own.
+        let logits: Vec<f32> = (0..8).map(|j| (j as f32 * 0.7).sin() * 3.0).collect();
+        for n in [1, 2, 3, FEW_ACTIONS] {
+            let pi = Pi::of(Distribution::Softmax, &logits[..n], None);
+            let mut e = vec![0.0; n];
+            let sum = crate::param::softmax_exps(&logits[..n], &mut e);
             for a in 0..n {
                 let action = Action::Discrete(a);
-                let (lp, h) = Pi::log_prob_and_entropy_of(Distribution::Softmax, &logits[..n], floor, action);
+                let (lp, h) = log_prob_and_entropy_of_exps(&e, sum, action);
                 assert_eq!(
                     (lp.to_bits(), h.to_bits()),
                     (pi.log_prob(action).to_bits(), pi.entropy().to_bits())

@@ -71,9 +71,11 @@ impl BatchedMlp {
                 .flatten()
         };
         let stack = |layers: &[BatchedLinear], x: &Tensor<3>| {
+            if !fused {
+                return None;
+            }
             let values: Vec<_> = layers.iter().map(|l| (l.w.val(), l.b.val())).collect();
-            let by_product = super::mlp::rows_by_product;
-            fused.then(|| super::dense::forward_stack(x, &super::mlp::stacked(&values), by_product))?
+            super::dense::forward_stack(x, &super::mlp::stacked(&values), super::mlp::rows_by_product)
         };
         super::mlp::forward_layers(&self.layers, self.activation, x, stack, node, |l, x| l.forward(x))
     }

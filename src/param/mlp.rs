@@ -436,11 +436,14 @@ impl Mlp {
             _ => None,
         };
         let stack = |layers: &[Linear], x: &Tensor<2>| {
+            if !fused {
+                return None;
+            }
             let values = layers
                 .iter()
                 .map(|l| Some((l.weight.val(), l.bias.as_ref()?.val())))
                 .collect::<Option<Vec<_>>>()?;
-            fused.then(|| super::dense::forward_stack(x, &stacked(&values), rows_by_product))?
+            super::dense::forward_stack(x, &stacked(&values), rows_by_product)
         };
         forward_layers(&self.layers, self.activation, x, stack, node, dense_forward)
     }

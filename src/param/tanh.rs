@@ -99,6 +99,7 @@ fn biased_plain<const FMA: bool>(z: &mut [f32], bias: &[f32], slope: &mut [Maybe
     }
 }
 
+/// One chunk of a row: the bias added, the tanh and its slope (a whole chunk comes as arrays).
 #[inline(always)]
 fn biased_piece<const FMA: bool>(z: &mut [f32], slope: &mut [MaybeUninit<f32>], bias: &[f32], t: &mut [f32]) {
     for (z, &b) in z.iter_mut().zip(bias) {

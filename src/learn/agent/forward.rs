@@ -33,20 +33,15 @@ impl PolicyOutputs {
         Pi::of(self.distribution, &self.host[row * n..(row + 1) * n], self.pi_floor)
     }
 
-    /// ln π(A|S) and H(π(·|S)) of row `row`, as [`PolicyOutputs::pi`]'s π gives them
-    /// ([`Pi::log_prob_and_entropy_of`]).
+    /// ln π(A|S) and H(π(·|S)) of row `row`, as [`PolicyOutputs::pi`]'s π gives them: a few
+    /// actions' unfloored softmax from the terms kept, with π on the stack.
     pub fn log_prob_and_entropy(&self, row: usize, action: Action) -> (f64, f64) {
         let n = self.width;
         if self.distribution == Distribution::Softmax && self.pi_floor.is_none() && n <= FEW_ACTIONS {
             let (e, sums) = self.exps();
             return log_prob_and_entropy_of_exps(&e[row * n..(row + 1) * n], sums[row], action);
         }
-        Pi::log_prob_and_entropy_of(
-            self.distribution,
-            &self.host[row * n..(row + 1) * n],
-            self.pi_floor,
-            action,
-        )
+        self.pi(row).log_prob_and_entropy(action)
     }
 
     /// −g_t of a softmax's rows ([`neg_score_weights`]), from the terms kept.
