@@ -6,7 +6,7 @@
 //! differentiates only the forward pass of the logits: no log-softmax and no gather in the graph,
 //! the same gradient (tested against the analytic score and against Burn's `log_softmax`).
 
-use crate::param::{exp_below_max, softmax_exps};
+use crate::param::softmax_exps;
 
 /// −g_t for every row (the loss is −J), row-major [rows, n_actions], from the logits of the
 /// forward pass. π is computed in f64, and 1 − π(a|s) as Σ_{b≠a} π(b|s), so a near-greedy
@@ -88,8 +88,22 @@ pub fn neg_gaussian_weights(outputs: &[f32], actions: &[f32], c: &[f32]) -> Vec<
 /// by row, in f64 and rounded once. A softmax's H = −Σ_j p_j ln p_j has ∂H/∂z_j =
 /// −p_j (ln p_j + H); a Gaussian's H = ½ ln(2πe) + ln σ has ∂H/∂ln σ = 1 and nothing on μ.
 pub fn neg_entropy_weights(outputs: &[f32], width: usize, gaussian: bool, c: &[f32]) -> Vec<f32> {
+    let exps = |t: usize, e: &mut [f64]| softmax_exps(&outputs[t * width..(t + 1) * width], e);
+    neg_entropy_weights_by(outputs, width, gaussian, c, exps)
+}
+
+/// [`neg_entropy_weights`] with a softmax's row t terms e^{z − max z} written into the slice
+/// given and their sum returned by `exps(t, ·)`, as [`neg_score_weights_by`] takes them.
+pub fn neg_entropy_weights_by(
+    outputs: &[f32],
+    width: usize,
+    gaussian: bool,
+    c: &[f32],
+    mut exps: impl FnMut(usize, &mut [f64]) -> f64,
+) -> Vec<f32> {
     debug_assert_eq!(outputs.len(), c.len() * width);
     let mut out = vec![0.0f32; outputs.len()];
+    let mut e = vec![0.0f64; width];
     for (t, &c_t) in c.iter().enumerate() {
         if c_t == 0.0 {
             continue;
@@ -101,8 +115,7 @@ pub fn neg_entropy_weights(outputs: &[f32], width: usize, gaussian: bool, c: &[f
         }
         let z = &outputs[t * width..(t + 1) * width];
         let max = z.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
-        let e: Vec<f64> = z.iter().map(|&zj| exp_below_max(zj as f64 - max)).collect();
-        let sum: f64 = e.iter().sum();
+        let sum = exps(t, &mut e);
         // ln p_j = z_j − max − ln Σ, exact where p_j underflows.
         let ln_p: Vec<f64> = z.iter().map(|&zj| zj as f64 - max - sum.ln()).collect();
         let h: f64 = -e.iter().zip(&ln_p).map(|(ej, lj)| ej / sum * lj).sum::<f64>();

@@ -6,7 +6,7 @@ use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
 use crate::learn::pi::log_prob_and_entropy_of_exps;
-use crate::learn::score::neg_score_weights_by;
+use crate::learn::score::{neg_entropy_weights, neg_entropy_weights_by, neg_score_weights_by};
 use crate::learn::Pi;
 use crate::param::{host_shared, softmax_exps, Distribution, HostPolicy, FEW_ACTIONS};
 use std::cell::OnceCell;
@@ -50,6 +50,20 @@ impl PolicyOutputs {
         let (e, sums) = self.exps();
         neg_score_weights_by(n, actions, c, self.pi_floor, |t, pi| {
             pi.copy_from_slice(&e[t * n..(t + 1) * n]);
+            sums[t]
+        })
+    }
+
+    /// The entropy bonus's weights on the outputs ([`neg_entropy_weights`]), a softmax's from
+    /// the terms kept.
+    pub fn neg_entropy_weights(&self, c: &[f32]) -> Vec<f32> {
+        let n = self.width;
+        if self.distribution == Distribution::Gaussian {
+            return neg_entropy_weights(&self.host, n, true, c);
+        }
+        let (e, sums) = self.exps();
+        neg_entropy_weights_by(&self.host, n, false, c, |t, into| {
+            into.copy_from_slice(&e[t * n..(t + 1) * n]);
             sums[t]
         })
     }

@@ -7,7 +7,7 @@ use super::seed::seeded;
 use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
-use crate::learn::{neg_entropy_weights, neg_gaussian_weights, neg_logit_weights};
+use crate::learn::{neg_gaussian_weights, neg_logit_weights};
 use crate::param::{rows_tensor, runs_tensor, Distribution};
 use burn::prelude::*;
 use std::time::Instant;
@@ -141,8 +141,7 @@ impl Agent {
             }
         };
         if let Some(c_h) = c_entropy {
-            let gaussian = self.form.distribution == Distribution::Gaussian;
-            let h = neg_entropy_weights(&outputs.host, width, gaussian, c_h);
+            let h = outputs.neg_entropy_weights(c_h);
             g.iter_mut().zip(h).for_each(|(g, h)| *g += h);
         }
         let neg_c_w: Option<Vec<f32>> = value.as_ref().map(|(_, c_w)| c_w.iter().map(|x| -x).collect());
