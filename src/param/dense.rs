@@ -247,14 +247,14 @@ impl<const N: usize> Backward<NdArray, N> for Dense {
         let parents = ops.parents;
         let mut grad = grads.consume::<NdArray>(&ops.node);
         let state = ops.state;
-        // Whether ∂y of the layer below came from the products with its slope multiplied in.
-        let mut sloped = false;
+        let top = state.layers.len() - 1;
         for (l, kept) in state.layers.iter().enumerate().rev() {
             let (node_w, node_b) = (&parents[1 + 2 * l], &parents[2 + 2 * l]);
-            // ∂y ⊙ s: the product of tanh_once's backward, element by element, written over ∂y
-            // where nothing else holds it (a fresh array's pass costs more than the products).
+            // ∂y ⊙ s: the product of tanh_once's backward, element by element. Below the top
+            // layer the products that formed ∂y multiplied it in; at the top it is written over
+            // ∂y where nothing else holds it (a fresh array's pass costs more than the products).
             // Without an activation, ∂y itself, in its own layout: the sum over rows follows it.
-            if let (Some(s), false) = (&kept.slope, sloped) {
+            if let (Some(s), true) = (&kept.slope, l == top) {
                 grad = times_slope(grad, s);
             }
             let g = f32_view(&grad).expect("the gradient of an f32 layer");
@@ -287,7 +287,6 @@ impl<const N: usize> Backward<NdArray, N> for Dense {
             let (dz, wt) = (dz3.view(), lanes(w).expect("f32").permuted_axes([0, 2, 1]));
             // The layer below's ∂z = (∂z·Wᵀ) ⊙ s as the products store it, where it has a slope.
             let below = l.checked_sub(1).and_then(|b| state.layers[b].slope.as_ref());
-            sloped = below.is_some();
             let dx = match below {
                 Some(s) => products_times(dz, wt, lanes(s).expect("an f32 slope")),
                 None => products(dz, wt),
