@@ -260,6 +260,37 @@ impl ModuleMapper for Step<'_> {
     }
 }
 
+/// A code path of [`LaneStep::apply`]: plain code, or compiled for AVX2 or AVX-512.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum LaneWidth {
+    Plain,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl LaneWidth {
+    /// The code paths this CPU has, narrowest first (tested once per process).
+    pub(super) fn available() -> &'static [LaneWidth] {
+        static WIDTHS: std::sync::OnceLock<Vec<LaneWidth>> = std::sync::OnceLock::new();
+        WIDTHS.get_or_init(|| {
+            #[allow(unused_mut)]
+            let mut widths = vec![LaneWidth::Plain];
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    widths.push(LaneWidth::Avx2);
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    widths.push(LaneWidth::Avx512);
+                }
+            }
+            widths
+        })
+    }
+}
+
 /// One lane's step of one parameter, with the constants of that step.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum LaneStep {
@@ -278,22 +309,43 @@ pub(super) enum LaneStep {
 
 impl LaneStep {
     /// θ, m and v of one lane moved by the gradient g (times `scale`, if given), by the widest
-    /// code path this CPU has: AVX2 holds 8 floats where SSE2 holds 4, and each element takes
-    /// the same IEEE operations in the same order on both (no FMA), so the bits are the same.
+    /// code path this CPU has: AVX-512 holds 16 floats, AVX2 8 and SSE2 4, and each element
+    /// takes the same IEEE operations in the same order in all three (no FMA), so the bits are
+    /// the same.
     pub(super) fn apply(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the feature it is compiled for was just detected.
-                return unsafe { self.apply_avx2(theta, m, v, g, scale) };
-            }
+        let widest = LaneWidth::available().last().copied().unwrap_or(LaneWidth::Plain);
+        self.apply_in(widest, theta, m, v, g, scale)
+    }
+
+    /// [`LaneStep::apply`] by the code path `width` (which the CPU must have).
+    pub(super) fn apply_in(
+        self,
+        width: LaneWidth,
+        theta: &mut [f32],
+        m: &mut [f32],
+        v: &mut [f32],
+        g: &[f32],
+        scale: Option<f32>,
+    ) {
+        match width {
+            // SAFETY: `available` lists only the features the CPU has.
+            #[cfg(target_arch = "x86_64")]
+            LaneWidth::Avx512 => unsafe { self.apply_avx512(theta, m, v, g, scale) },
+            #[cfg(target_arch = "x86_64")]
+            LaneWidth::Avx2 => unsafe { self.apply_avx2(theta, m, v, g, scale) },
+            _ => self.apply_plain(theta, m, v, g, scale),
         }
-        self.apply_plain(theta, m, v, g, scale)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn apply_avx2(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
+        self.apply_plain(theta, m, v, g, scale)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2")]
+    unsafe fn apply_avx512(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
         self.apply_plain(theta, m, v, g, scale)
     }
 

@@ -1,7 +1,7 @@
 //! The moment optimisers' steps against their formulas, on numbers, and the clipping of the
 //! global gradient norm.
 
-use super::adam::LaneStep;
+use super::adam::{LaneStep, LaneWidth};
 use super::{Grads, LaneAdam, LaneRates, Rule};
 use crate::backend::Backend;
 use crate::param::{host, FourierBasis, FourierValue};
@@ -164,14 +164,14 @@ fn clipping_scales_the_step_by_the_global_norm() {
     }
 }
 
-/// A lane's step by the widest code path (AVX2 where the CPU has it, whole vectors and a tail)
-/// gives each element the bits of that element stepped alone, for Adam's first and later steps
-/// and RMSprop, with and without a clip factor.
+/// A lane's step by every code path the CPU has (AVX2 and AVX-512 where it has them, whole
+/// vectors and a tail) gives each element the bits of that element stepped alone, for Adam's
+/// first and later steps and RMSprop, with and without a clip factor.
 #[test]
 fn a_lane_step_is_each_element_stepped_alone() {
     use rand::{RngExt, SeedableRng};
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-    let n = 1003; // whole vectors of 8 and of 4, and a tail
+    let n = 1003; // whole vectors of 16, 8 and 4, and a tail
     let mut draw = |scale: f32| -> Vec<f32> {
         (0..n)
             .map(|i| {
@@ -204,10 +204,13 @@ fn a_lane_step_is_each_element_stepped_alone() {
             rate: 7e-4,
         },
     ];
-    for step in steps {
+    for (step, &width) in steps
+        .iter()
+        .flat_map(|s| LaneWidth::available().iter().map(move |w| (*s, w)))
+    {
         for scale in [None, Some(0.37f32)] {
             let (mut t1, mut m1, mut v1) = (theta.clone(), m.clone(), v.clone());
-            step.apply(&mut t1, &mut m1, &mut v1, &g, scale);
+            step.apply_in(width, &mut t1, &mut m1, &mut v1, &g, scale);
             for i in 0..n {
                 let (mut t0, mut m0, mut v0) = ([theta[i]], [m[i]], [v[i]]);
                 step.apply_plain(&mut t0, &mut m0, &mut v0, &g[i..=i], scale);
@@ -216,10 +219,10 @@ fn a_lane_step_is_each_element_stepped_alone() {
                 assert_eq!(
                     (t1[i].to_bits(), m1[i].to_bits(), v1[i].to_bits()),
                     want,
-                    "{step:?} {scale:?} at {i}"
+                    "{step:?} {width:?} {scale:?} at {i}"
                 );
             }
-            assert_ne!(t1, theta, "{step:?} moved nothing");
+            assert_ne!(t1, theta, "{step:?} {width:?} moved nothing");
         }
     }
 }
