@@ -369,7 +369,7 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode> {
             .with_context(|| format!("cannot write {}", csv_path.display()))?;
     }
     println!(
-        "{}: {} frames of one {} episode on {} ({} steps, return {}, {})",
+        "{}: {} frames of one {} episode on {} ({} steps, return {:.2}, {})",
         args.out.display(),
         frames,
         if opts.greedy { "greedy" } else { "stochastic" },
