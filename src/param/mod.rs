@@ -31,6 +31,7 @@ pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, Distribution, LogStd, ModelSpec, PolicySpec, ValueSpec, LN_SIGMA_OUTPUT};
 pub use tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
+pub(crate) use width::Width;
 
 use burn::module::{Module, Param};
 use burn::prelude::*;

@@ -1,12 +1,13 @@
-//! The vector registers the dense layer's hot loops are compiled for: 8 f32s (AVX2 with FMA) or
-//! 16 (AVX-512). Every operation of those loops is element by element (the products' chains of
-//! fused multiply-adds run along k within one element of C; the tanh is a function of one
-//! input), so the width decides how many elements share an instruction, never a bit of a result.
-//! The tests compare every width the CPU has.
+//! The vector registers the dense layer's hot loops (and Adam's lane step) are compiled for: 8
+//! f32s (AVX2 with FMA) or 16 (AVX-512). Every operation of those loops is element by element
+//! (the products' chains of fused multiply-adds run along k within one element of C; the tanh is
+//! a function of one input; Adam's step is one element's arithmetic), so the width decides how
+//! many elements share an instruction, never a bit of a result. The tests compare every width
+//! the CPU has.
 
 /// A register width of the CPU's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Width {
+pub(crate) enum Width {
     /// 256-bit registers: AVX2 and FMA.
     Avx2,
     /// 512-bit registers: AVX-512 F, VL, DQ and BW (x86-64-v4), with AVX2 and FMA.
@@ -15,13 +16,13 @@ pub(super) enum Width {
 
 impl Width {
     /// The widest this CPU has, tested once per process; `None` without AVX2 and FMA.
-    pub(super) fn widest() -> Option<Width> {
+    pub(crate) fn widest() -> Option<Width> {
         static WIDEST: std::sync::OnceLock<Option<Width>> = std::sync::OnceLock::new();
         *WIDEST.get_or_init(|| Width::available().last().copied())
     }
 
     /// Every width this CPU has, narrowest first.
-    pub(super) fn available() -> Vec<Width> {
+    pub(crate) fn available() -> Vec<Width> {
         let mut widths = Vec::new();
         #[cfg(target_arch = "x86_64")]
         {

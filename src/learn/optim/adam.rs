@@ -23,7 +23,7 @@
 //! A lane's gradient can be scaled first (its global norm clipped), by a factor per lane.
 
 use super::LaneRates;
-use crate::param::{host, host_param, Floats, ReadFloats};
+use crate::param::{host, host_param, Floats, ReadFloats, Width};
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::prelude::*;
 use std::collections::HashMap;
@@ -260,37 +260,6 @@ impl ModuleMapper for Step<'_> {
     }
 }
 
-/// A code path of [`LaneStep::apply`]: plain code, or compiled for AVX2 or AVX-512.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum LaneWidth {
-    Plain,
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
-}
-
-impl LaneWidth {
-    /// The code paths this CPU has, narrowest first (tested once per process).
-    pub(super) fn available() -> &'static [LaneWidth] {
-        static WIDTHS: std::sync::OnceLock<Vec<LaneWidth>> = std::sync::OnceLock::new();
-        WIDTHS.get_or_init(|| {
-            #[allow(unused_mut)]
-            let mut widths = vec![LaneWidth::Plain];
-            #[cfg(target_arch = "x86_64")]
-            {
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    widths.push(LaneWidth::Avx2);
-                }
-                if std::arch::is_x86_feature_detected!("avx512f") {
-                    widths.push(LaneWidth::Avx512);
-                }
-            }
-            widths
-        })
-    }
-}
-
 /// One lane's step of one parameter, with the constants of that step.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum LaneStep {
@@ -313,14 +282,13 @@ impl LaneStep {
     /// takes the same IEEE operations in the same order in all three (no FMA), so the bits are
     /// the same.
     pub(super) fn apply(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
-        let widest = LaneWidth::available().last().copied().unwrap_or(LaneWidth::Plain);
-        self.apply_in(widest, theta, m, v, g, scale)
+        self.apply_in(Width::widest(), theta, m, v, g, scale)
     }
 
-    /// [`LaneStep::apply`] by the code path `width` (which the CPU must have).
+    /// [`LaneStep::apply`] in `width`'s registers (`None`: plain code), a width the CPU has.
     pub(super) fn apply_in(
         self,
-        width: LaneWidth,
+        width: Option<Width>,
         theta: &mut [f32],
         m: &mut [f32],
         v: &mut [f32],
@@ -328,11 +296,11 @@ impl LaneStep {
         scale: Option<f32>,
     ) {
         match width {
-            // SAFETY: `available` lists only the features the CPU has.
+            // SAFETY: the widths' features are the CPU's (`Width`).
             #[cfg(target_arch = "x86_64")]
-            LaneWidth::Avx512 => unsafe { self.apply_avx512(theta, m, v, g, scale) },
+            Some(Width::Avx512) => unsafe { self.apply_avx512(theta, m, v, g, scale) },
             #[cfg(target_arch = "x86_64")]
-            LaneWidth::Avx2 => unsafe { self.apply_avx2(theta, m, v, g, scale) },
+            Some(Width::Avx2) => unsafe { self.apply_avx2(theta, m, v, g, scale) },
             _ => self.apply_plain(theta, m, v, g, scale),
         }
     }

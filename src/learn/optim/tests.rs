@@ -1,10 +1,10 @@
 //! The moment optimisers' steps against their formulas, on numbers, and the clipping of the
 //! global gradient norm.
 
-use super::adam::{LaneStep, LaneWidth};
+use super::adam::LaneStep;
 use super::{Grads, LaneAdam, LaneRates, Rule};
 use crate::backend::Backend;
-use crate::param::{host, FourierBasis, FourierValue};
+use crate::param::{host, FourierBasis, FourierValue, Width};
 use burn::prelude::*;
 
 const W0: [f32; 3] = [0.5, -1.0, 2.0];
@@ -204,10 +204,10 @@ fn a_lane_step_is_each_element_stepped_alone() {
             rate: 7e-4,
         },
     ];
-    for (step, &width) in steps
-        .iter()
-        .flat_map(|s| LaneWidth::available().iter().map(move |w| (*s, w)))
-    {
+    let widths: Vec<Option<Width>> = std::iter::once(None)
+        .chain(Width::available().into_iter().map(Some))
+        .collect();
+    for (step, width) in steps.iter().flat_map(|&s| widths.iter().map(move |&w| (s, w))) {
         for scale in [None, Some(0.37f32)] {
             let (mut t1, mut m1, mut v1) = (theta.clone(), m.clone(), v.clone());
             step.apply_in(width, &mut t1, &mut m1, &mut v1, &g, scale);
