@@ -8,6 +8,7 @@
 //! modules only when a file needs them.
 
 use super::mlp::dense;
+use super::width::Width;
 use super::{Activation, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearPolicy, Mlp, NoValue};
 use burn::prelude::*;
 
@@ -225,9 +226,15 @@ impl HostMlp {
     /// [`HostMlp::forward`]'s of it, bit for bit.
     pub fn forward_rows(&self, x: &[f32], rows: usize) -> Vec<f32> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU has AVX (checked just above).
-            return unsafe { self.forward_avx(x, rows) };
+        {
+            if Width::widest() == Some(Width::Avx512) {
+                // SAFETY: the widths' features are the CPU's (`Width`).
+                return unsafe { self.forward_avx512(x, rows) };
+            }
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the CPU has AVX (checked just above).
+                return unsafe { self.forward_avx(x, rows) };
+            }
         }
         self.forward_scalar(x, rows)
     }
@@ -238,6 +245,14 @@ impl HostMlp {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     unsafe fn forward_avx(&self, x: &[f32], rows: usize) -> Vec<f32> {
+        self.forward_scalar(x, rows)
+    }
+
+    /// [`HostMlp::forward_avx`] in AVX-512's registers, 16 outputs per instruction: the same
+    /// operations on each output, so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,avx")]
+    unsafe fn forward_avx512(&self, x: &[f32], rows: usize) -> Vec<f32> {
         self.forward_scalar(x, rows)
     }
 
@@ -485,12 +500,17 @@ mod avx_tests {
         }
     }
 
-    /// The AVX forward pass is the scalar one bit for bit, through ReLU and tanh layers whose
-    /// widths are not multiples of 8.
+    /// The AVX and AVX-512 forward passes (where the CPU has them) are the scalar one bit for bit,
+    /// through ReLU and tanh layers whose widths are not multiples of 8 or 16.
     #[test]
     fn the_avx_forward_is_the_scalar_one() {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
+        }
+        type Pass = unsafe fn(&HostMlp, &[f32], usize) -> Vec<f32>;
+        let mut passes: Vec<(&str, Pass)> = vec![("avx", HostMlp::forward_avx)];
+        if Width::widest() == Some(Width::Avx512) {
+            passes.push(("avx512", HostMlp::forward_avx512));
         }
         let mut draw = draws(12345, 3.0);
         for activation in [Activation::Relu, Activation::Tanh] {
@@ -501,19 +521,21 @@ mod avx_tests {
                 .collect();
             let net = HostMlp::of(activation, layers.into_iter());
             let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
-            for _ in 0..50 {
-                let x: Vec<f32> = (0..5).map(|_| draw()).collect();
-                // SAFETY: AVX is present (checked above).
-                let avx = unsafe { net.forward_avx(&x, 1) };
-                assert_eq!(bits(&avx), bits(&net.forward_scalar(&x, 1)), "{activation:?}");
-            }
-            // Rows at once: each row's outputs are its own pass's, across the tail's groups.
-            for rows in [1, 2, 7, 8, 9, 17] {
-                let x: Vec<f32> = (0..5 * rows).map(|_| draw()).collect();
-                // SAFETY: AVX is present (checked above).
-                let together = unsafe { net.forward_avx(&x, rows) };
-                let alone: Vec<f32> = x.chunks(5).flat_map(|x| net.forward_scalar(x, 1)).collect();
-                assert_eq!(bits(&together), bits(&alone), "{activation:?}, {rows} rows");
+            for &(name, pass) in &passes {
+                for _ in 0..50 {
+                    let x: Vec<f32> = (0..5).map(|_| draw()).collect();
+                    // SAFETY: the pass's features are present (checked above).
+                    let fast = unsafe { pass(&net, &x, 1) };
+                    assert_eq!(bits(&fast), bits(&net.forward_scalar(&x, 1)), "{name} {activation:?}");
+                }
+                // Rows at once: each row's outputs are its own pass's, across the tail's groups.
+                for rows in [1, 2, 7, 8, 9, 17] {
+                    let x: Vec<f32> = (0..5 * rows).map(|_| draw()).collect();
+                    // SAFETY: as above.
+                    let together = unsafe { pass(&net, &x, rows) };
+                    let alone: Vec<f32> = x.chunks(5).flat_map(|x| net.forward_scalar(x, 1)).collect();
+                    assert_eq!(bits(&together), bits(&alone), "{name} {activation:?}, {rows} rows");
+                }
             }
         }
     }
