@@ -1,9 +1,10 @@
-//! The vector registers the dense layer's hot loops (and Adam's lane step) are compiled for: 8
-//! f32s (AVX2 with FMA) or 16 (AVX-512). Every operation of those loops is element by element
-//! (the products' chains of fused multiply-adds run along k within one element of C; the tanh is
-//! a function of one input; Adam's step is one element's arithmetic), so the width decides how
-//! many elements share an instruction, never a bit of a result. The tests compare every width
-//! the CPU has.
+//! The vector registers the dense layer's hot loops (and Adam's lane step and the host forward
+//! pass) are compiled for: 8 f32s (AVX2 with FMA) or 16 (AVX-512). Every operation of those loops
+//! is element by element (the products' chains of fused multiply-adds run along k within one
+//! element of C; the tanh is a function of one input; Adam's step is one element's arithmetic;
+//! the host pass's rounded products and sums run along i within one output), so the width
+//! decides how many elements share an instruction, never a bit of a result. The tests compare
+//! every width the CPU has.
 
 /// A register width of the CPU's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
