@@ -623,9 +623,7 @@ mod tests {
     #[test]
     fn products_times_a_scale_are_the_products_then_multiplied() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(13);
-        let widths: Vec<Option<Width>> = std::iter::once(None)
-            .chain(Width::available().into_iter().map(Some))
-            .collect();
+        let widths = Width::paths();
         for &(m, k, n) in &[
             (256, 64, 64),
             (40, 2, 64),

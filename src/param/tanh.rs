@@ -354,13 +354,6 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    /// The plain path (unfused) and every register width this CPU has.
-    fn paths() -> Vec<Option<Width>> {
-        std::iter::once(None)
-            .chain(Width::available().into_iter().map(Some))
-            .collect()
-    }
-
     /// A fine grid of [−12, 12] and of [10, 25], millions of random floats of every magnitude,
     /// and the special values.
     fn inputs() -> Vec<f32> {
@@ -417,7 +410,7 @@ mod tests {
             assert_eq!(slope[i].to_bits(), (1.0 - want * want).to_bits(), "slope, x = {x:e}");
             doubtful += near_midpoint(fast_tanh::<false>(x as f64)) as usize;
         }
-        for width in paths() {
+        for width in Width::paths() {
             let mut y = vec![0.0; xs.len()];
             into_at::<false>(width, &xs, &mut y);
             for (&x, &y) in xs.iter().zip(&y) {
@@ -453,7 +446,7 @@ mod tests {
                 }
                 let n = z.len();
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                for path in paths() {
+                for path in Width::paths() {
                     let (mut z, mut slope) = (z.clone(), Vec::with_capacity(n));
                     biased_at(path, &mut z, &bias, &mut slope.spare_capacity_mut()[..n]);
                     // SAFETY: the pass writes every element of the slope.
@@ -481,7 +474,7 @@ mod tests {
         for (&x, &y) in xs.iter().zip(&y) {
             assert_eq!(y.to_bits(), host_tanh(x).to_bits(), "slice, x = {x:e}");
         }
-        for width in paths() {
+        for width in Width::paths() {
             let mut y = vec![0.0; xs.len()];
             into_at::<true>(width, &xs, &mut y);
             for (&x, &y) in xs.iter().zip(&y) {

@@ -37,6 +37,14 @@ impl Width {
         }
         widths
     }
+
+    /// Plain code (`None`) and every width this CPU has: the code paths a test compares.
+    #[cfg(test)]
+    pub(crate) fn paths() -> Vec<Option<Width>> {
+        std::iter::once(None)
+            .chain(Width::available().into_iter().map(Some))
+            .collect()
+    }
 }
 
 /// One register of f32s and the operations the products' tiles take on it. Each method is

@@ -204,9 +204,7 @@ fn a_lane_step_is_each_element_stepped_alone() {
             rate: 7e-4,
         },
     ];
-    let widths: Vec<Option<Width>> = std::iter::once(None)
-        .chain(Width::available().into_iter().map(Some))
-        .collect();
+    let widths = Width::paths();
     for (step, width) in steps.iter().flat_map(|&s| widths.iter().map(move |&w| (s, w))) {
         for scale in [None, Some(0.37f32)] {
             let (mut t1, mut m1, mut v1) = (theta.clone(), m.clone(), v.clone());
