@@ -23,8 +23,8 @@
 //! ```
 //!
 //! The products are matrixmultiply's, which burn-ndarray calls, by [`products`]' own tiles (its
-//! bits, tested on every shape and layout), and the sums ndarray's `sum_axis`, so every bit is
-//! Burn's (tested against the unfused layer, values and
+//! bits, tested on every shape and layout), and the sums over rows ndarray's `sum_axis`'s, in
+//! its order ([`sum_rows`]), so every bit is Burn's (tested against the unfused layer, values and
 //! gradients, for every row count's case). A batch of K lanes, x [K, B, in], W [K, in, out] and
 //! b [K, 1, out], is K such layers: burn-ndarray's batched product is a 2-d product per lane too.
 
@@ -40,7 +40,7 @@ use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
 use burn::backend::ndarray::NdArrayTensor;
 use burn::backend::{Autodiff, NdArray};
 use burn::prelude::*;
-use ndarray::{Array3, ArrayView2, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
+use ndarray::{Array2, Array3, ArrayD, ArrayView2, ArrayView3, ArrayViewD, Axis, CowArray, Ix2, Ix3, IxDyn};
 
 type Tracked = Autodiff<NdArray>;
 
@@ -271,12 +271,8 @@ impl<const N: usize> Backward<NdArray, N> for Dense {
                     let ones = Array3::<f32>::ones((1, 1, rows));
                     let ones = ones.broadcast((k, 1, rows)).expect("one row of ones per lane");
                     products(ones, dz3.view()).into_dyn()
-                } else if rank == 2 {
-                    // The rows' axis of the gradient as Burn sums it (its reduction of a broadcast,
-                    // in the gradient's rank: the order of the sum follows the strides).
-                    dz3.index_axis(Axis(0), 0).sum_axis(Axis(0)).into_dyn()
                 } else {
-                    dz3.sum_axis(Axis(1)).into_dyn()
+                    sum_rows(dz3.view(), rank)
                 };
                 // b is [out] alone, [K, 1, out] in lanes.
                 let shape: Vec<usize> = if rank == 2 { vec![d_out] } else { vec![k, 1, d_out] };
@@ -297,6 +293,73 @@ impl<const N: usize> Backward<NdArray, N> for Dense {
                 (0, None) => {}
                 _ => grad = dx,
             }
+        }
+    }
+}
+
+/// ∂b as Burn sums the rows of ∂z (its reduction of a broadcast, in the gradient's rank):
+/// ndarray's `sum_axis`, whose order follows the strides. Where the rows are not the axis of
+/// least stride, that sum is +0 plus each row in turn, element by element, and here each lane's
+/// rows are added to it as slices: ndarray adds a batch's [K, out] views of a row (strided
+/// across lanes) through its general iterator, 2 % of a batch of four A2C lanes. Elsewhere
+/// (one output with its rows contiguous) ndarray's own sum, in eight partial sums.
+fn sum_rows(dz3: ArrayView3<'_, f32>, rank: usize) -> ArrayD<f32> {
+    let strides = dz3.strides();
+    // ndarray's `min_stride_axis`: for rank 2, the rows' axis if its stride is strictly less;
+    // for rank 3, the first least stride from the last axis back.
+    let rows_least = if rank == 2 {
+        strides[1].abs() < strides[2].abs()
+    } else {
+        let least = (0..3).rev().min_by_key(|&a| strides[a].abs()).expect("three axes");
+        least == 1
+    };
+    match (rows_least, rank) {
+        (true, 2) => dz3.index_axis(Axis(0), 0).sum_axis(Axis(0)).into_dyn(),
+        (true, _) => dz3.sum_axis(Axis(1)).into_dyn(),
+        (false, _) => {
+            let (k, _, d_out) = dz3.dim();
+            let mut sums = Array2::<f32>::zeros((k, d_out));
+            let sums_rows = sums.as_slice_mut().expect("a fresh array is contiguous");
+            for (sum, lane) in sums_rows.chunks_exact_mut(d_out.max(1)).zip(dz3.outer_iter()) {
+                match lane.as_slice() {
+                    Some(rows) => add_rows(sum, rows),
+                    None => {
+                        for row in lane.outer_iter() {
+                            for (s, &x) in sum.iter_mut().zip(row.iter()) {
+                                *s += x;
+                            }
+                        }
+                    }
+                }
+            }
+            if rank == 2 {
+                sums.index_axis_move(Axis(0), 0).into_dyn()
+            } else {
+                sums.into_dyn()
+            }
+        }
+    }
+}
+
+/// Each row of `rows` (row-major, `sum.len()` wide) added to `sum` in turn, one rounded sum per
+/// place and row: 16 places at a time, whose sums stay in registers over the rows.
+fn add_rows(sum: &mut [f32], rows: &[f32]) {
+    const PLACES: usize = 16;
+    let d = sum.len();
+    let whole = d / PLACES * PLACES;
+    for (c, chunk) in sum[..whole].chunks_exact_mut(PLACES).enumerate() {
+        let mut acc: [f32; PLACES] = (&*chunk).try_into().expect("a whole chunk");
+        for row in rows.chunks_exact(d) {
+            let x: &[f32; PLACES] = row[c * PLACES..(c + 1) * PLACES].try_into().expect("a whole chunk");
+            for (s, &x) in acc.iter_mut().zip(x) {
+                *s += x;
+            }
+        }
+        chunk.copy_from_slice(&acc);
+    }
+    for row in rows.chunks_exact(d) {
+        for (s, &x) in sum[whole..].iter_mut().zip(&row[whole..]) {
+            *s += x;
         }
     }
 }
