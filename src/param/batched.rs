@@ -8,7 +8,10 @@
 //! leave by [`retain`]; [`BatchedPolicy::lane_host`] and [`BatchedPolicy::to_host`] copy one run or
 //! every run back out, as host parameters.
 
-use super::{Activation, AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue, Mlp, NoValue};
+use super::{
+    read_floats, Activation, AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue, Mlp, NoValue,
+    ReadFloats,
+};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -94,7 +97,7 @@ impl BatchedMlp {
     /// `floats` gives them.
     fn to_host_by(&self, floats: &mut Floats) -> Vec<HostMlp> {
         let runs = self.layers[0].w.dims()[0];
-        let copied: Vec<(Vec<f32>, Vec<f32>)> = self.layers.iter().map(|l| (floats(&l.w), floats(&l.b))).collect();
+        let copied: Vec<(ReadFloats, ReadFloats)> = self.layers.iter().map(|l| (floats(&l.w), floats(&l.b))).collect();
         (0..runs)
             .map(|r| {
                 let lane = |v: &[f32]| v[r * v.len() / runs..(r + 1) * v.len() / runs].to_vec();
@@ -246,7 +249,7 @@ impl BatchedPolicy {
     /// Every run's θ on the host (run order), to act from until the next update: one copy per
     /// parameter tensor for the whole batch.
     pub fn to_host(&self) -> Vec<HostPolicy> {
-        self.to_host_by(&mut |p| floats(p.val()))
+        self.to_host_by(&mut |p| read_floats(p.val()))
     }
 
     /// Every run's policy on the host (run order), made of the floats that `floats` gives for
@@ -334,7 +337,7 @@ impl BatchedValue {
 
     /// Every run's w on the host (run order): one copy per parameter tensor for the batch.
     pub fn to_host(&self, runs: usize) -> Vec<HostValue> {
-        self.to_host_by(runs, &mut |p| floats(p.val()))
+        self.to_host_by(runs, &mut |p| read_floats(p.val()))
     }
 
     /// Every run's value on the host (run order), made of the floats that `floats` gives for
@@ -381,8 +384,9 @@ impl ModuleMapper for Select {
     }
 }
 
-/// The floats of one batched parameter tensor, for the whole batch, row-major in its shape.
-pub type Floats<'a> = dyn FnMut(&Param<Tensor<3>>) -> Vec<f32> + 'a;
+/// The floats of one batched parameter tensor, for the whole batch, row-major in its shape (the
+/// tensor's own array where it can be read in place).
+pub type Floats<'a> = dyn FnMut(&Param<Tensor<3>>) -> ReadFloats + 'a;
 
 fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     super::host_shared(t)

@@ -76,11 +76,41 @@ pub fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 }
 
 /// Every float of a tensor that shares its array (a parameter's value, a slice of one), copied
-/// to the host. burn-ndarray copies a shared array out element by element through a
-/// dynamic-rank iterator (~30 ns a float); ×1 first makes an array of its own (the same bits),
+/// to the host: on burn-ndarray straight from its array where that is a standard layout, one
+/// plain copy. Elsewhere burn-ndarray would copy a shared array out element by element through
+/// a dynamic-rank iterator (~30 ns a float); ×1 first makes an array of its own (the same bits),
 /// which leaves by a plain copy.
 pub fn host_shared<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    host(t.inner().mul_scalar(1.0))
+    match in_place(t.inner()) {
+        Ok(a) => a.as_slice().expect("a standard-layout array").to_vec(),
+        Err(t) => host(t.mul_scalar(1.0)),
+    }
+}
+
+/// A tensor's floats to read, with no copy where they are burn-ndarray's standard-layout array
+/// (a parameter's value while its module holds it too), else copied.
+pub fn read_floats<const D: usize>(t: Tensor<D>) -> ReadFloats {
+    match in_place(t.inner()) {
+        Ok(a) => ReadFloats::Array(a),
+        Err(t) => ReadFloats::Copy(host(t.mul_scalar(1.0))),
+    }
+}
+
+/// The array of `t` (a tensor of the inner backend) where it is burn-ndarray's, f32 and a
+/// standard layout (shared with whatever else holds it), else `t` itself.
+// Device::ndarray, NdArray: deprecated in Burn 0.22, still the default backend. The tensor goes
+// back by value once, beside a read of thousands of floats: no Box is worth it.
+#[allow(deprecated, clippy::result_large_err)]
+fn in_place<const D: usize>(t: Tensor<D>) -> Result<ndarray::ArcArray<f32, ndarray::IxDyn>, Tensor<D>> {
+    use burn::backend::ndarray::NdArrayTensor;
+    if t.device() != Device::ndarray() {
+        return Err(t);
+    }
+    match t.try_into_primitive::<burn::backend::NdArray>() {
+        Ok(NdArrayTensor::F32(storage)) if storage.view().is_standard_layout() => Ok(storage.into_owned()),
+        Ok(other) => Err(Tensor::<D>::from_primitive::<burn::backend::NdArray>(other)),
+        Err(e) => unreachable!("a tensor on the ndarray device is burn-ndarray's: {e:?}"),
+    }
 }
 
 /// A parameter's floats taken to be moved in place, and put back as a tensor: on burn-ndarray
@@ -93,22 +123,11 @@ pub enum Floats<const D: usize> {
 
 impl<const D: usize> Floats<D> {
     /// The floats of `t` (a tensor of the inner backend), in row-major order.
-    #[allow(deprecated)] // Device::ndarray, NdArray: deprecated in Burn 0.22, still the default backend.
     pub fn of(t: Tensor<D>) -> Floats<D> {
-        use burn::backend::ndarray::NdArrayTensor;
         let (dims, device) = (t.dims(), t.device());
-        if device != Device::ndarray() {
-            return Floats::Host(host_shared(t), dims, device);
-        }
-        match t.try_into_primitive::<burn::backend::NdArray>() {
-            Ok(NdArrayTensor::F32(storage)) if storage.view().is_standard_layout() => {
-                Floats::InPlace(storage.into_owned())
-            }
-            Ok(other) => {
-                let t = Tensor::<D>::from_primitive::<burn::backend::NdArray>(other);
-                Floats::Host(host_shared(t), dims, device)
-            }
-            Err(e) => unreachable!("a tensor on the ndarray device is burn-ndarray's: {e:?}"),
+        match in_place(t) {
+            Ok(a) => Floats::InPlace(a),
+            Err(t) => Floats::Host(host(t.mul_scalar(1.0)), dims, device),
         }
     }
 

@@ -5,7 +5,7 @@ use super::store::Params;
 use super::Agent;
 use crate::learn::optim::LaneAdam;
 use crate::learn::OptimizerState;
-use crate::param::{AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue};
+use crate::param::{AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue, ReadFloats};
 use burn::module::Module;
 use burn::prelude::*;
 use std::sync::Arc;
@@ -104,8 +104,8 @@ pub(super) type LaneMoments = ((Arc<HostPolicy>, Arc<HostPolicy>), (Arc<HostValu
 
 /// Every lane's moments on the host, straight from the optimiser's own host copies of them.
 fn moments_to_host(adam: &LaneAdam, policy: &BatchedPolicy, value: &BatchedValue, lanes: usize) -> Vec<LaneMoments> {
-    let policy_moment = |second: bool| policy.to_host_by(&mut |p| adam.moment_floats(p, second));
-    let value_moment = |second: bool| value.to_host_by(lanes, &mut |p| adam.moment_floats(p, second));
+    let policy_moment = |second: bool| policy.to_host_by(&mut |p| ReadFloats::Copy(adam.moment_floats(p, second)));
+    let value_moment = |second: bool| value.to_host_by(lanes, &mut |p| ReadFloats::Copy(adam.moment_floats(p, second)));
     let (m_p, v_p) = (policy_moment(false), policy_moment(true));
     let (m_v, v_v) = (value_moment(false), value_moment(true));
     m_p.into_iter()
@@ -120,7 +120,7 @@ struct FiniteCheck(bool);
 impl burn::module::ModuleVisitor for FiniteCheck {
     fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
         if self.0 {
-            self.0 = crate::param::host_param(param).iter().all(|x| x.is_finite());
+            self.0 = crate::param::read_floats(param.val()).iter().all(|x| x.is_finite());
         }
     }
 }
