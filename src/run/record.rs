@@ -3,8 +3,9 @@
 use crate::learn::{EpisodeStats, UpdateStats};
 use serde::{Deserialize, Serialize};
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::Write;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 /// One row of `episodes.csv`. Everything but `wall_seconds` depends only on config and seed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,23 +65,67 @@ impl EpisodeRow {
     }
 }
 
-/// A CSV file of records, one flushed row at a time (`episodes.csv`, `updates.csv`), so a killed
-/// run leaves only whole rows.
+/// How long rows may wait in memory before they are written: a write per row cost 3 % of a
+/// 4-lane A2C batch and 2 % of a run alone (BENCHMARKS.md); rows 10 ms apart still show a run's
+/// progress as it goes (and give the tests that stop a run at a row count their points).
+const WRITE_EVERY: Duration = Duration::from_millis(10);
+
+/// Pending bytes past which rows are written whatever the time.
+const WRITE_PAST: usize = 1 << 16;
+
+/// A CSV file of records (`episodes.csv`, `updates.csv`), written in whole rows, several at a
+/// time: with the first row to come 10 ms or more after the last write (or 64 KiB of rows),
+/// whenever [`RowLog::flush`] asks (every checkpoint, the end of the run) and when it is dropped
+/// (csv's writer flushes then: a run that ends by an error keeps its rows). A killed run leaves
+/// whole rows, at least those its last checkpoint counts (a resume drops the rest).
 pub struct RowLog {
-    writer: csv::Writer<BufWriter<File>>,
+    writer: csv::Writer<WholeRows>,
+    written: Instant,
 }
 
 impl RowLog {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         let file = File::create(path)?;
         Ok(RowLog {
-            writer: csv::Writer::from_writer(BufWriter::new(file)),
+            writer: csv::Writer::from_writer(WholeRows { file, rows: Vec::new() }),
+            written: Instant::now(),
         })
     }
 
     pub fn append(&mut self, row: &impl Serialize) -> std::io::Result<()> {
         self.writer.serialize(row).map_err(std::io::Error::other)?;
+        if self.written.elapsed() >= WRITE_EVERY || self.writer.get_ref().rows.len() >= WRITE_PAST {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Write every row appended so far, in one write of whole rows.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.written = Instant::now();
         self.writer.flush()
+    }
+}
+
+/// The file under the CSV writer: what the writer hands on (a row, or part of one when its own
+/// buffer fills) waits in `rows`, and goes to the file only at a flush, which comes between rows.
+struct WholeRows {
+    file: File,
+    rows: Vec<u8>,
+}
+
+impl Write for WholeRows {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.rows.extend_from_slice(bytes);
+        Ok(bytes.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if !self.rows.is_empty() {
+            self.file.write_all(&self.rows)?;
+            self.rows.clear();
+        }
+        Ok(())
     }
 }
 

@@ -126,7 +126,7 @@ impl Progress {
     }
 }
 
-/// One run's files while it trains: `episodes.csv` (a flushed row per episode), `summary.json`,
+/// One run's files while it trains: `episodes.csv` (a row per episode), `summary.json`,
 /// `checkpoint.pgrad` (the last finite parameters) and `best.pgrad`. Solo and vectorised runs
 /// record through it, so their folders are the same.
 pub struct Recorder {
@@ -373,6 +373,20 @@ impl Recorder {
         Ok(Recorded::Continue)
     }
 
+    /// Every row so far into `episodes.csv` and `updates.csv`, and every record into the
+    /// TensorBoard log: before a checkpoint counts them, and at the end.
+    fn flush_logs(&mut self) -> Result<()> {
+        let path = self.out.join(EPISODES_FILE);
+        self.log
+            .flush()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        if let Some((log, _)) = &mut self.updates {
+            log.flush()
+                .with_context(|| format!("cannot write {}", self.out.join(UPDATES_FILE).display()))?;
+        }
+        self.flush_board()
+    }
+
     fn flush_board(&mut self) -> Result<()> {
         match &mut self.board {
             Some(board) => board.flush().with_context(|| board_error(&self.out)),
@@ -441,8 +455,8 @@ impl Recorder {
     /// moved), each written whole, then a `running` summary saying where it is. The rows after
     /// it in `episodes.csv` are what a resume drops.
     fn checkpoint(&mut self, episode: usize) -> Result<()> {
+        self.flush_logs()?;
         self.save_parameters()?;
-        self.flush_board()?;
         let mut summary = self
             .progress
             .summary(&self.cfg, RunStatus::Running, None, &self.init, self.wall());
@@ -468,8 +482,8 @@ impl Recorder {
     /// Write the final checkpoint and summary. `interrupted`: stopped by a signal or a pause
     /// before its last episode; `vectorised`: the size of the batch it trained in.
     pub fn finish(mut self, interrupted: bool, timing: Timing, vectorised: Option<usize>) -> Result<Summary> {
+        self.flush_logs()?;
         self.save_parameters()?;
-        self.flush_board()?;
         let status = match (self.diverged_at, interrupted) {
             (Some(_), _) => RunStatus::Diverged,
             (None, true) => RunStatus::Interrupted,
