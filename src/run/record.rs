@@ -65,16 +65,17 @@ impl EpisodeRow {
     }
 }
 
-/// How long rows may wait in memory before they are written: a write per row cost 3 % of a
-/// 4-lane A2C batch and 2 % of a run alone (BENCHMARKS.md); rows 10 ms apart still show a run's
-/// progress as it goes (and give the tests that stop a run at a row count their points).
-const WRITE_EVERY: Duration = Duration::from_millis(10);
+/// How long rows may wait in memory before they are written: a write per row cost 2 % of an
+/// A2C run, alone or in a batch (BENCHMARKS.md), and writes 1 ms apart cost no more than 10 ms
+/// apart; rows reach the file as good as live (for a reader, and for the tests that stop a run
+/// at a row count).
+const WRITE_EVERY: Duration = Duration::from_millis(1);
 
 /// Pending bytes past which rows are written whatever the time.
 const WRITE_PAST: usize = 1 << 16;
 
 /// A CSV file of records (`episodes.csv`, `updates.csv`), written in whole rows, several at a
-/// time: with the first row to come 10 ms or more after the last write (or 64 KiB of rows),
+/// time: with the first row to come 1 ms or more after the last write (or 64 KiB of rows),
 /// whenever [`RowLog::flush`] asks (every checkpoint, the end of the run) and when it is dropped
 /// (csv's writer flushes then: a run that ends by an error keeps its rows). A killed run leaves
 /// whole rows, at least those its last checkpoint counts (a resume drops the rest).
