@@ -198,6 +198,10 @@ pub fn render(ep: &Episode, out: &Path, fps: u32) -> Result<usize> {
         .file_name()
         .and_then(|n| n.to_str())
         .ok_or_else(|| usage("--out needs a file name"))?;
+    if !matches!(ext.as_deref(), Some("gif" | "svg")) {
+        bail_usage!("--out must end in .gif or .svg, got {}", out.display());
+    }
+    crate::run::fsio::folder_of(out)?;
     let tmp = out.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| -> Result<usize> {
         match ext.as_deref() {

@@ -228,6 +228,10 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
         .file_name()
         .and_then(|n| n.to_str())
         .ok_or_else(|| usage("--out needs a file name"))?;
+    if !matches!(ext.as_deref(), Some("png" | "svg")) {
+        bail_usage!("--out must end in .png or .svg, got {}", out.display());
+    }
+    crate::run::fsio::folder_of(out)?;
     let tmp = out.with_file_name(format!(
         ".{name}.tmp{}.{}",
         std::process::id(),
