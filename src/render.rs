@@ -135,8 +135,8 @@ fn caption(ep: &Episode, t: usize) -> String {
     }
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("drawing failed: {e:?}")
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e}")
 }
 
 /// Draw state `t` of the episode on `area`: the environment's scene of it, under the caption.
@@ -203,6 +203,8 @@ pub fn render(ep: &Episode, out: &Path, fps: u32) -> Result<usize> {
     }
     crate::run::fsio::folder_of(out)?;
     let tmp = out.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    // A file that cannot be made fails here with its own name, not inside the drawing library.
+    std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", out.display()))?;
     let result = (|| -> Result<usize> {
         match ext.as_deref() {
             Some("gif") => {

@@ -63,8 +63,8 @@ where
     Ok(())
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("drawing failed: {e:?}")
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e}")
 }
 
 /// A group's curve of `f` (per episode) against environment steps: at each of [`STEP_POINTS`]

@@ -237,6 +237,8 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
         std::process::id(),
         ext.as_deref().unwrap_or("png")
     ));
+    // A file that cannot be made fails here with its own name, not inside the drawing library.
+    std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", out.display()))?;
     let size = (1200, 720);
     let result = match ext.as_deref() {
         Some("png") => draw::draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), groups, opts),

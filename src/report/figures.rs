@@ -14,8 +14,8 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 /// A method's line: (x, estimate, lower, upper) at each point.
 type Series = (String, Vec<(f64, f64, f64, f64)>);
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("drawing failed: {e:?}")
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e}")
 }
 
 /// Draw into `out` through a temporary file, so the figure is whole or absent.
