@@ -1,8 +1,9 @@
 //! Episode rows (`episodes.csv`) and the run summary (`summary.json`).
 
+use super::fsio::write_atomic;
 use crate::learn::{EpisodeStats, UpdateStats};
 use serde::{Deserialize, Serialize};
-use std::fs::File;
+use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -85,10 +86,23 @@ pub struct RowLog {
 }
 
 impl RowLog {
-    pub fn create(path: &Path) -> std::io::Result<Self> {
-        let file = File::create(path)?;
+    /// The log at `path`, starting with `earlier` (a resumed run's rows, none for a fresh run):
+    /// those go into a file beside it that is renamed over it, so a kill while they are written
+    /// leaves the old file, which still holds every row the checkpoint counts.
+    pub fn create<R: Serialize>(path: &Path, earlier: &[R]) -> std::io::Result<Self> {
+        let mut start = csv::Writer::from_writer(Vec::new());
+        for row in earlier {
+            start.serialize(row).map_err(std::io::Error::other)?;
+        }
+        let start = start.into_inner().map_err(|e| e.into_error())?;
+        write_atomic(path, &start)?;
+        let file = OpenOptions::new().append(true).open(path)?;
+        // The header is a fresh file's first row, with its first record.
+        let writer = csv::WriterBuilder::new()
+            .has_headers(earlier.is_empty())
+            .from_writer(WholeRows { file, rows: Vec::new() });
         Ok(RowLog {
-            writer: csv::Writer::from_writer(WholeRows { file, rows: Vec::new() }),
+            writer,
             written: Instant::now(),
         })
     }
@@ -307,5 +321,38 @@ mod tests {
             ..EpisodeStats::default()
         };
         assert_eq!(EpisodeRow::new(1, &one, 1, 0.0, true).non_greedy_fraction, Some(1.0));
+    }
+
+    /// A log started with earlier rows holds the bytes of one written row by row from empty (one
+    /// header), and its rows reach the file when it is flushed, not before a millisecond has
+    /// passed (the rows in between wait in memory).
+    #[test]
+    fn a_log_started_with_earlier_rows_is_one_file_and_rows_wait_for_a_flush() {
+        let tmp = super::super::fsio::ScratchDir::new().expect("tempdir");
+        let row = |e: usize| EpisodeRow::new(e, &EpisodeStats::default(), 10 * e as u64, 0.5, false);
+        let (whole, resumed) = (tmp.path().join("whole.csv"), tmp.path().join("resumed.csv"));
+        let mut log = RowLog::create::<EpisodeRow>(&whole, &[]).expect("create");
+        for e in 1..=5 {
+            log.append(&row(e)).expect("append");
+        }
+        drop(log);
+        std::fs::write(&resumed, "stale contents\n").expect("write");
+        let mut log = RowLog::create(&resumed, &[row(1), row(2), row(3)]).expect("create");
+        let on_disk = std::fs::read_to_string(&resumed).expect("read");
+        assert_eq!(
+            on_disk.lines().count(),
+            4,
+            "the header and the earlier rows, at once: {on_disk}"
+        );
+        log.written = Instant::now() + Duration::from_secs(3600);
+        for e in 4..=5 {
+            log.append(&row(e)).expect("append");
+        }
+        assert_eq!(std::fs::read_to_string(&resumed).expect("read"), on_disk, "not yet due");
+        log.flush().expect("flush");
+        assert_eq!(
+            std::fs::read(&resumed).expect("read"),
+            std::fs::read(&whole).expect("read")
+        );
     }
 }

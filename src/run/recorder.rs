@@ -203,13 +203,14 @@ impl Recorder {
     ) -> Result<Self> {
         let (earlier, earlier_updates) = earlier;
         let path = out.join(EPISODES_FILE);
-        let log = RowLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        let log = RowLog::create(&path, earlier).with_context(|| format!("cannot write {}", path.display()))?;
         let updates = match cfg.rollout() {
             Some(_) => {
                 let path = out.join(UPDATES_FILE);
                 Some((
-                    RowLog::create(&path).with_context(|| format!("cannot write {}", path.display()))?,
-                    0,
+                    RowLog::create(&path, earlier_updates)
+                        .with_context(|| format!("cannot write {}", path.display()))?,
+                    earlier_updates.len(),
                 ))
             }
             None => None,
@@ -237,25 +238,14 @@ impl Recorder {
         };
         let rollout = cfg.rollout().is_some();
         for r in earlier {
-            recorder
-                .log
-                .append(r)
-                .with_context(|| format!("cannot write {}", path.display()))?;
             let ended_at = rollout.then_some(r.cumulative_steps);
             recorder
                 .progress
                 .push(r.episode_return, r.length, ended_at, recorder.threshold);
         }
-        if let Some((log, made)) = &mut recorder.updates {
-            for r in earlier_updates {
-                log.append(r)
-                    .with_context(|| format!("cannot write {}", out.join(UPDATES_FILE).display()))?;
-            }
-            *made = earlier_updates.len();
-            // A rollout run stops after an update, later than its last episode.
-            if let Some(last) = earlier_updates.last() {
-                recorder.progress.total_steps = last.timesteps;
-            }
+        // A rollout run stops after an update, later than its last episode.
+        if let (Some(_), Some(last)) = (&recorder.updates, earlier_updates.last()) {
+            recorder.progress.total_steps = last.timesteps;
         }
         if let Some(board) = &mut recorder.board {
             board
