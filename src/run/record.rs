@@ -76,10 +76,12 @@ const WRITE_EVERY: Duration = Duration::from_millis(1);
 const WRITE_PAST: usize = 1 << 16;
 
 /// A CSV file of records (`episodes.csv`, `updates.csv`), written in whole rows, several at a
-/// time: with the first row to come 1 ms or more after the last write (or 64 KiB of rows),
-/// whenever [`RowLog::flush`] asks (every checkpoint, the end of the run) and when it is dropped
-/// (csv's writer flushes then: a run that ends by an error keeps its rows). A killed run leaves
-/// whole rows, at least those its last checkpoint counts (a resume drops the rest).
+/// time: with the first row to come 1 ms or more after the last write (or 64 KiB of rows), at a
+/// rollout run's update, whenever [`RowLog::flush`] asks (every checkpoint, the end of the run)
+/// and when it is dropped (csv's writer flushes then: a run that ends by an error keeps its
+/// rows). A row that comes within 1 ms of the last write waits in memory for the next row or
+/// update that comes later than that, a checkpoint or the end. A killed run leaves whole rows,
+/// at least those its last checkpoint counts (a resume drops the rest).
 pub struct RowLog {
     writer: csv::Writer<WholeRows>,
     written: Instant,
@@ -109,7 +111,16 @@ impl RowLog {
 
     pub fn append(&mut self, row: &impl Serialize) -> std::io::Result<()> {
         self.writer.serialize(row).map_err(std::io::Error::other)?;
-        if self.written.elapsed() >= WRITE_EVERY || self.writer.get_ref().rows.len() >= WRITE_PAST {
+        if self.writer.get_ref().rows.len() >= WRITE_PAST {
+            return self.flush();
+        }
+        self.flush_if_due()
+    }
+
+    /// Write the rows waiting, if the last write is [`WRITE_EVERY`] old: a rollout run's episodes
+    /// come in a burst before its update, which writes them.
+    pub fn flush_if_due(&mut self) -> std::io::Result<()> {
+        if self.written.elapsed() >= WRITE_EVERY {
             self.flush()?;
         }
         Ok(())

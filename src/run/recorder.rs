@@ -411,6 +411,10 @@ impl Recorder {
         let row = UpdateRow::new(*made, timesteps, update, wall);
         log.append(&row)
             .with_context(|| format!("cannot write {}", self.out.join(UPDATES_FILE).display()))?;
+        let path = self.out.join(EPISODES_FILE);
+        self.log
+            .flush_if_due()
+            .with_context(|| format!("cannot write {}", path.display()))?;
         if let Some(board) = &mut self.board {
             board.update(&row).with_context(|| board_error(&self.out))?;
         }
