@@ -1,10 +1,10 @@
 //! What a run leaves on disk: its folder, records and checkpoints.
 //!
 //! A run folder holds `config.json` (written first), `episodes.csv` (a row per episode, written
-//! in whole rows, all of them by each checkpoint), `summary.json` (its `status` says running, complete, diverged or interrupted) and the
-//! checkpoints `checkpoint.pgrad` (last) and `best.pgrad` (best 100-episode mean); a rollout
-//! algorithm's run also `updates.csv` (a row per update); and, unless turned off, a TensorBoard
-//! log in `tb/`.
+//! in whole rows, all of them by each checkpoint), `summary.json` (its `status` says running,
+//! complete, diverged or interrupted) and the checkpoints `checkpoint.pgrad` (last) and
+//! `best.pgrad` (best 100-episode mean); a rollout algorithm's run also `updates.csv` (a row per
+//! update); and, unless turned off, a TensorBoard log in `tb/`.
 
 pub mod board;
 pub mod checkpoint;

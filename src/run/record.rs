@@ -5,7 +5,7 @@ use crate::learn::{EpisodeStats, UpdateStats};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// One row of `episodes.csv`. Everything but `wall_seconds` depends only on config and seed.
@@ -83,6 +83,7 @@ const WRITE_PAST: usize = 1 << 16;
 /// update that comes later than that, a checkpoint or the end. A killed run leaves whole rows,
 /// at least those its last checkpoint counts (a resume drops the rest).
 pub struct RowLog {
+    path: PathBuf,
     writer: csv::Writer<WholeRows>,
     written: Instant,
 }
@@ -90,27 +91,33 @@ pub struct RowLog {
 impl RowLog {
     /// The log at `path`, starting with `earlier` (a resumed run's rows, none for a fresh run):
     /// those go into a file beside it that is renamed over it, so a kill while they are written
-    /// leaves the old file, which still holds every row the checkpoint counts.
+    /// leaves the old file, which still holds every row the checkpoint counts. Every error names
+    /// the file.
     pub fn create<R: Serialize>(path: &Path, earlier: &[R]) -> std::io::Result<Self> {
-        let mut start = csv::Writer::from_writer(Vec::new());
-        for row in earlier {
-            start.serialize(row).map_err(std::io::Error::other)?;
-        }
-        let start = start.into_inner().map_err(|e| e.into_error())?;
-        write_atomic(path, &start)?;
-        let file = OpenOptions::new().append(true).open(path)?;
+        let start = || -> std::io::Result<File> {
+            let mut start = csv::Writer::from_writer(Vec::new());
+            for row in earlier {
+                start.serialize(row).map_err(std::io::Error::other)?;
+            }
+            write_atomic(path, &start.into_inner().map_err(|e| e.into_error())?)?;
+            OpenOptions::new().append(true).open(path)
+        };
+        let file = start().map_err(|e| cannot_write(path, e))?;
         // The header is a fresh file's first row, with its first record.
         let writer = csv::WriterBuilder::new()
             .has_headers(earlier.is_empty())
             .from_writer(WholeRows { file, rows: Vec::new() });
         Ok(RowLog {
+            path: path.to_path_buf(),
             writer,
             written: Instant::now(),
         })
     }
 
     pub fn append(&mut self, row: &impl Serialize) -> std::io::Result<()> {
-        self.writer.serialize(row).map_err(std::io::Error::other)?;
+        if let Err(e) = self.writer.serialize(row) {
+            return Err(cannot_write(&self.path, std::io::Error::other(e)));
+        }
         if self.writer.get_ref().rows.len() >= WRITE_PAST {
             return self.flush();
         }
@@ -129,8 +136,12 @@ impl RowLog {
     /// Write every row appended so far, in one write of whole rows.
     pub fn flush(&mut self) -> std::io::Result<()> {
         self.written = Instant::now();
-        self.writer.flush()
+        self.writer.flush().map_err(|e| cannot_write(&self.path, e))
     }
+}
+
+fn cannot_write(path: &Path, e: std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))
 }
 
 /// The file under the CSV writer: what the writer hands on (a row, or part of one when its own

@@ -202,17 +202,12 @@ impl Recorder {
         outputs: Outputs,
     ) -> Result<Self> {
         let (earlier, earlier_updates) = earlier;
-        let path = out.join(EPISODES_FILE);
-        let log = RowLog::create(&path, earlier).with_context(|| format!("cannot write {}", path.display()))?;
+        let log = RowLog::create(&out.join(EPISODES_FILE), earlier)?;
         let updates = match cfg.rollout() {
-            Some(_) => {
-                let path = out.join(UPDATES_FILE);
-                Some((
-                    RowLog::create(&path, earlier_updates)
-                        .with_context(|| format!("cannot write {}", path.display()))?,
-                    earlier_updates.len(),
-                ))
-            }
+            Some(_) => Some((
+                RowLog::create(&out.join(UPDATES_FILE), earlier_updates)?,
+                earlier_updates.len(),
+            )),
             None => None,
         };
         let board = match outputs.tensorboard {
@@ -332,7 +327,6 @@ impl Recorder {
             .progress
             .push(stats.episode_return, stats.length, stats.ended_at_step, self.threshold);
         let episode = self.episodes();
-        let path = self.out.join(EPISODES_FILE);
         let row = EpisodeRow::new(
             episode,
             stats,
@@ -340,9 +334,7 @@ impl Recorder {
             self.wall(),
             self.cfg.study.fraction_over_t_minus_1,
         );
-        self.log
-            .append(&row)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        self.log.append(&row)?;
         if let Some(board) = &mut self.board {
             board.episode(&row).with_context(|| board_error(&self.out))?;
         }
@@ -366,13 +358,9 @@ impl Recorder {
     /// Every row so far into `episodes.csv` and `updates.csv`, and every record into the
     /// TensorBoard log: before a checkpoint counts them, and at the end.
     fn flush_logs(&mut self) -> Result<()> {
-        let path = self.out.join(EPISODES_FILE);
-        self.log
-            .flush()
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        self.log.flush()?;
         if let Some((log, _)) = &mut self.updates {
-            log.flush()
-                .with_context(|| format!("cannot write {}", self.out.join(UPDATES_FILE).display()))?;
+            log.flush()?;
         }
         self.flush_board()
     }
@@ -409,12 +397,8 @@ impl Recorder {
         let (log, made) = self.updates.as_mut().expect("a rollout run records its updates");
         *made += 1;
         let row = UpdateRow::new(*made, timesteps, update, wall);
-        log.append(&row)
-            .with_context(|| format!("cannot write {}", self.out.join(UPDATES_FILE).display()))?;
-        let path = self.out.join(EPISODES_FILE);
-        self.log
-            .flush_if_due()
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        log.append(&row)?;
+        self.log.flush_if_due()?;
         if let Some(board) = &mut self.board {
             board.update(&row).with_context(|| board_error(&self.out))?;
         }
