@@ -198,46 +198,44 @@ pub fn render(ep: &Episode, out: &Path, fps: u32) -> Result<usize> {
         .file_name()
         .and_then(|n| n.to_str())
         .ok_or_else(|| usage("--out needs a file name"))?;
-    if !matches!(ext.as_deref(), Some("gif" | "svg")) {
-        bail_usage!("--out must end in .gif or .svg, got {}", out.display());
-    }
-    crate::run::fsio::folder_of(out)?;
+    let gif = match ext.as_deref() {
+        Some("gif") => true,
+        Some("svg") => false,
+        _ => bail_usage!("--out must end in .gif or .svg, got {}", out.display()),
+    };
     let tmp = out.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    // A file that cannot be made fails here with its own name, not inside the drawing library.
+    // A file that cannot be made (no such folder, say) fails here with its own name, not inside
+    // the drawing library.
     std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", out.display()))?;
     let result = (|| -> Result<usize> {
-        match ext.as_deref() {
-            Some("gif") => {
-                let delay = (1000 / fps.max(1)).max(10);
-                let root = BitMapBackend::gif(&tmp, (480, 320), delay)
-                    .map_err(err)?
-                    .into_drawing_area();
-                for t in 0..ep.states.len() {
-                    draw_frame(&root, ep, t, 14)?;
-                    root.present().map_err(err)?;
-                }
-                Ok(ep.states.len())
+        if gif {
+            let delay = (1000 / fps.max(1)).max(10);
+            let root = BitMapBackend::gif(&tmp, (480, 320), delay)
+                .map_err(err)?
+                .into_drawing_area();
+            for t in 0..ep.states.len() {
+                draw_frame(&root, ep, t, 14)?;
+                root.present().map_err(err)?;
             }
-            Some("svg") => {
-                let n = ep.states.len().min(12);
-                let picks: Vec<usize> = (0..n).map(|i| i * (ep.states.len() - 1) / (n - 1).max(1)).collect();
-                let cols = 4usize;
-                let rows = n.div_ceil(cols);
-                let mut svg = String::new();
-                {
-                    let root =
-                        SVGBackend::with_string(&mut svg, (cols as u32 * 400, rows as u32 * 280)).into_drawing_area();
-                    root.fill(&WHITE).map_err(err)?;
-                    let cells = root.split_evenly((rows, cols));
-                    for (cell, &t) in cells.iter().zip(&picks) {
-                        draw_frame(cell, ep, t, 12)?;
-                    }
-                    root.present().map_err(err)?;
+            Ok(ep.states.len())
+        } else {
+            let n = ep.states.len().min(12);
+            let picks: Vec<usize> = (0..n).map(|i| i * (ep.states.len() - 1) / (n - 1).max(1)).collect();
+            let cols = 4usize;
+            let rows = n.div_ceil(cols);
+            let mut svg = String::new();
+            {
+                let root =
+                    SVGBackend::with_string(&mut svg, (cols as u32 * 400, rows as u32 * 280)).into_drawing_area();
+                root.fill(&WHITE).map_err(err)?;
+                let cells = root.split_evenly((rows, cols));
+                for (cell, &t) in cells.iter().zip(&picks) {
+                    draw_frame(cell, ep, t, 12)?;
                 }
-                write_atomic(&tmp, svg.as_bytes())?;
-                Ok(n)
+                root.present().map_err(err)?;
             }
-            _ => bail_usage!("--out must end in .gif or .svg, got {}", out.display()),
+            write_atomic(&tmp, svg.as_bytes())?;
+            Ok(n)
         }
     })();
     match result.and_then(|n| {

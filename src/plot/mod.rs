@@ -228,22 +228,19 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
         .file_name()
         .and_then(|n| n.to_str())
         .ok_or_else(|| usage("--out needs a file name"))?;
-    if !matches!(ext.as_deref(), Some("png" | "svg")) {
-        bail_usage!("--out must end in .png or .svg, got {}", out.display());
-    }
-    crate::run::fsio::folder_of(out)?;
-    let tmp = out.with_file_name(format!(
-        ".{name}.tmp{}.{}",
-        std::process::id(),
-        ext.as_deref().unwrap_or("png")
-    ));
-    // A file that cannot be made fails here with its own name, not inside the drawing library.
+    let ext = match ext.as_deref() {
+        Some(ext @ ("png" | "svg")) => ext,
+        _ => bail_usage!("--out must end in .png or .svg, got {}", out.display()),
+    };
+    let tmp = out.with_file_name(format!(".{name}.tmp{}.{ext}", std::process::id()));
+    // A file that cannot be made (no such folder, say) fails here with its own name, not inside
+    // the drawing library.
     std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", out.display()))?;
     let size = (1200, 720);
-    let result = match ext.as_deref() {
-        Some("png") => draw::draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), groups, opts),
-        Some("svg") => draw::draw(&SVGBackend::new(&tmp, size).into_drawing_area(), groups, opts),
-        _ => bail_usage!("--out must end in .png or .svg, got {}", out.display()),
+    let result = if ext == "png" {
+        draw::draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), groups, opts)
+    } else {
+        draw::draw(&SVGBackend::new(&tmp, size).into_drawing_area(), groups, opts)
     };
     match result.and_then(|_| std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))) {
         Ok(()) => Ok(()),

@@ -14,18 +14,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
-/// That the folder a file `out` is to be written into exists: else an error naming both (a
-/// drawing library's own error for it is a debug dump of nested enums).
-pub fn folder_of(out: &Path) -> std::io::Result<()> {
-    match out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        Some(dir) if !dir.is_dir() => Err(std::io::Error::new(
-            std::io::ErrorKind::NotFound,
-            format!("cannot write {}: {} is not a folder", out.display(), dir.display()),
-        )),
-        _ => Ok(()),
-    }
-}
-
 pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
     write_atomic(path, json_text(value)?.as_bytes())
 }

@@ -39,13 +39,10 @@ fn each_exit_code_means_one_kind_of_outcome() {
         &run(&["train", "--out", "/proc/pgrad-no-such-dir"]),
         "cannot create run folder",
     );
-    // 1: a figure or an animation into a folder that is not there, named as such.
+    // 1: a figure or an animation into a folder that is not there: one line naming the file.
     for (verb, file) in [("plot", "curve.png"), ("render", "episode.gif")] {
         let out = format!("/proc/pgrad-no-such-dir/{file}");
-        assert_failure(
-            &run(&[verb, dir, "--out", &out]),
-            "/proc/pgrad-no-such-dir is not a folder",
-        );
+        assert_failure(&run(&[verb, dir, "--out", &out]), &format!("cannot write {out}"));
     }
 
     // 1: a sweep with a failed run (a file stands where its run folder must go).
