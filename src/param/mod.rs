@@ -81,10 +81,7 @@ pub fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 /// a dynamic-rank iterator (~30 ns a float); ×1 first makes an array of its own (the same bits),
 /// which leaves by a plain copy.
 pub fn host_shared<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    match in_place(t.inner()) {
-        Ok(a) => a.as_slice().expect("a standard-layout array").to_vec(),
-        Err(t) => host(t.mul_scalar(1.0)),
-    }
+    read_floats(t).into_vec()
 }
 
 /// A tensor's floats to read, with no copy where they are burn-ndarray's standard-layout array
@@ -162,6 +159,16 @@ impl<const D: usize> Floats<D> {
 pub enum ReadFloats {
     Array(ndarray::ArcArray<f32, ndarray::IxDyn>),
     Copy(Vec<f32>),
+}
+
+impl ReadFloats {
+    /// The floats as a vector of their own (a copy of an array, a copy as it is).
+    pub fn into_vec(self) -> Vec<f32> {
+        match self {
+            ReadFloats::Array(a) => a.as_slice().expect("a standard-layout array").to_vec(),
+            ReadFloats::Copy(v) => v,
+        }
+    }
 }
 
 impl std::ops::Deref for ReadFloats {
