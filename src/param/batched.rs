@@ -8,10 +8,7 @@
 //! leave by [`retain`]; [`BatchedPolicy::lane_host`] and [`BatchedPolicy::to_host`] copy one run or
 //! every run back out, as host parameters.
 
-use super::{
-    read_floats, Activation, AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue, Mlp, NoValue,
-    ReadFloats,
-};
+use super::{read_floats, Activation, AnyPolicy, AnyValue, FourierBasis, HostMlp, HostPolicy, HostValue, Mlp, NoValue};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
@@ -87,22 +84,19 @@ impl BatchedMlp {
         self.layers[0].w.dims()[1]
     }
 
-    /// Run k's network on the host (only its slices are copied).
-    fn lane_host(&self, k: usize) -> HostMlp {
-        let layers = self.layers.iter().map(|l| (lane_floats(&l.w, k), lane_floats(&l.b, k)));
-        HostMlp::of(self.activation, layers)
-    }
-
-    /// Every run's network on the host, each parameter tensor's floats (for the whole batch) as
-    /// `floats` gives them.
-    fn to_host_by(&self, floats: &mut Floats) -> Vec<HostMlp> {
-        let runs = self.layers[0].w.dims()[0];
-        let copied: Vec<(ReadFloats, ReadFloats)> = self.layers.iter().map(|l| (floats(&l.w), floats(&l.b))).collect();
-        (0..runs)
-            .map(|r| {
-                let lane = |v: &[f32]| v[r * v.len() / runs..(r + 1) * v.len() / runs].to_vec();
-                HostMlp::of(self.activation, copied.iter().map(|(w, b)| (lane(w), lane(b))))
-            })
+    /// The networks of the runs `lanes` on the host, each parameter tensor's floats (for the
+    /// whole batch) as `floats` hands them over: only those runs' slices are copied.
+    fn to_host_by(&self, lanes: &[usize], floats: &mut Floats) -> Vec<HostMlp> {
+        let mut layers: Vec<Vec<(Vec<f32>, Vec<f32>)>> = vec![Vec::with_capacity(self.layers.len()); lanes.len()];
+        for l in &self.layers {
+            let (w, b) = (runs_of(&l.w, lanes, floats), runs_of(&l.b, lanes, floats));
+            for (run, wb) in layers.iter_mut().zip(w.into_iter().zip(b)) {
+                run.push(wb);
+            }
+        }
+        layers
+            .into_iter()
+            .map(|run| HostMlp::of(self.activation, run.into_iter()))
             .collect()
     }
 
@@ -230,39 +224,26 @@ impl BatchedPolicy {
 
     /// Run k's θ on the host (only its slices are copied).
     pub fn lane_host(&self, k: usize) -> HostPolicy {
+        self.to_host_by(&[k], &mut in_place).remove(0)
+    }
+
+    /// Every run's θ on the host (run order), to act from until the next update.
+    pub fn to_host(&self) -> Vec<HostPolicy> {
+        let lanes: Vec<usize> = (0..self.runs()).collect();
+        self.to_host_by(&lanes, &mut in_place)
+    }
+
+    /// The policies of the runs `lanes` on the host, made of the floats that `floats` hands over
+    /// for each parameter tensor of the batch (its values, or an optimiser's moments of it).
+    pub fn to_host_by(&self, lanes: &[usize], floats: &mut Floats) -> Vec<HostPolicy> {
         match self {
-            BatchedPolicy::Mlp(m) => HostPolicy::Mlp(m.lane_host(k)),
+            BatchedPolicy::Mlp(m) => m.to_host_by(lanes, floats).into_iter().map(HostPolicy::Mlp).collect(),
             BatchedPolicy::Linear(l) => {
                 let [_, n_actions, d] = l.theta.dims();
-                HostPolicy::Linear {
-                    theta: lane_floats(&l.theta, k),
-                    n_actions,
-                    d,
-                    obs_dim: l.obs_dim,
-                    bias: l.bias,
-                    basis: l.basis.clone(),
-                }
-            }
-        }
-    }
-
-    /// Every run's θ on the host (run order), to act from until the next update: one copy per
-    /// parameter tensor for the whole batch.
-    pub fn to_host(&self) -> Vec<HostPolicy> {
-        self.to_host_by(&mut |p| read_floats(p.val()))
-    }
-
-    /// Every run's policy on the host (run order), made of the floats that `floats` gives for
-    /// each parameter tensor of the batch (its values, or an optimiser's moments of it).
-    pub fn to_host_by(&self, floats: &mut Floats) -> Vec<HostPolicy> {
-        match self {
-            BatchedPolicy::Mlp(m) => m.to_host_by(floats).into_iter().map(HostPolicy::Mlp).collect(),
-            BatchedPolicy::Linear(l) => {
-                let [k, n_actions, d] = l.theta.dims();
-                let theta = floats(&l.theta);
-                (0..k)
-                    .map(|r| HostPolicy::Linear {
-                        theta: theta[r * n_actions * d..(r + 1) * n_actions * d].to_vec(),
+                runs_of(&l.theta, lanes, floats)
+                    .into_iter()
+                    .map(|theta| HostPolicy::Linear {
+                        theta,
                         n_actions,
                         d,
                         obs_dim: l.obs_dim,
@@ -335,27 +316,24 @@ impl BatchedValue {
         }
     }
 
-    /// Every run's w on the host (run order): one copy per parameter tensor for the batch.
-    pub fn to_host(&self, runs: usize) -> Vec<HostValue> {
-        self.to_host_by(runs, &mut |p| read_floats(p.val()))
+    /// Run k's w on the host (only its slices are copied).
+    pub fn lane_host(&self, k: usize) -> HostValue {
+        self.to_host_by(&[k], &mut in_place).remove(0)
     }
 
-    /// Every run's value on the host (run order), made of the floats that `floats` gives for
-    /// each parameter tensor of the batch.
-    pub fn to_host_by(&self, runs: usize, floats: &mut Floats) -> Vec<HostValue> {
+    /// The values of the runs `lanes` on the host, made of the floats that `floats` hands over
+    /// for each parameter tensor of the batch.
+    pub fn to_host_by(&self, lanes: &[usize], floats: &mut Floats) -> Vec<HostValue> {
         match self {
-            BatchedValue::None(none) => vec![HostValue::None(*none); runs],
-            BatchedValue::Mlp(m) => m.to_host_by(floats).into_iter().map(HostValue::Mlp).collect(),
-            BatchedValue::Fourier(f) => {
-                let [k, d, _] = f.w.dims();
-                let w = floats(&f.w);
-                (0..k)
-                    .map(|r| HostValue::Fourier {
-                        w: w[r * d..(r + 1) * d].to_vec(),
-                        basis: f.basis.clone(),
-                    })
-                    .collect()
-            }
+            BatchedValue::None(none) => vec![HostValue::None(*none); lanes.len()],
+            BatchedValue::Mlp(m) => m.to_host_by(lanes, floats).into_iter().map(HostValue::Mlp).collect(),
+            BatchedValue::Fourier(f) => runs_of(&f.w, lanes, floats)
+                .into_iter()
+                .map(|w| HostValue::Fourier {
+                    w,
+                    basis: f.basis.clone(),
+                })
+                .collect(),
         }
     }
 }
@@ -384,18 +362,26 @@ impl ModuleMapper for Select {
     }
 }
 
-/// The floats of one batched parameter tensor, for the whole batch, row-major in its shape (the
-/// tensor's own array where it can be read in place).
-pub type Floats<'a> = dyn FnMut(&Param<Tensor<3>>) -> ReadFloats + 'a;
+/// Hands `read` the floats of one batched parameter tensor, for the whole batch, row-major in its
+/// shape, without a copy where they can be read in place.
+pub type Floats<'a> = dyn FnMut(&Param<Tensor<3>>, &mut dyn FnMut(&[f32])) + 'a;
+
+/// A parameter's own values, read in place where burn-ndarray holds them (`Floats`).
+fn in_place(p: &Param<Tensor<3>>, read: &mut dyn FnMut(&[f32])) {
+    read(&read_floats(p.val()))
+}
+
+/// The slices of the runs `lanes` of a batched parameter's floats, copied.
+fn runs_of(p: &Param<Tensor<3>>, lanes: &[usize], floats: &mut Floats) -> Vec<Vec<f32>> {
+    let runs = p.dims()[0];
+    let mut out = Vec::with_capacity(lanes.len());
+    floats(p, &mut |all| {
+        let per = all.len() / runs;
+        out.extend(lanes.iter().map(|&r| all[r * per..(r + 1) * per].to_vec()));
+    });
+    out
+}
 
 fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     super::host_shared(t)
-}
-
-/// Run k's slice of a batched parameter, on the host.
-fn lane_floats(p: &Param<Tensor<3>>, k: usize) -> Vec<f32> {
-    // Burn's slice takes one range per leading axis: here the lane axis alone.
-    #[allow(clippy::single_range_in_vec_init)]
-    let lane = p.val().slice([k..k + 1]);
-    floats(lane)
 }

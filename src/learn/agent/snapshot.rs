@@ -5,7 +5,7 @@ use super::store::Params;
 use super::Agent;
 use crate::learn::optim::LaneAdam;
 use crate::learn::OptimizerState;
-use crate::param::{AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue, ReadFloats};
+use crate::param::{AnyPolicy, AnyValue, BatchedPolicy, BatchedValue, HostPolicy, HostValue};
 use burn::module::Module;
 use burn::prelude::*;
 use std::sync::Arc;
@@ -86,11 +86,10 @@ impl Agent {
         else {
             return None;
         };
-        if self.cache.moments.is_none() {
-            self.cache.moments = Some(moments_to_host(adam, p, v, params.lanes()));
-        }
+        let ((m_p, v_p), (m_v, v_v)) = self.cache.moments[k]
+            .get_or_insert_with(|| lane_moments(adam, p, v, k))
+            .clone();
         let steps = adam.steps[k];
-        let ((m_p, v_p), (m_v, v_v)) = self.cache.moments.as_ref().expect("just made")[k].clone();
         Some(HostAdam {
             steps,
             m: (m_p, m_v),
@@ -102,17 +101,20 @@ impl Agent {
 /// One lane's moments on the host: (m, v) of its policy, (m, v) of its value.
 pub(super) type LaneMoments = ((Arc<HostPolicy>, Arc<HostPolicy>), (Arc<HostValue>, Arc<HostValue>));
 
-/// Every lane's moments on the host, straight from the optimiser's own host copies of them.
-fn moments_to_host(adam: &LaneAdam, policy: &BatchedPolicy, value: &BatchedValue, lanes: usize) -> Vec<LaneMoments> {
-    let policy_moment = |second: bool| policy.to_host_by(&mut |p| ReadFloats::Copy(adam.moment_floats(p, second)));
-    let value_moment = |second: bool| value.to_host_by(lanes, &mut |p| ReadFloats::Copy(adam.moment_floats(p, second)));
-    let (m_p, v_p) = (policy_moment(false), policy_moment(true));
-    let (m_v, v_v) = (value_moment(false), value_moment(true));
-    m_p.into_iter()
-        .zip(v_p)
-        .zip(m_v.into_iter().zip(v_v))
-        .map(|((m_p, v_p), (m_v, v_v))| ((Arc::new(m_p), Arc::new(v_p)), (Arc::new(m_v), Arc::new(v_v))))
-        .collect()
+/// Lane `k`'s moments on the host, its slices of the optimiser's own host copies of them.
+fn lane_moments(adam: &LaneAdam, policy: &BatchedPolicy, value: &BatchedValue, k: usize) -> LaneMoments {
+    let policy_moment = |second: bool| {
+        let mut host = policy.to_host_by(&[k], &mut |p, read| adam.read_moment(p, second, read));
+        Arc::new(host.remove(0))
+    };
+    let value_moment = |second: bool| {
+        let mut host = value.to_host_by(&[k], &mut |p, read| adam.read_moment(p, second, read));
+        Arc::new(host.remove(0))
+    };
+    (
+        (policy_moment(false), policy_moment(true)),
+        (value_moment(false), value_moment(true)),
+    )
 }
 
 struct FiniteCheck(bool);

@@ -133,12 +133,12 @@ impl Params {
         }
     }
 
-    /// Every lane's w on the host, one copy of each batched tensor (`None` for a run alone, which
-    /// keeps its modules whole).
-    pub(super) fn values_to_host(&self) -> Option<Vec<HostValue>> {
+    /// Lane `k`'s w on the host, only its slices copied (`None` for a run alone, which keeps its
+    /// modules whole).
+    pub(super) fn value_to_host(&self, k: usize) -> Option<HostValue> {
         match self {
             Params::One { .. } => None,
-            Params::Lanes { policy, value } => Some(value.to_host(policy.runs())),
+            Params::Lanes { value, .. } => Some(value.lane_host(k)),
         }
     }
 

@@ -145,12 +145,18 @@ impl LaneAdam {
         (pick(false), pick(true))
     }
 
-    /// The first (`second` false) or second moment of `param`, row-major in its shape: zeros
-    /// if it made no step. The same floats as [`LaneAdam::moments_of`]'s module holds for it.
-    pub(crate) fn moment_floats<const D: usize>(&self, param: &Param<Tensor<D>>, second: bool) -> Vec<f32> {
+    /// `read` of the first (`second` false) or second moment of `param`, row-major in its shape:
+    /// zeros if it made no step. The same floats as [`LaneAdam::moments_of`]'s module holds for
+    /// it.
+    pub(crate) fn read_moment<const D: usize>(
+        &self,
+        param: &Param<Tensor<D>>,
+        second: bool,
+        read: &mut dyn FnMut(&[f32]),
+    ) {
         match self.moments.get(&param.id) {
-            Some(s) => (if second { &s.v } else { &s.m }).clone(),
-            None => vec![0.0; param.shape().num_elements()],
+            Some(s) => read(if second { &s.v } else { &s.m }),
+            None => read(&vec![0.0; param.shape().num_elements()]),
         }
     }
 
