@@ -30,17 +30,21 @@ const BLOCK: usize = 64;
 const TAIL_ROWS: usize = 8;
 
 impl HostLayer {
-    /// For each of the `rows` rows of `a` (row-major, `d_in` wide): b + Σ_i a_i·W_i, each
-    /// output summed in the order of i, one rounded product and one rounded sum at a time; with
+    /// Into `y` (what it held dropped), for each of the `rows` rows of `a` (row-major, `d_in`
+    /// wide): b + Σ_i a_i·W_i, each output summed in the order of i, one rounded product and one rounded sum at a time; with
     /// `skip_zeros`, an a_i of 0 adds nothing. Outputs go in blocks of [`BLOCK`] whose sums stay
     /// in registers over the whole of a row, a tail of at most 8 outputs of 4 rows or more in
     /// registers of [`TAIL_ROWS`] rows, any other tail one row of W at a time: the same operations
     /// on each output every way.
     #[inline(always)]
-    fn affine(&self, a: &[f32], rows: usize, skip_zeros: bool) -> Vec<f32> {
+    fn affine(&self, a: &[f32], rows: usize, skip_zeros: bool, y: &mut Vec<f32>) {
         debug_assert_eq!(a.len(), rows * self.d_in);
         let whole = self.d_out / BLOCK * BLOCK;
-        let mut y = self.b.repeat(rows);
+        y.clear();
+        for _ in 0..rows {
+            y.extend_from_slice(&self.b);
+        }
+        let y = &mut y[..];
         for (a, y) in a.chunks_exact(self.d_in).zip(y.chunks_exact_mut(self.d_out)) {
             self.blocks(a, &mut y[..whole], skip_zeros);
         }
@@ -48,14 +52,13 @@ impl HostLayer {
             0 => {}
             // A group pays for its copies from a few rows on (one row alone, as acting in an
             // episode, would sum 7 rows for nothing).
-            1..=8 if rows >= TAIL_ROWS / 2 => self.narrow_tail(a, rows, &mut y, skip_zeros),
+            1..=8 if rows >= TAIL_ROWS / 2 => self.narrow_tail(a, rows, y, skip_zeros),
             _ => {
                 for (a, y) in a.chunks_exact(self.d_in).zip(y.chunks_exact_mut(self.d_out)) {
                     self.wide_tail(a, &mut y[whole..], skip_zeros);
                 }
             }
         }
-        y
     }
 
     /// The whole blocks of one row's outputs, `y` holding their biases.
@@ -263,10 +266,13 @@ impl HostMlp {
             return Vec::new();
         }
         let (first, rest) = self.layers.split_first().expect("a network has layers");
-        let mut y = first.affine(x, rows, false);
+        // Two buffers for every layer: a layer's sums, and their activation (the next's input).
+        let (mut y, mut a) = (Vec::new(), Vec::new());
+        first.affine(x, rows, false, &mut y);
         for layer in rest {
+            self.activation.host_into(&y, &mut a);
             // An inactive unit adds nothing (ReLU's zeros, most of a hidden layer).
-            y = layer.affine(&self.activation.host(&y), rows, true);
+            layer.affine(&a, rows, true, &mut y);
         }
         y
     }
@@ -595,14 +601,17 @@ mod tests {
                             y.to_bits()
                         })
                         .collect();
-                    let got: Vec<u32> = layer.affine(&a, 1, skip_zeros).iter().map(|y| y.to_bits()).collect();
+                    // Into a buffer holding another layer's numbers, as the forward pass reuses it.
+                    let mut y = vec![f32::NAN; 3 * d_out + 5];
+                    layer.affine(&a, 1, skip_zeros, &mut y);
+                    let got: Vec<u32> = y.iter().map(|y| y.to_bits()).collect();
                     assert_eq!(got, want, "{d_in} → {d_out}, skip {skip_zeros}");
                     // The same row among others, first, inside and last in a group of rows, and alone in a
                     // group of its own.
                     for (rows, at) in [(3, 1), (8, 7), (9, 8), (17, 12)] {
                         let mut many: Vec<f32> = (0..rows * d_in).map(|_| draw()).collect();
                         many[at * d_in..(at + 1) * d_in].copy_from_slice(&a);
-                        let y = layer.affine(&many, rows, skip_zeros);
+                        layer.affine(&many, rows, skip_zeros, &mut y);
                         let got: Vec<u32> = y[at * d_out..(at + 1) * d_out].iter().map(|y| y.to_bits()).collect();
                         assert_eq!(got, want, "{d_in} → {d_out}, skip {skip_zeros}, row {at} of {rows}");
                     }

@@ -44,15 +44,18 @@ impl Activation {
         }
     }
 
-    /// Applied to a layer's pre-activations (the host form's forward pass). ReLU as Burn's: a
-    /// NaN passes through.
-    pub fn host(self, x: &[f32]) -> Vec<f32> {
+    /// Applied to a layer's pre-activations `x`, into `y` (the host form's forward pass, which
+    /// keeps `y` from layer to layer). ReLU as Burn's: a NaN passes through.
+    pub fn host_into(self, x: &[f32], y: &mut Vec<f32>) {
         match self {
-            Activation::Relu => x.iter().map(|&x| if x <= 0.0 { 0.0 } else { x }).collect(),
+            Activation::Relu => {
+                y.clear();
+                y.extend(x.iter().map(|&x| if x <= 0.0 { 0.0 } else { x }));
+            }
             Activation::Tanh => {
-                let mut y = vec![0.0; x.len()];
-                host_tanh_into(x, &mut y);
-                y
+                // Every place is written by the tanh; only a longer layer than before grows it.
+                y.resize(x.len(), 0.0);
+                host_tanh_into(x, y);
             }
         }
     }
