@@ -18,6 +18,8 @@
 
 use super::product::{fused_kernel, KC};
 #[cfg(target_arch = "x86_64")]
+use super::width::turn_8x8;
+#[cfg(target_arch = "x86_64")]
 use super::width::Lanes;
 use super::width::Width;
 use ndarray::linalg::general_mat_mul;
@@ -294,32 +296,7 @@ unsafe fn transpose(a: Matrix, m: usize, k: usize, out: &mut Vec<f32>) -> isize 
             for (i, r) in r.iter_mut().enumerate() {
                 *r = _mm256_loadu_ps(a.at(i0 + i, k0));
             }
-            let t0 = _mm256_unpacklo_ps(r[0], r[1]);
-            let t1 = _mm256_unpackhi_ps(r[0], r[1]);
-            let t2 = _mm256_unpacklo_ps(r[2], r[3]);
-            let t3 = _mm256_unpackhi_ps(r[2], r[3]);
-            let t4 = _mm256_unpacklo_ps(r[4], r[5]);
-            let t5 = _mm256_unpackhi_ps(r[4], r[5]);
-            let t6 = _mm256_unpacklo_ps(r[6], r[7]);
-            let t7 = _mm256_unpackhi_ps(r[6], r[7]);
-            let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
-            let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
-            let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
-            let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
-            let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
-            let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
-            let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
-            let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
-            let columns = [
-                _mm256_permute2f128_ps::<0x20>(u0, u4),
-                _mm256_permute2f128_ps::<0x20>(u1, u5),
-                _mm256_permute2f128_ps::<0x20>(u2, u6),
-                _mm256_permute2f128_ps::<0x20>(u3, u7),
-                _mm256_permute2f128_ps::<0x31>(u0, u4),
-                _mm256_permute2f128_ps::<0x31>(u1, u5),
-                _mm256_permute2f128_ps::<0x31>(u2, u6),
-                _mm256_permute2f128_ps::<0x31>(u3, u7),
-            ];
+            let columns = turn_8x8(r);
             for (j, column) in columns.into_iter().enumerate() {
                 _mm256_storeu_ps(dst.add((k0 + j) * ld + i0), column);
             }
@@ -347,10 +324,7 @@ unsafe fn tiles_at(_: Width, _: Operands<'_>, _: &mut Scratch) {
 }
 
 #[cfg(target_arch = "x86_64")]
-use std::arch::x86_64::{
-    __m256, __m512, _mm256_loadu_ps, _mm256_permute2f128_ps, _mm256_setzero_ps, _mm256_shuffle_ps, _mm256_storeu_ps,
-    _mm256_unpackhi_ps, _mm256_unpacklo_ps,
-};
+use std::arch::x86_64::{__m256, __m512, _mm256_loadu_ps, _mm256_setzero_ps, _mm256_storeu_ps};
 
 /// C [m × n, row stride ldc] = A·B, in blocks of [`KC`] along k as sgemm: the first stored, the
 /// others added; times S (rows of stride ldc) as the last run stores it, where `scale` is not

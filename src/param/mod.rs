@@ -31,6 +31,8 @@ pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, Distribution, LogStd, ModelSpec, PolicySpec, ValueSpec, LN_SIGMA_OUTPUT};
 pub use tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
+#[cfg(target_arch = "x86_64")]
+pub(crate) use width::turn_8x8;
 pub(crate) use width::Width;
 
 use burn::module::{Module, Param};

@@ -167,3 +167,67 @@ mod x86 {
         }
     }
 }
+
+/// out[k][j] = r[j][k]: 8 × 8 f32s in AVX registers turned about their diagonal, by shuffles.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+pub(crate) unsafe fn turn_8x8(r: [std::arch::x86_64::__m256; 8]) -> [std::arch::x86_64::__m256; 8] {
+    use std::arch::x86_64::*;
+    let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+    let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+    let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+    let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+    let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+    let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+    let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+    let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+    let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+    let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+    let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+    let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+    let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+    let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+    [
+        _mm256_permute2f128_ps::<0x20>(u0, u4),
+        _mm256_permute2f128_ps::<0x20>(u1, u5),
+        _mm256_permute2f128_ps::<0x20>(u2, u6),
+        _mm256_permute2f128_ps::<0x20>(u3, u7),
+        _mm256_permute2f128_ps::<0x31>(u0, u4),
+        _mm256_permute2f128_ps::<0x31>(u1, u5),
+        _mm256_permute2f128_ps::<0x31>(u2, u6),
+        _mm256_permute2f128_ps::<0x31>(u3, u7),
+    ]
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod turn_tests {
+    use super::turn_8x8;
+    use std::arch::x86_64::*;
+
+    /// The turn puts place k of register j at place j of register k.
+    #[test]
+    fn turn_8x8_turns_about_the_diagonal() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let m: Vec<f32> = (0..64).map(|x| x as f32).collect();
+        let mut turned = [0.0f32; 64];
+        // SAFETY: the CPU has AVX (checked above); every load and store is 8 of the 64 floats.
+        unsafe {
+            let mut rows = [_mm256_setzero_ps(); 8];
+            for (j, r) in rows.iter_mut().enumerate() {
+                *r = _mm256_loadu_ps(m.as_ptr().add(8 * j));
+            }
+            for (k, r) in turn_8x8(rows).iter().enumerate() {
+                _mm256_storeu_ps(turned.as_mut_ptr().add(8 * k), *r);
+            }
+        }
+        for k in 0..8 {
+            for j in 0..8 {
+                assert_eq!(turned[8 * k + j], m[8 * j + k]);
+            }
+        }
+    }
+}

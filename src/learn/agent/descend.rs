@@ -2,6 +2,7 @@
 //! optimiser step, every lane at its own step size; and the optimisers' state, to resume a run.
 
 use super::loss::Loss;
+use super::squares::sums_of_squares;
 use super::store::Params;
 use super::Agent;
 use crate::learn::optim::{Grads, LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
@@ -39,56 +40,6 @@ impl Optim {
 /// `norm` down to `max`, or 1.
 pub fn clip_factor(norm: f64, max: f64) -> f32 {
     (max / (norm + 1e-6)).min(1.0) as f32
-}
-
-/// Σ x² in f64 of each chain, in its order from the start of a Rust f64 sum (−0), as
-/// `chain.iter().map(|x| x·x).sum()` gives it: the same additions in the same order, bit for bit.
-/// Each sum is a chain of dependent additions (4 cycles each), so four chains go at once, the
-/// longest together: two 64 × 64 layers' 4,096 terms side by side take half the time.
-fn sums_of_squares(chains: &[&[f32]]) -> Vec<f64> {
-    let start = std::iter::empty::<f64>().sum::<f64>();
-    let mut order: Vec<usize> = (0..chains.len()).collect();
-    order.sort_by_key(|&i| std::cmp::Reverse(chains[i].len()));
-    let mut sums = vec![start; chains.len()];
-    for group in order.chunks(4) {
-        let mut four: [&[f32]; 4] = [&[]; 4];
-        for (f, &i) in four.iter_mut().zip(group) {
-            *f = chains[i];
-        }
-        let mut acc = [start; 4];
-        // While `active` chains (the longest first) still have terms, they go on together.
-        let mut at = 0;
-        for active in (1..=4).rev() {
-            let to = four[active - 1].len();
-            match active {
-                4 => run::<4>(&mut acc, &four, at, to),
-                3 => run::<3>(&mut acc, &four, at, to),
-                2 => run::<2>(&mut acc, &four, at, to),
-                _ => run::<1>(&mut acc, &four, at, to),
-            }
-            at = at.max(to);
-        }
-        for (&a, &i) in acc.iter().zip(group) {
-            sums[i] = a;
-        }
-    }
-    sums
-}
-
-/// Terms from..to of the first `A` chains, each into its own sum (held in registers).
-#[inline(always)]
-fn run<const A: usize>(acc: &mut [f64; 4], chains: &[&[f32]; 4], from: usize, to: usize) {
-    let mut a = [0.0f64; A];
-    a.copy_from_slice(&acc[..A]);
-    // i indexes A chains at once: term i of each, side by side.
-    #[allow(clippy::needless_range_loop)]
-    for i in from..to {
-        for j in 0..A {
-            let x = chains[j][i] as f64;
-            a[j] += x * x;
-        }
-    }
-    acc[..A].copy_from_slice(&a);
 }
 
 impl Agent {
@@ -291,37 +242,5 @@ fn step<M: Module>(
         Optim::Moments(adam) if !copies.is_empty() => adam.step(module, Grads::Host(copies), lr, live, factors),
         Optim::Moments(adam) => adam.step(module, Grads::Tensors(grads), lr, live, factors),
         Optim::Burn { .. } => unreachable!("Burn's optimisers step a run alone's modules whole"),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::sums_of_squares;
-    use rand::{RngExt, SeedableRng};
-
-    /// Each chain's sum is `iter().map(x²).sum()`'s bit for bit, for chains of every length
-    /// order (empty ones, ties, one alone, more than four), with magnitudes whose sums round.
-    #[test]
-    fn sums_of_squares_are_the_sequential_sums() {
-        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-        let value =
-            |rng: &mut rand::rngs::StdRng| rng.random_range(-1.0f32..1.0) * 2f32.powi(rng.random_range(-20..20));
-        for lens in [
-            vec![4096, 4096, 256, 256, 128, 64, 64, 64, 64, 64, 2, 1],
-            vec![0, 3, 0],
-            vec![7],
-            vec![5, 9, 1, 9, 300, 2],
-        ] {
-            let chains: Vec<Vec<f32>> = lens
-                .iter()
-                .map(|&n| (0..n).map(|_| value(&mut rng)).collect())
-                .collect();
-            let views: Vec<&[f32]> = chains.iter().map(|c| &c[..]).collect();
-            let got = sums_of_squares(&views);
-            for (c, g) in chains.iter().zip(&got) {
-                let want = c.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>();
-                assert_eq!(g.to_bits(), want.to_bits(), "a chain of {}", c.len());
-            }
-        }
     }
 }

@@ -13,6 +13,7 @@ mod forward;
 mod loss;
 mod seed;
 mod snapshot;
+mod squares;
 mod store;
 mod timing;
 
