@@ -280,7 +280,7 @@ impl HostMlp {
     fn is_finite(&self) -> bool {
         self.layers
             .iter()
-            .all(|l| l.w.iter().chain(&l.b).all(|x| x.is_finite()))
+            .all(|l| super::all_finite(&l.w) && super::all_finite(&l.b))
     }
 
     fn to_module(&self, device: &Device) -> Mlp {
@@ -351,7 +351,7 @@ impl HostPolicy {
     pub fn is_finite(&self) -> bool {
         match self {
             HostPolicy::Mlp(mlp) => mlp.is_finite(),
-            HostPolicy::Linear { theta, .. } => theta.iter().all(|x| x.is_finite()),
+            HostPolicy::Linear { theta, .. } => super::all_finite(theta),
         }
     }
 
@@ -390,7 +390,7 @@ impl HostValue {
     pub fn is_finite(&self) -> bool {
         match self {
             HostValue::Mlp(mlp) => mlp.is_finite(),
-            HostValue::Fourier { w, .. } => w.iter().all(|x| x.is_finite()),
+            HostValue::Fourier { w, .. } => super::all_finite(w),
             HostValue::None(_) => true,
         }
     }

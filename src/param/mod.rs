@@ -184,6 +184,40 @@ impl std::ops::Deref for ReadFloats {
     }
 }
 
+/// No NaN and no ±∞ among `x`: an exponent of all ones in none of them. The test is one of
+/// integer bits, OR-ed over the slice, so it runs in vector registers (an `all` over
+/// `f32::is_finite` stops at the first failure and goes one float at a time).
+pub fn all_finite(x: &[f32]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { all_finite_avx2(x) };
+    }
+    all_finite_by(x)
+}
+
+/// [`all_finite`] compiled for AVX2's 8-wide integer registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn all_finite_avx2(x: &[f32]) -> bool {
+    all_finite_by(x)
+}
+
+#[inline(always)]
+fn all_finite_by(x: &[f32]) -> bool {
+    const EXPONENT: u32 = 0x7f80_0000;
+    let not_finite = |v: &f32| ((v.to_bits() & EXPONENT) == EXPONENT) as u32;
+    let mut any = [0u32; 16];
+    let chunks = x.chunks_exact(16);
+    let tail = chunks.remainder().iter().fold(0, |any, v| any | not_finite(v));
+    for chunk in chunks {
+        for (a, v) in any.iter_mut().zip(chunk) {
+            *a |= not_finite(v);
+        }
+    }
+    any.iter().fold(tail, |a, &b| a | b) == 0
+}
+
 /// Every float of a parameter, copied to the host.
 pub fn host_param<const D: usize>(p: &Param<Tensor<D>>) -> Vec<f32> {
     host_shared(p.val())

@@ -122,7 +122,7 @@ struct FiniteCheck(bool);
 impl burn::module::ModuleVisitor for FiniteCheck {
     fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
         if self.0 {
-            self.0 = crate::param::read_floats(param.val()).iter().all(|x| x.is_finite());
+            self.0 = crate::param::all_finite(&crate::param::read_floats(param.val()));
         }
     }
 }
