@@ -33,7 +33,7 @@ impl HostLayer {
     /// Into `y` (what it held dropped), for each of the `rows` rows of `a` (row-major, `d_in`
     /// wide): b + Σ_i a_i·W_i, each output summed in the order of i, one rounded product and one
     /// rounded sum at a time; with `skip_zeros`, an a_i of 0 adds nothing. Outputs go in blocks
-    /// of [`BLOCK`] whose sums stay in registers over the whole of a row, a tail of at most 8
+    /// of [`BLOCK`] whose sums stay in registers over the whole of a pair of rows, a tail of at most 8
     /// outputs of 4 rows or more in registers of [`TAIL_ROWS`] rows, any other tail one row of W
     /// at a time: the same operations on each output every way.
     #[inline(always)]
@@ -45,8 +45,16 @@ impl HostLayer {
             y.extend_from_slice(&self.b);
         }
         let y = &mut y[..];
-        for (a, y) in a.chunks_exact(self.d_in).zip(y.chunks_exact_mut(self.d_out)) {
-            self.blocks(a, &mut y[..whole], skip_zeros);
+        // Two rows at a time share each load of W and overlap their chains of sums.
+        let mut pairs = a.chunks_exact(2 * self.d_in).zip(y.chunks_exact_mut(2 * self.d_out));
+        for (a, y) in &mut pairs {
+            let (a0, a1) = a.split_at(self.d_in);
+            let (y0, y1) = y.split_at_mut(self.d_out);
+            self.blocks([a0, a1], [&mut y0[..whole], &mut y1[..whole]], skip_zeros);
+        }
+        if rows % 2 == 1 {
+            let (a, y) = (&a[(rows - 1) * self.d_in..], &mut y[(rows - 1) * self.d_out..]);
+            self.blocks([a], [&mut y[..whole]], skip_zeros);
         }
         match self.d_out - whole {
             0 => {}
@@ -61,22 +69,34 @@ impl HostLayer {
         }
     }
 
-    /// The whole blocks of one row's outputs, `y` holding their biases.
+    /// The whole blocks of `R` rows' outputs, `y` holding their biases: each output's sum goes
+    /// on in the order of i whatever the rows beside it.
     #[inline(always)]
-    fn blocks(&self, a: &[f32], y: &mut [f32], skip_zeros: bool) {
-        for (o, block) in y.chunks_exact_mut(BLOCK).enumerate() {
-            let mut sums: [f32; BLOCK] = (&*block).try_into().expect("a whole block");
-            for (i, &ai) in a.iter().enumerate() {
-                if skip_zeros && ai == 0.0 {
-                    continue;
-                }
-                let at = i * self.d_out + o * BLOCK;
-                let w: &[f32; BLOCK] = self.w[at..at + BLOCK].try_into().expect("a whole block");
-                for (s, &w) in sums.iter_mut().zip(w) {
-                    *s += ai * w;
+    fn blocks<const R: usize>(&self, a: [&[f32]; R], mut y: [&mut [f32]; R], skip_zeros: bool) {
+        let d_in = self.d_in;
+        let blocks = y[0].len() / BLOCK;
+        assert!(a.iter().all(|a| a.len() == d_in) && y.iter().all(|y| y.len() == blocks * BLOCK));
+        assert!(blocks * BLOCK <= self.d_out && d_in * self.d_out <= self.w.len());
+        for o in 0..blocks {
+            let mut sums = [[0.0f32; BLOCK]; R];
+            for (s, y) in sums.iter_mut().zip(y.iter()) {
+                s.copy_from_slice(&y[o * BLOCK..(o + 1) * BLOCK]);
+            }
+            for (i, row) in self.w.chunks_exact(self.d_out).take(d_in).enumerate() {
+                let w: &[f32; BLOCK] = row[o * BLOCK..(o + 1) * BLOCK].try_into().expect("a whole block");
+                for (s, a) in sums.iter_mut().zip(a.iter()) {
+                    let ai = a[i];
+                    if skip_zeros && ai == 0.0 {
+                        continue;
+                    }
+                    for (s, &w) in s.iter_mut().zip(w) {
+                        *s += ai * w;
+                    }
                 }
             }
-            block.copy_from_slice(&sums);
+            for (s, y) in sums.iter().zip(y.iter_mut()) {
+                y[o * BLOCK..(o + 1) * BLOCK].copy_from_slice(s);
+            }
         }
     }
 
@@ -117,10 +137,8 @@ impl HostLayer {
                 for (j, s) in sums.iter_mut().enumerate().take(width) {
                     s[r] = y[at + j];
                 }
-                for (i, a_i) in a_t.iter_mut().enumerate() {
-                    a_i[r] = a[(first + r) * self.d_in + i];
-                }
             }
+            turn_rows(&a[first * self.d_in..(first + group) * self.d_in], self.d_in, &mut a_t);
             sum_group(&a_t, &w_tail, &mut sums, width, skip_zeros);
             for r in 0..group {
                 let at = (first + r) * self.d_out + whole;
@@ -128,6 +146,39 @@ impl HostLayer {
                     y[at + j] = s[r];
                 }
             }
+        }
+    }
+}
+
+/// a_t[i][r] = a[r·d_in + i] for the (at most [`TAIL_ROWS`]) rows of `a`: eight whole rows
+/// eight columns at a time by a turn of AVX registers (a loop of single floats compiles to
+/// scatters, a fifth of the host pass), anything else float by float.
+#[inline(always)]
+fn turn_rows(a: &[f32], d_in: usize, a_t: &mut [[f32; TAIL_ROWS]]) {
+    let rows = a.len() / d_in.max(1);
+    debug_assert!(rows <= TAIL_ROWS && a_t.len() == d_in);
+    let mut from = 0;
+    #[cfg(target_arch = "x86_64")]
+    if rows == TAIL_ROWS && std::arch::is_x86_feature_detected!("avx") {
+        from = d_in / 8 * 8;
+        for i0 in (0..from).step_by(8) {
+            // SAFETY: the CPU has AVX (checked above); each load is 8 floats of a row of `a`
+            // (i0 + 8 ≤ d_in), each store one whole [f32; 8] of `a_t`.
+            unsafe {
+                use std::arch::x86_64::*;
+                let mut r = [_mm256_setzero_ps(); TAIL_ROWS];
+                for (row, r) in r.iter_mut().enumerate() {
+                    *r = _mm256_loadu_ps(a[row * d_in + i0..][..8].as_ptr());
+                }
+                for (k, column) in super::width::turn_8x8(r).into_iter().enumerate() {
+                    _mm256_storeu_ps(a_t[i0 + k].as_mut_ptr(), column);
+                }
+            }
+        }
+    }
+    for r in 0..rows {
+        for (i, a_i) in a_t.iter_mut().enumerate().skip(from) {
+            a_i[r] = a[r * d_in + i];
         }
     }
 }
