@@ -123,9 +123,15 @@ impl HostLayer {
     fn narrow_tail(&self, a: &[f32], rows: usize, y: &mut [f32], skip_zeros: bool) {
         let width = self.d_out % BLOCK;
         let whole = self.d_out - width;
+        // Eight floats at a time where W has them (the next row's first, past the tail, sum in
+        // places nobody reads): a copy of `width` floats is a call of memmove per row of W.
         let mut w_tail = vec![[0.0f32; 8]; self.d_in];
         for (i, w) in w_tail.iter_mut().enumerate() {
-            w[..width].copy_from_slice(&self.w[i * self.d_out + whole..(i + 1) * self.d_out]);
+            let from = &self.w[i * self.d_out + whole..];
+            match from.get(..8) {
+                Some(eight) => w.copy_from_slice(eight),
+                None => w[..width].copy_from_slice(&from[..width]),
+            }
         }
         let mut a_t = vec![[0.0f32; TAIL_ROWS]; self.d_in];
         for first in (0..rows).step_by(TAIL_ROWS) {

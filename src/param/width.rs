@@ -169,8 +169,11 @@ mod x86 {
 }
 
 /// out[k][j] = r[j][k]: 8 × 8 f32s in AVX registers turned about their diagonal, by shuffles.
+/// Safety: the CPU has AVX. It is inlined into its callers' code (which is compiled for AVX or
+/// wider): as a function of its own, LLVM left it a call from the host pass, its registers
+/// passed through memory.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
+#[inline(always)]
 pub(crate) unsafe fn turn_8x8(r: [std::arch::x86_64::__m256; 8]) -> [std::arch::x86_64::__m256; 8] {
     use std::arch::x86_64::*;
     let t0 = _mm256_unpacklo_ps(r[0], r[1]);
