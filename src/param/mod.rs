@@ -193,18 +193,18 @@ pub fn all_finite(x: &[f32]) -> bool {
         // SAFETY: the CPU has AVX2 (checked just above).
         return unsafe { all_finite_avx2(x) };
     }
-    all_finite_by(x)
+    all_finite_plain(x)
 }
 
 /// [`all_finite`] compiled for AVX2's 8-wide integer registers.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn all_finite_avx2(x: &[f32]) -> bool {
-    all_finite_by(x)
+    all_finite_plain(x)
 }
 
 #[inline(always)]
-fn all_finite_by(x: &[f32]) -> bool {
+fn all_finite_plain(x: &[f32]) -> bool {
     const EXPONENT: u32 = 0x7f80_0000;
     let not_finite = |v: &f32| ((v.to_bits() & EXPONENT) == EXPONENT) as u32;
     let mut any = [0u32; 16];

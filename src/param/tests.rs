@@ -878,7 +878,7 @@ fn all_finite_is_all_is_finite() {
         -1e-45,
     ];
     let mut x: Vec<f32> = (0..37).map(|i| finite[i % finite.len()]).collect();
-    let checks: [fn(&[f32]) -> bool; 2] = [super::all_finite, super::all_finite_by];
+    let checks: [fn(&[f32]) -> bool; 2] = [super::all_finite, super::all_finite_plain];
     for check in checks {
         assert!(check(&x));
         assert!(check(&[]));

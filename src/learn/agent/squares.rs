@@ -9,10 +9,10 @@
 
 #[cfg(target_arch = "x86_64")]
 use crate::param::turn_8x8;
-use std::collections::BTreeMap;
 
-/// Fewer chains of one length than this go four at a time in scalar registers: a group of eight
-/// in vectors costs the same with three chains as with eight.
+/// Fewer chains of one length than this go four at a time in scalar registers. A group of eight
+/// takes the same instructions however many of its places are used; by their count (not
+/// measured), from three chains on that is fewer than the scalar path's.
 const VECTOR_GROUP_FROM: usize = 3;
 
 /// Σ x² in f64 of each chain, in its order from the start of a Rust f64 sum (−0), bit for bit
@@ -36,37 +36,34 @@ fn vectors_available() -> bool {
 fn sums_at(chains: &[&[f32]], vectors: bool) -> Vec<f64> {
     let start = std::iter::empty::<f64>().sum::<f64>();
     let mut sums = vec![start; chains.len()];
+    let mut order: Vec<usize> = (0..chains.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(chains[i].len()));
+    if !vectors {
+        four_at_once(chains, &order, &mut sums);
+        return sums;
+    }
     let mut scalar: Vec<usize> = Vec::new();
-    if vectors {
-        let mut by_length: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-        for (i, c) in chains.iter().enumerate() {
-            by_length.entry(c.len()).or_default().push(i);
-        }
-        for same in by_length.values() {
-            for group in same.chunks(8) {
-                if group.len() < VECTOR_GROUP_FROM {
-                    scalar.extend_from_slice(group);
-                    continue;
-                }
-                // A short group fills its places with its first chain again, its sums dropped.
-                let eight: [&[f32]; 8] = std::array::from_fn(|j| chains[group[j.min(group.len() - 1)]]);
-                let mut acc = [start; 8];
-                eight_at_once(&eight, &mut acc);
-                for (&i, &a) in group.iter().zip(&acc) {
-                    sums[i] = a;
-                }
+    for same in order.chunk_by(|&i, &j| chains[i].len() == chains[j].len()) {
+        for group in same.chunks(8) {
+            if group.len() < VECTOR_GROUP_FROM {
+                scalar.extend_from_slice(group);
+                continue;
+            }
+            // A short group fills its places with its first chain again, its sums dropped.
+            let eight: [&[f32]; 8] = std::array::from_fn(|j| chains[group[j.min(group.len() - 1)]]);
+            let mut acc = [start; 8];
+            eight_at_once(&eight, &mut acc);
+            for (&i, &a) in group.iter().zip(&acc) {
+                sums[i] = a;
             }
         }
-    } else {
-        scalar = (0..chains.len()).collect();
     }
-    four_at_once(chains, &mut scalar, &mut sums);
+    four_at_once(chains, &scalar, &mut sums);
     sums
 }
 
-/// The chains `which` four at a time, the longest together, into their `sums`.
-fn four_at_once(chains: &[&[f32]], which: &mut [usize], sums: &mut [f64]) {
-    which.sort_by_key(|&i| std::cmp::Reverse(chains[i].len()));
+/// The chains `which` (the longest first) four at a time, into their `sums`.
+fn four_at_once(chains: &[&[f32]], which: &[usize], sums: &mut [f64]) {
     for group in which.chunks(4) {
         let mut four: [&[f32]; 4] = [&[]; 4];
         for (f, &i) in four.iter_mut().zip(group) {
