@@ -33,9 +33,9 @@ impl HostLayer {
     /// Into `y` (what it held dropped), for each of the `rows` rows of `a` (row-major, `d_in`
     /// wide): b + Σ_i a_i·W_i, each output summed in the order of i, one rounded product and one
     /// rounded sum at a time; with `skip_zeros`, an a_i of 0 adds nothing. Outputs go in blocks
-    /// of [`BLOCK`] whose sums stay in registers over the whole of a pair of rows, a tail of at most 8
-    /// outputs of 4 rows or more in registers of [`TAIL_ROWS`] rows, any other tail one row of W
-    /// at a time: the same operations on each output every way.
+    /// of [`BLOCK`] whose sums stay in registers over the whole of a pair of rows, a tail of at
+    /// most 8 outputs of 4 rows or more in registers of [`TAIL_ROWS`] rows, any other tail one
+    /// row of W at a time: the same operations on each output every way.
     #[inline(always)]
     fn affine(&self, a: &[f32], rows: usize, skip_zeros: bool, y: &mut Vec<f32>) {
         debug_assert_eq!(a.len(), rows * self.d_in);
