@@ -55,3 +55,36 @@ pub fn in_pool<T: Send>(f: impl FnOnce() -> T + Send) -> T {
         Err(_) => f(),
     }
 }
+
+/// The name of the matmul kernels this binary runs on this CPU, which a run's bits depend on: the
+/// golden records are kept per kernel (`tests/golden/<kernel>/`).
+///
+/// It names only what the dispatch reads. matrixmultiply (ndarray) picks its FMA/AVX2 sgemm
+/// kernel by `fma` and `avx2` and its AVX kernel by `avx`; gemm (flex) its FMA kernel by `fma`.
+/// Neither looks at AVX-512 here: matrixmultiply's AVX-512 kernel needs its `avx512` feature and
+/// gemm's needs `x86-v4` (Burn's `x86-v4`), and pgrad enables neither. pgrad's own kernels give
+/// the same bits at every register width (`param::width`), and burn-ndarray's SIMD element-wise
+/// operations (macerator) round each element alone. So a CPU with AVX-512 runs the same
+/// arithmetic as one with AVX2 and FMA alone, and shares its key.
+///
+/// matrixmultiply's test switch `MMTEST_FEATURE`, read when it is compiled, narrows its dispatch
+/// to the features it lists; a build made with it has a key of its own.
+pub fn cpu_kernel() -> String {
+    let mut key = std::env::consts::ARCH.to_string();
+    #[cfg(target_arch = "x86_64")]
+    for (name, present) in [
+        ("avx2", std::is_x86_feature_detected!("avx2")),
+        ("fma", std::is_x86_feature_detected!("fma")),
+        ("avx", std::is_x86_feature_detected!("avx")),
+    ] {
+        if present {
+            key.push('-');
+            key.push_str(name);
+        }
+    }
+    if let Some(forced) = option_env!("MMTEST_FEATURE").filter(|f| !f.is_empty()) {
+        key.push_str("-mmtest-");
+        key.push_str(forced);
+    }
+    key
+}

@@ -79,6 +79,10 @@ pub enum Command {
     /// One work item of a parallel sweep, ordered as JSON on stdin (started by `pgrad sweep`).
     #[command(hide = true)]
     SweepWorker,
+    /// Print the name of the matmul kernels this binary runs on this CPU (the golden records'
+    /// folder under tests/golden/).
+    #[command(hide = true)]
+    Kernel,
 }
 
 #[derive(clap::Args, Debug)]

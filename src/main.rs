@@ -49,6 +49,10 @@ fn main() -> ExitCode {
         Command::VerifyEnv(args) => cmd_verify(&args),
         Command::Bench(args) => cmd_bench(&args),
         Command::SweepWorker => pgrad::sweep::worker::serve().map(|()| ExitCode::SUCCESS),
+        Command::Kernel => {
+            println!("{}", pgrad::backend::cpu_kernel());
+            Ok(ExitCode::SUCCESS)
+        }
     };
     match result {
         Ok(code) => code,

@@ -32,12 +32,13 @@ enum Order {
 }
 
 /// The order of matrixmultiply's sgemm kernel on this CPU, where it is one mirrored here (the
-/// same feature tests as its own dispatch; its test switch `MMTEST_FEATURE`, which forces one
-/// kernel, leaves the products to it). Tested once per process.
+/// same feature tests as its own dispatch; its test switch `MMTEST_FEATURE`, which narrows its
+/// dispatch and is read when it is compiled, as here, leaves the products to it). Tested once per
+/// process.
 fn cpu_kernel() -> Option<Order> {
     static KERNEL: std::sync::OnceLock<Option<Order>> = std::sync::OnceLock::new();
     *KERNEL.get_or_init(|| {
-        if std::env::var_os("MMTEST_FEATURE").is_some() {
+        if option_env!("MMTEST_FEATURE").is_some_and(|f| !f.is_empty()) {
             return None;
         }
         #[cfg(target_arch = "x86_64")]

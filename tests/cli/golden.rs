@@ -2,14 +2,19 @@
 //! the arithmetic of a learner, an optimiser, a parameterisation or an environment must move.
 //!
 //! Each run is made by the binary from its flags (so config resolution and the profiles are in
-//! the net too), then reduced to three FNV-1a 64 digests: `episodes.csv` without its wall-clock
-//! column, the numbers of `summary.json` (no timings, no version), and the bits of the final
-//! checkpoint's parameters and optimiser moments. The bits depend on the CPU's matmul kernels
-//! (matrixmultiply's for ndarray, gemm's for flex, both chosen by CPU feature at run time), so
-//! the digests are kept per kernel: `tests/golden/<kernel>/<group>.txt`. On a kernel with no
-//! digests each test says in the test output that it checked nothing, and how to make them.
+//! the net too), then reduced to FNV-1a 64 digests: `episodes.csv` without its wall-clock column,
+//! the numbers of `summary.json` (no timings, no version), the bits of the final checkpoint's
+//! parameters and optimiser moments, and `updates.csv` where the run has one. Beside the digests
+//! (`<group>.txt`, the gate) the rows themselves are committed (`<group>.rows`), so that a run
+//! that moved is reported with the first episode or update that differs and both its values.
 //!
-//! `PGRAD_BLESS=1 cargo test --release golden` rewrites the digests of this machine's kernel.
+//! The bits depend on the matmul kernels the binary dispatches to on the CPU (`pgrad kernel`,
+//! `pgrad::backend::cpu_kernel`): an AVX-512 CPU runs the same kernels as one with AVX2 and FMA,
+//! so the two share `tests/golden/x86_64-avx2-fma-avx/`. On a kernel with no digests each test
+//! says in the test output that it checked nothing, and fails under `CI=true`.
+//!
+//! `PGRAD_BLESS=1 cargo test --release golden` rewrites the digests of this machine's kernel, and
+//! with `PGRAD_GOLDEN_CPU=MODEL` those of the CPU model that `qemu-x86_64 -cpu MODEL` emulates.
 //! Only a commit that says which records change, and why, may do that.
 
 use crate::common::*;
@@ -727,52 +732,104 @@ fn golden_flex() {
 #[test]
 fn golden_vectorised_batches() {
     let tmp = ScratchDir::new().expect("tempdir");
-    let mut digests = Vec::new();
+    let mut records = Vec::new();
     for (name, flags) in BATCHES {
         let out = tmp.path().join(name);
         let mut args = vec!["sweep", "--quiet", "--out", out.to_str().expect("utf-8")];
         args.extend_from_slice(flags);
-        let o = run(&args);
+        let o = golden_run(&args);
         assert!(o.status.success(), "sweep {name}: {}", stderr(&o));
         let runs = run_dirs(&out);
         assert!(runs.len() >= 4, "sweep {name} made {} runs", runs.len());
         for dir in runs {
             let run = dir.file_name().expect("a run folder").to_string_lossy().into_owned();
-            digests.push((format!("{name}/{run}"), digest(&dir)));
+            records.push(Record::of(format!("{name}/{run}"), &dir));
         }
     }
-    check("vectorised-batches", &digests);
+    check("vectorised-batches", &records);
 }
 
-/// Each case trained alone into a scratch folder, with its digest.
-fn train_all(cases: &[Case]) -> Vec<(String, String)> {
+/// Each case trained alone into a scratch folder, with its record.
+fn train_all(cases: &[Case]) -> Vec<Record> {
     let tmp = ScratchDir::new().expect("tempdir");
     cases
         .iter()
         .map(|(name, flags)| {
             let dir = tmp.path().join(name);
-            let o = train_into(&dir, flags);
+            let mut args = vec!["train", "--quiet", "--out", dir.to_str().expect("utf-8")];
+            args.extend_from_slice(flags);
+            let o = golden_run(&args);
             assert!(o.status.success(), "golden run {name} failed: {}", stderr(&o));
-            (name.to_string(), digest(&dir))
+            Record::of(name.to_string(), &dir)
         })
         .collect()
 }
 
+/// The binary with `args`; with `PGRAD_GOLDEN_CPU=MODEL`, under `qemu-x86_64 -cpu MODEL`, so that
+/// this machine runs (and blesses) the kernel of a CPU it is not, e.g. `Haswell` (AVX2 and FMA
+/// without AVX-512), `SandyBridge` (AVX alone) or `Nehalem` (neither).
+fn golden_command() -> std::process::Command {
+    match std::env::var("PGRAD_GOLDEN_CPU") {
+        Ok(model) if !model.is_empty() => {
+            let mut qemu = std::process::Command::new("qemu-x86_64");
+            qemu.args(["-cpu", &model, env!("CARGO_BIN_EXE_pgrad")]);
+            qemu
+        }
+        _ => pgrad(),
+    }
+}
+
+fn golden_run(args: &[&str]) -> std::process::Output {
+    golden_command()
+        .args(args)
+        .output()
+        .expect("pgrad runs (PGRAD_GOLDEN_CPU needs qemu-x86_64, Debian's qemu-user)")
+}
+
+/// One golden run: its digests (the gate) and its rows (`episodes.csv`, and `updates.csv` where
+/// it has one, without the wall clock), which say where a run that moved first drifted.
+struct Record {
+    name: String,
+    digest: String,
+    rows: Rows,
+}
+
+#[derive(Default, PartialEq)]
+struct Rows {
+    episodes: String,
+    updates: String,
+}
+
+impl Record {
+    fn of(name: String, dir: &Path) -> Record {
+        let updates = dir.join("updates.csv");
+        let rows = Rows {
+            episodes: episodes_without_wall_clock(dir),
+            updates: if updates.exists() {
+                csv_without_wall_clock(&updates)
+            } else {
+                String::new()
+            },
+        };
+        Record {
+            digest: digest(dir, &rows),
+            name,
+            rows,
+        }
+    }
+}
+
 /// `episodes=… summary=… params=…` of one run folder, and ` updates=…` where it has an
 /// `updates.csv` (a rollout algorithm's).
-fn digest(dir: &Path) -> String {
+fn digest(dir: &Path, rows: &Rows) -> String {
     let mut digest = format!(
         "episodes={:016x} summary={:016x} params={:016x}",
-        checkpoint::fnv1a(episodes_without_wall_clock(dir).as_bytes()),
+        checkpoint::fnv1a(rows.episodes.as_bytes()),
         checkpoint::fnv1a(summary_numbers(dir).as_bytes()),
         checkpoint::fnv1a(&parameter_bits(&dir.join("checkpoint.pgrad"))),
     );
-    if dir.join("updates.csv").exists() {
-        let _ = write!(
-            digest,
-            " updates={:016x}",
-            checkpoint::fnv1a(csv_without_wall_clock(&dir.join("updates.csv")).as_bytes())
-        );
+    if !rows.updates.is_empty() {
+        let _ = write!(digest, " updates={:016x}", checkpoint::fnv1a(rows.updates.as_bytes()));
     }
     digest
 }
@@ -835,39 +892,100 @@ fn parameter_bits(path: &Path) -> Vec<u8> {
     bits.0
 }
 
-/// The kernels this CPU's matmuls dispatch to: the x86 features matrixmultiply (ndarray) and
-/// gemm (flex) choose by, or the architecture elsewhere, and matrixmultiply's test switch.
-fn kernel() -> String {
-    let mut key = std::env::consts::ARCH.to_string();
-    #[cfg(target_arch = "x86_64")]
-    {
-        let features = [
-            ("avx512f", std::is_x86_feature_detected!("avx512f")),
-            ("avx2", std::is_x86_feature_detected!("avx2")),
-            ("fma", std::is_x86_feature_detected!("fma")),
-            ("avx", std::is_x86_feature_detected!("avx")),
-        ];
-        for (name, present) in features {
-            if present {
-                key.push('-');
-                key.push_str(name);
-            }
-        }
-    }
-    if let Some(forced) = std::env::var_os("MMTEST_FEATURE") {
-        key.push_str("-mmtest-");
-        key.push_str(&forced.to_string_lossy());
-    }
-    key
+/// The kernel the golden runs go through, as the binary names it (`pgrad kernel`, under qemu
+/// with `PGRAD_GOLDEN_CPU`): see `pgrad::backend::cpu_kernel`.
+fn kernel() -> &'static str {
+    static KERNEL: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    KERNEL.get_or_init(|| {
+        let o = golden_command().arg("kernel").output().expect("pgrad kernel runs");
+        assert!(o.status.success(), "pgrad kernel: {}", stderr(&o));
+        stdout(&o).trim().to_string()
+    })
 }
 
 fn digest_file(group: &str) -> PathBuf {
     repo("tests/golden").join(kernel()).join(format!("{group}.txt"))
 }
 
-/// Compare `runs` with the committed digests of `group` (or, with `PGRAD_BLESS=1`, write them),
-/// naming every run that differs, is new, or is gone.
-fn check(group: &str, runs: &[(String, String)]) {
+/// The committed rows of a group, beside its digests: `== RUN FILE` and then the file's rows.
+fn rows_file(group: &str) -> PathBuf {
+    repo("tests/golden").join(kernel()).join(format!("{group}.rows"))
+}
+
+fn write_rows(records: &[Record]) -> String {
+    let mut text = String::new();
+    for r in records {
+        for (file, rows) in [("episodes.csv", &r.rows.episodes), ("updates.csv", &r.rows.updates)] {
+            if !rows.is_empty() {
+                let _ = writeln!(text, "== {} {file}\n{rows}", r.name);
+            }
+        }
+    }
+    text
+}
+
+fn read_rows(text: &str) -> Vec<(String, Rows)> {
+    let mut runs: Vec<(String, Rows)> = Vec::new();
+    let mut current: Option<&mut String> = None;
+    for line in text.lines() {
+        if let Some(head) = line.strip_prefix("== ") {
+            let (name, file) = head.rsplit_once(' ').expect("== RUN FILE");
+            if runs.last().is_none_or(|(n, _)| n != name) {
+                runs.push((name.to_string(), Rows::default()));
+            }
+            let rows = &mut runs.last_mut().expect("a run").1;
+            current = Some(if file == "updates.csv" {
+                &mut rows.updates
+            } else {
+                &mut rows.episodes
+            });
+        } else if let Some(text) = current.as_deref_mut() {
+            if !text.is_empty() {
+                text.push('\n');
+            }
+            text.push_str(line);
+        }
+    }
+    runs
+}
+
+/// Where `now` first leaves `committed`: the file, the row's first field (its episode or update
+/// number) and every column whose value differs, with both values.
+fn drift(committed: &Rows, now: &Rows) -> String {
+    for (file, want, got) in [
+        ("episodes.csv", &committed.episodes, &now.episodes),
+        ("updates.csv", &committed.updates, &now.updates),
+    ] {
+        let (mut want_lines, mut got_lines) = (want.lines(), got.lines());
+        let header: Vec<&str> = want.lines().next().unwrap_or("").split(',').collect();
+        loop {
+            match (want_lines.next(), got_lines.next()) {
+                (None, None) => break,
+                (Some(w), Some(g)) if w == g => continue,
+                (Some(w), Some(g)) => {
+                    let kind = if file == "updates.csv" { "update" } else { "episode" };
+                    let number = w.split(',').next().unwrap_or("?");
+                    let columns = header
+                        .iter()
+                        .zip(w.split(',').zip(g.split(',')))
+                        .filter(|(_, (a, b))| a != b)
+                        .map(|(c, (a, b))| format!("{c} {a} → {b}"))
+                        .collect::<Vec<_>>()
+                        .join(", ");
+                    return format!("first drift at {kind} {number} of {file}: {columns}");
+                }
+                (Some(w), None) => return format!("{file} now ends before its committed row `{w}`"),
+                (None, Some(g)) => return format!("{file} now goes on past its committed rows with `{g}`"),
+            }
+        }
+    }
+    "every row of episodes.csv and updates.csv is as committed: only the summary or the final checkpoint's bits differ"
+        .to_string()
+}
+
+/// Compare `runs` with the committed digests of `group` (or, with `PGRAD_BLESS=1`, write them and
+/// their rows), naming every run that differs, is new, or is gone, and where each drifted first.
+fn check(group: &str, runs: &[Record]) {
     let file = digest_file(group);
     if std::env::var_os("PGRAD_BLESS").is_some_and(|v| v == "1") {
         let mut text = format!(
@@ -875,22 +993,26 @@ fn check(group: &str, runs: &[(String, String)]) {
              # Rewritten by PGRAD_BLESS=1 cargo test --release golden: only in a commit that says which records change and why.\n",
             kernel()
         );
-        for (name, d) in runs {
-            let _ = writeln!(text, "{name} {d}");
+        for r in runs {
+            let _ = writeln!(text, "{} {}", r.name, r.digest);
         }
         std::fs::create_dir_all(file.parent().expect("a folder")).expect("tests/golden");
         std::fs::write(&file, text).expect("digests written");
+        std::fs::write(rows_file(group), write_rows(runs)).expect("rows written");
         return;
     }
     let Ok(text) = std::fs::read_to_string(&file) else {
-        // Straight to the test output (the harness captures only print! and eprint!).
-        let _ = writeln!(
-            std::io::stderr(),
-            "\ngolden {group}: NOTHING CHECKED: no digests for this CPU's matmul kernel {} ({} is missing). \
-             On a checkout whose records are known good, PGRAD_BLESS=1 cargo test --release golden writes them.",
+        let message = format!(
+            "golden {group}: NOTHING CHECKED: no digests for this CPU's matmul kernel {} ({} is missing). \
+             On a checkout whose records are known good, PGRAD_BLESS=1 cargo test --release golden writes them \
+             (PGRAD_GOLDEN_CPU=MODEL makes another CPU's under qemu-x86_64).",
             kernel(),
             file.display()
         );
+        // CI must check records: a kernel with none there is a hole in the net, not a pass.
+        assert!(std::env::var_os("CI").is_none_or(|v| v != "true"), "{message}");
+        // Straight to the test output (the harness captures only print! and eprint!).
+        let _ = writeln!(std::io::stderr(), "\n{message}");
         return;
     };
     let committed: Vec<(&str, &str)> = text
@@ -898,25 +1020,35 @@ fn check(group: &str, runs: &[(String, String)]) {
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .filter_map(|l| l.split_once(' '))
         .collect();
+    let committed_rows = std::fs::read_to_string(rows_file(group))
+        .map(|t| read_rows(&t))
+        .unwrap_or_default();
     let mut problems = Vec::new();
-    for (name, d) in runs {
-        match committed.iter().find(|(n, _)| n == name) {
-            None => problems.push(format!("{name}: new run with no committed digest")),
-            Some((_, want)) if want != d => {
+    for r in runs {
+        match committed.iter().find(|(n, _)| *n == r.name) {
+            None => problems.push(format!("{}: new run with no committed digest", r.name)),
+            Some((_, want)) if *want != r.digest => {
                 let parts = want
                     .split(' ')
-                    .zip(d.split(' '))
+                    .zip(r.digest.split(' '))
                     .filter(|(a, b)| a != b)
                     .map(|(a, _)| a.split('=').next().unwrap_or(a))
                     .collect::<Vec<_>>()
                     .join(", ");
-                problems.push(format!("{name}: {parts} differ (committed {want}, now {d})"));
+                let whereabouts = match committed_rows.iter().find(|(n, _)| *n == r.name) {
+                    Some((_, rows)) => drift(rows, &r.rows),
+                    None => "no committed rows to say where it drifted".to_string(),
+                };
+                problems.push(format!(
+                    "{}: {parts} differ (committed {want}, now {}); {whereabouts}",
+                    r.name, r.digest
+                ));
             }
             Some(_) => {}
         }
     }
     for (name, _) in &committed {
-        if !runs.iter().any(|(n, _)| n == name) {
+        if !runs.iter().any(|r| r.name == *name) {
             problems.push(format!("{name}: committed but no longer run"));
         }
     }
