@@ -23,8 +23,22 @@
 //! advantages are known.
 
 use super::collect::collect;
-use super::{Agent, EpisodeStats, Lane, Learner, UpdateStats};
+use super::dist::{entropy, log_prob};
+use super::on_policy::Batch;
+use super::{Agent, EpisodeStats, Lane, Learner, PolicyOutputs, UpdateStats};
 use super::{Rollout, Schedule};
+use crate::env::Action;
+use burn::prelude::*;
+
+/// A2C's loss on one rollout, as Burn expressions (SB3's `A2C.train()`): the reference path.
+/// The learner seeds the same gradient on the outputs (its weights below), tested equal.
+pub fn loss(rollout: &Rollout, batch: Batch) -> Tensor<1> {
+    let advantages = batch.advantages_used(rollout.normalize_advantage);
+    let policy_loss = -(advantages * log_prob(batch.z.clone(), &batch.actions, batch.distribution)).mean();
+    let value_loss = (batch.returns - batch.v).square().mean();
+    let entropy = entropy(batch.z, batch.distribution).mean();
+    policy_loss + value_loss * rollout.vf_coef - entropy * rollout.ent_coef
+}
 
 #[derive(Clone, Debug)]
 pub struct A2c {
@@ -48,6 +62,33 @@ impl A2c {
 }
 
 impl A2c {
+    /// One lane's M rows (its policy outputs from row `first` of `outputs`), with Â as used, G and
+    /// v̂: the weights of −L's gradient on ln π, H and v̂ for each row (into `c_theta`,
+    /// `c_entropy` and `c_w`: on ln π Â/M, on H ent_coef/M, on v̂ 2·vf_coef·(G − v̂)/M, the
+    /// gradient of the MSE), and L's three sums Σ −Â ln π, Σ (G − v̂)² and Σ H. J = −L is what the
+    /// agent ascends; [`loss`] is the same L in Burn.
+    pub(super) fn weights(
+        &self,
+        (outputs, first): (&PolicyOutputs, usize),
+        actions: &[Action],
+        (used, targets, v): (&[f64], &[f64], &[f32]),
+        (c_theta, c_entropy, c_w): (&mut [f32], &mut [f32], &mut [f32]),
+    ) -> (f64, f64, f64) {
+        let mf = actions.len() as f64;
+        let (mut policy_loss, mut value_loss, mut entropy) = (0.0, 0.0, 0.0);
+        for (row, &action) in actions.iter().enumerate() {
+            let (log_prob, h) = outputs.log_prob_and_entropy(first + row, action);
+            let error = targets[row] - v[row] as f64;
+            policy_loss -= used[row] * log_prob;
+            value_loss += error * error;
+            entropy += h;
+            c_theta[row] = (used[row] / mf) as f32;
+            c_entropy[row] = (self.rollout.ent_coef / mf) as f32;
+            c_w[row] = (2.0 * self.rollout.vf_coef * error / mf) as f32;
+        }
+        (policy_loss, value_loss, entropy)
+    }
+
     /// The multiple of its learning rate a lane takes now, after its steps so far.
     fn rate_scale(&self, lane: &Lane) -> f64 {
         let horizon = lane.timesteps.expect("a rollout lane has a budget");
@@ -70,8 +111,6 @@ impl Learner for A2c {
             adv.clone()
         };
 
-        // L's weights: on ln π, Â/M; on v̂(S), 2·vf_coef·(G − v̂)/M (the gradient of the MSE);
-        // on H, ent_coef/M. J = −L is what the agent ascends.
         let outputs = agent.policy_outputs(&collected.policy_phi, m);
         let mf = m as f64;
         let mut c_theta = vec![0.0f32; k * m];
@@ -81,20 +120,19 @@ impl Learner for A2c {
         let mut stats = Vec::with_capacity(k);
         let mut live = vec![true; k];
         for l in 0..k {
-            let (mut policy_loss, mut value_loss, mut entropy) = (0.0, 0.0, 0.0);
-            for row in 0..m {
-                let at = l * m + row;
-                let s = &taken[l][row];
-                let (log_prob, h) = outputs.log_prob_and_entropy(at, s.action);
-                let error = targets[at] - v_host[l * m + row] as f64;
-                policy_loss -= used[at] * log_prob;
-                value_loss += error * error;
-                entropy += h;
-                c_theta[at] = (used[at] / mf) as f32;
-                c_entropy[at] = (self.rollout.ent_coef / mf) as f32;
-                c_w[l * m + row] = (2.0 * self.rollout.vf_coef * error / mf) as f32;
-                actions.push(s.action);
-            }
+            let lane = l * m..(l + 1) * m;
+            actions.extend(taken[l].iter().map(|s| s.action));
+            let weights = (
+                &mut c_theta[lane.clone()],
+                &mut c_entropy[lane.clone()],
+                &mut c_w[lane.clone()],
+            );
+            let (policy_loss, value_loss, entropy) = self.weights(
+                (&outputs, l * m),
+                &actions[lane.clone()],
+                (&used[lane.clone()], &targets[lane.clone()], &v_host[lane.clone()]),
+                weights,
+            );
             let values: Vec<f64> = (0..m).map(|row| v_host[l * m + row] as f64).collect();
             let scale = self.rate_scale(&lanes[l]);
             let update = UpdateStats {

@@ -24,6 +24,20 @@
 //! only θ_k and w_k), and a lane whose episode ended starts its next one on the following call.
 
 use super::{Agent, EpisodeStats, Lane, LaneVectors, Learner, Pi, StudyCode, Tally};
+use burn::prelude::*;
+
+/// One-step actor-critic's update (λ^θ = λ^w = 0) as the gradient of a loss, in Burn: the
+/// reference path, whose gradient the learner's own is tested equal to. With the target
+/// U = R + γ v̂(S', w) held constant (a semi-gradient; v̂(S') = 0 at a terminal state) and
+/// δ = U − v̂(S, w) held constant in the policy's term:
+///
+/// L(θ, w) = −I δ ln π(A|S, θ) + ½ (U − v̂(S, w))²,
+///
+/// so −∇_θ L = I δ ∇ln π and −∇_w L = δ ∇v̂. Each tensor holds one row per transition.
+pub fn loss(log_prob: Tensor<1>, v: Tensor<1>, target: Tensor<1>, i_factor: Tensor<1>) -> Tensor<1> {
+    let delta = target - v;
+    -(i_factor * delta.clone().detach() * log_prob).sum() + (delta.square() * 0.5).sum()
+}
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ActorCritic {
@@ -176,7 +190,7 @@ impl Learner for ActorCritic {
                 agent.scale_rates_once(lanes.iter().map(Lane::rate_scale).collect());
             }
             if traced {
-                let e = agent.gradient(outputs, &actions, &c_theta, Some((v, &c_w)));
+                let e = agent.gradient(outputs, &actions, &c_theta, None, Some((v, &c_w)));
                 let directions = self.trace(lanes, &mut eps, e, &deltas, &moves);
                 agent.ascend_along(&directions, &moves);
             } else {

@@ -16,6 +16,7 @@ mod agent;
 mod behaviour;
 mod collect;
 mod direction;
+pub mod dist;
 pub mod gae;
 pub mod lanes;
 mod on_policy;
@@ -29,6 +30,17 @@ mod study;
 
 use crate::env::Action;
 pub use a2c::A2c;
+
+/// Each learner's loss as Burn expressions on the policy's outputs and v̂: the reference path
+/// (each is written in its learner's file, beside its pseudocode; the fast path seeds the same
+/// gradient, tested equal in `loss_tests.rs`).
+pub mod loss {
+    pub use super::a2c::loss as a2c;
+    pub use super::actor_critic::loss as actor_critic;
+    pub use super::on_policy::Batch;
+    pub use super::ppo::loss as ppo;
+    pub use super::reinforce::loss as reinforce;
+}
 pub use actor_critic::ActorCritic;
 pub use agent::{Agent, HostAdam, LaneParams, Out, PolicyForm, PolicyOutputs, Timing};
 pub use behaviour::{is_non_greedy, Behaviour};
@@ -168,5 +180,7 @@ pub trait Learner {
     }
 }
 
+#[cfg(test)]
+mod loss_tests;
 #[cfg(test)]
 mod tests;

@@ -3,6 +3,9 @@
 //! over a run.
 
 use super::Tally;
+use crate::env::Action;
+use crate::param::Distribution;
+use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// How an algorithm shaped by rollouts collects and weighs them, with Stable-Baselines3's names.
@@ -72,5 +75,46 @@ impl Schedule {
             // Clamped at 0: SB3's goes negative on the last rollout when it overshoots.
             Schedule::Linear => (1.0 - done as f64 / total.max(1) as f64).max(0.0),
         }
+    }
+}
+
+/// A rollout's samples (or a minibatch of them) on the reference path: the policy's outputs and
+/// v̂ as tracked tensors ([`super::Agent::tracked_outputs`]), and the rollout's data for the same
+/// rows as constants. A2C's and PPO's `loss` take it.
+pub struct Batch {
+    /// The policy's outputs on S: logits, or (μ, ln σ).
+    pub z: Tensor<2>,
+    pub distribution: Distribution,
+    pub actions: Vec<Action>,
+    /// v̂(S, w).
+    pub v: Tensor<1>,
+    /// Â, before any normalisation.
+    pub advantages: Tensor<1>,
+    /// G = Â + v̂_old: the value's regression targets.
+    pub returns: Tensor<1>,
+    /// ln π_old(A|S) as the rollout acted (PPO's ratio).
+    pub old_log_prob: Tensor<1>,
+    /// v̂_old(S) as the rollout saw it (PPO's value clipping).
+    pub v_old: Tensor<1>,
+}
+
+impl Batch {
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+
+    /// Â as the loss uses it: standardised over the batch with `normalize_advantage` (not for a
+    /// batch of one, whose std is 0/0, as Stable-Baselines3 skips it).
+    pub fn advantages_used(&self, normalize_advantage: bool) -> Tensor<1> {
+        let a = self.advantages.clone();
+        if !normalize_advantage || self.len() < 2 {
+            return a;
+        }
+        let (var, mean) = a.clone().var_mean(0);
+        (a - mean) / (var.sqrt() + 1e-8)
     }
 }

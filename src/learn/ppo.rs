@@ -25,8 +25,11 @@
 
 use super::a2c::{explained_variance, normalised};
 use super::collect::{collect, Taken};
+use super::dist::{entropy, log_prob};
+use super::on_policy::Batch;
 use super::{Agent, EpisodeStats, Lane, Learner, PolicyOutputs, Rollout, Schedule, UpdateStats};
 use crate::rng::{self, Stream};
+use burn::prelude::*;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
@@ -50,6 +53,25 @@ pub struct PpoSettings {
     /// Stop a rollout's training when a minibatch's approx_kl exceeds 1.5 × this.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_kl: Option<f64>,
+}
+
+/// PPO's loss on one minibatch at clip range ε, as Burn expressions (CleanRL's `ppo.py`, SB3's
+/// `PPO.train()`): the reference path. The learner seeds the same gradient on the outputs
+/// ([`surrogate`]'s weights, [`Ppo::minibatch`]), tested equal.
+pub fn loss(settings: &PpoSettings, epsilon: f64, batch: Batch) -> Tensor<1> {
+    let rollout = &settings.rollout;
+    let advantages = batch.advantages_used(rollout.normalize_advantage);
+    let ratio = (log_prob(batch.z.clone(), &batch.actions, batch.distribution) - batch.old_log_prob).exp();
+    let unclipped = advantages.clone() * ratio.clone();
+    let clipped = advantages * ratio.clamp(1.0 - epsilon, 1.0 + epsilon);
+    let policy_loss = -unclipped.min_pair(clipped).mean();
+    let v_pred = match settings.clip_range_vf {
+        None => batch.v,
+        Some(eps_vf) => batch.v_old.clone() + (batch.v - batch.v_old).clamp(-eps_vf, eps_vf),
+    };
+    let value_loss = (batch.returns - v_pred).square().mean();
+    let entropy = entropy(batch.z, batch.distribution).mean();
+    policy_loss + value_loss * rollout.vf_coef - entropy * rollout.ent_coef
 }
 
 /// One sample's clipped surrogate at ratio r = π/π_old and advantage Â.
@@ -131,16 +153,16 @@ struct Sums {
 }
 
 /// One lane's samples of a rollout, row by row.
-struct Samples<'a> {
-    advantages: &'a [f64],
-    targets: &'a [f64],
-    v_old: &'a [f32],
-    old_log_prob: &'a [f64],
-    taken: &'a [Taken],
+pub(super) struct Samples<'a> {
+    pub advantages: &'a [f64],
+    pub targets: &'a [f64],
+    pub v_old: &'a [f32],
+    pub old_log_prob: &'a [f64],
+    pub taken: &'a [Taken],
 }
 
 /// What one lane's minibatch adds to its update's row: means over the minibatch.
-struct Terms {
+pub(super) struct Terms {
     policy_loss: f64,
     value_loss: f64,
     entropy: f64,
@@ -151,7 +173,7 @@ struct Terms {
 impl Ppo {
     /// One lane's minibatch `rows` (of its samples), with its policy's outputs and v̂ on them:
     /// the weights of −L's gradient on ln π, H and v̂ for each row (into `weights`), and its terms.
-    fn minibatch(
+    pub(super) fn minibatch(
         &self,
         lane: &Samples,
         rows: &[usize],

@@ -21,7 +21,27 @@
 
 use super::{Agent, EpisodeStats, Lane, Learner, StudyCode, Tally};
 use crate::env::Action;
+use burn::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// The update of one episode's steps (or one step) as the gradient of a loss, in Burn: the
+/// reference path, whose gradient the learner's own (weights seeded on the outputs) is tested
+/// equal to. With a baseline, δ_t = G_t − v̂(S_t, w) held constant in the policy's term:
+///
+/// L(θ, w) = Σ_t [−γ^t δ_t ln π(A_t|S_t, θ) + ½ (G_t − v̂(S_t, w))²],
+///
+/// so −∇_θ L = Σ_t γ^t δ_t ∇ln π and −∇_w L = Σ_t δ_t ∇v̂, each taken at its own step size.
+/// Without one (`value` None), L = −Σ_t γ^t G_t ln π(A_t|S_t, θ). `discount` holds γ^t (or 1s
+/// with `--no-gamma-t`).
+pub fn loss(log_prob: Tensor<1>, value: Option<Tensor<1>>, g: Tensor<1>, discount: Tensor<1>) -> Tensor<1> {
+    match value {
+        None => -(discount * g * log_prob).sum(),
+        Some(v) => {
+            let delta = g - v;
+            -(discount * delta.clone().detach() * log_prob).sum() + (delta.square() * 0.5).sum()
+        }
+    }
+}
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

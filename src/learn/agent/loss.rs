@@ -78,19 +78,47 @@ impl Agent {
     }
 
     /// ∇J per parameter, per lane, for the J of [`Agent::ascend`] (the same loss, its backward
-    /// pass and no step): what an eligibility trace accumulates. Nothing moves.
+    /// pass and no step), with [`Agent::ascend_with_entropy`]'s bonus where `c_entropy` is given:
+    /// what an eligibility trace accumulates. Nothing moves.
     pub fn gradient(
         &mut self,
         outputs: PolicyOutputs,
         actions: &[Action],
         c_theta: &[f32],
+        c_entropy: Option<&[f32]>,
         value: Option<(Out, &[f32])>,
     ) -> Vec<LaneVectors> {
-        let loss = self.loss(outputs, actions, c_theta, None, value);
+        let loss = self.loss(outputs, actions, c_theta, c_entropy, value);
         let t0 = Instant::now();
         let grads = loss.backward();
-        let (theta, w) = self.params().lane_gradients(&grads);
+        let lanes = self.lane_vectors(&grads);
         self.timing.forward_backward += t0.elapsed();
+        lanes
+    }
+
+    /// The reference path's forward passes for a run alone: the policy's outputs ([rows,
+    /// outputs]) and v̂ ([rows]) as Burn tensors on the autodiff device, without the fast path's
+    /// host products or seeded node, so that a loss written on them (each learner's `loss`) is
+    /// differentiated by Burn alone.
+    pub fn tracked_outputs(&self, policy_phi: &[f32], value_phi: &[f32], rows: usize) -> (Tensor<2>, Tensor<1>) {
+        let pass = |which, phi| match self.params().forward(which, phi, rows, &self.device) {
+            Out::One(t) => t,
+            _ => panic!("the reference path runs one lane"),
+        };
+        let z = pass(Which::Policy, policy_phi);
+        let v = pass(Which::Value, value_phi).reshape([rows]);
+        (z, v)
+    }
+
+    /// −∇L per parameter of a loss `loss` on [`Agent::tracked_outputs`] (the direction of
+    /// ascent, as [`Agent::gradient`] gives ∇J of its J = −L), by Burn's autodiff. Nothing moves.
+    pub fn gradient_of(&self, loss: Tensor<1>) -> LaneVectors {
+        let mut lanes = self.lane_vectors(&loss.backward());
+        lanes.swap_remove(0)
+    }
+
+    fn lane_vectors(&self, grads: &burn::tensor::Gradients) -> Vec<LaneVectors> {
+        let (theta, w) = self.params().lane_gradients(grads);
         theta
             .into_iter()
             .zip(w)

@@ -133,7 +133,7 @@ fn clipping_scales_the_step_by_the_global_norm() {
             agent.ascend(outputs, &[Action::Discrete(1)], &c_theta, Some((v, &c_w[..])), &[true]);
             None
         } else {
-            Some(agent.gradient(outputs, &[Action::Discrete(1)], &c_theta, Some((v, &c_w[..]))))
+            Some(agent.gradient(outputs, &[Action::Discrete(1)], &c_theta, None, Some((v, &c_w[..]))))
         }
     };
     let mut twin = make(None);
