@@ -24,10 +24,10 @@
 
 use super::collect::collect;
 use super::dist::{entropy, log_prob};
+use super::minibatch::LaneRows;
 use super::on_policy::Batch;
-use super::{Agent, EpisodeStats, Lane, Learner, PolicyOutputs, UpdateStats};
+use super::{Agent, EpisodeStats, Lane, Learner, UpdateStats};
 use super::{Rollout, Schedule};
-use crate::env::Action;
 use burn::prelude::*;
 
 /// A2C's loss on one rollout, as Burn expressions (SB3's `A2C.train()`): the reference path.
@@ -62,31 +62,35 @@ impl A2c {
 }
 
 impl A2c {
-    /// One lane's M rows (its policy outputs from row `first` of `outputs`), with Â as used, G and
-    /// v̂: the weights of −L's gradient on ln π, H and v̂ for each row (into `c_theta`,
-    /// `c_entropy` and `c_w`: on ln π Â/M, on H ent_coef/M, on v̂ 2·vf_coef·(G − v̂)/M, the
-    /// gradient of the MSE), and L's three sums Σ −Â ln π, Σ (G − v̂)² and Σ H. J = −L is what the
-    /// agent ascends; [`loss`] is the same L in Burn.
-    pub(super) fn weights(
-        &self,
-        (outputs, first): (&PolicyOutputs, usize),
-        actions: &[Action],
-        (used, targets, v): (&[f64], &[f64], &[f32]),
-        (c_theta, c_entropy, c_w): (&mut [f32], &mut [f32], &mut [f32]),
-    ) -> (f64, f64, f64) {
-        let mf = actions.len() as f64;
+    /// One lane's M rows, with Â as used and G: the weights of −L's gradient on each row's ln π,
+    /// H and v̂ (on ln π Â/M, on H ent_coef/M, on v̂ 2·vf_coef·(G − v̂)/M, the gradient of the
+    /// MSE), and the lane's row of `updates.csv`. J = −L is what the agent ascends; [`loss`] is
+    /// the same L in Burn.
+    pub(super) fn weights(&self, rows: LaneRows, used: &[f64], targets: &[f64], learning_rate: f64) -> UpdateStats {
+        let mf = rows.actions.len() as f64;
         let (mut policy_loss, mut value_loss, mut entropy) = (0.0, 0.0, 0.0);
-        for (row, &action) in actions.iter().enumerate() {
-            let (log_prob, h) = outputs.log_prob_and_entropy(first + row, action);
-            let error = targets[row] - v[row] as f64;
+        for (row, &action) in rows.actions.iter().enumerate() {
+            let (log_prob, h) = rows.outputs.log_prob_and_entropy(rows.first + row, action);
+            let error = targets[row] - rows.v[row] as f64;
             policy_loss -= used[row] * log_prob;
             value_loss += error * error;
             entropy += h;
-            c_theta[row] = (used[row] / mf) as f32;
-            c_entropy[row] = (self.rollout.ent_coef / mf) as f32;
-            c_w[row] = (2.0 * self.rollout.vf_coef * error / mf) as f32;
+            rows.c_theta[row] = (used[row] / mf) as f32;
+            rows.c_entropy[row] = (self.rollout.ent_coef / mf) as f32;
+            rows.c_w[row] = (2.0 * self.rollout.vf_coef * error / mf) as f32;
         }
-        (policy_loss, value_loss, entropy)
+        let values: Vec<f64> = rows.v.iter().map(|&v| v as f64).collect();
+        let (policy_loss, value_loss, entropy) = (policy_loss / mf, value_loss / mf, entropy / mf);
+        UpdateStats {
+            policy_loss,
+            value_loss,
+            entropy,
+            explained_variance: explained_variance(&values, targets),
+            grad_norm: None,
+            learning_rate,
+            diverged: ![policy_loss, value_loss, entropy].iter().all(|x| x.is_finite()),
+            clipping: None,
+        }
     }
 
     /// The multiple of its learning rate a lane takes now, after its steps so far.
@@ -98,87 +102,43 @@ impl A2c {
 
 impl Learner for A2c {
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
-        let k = lanes.len();
         let collected = collect(&self.rollout, self.cut_rows, agent, lanes);
-        let (m, taken) = (collected.m, &collected.taken);
-
+        let m = collected.m;
         // Â and G of every step, from the value pass the update differentiates.
-        let (v, v_host) = agent.values(&collected.value_phi, m);
-        let (adv, targets) = collected.advantages(agent, &v_host, lanes, self.rollout.gae_lambda);
+        let mut batch = collected.whole(agent);
+        let v = batch.values().to_vec();
+        let (adv, targets) = collected.advantages(agent, &v, lanes, self.rollout.gae_lambda);
         let used: Vec<f64> = if self.rollout.normalize_advantage && m > 1 {
-            (0..k).flat_map(|l| normalised(&adv[l * m..(l + 1) * m])).collect()
+            adv.chunks(m).flat_map(normalised).collect()
         } else {
-            adv.clone()
+            adv
         };
 
-        let outputs = agent.policy_outputs(&collected.policy_phi, m);
-        let mf = m as f64;
-        let mut c_theta = vec![0.0f32; k * m];
-        let mut c_entropy = vec![0.0f32; k * m];
-        let mut c_w = vec![0.0f32; k * m];
-        let mut actions = Vec::with_capacity(k * m);
-        let mut stats = Vec::with_capacity(k);
-        let mut live = vec![true; k];
-        for l in 0..k {
-            let lane = l * m..(l + 1) * m;
-            actions.extend(taken[l].iter().map(|s| s.action));
-            let weights = (
-                &mut c_theta[lane.clone()],
-                &mut c_entropy[lane.clone()],
-                &mut c_w[lane.clone()],
-            );
-            let (policy_loss, value_loss, entropy) = self.weights(
-                (&outputs, l * m),
-                &actions[lane.clone()],
-                (&used[lane.clone()], &targets[lane.clone()], &v_host[lane.clone()]),
-                weights,
-            );
-            let values: Vec<f64> = (0..m).map(|row| v_host[l * m + row] as f64).collect();
-            let scale = self.rate_scale(&lanes[l]);
-            let update = UpdateStats {
-                policy_loss: policy_loss / mf,
-                value_loss: value_loss / mf,
-                entropy: entropy / mf,
-                explained_variance: explained_variance(&values, &targets[l * m..(l + 1) * m]),
-                grad_norm: None,
-                learning_rate: agent.alpha_theta(l) * scale,
-                diverged: false,
-                clipping: None,
-            };
-            let finite = [update.policy_loss, update.value_loss, update.entropy]
-                .iter()
-                .all(|x| x.is_finite());
-            if !finite {
+        let mut updates = Vec::with_capacity(lanes.len());
+        for (l, lane) in lanes.iter().enumerate() {
+            let at = l * m..(l + 1) * m;
+            let learning_rate = agent.alpha_theta(l) * self.rate_scale(lane);
+            let update = self.weights(batch.lane(l), &used[at.clone()], &targets[at], learning_rate);
+            if update.diverged {
                 // The run ends here, unchanged by this update.
-                live[l] = false;
-                c_theta[l * m..(l + 1) * m].fill(0.0);
-                c_entropy[l * m..(l + 1) * m].fill(0.0);
-                c_w[l * m..(l + 1) * m].fill(0.0);
+                batch.stop(l);
             }
-            stats.push(UpdateStats {
-                diverged: !finite,
-                ..update
-            });
+            updates.push(update);
         }
         if self.rollout.lr_schedule != Schedule::Constant {
             let scales = lanes.iter().map(|lane| self.rate_scale(lane)).collect();
             agent.scale_rates_once(scales);
         }
-        if live.iter().any(|&l| l) {
-            agent.ascend_with_entropy(outputs, &actions, &c_theta, &c_entropy, Some((v, &c_w)), &live);
+        let live = batch.live().to_vec();
+        batch.ascend(agent);
+        let norms = agent.grad_norms();
+        for (l, update) in updates.iter_mut().enumerate() {
+            update.grad_norm = live[l].then(|| norms.get(l).copied()).flatten();
         }
-        let norms = agent.grad_norms().to_vec();
-        self.updates = stats
-            .into_iter()
-            .enumerate()
-            .map(|(l, mut update)| {
-                update.grad_norm = live[l].then(|| norms.get(l).copied()).flatten();
-                (l, update)
-            })
-            .collect();
+        self.updates = updates.into_iter().enumerate().collect();
 
         // The episodes of this rollout, each step with the advantage and error the update used.
-        collected.finish(lanes, &used, &targets, &v_host)
+        collected.finish(lanes, &used, &targets, &v)
     }
 
     fn take_updates(&mut self) -> Vec<(usize, UpdateStats)> {

@@ -9,8 +9,9 @@ use super::a2c::A2c;
 use super::collect::Taken;
 use super::dist;
 use super::loss::{self, Batch};
+use super::minibatch::LaneRows;
 use super::ppo::{Ppo, PpoSettings, Samples};
-use super::{Agent, LaneVectors, OptimizerKind, PolicyForm, Rollout, Schedule};
+use super::{Agent, LaneVectors, OptimizerKind, Out, PolicyForm, PolicyOutputs, Rollout, Schedule};
 use crate::backend::Backend;
 use crate::env::Action;
 use crate::param::{
@@ -217,6 +218,31 @@ fn rollout(ent_coef: f64, normalize_advantage: bool) -> Rollout {
     }
 }
 
+/// The fast path's gradient of a rollout learner: its weights, filled by `fill` for the rows of
+/// one lane, seeded through [`Agent::gradient`].
+fn fast_gradient(
+    agent: &mut Agent,
+    (outputs, v, v_host): (PolicyOutputs, Out, &[f32]),
+    actions: &[Action],
+    fill: impl FnOnce(LaneRows),
+) -> LaneVectors {
+    let n = actions.len();
+    let (mut c_theta, mut c_entropy, mut c_w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    fill(LaneRows {
+        outputs: &outputs,
+        first: 0,
+        actions,
+        v: v_host,
+        c_theta: &mut c_theta,
+        c_entropy: &mut c_entropy,
+        c_w: &mut c_w,
+    });
+    let value = Some((v, &c_w[..]));
+    agent
+        .gradient(outputs, actions, &c_theta, Some(&c_entropy), value)
+        .swap_remove(0)
+}
+
 fn ppo_settings(rollout: Rollout, batch_size: usize, clip_range: f64, clip_range_vf: Option<f64>) -> PpoSettings {
     PpoSettings {
         rollout,
@@ -252,17 +278,9 @@ fn a2c_fast_path_is_the_gradient_of_its_loss() {
 
                 let outputs = s.agent.policy_outputs(&phi_p, m);
                 let (v, v_host) = s.agent.values(&phi_v, m);
-                let (mut c_theta, mut c_entropy, mut c_w) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
-                a2c.weights(
-                    (&outputs, 0),
-                    &actions,
-                    (&used, &returns, &v_host),
-                    (&mut c_theta, &mut c_entropy, &mut c_w),
-                );
-                let fast = s
-                    .agent
-                    .gradient(outputs, &actions, &c_theta, Some(&c_entropy), Some((v, &c_w)))
-                    .swap_remove(0);
+                let fast = fast_gradient(&mut s.agent, (outputs, v, &v_host), &actions, |rows| {
+                    a2c.weights(rows, &used, &returns, 0.0);
+                });
 
                 let (z, v) = s.agent.tracked_outputs(&phi_p, &phi_v, m);
                 let batch = Batch {
@@ -345,18 +363,9 @@ fn ppo_fast_path_is_the_gradient_of_its_loss() {
                     taken: &taken,
                 };
                 let all: Vec<usize> = (0..b).collect();
-                let (mut c_theta, mut c_entropy, mut c_w) = (vec![0.0; b], vec![0.0; b], vec![0.0; b]);
-                ppo.minibatch(
-                    &samples,
-                    &all,
-                    (&outputs, 0, &v_host),
-                    epsilon,
-                    (&mut c_theta, &mut c_entropy, &mut c_w),
-                );
-                let fast = s
-                    .agent
-                    .gradient(outputs, &actions, &c_theta, Some(&c_entropy), Some((v, &c_w)))
-                    .swap_remove(0);
+                let fast = fast_gradient(&mut s.agent, (outputs, v, &v_host), &actions, |rows| {
+                    ppo.minibatch(&samples, &all, rows, epsilon);
+                });
 
                 let (z, v) = s.agent.tracked_outputs(&phi_p, &phi_v, b);
                 let v_old: Vec<f64> = v_old.iter().map(|&v| v as f64).collect();

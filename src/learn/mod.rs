@@ -19,6 +19,7 @@ mod direction;
 pub mod dist;
 pub mod gae;
 pub mod lanes;
+mod minibatch;
 mod on_policy;
 mod optim;
 mod pi;

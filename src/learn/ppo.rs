@@ -26,8 +26,9 @@
 use super::a2c::{explained_variance, normalised};
 use super::collect::{collect, Taken};
 use super::dist::{entropy, log_prob};
+use super::minibatch::LaneRows;
 use super::on_policy::Batch;
-use super::{Agent, EpisodeStats, Lane, Learner, PolicyOutputs, Rollout, Schedule, UpdateStats};
+use super::{Agent, EpisodeStats, Lane, Learner, Rollout, Schedule, UpdateStats};
 use crate::rng::{self, Stream};
 use burn::prelude::*;
 use rand::rngs::StdRng;
@@ -171,16 +172,19 @@ pub(super) struct Terms {
 }
 
 impl Ppo {
-    /// One lane's minibatch `rows` (of its samples), with its policy's outputs and v̂ on them:
-    /// the weights of −L's gradient on ln π, H and v̂ for each row (into `weights`), and its terms.
-    pub(super) fn minibatch(
-        &self,
-        lane: &Samples,
-        rows: &[usize],
-        (outputs, first, values): (&PolicyOutputs, usize, &[f32]),
-        epsilon: f64,
-        (c_theta, c_entropy, c_w): (&mut [f32], &mut [f32], &mut [f32]),
-    ) -> Terms {
+    /// One lane's minibatch of its samples `rows`, with its policy's outputs and v̂ on them
+    /// (`out`): the weights of −L's gradient on ln π, H and v̂ for each row (into `out`), and its
+    /// terms. [`loss`] is the same L in Burn.
+    pub(super) fn minibatch(&self, lane: &Samples, rows: &[usize], out: LaneRows, epsilon: f64) -> Terms {
+        let LaneRows {
+            outputs,
+            first,
+            v: values,
+            c_theta,
+            c_entropy,
+            c_w,
+            ..
+        } = out;
         let rollout = &self.settings.rollout;
         let b = rows.len() as f64;
         let raw: Vec<f64> = rows.iter().map(|&row| lane.advantages[row]).collect();
@@ -234,37 +238,92 @@ impl Ppo {
     }
 }
 
+impl Sums {
+    /// A lane's minibatch `t` added; whether the lane stops training on this rollout (its terms
+    /// are not finite, or its approx_kl passed 1.5 × target_kl).
+    fn add(&mut self, t: &Terms, target_kl: Option<f64>) -> bool {
+        self.minibatches += 1;
+        self.policy_loss += t.policy_loss;
+        self.value_loss += t.value_loss;
+        self.entropy += t.entropy;
+        self.clip_fraction += t.clip_fraction;
+        self.last_epoch_kl.push(t.approx_kl);
+        let finite = [t.policy_loss, t.value_loss, t.entropy, t.approx_kl]
+            .iter()
+            .all(|x| x.is_finite());
+        self.diverged |= !finite;
+        !finite || target_kl.is_some_and(|target| t.approx_kl > 1.5 * target)
+    }
+
+    /// The lane's row of `updates.csv`: means over its minibatches.
+    fn update(self, v_old: &[f32], targets: &[f64], learning_rate: f64, clip_range: f64) -> UpdateStats {
+        let n = self.minibatches.max(1) as f64;
+        let values: Vec<f64> = v_old.iter().map(|&v| v as f64).collect();
+        let mean = |x: &[f64]| (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64);
+        UpdateStats {
+            policy_loss: self.policy_loss / n,
+            value_loss: self.value_loss / n,
+            entropy: self.entropy / n,
+            explained_variance: explained_variance(&values, targets),
+            grad_norm: mean(&self.grad_norms),
+            learning_rate,
+            diverged: self.diverged,
+            clipping: Some(super::Clipping {
+                clip_range,
+                approx_kl: self.last_epoch_kl.iter().sum::<f64>() / self.last_epoch_kl.len().max(1) as f64,
+                clip_fraction: self.clip_fraction / n,
+            }),
+        }
+    }
+}
+
+impl Ppo {
+    /// Each lane's multiple of its learning rate and its ε, at its budget's progress.
+    fn schedules(&self, lanes: &[Lane]) -> (Vec<f64>, Vec<f64>) {
+        let s = &self.settings;
+        let horizon = |lane: &Lane| lane.timesteps.expect("a rollout lane has a budget");
+        lanes
+            .iter()
+            .map(|lane| {
+                let lr = s.rollout.lr_schedule.scale(lane.steps, horizon(lane));
+                (lr, s.clip_range * s.clip_schedule.scale(lane.steps, horizon(lane)))
+            })
+            .unzip()
+    }
+}
+
 impl Learner for Ppo {
     fn advance(&mut self, agent: &mut Agent, lanes: &mut [Lane]) -> Vec<(usize, EpisodeStats)> {
         let s = &self.settings;
         let rollout = &s.rollout;
         let k = lanes.len();
         let collected = collect(rollout, self.cut_rows, agent, lanes);
-        let (m, taken) = (collected.m, &collected.taken);
-        let (dp, dv) = (agent.policy_feature_dim(), agent.value_feature_dim());
+        let m = collected.m;
 
         // v̂_old and ln π_old of every sample: θ and w as they collected the rollout.
         let v_old = agent.values_untracked_rows(&collected.value_phi, m);
         let (adv, targets) = collected.advantages(agent, &v_old, lanes, rollout.gae_lambda);
-        let old_log_prob: Vec<f64> = taken.iter().flatten().map(|t| t.pi.log_prob(t.action)).collect();
+        let old_log_prob: Vec<f64> = collected
+            .taken
+            .iter()
+            .flatten()
+            .map(|t| t.pi.log_prob(t.action))
+            .collect();
+        let samples = |l: usize| Samples {
+            advantages: &adv[l * m..(l + 1) * m],
+            targets: &targets[l * m..(l + 1) * m],
+            v_old: &v_old[l * m..(l + 1) * m],
+            old_log_prob: &old_log_prob[l * m..(l + 1) * m],
+            taken: &collected.taken[l],
+        };
 
-        let horizon = |lane: &Lane| lane.timesteps.expect("a rollout lane has a budget");
-        let lr_scales: Vec<f64> = lanes
-            .iter()
-            .map(|lane| rollout.lr_schedule.scale(lane.steps, horizon(lane)))
-            .collect();
-        let epsilon: Vec<f64> = lanes
-            .iter()
-            .map(|lane| s.clip_range * s.clip_schedule.scale(lane.steps, horizon(lane)))
-            .collect();
+        let (lr_scales, epsilon) = self.schedules(lanes);
         let mut rngs: Vec<StdRng> = (0..k)
             .map(|l| rng::stream(lanes[l].seed, Stream::Minibatch, collected.rollout_index(l)))
             .collect();
 
         let mut sums = vec![Sums::default(); k];
         let mut training = vec![true; k];
-        let mut phi_p = Vec::new();
-        let mut phi_v = Vec::new();
         'epochs: for _ in 0..s.n_epochs {
             let epochs: Vec<Vec<Vec<usize>>> = rngs.iter_mut().map(|rng| minibatches(m, s.batch_size, rng)).collect();
             // SB3 logs the approx_kl of the last epoch a lane began.
@@ -272,69 +331,27 @@ impl Learner for Ppo {
                 sum.last_epoch_kl.clear();
             }
             for j in 0..epochs[0].len() {
-                let b = epochs[0][j].len();
-                phi_p.clear();
-                phi_v.clear();
-                for (l, epoch) in epochs.iter().enumerate() {
-                    for &row in &epoch[j] {
-                        let at = l * m + row;
-                        phi_p.extend_from_slice(&collected.policy_phi[at * dp..(at + 1) * dp]);
-                        phi_v.extend_from_slice(&collected.value_phi[at * dv..(at + 1) * dv]);
-                    }
-                }
-                let outputs = agent.policy_outputs(&phi_p, b);
-                let (v, v_host) = agent.values(&phi_v, b);
-
-                let mut c_theta = vec![0.0f32; k * b];
-                let mut c_entropy = vec![0.0f32; k * b];
-                let mut c_w = vec![0.0f32; k * b];
-                let mut actions = Vec::with_capacity(k * b);
-                let mut live = vec![false; k];
-                for (l, epoch) in epochs.iter().enumerate() {
-                    let rows = &epoch[j];
-                    actions.extend(rows.iter().map(|&row| taken[l][row].action));
+                let rows: Vec<&[usize]> = epochs.iter().map(|epoch| &epoch[j][..]).collect();
+                let mut batch = collected.minibatch(agent, &rows);
+                for l in 0..k {
                     if !training[l] {
+                        batch.stop(l);
                         continue;
                     }
-                    let lane = Samples {
-                        advantages: &adv[l * m..(l + 1) * m],
-                        targets: &targets[l * m..(l + 1) * m],
-                        v_old: &v_old[l * m..(l + 1) * m],
-                        old_log_prob: &old_log_prob[l * m..(l + 1) * m],
-                        taken: &taken[l],
-                    };
-                    let at = l * b..(l + 1) * b;
-                    let weights = (&mut c_theta[at.clone()], &mut c_entropy[at.clone()], &mut c_w[at]);
-                    let values = &v_host[l * b..(l + 1) * b];
-                    let t = self.minibatch(&lane, rows, (&outputs, l * b, values), epsilon[l], weights);
-                    let sum = &mut sums[l];
-                    sum.minibatches += 1;
-                    sum.policy_loss += t.policy_loss;
-                    sum.value_loss += t.value_loss;
-                    sum.entropy += t.entropy;
-                    sum.clip_fraction += t.clip_fraction;
-                    sum.last_epoch_kl.push(t.approx_kl);
-                    let finite = [t.policy_loss, t.value_loss, t.entropy, t.approx_kl]
-                        .iter()
-                        .all(|x| x.is_finite());
-                    let stop = s.target_kl.is_some_and(|target| t.approx_kl > 1.5 * target);
-                    if !finite || stop {
-                        sum.diverged |= !finite;
+                    let terms = self.minibatch(&samples(l), rows[l], batch.lane(l), epsilon[l]);
+                    if sums[l].add(&terms, s.target_kl) {
                         training[l] = false;
-                        c_theta[l * b..(l + 1) * b].fill(0.0);
-                        c_entropy[l * b..(l + 1) * b].fill(0.0);
-                        c_w[l * b..(l + 1) * b].fill(0.0);
-                    } else {
-                        live[l] = true;
+                        batch.stop(l);
                     }
                 }
-                if !live.iter().any(|&l| l) {
+                let live = batch.live().to_vec();
+                if !live.contains(&true) {
                     break 'epochs;
                 }
                 if rollout.lr_schedule != Schedule::Constant {
                     agent.scale_rates_once(lr_scales.clone());
                 }
-                agent.ascend_with_entropy(outputs, &actions, &c_theta, &c_entropy, Some((v, &c_w)), &live);
+                batch.ascend(agent);
                 let norms = agent.grad_norms();
                 for l in (0..k).filter(|&l| live[l]) {
                     if let Some(&norm) = norms.get(l) {
@@ -348,24 +365,12 @@ impl Learner for Ppo {
             .into_iter()
             .enumerate()
             .map(|(l, sum)| {
-                let n = sum.minibatches.max(1) as f64;
-                let values: Vec<f64> = v_old[l * m..(l + 1) * m].iter().map(|&v| v as f64).collect();
-                let update = UpdateStats {
-                    policy_loss: sum.policy_loss / n,
-                    value_loss: sum.value_loss / n,
-                    entropy: sum.entropy / n,
-                    explained_variance: explained_variance(&values, &targets[l * m..(l + 1) * m]),
-                    grad_norm: (!sum.grad_norms.is_empty())
-                        .then(|| sum.grad_norms.iter().sum::<f64>() / sum.grad_norms.len() as f64),
-                    learning_rate: agent.alpha_theta(l) * lr_scales[l],
-                    diverged: sum.diverged,
-                    clipping: Some(super::Clipping {
-                        clip_range: epsilon[l],
-                        approx_kl: sum.last_epoch_kl.iter().sum::<f64>() / sum.last_epoch_kl.len().max(1) as f64,
-                        clip_fraction: sum.clip_fraction / n,
-                    }),
-                };
-                (l, update)
+                let at = l * m..(l + 1) * m;
+                let learning_rate = agent.alpha_theta(l) * lr_scales[l];
+                (
+                    l,
+                    sum.update(&v_old[at.clone()], &targets[at], learning_rate, epsilon[l]),
+                )
             })
             .collect();
 
