@@ -519,6 +519,30 @@ const ROLLOUTS: &[Case] = &[
             "1024",
         ],
     ),
+    // The early stop fires on many rollouts here, at approx_kl just past 1.5 × target_kl on
+    // some of them, so the factor itself is in the net (1.4 moves this record; the case above
+    // never reaches its threshold).
+    (
+        "ppo-pendulum-target-kl-early-stop",
+        &[
+            "--algo",
+            "ppo",
+            "--env",
+            "pendulum",
+            "--envs",
+            "2",
+            "--n-steps",
+            "64",
+            "--batch-size",
+            "16",
+            "--n-epochs",
+            "10",
+            "--target-kl",
+            "0.001",
+            "--timesteps",
+            "2048",
+        ],
+    ),
 ];
 
 const FLEX: &[Case] = &[
