@@ -6,8 +6,8 @@
 use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::config::{
-    parse_step_size, Algo, Baseline, ConfigError, Given, ParamKind, PolicyFeatures, Profile, ProfileDefaults,
-    RunConfig, Schedule, Study, StudyChoice, ValueInput,
+    parse_step_size, Algo, Baseline, BudgetUnit, ConfigError, Given, ParamKind, PolicyFeatures, Profile,
+    ProfileDefaults, RunConfig, Schedule, Study, StudyChoice, ValueInput,
 };
 use crate::env::{ActionSpace, EnvKind};
 use crate::learn::{OptimizerKind, Truncation, UpdateMode};
@@ -15,6 +15,15 @@ use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 use crate::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, Grid, ShardArg, Sweep, Vectorise};
 use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
 use std::path::PathBuf;
+
+/// `--algo`'s long help: each algorithm's line of the registry.
+fn algorithms_help() -> String {
+    let lines: Vec<String> = crate::config::registry::DESCRIPTIONS
+        .iter()
+        .map(|d| format!("  {}: {}", d.name, d.summary))
+        .collect();
+    format!("The algorithm:\n{}", lines.join("\n"))
+}
 
 /// A count of at least `min`, checked by clap: the one home of a flag's range.
 fn at_least(min: u64) -> RangedU64ValueParser<usize> {
@@ -48,7 +57,7 @@ fn choice<T: Choices + Send + Sync>() -> impl TypedValueParser<Value = T> {
 #[command(
     name = "pgrad",
     version,
-    about = "Policy-gradient RL (REINFORCE, actor-critic, eligibility traces; softmax and Gaussian policies) on Gymnasium-exact classic control, with Burn"
+    about = "Policy-gradient RL: REINFORCE and actor-critic (with eligibility traces) as Sutton & Barto's chapter 13 writes them, A2C and PPO as Stable-Baselines3 runs them; softmax and Gaussian policies, linear or neural, on Gymnasium-exact classic control, with Burn"
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -119,7 +128,8 @@ pub enum Suite {
 pub struct SettingsArgs {
     #[arg(long, value_parser = choice::<EnvKind>(), default_value = "cartpole")]
     pub env: EnvKind,
-    #[arg(long, value_parser = choice::<Algo>(), default_value = "reinforce")]
+    /// The algorithm (what each is: `--help`).
+    #[arg(long, value_parser = choice::<Algo>(), default_value = "reinforce", long_help = algorithms_help())]
     pub algo: Algo,
     /// Parameterisation of both policy and value [default: linear; mlp for a2c and ppo].
     #[arg(long, value_parser = choice::<ParamKind>())]
@@ -311,11 +321,7 @@ fn parse_schedule(s: &str) -> Result<(f64, Schedule), String> {
 impl SettingsArgs {
     /// The parameterisation of both modules unless one is given: linear, or networks for a2c and ppo.
     fn param(&self) -> ParamKind {
-        self.param.unwrap_or(if self.algo.is_rollout() {
-            ParamKind::Mlp
-        } else {
-            ParamKind::Linear
-        })
+        self.param.unwrap_or(self.algo.describe().default_param())
     }
 
     fn policy_kind(&self) -> ParamKind {
@@ -354,8 +360,9 @@ impl SettingsArgs {
     ) -> Result<RunConfig, ConfigError> {
         let profile = self.profile_defaults();
         let (policy, value) = (self.policy_kind(), self.value_kind());
-        let rollout = self.algo.is_rollout();
-        if let (true, Some(aw)) = (rollout, alpha_w) {
+        let described = self.algo.describe();
+        let steps_only = described.budget == BudgetUnit::Timesteps;
+        if let (true, Some(aw)) = (described.one_learning_rate(), alpha_w) {
             return Err(ConfigError::OutOfRange {
                 flag: "alpha-w",
                 rule: format!(
@@ -365,13 +372,12 @@ impl SettingsArgs {
                 value: aw.to_string(),
             });
         }
-        let (alpha_theta, alpha_w) = if rollout {
-            let lr = alpha_theta
-                .or(self.learning_rate.map(|(lr, _)| lr))
-                .unwrap_or(self.algo.default_learning_rate());
-            (lr, lr)
-        } else {
-            (alpha_theta.unwrap_or(0.01), alpha_w.unwrap_or(0.001))
+        let (alpha_theta, alpha_w) = match described.default_learning_rate() {
+            Some(default) => {
+                let lr = alpha_theta.or(self.learning_rate.map(|(lr, _)| lr)).unwrap_or(default);
+                (lr, lr)
+            }
+            None => (alpha_theta.unwrap_or(0.01), alpha_w.unwrap_or(0.001)),
         };
         let study = (profile.study.without(&self.without) | Study::with(&self.study)).for_run(self.algo, policy, value);
         Given {
@@ -397,7 +403,7 @@ impl SettingsArgs {
             alpha_w: value.map(|_| alpha_w),
             gamma: self
                 .gamma
-                .unwrap_or_else(|| if rollout { 0.99 } else { self.env.default_gamma() }),
+                .unwrap_or_else(|| described.default_gamma().unwrap_or(self.env.default_gamma())),
             update: Some(self.update),
             truncation: Some(self.truncation),
             gamma_t: Some(!self.no_gamma_t),
@@ -409,12 +415,12 @@ impl SettingsArgs {
             init_filter: self.init_filter,
             init_filter_tries: self.init_filter_tries,
             // An episodic run's budget is --episodes, or --timesteps instead where given.
-            episodes: if rollout || self.timesteps.is_some() {
+            episodes: if steps_only || self.timesteps.is_some() {
                 self.episodes
             } else {
                 Some(self.episodes.unwrap_or(500))
             },
-            timesteps: if rollout {
+            timesteps: if steps_only {
                 Some(self.timesteps.unwrap_or(100_000))
             } else {
                 self.timesteps
@@ -526,7 +532,7 @@ impl TrainArgs {
 
 impl RunArgs {
     fn config(&self, settings: &SettingsArgs) -> Result<RunConfig, ConfigError> {
-        if let (true, Some(at)) = (settings.algo.is_rollout(), self.alpha_theta) {
+        if let (true, Some(at)) = (settings.algo.describe().one_learning_rate(), self.alpha_theta) {
             return Err(ConfigError::OutOfRange {
                 flag: "alpha-theta",
                 rule: format!(
@@ -639,10 +645,10 @@ impl SweepArgs {
     pub fn sweep(&self, file: Option<Grid>) -> Result<Sweep, ConfigError> {
         let grid = self.grid(file);
         let first = |v: &Vec<f64>| v.first().copied().unwrap_or(f64::NAN);
-        let rollout = self.settings.algo.is_rollout();
+        let one_rate = self.settings.algo.describe().one_learning_rate();
         let base = self.settings.config(
             Some(first(&grid.alpha_theta)),
-            (!rollout || !self.alpha_w.is_empty()).then(|| first(&grid.alpha_w)),
+            (!one_rate || !self.alpha_w.is_empty()).then(|| first(&grid.alpha_w)),
             grid.fourier_order.first().copied(),
             grid.hidden.first().cloned(),
             0,
@@ -662,11 +668,12 @@ impl SweepArgs {
                 vec![default]
             }
         };
-        // A rollout algorithm's α_θ is its learning rate (α_w follows it).
-        let alpha_theta = match (self.settings.algo.is_rollout(), self.settings.learning_rate) {
-            (true, Some((lr, _))) => lr,
-            (true, None) => self.settings.algo.default_learning_rate(),
-            (false, _) => 0.01,
+        // With one learning rate, α_θ is it (α_w follows it).
+        let described = self.settings.algo.describe();
+        let alpha_theta = match (described.default_learning_rate(), self.settings.learning_rate) {
+            (Some(_), Some((lr, _))) => lr,
+            (Some(lr), None) => lr,
+            (None, _) => 0.01,
         };
         Grid {
             alpha_theta: pick(&self.alpha_theta, file.alpha_theta, alpha_theta),

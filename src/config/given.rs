@@ -6,8 +6,8 @@
 use super::sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 use super::validate::{check_fourier_order, check_hidden, out_of_range};
 use super::{
-    Algo, ConfigError, ParamKind, PolicyFeatures, RunConfig, Study, ValueInput, DEFAULT_FOURIER_ORDER, MAX_BATCH_SIZE,
-    MAX_ENVS, MAX_EPOCHS, MAX_N_STEPS,
+    Algo, BudgetUnit, ConfigError, Description, ParamKind, PolicyFeatures, RunConfig, Study, ValueInput,
+    DEFAULT_FOURIER_ORDER, MAX_BATCH_SIZE, MAX_ENVS, MAX_EPOCHS, MAX_N_STEPS,
 };
 use crate::backend::Backend;
 use crate::choices::Choices;
@@ -237,7 +237,8 @@ impl Given {
     /// Each algorithm takes the budget that fits it.
     fn check_budget(&self) -> Result<(), ConfigError> {
         let name = self.algo.name();
-        match (self.algo.is_rollout(), self.episodes, self.timesteps) {
+        let steps_only = self.algo.describe().budget == BudgetUnit::Timesteps;
+        match (steps_only, self.episodes, self.timesteps) {
             (true, Some(e), _) => Err(out_of_range(
                 "episodes",
                 format!("left out for {name}: its budget is --timesteps, environment steps"),
@@ -283,38 +284,22 @@ impl Given {
         if let Some(e) = self.n_epochs.filter(|&e| e == 0 || e > MAX_EPOCHS) {
             return Err(out_of_range("n-epochs", format!("between 1 and {MAX_EPOCHS}"), e));
         }
-        let ppo_only = [
+        self.check_owned()
+    }
+
+    /// The settings some algorithms own, given to one that does not take them
+    /// ([`Description::refuses`]). REINFORCE's `update`, `truncation` and γ^t are not among
+    /// those checked: the CLI always gives them (their defaults), so they cannot tell.
+    fn check_owned(&self) -> Result<(), ConfigError> {
+        let given = [
             ("batch-size", self.batch_size.is_some()),
             ("n-epochs", self.n_epochs.is_some()),
             ("clip-range", self.clip_range.is_some() || self.clip_schedule.is_some()),
             ("clip-range-vf", self.clip_range_vf.is_some()),
             ("target-kl", self.target_kl.is_some()),
-        ];
-        if self.algo != Algo::Ppo {
-            if let Some((flag, _)) = ppo_only.iter().find(|(_, given)| *given) {
-                return Err(out_of_range(
-                    flag,
-                    format!("left out for {}: it is a setting of ppo", self.algo.name()),
-                    "given",
-                ));
-            }
-        }
-        if self.algo.is_rollout() {
-            let episodic = [
-                ("lambda-theta", self.lambda_theta.is_some()),
-                ("lambda-w", self.lambda_w.is_some()),
-                ("init-filter", self.init_filter.is_some()),
-            ];
-            if let Some((flag, _)) = episodic.iter().find(|(_, given)| *given) {
-                return Err(out_of_range(
-                    flag,
-                    format!("left out for {}", self.algo.name()),
-                    "given",
-                ));
-            }
-            return Ok(());
-        }
-        let rollout_only = [
+            ("lambda-theta", self.lambda_theta.is_some()),
+            ("lambda-w", self.lambda_w.is_some()),
+            ("init-filter", self.init_filter.is_some()),
             ("envs", self.envs.is_some()),
             ("n-steps", self.n_steps.is_some()),
             ("gae-lambda", self.gae_lambda.is_some()),
@@ -325,15 +310,13 @@ impl Given {
             ("normalize", self.normalize.is_some()),
             ("learning-rate", self.lr_schedule.is_some()),
         ];
-        match rollout_only.iter().find(|(_, given)| *given) {
-            Some((flag, _)) => Err(out_of_range(
+        let described = self.algo.describe();
+        match given.iter().find(|(flag, given)| *given && described.refuses(flag)) {
+            Some(&(flag, _)) => Err(ConfigError::NotApplicable {
                 flag,
-                format!(
-                    "left out for {}: it is a setting of the rollout algorithms (a2c, ppo)",
-                    self.algo.name()
-                ),
-                "given",
-            )),
+                algo: described.name,
+                owners: Description::owners(flag),
+            }),
             None => Ok(()),
         }
     }
@@ -356,22 +339,16 @@ impl Given {
 
     /// What applies, in sections, with defaults for what applies but was not given.
     fn sections(self) -> RunConfig {
+        let described = self.algo.describe();
+        // Stable-Baselines3's networks for its algorithms, the study's for the others.
+        let (activation, init) = described.network_defaults();
         let network = Network {
             hidden: self
                 .hidden
                 .clone()
                 .unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
-            // Stable-Baselines3's networks for its algorithms, the study's for the others.
-            activation: self.activation.unwrap_or(if self.algo.is_rollout() {
-                Activation::Tanh
-            } else {
-                Activation::Relu
-            }),
-            init: self.init.unwrap_or(if self.algo.is_rollout() {
-                Init::Orthogonal
-            } else {
-                Init::Xavier
-            }),
+            activation: self.activation.unwrap_or(activation),
+            init: self.init.unwrap_or(init),
         };
         // A basis with no varying input (the short corridor's) is the constant alone, whatever
         // M, and so neither its coupling nor what it reads applies.
@@ -416,11 +393,10 @@ impl Given {
                 initial_theta: self.initial_theta,
             },
         };
-        let rollout = self.algo.is_rollout();
         let value = self.value.map(|kind| ValueSettings {
-            // A value module always has a step size; a file without one never had a value. A
-            // rollout algorithm's one optimiser steps both modules at its learning rate.
-            alpha_w: if rollout {
+            // A value module always has a step size; a file without one never had a value. An
+            // algorithm with one learning rate steps both modules at it.
+            alpha_w: if described.one_learning_rate() {
                 self.alpha_theta
             } else {
                 self.alpha_w.unwrap_or(0.0)
@@ -437,11 +413,8 @@ impl Given {
             policy,
             distribution: self.distribution,
             log_std: self.log_std.unwrap_or(
-                if self.algo.is_rollout()
-                    && self.distribution == Distribution::Gaussian
-                    && self.policy == ParamKind::Mlp
-                {
-                    LogStd::Parameter
+                if self.distribution == Distribution::Gaussian && self.policy == ParamKind::Mlp {
+                    described.gaussian_mlp_log_std()
                 } else {
                     LogStd::Output
                 },

@@ -1,47 +1,9 @@
-//! The closed sets a setting chooses from (algorithm, parameterisation, features, what a basis
-//! reads, baseline), and how a step size is written.
+//! The closed sets a setting chooses from (parameterisation, features, what a basis reads,
+//! baseline), and how a step size is written; the algorithms are [`super::registry`]'s.
 
 use crate::choices::Choices;
 use crate::param::{Distribution, LogStd};
 use serde::{Deserialize, Serialize};
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Algo {
-    /// REINFORCE with baseline (Algorithm 1).
-    Reinforce,
-    /// One-step actor-critic (Algorithm 2).
-    ActorCritic,
-    /// Advantage actor-critic on rollouts of N environments, as Stable-Baselines3 runs it.
-    A2c,
-    /// Proximal policy optimisation (clipped surrogate) on rollouts, as Stable-Baselines3 runs it.
-    Ppo,
-}
-
-impl Algo {
-    pub fn name(self) -> &'static str {
-        match self {
-            Algo::Reinforce => "reinforce",
-            Algo::ActorCritic => "actor-critic",
-            Algo::A2c => "a2c",
-            Algo::Ppo => "ppo",
-        }
-    }
-
-    /// Shaped by rollouts of N environments, its budget counted in environment steps (not in
-    /// episodes).
-    pub fn is_rollout(self) -> bool {
-        matches!(self, Algo::A2c | Algo::Ppo)
-    }
-
-    /// The learning rate of a rollout algorithm when none is given (Stable-Baselines3's).
-    pub fn default_learning_rate(self) -> f64 {
-        match self {
-            Algo::Ppo => 3e-4,
-            _ => 7e-4,
-        }
-    }
-}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -98,10 +60,6 @@ pub enum Baseline {
 
 impl Choices for Baseline {
     const ALL: &'static [Self] = &[Baseline::Value, Baseline::None];
-}
-
-impl Choices for Algo {
-    const ALL: &'static [Self] = &[Algo::Reinforce, Algo::ActorCritic, Algo::A2c, Algo::Ppo];
 }
 
 impl Choices for Distribution {

@@ -3,6 +3,7 @@
 mod build;
 mod given;
 mod kinds;
+pub mod registry;
 pub mod sections;
 mod settings;
 mod study;
@@ -10,7 +11,8 @@ mod validate;
 
 pub use crate::learn::{Rollout, Schedule};
 pub use given::Given;
-pub use kinds::{parse_step_size, Algo, Baseline, ParamKind, PolicyFeatures, ValueInput};
+pub use kinds::{parse_step_size, Baseline, ParamKind, PolicyFeatures, ValueInput};
+pub use registry::{Algo, BudgetUnit, Data, Description, Form};
 pub use sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 pub use settings::{run_name, step_size, Setting, SETTINGS};
 pub use study::{Profile, ProfileDefaults, Study, StudyChoice};

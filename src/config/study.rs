@@ -90,7 +90,7 @@ impl Study {
     /// Only the choices that apply to `algo` and the `policy` and `value` parameterisations (a
     /// choice that does not apply is left out of the resolved config).
     pub fn for_run(mut self, algo: super::Algo, policy: super::ParamKind, value: Option<super::ParamKind>) -> Self {
-        if algo.is_rollout() {
+        if !algo.describe().has_study_choices() {
             // The study's choices are of its own algorithms.
             return Study::default();
         }
@@ -170,15 +170,11 @@ impl Profile {
     ) -> ProfileDefaults {
         use super::{Algo, ParamKind};
         let network = policy == ParamKind::Mlp || value == Some(ParamKind::Mlp);
-        if algo.is_rollout() {
-            // The study ran no rollout algorithm: both profiles take Stable-Baselines3's.
+        if let Some(optimizer) = algo.describe().optimizer() {
+            // The study ran no algorithm of Stable-Baselines3's: both profiles take SB3's.
             return ProfileDefaults {
                 study: Study::default(),
-                optimizer: if algo == Algo::Ppo {
-                    crate::learn::OptimizerKind::Adam
-                } else {
-                    crate::learn::OptimizerKind::Rmsprop
-                },
+                optimizer,
                 hidden: super::RunConfig::default_hidden(algo, env),
                 fourier_order: super::DEFAULT_FOURIER_ORDER,
             };

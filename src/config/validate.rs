@@ -19,6 +19,12 @@ pub enum ConfigError {
         rule: String,
         value: String,
     },
+    #[error("--{flag} does not apply to {algo}: it is a setting of {owners}")]
+    NotApplicable {
+        flag: &'static str,
+        algo: &'static str,
+        owners: String,
+    },
 }
 
 pub(super) fn out_of_range(flag: &'static str, rule: impl Into<String>, value: impl std::fmt::Display) -> ConfigError {
@@ -70,7 +76,7 @@ impl RunConfig {
                 Err(out_of_range(flag, "a finite number > 0", v))
             }
         };
-        if self.algo_kind().is_rollout() {
+        if self.algo_kind().describe().one_learning_rate() {
             step("learning-rate", self.alpha_theta)?;
             // One optimiser steps both modules at one rate.
             if let Some(alpha_w) = self.alpha_w().filter(|&a| a != self.alpha_theta) {
@@ -164,7 +170,8 @@ impl RunConfig {
         if !(0.0..=1.0).contains(&self.gamma) {
             return Err(out_of_range("gamma", "in [0, 1]", self.gamma));
         }
-        match (self.algo_kind().is_rollout(), self.episodes, self.timesteps) {
+        let steps_only = self.algo_kind().describe().budget == super::BudgetUnit::Timesteps;
+        match (steps_only, self.episodes, self.timesteps) {
             (false, Some(e), None) => {
                 if e == 0 || e > MAX_EPISODES {
                     return Err(out_of_range("episodes", format!("between 1 and {MAX_EPISODES}"), e));

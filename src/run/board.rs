@@ -10,7 +10,7 @@
 
 use super::record::{EpisodeRow, UpdateRow};
 use super::tensorboard::{read_events, EventWriter, What};
-use crate::config::{Algo, RunConfig};
+use crate::config::RunConfig;
 use std::collections::VecDeque;
 use std::io;
 use std::path::Path;
@@ -41,8 +41,6 @@ pub const NON_GREEDY_FRACTION: &str = "episode/non_greedy_fraction";
 pub const WALL_SECONDS: &str = "time/wall_seconds";
 /// Per update, the row of `updates.csv`, as SB3 names it: its A2C says `policy_loss`, its PPO
 /// `policy_gradient_loss`; `entropy_loss` is −entropy, as SB3 logs it.
-pub const A2C_POLICY_LOSS: &str = "train/policy_loss";
-pub const PPO_POLICY_LOSS: &str = "train/policy_gradient_loss";
 pub const TRAIN_VALUE_LOSS: &str = "train/value_loss";
 pub const ENTROPY_LOSS: &str = "train/entropy_loss";
 pub const EXPLAINED_VARIANCE: &str = "train/explained_variance";
@@ -82,10 +80,8 @@ impl Board {
         let writer = EventWriter::create(&dir, now())?;
         let mut board = Board {
             writer,
-            policy_loss: match cfg.algo_kind() {
-                Algo::Ppo => PPO_POLICY_LOSS,
-                _ => A2C_POLICY_LOSS,
-            },
+            // Episodic algorithms log no updates; their tag is never written.
+            policy_loss: cfg.algo_kind().describe().updates.map_or("", |u| u.policy_loss_tag),
             returns: VecDeque::with_capacity(WINDOW + 1),
             lengths: VecDeque::with_capacity(WINDOW + 1),
             logged_episodes,

@@ -67,8 +67,12 @@ impl Sweep {
             for (at, aw) in self.grid.step_sizes() {
                 for &h in &hidden {
                     for &seed in &self.grid.seeds {
-                        // A rollout algorithm's one learning rate steps the value too.
-                        let aw = if self.base.algo_kind().is_rollout() { at } else { aw };
+                        // One learning rate steps the value too.
+                        let aw = if self.base.algo_kind().describe().one_learning_rate() {
+                            at
+                        } else {
+                            aw
+                        };
                         let cfg = RunConfig {
                             alpha_theta: at,
                             seed,
