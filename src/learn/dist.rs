@@ -13,7 +13,7 @@ use burn::tensor::activation::log_softmax;
 /// ½ ln(2π).
 const HALF_LN_TWO_PI: f64 = 0.918_938_533_204_672_8;
 
-/// ln π(A_t|S_t, θ) of each row of `z` ([B, outputs]), as a [B] tensor.
+/// ln π(A_t|S_t, θ) of each row of `z` (`[B, outputs]`), as a `[B]` tensor.
 pub fn log_prob(z: Tensor<2>, actions: &[Action], distribution: Distribution) -> Tensor<1> {
     let [b, _] = z.dims();
     let device = z.device();
@@ -34,7 +34,7 @@ pub fn log_prob(z: Tensor<2>, actions: &[Action], distribution: Distribution) ->
     }
 }
 
-/// H(π(·|S_t, θ)) of each row of `z`, as a [B] tensor: −Σ_j p_j ln p_j, or ½ ln(2πe) + ln σ.
+/// H(π(·|S_t, θ)) of each row of `z`, as a `[B]` tensor: −Σ_j p_j ln p_j, or ½ ln(2πe) + ln σ.
 pub fn entropy(z: Tensor<2>, distribution: Distribution) -> Tensor<1> {
     let [b, _] = z.dims();
     match distribution {
@@ -46,7 +46,7 @@ pub fn entropy(z: Tensor<2>, distribution: Distribution) -> Tensor<1> {
     }
 }
 
-/// μ and ln σ, the two columns of a Gaussian's outputs, each as a [B] tensor.
+/// μ and ln σ, the two columns of a Gaussian's outputs, each as a `[B]` tensor.
 fn gaussian(z: Tensor<2>) -> (Tensor<1>, Tensor<1>) {
     let [b, _] = z.dims();
     let mu = z.clone().slice([0..b, 0..1]).reshape([b]);

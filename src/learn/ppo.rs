@@ -58,7 +58,7 @@ pub struct PpoSettings {
 
 /// PPO's loss on one minibatch at clip range ε, as Burn expressions (CleanRL's `ppo.py`, SB3's
 /// `PPO.train()`): the reference path. The learner seeds the same gradient on the outputs
-/// ([`surrogate`]'s weights, [`Ppo::minibatch`]), tested equal.
+/// ([`surrogate`]'s weights, `Ppo::minibatch`), tested equal.
 pub fn loss(settings: &PpoSettings, epsilon: f64, batch: Batch) -> Tensor<1> {
     let rollout = &settings.rollout;
     let advantages = batch.advantages_used(rollout.normalize_advantage);

@@ -1,0 +1,8 @@
+//! The command line: its definitions (`args.rs`, clap's structs, whose doc comments are the
+//! `--help` text) and the turning of flags into configs (`to_config.rs`).
+
+mod args;
+mod to_config;
+
+pub use args::*;
+pub use to_config::run_config;
