@@ -3,8 +3,8 @@
 //! configuration (nothing was done), 130 interrupted.
 
 /// mimalloc: every update makes many small allocations (Burn's per-op bookkeeping, ndarray's
-/// per-matrix views in a batched product); with it, per-step workloads ran 9–22% faster than
-/// with glibc's malloc (BENCHMARKS.md), and no result changes.
+/// per-matrix views in a batched product), which it serves faster than glibc's malloc
+/// (BENCHMARKS.md), and no result changes.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
@@ -64,8 +64,7 @@ fn main() -> ExitCode {
 }
 
 /// matrixmultiply splits a product over every physical core, so on two cores each of an update's
-/// products woke a second thread and waited for it (PPO's zoo run, not pinned: 3.65 s against
-/// 3.03 s on one thread, 15 % of its samples in `sched_yield` and futex wake-ups), and a sweep's
+/// products woke a second thread and waited for it (in `sched_yield` and futex wake-ups), and a sweep's
 /// `--jobs` already fills the cores. One thread changes no bit of any result (each output element
 /// is computed the same way); `MATMUL_NUM_THREADS` overrides.
 /// Measured in BENCHMARKS.md ("Matrix-product threads").

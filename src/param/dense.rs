@@ -1,14 +1,13 @@
 //! Dense layers, x·W + b and its activation, as one node of Burn's autodiff graph on
 //! burn-ndarray, with the bits of the operations they stand for: one layer a node, or a tanh
 //! network's layers together ([`forward_stack`]), whose backward multiplies each hidden layer's
-//! slope into the products of ∂x as they are stored (`products_times`): that pass over ∂y was
-//! 3 % of PPO's run.
+//! slope into the products of ∂x as they are stored (`products_times`), saving a pass over ∂y.
 //!
 //! A tanh layer of an update is otherwise eight tracked operations (the product, the bias by
 //! `ones_product_bias` or Burn's `linear`, and [`tanh_once`](super::tanh_once)'s four), each with its own node,
 //! output array and backward step. Their backward also copies the layer's input, transposed,
 //! into a fresh array before the weight gradient's product (burn-ndarray's matmul reshapes every
-//! operand to a standard layout): 6 % of PPO's run. Here the same arithmetic is done in one
+//! operand to a standard layout). Here the same arithmetic is done in one
 //! node, and the products read the transposed input in place (each element of a product is
 //! formed the same way from any strides, so the bits do not depend on the layout).
 //!
@@ -63,7 +62,7 @@ pub(crate) fn forward<const D: usize, const DB: usize>(
 /// Layers one after another, each (W, b, whether tanh follows), as one node: [`forward`]'s
 /// arithmetic layer by layer, with the values between layers kept inside the node, so that its
 /// backward forms each hidden layer's ∂z = (∂z·Wᵀ) ⊙ s of the layer above in the products'
-/// stores (fewer nodes alone saved PPO 0.4 %; the slope in the products 3 % in all). Up to
+/// stores (fewer nodes, and no pass of its own for the slope). Up to
 /// [`STACKED`] layers, every weight tracked or none; `None` elsewhere, and the caller takes the
 /// layers one at a time.
 pub(crate) fn forward_stack<const D: usize, const DB: usize>(
@@ -301,7 +300,7 @@ impl<const N: usize> Backward<NdArray, N> for Dense {
 /// ndarray's `sum_axis`, whose order follows the strides. Where the rows are not the axis of
 /// least stride, that sum is +0 plus each row in turn, element by element, and here each lane's
 /// rows are added to it as slices: ndarray adds a batch's [K, out] views of a row (strided
-/// across lanes) through its general iterator, 2 % of a batch of four A2C lanes. Elsewhere
+/// across lanes) through its general iterator, one element at a time. Elsewhere
 /// (one output with its rows contiguous) ndarray's own sum, in eight partial sums.
 fn sum_rows(dz3: ArrayView3<'_, f32>, rank: usize) -> ArrayD<f32> {
     let strides = dz3.strides();

@@ -335,8 +335,8 @@ pub(super) fn stacked<const D: usize, const DB: usize>(
 pub(crate) const ONES_PRODUCT_ROWS: usize = 256;
 
 /// Rows from which the product pays: below, its fixed cost (two more products and their graph
-/// nodes) is more than the sum's, ~750 instructions a row (callgrind: one row, as actor-critic's
-/// per-step update, +25 % on the whole run; 40, as A2C's, +0.7 %; 256, as PPO's, −6.7 %).
+/// nodes) is more than the sum's (measured by row count: BENCHMARKS.md, "Figures behind the
+/// code").
 pub(crate) const ONES_PRODUCT_MIN_ROWS: usize = 64;
 
 /// Whether `rows` rows are few enough and many enough for a tracked bias on burn-ndarray to go
@@ -349,7 +349,7 @@ pub(crate) fn rows_by_product(rows: usize) -> bool {
 /// Whether a bias b added to `rows` rows goes in by [`ones_product_bias`]: only where b's
 /// gradient is computed, on burn-ndarray (other backends' sums and products may round
 /// differently), and between [`ONES_PRODUCT_MIN_ROWS`] and [`ONES_PRODUCT_ROWS`].
-/// The rows are asked first: `val()` called for every layer cost a per-step run 0.5 %.
+/// The rows are asked first: they are free, and `val()` on every layer is not.
 pub(crate) fn bias_by_product<const D: usize>(rows: usize, b: &Param<Tensor<D>>) -> bool {
     rows_by_product(rows) && {
         let b = b.val();

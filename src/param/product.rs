@@ -2,7 +2,7 @@
 //!
 //! A linear module's forward pass (h = φθᵀ, v̂ = φw) and its gradient (Σ_t φ_tᵀ c_t) are tiny
 //! products: on the ndarray backend each costs a matrixmultiply call per lane (slicing, packing,
-//! a masked 8×8 kernel), about a fifth of a batched per-step REINFORCE run. Done here instead,
+//! a masked 8×8 kernel), a large share of a batched per-step REINFORCE run. Done here instead,
 //! they give the same f32s bit for bit, because matrixmultiply's sgemm forms every element of
 //! C = AB the same way whatever the shapes: for each block of [`KC`] terms, one accumulator
 //! starting at +0 takes a_i·b_i in order (one fused multiply-add each with FMA and AVX2, a product

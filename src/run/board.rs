@@ -16,8 +16,8 @@ use std::io;
 use std::path::Path;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// How long records may wait in the buffer: a flush per record cost 3 % of a vectorised sweep
-/// of short episodes (BENCHMARKS.md).
+/// How long records may wait in the buffer: a flush per record costs a vectorised sweep of short
+/// episodes time (BENCHMARKS.md).
 const FLUSH_EVERY: Duration = Duration::from_secs(1);
 
 /// The folder of a run's event files.

@@ -66,8 +66,8 @@ impl EpisodeRow {
     }
 }
 
-/// How long rows may wait in memory before they are written: a write per row cost 2 % of an
-/// A2C run, alone or in a batch (BENCHMARKS.md), and writes 1 ms apart cost no more than 10 ms
+/// How long rows may wait in memory before they are written: a write per row costs an A2C run
+/// time, alone or in a batch (BENCHMARKS.md), and writes 1 ms apart cost no more than 10 ms
 /// apart; rows reach the file as good as live (for a reader, and for the tests that stop a run
 /// at a row count).
 const WRITE_EVERY: Duration = Duration::from_millis(1);

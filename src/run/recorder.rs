@@ -142,11 +142,11 @@ pub struct Recorder {
     board: Option<Board>,
     init: Option<InitReport>,
     /// The parameters after the last finite episode, so divergence never loses them; encoded
-    /// only when a file needs them (encoding every episode cost ~12% of a short-episode run).
+    /// only when a file needs them (encoding every episode is a large share of a short-episode run).
     last_good: Kept,
     /// The parameters at the best 100-episode mean so far, if it improved since `best.pgrad` was
-    /// last written: it is written at the next periodic checkpoint or when the run ends (writing
-    /// it at every improvement cost ~20% of a short-episode run).
+    /// last written: it is written at the next periodic checkpoint or when the run ends (not at
+    /// every improvement, which early in a run is every episode).
     best: Option<Kept>,
     diverged_at: Option<usize>,
     started: Instant,

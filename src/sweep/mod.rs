@@ -1,8 +1,8 @@
 //! `pgrad sweep`: a grid of runs, in parallel, each in its own one-thread pool.
 //!
 //! With `--jobs` above 1 each work item runs in a child process ([`worker`]): Burn's
-//! autodiff graph registry is one mutex-guarded map per process, and two training threads
-//! sharing it ran 1.6–1.7× faster than one instead of 2× (two processes: 2×).
+//! autodiff graph registry is one mutex-guarded map per process, which two training threads
+//! contend for (two processes do not: BENCHMARKS.md, "Figures behind the code").
 //!
 //! A run's result depends only on its config and seed: inside a sweep it writes exactly the
 //! `episodes.csv` it writes alone. Runs are ordered deterministically, so `--shard K/N` slices are

@@ -6,8 +6,8 @@
 //! the sign of a zero gradient, and every consumer of ∂z (a layer's products and sums) adds it
 //! to an accumulator that starts at +0, where that sign is lost. What it saves is their nodes:
 //! the weights' tensors, the products or the elementwise products and sums, the reshape and
-//! the sum of the two terms, and the backward of each (about a tenth of a PPO run's profile; the
-//! run 6 % faster, actor-critic's per-step update 22 %).
+//! the sum of the two terms, and the backward of each (BENCHMARKS.md, "Figures behind the
+//! code").
 
 #![allow(deprecated)] // NdArray, Autodiff<NdArray>: deprecated in Burn 0.22, still the default backend.
 

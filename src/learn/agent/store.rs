@@ -1,6 +1,6 @@
 //! Where the lanes' parameters live. A run alone (K = 1) keeps its own modules, whose dense
 //! layers are one fused autodiff node each (a batched layer is a matmul plus a broadcast add,
-//! 5–10% slower per step at K = 1); a batch keeps every parameter with a leading lane axis
+//! slower at K = 1); a batch keeps every parameter with a leading lane axis
 //! `[K, …]`. Both give the same bits for a lane. Every question that depends on which is answered
 //! here, so the rest of the agent never asks.
 
