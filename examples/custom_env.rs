@@ -7,10 +7,18 @@
 //! greedy evaluation of the saved checkpoint is optimal, and leaves the usual run folder.
 //!
 //! ```text
-//! cargo run --release --example custom_env [RUN_DIR [FLAGS…]]
+//! cargo run --release --example custom_env [RUN_DIR [ALGO]]
+//! ```
+//!
+//! ALGO is `reinforce` (the default), `actor-critic`, `a2c` or `ppo`; any other of `pgrad
+//! train`'s settings is a field of [`pgrad::TrainSettings`] below.
+//!
+//! ```text
 //! ```
 
-use pgrad::{Action, ActionSpace, Environment, EvalOptions, Session, Transition};
+use pgrad::{
+    Action, ActionSpace, Algo, Environment, EvalOptions, Hidden, ParamKind, Session, TrainSettings, Transition,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -67,9 +75,6 @@ impl Environment for Corridor {
     }
 }
 
-/// REINFORCE with baseline, networks of 16 units.
-const DEFAULT_FLAGS: &str = "--param mlp --hidden 16 --alpha-theta 2^-8 --alpha-w 2^-6 --episodes 300";
-
 fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
@@ -81,17 +86,47 @@ fn main() -> ExitCode {
 }
 
 fn run() -> anyhow::Result<()> {
-    // [RUN_DIR [FLAGS…]]: any of `pgrad train`'s settings, e.g. `--algo ppo --timesteps 20000`.
     let args: Vec<String> = std::env::args().skip(1).collect();
     let out = args
         .first()
         .map_or_else(|| PathBuf::from("runs/corridor__reinforce"), PathBuf::from);
-    let mut flags: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
-    if flags.is_empty() {
-        flags = DEFAULT_FLAGS.split_whitespace().collect();
-    }
     let corridor = pgrad::register::<Corridor>()?;
-    let cfg = pgrad::run_config(corridor, &flags)?;
+    let defaults = TrainSettings::new(corridor);
+    let settings = match args.get(1).map(String::as_str) {
+        // REINFORCE with baseline, networks of 16 units.
+        None | Some("reinforce") => TrainSettings {
+            param: Some(ParamKind::Mlp),
+            hidden: Some(Hidden::one(16)),
+            alpha_theta: Some(2f64.powi(-8)),
+            alpha_w: Some(2f64.powi(-6)),
+            episodes: Some(300),
+            ..defaults
+        },
+        Some("actor-critic") => TrainSettings {
+            algo: Algo::ActorCritic,
+            param: Some(ParamKind::Mlp),
+            hidden: Some(Hidden::one(16)),
+            alpha_theta: Some(2f64.powi(-7)),
+            alpha_w: Some(2f64.powi(-6)),
+            episodes: Some(300),
+            ..defaults
+        },
+        Some("a2c") => TrainSettings {
+            algo: Algo::A2c,
+            envs: Some(4),
+            timesteps: Some(8000),
+            ..defaults
+        },
+        Some("ppo") => TrainSettings {
+            algo: Algo::Ppo,
+            n_steps: Some(256),
+            batch_size: Some(64),
+            timesteps: Some(6144),
+            ..defaults
+        },
+        Some(other) => anyhow::bail!("ALGO is reinforce, actor-critic, a2c or ppo, not {other}"),
+    };
+    let cfg = settings.config()?;
     let summary = pgrad::train(&cfg, &out, true, Session::default())?;
     println!("{}", pgrad::describe(&summary, &out));
 

@@ -7,8 +7,9 @@
 //!
 //! # As a library: your own environment
 //!
-//! Implement [`Environment`] for a type, [`register`] it, make a config with the flags of
-//! `pgrad train` ([`run_config`]) and [`train`]: the run folder is the one the command line
+//! Implement [`Environment`] for a type, [`register`] it, make a config from `pgrad train`'s
+//! settings ([`TrainSettings`], typed, with the command line's defaults) and [`train`]: the run
+//! folder is the one the command line
 //! writes (`config.json`, `episodes.csv`, `summary.json`, the checkpoints, the TensorBoard log),
 //! and [`resume`], [`train_batch`] (lanes) and [`evaluate`] work on it as on pgrad's own
 //! environments. `examples/custom_env.rs` is a complete program (`cargo run --release --example
@@ -44,7 +45,13 @@
 //!
 //! fn main() -> anyhow::Result<()> {
 //!     let walk = pgrad::register::<Walk>()?;
-//!     let cfg = pgrad::run_config(walk, &["--algo", "ppo", "--timesteps", "20000", "--seed", "1"])?;
+//!     let settings = pgrad::TrainSettings {
+//!         algo: pgrad::Algo::Ppo,
+//!         timesteps: Some(20_000),
+//!         seed: 1,
+//!         ..pgrad::TrainSettings::new(walk)
+//!     };
+//!     let cfg = settings.config()?;
 //!     let out = std::path::Path::new("runs/walk");
 //!     pgrad::train(&cfg, out, true, Session::default())?;
 //!     let ev = pgrad::evaluate(out, &EvalOptions::default())?;
@@ -62,8 +69,8 @@
 //! between versions.
 //!
 //! Layers import downward only: `env` and `param` know nothing of each other or of learning;
-//! `learn` sees both through the `Env`, `Policy` and `Value` traits; `train`, `evaluate` and
-//! the CLI are built on top.
+//! `learn` sees both through the `Env`, `Policy` and `Value` traits; `train` and `evaluate` are
+//! built on top, and the command line (the binary's `cli` module) on the library.
 
 #[doc(hidden)]
 pub mod backend;
@@ -71,8 +78,6 @@ pub mod backend;
 pub mod bench;
 #[doc(hidden)]
 pub mod choices;
-#[doc(hidden)]
-pub mod cli;
 #[doc(hidden)]
 pub mod compare;
 #[doc(hidden)]
@@ -113,11 +118,12 @@ pub mod table;
 pub mod train;
 
 pub use backend::Backend;
-pub use cli::run_config;
-pub use config::RunConfig;
+pub use config::{Algo, ParamKind, RunConfig, TrainSettings};
 pub use env::custom::{register, Environment, RegisterError, Transition};
 pub use env::{Action, ActionSpace, EnvKind};
 pub use evaluate::{evaluate, EvalOptions, Evaluation};
+pub use learn::Schedule;
+pub use param::Hidden;
 pub use run::record::Summary;
 pub use run::{Cadence, Outputs};
 pub use train::{describe, resume, train, train_batch, Session};

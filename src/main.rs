@@ -11,7 +11,9 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use anyhow::{Context, Result};
 use clap::Parser;
 use pgrad::bail_usage;
-use pgrad::cli::{
+mod cli;
+
+use cli::{
     BenchArgs, Cli, Command, EvaluateArgs, PlotArgs, RenderArgs, ReportArgs, SweepArgs, TableArgs, TrainArgs,
     VerifyArgs,
 };
@@ -388,12 +390,12 @@ fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
     if args.backend.is_empty() {
         bail_usage!("--backend needs at least one backend");
     }
-    let solo = if args.suite.contains(&pgrad::cli::Suite::Solo) {
+    let solo = if args.suite.contains(&cli::Suite::Solo) {
         pgrad::bench::bench(args.episodes, args.repeats, &args.backend, !args.json)?
     } else {
         Vec::new()
     };
-    let vectorised = if args.suite.contains(&pgrad::cli::Suite::Vectorised) {
+    let vectorised = if args.suite.contains(&cli::Suite::Vectorised) {
         pgrad::bench::bench_vectorised(args.episodes, args.repeats, args.seeds, &args.backend, !args.json)?
     } else {
         Vec::new()

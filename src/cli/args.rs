@@ -3,21 +3,21 @@
 // The doc comments here are `--help` text, where `<env>` is a placeholder, not HTML.
 #![allow(rustdoc::invalid_html_tags)]
 
-use crate::backend::Backend;
-use crate::choices::Choices;
-use crate::config::{
+use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
+use pgrad::backend::Backend;
+use pgrad::choices::Choices;
+use pgrad::config::{
     parse_step_size, Algo, Baseline, ParamKind, PolicyFeatures, Profile, Schedule, StudyChoice, ValueInput,
 };
-use crate::env::EnvKind;
-use crate::learn::{OptimizerKind, Truncation, UpdateMode};
-use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
-use crate::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, ShardArg, Vectorise};
-use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
+use pgrad::env::EnvKind;
+use pgrad::learn::{OptimizerKind, Truncation, UpdateMode};
+use pgrad::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
+use pgrad::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, ShardArg, Vectorise};
 use std::path::PathBuf;
 
 /// `--algo`'s long help: each algorithm's line of the registry.
 fn algorithms_help() -> String {
-    let lines: Vec<String> = crate::config::registry::DESCRIPTIONS
+    let lines: Vec<String> = pgrad::config::registry::DESCRIPTIONS
         .iter()
         .map(|d| format!("  {}: {}", d.name, d.summary))
         .collect();
@@ -112,7 +112,7 @@ pub struct BenchArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "solo,vectorised")]
     pub suite: Vec<Suite>,
     /// Seeds of the vectorised suite.
-    #[arg(long, default_value_t = 16, value_parser = RangedU64ValueParser::<usize>::new().range(2..=crate::sweep::MAX_VECTORISE as u64), allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 16, value_parser = RangedU64ValueParser::<usize>::new().range(2..=pgrad::sweep::MAX_VECTORISE as u64), allow_negative_numbers = true)]
     pub seeds: usize,
 }
 
@@ -471,8 +471,8 @@ pub struct PlotArgs {
     /// Run or sweep folders; runs that differ only by seed are drawn as one mean line.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    #[arg(long, value_parser = choice::<crate::plot::Kind>(), default_value = "curves")]
-    pub kind: crate::plot::Kind,
+    #[arg(long, value_parser = choice::<pgrad::plot::Kind>(), default_value = "curves")]
+    pub kind: pgrad::plot::Kind,
     /// Output file: .png or .svg.
     #[arg(long)]
     pub out: PathBuf,
@@ -480,19 +480,19 @@ pub struct PlotArgs {
     #[arg(long, default_value_t = 1, value_parser = at_least(1), allow_negative_numbers = true)]
     pub smooth: usize,
     /// Band across seeds: ±1 std, a 95% bootstrap confidence interval of the mean, or none.
-    #[arg(long, value_parser = choice::<crate::plot::Band>(), default_value = "std")]
-    pub band: crate::plot::Band,
+    #[arg(long, value_parser = choice::<pgrad::plot::Band>(), default_value = "std")]
+    pub band: pgrad::plot::Band,
     /// Figure title [default: from the runs].
     #[arg(long)]
     pub title: Option<String>,
     /// A horizontal reference line on the return axis, VALUE or VALUE=LABEL (e.g.
     /// "-11.6=v*(s0)"); repeatable. Curves only.
-    #[arg(long, value_parser = crate::plot::parse_hline, allow_hyphen_values = true)]
+    #[arg(long, value_parser = pgrad::plot::parse_hline, allow_hyphen_values = true)]
     pub hline: Vec<(f64, String)>,
     /// The x axis: episodes, or the runs' environment steps (over all their environments; runs
     /// compared on one budget). Curves and losses.
-    #[arg(long, value_parser = choice::<crate::plot::Axis>(), default_value = "episodes")]
-    pub x: crate::plot::Axis,
+    #[arg(long, value_parser = choice::<pgrad::plot::Axis>(), default_value = "episodes")]
+    pub x: pgrad::plot::Axis,
 }
 
 #[derive(clap::Args, Debug)]
@@ -536,11 +536,11 @@ fn finite(s: &str) -> Result<f64, String> {
 }
 
 /// `none`, `table`, or a CSV file `task,low,high`.
-fn parse_normalize(s: &str) -> Result<crate::report::Normalize, String> {
+fn parse_normalize(s: &str) -> Result<pgrad::report::Normalize, String> {
     Ok(match s {
-        "none" => crate::report::Normalize::None,
-        "table" => crate::report::Normalize::Table,
-        path => crate::report::Normalize::File(PathBuf::from(path)),
+        "none" => pgrad::report::Normalize::None,
+        "table" => pgrad::report::Normalize::Table,
+        path => pgrad::report::Normalize::File(PathBuf::from(path)),
     })
 }
 
@@ -548,12 +548,12 @@ fn parse_normalize(s: &str) -> Result<crate::report::Normalize, String> {
 pub struct ReportArgs {
     /// A method: a name and its run folders, sweep folders or subsets of a sweep's runs
     /// (NAME=DIR[,DIR…]); repeatable. Its runs on one task must differ only in their seed.
-    #[arg(long = "method", value_parser = crate::report::parse_method)]
+    #[arg(long = "method", value_parser = pgrad::report::parse_method)]
     pub methods: Vec<(String, Vec<PathBuf>)>,
     /// A run's score: its mean return over all training episodes, over the last 100, or an
     /// evaluation of its checkpoint.
-    #[arg(long, value_parser = choice::<crate::report::ScoreKind>(), default_value = "mean")]
-    pub score: crate::report::ScoreKind,
+    #[arg(long, value_parser = choice::<pgrad::report::ScoreKind>(), default_value = "mean")]
+    pub score: pgrad::report::ScoreKind,
     /// `--score eval`: evaluation episodes per run.
     #[arg(long, default_value_t = 100, value_parser = at_least(1), allow_negative_numbers = true)]
     pub eval_episodes: usize,
@@ -561,15 +561,15 @@ pub struct ReportArgs {
     #[arg(long)]
     pub stochastic: bool,
     /// `--score eval`: the final checkpoint or the best one.
-    #[arg(long, value_parser = choice::<crate::report::CheckpointKind>(), default_value = "final")]
-    pub checkpoint: crate::report::CheckpointKind,
+    #[arg(long, value_parser = choice::<pgrad::report::CheckpointKind>(), default_value = "final")]
+    pub checkpoint: pgrad::report::CheckpointKind,
     /// `--score eval`: the seed of the evaluation episodes.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub eval_seed: u64,
     /// Per-task normalisation: none, pgrad's table (a random policy's return to the solved
     /// threshold), or a CSV file with columns task,low,high.
     #[arg(long, value_parser = parse_normalize, default_value = "table")]
-    pub normalize: crate::report::Normalize,
+    pub normalize: pgrad::report::Normalize,
     /// Bootstrap replications of the aggregates and the probabilities of improvement.
     #[arg(long, default_value_t = 50_000, value_parser = at_least(100), allow_negative_numbers = true)]
     pub reps: usize,
@@ -589,8 +589,8 @@ pub struct ReportArgs {
     #[arg(long, default_value_t = 20, value_parser = at_least(1), allow_negative_numbers = true)]
     pub points: usize,
     /// What the sample-efficiency curves' x counts.
-    #[arg(long, value_parser = choice::<crate::report::Axis>(), default_value = "episodes")]
-    pub x: crate::report::Axis,
+    #[arg(long, value_parser = choice::<pgrad::report::Axis>(), default_value = "episodes")]
+    pub x: pgrad::report::Axis,
     /// The difference Welch's power analysis asks seeds for, in the score's units [default:
     /// each pair's observed difference].
     #[arg(long, value_parser = finite, allow_negative_numbers = true)]

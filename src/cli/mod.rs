@@ -5,4 +5,3 @@ mod args;
 mod to_config;
 
 pub use args::*;
-pub use to_config::run_config;

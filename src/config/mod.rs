@@ -7,6 +7,7 @@ pub mod registry;
 pub mod sections;
 mod settings;
 mod study;
+mod train_settings;
 mod validate;
 
 pub use crate::learn::{Rollout, Schedule};
@@ -16,6 +17,7 @@ pub use registry::{Algo, BudgetUnit, Data, Description, Form};
 pub use sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 pub use settings::{run_name, step_size, Setting, SETTINGS};
 pub use study::{Profile, ProfileDefaults, Study, StudyChoice};
+pub use train_settings::TrainSettings;
 pub use validate::{check_fourier_order, check_hidden, ConfigError};
 
 use crate::backend::Backend;

@@ -19,6 +19,9 @@ pub enum ConfigError {
         rule: String,
         value: String,
     },
+    /// Settings that do not go together, said in one line.
+    #[error("{0}")]
+    Rule(String),
     #[error("--{flag} does not apply to {algo}: it is a setting of {owners}")]
     NotApplicable {
         flag: &'static str,

@@ -3,7 +3,9 @@
 //! evaluated through the library; the `pgrad` command refuses its checkpoint in one line.
 
 use crate::common::*;
-use pgrad::{Action, ActionSpace, Environment, EvalOptions, Session, Transition};
+use pgrad::{
+    Action, ActionSpace, Algo, Environment, EvalOptions, Hidden, ParamKind, Session, TrainSettings, Transition,
+};
 
 /// Cells 0..=4 on a line, from cell 0 or 1 (by the seed) to cell 4; −1 a step.
 struct Line(usize);
@@ -90,11 +92,13 @@ impl Environment for Point {
 fn a_registered_environment_with_a_real_action_trains_a_gaussian_policy() {
     let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
     let point = pgrad::register::<Point>().expect("registers");
-    let cfg = pgrad::run_config(
-        point,
-        &words("--algo ppo --n-steps 512 --timesteps 16384 --learning-rate 1e-3"),
-    )
-    .expect("a config");
+    let cfg = config(&TrainSettings {
+        algo: Algo::Ppo,
+        n_steps: Some(512),
+        timesteps: Some(16384),
+        learning_rate: Some((1e-3, pgrad::Schedule::Constant)),
+        ..TrainSettings::new(point)
+    });
     let dir = tmp.path().join("point");
     let quiet = Session {
         quiet: true,
@@ -149,20 +153,41 @@ fn line() -> pgrad::EnvKind {
     pgrad::register::<Line>().expect("registers")
 }
 
-fn config(flags: &[&str]) -> pgrad::RunConfig {
-    pgrad::run_config(line(), flags).expect("a config")
+fn config(settings: &TrainSettings) -> pgrad::RunConfig {
+    settings.config().expect("a config")
 }
 
-/// Each learner's flags, a word at a time.
-const LEARNERS: [&str; 4] = [
-    "--param mlp --hidden 16 --alpha-theta 2^-7 --alpha-w 2^-6 --episodes 150",
-    "--algo actor-critic --param mlp --hidden 16 --alpha-theta 2^-7 --alpha-w 2^-6 --episodes 150",
-    "--algo a2c --envs 4 --timesteps 8000",
-    "--algo ppo --n-steps 256 --batch-size 64 --timesteps 6144",
-];
-
-fn words(flags: &str) -> Vec<&str> {
-    flags.split_whitespace().collect()
+/// Each learner's settings on the line.
+fn learners() -> [TrainSettings; 4] {
+    let line = TrainSettings::new(line());
+    let networks = TrainSettings {
+        param: Some(ParamKind::Mlp),
+        hidden: Some(Hidden::one(16)),
+        alpha_theta: Some(2f64.powi(-7)),
+        alpha_w: Some(2f64.powi(-6)),
+        episodes: Some(150),
+        ..line.clone()
+    };
+    [
+        networks.clone(),
+        TrainSettings {
+            algo: Algo::ActorCritic,
+            ..networks
+        },
+        TrainSettings {
+            algo: Algo::A2c,
+            envs: Some(4),
+            timesteps: Some(8000),
+            ..line.clone()
+        },
+        TrainSettings {
+            algo: Algo::Ppo,
+            n_steps: Some(256),
+            batch_size: Some(64),
+            timesteps: Some(6144),
+            ..line
+        },
+    ]
 }
 
 #[test]
@@ -172,11 +197,16 @@ fn registration_checks_names_and_spaces() {
     assert!(taken.to_string().contains("already taken"), "{taken}");
     let builtin = pgrad::register::<Cartpole>().expect_err("pgrad's own name");
     assert!(builtin.to_string().contains("already taken"), "{builtin}");
-    let e = pgrad::run_config(line(), &["--env", "cartpole"]).expect_err("--env");
-    assert!(e.to_string().contains("first argument"), "{e}");
-    let e = pgrad::run_config(line(), &["--no-such-flag"]).expect_err("a bad flag");
-    assert!(!e.to_string().contains('\n'), "one line: {e}");
-    let cfg = config(&[]);
+    let ppo_only = TrainSettings {
+        batch_size: Some(64),
+        ..TrainSettings::new(line())
+    };
+    let e = ppo_only.config().expect_err("a setting of ppo");
+    assert_eq!(
+        e.to_string(),
+        "--batch-size does not apply to reinforce: it is a setting of ppo"
+    );
+    let cfg = config(&TrainSettings::new(line()));
     assert_eq!((cfg.env.name(), cfg.max_steps), ("test-line", 40));
     let back = pgrad::RunConfig::from_json(&serde_json::to_string(&cfg).expect("json")).expect("reads back");
     assert_eq!(back, cfg);
@@ -187,8 +217,8 @@ fn registration_checks_names_and_spaces() {
 #[test]
 fn every_learner_trains_on_a_registered_environment_and_learns_it() {
     let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
-    for (i, flags) in LEARNERS.iter().enumerate() {
-        let cfg = config(&words(flags));
+    for (i, flags) in learners().iter().enumerate() {
+        let cfg = config(flags);
         let (a, b) = (tmp.path().join(format!("{i}a")), tmp.path().join(format!("{i}b")));
         let quiet = Session {
             quiet: true,
@@ -226,7 +256,8 @@ fn every_learner_trains_on_a_registered_environment_and_learns_it() {
 #[test]
 fn a_registered_environment_resumes_runs_as_lanes_and_is_refused_by_the_command() {
     let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
-    for flags in [words(LEARNERS[0]), words(LEARNERS[3])] {
+    let [reinforce, _, _, ppo] = learners();
+    for flags in [reinforce, ppo] {
         let cfg = config(&flags);
         let straight = tmp.path().join("straight");
         let paused = tmp.path().join("paused");
@@ -248,10 +279,7 @@ fn a_registered_environment_resumes_runs_as_lanes_and_is_refused_by_the_command(
             "{flags:?}"
         );
 
-        let seeds = [
-            config(&[&flags[..], &["--seed", "1"]].concat()),
-            config(&[&flags[..], &["--seed", "2"]].concat()),
-        ];
+        let seeds = [1, 2].map(|seed| config(&TrainSettings { seed, ..flags.clone() }));
         let lanes = [tmp.path().join("lane1"), tmp.path().join("lane2")];
         for r in pgrad::train_batch(&seeds, &lanes, pgrad::Outputs::default()) {
             r.expect("a lane trains");
