@@ -89,6 +89,8 @@ pub mod error;
 #[doc(hidden)]
 pub mod evaluate;
 #[doc(hidden)]
+pub mod kernels;
+#[doc(hidden)]
 pub mod learn;
 #[doc(hidden)]
 pub mod markdown;

@@ -30,8 +30,8 @@
 // burn-ndarray, pgrad's default backend, is deprecated in Burn 0.22 and still its CPU reference.
 #![allow(deprecated)]
 
-use super::gemm::{products, products_times};
 use super::{biased_tanh_once, tanh_into};
+use crate::kernels::gemm::{products, products_times};
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
 use burn::backend::autodiff::grads::Gradients;

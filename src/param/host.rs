@@ -8,8 +8,8 @@
 //! modules only when a file needs them.
 
 use super::mlp::dense;
-use super::width::Width;
 use super::{Activation, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearPolicy, Mlp, NoValue};
+use crate::kernels::width::Width;
 use burn::prelude::*;
 
 /// One dense layer: y = Wᵀx + b, W row-major [d_in, d_out] as in `burn::nn::Linear`.
@@ -176,7 +176,7 @@ fn turn_rows(a: &[f32], d_in: usize, a_t: &mut [[f32; TAIL_ROWS]]) {
                 for (row, r) in r.iter_mut().enumerate() {
                     *r = _mm256_loadu_ps(a[row * d_in + i0..][..8].as_ptr());
                 }
-                for (k, column) in super::width::turn_8x8(r).into_iter().enumerate() {
+                for (k, column) in crate::kernels::width::turn_8x8(r).into_iter().enumerate() {
                     _mm256_storeu_ps(a_t[i0 + k].as_mut_ptr(), column);
                 }
             }

@@ -8,7 +8,6 @@
 mod batched;
 mod dense;
 mod fourier;
-mod gemm;
 mod host;
 mod init;
 mod linear;
@@ -16,9 +15,12 @@ mod mlp;
 mod no_value;
 mod product;
 mod spec;
-mod tanh;
-mod width;
 
+pub use crate::kernels::finite::all_finite;
+pub use crate::kernels::tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
+#[cfg(target_arch = "x86_64")]
+pub(crate) use crate::kernels::width::turn_8x8;
+pub(crate) use crate::kernels::width::Width;
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
 pub use host::{
@@ -30,10 +32,6 @@ pub use mlp::{serialize_written, tanh_once, Activation, Head, Hidden, Mlp, MlpSp
 pub use no_value::NoValue;
 pub use product::ProductOrder;
 pub use spec::{AnyPolicy, AnyValue, Distribution, LogStd, ModelSpec, PolicySpec, ValueSpec, LN_SIGMA_OUTPUT};
-pub use tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
-#[cfg(target_arch = "x86_64")]
-pub(crate) use width::turn_8x8;
-pub(crate) use width::Width;
 
 use burn::module::{Module, Param};
 use burn::prelude::*;
@@ -182,40 +180,6 @@ impl std::ops::Deref for ReadFloats {
             ReadFloats::Copy(v) => v,
         }
     }
-}
-
-/// No NaN and no ±∞ among `x`: an exponent of all ones in none of them. The test is one of
-/// integer bits, OR-ed over the slice, so it runs in vector registers (an `all` over
-/// `f32::is_finite` stops at the first failure and goes one float at a time).
-pub fn all_finite(x: &[f32]) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { all_finite_avx2(x) };
-    }
-    all_finite_plain(x)
-}
-
-/// [`all_finite`] compiled for AVX2's 8-wide integer registers.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn all_finite_avx2(x: &[f32]) -> bool {
-    all_finite_plain(x)
-}
-
-#[inline(always)]
-fn all_finite_plain(x: &[f32]) -> bool {
-    const EXPONENT: u32 = 0x7f80_0000;
-    let not_finite = |v: &f32| ((v.to_bits() & EXPONENT) == EXPONENT) as u32;
-    let mut any = [0u32; 16];
-    let chunks = x.chunks_exact(16);
-    let tail = chunks.remainder().iter().fold(0, |any, v| any | not_finite(v));
-    for chunk in chunks {
-        for (a, v) in any.iter_mut().zip(chunk) {
-            *a |= not_finite(v);
-        }
-    }
-    any.iter().fold(tail, |a, &b| a | b) == 0
 }
 
 /// Every float of a parameter, copied to the host.

@@ -12,53 +12,14 @@
 //! Other CPUs and backends (matrixmultiply's plain-Rust kernels, burn-flex) compute the products
 //! otherwise, so there the tensor forward pass stays ([`ProductOrder::of`] gives `None`).
 
+use crate::kernels::mirror::{cpu_kernel, fused_add_scaled, fused_chain, Order, KC};
 use burn::prelude::Device;
-
-/// matrixmultiply's sgemm block length along the summed axis (its `S_KC`).
-pub(super) const KC: usize = 256;
 
 /// How one element of a product is accumulated, as this CPU's matmul kernel does it. Only
 /// [`ProductOrder::of`] makes one, after testing the CPU, so safe code cannot hold a fused order
 /// on a CPU without FMA (whose instructions the fused path runs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ProductOrder(Order);
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Order {
-    /// acc ← fma(a, b, acc): matrixmultiply's FMA/AVX2 kernel.
-    Fused,
-    /// acc ← a·b + acc: its AVX kernel.
-    Unfused,
-}
-
-/// The order of matrixmultiply's sgemm kernel on this CPU, where it is one mirrored here (the
-/// same feature tests as its own dispatch; its test switch `MMTEST_FEATURE`, which narrows its
-/// dispatch and is read when it is compiled, as here, leaves the products to it). Tested once per
-/// process.
-fn cpu_kernel() -> Option<Order> {
-    static KERNEL: std::sync::OnceLock<Option<Order>> = std::sync::OnceLock::new();
-    *KERNEL.get_or_init(|| {
-        if option_env!("MMTEST_FEATURE").is_some_and(|f| !f.is_empty()) {
-            return None;
-        }
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
-                return Some(Order::Fused);
-            }
-            if std::is_x86_feature_detected!("avx") {
-                return Some(Order::Unfused);
-            }
-        }
-        None
-    })
-}
-
-/// Whether matrixmultiply runs its FMA/AVX2 kernel on this CPU: each element one chain of
-/// fused multiply-adds per [`KC`] terms, which the dense layer's own tiles give bit for bit.
-pub(super) fn fused_kernel() -> bool {
-    cpu_kernel() == Some(Order::Fused)
-}
 
 impl ProductOrder {
     /// The order of the matmul on `device`, when it is burn-ndarray's on a CPU whose kernel is
@@ -159,57 +120,6 @@ impl ProductOrder {
             }
         }
     }
-}
-
-fn fused_add_scaled(acc: &mut [f32], x: &[f32], c: f32) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: called only for a fused `ProductOrder`, which only `ProductOrder::of` makes, and
-        // only after `is_x86_feature_detected!("fma")`: the CPU runs the FMA instructions.
-        unsafe { fused_add_scaled_fma(acc, x, c) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        for (a, &xi) in acc.iter_mut().zip(x) {
-            *a = xi.mul_add(c, *a);
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn fused_add_scaled_fma(acc: &mut [f32], x: &[f32], c: f32) {
-    for (a, &xi) in acc.iter_mut().zip(x) {
-        *a = xi.mul_add(c, *a);
-    }
-}
-
-fn fused_chain(a: &[f32], sa: usize, b: &[f32], sb: usize, start: usize, end: usize) -> f32 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: as in `fused_add_scaled`: only a fused `ProductOrder` gets here, and
-        // `ProductOrder::of` made it after detecting FMA.
-        unsafe { fused_chain_fma(a, sa, b, sb, start, end) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let mut acc = 0.0f32;
-        for i in start..end {
-            acc = a[i * sa].mul_add(b[i * sb], acc);
-        }
-        acc
-    }
-}
-
-/// With the `fma` target feature, `mul_add` is one instruction (without it, a libm call).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn fused_chain_fma(a: &[f32], sa: usize, b: &[f32], sb: usize, start: usize, end: usize) -> f32 {
-    let mut acc = 0.0f32;
-    for i in start..end {
-        acc = a[i * sa].mul_add(b[i * sb], acc);
-    }
-    acc
 }
 
 #[cfg(test)]

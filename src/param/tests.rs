@@ -860,35 +860,3 @@ fn untracked_dense_layers_give_the_bits_of_burns_operations() {
         }
     }
 }
-
-/// `all_finite` is `all(f32::is_finite)`, in vectors and without: true for every finite float (±0,
-/// subnormals, ±MAX), false when one NaN or ±∞ is anywhere in the slice, in a whole chunk or the
-/// tail.
-#[test]
-fn all_finite_is_all_is_finite() {
-    let finite = [
-        0.0f32,
-        -0.0,
-        1.0,
-        -2.5,
-        f32::MAX,
-        f32::MIN,
-        f32::MIN_POSITIVE,
-        1e-45,
-        -1e-45,
-    ];
-    let mut x: Vec<f32> = (0..37).map(|i| finite[i % finite.len()]).collect();
-    let checks: [fn(&[f32]) -> bool; 2] = [super::all_finite, super::all_finite_plain];
-    for check in checks {
-        assert!(check(&x));
-        assert!(check(&[]));
-        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -f32::NAN] {
-            for at in [0, 15, 16, 31, 32, 36] {
-                let keep = x[at];
-                x[at] = bad;
-                assert!(!check(&x), "{bad} at {at}");
-                x[at] = keep;
-            }
-        }
-    }
-}

@@ -16,7 +16,7 @@
 //! layout the learners give it, in every width the CPU has), where matrixmultiply itself would
 //! run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
 
-use super::product::{fused_kernel, KC};
+use super::mirror::{fused_kernel, KC};
 #[cfg(target_arch = "x86_64")]
 use super::width::turn_8x8;
 #[cfg(target_arch = "x86_64")]

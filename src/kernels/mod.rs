@@ -1,0 +1,19 @@
+//! The hand-written SIMD, in one place: every `#[target_feature]` body beside its portable twin,
+//! each tested bit for bit against it at every width the CPU has.
+//!
+//! - `width`: the CPU's register widths (AVX2 with FMA, AVX-512) and one register's operations;
+//! - `mirror`: matrixmultiply's sgemm as this CPU runs it (its block length, its kernel, the
+//!   kernel's chain of fused multiply-adds);
+//! - `gemm`: the dense layer's products with matrixmultiply's bits;
+//! - `tanh`: burn-ndarray's tanh bit for bit, with its slope;
+//! - `finite`: the divergence check.
+//!
+//! Not here yet: the host forward pass's, Adam's and the gradient norms' width-compiled bodies
+//! (`param/host.rs`, `learn/optim/adam.rs`, `learn/agent/squares.rs`), which compile a generic
+//! body of theirs for each width.
+
+pub(crate) mod finite;
+pub(crate) mod gemm;
+pub(crate) mod mirror;
+pub(crate) mod tanh;
+pub(crate) mod width;
