@@ -6,14 +6,15 @@
 //!   kernel's chain of fused multiply-adds);
 //! - `gemm`: the dense layer's products with matrixmultiply's bits;
 //! - `tanh`: burn-ndarray's tanh bit for bit, with its slope;
-//! - `finite`: the divergence check.
+//! - `finite`: the divergence check;
+//! - `squares`: Σ x² of each gradient chain for the clipping norm, eight chains in a register.
 //!
-//! Not here yet: the host forward pass's, Adam's and the gradient norms' width-compiled bodies
-//! (`param/host.rs`, `learn/optim/adam.rs`, `learn/agent/squares.rs`), which compile a generic
-//! body of theirs for each width.
+//! Not here yet: the host forward pass's and Adam's width-compiled bodies (`param/host.rs`,
+//! `learn/optim/adam.rs`), which compile a generic body of theirs for each width.
 
 pub(crate) mod finite;
 pub(crate) mod gemm;
 pub(crate) mod mirror;
+pub(crate) mod squares;
 pub(crate) mod tanh;
 pub(crate) mod width;

@@ -18,8 +18,6 @@ mod spec;
 
 pub use crate::kernels::finite::all_finite;
 pub use crate::kernels::tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
-#[cfg(target_arch = "x86_64")]
-pub(crate) use crate::kernels::width::turn_8x8;
 pub(crate) use crate::kernels::width::Width;
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};

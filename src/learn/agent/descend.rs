@@ -2,9 +2,9 @@
 //! optimiser step, every lane at its own step size; and the optimisers' state, to resume a run.
 
 use super::loss::Loss;
-use super::squares::sums_of_squares;
 use super::store::Params;
 use super::Agent;
+use crate::kernels::squares::sums_of_squares;
 use crate::learn::optim::{Grads, LaneAdam, LaneRates, OptimizerKind, OptimizerState, Rule, SgdFromGrads};
 use crate::param::{ReadFloats, LN_SIGMA_OUTPUT};
 use burn::module::Module;

@@ -13,7 +13,6 @@ mod forward;
 mod loss;
 mod seed;
 mod snapshot;
-mod squares;
 mod store;
 mod timing;
 

@@ -8,7 +8,7 @@
 //! length), the rest four at a time in scalar registers, the longest together.
 
 #[cfg(target_arch = "x86_64")]
-use crate::param::turn_8x8;
+use super::width::turn_8x8;
 
 /// Fewer chains of one length than this go four at a time in scalar registers. A group of eight
 /// takes the same instructions however many of its places are used; by their count (not
@@ -17,7 +17,7 @@ const VECTOR_GROUP_FROM: usize = 3;
 
 /// Σ x² in f64 of each chain, in its order from the start of a Rust f64 sum (−0), bit for bit
 /// `chain.iter().map(|x| x·x).sum()`.
-pub(super) fn sums_of_squares(chains: &[&[f32]]) -> Vec<f64> {
+pub(crate) fn sums_of_squares(chains: &[&[f32]]) -> Vec<f64> {
     sums_at(chains, vectors_available())
 }
 
