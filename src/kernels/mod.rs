@@ -7,13 +7,15 @@
 //! - `gemm`: the dense layer's products with matrixmultiply's bits;
 //! - `tanh`: burn-ndarray's tanh bit for bit, with its slope;
 //! - `finite`: the divergence check;
-//! - `squares`: Σ x² of each gradient chain for the clipping norm, eight chains in a register.
+//! - `squares`: Σ x² of each gradient chain for the clipping norm, eight chains in a register;
+//! - `lane_step`: Adam's and RMSprop's step of one lane's parameter.
 //!
-//! Not here yet: the host forward pass's and Adam's width-compiled bodies (`param/host.rs`,
-//! `learn/optim/adam.rs`), which compile a generic body of theirs for each width.
+//! Not here yet: the host forward pass's width-compiled bodies (`param/host.rs`), which compile
+//! a generic method of its network for each width.
 
 pub(crate) mod finite;
 pub(crate) mod gemm;
+pub(crate) mod lane_step;
 pub(crate) mod mirror;
 pub(crate) mod squares;
 pub(crate) mod tanh;

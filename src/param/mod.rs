@@ -18,7 +18,6 @@ mod spec;
 
 pub use crate::kernels::finite::all_finite;
 pub use crate::kernels::tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
-pub(crate) use crate::kernels::width::Width;
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
 pub use host::{

@@ -1,10 +1,11 @@
 //! The moment optimisers' steps against their formulas, on numbers, and the clipping of the
 //! global gradient norm.
 
-use super::adam::LaneStep;
 use super::{Grads, LaneAdam, LaneRates, Rule};
 use crate::backend::Backend;
-use crate::param::{host, FourierBasis, FourierValue, Width};
+use crate::kernels::lane_step::LaneStep;
+use crate::kernels::width::Width;
+use crate::param::{host, FourierBasis, FourierValue};
 use burn::prelude::*;
 
 const W0: [f32; 3] = [0.5, -1.0, 2.0];
