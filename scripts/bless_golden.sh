@@ -16,8 +16,13 @@ if [ "$native" = x86_64-avx2-fma-avx ]; then
 else
   PGRAD_BLESS=1 PGRAD_GOLDEN_CPU=Haswell cargo test --release --test cli golden
 fi
-PGRAD_BLESS=1 PGRAD_GOLDEN_CPU=SandyBridge cargo test --release --test cli golden
-PGRAD_BLESS=1 PGRAD_GOLDEN_CPU=Nehalem cargo test --release --test cli golden
+# A qemu that emulates less than a model would bless another kernel's folder: check first.
+for pair in SandyBridge:x86_64-avx Nehalem:x86_64; do
+  cpu=${pair%%:*} want=${pair#*:}
+  got=$(qemu-x86_64 -cpu "$cpu" target/release/pgrad kernel 2>/dev/null)
+  [ "$got" = "$want" ] || { echo "qemu-x86_64 -cpu $cpu runs the kernel ${got:-?}, not $want" >&2; exit 1; }
+  PGRAD_BLESS=1 PGRAD_GOLDEN_CPU=$cpu cargo test --release --test cli golden
+done
 # qemu prints a warning for each CPUID bit it does not emulate; the check is the tests' result.
 PGRAD_GOLDEN_CPU=EPYC-Milan cargo test --release --test cli golden 2>&1 | grep -v '^qemu-x86_64: warning' | tail -3
 git status --short tests/golden
