@@ -8,15 +8,17 @@
 //! - `tanh`: burn-ndarray's tanh bit for bit, with its slope;
 //! - `finite`: the divergence check;
 //! - `squares`: Σ x² of each gradient chain for the clipping norm, eight chains in a register;
-//! - `lane_step`: Adam's and RMSprop's step of one lane's parameter.
+//! - `lane_step`: Adam's and RMSprop's step of one lane's parameter;
+//! - `tail`: the host pass's narrow tail, its rows turned and summed in AVX registers.
 //!
-//! Not here yet: the host forward pass's width-compiled bodies (`param/host.rs`), which compile
-//! a generic method of its network for each width.
+//! Not here yet: the host forward pass's two width-compiled methods (`param/host.rs`), which
+//! compile a generic method of its network for each width.
 
 pub(crate) mod finite;
 pub(crate) mod gemm;
 pub(crate) mod lane_step;
 pub(crate) mod mirror;
 pub(crate) mod squares;
+pub(crate) mod tail;
 pub(crate) mod tanh;
 pub(crate) mod width;
