@@ -92,24 +92,24 @@ fn run() -> anyhow::Result<()> {
         .map_or_else(|| PathBuf::from("runs/corridor__reinforce"), PathBuf::from);
     let corridor = pgrad::register::<Corridor>()?;
     let defaults = TrainSettings::new(corridor);
+    // The episodic learners' networks of 16 units.
+    let networks = TrainSettings {
+        param: Some(ParamKind::Mlp),
+        hidden: Some(Hidden::one(16)),
+        alpha_w: Some(2f64.powi(-6)),
+        episodes: Some(300),
+        ..defaults.clone()
+    };
     let settings = match args.get(1).map(String::as_str) {
-        // REINFORCE with baseline, networks of 16 units.
+        // REINFORCE with baseline.
         None | Some("reinforce") => TrainSettings {
-            param: Some(ParamKind::Mlp),
-            hidden: Some(Hidden::one(16)),
             alpha_theta: Some(2f64.powi(-8)),
-            alpha_w: Some(2f64.powi(-6)),
-            episodes: Some(300),
-            ..defaults
+            ..networks
         },
         Some("actor-critic") => TrainSettings {
             algo: Algo::ActorCritic,
-            param: Some(ParamKind::Mlp),
-            hidden: Some(Hidden::one(16)),
             alpha_theta: Some(2f64.powi(-7)),
-            alpha_w: Some(2f64.powi(-6)),
-            episodes: Some(300),
-            ..defaults
+            ..networks
         },
         Some("a2c") => TrainSettings {
             algo: Algo::A2c,

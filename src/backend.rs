@@ -63,7 +63,7 @@ pub fn in_pool<T: Send>(f: impl FnOnce() -> T + Send) -> T {
 /// kernel by `fma` and `avx2` and its AVX kernel by `avx`; gemm (flex) its FMA kernel by `fma`.
 /// Neither looks at AVX-512 here: matrixmultiply's AVX-512 kernel needs its `avx512` feature and
 /// gemm's needs `x86-v4` (Burn's `x86-v4`), and pgrad enables neither. pgrad's own kernels give
-/// the same bits at every register width (`param::width`), and burn-ndarray's SIMD element-wise
+/// the same bits at every register width (`kernels::width`), and burn-ndarray's SIMD element-wise
 /// operations (macerator) round each element alone. So a CPU with AVX-512 runs the same
 /// arithmetic as one with AVX2 and FMA alone, and shares its key.
 ///

@@ -30,16 +30,13 @@ use serde::{Deserialize, Serialize};
 ///
 /// L(θ, w) = Σ_t [−γ^t δ_t ln π(A_t|S_t, θ) + ½ (G_t − v̂(S_t, w))²],
 ///
-/// so −∇_θ L = Σ_t γ^t δ_t ∇ln π and −∇_w L = Σ_t δ_t ∇v̂, each taken at its own step size.
-/// Without one (`value` None), L = −Σ_t γ^t G_t ln π(A_t|S_t, θ). `discount` holds γ^t (or 1s
-/// with `--no-gamma-t`).
+/// so −∇_θ L = Σ_t γ^t δ_t ∇ln π and −∇_w L = Σ_t δ_t ∇v̂, each taken at its own step size:
+/// one-step actor-critic's loss with G_t as the target and γ^t as I. Without one (`value`
+/// None), L = −Σ_t γ^t G_t ln π(A_t|S_t, θ). `discount` holds γ^t (or 1s with `--no-gamma-t`).
 pub fn loss(log_prob: Tensor<1>, value: Option<Tensor<1>>, g: Tensor<1>, discount: Tensor<1>) -> Tensor<1> {
     match value {
         None => -(discount * g * log_prob).sum(),
-        Some(v) => {
-            let delta = g - v;
-            -(discount * delta.clone().detach() * log_prob).sum() + (delta.square() * 0.5).sum()
-        }
+        Some(v) => super::actor_critic::loss(log_prob, v, g, discount),
     }
 }
 
