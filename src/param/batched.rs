@@ -67,7 +67,9 @@ impl BatchedMlp {
     pub(super) fn forward_by(&self, x: Tensor<3>, fused: bool) -> Tensor<3> {
         let node = |l: &BatchedLinear, x: &Tensor<3>, tanh: bool| {
             fused
-                .then(|| super::dense::forward(x, &l.w.val(), &l.b.val(), tanh, super::mlp::rows_by_product))
+                .then(|| {
+                    super::ndarray_glue::dense::forward(x, &l.w.val(), &l.b.val(), tanh, super::mlp::rows_by_product)
+                })
                 .flatten()
         };
         let stack = |layers: &[BatchedLinear], x: &Tensor<3>| {
@@ -75,7 +77,7 @@ impl BatchedMlp {
                 return None;
             }
             let values: Vec<_> = layers.iter().map(|l| (l.w.val(), l.b.val())).collect();
-            super::dense::forward_stack(x, &super::mlp::stacked(&values), super::mlp::rows_by_product)
+            super::ndarray_glue::dense::forward_stack(x, &super::mlp::stacked(&values), super::mlp::rows_by_product)
         };
         super::mlp::forward_layers(&self.layers, self.activation, x, stack, node, |l, x| l.forward(x))
     }

@@ -6,6 +6,7 @@
 //! same layer list and call the same [`Activation`], so a new option is written here once.
 
 use super::init::{orthogonal, torch_uniform};
+use super::ndarray_glue::is_ndarray;
 use super::{
     host_param, host_tanh_into, tanh_and_slope, tanh_into, xavier_uniform, HostMlp, HostPolicy, Init, Policy, Value,
 };
@@ -116,12 +117,6 @@ fn host_tanh_and_slope<const D: usize>(x: &Tensor<D>, with_slope: bool) -> (Vec<
         None
     };
     (y, slope, x.dims())
-}
-
-/// Whether `device` (autodiff or not) is burn-ndarray's.
-#[allow(deprecated)] // Device::ndarray: deprecated in Burn 0.22, still the default backend.
-fn is_ndarray(device: &Device) -> bool {
-    device.clone().without_autodiff() == Device::ndarray()
 }
 
 /// The widths of a network's hidden layers, in order. One layer is written as a bare number, so
@@ -435,7 +430,9 @@ impl Mlp {
     /// (`param/dense.rs`) if `fused`, else the tensor operations that node stands for.
     pub(super) fn forward_by(&self, x: Tensor<2>, fused: bool) -> Tensor<2> {
         let node = |layer: &Linear, x: &Tensor<2>, tanh: bool| match &layer.bias {
-            Some(b) if fused => super::dense::forward(x, &layer.weight.val(), &b.val(), tanh, rows_by_product),
+            Some(b) if fused => {
+                super::ndarray_glue::dense::forward(x, &layer.weight.val(), &b.val(), tanh, rows_by_product)
+            }
             _ => None,
         };
         let stack = |layers: &[Linear], x: &Tensor<2>| {
@@ -446,7 +443,7 @@ impl Mlp {
                 .iter()
                 .map(|l| Some((l.weight.val(), l.bias.as_ref()?.val())))
                 .collect::<Option<Vec<_>>>()?;
-            super::dense::forward_stack(x, &stacked(&values), rows_by_product)
+            super::ndarray_glue::dense::forward_stack(x, &stacked(&values), rows_by_product)
         };
         forward_layers(&self.layers, self.activation, x, stack, node, dense_forward)
     }

@@ -24,9 +24,8 @@ pub struct ProductOrder(Order);
 impl ProductOrder {
     /// The order of the matmul on `device`, when it is burn-ndarray's on a CPU whose kernel is
     /// mirrored here (the same feature tests as matrixmultiply's own dispatch).
-    #[allow(deprecated)] // Device::ndarray: deprecated in Burn 0.22, still the default backend.
     pub fn of(device: &Device) -> Option<ProductOrder> {
-        if device.clone().without_autodiff() != Device::ndarray() {
+        if !super::ndarray_glue::is_ndarray(device) {
             return None;
         }
         cpu_kernel().map(ProductOrder)

@@ -689,7 +689,7 @@ fn layers_of_16() -> Vec<MlpSpec> {
     ];
     specs.extend([1, 3, 4].map(|n| spec(vec![16; n], Activation::Tanh)));
     assert_eq!(
-        super::dense::STACKED,
+        super::ndarray_glue::dense::STACKED,
         4,
         "the deepest network is one layer beyond a stack"
     );
@@ -751,8 +751,14 @@ fn fused_dense_layers_give_the_bits_of_the_unfused_ones() {
                 fused_somewhere |= backend == Backend::Ndarray && {
                     let l = &mlp.layers[0];
                     let b = l.bias.as_ref().expect("a bias").val();
-                    crate::param::dense::forward(&Tensor::zeros([2, 5], &device), &l.weight.val(), &b, true, |_| false)
-                        .is_some()
+                    crate::param::ndarray_glue::dense::forward(
+                        &Tensor::zeros([2, 5], &device),
+                        &l.weight.val(),
+                        &b,
+                        true,
+                        |_| false,
+                    )
+                    .is_some()
                 };
             }
         }
@@ -777,7 +783,7 @@ fn fused_dense_lanes_give_the_bits_of_the_unfused_ones() {
             let l = &batch.layers[0];
             let zeros = Tensor::<3>::zeros([3, 2, 5], &device);
             assert!(
-                super::dense::forward(&zeros, &l.w.val(), &l.b.val(), true, |_| false).is_some(),
+                super::ndarray_glue::dense::forward(&zeros, &l.w.val(), &l.b.val(), true, |_| false).is_some(),
                 "the fused node is the path tested"
             );
             for rows in [1, 40, 64, 300] {
@@ -839,7 +845,10 @@ fn untracked_dense_layers_give_the_bits_of_burns_operations() {
             let l = &mlp.layers[0];
             let b = l.bias.as_ref().expect("a bias").val();
             assert!(
-                super::dense::forward(&Tensor::zeros([2, 5], &plain), &l.weight.val(), &b, true, |_| false).is_some(),
+                super::ndarray_glue::dense::forward(&Tensor::zeros([2, 5], &plain), &l.weight.val(), &b, true, |_| {
+                    false
+                })
+                .is_some(),
                 "the untracked path is the one tested"
             );
             for rows in [1, 40, 257, 300] {

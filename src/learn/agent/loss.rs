@@ -3,11 +3,11 @@
 
 use super::super::direction::{LaneVectors, ParamVectors};
 use super::forward::PolicyOutputs;
-use super::seed::seeded;
 use super::store::{Out, Which};
 use super::Agent;
 use crate::env::Action;
 use crate::learn::{neg_gaussian_weights, neg_logit_weights};
+use crate::param::seeded;
 use crate::param::{rows_tensor, runs_tensor, Distribution};
 use burn::prelude::*;
 use std::time::Instant;

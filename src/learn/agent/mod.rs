@@ -11,7 +11,6 @@ mod cache;
 mod descend;
 mod forward;
 mod loss;
-mod seed;
 mod snapshot;
 mod store;
 mod timing;

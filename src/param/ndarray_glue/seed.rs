@@ -42,7 +42,7 @@ impl<const N: usize> Backward<NdArray, N> for Seed {
 
 /// A [1] tensor (its value 0, never read) whose backward gives each tensor of `outputs` its
 /// weights (row-major in its shape); `None` where a tensor is not burn-ndarray's with autodiff.
-pub(super) fn seeded<const D: usize, const N: usize>(outputs: [(&Tensor<D>, &[f32]); N]) -> Option<Tensor<1>> {
+pub(crate) fn seeded<const D: usize, const N: usize>(outputs: [(&Tensor<D>, &[f32]); N]) -> Option<Tensor<1>> {
     let mut parents = Vec::with_capacity(N);
     let mut state = Vec::with_capacity(N);
     for (z, c) in outputs {

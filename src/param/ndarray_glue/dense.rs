@@ -4,7 +4,7 @@
 //! slope into the products of ∂x as they are stored (`products_times`), saving a pass over ∂y.
 //!
 //! A tanh layer of an update is otherwise eight tracked operations (the product, the bias by
-//! `ones_product_bias` or Burn's `linear`, and [`tanh_once`](super::tanh_once)'s four), each with its own node,
+//! `ones_product_bias` or Burn's `linear`, and [`tanh_once`](crate::param::tanh_once)'s four), each with its own node,
 //! output array and backward step. Their backward also copies the layer's input, transposed,
 //! into a fresh array before the weight gradient's product (burn-ndarray's matmul reshapes every
 //! operand to a standard layout). Here the same arithmetic is done in one
@@ -30,8 +30,8 @@
 // burn-ndarray, pgrad's default backend, is deprecated in Burn 0.22 and still its CPU reference.
 #![allow(deprecated)]
 
-use super::{biased_tanh_once, tanh_into};
 use crate::kernels::gemm::{products, products_times};
+use crate::param::{biased_tanh_once, tanh_into};
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
 use burn::backend::autodiff::grads::Gradients;
