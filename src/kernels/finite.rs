@@ -1,22 +1,15 @@
 //! Whether every float of a slice is finite, by integer bits in vector registers.
 
+use super::width::Width;
+
 /// No NaN and no ±∞ among `x`: an exponent of all ones in none of them. The test is one of
 /// integer bits, OR-ed over the slice, so it runs in vector registers (an `all` over
 /// `f32::is_finite` stops at the first failure and goes one float at a time).
 pub fn all_finite(x: &[f32]) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { all_finite_avx2(x) };
+    match Width::widest() {
+        Some(width) => width.compiled(|| all_finite_plain(x)),
+        None => all_finite_plain(x),
     }
-    all_finite_plain(x)
-}
-
-/// [`all_finite`] compiled for AVX2's 8-wide integer registers.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn all_finite_avx2(x: &[f32]) -> bool {
-    all_finite_plain(x)
 }
 
 #[inline(always)]

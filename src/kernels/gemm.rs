@@ -15,12 +15,21 @@
 //! products are the same f32s bit for bit (tested against `general_mat_mul` on every shape and
 //! layout the learners give it, in every width the CPU has), where matrixmultiply itself would
 //! run its FMA kernel: elsewhere [`products`] calls `general_mat_mul`.
+//!
+//! Safety of the `unsafe fn`s here, all private: they walk raw pointers by strides, and every
+//! one asks the same of its caller, said once here. The CPU has the registers the code is
+//! compiled for (a [`Width`] was tested, or `S` is its register); `a` and `b` (with their
+//! strides) address the m × k and k × n elements of live arrays; `c` (row stride ldc) addresses
+//! m × n writable floats that nothing else touches meanwhile, and `scale`, where not null, m × n
+//! readable ones in C's layout. Each function's own line adds what it asks beyond that.
 
 use super::mirror::{fused_kernel, KC};
 #[cfg(target_arch = "x86_64")]
 use super::width::turn_8x8;
 #[cfg(target_arch = "x86_64")]
 use super::width::Lanes;
+#[cfg(target_arch = "x86_64")]
+use super::width::Registers;
 use super::width::Width;
 use ndarray::linalg::general_mat_mul;
 #[cfg(test)]
@@ -119,12 +128,12 @@ fn products_at(
     c
 }
 
-/// [`tiles`] in `width`'s registers, which the CPU must have.
+/// [`tiles`] in `width`'s registers. Safety: the operands as the module's (the width is the CPU's).
 #[cfg(target_arch = "x86_64")]
 unsafe fn tiles_at(width: Width, operands: Operands<'_>, scratch: &mut Scratch) {
-    match width {
-        Width::Avx2 => tiles_avx2(operands, scratch),
-        Width::Avx512 => tiles_avx512(operands, scratch),
+    match width.registers() {
+        Registers::Avx2 => tiles_avx2(operands, scratch),
+        Registers::Avx512 => tiles_avx512(operands, scratch),
     }
 }
 
@@ -136,12 +145,14 @@ struct Operands<'a> {
     scale: *const f32,
 }
 
+/// [`tiles`] in AVX2's registers. Safety: the module's, with AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tiles_avx2(o: Operands<'_>, scratch: &mut Scratch) {
     tiles::<__m256>(o.a, o.b, o.c, o.scale, scratch)
 }
 
+/// [`tiles`] in AVX-512's registers. Safety: the module's, with x86-64-v4's AVX-512.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
 unsafe fn tiles_avx512(o: Operands<'_>, scratch: &mut Scratch) {
@@ -152,7 +163,7 @@ unsafe fn tiles_avx512(o: Operands<'_>, scratch: &mut Scratch) {
 /// strides, B's rows in place where their elements are contiguous, else from a contiguous copy.
 /// A product of fewer than 8 columns is computed as Cᵀ = Bᵀ·Aᵀ, whose rows are A's columns (in
 /// place where they are contiguous, else from A transposed): the same products of the same
-/// pairs, summed in the same order.
+/// pairs, summed in the same order. Safety: the module's, inlined into code compiled for `S`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn tiles<S: Lanes>(
@@ -238,13 +249,14 @@ impl Matrix {
         }
     }
 
-    /// Element (i, j).
+    /// Element (i, j). Safety: (i, j) is within the matrix.
     unsafe fn at(self, i: usize, j: usize) -> *const f32 {
         self.ptr.offset(i as isize * self.rs + j as isize * self.cs)
     }
 }
 
 /// Columns j0..j0 + w (w ≤ width) of B's k rows into `out`, `width` floats a row, zeros after w.
+/// Safety: B has k rows and at least j0 + w columns.
 unsafe fn pad(b: Matrix, k: usize, j0: usize, w: usize, width: usize, out: &mut Vec<f32>) {
     out.clear();
     out.reserve(k * width);
@@ -257,7 +269,8 @@ unsafe fn pad(b: Matrix, k: usize, j0: usize, w: usize, width: usize, out: &mut 
     out.set_len(k * width);
 }
 
-/// B's k × n elements into `out`, rows contiguous: read along B's smaller stride.
+/// B's k × n elements into `out`, rows contiguous: read along B's smaller stride. Safety: B
+/// has k × n elements.
 unsafe fn contiguous(b: Matrix, k: usize, n: usize, out: &mut Vec<f32>) {
     out.clear();
     out.reserve(k * n);
@@ -281,7 +294,7 @@ unsafe fn contiguous(b: Matrix, k: usize, n: usize, out: &mut Vec<f32>) {
 /// A [m × k, rows contiguous] transposed into `out`, k rows of m floats each, by 8 × 8 blocks of
 /// AVX shuffles (the edges element by element); its row stride, returned, is m + 16, so that a
 /// block's eight stores do not fall in the same few L1 sets (at a stride of 1 KB they did: half
-/// the speed).
+/// the speed). Safety: A has m × k elements, its rows contiguous; the CPU has AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn transpose(a: Matrix, m: usize, k: usize, out: &mut Vec<f32>) -> isize {
@@ -329,7 +342,7 @@ use std::arch::x86_64::{__m256, __m512, _mm256_loadu_ps, _mm256_setzero_ps, _mm2
 /// C [m × n, row stride ldc] = A·B, in blocks of [`KC`] along k as sgemm: the first stored, the
 /// others added; times S (rows of stride ldc) as the last run stores it, where `scale` is not
 /// null. B's rows are read in place where contiguous (else from a copy), its last columns short
-/// of a register from a padded copy.
+/// of a register from a padded copy. Safety: the module's, inlined into code compiled for `S`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn gemm<S: Lanes>(
@@ -432,6 +445,7 @@ struct Panel<S: Lanes> {
 
 /// The panel's rows in tiles of `R` rows (8 for one vector, 6 for two, 2 for four: enough
 /// independent chains to keep both FMA units busy), and the remainder in one smaller tile.
+/// Safety: the module's for the panel's m rows, inlined into code compiled for `S`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn rows<S: Lanes, const V: usize, const MASKED: bool>(m: usize, p: &Panel<S>) {
@@ -463,7 +477,8 @@ unsafe fn rows<S: Lanes, const V: usize, const MASKED: bool>(m: usize, p: &Panel
 }
 
 /// R rows × V vectors of C: each element's chain of fused multiply-adds in k order over the
-/// panel's terms, from +0 or going on from C, stored or added to C ([`Start`]).
+/// panel's terms, from +0 or going on from C, stored or added to C ([`Start`]). Safety: the
+/// module's for the tile's R rows at `a` and `c`, inlined into code compiled for `S`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn tile<S: Lanes, const R: usize, const V: usize, const MASKED: bool>(p: &Panel<S>, a: *const f32, c: *mut f32) {

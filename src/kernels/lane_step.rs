@@ -43,25 +43,9 @@ impl LaneStep {
         scale: Option<f32>,
     ) {
         match width {
-            // SAFETY: the widths' features are the CPU's (`Width`).
-            #[cfg(target_arch = "x86_64")]
-            Some(Width::Avx512) => unsafe { self.apply_avx512(theta, m, v, g, scale) },
-            #[cfg(target_arch = "x86_64")]
-            Some(Width::Avx2) => unsafe { self.apply_avx2(theta, m, v, g, scale) },
-            _ => self.apply_plain(theta, m, v, g, scale),
+            Some(width) => width.compiled(|| self.apply_plain(theta, m, v, g, scale)),
+            None => self.apply_plain(theta, m, v, g, scale),
         }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn apply_avx2(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
-        self.apply_plain(theta, m, v, g, scale)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2")]
-    unsafe fn apply_avx512(self, theta: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], scale: Option<f32>) {
-        self.apply_plain(theta, m, v, g, scale)
     }
 
     #[inline(always)]

@@ -61,7 +61,7 @@ pub(crate) fn fused_add_scaled(acc: &mut [f32], x: &[f32], c: f32) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "fma")]
-unsafe fn fused_add_scaled_fma(acc: &mut [f32], x: &[f32], c: f32) {
+fn fused_add_scaled_fma(acc: &mut [f32], x: &[f32], c: f32) {
     for (a, &xi) in acc.iter_mut().zip(x) {
         *a = xi.mul_add(c, *a);
     }
@@ -86,7 +86,7 @@ pub(crate) fn fused_chain(a: &[f32], sa: usize, b: &[f32], sb: usize, start: usi
 /// With the `fma` target feature, `mul_add` is one instruction (without it, a libm call).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "fma")]
-unsafe fn fused_chain_fma(a: &[f32], sa: usize, b: &[f32], sb: usize, start: usize, end: usize) -> f32 {
+fn fused_chain_fma(a: &[f32], sa: usize, b: &[f32], sb: usize, start: usize, end: usize) -> f32 {
     let mut acc = 0.0f32;
     for i in start..end {
         acc = a[i * sa].mul_add(b[i * sb], acc);

@@ -113,8 +113,7 @@ fn eight_at_once(chains: &[&[f32]; 8], acc: &mut [f64; 8]) {
     assert!(chains.iter().all(|c| c.len() == n), "a group's chains have one length");
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: groups of eight are made only where the CPU has AVX (`vectors_available`), and
-        // every chain holds `n` terms (asserted just above).
+        // SAFETY: groups of eight are made only where the CPU has AVX (`vectors_available`).
         unsafe { eight_avx(chains, n, acc) };
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -131,25 +130,31 @@ fn eight_at_once(chains: &[&[f32]; 8], acc: &mut [f64; 8]) {
 /// last n mod 8 terms go one at a time.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn eight_avx(chains: &[&[f32]; 8], n: usize, acc: &mut [f64; 8]) {
+fn eight_avx(chains: &[&[f32]; 8], n: usize, acc: &mut [f64; 8]) {
     use std::arch::x86_64::*;
-    let mut low = _mm256_loadu_pd(acc.as_ptr());
-    let mut high = _mm256_loadu_pd(acc.as_ptr().add(4));
+    assert!(chains.iter().all(|c| c.len() >= n));
+    // SAFETY: `acc` holds 8 f64s, these loads 4 of them each.
+    let (mut low, mut high) = unsafe { (_mm256_loadu_pd(acc.as_ptr()), _mm256_loadu_pd(acc.as_ptr().add(4))) };
     let whole = n / 8 * 8;
     for at in (0..whole).step_by(8) {
         let mut rows = [_mm256_setzero_ps(); 8];
         for (r, c) in rows.iter_mut().zip(chains) {
-            *r = _mm256_loadu_ps(c.as_ptr().add(at));
+            // SAFETY: at + 8 ≤ n ≤ the chain's length (asserted above).
+            *r = unsafe { _mm256_loadu_ps(c.as_ptr().add(at)) };
         }
-        for term in turn_8x8(rows) {
+        // SAFETY: this function's code is compiled for AVX, which `turn_8x8` needs.
+        for term in unsafe { turn_8x8(rows) } {
             let x_low = _mm256_cvtps_pd(_mm256_castps256_ps128(term));
             let x_high = _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(term));
             low = _mm256_add_pd(low, _mm256_mul_pd(x_low, x_low));
             high = _mm256_add_pd(high, _mm256_mul_pd(x_high, x_high));
         }
     }
-    _mm256_storeu_pd(acc.as_mut_ptr(), low);
-    _mm256_storeu_pd(acc.as_mut_ptr().add(4), high);
+    // SAFETY: as the loads.
+    unsafe {
+        _mm256_storeu_pd(acc.as_mut_ptr(), low);
+        _mm256_storeu_pd(acc.as_mut_ptr().add(4), high);
+    }
     for (a, c) in acc.iter_mut().zip(chains) {
         for &x in &c[whole..] {
             *a += (x as f64) * (x as f64);

@@ -91,20 +91,19 @@ pub(crate) fn sum_group_plain(
 /// a rounded sum per place (no fused multiply-add), a blend keeping the old sum where a is 0.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn sum_group_avx<const W: usize>(
-    a_t: &[[f32; 8]],
-    w_tail: &[[f32; 8]],
-    sums: &mut [[f32; 8]; 8],
-    skip_zeros: bool,
-) {
+fn sum_group_avx<const W: usize>(a_t: &[[f32; 8]], w_tail: &[[f32; 8]], sums: &mut [[f32; 8]; 8], skip_zeros: bool) {
     use std::arch::x86_64::*;
+    let load = |p: &[f32; 8]| {
+        // SAFETY: the pointer is to one whole [f32; 8], 8 floats.
+        unsafe { _mm256_loadu_ps(p.as_ptr()) }
+    };
     let mut acc = [_mm256_setzero_ps(); W];
     for (acc, s) in acc.iter_mut().zip(sums.iter()) {
-        *acc = _mm256_loadu_ps(s.as_ptr());
+        *acc = load(s);
     }
     let zero = _mm256_setzero_ps();
     for (a_i, w_i) in a_t.iter().zip(w_tail) {
-        let a = _mm256_loadu_ps(a_i.as_ptr());
+        let a = load(a_i);
         let zeros = if skip_zeros {
             _mm256_cmp_ps::<_CMP_EQ_OQ>(a, zero)
         } else {
@@ -116,6 +115,7 @@ unsafe fn sum_group_avx<const W: usize>(
         }
     }
     for (acc, s) in acc.iter().zip(sums.iter_mut()) {
-        _mm256_storeu_ps(s.as_mut_ptr(), *acc);
+        // SAFETY: as the loads'.
+        unsafe { _mm256_storeu_ps(s.as_mut_ptr(), *acc) };
     }
 }

@@ -60,25 +60,9 @@ fn biased_at(width: Option<Width>, z: &mut [f32], bias: &[f32], slope: &mut [May
         return;
     }
     match width {
-        // SAFETY: the widths' features are the CPU's (`Width`).
-        #[cfg(target_arch = "x86_64")]
-        Some(Width::Avx2) => unsafe { biased_avx2(z, bias, slope) },
-        #[cfg(target_arch = "x86_64")]
-        Some(Width::Avx512) => unsafe { biased_avx512(z, bias, slope) },
-        _ => biased_plain::<false>(z, bias, slope),
+        Some(width) => width.compiled(|| biased_plain::<true>(z, bias, slope)),
+        None => biased_plain::<false>(z, bias, slope),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn biased_avx2(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
-    biased_plain::<true>(z, bias, slope)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
-unsafe fn biased_avx512(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
-    biased_plain::<true>(z, bias, slope)
 }
 
 #[inline(always)]
@@ -177,25 +161,9 @@ fn into<const HOST: bool>(x: &[f32], y: &mut [f32]) {
 fn into_at<const HOST: bool>(width: Option<Width>, x: &[f32], y: &mut [f32]) {
     debug_assert_eq!(x.len(), y.len());
     match width {
-        // SAFETY: the widths' features are the CPU's (`Width`).
-        #[cfg(target_arch = "x86_64")]
-        Some(Width::Avx2) => unsafe { into_avx2::<HOST>(x, y) },
-        #[cfg(target_arch = "x86_64")]
-        Some(Width::Avx512) => unsafe { into_avx512::<HOST>(x, y) },
-        _ => into_plain::<false, HOST>(x, y),
+        Some(width) => width.compiled(|| into_plain::<true, HOST>(x, y)),
+        None => into_plain::<false, HOST>(x, y),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn into_avx2<const HOST: bool>(x: &[f32], y: &mut [f32]) {
-    into_plain::<true, HOST>(x, y)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
-unsafe fn into_avx512<const HOST: bool>(x: &[f32], y: &mut [f32]) {
-    into_plain::<true, HOST>(x, y)
 }
 
 #[inline(always)]

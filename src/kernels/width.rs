@@ -6,9 +6,15 @@
 //! decides how many elements share an instruction, never a bit of a result. The tests compare
 //! every width the CPU has.
 
-/// A register width of the CPU's.
+/// A register width this CPU has. Only [`Width::available`] makes one, after testing the CPU, so
+/// safe code cannot hold a width its CPU lacks: holding one is what lets [`Width::compiled`] run
+/// code compiled for it, safely.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Width {
+pub(crate) struct Width(Registers);
+
+/// The registers a [`Width`] stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Registers {
     /// 256-bit registers: AVX2 and FMA.
     Avx2,
     /// 512-bit registers: AVX-512 F, VL, DQ and BW (x86-64-v4), with AVX2 and FMA.
@@ -29,9 +35,9 @@ impl Width {
         {
             use std::arch::is_x86_feature_detected as has;
             if has!("avx2") && has!("fma") {
-                widths.push(Width::Avx2);
+                widths.push(Width(Registers::Avx2));
                 if has!("avx512f") && has!("avx512vl") && has!("avx512dq") && has!("avx512bw") {
-                    widths.push(Width::Avx512);
+                    widths.push(Width(Registers::Avx512));
                 }
             }
         }
@@ -45,10 +51,68 @@ impl Width {
             .chain(Width::available().into_iter().map(Some))
             .collect()
     }
+
+    pub(crate) fn registers(self) -> Registers {
+        self.0
+    }
+
+    /// `body`, compiled for these registers: it is inlined into a function whose code may use
+    /// them and their instructions (a portable loop then vectorises to the width). Nothing is
+    /// fused that the body does not ask for (Rust never contracts a product and a sum into a
+    /// fused multiply-add), so an element-by-element body gives the same bits at every width.
+    #[inline(always)]
+    pub(crate) fn compiled<R>(self, body: impl FnOnce() -> R) -> R {
+        #[cfg(target_arch = "x86_64")]
+        match self.0 {
+            // SAFETY: a Width is made only by `available`, on a CPU with these features.
+            Registers::Avx2 => unsafe { in_avx2(body) },
+            // SAFETY: as above.
+            Registers::Avx512 => unsafe { in_avx512(body) },
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        body()
+    }
+}
+
+/// `body` compiled for AVX alone (no AVX2, no FMA), where the CPU has AVX; `None`, `body` not
+/// run, where it has not. Code with no fused multiply-add (the host pass) runs so on CPUs with
+/// AVX but no [`Width`] (Sandy Bridge, Ivy Bridge).
+#[inline(always)]
+pub(crate) fn avx_compiled<R>(body: impl FnOnce() -> R) -> Option<R> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX (tested just above).
+        return Some(unsafe { in_avx(body) });
+    }
+    let _ = body;
+    None
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn in_avx<R>(body: impl FnOnce() -> R) -> R {
+    body()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn in_avx2<R>(body: impl FnOnce() -> R) -> R {
+    body()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+fn in_avx512<R>(body: impl FnOnce() -> R) -> R {
+    body()
 }
 
 /// One register of f32s and the operations the products' tiles take on it. Each method is
 /// inlined into a function compiled for its width, where its intrinsic is then inlined too.
+///
+/// Safety, of every method: the code it is inlined into is compiled for the register's width,
+/// on a CPU that has it (a [`Width`] of those registers). A load or store also needs its floats
+/// to exist: `W` from `p` (`load`, `store`), the mask's first lanes (`load_first`,
+/// `store_first`), one (`splat`).
 #[cfg(target_arch = "x86_64")]
 pub(super) trait Lanes: Copy {
     /// f32s a register.
@@ -169,9 +233,10 @@ mod x86 {
 }
 
 /// out[k][j] = r[j][k]: 8 × 8 f32s in AVX registers turned about their diagonal, by shuffles.
-/// Safety: the CPU has AVX. It is inlined into its callers' code (which is compiled for AVX or
-/// wider): as a function of its own, LLVM left it a call from the host pass, its registers
-/// passed through memory.
+/// Safety: its caller is compiled for AVX or wider, on a CPU that has it. It is inlined into
+/// that code (`#[inline(always)]`, which a `#[target_feature]` function may not be): as a
+/// function of its own, LLVM left it a call from the host pass, its registers passed through
+/// memory.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(crate) unsafe fn turn_8x8(r: [std::arch::x86_64::__m256; 8]) -> [std::arch::x86_64::__m256; 8] {

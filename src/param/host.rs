@@ -10,7 +10,7 @@
 use super::mlp::dense;
 use super::{Activation, AnyPolicy, AnyValue, FourierBasis, FourierValue, LinearPolicy, Mlp, NoValue};
 use crate::kernels::tail::{sum_group, turn_rows, TAIL_ROWS};
-use crate::kernels::width::Width;
+use crate::kernels::width::{avx_compiled, Width};
 use burn::prelude::*;
 
 /// One dense layer: y = Wᵀx + b, W row-major [d_in, d_out] as in `burn::nn::Linear`.
@@ -180,35 +180,13 @@ impl HostMlp {
     /// The outputs of `rows` inputs (row-major), row after row: each row's are
     /// [`HostMlp::forward`]'s of it, bit for bit.
     pub fn forward_rows(&self, x: &[f32], rows: usize) -> Vec<f32> {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if Width::widest() == Some(Width::Avx512) {
-                // SAFETY: the widths' features are the CPU's (`Width`).
-                return unsafe { self.forward_avx512(x, rows) };
-            }
-            if std::arch::is_x86_feature_detected!("avx") {
-                // SAFETY: the CPU has AVX (checked just above).
-                return unsafe { self.forward_avx(x, rows) };
-            }
+        // Compiled for wider registers, the same loops take 8 or 16 outputs an instruction
+        // instead of SSE's 4. Each output is still bias + Σ_i x_i·w_i in the order of i, one
+        // rounded product and one rounded sum at a time, so the results are the same bits.
+        match Width::widest() {
+            Some(width) => width.compiled(|| self.forward_scalar(x, rows)),
+            None => avx_compiled(|| self.forward_scalar(x, rows)).unwrap_or_else(|| self.forward_scalar(x, rows)),
         }
-        self.forward_scalar(x, rows)
-    }
-
-    /// The same loops compiled for AVX: 8 outputs per instruction instead of SSE's 4. Each
-    /// output is still bias + Σ_i x_i·w_i in the order of i, one rounded product and one rounded
-    /// sum at a time (no fused multiply-add), so the results are the scalar code's bit for bit.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn forward_avx(&self, x: &[f32], rows: usize) -> Vec<f32> {
-        self.forward_scalar(x, rows)
-    }
-
-    /// [`HostMlp::forward_avx`] in AVX-512's registers, 16 outputs per instruction: the same
-    /// operations on each output, so the same bits.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,avx")]
-    unsafe fn forward_avx512(&self, x: &[f32], rows: usize) -> Vec<f32> {
-        self.forward_scalar(x, rows)
     }
 
     #[inline(always)]
@@ -459,17 +437,12 @@ mod avx_tests {
         }
     }
 
-    /// The AVX and AVX-512 forward passes (where the CPU has them) are the scalar one bit for bit,
+    /// The forward pass compiled for AVX alone and for each width the CPU has is the scalar one bit for bit,
     /// through ReLU and tanh layers whose widths are not multiples of 8 or 16.
     #[test]
     fn the_avx_forward_is_the_scalar_one() {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
-        }
-        type Pass = unsafe fn(&HostMlp, &[f32], usize) -> Vec<f32>;
-        let mut passes: Vec<(&str, Pass)> = vec![("avx", HostMlp::forward_avx)];
-        if Width::widest() == Some(Width::Avx512) {
-            passes.push(("avx512", HostMlp::forward_avx512));
         }
         let mut draw = draws(12345, 3.0);
         for activation in [Activation::Relu, Activation::Tanh] {
@@ -480,18 +453,22 @@ mod avx_tests {
                 .collect();
             let net = HostMlp::of(activation, layers.into_iter());
             let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
-            for &(name, pass) in &passes {
+            // AVX alone, then every width of the CPU's.
+            let pass = |path: Option<Width>, x: &[f32], rows: usize| match path {
+                None => avx_compiled(|| net.forward_scalar(x, rows)).expect("AVX (tested above)"),
+                Some(width) => width.compiled(|| net.forward_scalar(x, rows)),
+            };
+            for path in Width::paths() {
+                let name = format!("{path:?}");
                 for _ in 0..50 {
                     let x: Vec<f32> = (0..5).map(|_| draw()).collect();
-                    // SAFETY: the pass's features are present (checked above).
-                    let fast = unsafe { pass(&net, &x, 1) };
+                    let fast = pass(path, &x, 1);
                     assert_eq!(bits(&fast), bits(&net.forward_scalar(&x, 1)), "{name} {activation:?}");
                 }
                 // Rows at once: each row's outputs are its own pass's, across the tail's groups.
                 for rows in [1, 2, 7, 8, 9, 17] {
                     let x: Vec<f32> = (0..5 * rows).map(|_| draw()).collect();
-                    // SAFETY: as above.
-                    let together = unsafe { pass(&net, &x, rows) };
+                    let together = pass(path, &x, rows);
                     let alone: Vec<f32> = x.chunks(5).flat_map(|x| net.forward_scalar(x, 1)).collect();
                     assert_eq!(bits(&together), bits(&alone), "{name} {activation:?}, {rows} rows");
                 }

@@ -101,7 +101,8 @@ fn ctrl_c_finishes_the_episode_marks_the_run_and_resume_completes_it() {
     while rows() < 20 && t0.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    // SIGINT, as Ctrl-C sends it
+    // SIGINT, as Ctrl-C sends it.
+    // SAFETY: kill(2) takes plain integers; the child is still ours (not yet waited for).
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     let status = child.wait().expect("wait");
     assert_eq!(status.code(), Some(130));
@@ -250,6 +251,7 @@ fn ctrl_c_reaches_every_run_of_a_parallel_sweep_and_the_sweep_resumes_them() {
     while (run_dirs(&sw).len() < 2 || run_dirs(&sw).iter().any(|d| rows(d) < 20)) && t0.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    // SAFETY: kill(2) takes plain integers; the child is still ours (not yet waited for).
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     assert_eq!(child.wait().expect("wait").code(), Some(130));
     let dirs = run_dirs(&sw);

@@ -208,6 +208,7 @@ fn interrupt_and_resume(settings: &[&str]) {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     // SIGINT, as Ctrl-C sends it: every run finishes its episode and leaves the batch.
+    // SAFETY: kill(2) takes plain integers; the child is still ours (not yet waited for).
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     assert_eq!(child.wait().expect("wait").code(), Some(130));
     for dir in run_dirs(&sw) {
