@@ -7,7 +7,10 @@ use super::width::Width;
 /// `f32::is_finite` stops at the first failure and goes one float at a time).
 pub fn all_finite(x: &[f32]) -> bool {
     match Width::widest() {
-        Some(width) => width.compiled(|| all_finite_plain(x)),
+        Some(width) => width.compiled(
+            #[inline(always)]
+            || all_finite_plain(x),
+        ),
         None => all_finite_plain(x),
     }
 }

@@ -43,7 +43,10 @@ impl LaneStep {
         scale: Option<f32>,
     ) {
         match width {
-            Some(width) => width.compiled(|| self.apply_plain(theta, m, v, g, scale)),
+            Some(width) => width.compiled(
+                #[inline(always)]
+                || self.apply_plain(theta, m, v, g, scale),
+            ),
             None => self.apply_plain(theta, m, v, g, scale),
         }
     }

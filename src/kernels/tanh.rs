@@ -60,7 +60,10 @@ fn biased_at(width: Option<Width>, z: &mut [f32], bias: &[f32], slope: &mut [May
         return;
     }
     match width {
-        Some(width) => width.compiled(|| biased_plain::<true>(z, bias, slope)),
+        Some(width) => width.compiled(
+            #[inline(always)]
+            || biased_plain::<true>(z, bias, slope),
+        ),
         None => biased_plain::<false>(z, bias, slope),
     }
 }
@@ -161,7 +164,10 @@ fn into<const HOST: bool>(x: &[f32], y: &mut [f32]) {
 fn into_at<const HOST: bool>(width: Option<Width>, x: &[f32], y: &mut [f32]) {
     debug_assert_eq!(x.len(), y.len());
     match width {
-        Some(width) => width.compiled(|| into_plain::<true, HOST>(x, y)),
+        Some(width) => width.compiled(
+            #[inline(always)]
+            || into_plain::<true, HOST>(x, y),
+        ),
         None => into_plain::<false, HOST>(x, y),
     }
 }

@@ -60,6 +60,10 @@ impl Width {
     /// them and their instructions (a portable loop then vectorises to the width). Nothing is
     /// fused that the body does not ask for (Rust never contracts a product and a sum into a
     /// fused multiply-add), so an element-by-element body gives the same bits at every width.
+    ///
+    /// Pass the body as `#[inline(always)] || …`: a closure left to LLVM's choice may stay a
+    /// function of its own, compiled without the width's features (its `mul_add`s then libm
+    /// calls), and the same bits come several times slower (BENCHMARKS.md, session 28).
     #[inline(always)]
     pub(crate) fn compiled<R>(self, body: impl FnOnce() -> R) -> R {
         #[cfg(target_arch = "x86_64")]
@@ -75,7 +79,7 @@ impl Width {
 }
 
 /// `body` compiled for AVX alone (no AVX2, no FMA), where the CPU has AVX; `None`, `body` not
-/// run, where it has not. Code with no fused multiply-add (the host pass) runs so on CPUs with
+/// run, where it has not. The body is passed as to [`Width::compiled`]. Code with no fused multiply-add (the host pass) runs so on CPUs with
 /// AVX but no [`Width`] (Sandy Bridge, Ivy Bridge).
 #[inline(always)]
 pub(crate) fn avx_compiled<R>(body: impl FnOnce() -> R) -> Option<R> {

@@ -184,8 +184,15 @@ impl HostMlp {
         // instead of SSE's 4. Each output is still bias + Σ_i x_i·w_i in the order of i, one
         // rounded product and one rounded sum at a time, so the results are the same bits.
         match Width::widest() {
-            Some(width) => width.compiled(|| self.forward_scalar(x, rows)),
-            None => avx_compiled(|| self.forward_scalar(x, rows)).unwrap_or_else(|| self.forward_scalar(x, rows)),
+            Some(width) => width.compiled(
+                #[inline(always)]
+                || self.forward_scalar(x, rows),
+            ),
+            None => avx_compiled(
+                #[inline(always)]
+                || self.forward_scalar(x, rows),
+            )
+            .unwrap_or_else(|| self.forward_scalar(x, rows)),
         }
     }
 
@@ -455,8 +462,15 @@ mod avx_tests {
             let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
             // AVX alone, then every width of the CPU's.
             let pass = |path: Option<Width>, x: &[f32], rows: usize| match path {
-                None => avx_compiled(|| net.forward_scalar(x, rows)).expect("AVX (tested above)"),
-                Some(width) => width.compiled(|| net.forward_scalar(x, rows)),
+                None => avx_compiled(
+                    #[inline(always)]
+                    || net.forward_scalar(x, rows),
+                )
+                .expect("AVX (tested above)"),
+                Some(width) => width.compiled(
+                    #[inline(always)]
+                    || net.forward_scalar(x, rows),
+                ),
             };
             for path in Width::paths() {
                 let name = format!("{path:?}");
