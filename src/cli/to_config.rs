@@ -9,57 +9,12 @@ impl SettingsArgs {
     /// These flags as typed settings, with `run`'s where given (a sweep's come from its grid).
     pub fn typed(&self, run: Option<&RunArgs>) -> TrainSettings {
         TrainSettings {
-            env: self.env,
-            algo: self.algo,
-            param: self.param,
-            policy: self.policy,
-            distribution: self.distribution,
-            log_std: self.log_std,
-            value: self.value,
-            baseline: self.baseline,
-            policy_features: self.policy_features,
-            initial_theta: self.initial_theta.clone(),
-            fourier_basis: self.fourier_basis,
-            value_input: self.value_input,
-            gamma: self.gamma,
-            episodes: self.episodes,
-            timesteps: self.timesteps,
-            envs: self.envs,
-            n_steps: self.n_steps,
-            gae_lambda: self.gae_lambda,
-            ent_coef: self.ent_coef,
-            vf_coef: self.vf_coef,
-            max_grad_norm: self.max_grad_norm,
-            normalize_advantage: self.normalize_advantage,
-            normalize: self.normalize,
-            learning_rate: self.learning_rate,
-            batch_size: self.batch_size,
-            n_epochs: self.n_epochs,
-            clip_range: self.clip_range,
-            clip_range_vf: self.clip_range_vf,
-            target_kl: self.target_kl,
-            max_steps: self.max_steps,
-            update: self.update,
-            truncation: self.truncation,
-            no_gamma_t: self.no_gamma_t,
-            lambda_theta: self.lambda_theta,
-            lambda_w: self.lambda_w,
-            optimizer: self.optimizer,
-            activation: self.activation,
-            init: self.init,
-            pi_floor: self.pi_floor,
-            confidence_threshold: self.confidence_threshold,
-            init_filter: self.init_filter,
-            init_filter_tries: self.init_filter_tries,
-            backend: self.backend,
-            study: self.study.clone(),
-            profile: self.profile,
-            without: self.without.clone(),
             hidden: run.and_then(|r| r.hidden.clone()),
             fourier_order: run.and_then(|r| r.fourier_order),
             alpha_theta: run.and_then(|r| r.alpha_theta),
             alpha_w: run.and_then(|r| r.alpha_w),
             seed: run.map_or(0, |r| r.seed),
+            ..self.train.clone()
         }
     }
 
@@ -93,7 +48,7 @@ impl SweepArgs {
     pub fn sweep(&self, file: Option<Grid>) -> Result<Sweep, ConfigError> {
         let grid = self.grid(file);
         let first = |v: &Vec<f64>| v.first().copied().unwrap_or(f64::NAN);
-        let one_rate = self.settings.algo.describe().one_learning_rate();
+        let one_rate = self.settings.train.algo.describe().one_learning_rate();
         let base = self.settings.typed(None).config_at(
             Some(first(&grid.alpha_theta)),
             (!one_rate || !self.alpha_w.is_empty()).then(|| first(&grid.alpha_w)),
@@ -117,8 +72,8 @@ impl SweepArgs {
             }
         };
         // With one learning rate, α_θ is it (α_w follows it).
-        let described = self.settings.algo.describe();
-        let alpha_theta = match (described.default_learning_rate(), self.settings.learning_rate) {
+        let described = self.settings.train.algo.describe();
+        let alpha_theta = match (described.default_learning_rate(), self.settings.train.learning_rate) {
             (Some(_), Some((lr, _))) => lr,
             (Some(lr), None) => lr,
             (None, _) => 0.01,

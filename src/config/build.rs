@@ -1,12 +1,13 @@
 //! What a config builds: the model spec (and so the modules), the learner, the agent's policy
 //! form and the behaviour it acts with.
 
-use super::sections::{Algorithm, Features, Fourier, Network, PolicyParam, ValueParam};
+use super::sections::{Features, Fourier, Network, PolicyParam, ValueParam};
 use super::study::facts;
+use super::Algorithm;
 use super::{RunConfig, ValueInput, FLEX_EXACT_ROWS};
 use crate::backend::Backend;
 use crate::env::EnvKind;
-use crate::learn::{A2c, ActorCritic, Behaviour, Learner, PolicyForm, Ppo, Reinforce, Truncation, UpdateMode};
+use crate::learn::{Behaviour, Learner, PolicyForm, Reinforce, Truncation, UpdateMode};
 use crate::param::{FourierBasis, Init, MlpSpec, ModelSpec, PolicySpec, ValueSpec};
 
 /// The Fourier basis `fourier` describes on `env` (the study's scaling with `study_fourier`); a
@@ -116,22 +117,9 @@ impl RunConfig {
         }
     }
 
-    /// The one place an algorithm is chosen: the learner this config trains with.
+    /// The learner this config trains with (its algorithm's registration builds it).
     pub fn learner(&self) -> Box<dyn Learner> {
-        match self.algo {
-            Algorithm::Reinforce {
-                update,
-                truncation,
-                gamma_t,
-            } => Box::new(self.reinforce_with(update, truncation, gamma_t)),
-            Algorithm::ActorCritic { lambda_theta, lambda_w } => Box::new(ActorCritic {
-                study: self.study.code(),
-                lambda_theta,
-                lambda_w,
-            }),
-            Algorithm::A2c(ref rollout) => Box::new(A2c::new(rollout.clone(), self.max_steps)),
-            Algorithm::Ppo(ref ppo) => Box::new(Ppo::new(ppo.clone(), self.max_steps)),
-        }
+        self.algo.learner(self)
     }
 
     /// The REINFORCE learner of a REINFORCE config.
@@ -142,11 +130,11 @@ impl RunConfig {
                 truncation,
                 gamma_t,
             } => Some(self.reinforce_with(update, truncation, gamma_t)),
-            Algorithm::ActorCritic { .. } | Algorithm::A2c(_) | Algorithm::Ppo(_) => None,
+            _ => None,
         }
     }
 
-    fn reinforce_with(&self, update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinforce {
+    pub(super) fn reinforce_with(&self, update: UpdateMode, truncation: Truncation, gamma_t: bool) -> Reinforce {
         Reinforce {
             baseline: self.value.is_some(),
             update,

@@ -3,7 +3,7 @@
 //! present whether or not it applies; [`Given::resolve`] checks what was given and keeps what
 //! applies, in the sections of a [`RunConfig`].
 
-use super::sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
+use super::sections::{Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 use super::validate::{check_fourier_order, check_hidden, out_of_range};
 use super::{
     Algo, BudgetUnit, ConfigError, Description, ParamKind, PolicyFeatures, RunConfig, Study, ValueInput,
@@ -12,7 +12,7 @@ use super::{
 use crate::backend::Backend;
 use crate::choices::Choices;
 use crate::env::EnvKind;
-use crate::learn::{OptimizerKind, PpoSettings, Rollout, Schedule, Truncation, UpdateMode};
+use crate::learn::{OptimizerKind, Rollout, Schedule, Truncation, UpdateMode};
 use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 use serde::{Deserialize, Serialize};
 
@@ -323,7 +323,7 @@ impl Given {
 
     /// The rollout settings given, with Stable-Baselines3's defaults where not (those that differ
     /// by algorithm passed in).
-    fn rollout(&self, n_steps: usize, gae_lambda: f64, normalize_advantage: bool) -> Rollout {
+    pub(super) fn rollout(&self, n_steps: usize, gae_lambda: f64, normalize_advantage: bool) -> Rollout {
         Rollout {
             envs: self.envs.unwrap_or(1),
             n_steps: self.n_steps.unwrap_or(n_steps),
@@ -343,10 +343,7 @@ impl Given {
         // Stable-Baselines3's networks for its algorithms, the study's for the others.
         let (activation, init) = described.network_defaults();
         let network = Network {
-            hidden: self
-                .hidden
-                .clone()
-                .unwrap_or_else(|| RunConfig::default_hidden(self.algo, self.env)),
+            hidden: self.hidden.clone().unwrap_or_else(|| (described.hidden)(self.env)),
             activation: self.activation.unwrap_or(activation),
             init: self.init.unwrap_or(init),
         };
@@ -359,29 +356,7 @@ impl Given {
         };
         let fourier =
             (super::build::basis_inputs(self.env, fourier.input, self.study.study_fourier) > 0).then_some(fourier);
-        let algo = match self.algo {
-            Algo::Reinforce => Algorithm::Reinforce {
-                update: self.update.unwrap_or_default(),
-                truncation: self.truncation.unwrap_or_default(),
-                gamma_t: self.gamma_t.unwrap_or(true),
-            },
-            Algo::ActorCritic => Algorithm::ActorCritic {
-                lambda_theta: self.lambda_theta.unwrap_or(0.0),
-                lambda_w: self.lambda_w.unwrap_or(0.0),
-            },
-            // Stable-Baselines3's A2C defaults: n_steps 5, λ 1, advantages as they are.
-            Algo::A2c => Algorithm::A2c(self.rollout(5, 1.0, false)),
-            // Stable-Baselines3's PPO defaults.
-            Algo::Ppo => Algorithm::Ppo(PpoSettings {
-                rollout: self.rollout(2048, 0.95, true),
-                batch_size: self.batch_size.unwrap_or(64),
-                n_epochs: self.n_epochs.unwrap_or(10),
-                clip_range: self.clip_range.unwrap_or(0.2),
-                clip_schedule: self.clip_schedule.unwrap_or_default(),
-                clip_range_vf: self.clip_range_vf,
-                target_kl: self.target_kl,
-            }),
-        };
+        let algo = (described.section)(&self);
         let policy = match self.policy {
             ParamKind::Mlp => PolicyParam::Mlp(network.clone()),
             ParamKind::Linear => PolicyParam::Linear {

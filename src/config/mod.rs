@@ -1,6 +1,7 @@
 //! The resolved configuration of a run, saved as `config.json` beside every run.
 
 mod build;
+pub mod flags;
 mod given;
 mod kinds;
 pub mod registry;
@@ -13,8 +14,8 @@ mod validate;
 pub use crate::learn::{Rollout, Schedule};
 pub use given::Given;
 pub use kinds::{parse_step_size, Baseline, ParamKind, PolicyFeatures, ValueInput};
-pub use registry::{Algo, BudgetUnit, Data, Description, Form};
-pub use sections::{Algorithm, Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
+pub use registry::{Algo, Algorithm, BudgetUnit, Data, Description, Form};
+pub use sections::{Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 pub use settings::{run_name, step_size, Setting, SETTINGS};
 pub use study::{Profile, ProfileDefaults, Study, StudyChoice};
 pub use train_settings::TrainSettings;
@@ -129,14 +130,10 @@ impl RunConfig {
         read(&mut serde_json::Deserializer::from_str(text))
     }
 
-    /// The study's hidden sizes: 128 for REINFORCE; 64 (CartPole) / 100 (Acrobot) for
-    /// actor-critic; Stable-Baselines3's 64x64 for A2C.
+    /// The hidden widths of `algo`'s networks on `env` when none are given: the study's (128 for
+    /// REINFORCE; 64 on CartPole, 100 on Acrobot for actor-critic), SB3's 64x64 for its own.
     pub fn default_hidden(algo: Algo, env: EnvKind) -> Hidden {
-        match algo {
-            Algo::Reinforce => Hidden::one(128),
-            Algo::ActorCritic => Hidden::one(study::facts::actor_critic_hidden(env)),
-            Algo::A2c | Algo::Ppo => Hidden(vec![64, 64]),
-        }
+        (algo.describe().hidden)(env)
     }
 
     /// The rollout settings of an algorithm shaped by rollouts.
@@ -197,7 +194,7 @@ impl RunConfig {
     pub fn lambdas(&self) -> Option<(f64, f64)> {
         match self.algo {
             Algorithm::ActorCritic { lambda_theta, lambda_w } => Some((lambda_theta, lambda_w)),
-            Algorithm::Reinforce { .. } | Algorithm::A2c(_) | Algorithm::Ppo(_) => None,
+            _ => None,
         }
     }
 

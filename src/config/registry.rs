@@ -1,12 +1,15 @@
 //! One description per algorithm: what the CLI, the config's rules, the profiles, sweeps and the
 //! logs need to know of an algorithm, said once. Code that must treat algorithms differently
 //! asks the description for the property it depends on (its budget, its step sizes, its
-//! networks, its settings), never for the algorithm's name. Adding an algorithm is its learner,
-//! its section of settings ([`super::Algorithm`]), one entry here, its tests and the README.
+//! networks, its settings), never for the algorithm's name. Adding an algorithm is its learner
+//! (with its settings' struct), its registration here (a name in [`Algo`], its section in
+//! [`Algorithm`] and the learner it builds, and its [`Description`]), its tests and the README;
+//! a flag of its own adds the flag to `TrainSettings`, `Given` and the table of `SETTINGS`.
 
-use super::ParamKind;
-use crate::learn::OptimizerKind;
-use crate::param::{Activation, Init, LogStd};
+use super::{Given, ParamKind, RunConfig};
+use crate::env::EnvKind;
+use crate::learn::{A2c, ActorCritic, Learner, OptimizerKind, Ppo, PpoSettings, Rollout, Truncation, UpdateMode};
+use crate::param::{Activation, Hidden, Init, LogStd};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -20,6 +23,78 @@ pub enum Algo {
     A2c,
     /// Proximal policy optimisation (clipped surrogate) on rollouts, as Stable-Baselines3 runs it.
     Ppo,
+}
+
+/// The algorithm, with the settings only it has.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Algorithm {
+    /// REINFORCE, with baseline (Algorithm 1) or without.
+    Reinforce {
+        update: UpdateMode,
+        truncation: Truncation,
+        /// Algorithm 1's γ^t factor.
+        gamma_t: bool,
+    },
+    /// Actor-critic: one-step (Algorithm 2) when both λs are 0, else with eligibility traces.
+    ActorCritic {
+        /// The decay λ^θ of the policy's eligibility trace.
+        lambda_theta: f64,
+        /// The decay λ^w of the value's eligibility trace.
+        lambda_w: f64,
+    },
+    /// A2C: one update per rollout of n steps × N environments (its step size is α_θ, shared
+    /// by the value).
+    A2c(Rollout),
+    /// PPO: n_epochs passes over each rollout in minibatches, with the clipped surrogate (its
+    /// step size is α_θ, shared by the value).
+    Ppo(PpoSettings),
+}
+
+impl Algorithm {
+    pub fn kind(&self) -> Algo {
+        match self {
+            Algorithm::Reinforce { .. } => Algo::Reinforce,
+            Algorithm::ActorCritic { .. } => Algo::ActorCritic,
+            Algorithm::A2c(_) => Algo::A2c,
+            Algorithm::Ppo(_) => Algo::Ppo,
+        }
+    }
+
+    /// The learner this section trains with, in `config`'s run.
+    pub fn learner(&self, config: &RunConfig) -> Box<dyn Learner> {
+        match self {
+            Algorithm::Reinforce {
+                update,
+                truncation,
+                gamma_t,
+            } => Box::new(config.reinforce_with(*update, *truncation, *gamma_t)),
+            Algorithm::ActorCritic { lambda_theta, lambda_w } => Box::new(ActorCritic {
+                study: config.study.code(),
+                lambda_theta: *lambda_theta,
+                lambda_w: *lambda_w,
+            }),
+            Algorithm::A2c(rollout) => Box::new(A2c::new(rollout.clone(), config.max_steps)),
+            Algorithm::Ppo(ppo) => Box::new(Ppo::new(ppo.clone(), config.max_steps)),
+        }
+    }
+
+    /// The rollout settings of an algorithm shaped by rollouts.
+    pub fn rollout(&self) -> Option<&Rollout> {
+        match self {
+            Algorithm::A2c(rollout) => Some(rollout),
+            Algorithm::Ppo(ppo) => Some(&ppo.rollout),
+            Algorithm::Reinforce { .. } | Algorithm::ActorCritic { .. } => None,
+        }
+    }
+
+    /// PPO's own settings.
+    pub fn ppo(&self) -> Option<&PpoSettings> {
+        match self {
+            Algorithm::Ppo(ppo) => Some(ppo),
+            _ => None,
+        }
+    }
 }
 
 /// What a run's budget counts.
@@ -80,6 +155,11 @@ pub struct Description {
     pub settings: &'static [&'static [&'static str]],
     /// Its rows of `updates.csv`; none for an algorithm that logs per episode alone.
     pub updates: Option<Updates>,
+    /// Its section of a run's config from the settings given, with its defaults for the rest
+    /// (SB3's where SB3 has the algorithm).
+    pub section: fn(&Given) -> Algorithm,
+    /// Its networks' hidden widths on `env` when none are given.
+    pub hidden: fn(EnvKind) -> Hidden,
 }
 
 /// The settings of every algorithm shaped by rollouts (SB3's `OnPolicyAlgorithm`).
@@ -108,6 +188,12 @@ pub const DESCRIPTIONS: &[Description] = &[
         form: Form::Book,
         settings: &[&["update", "truncation", "no-gamma-t"], EPISODIC],
         updates: None,
+        section: |given| Algorithm::Reinforce {
+            update: given.update.unwrap_or_default(),
+            truncation: given.truncation.unwrap_or_default(),
+            gamma_t: given.gamma_t.unwrap_or(true),
+        },
+        hidden: |_| Hidden::one(128),
     },
     Description {
         algo: Algo::ActorCritic,
@@ -118,6 +204,11 @@ pub const DESCRIPTIONS: &[Description] = &[
         form: Form::Book,
         settings: &[&["lambda-theta", "lambda-w"], EPISODIC],
         updates: None,
+        section: |given| Algorithm::ActorCritic {
+            lambda_theta: given.lambda_theta.unwrap_or(0.0),
+            lambda_w: given.lambda_w.unwrap_or(0.0),
+        },
+        hidden: |env| Hidden::one(super::study::facts::actor_critic_hidden(env)),
     },
     Description {
         algo: Algo::A2c,
@@ -134,6 +225,9 @@ pub const DESCRIPTIONS: &[Description] = &[
             policy_loss_tag: "train/policy_loss",
             clipping: false,
         }),
+        // SB3's A2C: n_steps 5, λ 1, advantages as they are.
+        section: |given| Algorithm::A2c(given.rollout(5, 1.0, false)),
+        hidden: |_| Hidden(vec![64, 64]),
     },
     Description {
         algo: Algo::Ppo,
@@ -153,6 +247,19 @@ pub const DESCRIPTIONS: &[Description] = &[
             policy_loss_tag: "train/policy_gradient_loss",
             clipping: true,
         }),
+        // SB3's PPO.
+        section: |given| {
+            Algorithm::Ppo(PpoSettings {
+                rollout: given.rollout(2048, 0.95, true),
+                batch_size: given.batch_size.unwrap_or(64),
+                n_epochs: given.n_epochs.unwrap_or(10),
+                clip_range: given.clip_range.unwrap_or(0.2),
+                clip_schedule: given.clip_schedule.unwrap_or_default(),
+                clip_range_vf: given.clip_range_vf,
+                target_kl: given.target_kl,
+            })
+        },
+        hidden: |_| Hidden(vec![64, 64]),
     },
 ];
 

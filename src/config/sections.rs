@@ -1,66 +1,11 @@
 //! A run's configuration by section: each section holds only the settings of what it describes,
 //! so a setting that does not apply to a run has nowhere to be. The algorithm's settings sit in
-//! its variant of [`Algorithm`], a network's in [`Network`], a Fourier basis's in [`Fourier`], and
-//! the value's step size with the value.
+//! its variant of [`super::Algorithm`] (the registry's), a network's in [`Network`], a Fourier
+//! basis's in [`Fourier`], and the value's step size with the value.
 
-use super::{Algo, ParamKind, PolicyFeatures, ValueInput};
-use crate::learn::{PpoSettings, Rollout, Truncation, UpdateMode};
+use super::{ParamKind, PolicyFeatures, ValueInput};
 use crate::param::{Activation, FourierKind, Hidden, Init};
 use serde::{Deserialize, Serialize};
-
-/// The algorithm, with the settings only it has.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Algorithm {
-    /// REINFORCE, with baseline (Algorithm 1) or without.
-    Reinforce {
-        update: UpdateMode,
-        truncation: Truncation,
-        /// Algorithm 1's γ^t factor.
-        gamma_t: bool,
-    },
-    /// Actor-critic: one-step (Algorithm 2) when both λs are 0, else with eligibility traces.
-    ActorCritic {
-        /// The decay λ^θ of the policy's eligibility trace.
-        lambda_theta: f64,
-        /// The decay λ^w of the value's eligibility trace.
-        lambda_w: f64,
-    },
-    /// A2C: one update per rollout of n steps × N environments (its step size is α_θ, shared
-    /// by the value).
-    A2c(Rollout),
-    /// PPO: n_epochs passes over each rollout in minibatches, with the clipped surrogate (its
-    /// step size is α_θ, shared by the value).
-    Ppo(PpoSettings),
-}
-
-impl Algorithm {
-    pub fn kind(&self) -> Algo {
-        match self {
-            Algorithm::Reinforce { .. } => Algo::Reinforce,
-            Algorithm::ActorCritic { .. } => Algo::ActorCritic,
-            Algorithm::A2c(_) => Algo::A2c,
-            Algorithm::Ppo(_) => Algo::Ppo,
-        }
-    }
-
-    /// The rollout settings of an algorithm shaped by rollouts.
-    pub fn rollout(&self) -> Option<&Rollout> {
-        match self {
-            Algorithm::A2c(rollout) => Some(rollout),
-            Algorithm::Ppo(ppo) => Some(&ppo.rollout),
-            Algorithm::Reinforce { .. } | Algorithm::ActorCritic { .. } => None,
-        }
-    }
-
-    /// PPO's own settings.
-    pub fn ppo(&self) -> Option<&PpoSettings> {
-        match self {
-            Algorithm::Ppo(ppo) => Some(ppo),
-            _ => None,
-        }
-    }
-}
 
 /// A network's shape and start.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -2,7 +2,8 @@
 //! sections are listed in [`RunConfig::validate`]. An error names the flag that was given. (The
 //! rules on what was given but may not apply are [`super::Given`]'s.)
 
-use super::sections::{Algorithm, PolicyParam};
+use super::registry::Algorithm;
+use super::sections::PolicyParam;
 use super::{
     ParamKind, RunConfig, ValueInput, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN,
     MAX_STEPS_LIMIT, MAX_TIMESTEPS,
@@ -146,16 +147,6 @@ impl RunConfig {
             return Ok(());
         }
         match self.algo {
-            Algorithm::ActorCritic { .. } => Err(out_of_range(
-                "baseline",
-                "value for actor-critic (its critic is the value)",
-                "none",
-            )),
-            Algorithm::A2c(_) | Algorithm::Ppo(_) => Err(out_of_range(
-                "baseline",
-                format!("value for {} (its critic is the value)", self.algo_kind().name()),
-                "none",
-            )),
             Algorithm::Reinforce {
                 truncation: Truncation::Bootstrap,
                 ..
@@ -165,6 +156,12 @@ impl RunConfig {
                 "bootstrap",
             )),
             Algorithm::Reinforce { .. } => Ok(()),
+            // Every other algorithm learns a critic.
+            _ => Err(out_of_range(
+                "baseline",
+                format!("value for {} (its critic is the value)", self.algo_kind().name()),
+                "none",
+            )),
         }
     }
 
