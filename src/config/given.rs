@@ -291,7 +291,21 @@ impl Given {
     /// ([`Description::refuses`]). REINFORCE's `update`, `truncation` and γ^t are not among
     /// those checked: the CLI always gives them (their defaults), so they cannot tell.
     fn check_owned(&self) -> Result<(), ConfigError> {
-        let given = [
+        let given = self.owned_given();
+        let described = self.algo.describe();
+        match given.iter().find(|(flag, given)| *given && described.refuses(flag)) {
+            Some(&(flag, _)) => Err(ConfigError::NotApplicable {
+                flag,
+                algo: described.name,
+                owners: Description::owners(flag),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether each setting some algorithm owns was given, by its flag.
+    pub(super) fn owned_given(&self) -> [(&'static str, bool); 17] {
+        [
             ("batch-size", self.batch_size.is_some()),
             ("n-epochs", self.n_epochs.is_some()),
             ("clip-range", self.clip_range.is_some() || self.clip_schedule.is_some()),
@@ -309,16 +323,7 @@ impl Given {
             ("normalize-advantage", self.normalize_advantage.is_some()),
             ("normalize", self.normalize.is_some()),
             ("learning-rate", self.lr_schedule.is_some()),
-        ];
-        let described = self.algo.describe();
-        match given.iter().find(|(flag, given)| *given && described.refuses(flag)) {
-            Some(&(flag, _)) => Err(ConfigError::NotApplicable {
-                flag,
-                algo: described.name,
-                owners: Description::owners(flag),
-            }),
-            None => Ok(()),
-        }
+        ]
     }
 
     /// The rollout settings given, with Stable-Baselines3's defaults where not (those that differ

@@ -368,6 +368,33 @@ mod tests {
         test_given(ParamKind::Linear, ParamKind::Linear)
     }
 
+    /// The settings an algorithm's description owns are those whose giving is checked (the
+    /// CLI's always-given REINFORCE flags aside), and each is a flag of `pgrad train`: a setting
+    /// added to a description and not to the check, or renamed on one side, fails this.
+    #[test]
+    fn the_owned_settings_are_the_checked_flags() {
+        use clap::Args;
+        let flags: Vec<String> = TrainSettings::augment_args(clap::Command::new("train"))
+            .get_arguments()
+            .filter_map(|a| a.get_long().map(str::to_string))
+            .collect();
+        let checked: Vec<&str> = linear_given().owned_given().iter().map(|(flag, _)| *flag).collect();
+        let always_given = ["update", "truncation", "no-gamma-t"];
+        let mut owned: Vec<&str> = registry::DESCRIPTIONS
+            .iter()
+            .flat_map(|d| d.settings.iter().flat_map(|group| group.iter().copied()))
+            .filter(|flag| !always_given.contains(flag))
+            .collect();
+        owned.sort_unstable();
+        owned.dedup();
+        let mut sorted = checked.clone();
+        sorted.sort_unstable();
+        assert_eq!(owned, sorted);
+        for flag in checked.iter().chain(&always_given) {
+            assert!(flags.iter().any(|f| f == flag), "--{flag} is not a flag of pgrad train");
+        }
+    }
+
     /// A setting that does not apply has no place in the config (nor in config.json); one that
     /// applies keeps its value, or gets its default.
     #[test]
