@@ -5,8 +5,10 @@
 //! maps a raw observation to its input features on the host (the identity for MLPs; no gradient
 //! flows through features), then applies its trainable part as Burn tensor ops.
 
+mod activation;
 mod batched;
 mod fourier;
+mod hidden;
 mod host;
 mod init;
 mod linear;
@@ -18,14 +20,16 @@ mod spec;
 
 pub use crate::kernels::finite::all_finite;
 pub use crate::kernels::tanh::{biased_tanh_once, host_tanh, host_tanh_into, libm_tanh, tanh_and_slope, tanh_into};
+pub use activation::{tanh_once, Activation};
 pub use batched::{retain, BatchedPolicy, BatchedValue};
 pub use fourier::{FourierBasis, FourierKind, FourierValue};
+pub use hidden::{serialize_written, Hidden};
 pub use host::{
     exp_below_max, softmax, softmax_exps, softmax_of_exps, HostLayer, HostMlp, HostPolicy, HostValue, FEW_ACTIONS,
 };
 pub use init::{orthogonal, xavier_uniform, Init};
 pub use linear::LinearPolicy;
-pub use mlp::{serialize_written, tanh_once, Activation, Head, Hidden, Mlp, MlpSpec};
+pub use mlp::{Head, Mlp, MlpSpec};
 pub(crate) use ndarray_glue::seeded;
 pub use ndarray_glue::{read_floats, Floats, ReadFloats};
 pub use no_value::NoValue;
