@@ -14,7 +14,7 @@ mod validate;
 pub use crate::learn::{Rollout, Schedule};
 pub use given::Given;
 pub use kinds::{parse_step_size, Baseline, ParamKind, PolicyFeatures, ValueInput};
-pub use registry::{Algo, Algorithm, BudgetUnit, Data, Description, Form};
+pub use registry::{Algo, Algorithm, BudgetUnit, Data, Description, Form, Networks};
 pub use sections::{Features, Fourier, InitFilter, Network, PolicyParam, ValueParam, ValueSettings};
 pub use settings::{run_name, step_size, Setting, SETTINGS};
 pub use study::{Profile, ProfileDefaults, Study, StudyChoice};

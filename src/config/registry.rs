@@ -117,6 +117,15 @@ pub enum Data {
     Rollouts,
 }
 
+/// The modules an algorithm learns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Networks {
+    /// The policy π, and the value v̂ as a baseline that may be left out (`--baseline none`).
+    PolicyAndBaseline,
+    /// The policy π and its critic, the value v̂, which it cannot do without.
+    ActorCritic,
+}
+
 /// Whose form of the algorithm pgrad runs, and so its step sizes and defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Form {
@@ -149,6 +158,7 @@ pub struct Description {
     pub summary: &'static str,
     pub budget: BudgetUnit,
     pub data: Data,
+    pub networks: Networks,
     pub form: Form,
     /// The settings only it, or it and some others, take (their flags, in groups): given to an
     /// algorithm that does not take them, they are an error ([`Description::refuses`]).
@@ -185,6 +195,7 @@ pub const DESCRIPTIONS: &[Description] = &[
         summary: "REINFORCE, with baseline (Algorithm 1, S&B §13.4) or without (§13.3)",
         budget: BudgetUnit::Episodes,
         data: Data::Episodes,
+        networks: Networks::PolicyAndBaseline,
         form: Form::Book,
         settings: &[&["update", "truncation", "no-gamma-t"], EPISODIC],
         updates: None,
@@ -201,6 +212,7 @@ pub const DESCRIPTIONS: &[Description] = &[
         summary: "one-step actor-critic (Algorithm 2, S&B §13.5), or with eligibility traces",
         budget: BudgetUnit::Episodes,
         data: Data::Steps,
+        networks: Networks::ActorCritic,
         form: Form::Book,
         settings: &[&["lambda-theta", "lambda-w"], EPISODIC],
         updates: None,
@@ -216,6 +228,7 @@ pub const DESCRIPTIONS: &[Description] = &[
         summary: "advantage actor-critic on rollouts of N environments, as Stable-Baselines3 runs it",
         budget: BudgetUnit::Timesteps,
         data: Data::Rollouts,
+        networks: Networks::ActorCritic,
         form: Form::Sb3 {
             learning_rate: 7e-4,
             optimizer: OptimizerKind::Rmsprop,
@@ -235,6 +248,7 @@ pub const DESCRIPTIONS: &[Description] = &[
         summary: "proximal policy optimisation (clipped surrogate) on rollouts, as Stable-Baselines3 runs it",
         budget: BudgetUnit::Timesteps,
         data: Data::Rollouts,
+        networks: Networks::ActorCritic,
         form: Form::Sb3 {
             learning_rate: 3e-4,
             optimizer: OptimizerKind::Adam,

@@ -2,7 +2,7 @@
 //! sections are listed in [`RunConfig::validate`]. An error names the flag that was given. (The
 //! rules on what was given but may not apply are [`super::Given`]'s.)
 
-use super::registry::Algorithm;
+use super::registry::{Algorithm, Networks};
 use super::sections::PolicyParam;
 use super::{
     ParamKind, RunConfig, ValueInput, MAX_EPISODES, MAX_FOURIER_FEATURES, MAX_FOURIER_ORDER, MAX_HIDDEN,
@@ -146,6 +146,13 @@ impl RunConfig {
         if self.value.is_some() {
             return Ok(());
         }
+        if self.algo_kind().describe().networks == Networks::ActorCritic {
+            return Err(out_of_range(
+                "baseline",
+                format!("value for {} (its critic is the value)", self.algo_kind().name()),
+                "none",
+            ));
+        }
         match self.algo {
             Algorithm::Reinforce {
                 truncation: Truncation::Bootstrap,
@@ -155,13 +162,7 @@ impl RunConfig {
                 "ignore without a baseline (the bootstrap is the value's)",
                 "bootstrap",
             )),
-            Algorithm::Reinforce { .. } => Ok(()),
-            // Every other algorithm learns a critic.
-            _ => Err(out_of_range(
-                "baseline",
-                format!("value for {} (its critic is the value)", self.algo_kind().name()),
-                "none",
-            )),
+            _ => Ok(()),
         }
     }
 
