@@ -81,6 +81,13 @@ pub fn checkpoint_file(path: &Path) -> Result<PathBuf> {
     } else {
         path.to_path_buf()
     };
+    if !file.exists() && path.join(crate::run::SWEEP_FILE).exists() {
+        crate::bail_usage!(
+            "{} is a sweep folder: its runs are under {} (give one of them, or a .pgrad file)",
+            path.display(),
+            path.join("runs").display()
+        );
+    }
     if !file.exists() {
         crate::bail_usage!(
             "no checkpoint at {} (give a run folder or a .pgrad file)",

@@ -36,7 +36,7 @@ fn main() -> ExitCode {
         // --help and --version print in full; usage errors become one line.
         Err(e) if !e.use_stderr() => e.exit(),
         Err(e) => {
-            eprintln!("{}", first_paragraph(&e.to_string()));
+            eprintln!("{}", usage_line(&e.to_string()));
             return ExitCode::from(2);
         }
     };
@@ -91,14 +91,19 @@ fn is_usage(e: &anyhow::Error) -> bool {
         || has::<CheckpointError>(e).is_some_and(|c| !matches!(c, CheckpointError::Io { .. }))
 }
 
-/// The text before the first blank line, as one line (clap adds usage and tips after it).
-fn first_paragraph(text: &str) -> String {
-    let para: Vec<&str> = text
+/// clap's error as one line: the text before its first blank line, and its tips ("a similar
+/// argument exists: '--timesteps'"); the usage it adds after them is left out.
+fn usage_line(text: &str) -> String {
+    let head: Vec<&str> = text
         .lines()
         .take_while(|l| !l.trim().is_empty())
         .map(str::trim)
         .collect();
-    para.join(" ")
+    let tips: Vec<&str> = text.lines().map(str::trim).filter(|l| l.starts_with("tip:")).collect();
+    match tips.is_empty() {
+        true => head.join(" "),
+        false => format!("{} ({})", head.join(" "), tips.join("; ")),
+    }
 }
 
 /// "outer context: inner cause: root cause", without repeating a cause the context already says.
@@ -134,6 +139,12 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
         None => {
             args.settings.check().map_err(usage)?;
             let cfg = args.config()?;
+            if let (Some((asked, taken)), Some(r)) = (cfg.rollout_overrun(), cfg.rollout()) {
+                eprintln!(
+                    "note: --timesteps {asked} takes {taken} steps: a rollout is n_steps × envs = {} × {} steps, and the last one is finished",
+                    r.n_steps, r.envs
+                );
+            }
             let out = args
                 .out
                 .clone()

@@ -5,7 +5,7 @@
 
 use clap::builder::RangedU64ValueParser;
 use pgrad::backend::Backend;
-use pgrad::config::flags::{at_least, choice, non_negative};
+use pgrad::config::flags::{at_least, choice, heading, non_negative};
 use pgrad::config::{parse_step_size, TrainSettings};
 use pgrad::env::EnvKind;
 use pgrad::param::Hidden;
@@ -89,7 +89,7 @@ pub struct SettingsArgs {
     #[command(flatten)]
     pub train: TrainSettings,
     /// No progress output.
-    #[arg(long)]
+    #[arg(long, help_heading = heading::OUTPUTS)]
     pub quiet: bool,
 }
 
@@ -100,14 +100,14 @@ pub struct OutputArgs {
     /// Also write a resumable checkpoint every N episodes, or for a2c and ppo every N environment
     /// steps
     /// (a run killed outright resumes from its last one) [default: only by wall time].
-    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true, help_heading = heading::OUTPUTS)]
     pub checkpoint_every: Option<usize>,
     /// Write a resumable checkpoint at least every M minutes of a run's wall time (0 = after
     /// every episode, or for a2c and ppo every update).
-    #[arg(long, default_value_t = 5.0, value_parser = non_negative, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 5.0, value_parser = non_negative, allow_negative_numbers = true, help_heading = heading::OUTPUTS)]
     pub checkpoint_minutes: f64,
     /// Write no TensorBoard log (by default each run logs into tb/ in its folder).
-    #[arg(long)]
+    #[arg(long, help_heading = heading::OUTPUTS)]
     pub no_tensorboard: bool,
 }
 
@@ -120,19 +120,19 @@ pub struct TrainArgs {
     #[command(flatten)]
     pub outputs: OutputArgs,
     /// Run folder [default: runs/<env>__<algo>__<param>__s<seed>].
-    #[arg(long)]
+    #[arg(long, help_heading = heading::OUTPUTS)]
     pub out: Option<PathBuf>,
     /// Replace a run already in the output folder.
-    #[arg(long)]
+    #[arg(long, help_heading = heading::OUTPUTS)]
     pub force: bool,
     /// Continue the interrupted run in this folder (its own config.json is used; other run
     /// settings on the command line are ignored).
-    #[arg(long, conflicts_with_all = ["out", "force"])]
+    #[arg(long, conflicts_with_all = ["out", "force"], help_heading = heading::OUTPUTS)]
     pub resume: Option<PathBuf>,
     /// Stop after N episodes of this session exactly as Ctrl-C would (exit 130; continue with
     /// --resume): for schedulers that grant time slots. a2c and ppo stop at the end of the rollout in
     /// which the N-th episode ended.
-    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true)]
+    #[arg(long, value_parser = at_least(1), allow_negative_numbers = true, help_heading = heading::OUTPUTS)]
     pub pause_after: Option<usize>,
 }
 
@@ -141,19 +141,20 @@ pub struct TrainArgs {
 pub struct RunArgs {
     /// Hidden units of the MLPs, layer by layer: 128, or 64x64 for two layers [default: 128 for
     /// REINFORCE; 64 (CartPole) / 100 (Acrobot) for actor-critic].
-    #[arg(long, value_parser = Hidden::parse, allow_negative_numbers = true)]
+    #[arg(long, value_parser = Hidden::parse, allow_negative_numbers = true, help_heading = heading::MODULES)]
     pub hidden: Option<Hidden>,
     /// Fourier order M of the linear value [default: 15; with --profile study, 5 for REINFORCE
     /// and 3 for actor-critic].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::MODULES)]
     pub fourier_order: Option<usize>,
     /// Policy step size α_θ (e.g. 0.01, 1e-3, 2^-12) [default: 0.01; a2c, ppo: see --learning-rate].
-    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true, help_heading = heading::ALGORITHM)]
     pub alpha_theta: Option<f64>,
     /// Value step size α_w [default: 0.001].
-    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_step_size, allow_negative_numbers = true, help_heading = heading::ALGORITHM)]
     pub alpha_w: Option<f64>,
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    /// The run's seed: every random number it draws comes from streams seeded by it.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, help_heading = heading::TASK)]
     pub seed: u64,
 }
 
@@ -247,6 +248,7 @@ pub struct PlotArgs {
     /// Run or sweep folders; runs that differ only by seed are drawn as one mean line.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
+    /// What to draw: learning curves, the study's exploration plot, or the updates' losses.
     #[arg(long, value_parser = choice::<pgrad::plot::Kind>(), default_value = "curves")]
     pub kind: pgrad::plot::Kind,
     /// Output file: .png or .svg.
@@ -275,6 +277,7 @@ pub struct PlotArgs {
 pub struct EvaluateArgs {
     /// A run folder (its checkpoint.pgrad) or a .pgrad checkpoint file.
     pub path: PathBuf,
+    /// Episodes to run.
     #[arg(long, default_value_t = 100, value_parser = at_least(1), allow_negative_numbers = true)]
     pub episodes: usize,
     /// Act with the most probable action, μ for a Gaussian (the default).
@@ -283,6 +286,7 @@ pub struct EvaluateArgs {
     /// Sample actions from π.
     #[arg(long)]
     pub stochastic: bool,
+    /// The seed of the episodes' starts (and of the actions drawn with --stochastic).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Episode cap [default: the one the policy was trained with].
@@ -291,6 +295,7 @@ pub struct EvaluateArgs {
     /// Also write per-episode returns to this CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// The Burn backend the policy runs on.
     #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
 }
@@ -396,6 +401,7 @@ pub struct RenderArgs {
     /// Sample actions from π.
     #[arg(long)]
     pub stochastic: bool,
+    /// The seed of the episodes' starts (and of the actions drawn with --stochastic).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Episode cap [default: the one the policy was trained with].
@@ -407,12 +413,14 @@ pub struct RenderArgs {
     /// Also write the episode (states, actions, rewards, π(a|s)) in verify-env's columns.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// The Burn backend the policy runs on.
     #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
     pub backend: Backend,
 }
 
 #[derive(clap::Args, Debug)]
 pub struct VerifyArgs {
+    /// The environment whose physics to compare with the recorded transitions.
     #[arg(long, value_parser = choice::<EnvKind>())]
     pub env: EnvKind,
     /// CSV of recorded transitions (see scripts/record_gym.py).

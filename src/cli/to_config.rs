@@ -154,4 +154,41 @@ mod tests {
             assert_eq!(typed.config(), TrainSettings::new(env).config(), "{env:?}");
         }
     }
+
+    /// Every flag of every command says what it is in `--help`, and `train`'s and `sweep`'s
+    /// settings sit under headings.
+    #[test]
+    fn every_flag_has_a_line_of_help() {
+        use clap::CommandFactory;
+        let cli = super::super::args::Cli::command();
+        let silent: Vec<String> = cli
+            .get_subcommands()
+            .filter(|c| !c.is_hide_set())
+            .flat_map(|c| {
+                c.get_arguments()
+                    .filter(|a| a.get_id() != "help" && a.get_help().is_none())
+                    .map(|a| format!("{} {}", c.get_name(), a.get_id()))
+            })
+            .collect();
+        assert!(silent.is_empty(), "flags with no help: {silent:?}");
+        for name in ["train", "sweep"] {
+            let command = cli.find_subcommand(name).expect("a command");
+            for flag in [
+                "env",
+                "algo",
+                "seed",
+                "optimizer",
+                "backend",
+                "n-steps",
+                "clip-range",
+                "lambda-w",
+            ] {
+                let Some(arg) = command.get_arguments().find(|a| a.get_long() == Some(flag)) else {
+                    assert!(name == "sweep" && flag == "seed", "{name} --{flag}");
+                    continue;
+                };
+                assert!(arg.get_help_heading().is_some(), "{name} --{flag} has no heading");
+            }
+        }
+    }
 }

@@ -3,7 +3,7 @@
 
 use super::{parse_step_size, Schedule};
 use crate::choices::Choices;
-use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 
 /// `--algo`'s long help: each algorithm's line of the registry.
 pub fn algorithms_help() -> String {
@@ -14,9 +14,12 @@ pub fn algorithms_help() -> String {
     format!("The algorithm:\n{}", lines.join("\n"))
 }
 
-/// A count of at least `min`, checked by clap: the one home of a flag's range.
-pub fn at_least(min: u64) -> RangedU64ValueParser<usize> {
-    RangedU64ValueParser::new().range(min..)
+/// A whole number of at least `min`, checked by clap: the one home of a flag's lower bound.
+pub fn at_least(min: usize) -> impl TypedValueParser<Value = usize> {
+    move |s: &str| match s.trim().parse::<usize>() {
+        Ok(n) if n >= min => Ok(n),
+        _ => Err(format!("must be a whole number ≥ {min}")),
+    }
 }
 
 /// A number ≥ 0 (not NaN).
@@ -61,4 +64,17 @@ pub fn parse_schedule(s: &str) -> Result<(f64, Schedule), String> {
         None => (Schedule::Constant, s.trim()),
     };
     Ok((parse_step_size(value)?, schedule))
+}
+
+/// The headings `--help` groups the flags under, in the order they first appear.
+pub mod heading {
+    pub const TASK: &str = "The task and budget";
+    pub const ALGORITHM: &str = "The algorithm";
+    pub const MODULES: &str = "The policy and the value";
+    pub const REINFORCE: &str = "REINFORCE";
+    pub const ACTOR_CRITIC: &str = "Actor-critic";
+    pub const ROLLOUT: &str = "A2C and PPO (Stable-Baselines3's names)";
+    pub const PPO: &str = "PPO";
+    pub const ACTING: &str = "Acting and initialisation";
+    pub const OUTPUTS: &str = "Outputs";
 }

@@ -141,6 +141,16 @@ impl RunConfig {
         self.algo.rollout()
     }
 
+    /// The environment steps a rollout algorithm's `timesteps` budget takes, where that is not a
+    /// whole number of rollouts (`n_steps` × `envs` steps each, the last finished): (asked, taken).
+    pub fn rollout_overrun(&self) -> Option<(u64, u64)> {
+        let rollout = self.rollout()?;
+        let size = (rollout.n_steps * rollout.envs) as u64;
+        let asked = self.timesteps?;
+        let taken = asked.div_ceil(size).max(1) * size;
+        (taken != asked).then_some((asked, taken))
+    }
+
     /// The budget this run trains for: episodes, or environment steps.
     pub fn budget(&self) -> Budget {
         match (self.episodes, self.timesteps) {

@@ -5,7 +5,7 @@
 //! that depend on other settings (the profile's, the algorithm's description's, the
 //! environment's) and the config's rules.
 
-use super::flags::{algorithms_help, choice, parse_count, parse_schedule};
+use super::flags::{algorithms_help, choice, heading, parse_count, parse_schedule};
 use super::{
     Algo, Baseline, BudgetUnit, ConfigError, Given, ParamKind, PolicyFeatures, Profile, ProfileDefaults, RunConfig,
     Schedule, Study, StudyChoice, ValueInput,
@@ -19,172 +19,175 @@ use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 /// others).
 #[derive(Clone, Debug, PartialEq, clap::Args)]
 pub struct TrainSettings {
-    #[arg(long, value_parser = choice::<EnvKind>(), default_value = "cartpole")]
+    /// The task: one of pgrad's environments.
+    #[arg(long, value_parser = choice::<EnvKind>(), default_value = "cartpole", help_heading = heading::TASK)]
     pub env: EnvKind,
-    /// The algorithm (what each is: `--help`).
-    #[arg(long, value_parser = choice::<Algo>(), default_value = "reinforce", long_help = algorithms_help())]
-    pub algo: Algo,
-    /// Parameterisation of both policy and value [default: linear; mlp for a2c and ppo].
-    #[arg(long, value_parser = choice::<ParamKind>())]
-    pub param: Option<ParamKind>,
-    /// Policy parameterisation (overrides --param).
-    #[arg(long, value_parser = choice::<ParamKind>())]
-    pub policy: Option<ParamKind>,
-    /// What π is over the actions: a softmax over discrete actions or a Gaussian over a real one
-    /// (S&B §13.7: μ and ln σ as the policy's two outputs) [default: the environment's kind].
-    #[arg(long, value_parser = choice::<Distribution>())]
-    pub distribution: Option<Distribution>,
-    /// A Gaussian network's ln σ: its second output, ln σ(s, θ), or one parameter initialised at
-    /// 0, whatever the state (Stable-Baselines3's log_std) [default: parameter for a2c and ppo,
-    /// output for the others].
-    #[arg(long, value_parser = choice::<LogStd>())]
-    pub log_std: Option<LogStd>,
-    /// Value parameterisation (overrides --param).
-    #[arg(long, value_parser = choice::<ParamKind>())]
-    pub value: Option<ParamKind>,
-    /// REINFORCE: with the learned value as baseline (Algorithm 1), or none (the box before it:
-    /// no value module, no α_w, no value loss).
-    #[arg(long, value_parser = choice::<Baseline>(), default_value = "value")]
-    pub baseline: Baseline,
-    /// Features of the linear policy.
-    #[arg(long, value_parser = choice::<PolicyFeatures>(), default_value = "obs")]
-    pub policy_features: PolicyFeatures,
-    /// θ of the linear policy at the start, comma-separated, row-major [action, feature]
-    /// [default: 0] (the book's short-corridor figures: 1.47,-1.47, π(right) ≈ 0.05).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
-    pub initial_theta: Option<Vec<f64>>,
-    /// Fourier basis of the linear value: the study's uncoupled one, or the full coupled basis
-    /// with per-feature step sizes α/‖c‖.
-    #[arg(long, value_parser = choice::<FourierKind>(), default_value = "uncoupled")]
-    pub fourier_basis: FourierKind,
-    /// What the Fourier basis reads: the observation, or the raw state (Acrobot: the two angles
-    /// and velocities instead of cos/sin pairs).
-    #[arg(long, value_parser = choice::<ValueInput>(), default_value = "obs")]
-    pub value_input: ValueInput,
     /// Discount γ in [0, 1] [default: 0.99; 1 on the short corridor, as in the book; 0.99 for
     /// a2c and ppo everywhere, as Stable-Baselines3].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::TASK)]
     pub gamma: Option<f64>,
     /// The budget of reinforce and actor-critic, in episodes [default: 500, unless --timesteps].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::TASK)]
     pub episodes: Option<usize>,
     /// The budget of a2c and ppo, in environment steps over all its environments (the last rollout is
     /// finished) [default: 100000]; reinforce and actor-critic take it instead of --episodes (the
     /// episode in which the run's steps reach it is finished).
-    #[arg(long, value_parser = parse_count, allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_count, allow_negative_numbers = true, help_heading = heading::TASK)]
     pub timesteps: Option<u64>,
-    /// a2c, ppo: environments stepped in lock-step, each with its own reset stream [default: 1].
-    #[arg(long, allow_negative_numbers = true)]
-    pub envs: Option<usize>,
-    /// a2c, ppo: steps of each environment per rollout [default: 5; 2048 for ppo].
-    #[arg(long, allow_negative_numbers = true)]
-    pub n_steps: Option<usize>,
-    /// a2c, ppo: GAE's λ in [0, 1] (1: n-step returns; 0: one-step TD) [default: 1; 0.95 for
-    /// ppo].
-    #[arg(long, allow_negative_numbers = true)]
-    pub gae_lambda: Option<f64>,
-    /// a2c, ppo: the entropy bonus's weight [default: 0].
-    #[arg(long, allow_negative_numbers = true)]
-    pub ent_coef: Option<f64>,
-    /// a2c, ppo: the value loss's weight [default: 0.5].
-    #[arg(long, allow_negative_numbers = true)]
-    pub vf_coef: Option<f64>,
-    /// a2c, ppo: clip each gradient step's global norm (policy and value together) at this
-    /// [default: 0.5].
-    #[arg(long, allow_negative_numbers = true)]
-    pub max_grad_norm: Option<f64>,
-    /// a2c, ppo: normalise the advantages over each update's batch (PPO's: each minibatch of
-    /// more than one sample); `--normalize-advantage false` turns it off [default: off for a2c,
-    /// on for ppo].
-    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_parser = clap::value_parser!(bool))]
-    pub normalize_advantage: Option<bool>,
-    /// a2c, ppo: normalise observations (running mean and variance, clipped at ±10) and rewards (by
-    /// the running standard deviation of the discounted return, clipped at ±10) as
-    /// Stable-Baselines3's VecNormalize does; the statistics are saved with the checkpoint.
-    #[arg(long)]
-    pub normalize: bool,
-    /// a2c, ppo: the learning rate of its one optimiser, constant (0.0007) or linear to 0 over
-    /// the budget as the zoo writes it (lin_0.0007) [default: 0.0007 for a2c, 0.0003 for ppo].
-    #[arg(long, value_parser = parse_schedule, allow_negative_numbers = true)]
-    pub learning_rate: Option<(f64, Schedule)>,
-    /// ppo: samples per gradient step; each epoch's last minibatch may be short [default: 64].
-    #[arg(long, allow_negative_numbers = true)]
-    pub batch_size: Option<usize>,
-    /// ppo: passes over each rollout [default: 10].
-    #[arg(long, allow_negative_numbers = true)]
-    pub n_epochs: Option<usize>,
-    /// ppo: ε of the clipped surrogate, constant (0.2) or linear to 0 over the budget (lin_0.2)
-    /// [default: 0.2].
-    #[arg(long, value_parser = parse_schedule, allow_negative_numbers = true)]
-    pub clip_range: Option<(f64, Schedule)>,
-    /// ppo: clip each value prediction to ± this around the rollout's [default: no clipping].
-    #[arg(long, allow_negative_numbers = true)]
-    pub clip_range_vf: Option<f64>,
-    /// ppo: stop training on a rollout once a minibatch's approx_kl exceeds 1.5 × this, checked
-    /// before each step [default: no limit].
-    #[arg(long, allow_negative_numbers = true)]
-    pub target_kl: Option<f64>,
     /// Episode cap (a time limit: truncation, not termination) [default: the environment's: 200
     /// CartPole, 500 Acrobot, 1000 short corridor, 200 MountainCar, 999 MountainCarContinuous,
     /// 200 Pendulum].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::TASK)]
     pub max_steps: Option<usize>,
-    /// REINFORCE: sequential per-step updates (the pseudo-code) or one batched update per episode.
-    #[arg(long, value_parser = choice::<UpdateMode>(), default_value = "step")]
-    pub update: UpdateMode,
-    /// REINFORCE: bootstrap the return of a time-limited episode with v̂(S_T), or use the plain
-    /// Monte-Carlo return as the study did.
-    #[arg(long, value_parser = choice::<Truncation>(), default_value = "ignore")]
-    pub truncation: Truncation,
-    /// REINFORCE: drop Algorithm 1's γ^t factor from the θ update.
-    #[arg(long)]
-    pub no_gamma_t: bool,
-    /// Actor-critic: decay λ^θ of the policy's eligibility trace, in [0, 1] [default: 0, one-step].
-    #[arg(long, allow_negative_numbers = true)]
-    pub lambda_theta: Option<f64>,
-    /// Actor-critic: decay λ^w of the value's eligibility trace, in [0, 1] [default: 0, one-step].
-    #[arg(long, allow_negative_numbers = true)]
-    pub lambda_w: Option<f64>,
-    /// [default: sgd; with --profile study, adam for networks; rmsprop for a2c; adam for ppo]
-    #[arg(long, value_parser = choice::<OptimizerKind>())]
+    /// The algorithm (what each is: `--help`).
+    #[arg(long, value_parser = choice::<Algo>(), default_value = "reinforce", long_help = algorithms_help(), help_heading = heading::ALGORITHM)]
+    pub algo: Algo,
+    /// The optimiser of the book's algorithms' steps [default: sgd; with --profile study, adam for
+    /// networks; rmsprop for a2c; adam for ppo].
+    #[arg(long, value_parser = choice::<OptimizerKind>(), help_heading = heading::ALGORITHM)]
     pub optimizer: Option<OptimizerKind>,
-    /// The networks' nonlinearity after each hidden layer [default: relu; tanh for a2c and ppo].
-    #[arg(long, value_parser = choice::<Activation>())]
-    pub activation: Option<Activation>,
-    /// How the networks' layers start: Xavier-uniform with zero biases, or orthogonal with zero
-    /// biases and Stable-Baselines3's gains (√2 hidden, 0.01 the policy's output, 1 the value's)
-    /// [default: xavier; orthogonal for a2c and ppo].
-    #[arg(long, value_parser = choice::<Init>())]
-    pub init: Option<Init>,
-    /// Floor π at ε for acting and in ∇ln π, as the book's authors' short-corridor code does
-    /// (0.05 there); ε in (0, 1/actions).
-    #[arg(long, allow_negative_numbers = true)]
-    pub pi_floor: Option<f64>,
-    /// Act greedily when max_a π(a|s) ≥ p (the study's exploration experiment); p in (0, 1].
-    #[arg(long, allow_negative_numbers = true)]
-    pub confidence_threshold: Option<f64>,
-    /// Re-draw the initial parameters while all of K evaluation episodes return the environment's
-    /// minimum (the study's Acrobot practice); the draws are reported.
-    #[arg(long, allow_negative_numbers = true)]
-    pub init_filter: Option<usize>,
-    /// Draws the initialisation filter may make before the run fails.
-    #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
-    pub init_filter_tries: usize,
-    #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray")]
+    /// The Burn backend the modules are trained on (their records differ by backend).
+    #[arg(long, value_parser = choice::<Backend>(), default_value = "ndarray", help_heading = heading::ALGORITHM)]
     pub backend: Backend,
     /// The study's own implementation choices to make, comma-separated (each off by default: the
     /// book): shifted-return, flipped-critic, logit-ascent, cosine-lr, torch-init, study-fourier,
     /// fraction-over-t-minus1.
-    #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',')]
+    #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',', help_heading = heading::ALGORITHM)]
     pub study: Vec<StudyChoice>,
     /// Defaults as the book's boxes (`book`) or as the study's code ran (`study`: every study
     /// choice that applies, Adam for networks, actor-critic hidden 64, M = 5 for REINFORCE and 3
     /// for actor-critic); flags given win.
-    #[arg(long, value_parser = choice::<Profile>(), default_value = "book")]
+    #[arg(long, value_parser = choice::<Profile>(), default_value = "book", help_heading = heading::ALGORITHM)]
     pub profile: Profile,
     /// Study choices to leave off under --profile study, comma-separated (to measure each alone).
-    #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',')]
+    #[arg(long, value_parser = choice::<StudyChoice>(), value_delimiter = ',', help_heading = heading::ALGORITHM)]
     pub without: Vec<StudyChoice>,
+    /// Parameterisation of both policy and value [default: linear; mlp for a2c and ppo].
+    #[arg(long, value_parser = choice::<ParamKind>(), help_heading = heading::MODULES)]
+    pub param: Option<ParamKind>,
+    /// Policy parameterisation (overrides --param).
+    #[arg(long, value_parser = choice::<ParamKind>(), help_heading = heading::MODULES)]
+    pub policy: Option<ParamKind>,
+    /// What π is over the actions: a softmax over discrete actions or a Gaussian over a real one
+    /// (S&B §13.7: μ and ln σ as the policy's two outputs) [default: the environment's kind].
+    #[arg(long, value_parser = choice::<Distribution>(), help_heading = heading::MODULES)]
+    pub distribution: Option<Distribution>,
+    /// A Gaussian network's ln σ: its second output, ln σ(s, θ), or one parameter initialised at
+    /// 0, whatever the state (Stable-Baselines3's log_std) [default: parameter for a2c and ppo,
+    /// output for the others].
+    #[arg(long, value_parser = choice::<LogStd>(), help_heading = heading::MODULES)]
+    pub log_std: Option<LogStd>,
+    /// Value parameterisation (overrides --param).
+    #[arg(long, value_parser = choice::<ParamKind>(), help_heading = heading::MODULES)]
+    pub value: Option<ParamKind>,
+    /// REINFORCE: with the learned value as baseline (Algorithm 1), or none (the box before it:
+    /// no value module, no α_w, no value loss).
+    #[arg(long, value_parser = choice::<Baseline>(), default_value = "value", help_heading = heading::MODULES)]
+    pub baseline: Baseline,
+    /// Features of the linear policy.
+    #[arg(long, value_parser = choice::<PolicyFeatures>(), default_value = "obs", help_heading = heading::MODULES)]
+    pub policy_features: PolicyFeatures,
+    /// θ of the linear policy at the start, comma-separated, row-major [action, feature]
+    /// [default: 0] (the book's short-corridor figures: 1.47,-1.47, π(right) ≈ 0.05).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, help_heading = heading::MODULES)]
+    pub initial_theta: Option<Vec<f64>>,
+    /// Fourier basis of the linear value: the study's uncoupled one, or the full coupled basis
+    /// with per-feature step sizes α/‖c‖.
+    #[arg(long, value_parser = choice::<FourierKind>(), default_value = "uncoupled", help_heading = heading::MODULES)]
+    pub fourier_basis: FourierKind,
+    /// What the Fourier basis reads: the observation, or the raw state (Acrobot: the two angles
+    /// and velocities instead of cos/sin pairs).
+    #[arg(long, value_parser = choice::<ValueInput>(), default_value = "obs", help_heading = heading::MODULES)]
+    pub value_input: ValueInput,
+    /// The networks' nonlinearity after each hidden layer [default: relu; tanh for a2c and ppo].
+    #[arg(long, value_parser = choice::<Activation>(), help_heading = heading::MODULES)]
+    pub activation: Option<Activation>,
+    /// How the networks' layers start: Xavier-uniform with zero biases, or orthogonal with zero
+    /// biases and Stable-Baselines3's gains (√2 hidden, 0.01 the policy's output, 1 the value's)
+    /// [default: xavier; orthogonal for a2c and ppo].
+    #[arg(long, value_parser = choice::<Init>(), help_heading = heading::MODULES)]
+    pub init: Option<Init>,
+    /// REINFORCE: sequential per-step updates (the pseudo-code) or one batched update per episode.
+    #[arg(long, value_parser = choice::<UpdateMode>(), default_value = "step", help_heading = heading::REINFORCE)]
+    pub update: UpdateMode,
+    /// REINFORCE: bootstrap the return of a time-limited episode with v̂(S_T), or use the plain
+    /// Monte-Carlo return as the study did.
+    #[arg(long, value_parser = choice::<Truncation>(), default_value = "ignore", help_heading = heading::REINFORCE)]
+    pub truncation: Truncation,
+    /// REINFORCE: drop Algorithm 1's γ^t factor from the θ update.
+    #[arg(long, help_heading = heading::REINFORCE)]
+    pub no_gamma_t: bool,
+    /// Actor-critic: decay λ^θ of the policy's eligibility trace, in [0, 1] [default: 0, one-step].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ACTOR_CRITIC)]
+    pub lambda_theta: Option<f64>,
+    /// Actor-critic: decay λ^w of the value's eligibility trace, in [0, 1] [default: 0, one-step].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ACTOR_CRITIC)]
+    pub lambda_w: Option<f64>,
+    /// a2c, ppo: environments stepped in lock-step, each with its own reset stream [default: 1].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ROLLOUT)]
+    pub envs: Option<usize>,
+    /// a2c, ppo: steps of each environment per rollout [default: 5; 2048 for ppo].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ROLLOUT)]
+    pub n_steps: Option<usize>,
+    /// a2c, ppo: GAE's λ in [0, 1] (1: n-step returns; 0: one-step TD) [default: 1; 0.95 for
+    /// ppo].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ROLLOUT)]
+    pub gae_lambda: Option<f64>,
+    /// a2c, ppo: the entropy bonus's weight [default: 0].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ROLLOUT)]
+    pub ent_coef: Option<f64>,
+    /// a2c, ppo: the value loss's weight [default: 0.5].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ROLLOUT)]
+    pub vf_coef: Option<f64>,
+    /// a2c, ppo: clip each gradient step's global norm (policy and value together) at this
+    /// [default: 0.5].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ROLLOUT)]
+    pub max_grad_norm: Option<f64>,
+    /// a2c, ppo: normalise the advantages over each update's batch (PPO's: each minibatch of
+    /// more than one sample); `--normalize-advantage false` turns it off [default: off for a2c,
+    /// on for ppo].
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_parser = clap::value_parser!(bool), help_heading = heading::ROLLOUT)]
+    pub normalize_advantage: Option<bool>,
+    /// a2c, ppo: normalise observations (running mean and variance, clipped at ±10) and rewards (by
+    /// the running standard deviation of the discounted return, clipped at ±10) as
+    /// Stable-Baselines3's VecNormalize does; the statistics are saved with the checkpoint.
+    #[arg(long, help_heading = heading::ROLLOUT)]
+    pub normalize: bool,
+    /// a2c, ppo: the learning rate of its one optimiser, constant (0.0007) or linear to 0 over
+    /// the budget as the zoo writes it (lin_0.0007) [default: 0.0007 for a2c, 0.0003 for ppo].
+    #[arg(long, value_parser = parse_schedule, allow_negative_numbers = true, help_heading = heading::ROLLOUT)]
+    pub learning_rate: Option<(f64, Schedule)>,
+    /// ppo: samples per gradient step; each epoch's last minibatch may be short [default: 64].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::PPO)]
+    pub batch_size: Option<usize>,
+    /// ppo: passes over each rollout [default: 10].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::PPO)]
+    pub n_epochs: Option<usize>,
+    /// ppo: ε of the clipped surrogate, constant (0.2) or linear to 0 over the budget (lin_0.2)
+    /// [default: 0.2].
+    #[arg(long, value_parser = parse_schedule, allow_negative_numbers = true, help_heading = heading::PPO)]
+    pub clip_range: Option<(f64, Schedule)>,
+    /// ppo: clip each value prediction to ± this around the rollout's [default: no clipping].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::PPO)]
+    pub clip_range_vf: Option<f64>,
+    /// ppo: stop training on a rollout once a minibatch's approx_kl exceeds 1.5 × this, checked
+    /// before each step [default: no limit].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::PPO)]
+    pub target_kl: Option<f64>,
+    /// Floor π at ε for acting and in ∇ln π, as the book's authors' short-corridor code does
+    /// (0.05 there); ε in (0, 1/actions).
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ACTING)]
+    pub pi_floor: Option<f64>,
+    /// Act greedily when max_a π(a|s) ≥ p (the study's exploration experiment); p in (0, 1].
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ACTING)]
+    pub confidence_threshold: Option<f64>,
+    /// Re-draw the initial parameters while all of K evaluation episodes return the environment's
+    /// minimum (the study's Acrobot practice); the draws are reported.
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::ACTING)]
+    pub init_filter: Option<usize>,
+    /// Draws the initialisation filter may make before the run fails.
+    #[arg(long, default_value_t = 20, allow_negative_numbers = true, help_heading = heading::ACTING)]
+    pub init_filter_tries: usize,
     /// Hidden units of the MLPs, layer by layer.
     #[arg(skip)]
     pub hidden: Option<Hidden>,

@@ -21,6 +21,8 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub const CHECKPOINT_FILE: &str = "checkpoint.pgrad";
 pub const BEST_CHECKPOINT_FILE: &str = "best.pgrad";
 pub const UPDATES_FILE: &str = "updates.csv";
+/// What a sweep's folder holds at its top (its runs are under `runs/`).
+pub const SWEEP_FILE: &str = "sweep.json";
 /// Everything a run writes into its folder.
 pub const RUN_FILES: [&str; 6] = [
     CONFIG_FILE,

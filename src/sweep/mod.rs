@@ -174,7 +174,7 @@ struct ShardRecord {
 /// when its sweep differs, or when it splits the grid into another number of shards (their
 /// slices would overlap). A shard then records itself in `shards/`.
 fn claim(out: &Path, sweep: &Sweep, shard: Option<(Shard, String)>) -> Result<()> {
-    let record = out.join("sweep.json");
+    let record = out.join(crate::run::SWEEP_FILE);
     let mine = SweepRecord {
         sweep: sweep.clone(),
         shards: shard.as_ref().map(|(s, _)| s.n),

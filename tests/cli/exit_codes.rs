@@ -78,3 +78,45 @@ fn each_exit_code_means_one_kind_of_outcome() {
     ]);
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
 }
+
+/// The first errors a new user meets say what to do, on one line: clap's tip of the flag meant,
+/// a sweep folder given for a run, a count's bound; a budget that is not a whole number of
+/// rollouts is run, with a note of the steps it takes.
+#[test]
+fn a_new_users_errors_say_what_to_do() {
+    let tmp = ScratchDir::new().expect("tempdir");
+    assert_input_error(
+        &run(&["train", "--timestep", "5"]),
+        "a similar argument exists: '--timesteps'",
+    );
+    assert_input_error(
+        &run(&["evaluate", "x", "--episodes", "0"]),
+        "must be a whole number ≥ 1",
+    );
+    let sweep = tmp.path().join("sweep");
+    let sw = sweep.to_str().expect("utf-8");
+    let o = run(&["sweep", "--quiet", "--episodes", "2", "--jobs", "1", "--out", sw]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_input_error(&run(&["evaluate", sw]), "is a sweep folder: its runs are under");
+    let dir = tmp.path().join("ppo");
+    let o = run(&[
+        "train",
+        "--quiet",
+        "--algo",
+        "ppo",
+        "--timesteps",
+        "100",
+        "--n-steps",
+        "64",
+        "--envs",
+        "2",
+        "--out",
+        dir.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o).trim(),
+        "note: --timesteps 100 takes 128 steps: a rollout is n_steps × envs = 64 × 2 steps, and the last one is finished"
+    );
+    assert_eq!(summary(&dir).total_steps, 128);
+}
