@@ -128,7 +128,7 @@ fn run() -> anyhow::Result<()> {
     };
     let cfg = settings.config()?;
     let summary = pgrad::train(&cfg, &out, true, Session::default())?;
-    println!("{}", pgrad::describe(&summary, &out));
+    println!("{}", pgrad::describe(&summary, &cfg, &out));
 
     let ev = pgrad::evaluate(&out, &EvalOptions::default())?;
     println!(

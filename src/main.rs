@@ -152,7 +152,7 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
             (train(&cfg, &out, args.force, session)?, out)
         }
     };
-    println!("{}", describe(&summary, &out));
+    println!("{}", describe(&summary, &pgrad::run::read_config(&out)?, &out));
     if summary.status == pgrad::run::record::RunStatus::Interrupted {
         return Ok(ExitCode::from(130));
     }

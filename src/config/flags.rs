@@ -3,6 +3,7 @@
 
 use super::{parse_step_size, Schedule};
 use crate::choices::Choices;
+use crate::env::Task;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 
 /// `--algo`'s long help: each algorithm's line of the registry.
@@ -43,6 +44,12 @@ pub fn choice<T: Choices + Send + Sync>() -> impl TypedValueParser<Value = T> {
             .find(|v| v.choice_name() == name)
             .expect("clap accepts only the listed names")
     })
+}
+
+/// `--env`: one of pgrad's environments by its short name or its Gymnasium ID.
+pub fn task_choice() -> impl TypedValueParser<Value = Task> {
+    PossibleValuesParser::new(Task::names())
+        .map(|name| Task::from_name(&name).expect("clap accepts only the listed names"))
 }
 
 /// A count written as an integer or in the zoo's style, 5e5 or 1e6.

@@ -11,7 +11,7 @@ use super::{
 };
 use crate::backend::Backend;
 use crate::choices::Choices;
-use crate::env::EnvKind;
+use crate::env::{EnvKind, GymId};
 use crate::learn::{OptimizerKind, Rollout, Schedule, Truncation, UpdateMode};
 use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 use serde::{Deserialize, Serialize};
@@ -20,6 +20,9 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct Given {
     pub env: EnvKind,
+    /// The Gymnasium ID the task was named by, where it was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gym_id: Option<GymId>,
     /// Episode cap: reaching it truncates the episode (not a terminal state).
     pub max_steps: usize,
     pub algo: Algo,
@@ -388,6 +391,7 @@ impl Given {
         });
         RunConfig {
             env: self.env,
+            gym_id: self.gym_id,
             max_steps: self.max_steps,
             algo,
             policy,

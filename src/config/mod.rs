@@ -22,7 +22,7 @@ pub use train_settings::TrainSettings;
 pub use validate::{check_fourier_order, check_hidden, ConfigError};
 
 use crate::backend::Backend;
-use crate::env::EnvKind;
+use crate::env::{EnvKind, GymId};
 use crate::learn::OptimizerKind;
 #[cfg(test)]
 use crate::learn::{Truncation, UpdateMode};
@@ -60,6 +60,9 @@ pub const FLEX_EXACT_ROWS: usize = 256;
 pub struct RunConfig {
     /// The environment.
     pub env: EnvKind,
+    /// The Gymnasium ID the task was named by (`CartPole-v1`), where it was: it names the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gym_id: Option<GymId>,
     /// Episode cap: reaching it truncates the episode (not a terminal state).
     pub max_steps: usize,
     /// The algorithm and only its settings.
@@ -270,7 +273,18 @@ impl RunConfig {
             Some(value) => format!("{}-{}", policy.name(), value.name()),
             None => format!("{}-nobaseline", policy.name()),
         };
-        format!("{}__{}__{}__s{}", self.env, self.algo_kind().name(), param, self.seed)
+        format!(
+            "{}__{}__{}__s{}",
+            self.task_name(),
+            self.algo_kind().name(),
+            param,
+            self.seed
+        )
+    }
+
+    /// The task as it was named: its Gymnasium ID, or the environment's short name.
+    pub fn task_name(&self) -> &'static str {
+        self.gym_id.map_or(self.env.name(), GymId::name)
     }
 
     /// The configuration a run belongs to: everything but its seed (the runs a table row or a
@@ -314,6 +328,7 @@ pub enum Budget {
 pub(crate) fn test_given(policy: ParamKind, value: ParamKind) -> Given {
     Given {
         env: EnvKind::Cartpole,
+        gym_id: None,
         max_steps: 200,
         algo: Algo::Reinforce,
         policy,

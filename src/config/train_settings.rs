@@ -5,13 +5,13 @@
 //! that depend on other settings (the profile's, the algorithm's description's, the
 //! environment's) and the config's rules.
 
-use super::flags::{algorithms_help, choice, heading, parse_count, parse_schedule};
+use super::flags::{algorithms_help, choice, heading, parse_count, parse_schedule, task_choice};
 use super::{
     Algo, Baseline, BudgetUnit, ConfigError, Given, ParamKind, PolicyFeatures, Profile, ProfileDefaults, RunConfig,
     Schedule, Study, StudyChoice, ValueInput,
 };
 use crate::backend::Backend;
-use crate::env::{ActionSpace, EnvKind};
+use crate::env::{ActionSpace, Task};
 use crate::learn::{OptimizerKind, Truncation, UpdateMode};
 use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 
@@ -19,9 +19,10 @@ use crate::param::{Activation, Distribution, FourierKind, Hidden, Init, LogStd};
 /// others).
 #[derive(Clone, Debug, PartialEq, clap::Args)]
 pub struct TrainSettings {
-    /// The task: one of pgrad's environments.
-    #[arg(long, value_parser = choice::<EnvKind>(), default_value = "cartpole", help_heading = heading::TASK)]
-    pub env: EnvKind,
+    /// The task: one of pgrad's environments, by its short name or its Gymnasium ID (CartPole-v1,
+    /// which also sets that version's cap: 500; CartPole-v0 200).
+    #[arg(long, value_parser = task_choice(), default_value = "cartpole", help_heading = heading::TASK)]
+    pub env: Task,
     /// Discount γ in [0, 1] [default: 0.99; 1 on the short corridor, as in the book; 0.99 for
     /// a2c and ppo everywhere, as Stable-Baselines3].
     #[arg(long, allow_negative_numbers = true, help_heading = heading::TASK)]
@@ -206,9 +207,9 @@ pub struct TrainSettings {
 
 impl TrainSettings {
     /// `pgrad train --env <env>`'s settings: every flag at its default.
-    pub fn new(env: EnvKind) -> Self {
+    pub fn new(env: impl Into<Task>) -> Self {
         TrainSettings {
-            env,
+            env: env.into(),
             algo: Algo::Reinforce,
             param: None,
             policy: None,
@@ -289,7 +290,7 @@ impl TrainSettings {
     /// What the profile sets for these settings.
     pub fn profile_defaults(&self) -> ProfileDefaults {
         self.profile
-            .defaults(self.algo, self.env, self.policy_kind(), self.value_kind())
+            .defaults(self.algo, self.env.env, self.policy_kind(), self.value_kind())
     }
 
     /// The config of these settings, as `pgrad train` makes it: with one learning rate (a2c,
@@ -346,11 +347,12 @@ impl TrainSettings {
         };
         let study = (profile.study.without(&self.without) | Study::with(&self.study)).for_run(self.algo, policy, value);
         Given {
-            env: self.env,
+            env: self.env.env,
+            gym_id: self.env.gym_id,
             max_steps: self.max_steps.unwrap_or_else(|| self.env.default_max_steps()),
             algo: self.algo,
             policy,
-            distribution: self.distribution.unwrap_or(match self.env.action_space() {
+            distribution: self.distribution.unwrap_or(match self.env.env.action_space() {
                 ActionSpace::Discrete(_) => Distribution::Softmax,
                 ActionSpace::Interval { .. } => Distribution::Gaussian,
             }),
@@ -368,7 +370,7 @@ impl TrainSettings {
             alpha_w: value.map(|_| alpha_w),
             gamma: self
                 .gamma
-                .unwrap_or_else(|| described.default_gamma().unwrap_or(self.env.default_gamma())),
+                .unwrap_or_else(|| described.default_gamma().unwrap_or(self.env.env.default_gamma())),
             update: Some(self.update),
             truncation: Some(self.truncation),
             gamma_t: Some(!self.no_gamma_t),

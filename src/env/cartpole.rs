@@ -24,8 +24,12 @@ pub const SPEC: EnvSpec = EnvSpec {
     // The study's cap (Gymnasium's v1 uses 500).
     default_max_steps: 200,
     default_gamma: 0.99,
-    // Gym's CartPole-v0 (200 steps) is solved at 195, v1 (500 steps) at 475: 97.5 % of the cap.
-    solved_threshold: |max_steps| 0.975 * max_steps as f64,
+    // Gymnasium's reward_threshold of the version with this cap: CartPole-v1 (500 steps) 475,
+    // CartPole-v0 (200 steps) 195; under any other cap 97.5 % of it, as v0's.
+    solved_threshold: |max_steps| match max_steps {
+        500 => 475.0,
+        cap => 0.975 * cap as f64,
+    },
     minimum_return: |_| 1.0,
     state_names: &["x", "x_dot", "theta", "theta_dot"],
     action_names: &["push left", "push right"],

@@ -7,6 +7,7 @@
 mod acrobot;
 mod cartpole;
 pub mod custom;
+pub mod gym;
 mod mountain_car;
 mod mountain_car_continuous;
 mod nep50;
@@ -20,6 +21,7 @@ pub mod verify;
 pub use acrobot::Acrobot;
 pub use cartpole::{CartPole, THETA_THRESHOLD as CARTPOLE_THETA_THRESHOLD, X_THRESHOLD as CARTPOLE_X_THRESHOLD};
 pub use custom::{register, Environment, Transition};
+pub use gym::{GymId, Task};
 pub use mountain_car::MountainCar;
 pub use normalize::Normalization;
 pub use scene::Scene;

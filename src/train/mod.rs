@@ -490,10 +490,17 @@ fn finished(results: Vec<Option<Result<Summary>>>) -> Vec<Result<Summary>> {
 }
 
 /// The end-of-run paragraph.
-pub fn describe(summary: &Summary, out: &Path) -> String {
+pub fn describe(summary: &Summary, cfg: &RunConfig, out: &Path) -> String {
+    let source = crate::env::gym::threshold_source(cfg.env, cfg.max_steps);
     let solved = match summary.solved_at_episode {
-        Some(e) => format!("solved at episode {e} (last-100 mean ≥ {})", summary.solved_threshold),
-        None => format!("not solved (threshold: last-100 mean ≥ {})", summary.solved_threshold),
+        Some(e) => format!(
+            "solved at episode {e} (last-100 mean ≥ {}, {source})",
+            summary.solved_threshold
+        ),
+        None => format!(
+            "not solved (threshold: last-100 mean ≥ {}, {source})",
+            summary.solved_threshold
+        ),
     };
     let status = match (summary.status, summary.diverged_at_episode) {
         (RunStatus::Diverged, Some(e)) => format!(" DIVERGED at episode {e}."),

@@ -669,3 +669,48 @@ fn an_episodic_run_on_a_step_budget_is_the_run_of_its_episodes() {
         );
     }
 }
+
+/// A Gymnasium ID names the task: it sets that version's cap and threshold, is written in
+/// config.json and names the default run folder; the same environment by its short name and the
+/// same cap gives the same records.
+#[test]
+fn a_gymnasium_id_names_the_task() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let o = pgrad()
+        .current_dir(tmp.path())
+        .args(["train", "--quiet", "--env", "CartPole-v1", "--episodes", "3"])
+        .output()
+        .expect("runs");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("threshold: last-100 mean ≥ 475, Gymnasium's CartPole-v1 reward_threshold"),
+        "{}",
+        stdout(&o)
+    );
+    let dir = tmp.path().join("runs/CartPole-v1__reinforce__linear__s0");
+    let config = std::fs::read_to_string(dir.join("config.json")).expect("config");
+    assert!(
+        config.contains("\"gym_id\": \"CartPole-v1\"") && config.contains("\"max_steps\": 500"),
+        "{config}"
+    );
+    assert_eq!(summary(&dir).solved_threshold, 475.0);
+    let short = tmp.path().join("short");
+    let o = train_into(&short, &["--env", "cartpole", "--max-steps", "500", "--episodes", "3"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(episodes_without_wall_clock(&dir), episodes_without_wall_clock(&short));
+    assert!(!std::fs::read_to_string(short.join("config.json"))
+        .expect("config")
+        .contains("gym_id"));
+    let v0 = tmp.path().join("v0");
+    assert_eq!(
+        train_into(&v0, &["--env", "CartPole-v0", "--episodes", "2"])
+            .status
+            .code(),
+        Some(0)
+    );
+    assert_eq!(summary(&v0).solved_threshold, 195.0);
+    assert_input_error(
+        &run(&["train", "--env", "Cartpole-v1"]),
+        "invalid value 'Cartpole-v1' for '--env <ENV>'",
+    );
+}
