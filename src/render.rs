@@ -210,8 +210,7 @@ pub fn render(ep: &Episode, out: &Path, fps: u32) -> Result<usize> {
     let result = (|| -> Result<usize> {
         if gif {
             let delay = (1000 / fps.max(1)).max(10);
-            let root = BitMapBackend::gif(&tmp, (480, 320), delay)
-                .map_err(err)?
+            let root = crate::plot::text::Typeset(BitMapBackend::gif(&tmp, (480, 320), delay).map_err(err)?)
                 .into_drawing_area();
             for t in 0..ep.states.len() {
                 draw_frame(&root, ep, t, 14)?;

@@ -22,6 +22,11 @@ pub struct Setting {
 
 const NONE: fn(&RunConfig) -> Option<String> = |_| None;
 
+/// One optimiser steps θ and w at one learning rate (SB3's algorithms): no α_θ and α_w of their own.
+fn one_learning_rate(c: &RunConfig) -> bool {
+    c.algo_kind().describe().one_learning_rate()
+}
+
 fn lower<T: std::fmt::Debug>(v: T) -> Option<String> {
     Some(format!("{v:?}").to_lowercase())
 }
@@ -73,7 +78,7 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("α_θ="),
         always: true,
         folder: Some("at"),
-        shown: |c| Some(step_size(c.alpha_theta)),
+        shown: |c| (!one_learning_rate(c)).then(|| step_size(c.alpha_theta)),
         in_folder: |c| Some(c.alpha_theta.to_string()),
     },
     Setting {
@@ -81,8 +86,23 @@ pub const SETTINGS: &[Setting] = &[
         legend: Some("α_w="),
         always: true,
         folder: Some("aw"),
-        shown: |c| c.alpha_w().map(step_size),
+        shown: |c| c.alpha_w().filter(|_| !one_learning_rate(c)).map(step_size),
         in_folder: |c| c.alpha_w().map(|a| a.to_string()),
+    },
+    Setting {
+        table: None,
+        legend: Some("learning_rate="),
+        always: true,
+        folder: None,
+        // The one learning rate of θ and w, as the zoo writes it: 0.0007, or lin_0.0007.
+        shown: |c| {
+            let schedule = c.rollout().map(|r| r.lr_schedule).unwrap_or_default();
+            one_learning_rate(c).then(|| match schedule {
+                crate::learn::Schedule::Constant => c.alpha_theta.to_string(),
+                crate::learn::Schedule::Linear => format!("lin_{}", c.alpha_theta),
+            })
+        },
+        in_folder: NONE,
     },
     Setting {
         table: None,
@@ -147,7 +167,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         table: Some("gae λ"),
-        legend: Some("λ="),
+        legend: Some("gae_lambda="),
         always: false,
         folder: None,
         shown: |c| c.rollout().map(|r| r.gae_lambda.to_string()),
@@ -155,7 +175,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         table: Some("ent_coef"),
-        legend: Some("ent="),
+        legend: Some("ent_coef="),
         always: false,
         folder: None,
         shown: |c| c.rollout().map(|r| r.ent_coef.to_string()),
@@ -207,7 +227,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         table: Some("batch_size"),
-        legend: Some("batch="),
+        legend: Some("batch_size="),
         always: false,
         folder: None,
         shown: |c| c.algo.ppo().map(|p| p.batch_size.to_string()),
@@ -215,7 +235,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         table: Some("n_epochs"),
-        legend: Some("epochs="),
+        legend: Some("n_epochs="),
         always: false,
         folder: None,
         shown: |c| c.algo.ppo().map(|p| p.n_epochs.to_string()),
@@ -223,7 +243,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         table: Some("clip_range"),
-        legend: Some("clip="),
+        legend: Some("clip_range="),
         always: false,
         folder: None,
         // As the zoo writes it: 0.2, or lin_0.2 for a linear schedule.
@@ -261,7 +281,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         table: Some("γ"),
-        legend: None,
+        legend: Some("γ="),
         always: false,
         folder: None,
         shown: |c| Some(c.gamma.to_string()),

@@ -7,6 +7,7 @@ use crate::run::record::EpisodeRow;
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 pub(crate) const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
@@ -23,6 +24,9 @@ pub(crate) const COLOURS: [RGBColor; 10] = [
 
 type DrawResult = Result<()>;
 
+/// A plotting area's pixels: columns and rows.
+pub(super) type PixelRect = (std::ops::Range<i32>, std::ops::Range<i32>);
+
 /// Each series' band (where it has one) first, then its mean line with a legend entry.
 fn draw_mean_lines<DB: DrawingBackend>(
     chart: &mut ChartContext<
@@ -33,6 +37,7 @@ fn draw_mean_lines<DB: DrawingBackend>(
     series: &[Vec<(f64, f64, f64)>],
     labels: &[String],
     xs: Option<&[Vec<f64>]>,
+    legend: &mut Vec<Entry>,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -49,18 +54,106 @@ where
                 .map_err(err)?;
         }
     }
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let pixels = chart.plotting_area().dim_in_pixel();
     for (i, (s, label)) in series.iter().zip(labels).enumerate() {
         let c = COLOURS[i % COLOURS.len()];
+        let points: Vec<(f64, f64)> = s.iter().enumerate().map(|(e, p)| (x(i, e), p.0)).collect();
         chart
-            .draw_series(LineSeries::new(
-                s.iter().enumerate().map(|(e, p)| (x(i, e), p.0)),
-                c.stroke_width(2),
-            ))
-            .map_err(err)?
-            .label(label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+            .draw_series(segments(&points, (&xr, &yr), pixels, c.stroke_width(2)))
+            .map_err(err)?;
+        legend.push(Entry {
+            label: label.clone(),
+            colour: c,
+            dashed: false,
+        });
     }
     Ok(())
+}
+
+/// A line through `points`, as its segments each clipped to the plotting area of `pixels`,
+/// inset by half the stroke so that no pixel of it falls outside. A thick line drawn as one
+/// path is joined by mitres, which at the sharp turns of a raw curve reach far past its points
+/// (through the axes, to the image's edge); segments apart have no joins.
+fn segments(
+    points: &[(f64, f64)],
+    (xr, yr): (&std::ops::Range<f64>, &std::ops::Range<f64>),
+    pixels: (u32, u32),
+    style: ShapeStyle,
+) -> Vec<PathElement<(f64, f64)>> {
+    // Half the stroke, and half a pixel for the rounding of its edge.
+    let half = (style.stroke_width as f64 + 1.0) / 2.0;
+    let inset = |r: &std::ops::Range<f64>, px: u32| {
+        let d = (r.end - r.start) * half / px.max(1) as f64;
+        (r.start + d)..(r.end - d)
+    };
+    let (xr, yr) = (inset(xr, pixels.0), inset(yr, pixels.1));
+    points
+        .windows(2)
+        .filter_map(|w| clip(w[0], w[1], &xr, &yr))
+        .map(|(a, b)| PathElement::new(vec![a, b], style))
+        .collect()
+}
+
+/// The part of the segment a–b inside the rectangle xr × yr (Liang–Barsky); none if no part is,
+/// or a point is not finite.
+fn clip(
+    a: (f64, f64),
+    b: (f64, f64),
+    xr: &std::ops::Range<f64>,
+    yr: &std::ops::Range<f64>,
+) -> Option<((f64, f64), (f64, f64))> {
+    if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - xr.start),
+        (dx, xr.end - a.0),
+        (-dy, a.1 - yr.start),
+        (dy, yr.end - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+        }
+    }
+    (t0 <= t1).then_some(((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
+}
+
+/// A tick's label: an integer as one ("100", not "100.0"), a large count short ("20k", "1.5M"),
+/// anything else to three significant digits.
+pub(super) fn tick(v: &f64) -> String {
+    let v = *v;
+    let a = v.abs();
+    let trim = |s: String| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    if a >= 1e6 && (v / 1e5).fract() == 0.0 {
+        format!("{}M", trim(format!("{:.1}", v / 1e6)))
+    } else if a >= 1e4 && (v / 100.0).fract() == 0.0 {
+        format!("{}k", trim(format!("{:.1}", v / 1e3)))
+    } else if v.fract() == 0.0 || a >= 100.0 {
+        format!("{v:.0}")
+    } else if a == 0.0 {
+        "0".to_string()
+    } else {
+        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        trim(format!("{v:.decimals$}"))
+    }
 }
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
@@ -143,11 +236,12 @@ fn band_note(band: Band, groups: &[Group]) -> String {
     }
 }
 
+/// Draw the figure; the plotting areas' pixels, where every series lies.
 pub(super) fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     groups: &[Group],
     opts: &PlotOptions,
-) -> DrawResult
+) -> Result<Vec<PixelRect>>
 where
     DB::ErrorType: 'static,
 {
@@ -158,37 +252,60 @@ where
         .flat_map(|g| g.runs.iter().map(Vec::len))
         .max()
         .unwrap_or(1) as f64;
-    let default_title = match opts.kind {
-        Kind::Curves => "Return per episode".to_string(),
-        Kind::Exploration => "Return and fraction of non-greedy actions".to_string(),
-        Kind::Losses => "Policy and value losses".to_string(),
+    let per = match opts.x {
+        Axis::Episodes => "per episode",
+        Axis::Steps => "against environment steps",
     };
+    let what = match opts.kind {
+        Kind::Curves => format!("return {per}"),
+        Kind::Exploration => "return and fraction of non-greedy actions per episode".to_string(),
+        Kind::Losses => format!("policy and value losses {per}"),
+    };
+    // The task and its cap where every run shares them, and the algorithm where it is one.
     let c0 = &groups[0].config;
-    let shared = groups
+    let task = groups
         .iter()
-        .all(|g| g.config.env == c0.env && g.config.algo == c0.algo);
-    let default_title = if shared {
-        format!(
-            "{}, {}: {}",
-            c0.env,
-            c0.algo_kind().name(),
-            default_title.to_lowercase()
-        )
-    } else {
-        default_title
+        .all(|g| g.config.task_name() == c0.task_name() && g.config.max_steps == c0.max_steps)
+        .then(|| format!("{} (cap {})", c0.task_name(), c0.max_steps));
+    let algo = groups
+        .iter()
+        .all(|g| g.config.algo_kind() == c0.algo_kind())
+        .then(|| c0.algo_kind().name());
+    let default_title = match (task, algo) {
+        (Some(task), Some(algo)) => format!("{task}, {algo}: {what}"),
+        (Some(task), None) => format!("{task}: {what}"),
+        (None, _) => {
+            let mut what = what;
+            what[..1].make_ascii_uppercase();
+            what
+        }
     };
     let frame = Frame {
         title: opts.title.clone().unwrap_or(default_title),
         labels,
         episodes,
     };
-    match opts.kind {
-        Kind::Curves => draw_curves(root, groups, opts, &frame)?,
-        Kind::Exploration => draw_exploration(root, groups, opts, &frame)?,
-        Kind::Losses => draw_losses(root, groups, opts, &frame)?,
-    }
+    let (width, height) = root.dim_in_pixel();
+    let (plot, legend_area) = root.split_vertically(height - legend_height(legend_entries(groups, opts)));
+    let _ = width;
+    let (areas, legend) = match opts.kind {
+        Kind::Curves => draw_curves(&plot, groups, opts, &frame)?,
+        Kind::Exploration => draw_exploration(&plot, groups, opts, &frame)?,
+        Kind::Losses => draw_losses(&plot, groups, opts, &frame)?,
+    };
+    draw_legend(&legend_area, &legend)?;
     root.present().map_err(err)?;
-    Ok(())
+    Ok(areas)
+}
+
+/// The legend's entries of a figure of `groups`: a line per group (two with the exploration
+/// plot's second axis), and each reference line.
+pub(super) fn legend_entries(groups: &[Group], opts: &PlotOptions) -> usize {
+    match opts.kind {
+        Kind::Curves => groups.len() + opts.hlines.len(),
+        Kind::Exploration => 2 * groups.len(),
+        Kind::Losses => groups.len(),
+    }
 }
 
 /// What every kind of figure shares: its title, the legend's labels and the episode axis.
@@ -204,7 +321,7 @@ fn draw_curves<DB: DrawingBackend>(
     groups: &[Group],
     opts: &PlotOptions,
     frame: &Frame,
-) -> DrawResult
+) -> Result<(Vec<PixelRect>, Vec<Entry>)>
 where
     DB::ErrorType: 'static,
 {
@@ -247,30 +364,24 @@ where
             smoothing_note(opts.smooth),
             band_note(opts.band, groups)
         ))
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
         .draw()
         .map_err(err)?;
-    draw_mean_lines(&mut chart, &series, labels, xs.as_deref())?;
+    let mut legend = Vec::new();
+    draw_mean_lines(&mut chart, &series, labels, xs.as_deref(), &mut legend)?;
     for (v, label) in &opts.hlines {
         let line = DashedLineSeries::new([(x_lo, *v), (x_hi, *v)], 8, 5, BLACK.stroke_width(2));
-        chart
-            .draw_series(line)
-            .map_err(err)?
-            .label(label.as_str())
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
+        chart.draw_series(line).map_err(err)?;
+        legend.push(Entry {
+            label: label.clone(),
+            colour: BLACK,
+            dashed: true,
+        });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font(("sans-serif", 17))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    Ok((vec![chart.plotting_area().get_pixel_range()], legend))
 }
 
 /// Return (left axis) and the fraction of non-greedy actions (right axis).
@@ -279,7 +390,7 @@ fn draw_exploration<DB: DrawingBackend>(
     groups: &[Group],
     opts: &PlotOptions,
     frame: &Frame,
-) -> DrawResult
+) -> Result<(Vec<PixelRect>, Vec<Entry>)>
 where
     DB::ErrorType: 'static,
 {
@@ -315,8 +426,8 @@ where
         .configure_mesh()
         .x_desc("episode")
         .y_desc(format!("return ({})", smoothing_note(opts.smooth)))
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
         .draw()
@@ -324,39 +435,43 @@ where
     chart
         .configure_secondary_axes()
         .y_desc("fraction of non-greedy actions")
+        .y_label_formatter(&tick)
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
         .draw()
         .map_err(err)?;
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let pixels = chart.plotting_area().dim_in_pixel();
+    let points = |s: &[(f64, f64, f64)]| -> Vec<(f64, f64)> {
+        s.iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)).collect()
+    };
+    let mut legend = Vec::new();
     for (i, label) in labels.iter().enumerate() {
         let c = COLOURS[(2 * i) % COLOURS.len()];
         let c2 = COLOURS[(2 * i + 1) % COLOURS.len()];
         chart
-            .draw_series(LineSeries::new(
-                ret[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
-                c.stroke_width(2),
-            ))
-            .map_err(err)?
-            .label(format!("return (left): {label}"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+            .draw_series(segments(&points(&ret[i]), (&xr, &yr), pixels, c.stroke_width(2)))
+            .map_err(err)?;
         chart
-            .draw_secondary_series(LineSeries::new(
-                frac[i].iter().enumerate().map(|(e, p)| ((e + 1) as f64, p.0)),
+            .draw_secondary_series(segments(
+                &points(&frac[i]),
+                (&xr, &(0.0..1.0)),
+                pixels,
                 c2.stroke_width(2),
             ))
-            .map_err(err)?
-            .label(format!("non-greedy fraction (right): {label}"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(3)));
+            .map_err(err)?;
+        legend.push(Entry {
+            label: format!("return (left): {label}"),
+            colour: c,
+            dashed: false,
+        });
+        legend.push(Entry {
+            label: format!("non-greedy fraction (right): {label}"),
+            colour: c2,
+            dashed: false,
+        });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::MiddleRight)
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    Ok((vec![chart.plotting_area().get_pixel_range()], legend))
 }
 
 /// Mean policy loss (top) and value loss (bottom) per episode.
@@ -365,12 +480,14 @@ fn draw_losses<DB: DrawingBackend>(
     groups: &[Group],
     opts: &PlotOptions,
     frame: &Frame,
-) -> DrawResult
+) -> Result<(Vec<PixelRect>, Vec<Entry>)>
 where
     DB::ErrorType: 'static,
 {
     let (title, labels, episodes) = (&frame.title, &frame.labels, frame.episodes);
-    let (top, bottom) = root.split_vertically(360);
+    let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
+    let mut rects = Vec::new();
+    let mut legend = Vec::new();
     for (area, name, f) in [
         (
             &top,
@@ -427,20 +544,69 @@ where
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(format!("{name} ({})", smoothing_note(opts.smooth)))
-            .x_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
             .draw()
             .map_err(err)?;
-        draw_mean_lines(&mut chart, &series, &labels, xs.as_deref())?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        // Each group once in the legend: the value panel's lines are the policy panel's colours.
+        let mut entries = Vec::new();
+        draw_mean_lines(&mut chart, &series, &labels, xs.as_deref(), &mut entries)?;
+        if legend.is_empty() {
+            legend = entries;
+        }
+        rects.push(chart.plotting_area().get_pixel_range());
+    }
+    Ok((rects, legend))
+}
+
+/// One line of the legend.
+pub(super) struct Entry {
+    label: String,
+    colour: RGBColor,
+    dashed: bool,
+}
+
+/// Rows of the legend under the plot, one entry a row.
+const LEGEND_ROW: u32 = 24;
+
+/// The legend's height for `entries` entries.
+pub(super) fn legend_height(entries: usize) -> u32 {
+    if entries == 0 {
+        0
+    } else {
+        entries as u32 * LEGEND_ROW + 16
+    }
+}
+
+/// The legend under the plot, where it covers no data: a sample of each line and its label.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, legend: &[Entry]) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let font = ("sans-serif", 17).into_font().color(&BLACK);
+    for (i, e) in legend.iter().enumerate() {
+        let y = 8 + (i as u32 * LEGEND_ROW + LEGEND_ROW / 2) as i32;
+        let (x0, x1) = (100, 136);
+        if e.dashed {
+            for x in (x0..x1).step_by(12) {
+                area.draw(&PathElement::new(
+                    vec![(x, y), ((x + 7).min(x1), y)],
+                    e.colour.stroke_width(2),
+                ))
+                .map_err(err)?;
+            }
+        } else {
+            area.draw(&PathElement::new(vec![(x0, y), (x1, y)], e.colour.stroke_width(3)))
+                .map_err(err)?;
+        }
+        area.draw(&Text::new(
+            e.label.clone(),
+            (x1 + 10, y),
+            font.clone().pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(err)?;
     }
     Ok(())
 }

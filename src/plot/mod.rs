@@ -3,6 +3,7 @@
 //! and an embedded font, so a bare machine without fonts draws the same picture.
 
 mod draw;
+pub mod text;
 
 pub(crate) use draw::COLOURS;
 
@@ -236,11 +237,17 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
     // A file that cannot be made (no such folder, say) fails here with its own name, not inside
     // the drawing library.
     std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", out.display()))?;
-    let size = (1200, 720);
+    // The plot's 720 rows, and the legend's under them.
+    let size = (1200, 720 + draw::legend_height(draw::legend_entries(groups, opts)));
     let result = if ext == "png" {
-        draw::draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), groups, opts)
+        draw::draw(
+            &text::Typeset(BitMapBackend::new(&tmp, size)).into_drawing_area(),
+            groups,
+            opts,
+        )
+        .map(drop)
     } else {
-        draw::draw(&SVGBackend::new(&tmp, size).into_drawing_area(), groups, opts)
+        draw::draw(&SVGBackend::new(&tmp, size).into_drawing_area(), groups, opts).map(drop)
     };
     match result.and_then(|_| std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))) {
         Ok(()) => Ok(()),
@@ -270,5 +277,126 @@ mod tests {
         assert_eq!(s[1], (10.0, 10.0, 10.0));
         let ci = mean_and_band(&[vec![1.0], vec![3.0], vec![5.0]], Band::Ci95);
         assert!(ci[0].1 >= 1.0 && ci[0].1 < 3.0 && ci[0].2 > 3.0 && ci[0].2 <= 5.0);
+    }
+
+    /// Runs whose returns jump between the cap and 0 every episode (a raw curve's sharpest
+    /// turns), or a few times in thousands.
+    fn zigzag_groups() -> Vec<Group> {
+        let row = |e: usize, ret: f64| crate::run::record::EpisodeRow {
+            episode: e,
+            episode_return: ret,
+            length: ret as usize,
+            terminated: 1,
+            truncated: 0,
+            policy_loss: ret.sin(),
+            value_loss: Some(ret.cos()),
+            non_greedy_fraction: Some((e % 7) as f64 / 7.0),
+            env: None,
+            cumulative_steps: (e * 250) as u64,
+            wall_seconds: 0.0,
+        };
+        let config = crate::config::test_config(crate::config::ParamKind::Linear, crate::config::ParamKind::Linear);
+        let a = (1..=400)
+            .map(|e| row(e, if e % 2 == 0 { 500.0 } else { 0.0 }))
+            .collect();
+        let b = (1..=3000)
+            .map(|e| row(e, if e % 997 == 0 { 0.0 } else { 500.0 - (e % 3) as f64 }))
+            .collect();
+        vec![
+            Group {
+                config: config.clone(),
+                runs: vec![a],
+            },
+            Group {
+                config: RunConfig { gamma: 0.98, ..config },
+                runs: vec![b],
+            },
+        ]
+    }
+
+    /// No pixel of a series' colour lies outside its plotting rectangle (the legend under the
+    /// plot aside), for every kind of figure, on episodes and on steps.
+    #[test]
+    fn series_stay_inside_the_plotting_area() {
+        register_font().expect("font");
+        let groups = zigzag_groups();
+        for (kind, x) in [
+            (Kind::Curves, Axis::Episodes),
+            (Kind::Curves, Axis::Steps),
+            (Kind::Exploration, Axis::Episodes),
+            (Kind::Losses, Axis::Steps),
+        ] {
+            let opts = PlotOptions {
+                kind,
+                x,
+                smooth: 1,
+                band: Band::Std,
+                title: None,
+                hlines: vec![(250.0, "half".into())],
+            };
+            let (w, h) = (1200u32, 720 + draw::legend_height(draw::legend_entries(&groups, &opts)));
+            let mut buf = vec![0u8; (w * h * 3) as usize];
+            let rects = {
+                let area = text::Typeset(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area();
+                draw::draw(&area, &groups, &opts).expect("drawn")
+            };
+            let series: Vec<[u8; 3]> = draw::COLOURS[..4].iter().map(|c| [c.0, c.1, c.2]).collect();
+            let mut outside = 0;
+            for y in 0..720i32 {
+                for x in 0..w as i32 {
+                    let i = ((y as u32 * w + x as u32) * 3) as usize;
+                    let inside = rects.iter().any(|(xs, ys)| xs.contains(&x) && ys.contains(&y));
+                    if !inside && series.iter().any(|c| buf[i..i + 3] == c[..]) {
+                        outside += 1;
+                    }
+                }
+            }
+            assert_eq!(outside, 0, "{kind:?} on {x:?}: series pixels outside the plotting area");
+        }
+    }
+
+    #[test]
+    fn ticks_read_as_numbers() {
+        for (v, want) in [
+            (100.0, "100"),
+            (10000.0, "10k"),
+            (25000.0, "25k"),
+            (1.5e6, "1.5M"),
+            (1e6, "1M"),
+            (0.25, "0.25"),
+            (-12.5, "-12.5"),
+            (0.0, "0"),
+            (12345.0, "12345"),
+        ] {
+            assert_eq!(draw::tick(&v), want, "{v}");
+        }
+    }
+
+    /// The legend names the algorithm's own settings as SB3 does, γ where it differs, and a
+    /// rollout algorithm's one learning rate with its schedule.
+    #[test]
+    fn the_legend_names_what_differs() {
+        let groups = zigzag_groups();
+        let l = labels(&groups);
+        assert!(l[0].contains("γ=0.99") && l[1].contains("γ=0.98"), "{l:?}");
+        let ppo = |lr| {
+            let mut c = crate::config::TrainSettings {
+                algo: crate::config::Algo::Ppo,
+                learning_rate: Some((lr, crate::config::Schedule::Linear)),
+                ..crate::config::TrainSettings::new(crate::env::EnvKind::Cartpole)
+            }
+            .config()
+            .expect("a config");
+            c.seed = 0;
+            Group {
+                config: c,
+                runs: vec![Vec::new()],
+            }
+        };
+        let l = labels(&[ppo(0.001), ppo(0.0003)]);
+        assert!(
+            l[0].contains("learning_rate=lin_0.001") && !l[0].contains("α_θ"),
+            "{l:?}"
+        );
     }
 }

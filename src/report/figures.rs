@@ -4,13 +4,14 @@
 
 use super::aggregate::Metric;
 use super::Report;
+use crate::plot::text::Typeset;
 use crate::plot::{register_font, COLOURS};
 use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+type Area<'a> = DrawingArea<Typeset<BitMapBackend<'a>>, Shift>;
 /// A method's line: (x, estimate, lower, upper) at each point.
 type Series = (String, Vec<(f64, f64, f64, f64)>);
 
@@ -22,7 +23,7 @@ fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
 fn png(out: &Path, size: (u32, u32), draw: impl FnOnce(&Area) -> Result<()>) -> Result<()> {
     let tmp = out.with_extension(format!("tmp{}.png", std::process::id()));
     let result = {
-        let area = BitMapBackend::new(&tmp, size).into_drawing_area();
+        let area = Typeset(BitMapBackend::new(&tmp, size)).into_drawing_area();
         area.fill(&WHITE)
             .map_err(err)
             .and_then(|_| draw(&area))
@@ -51,7 +52,7 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 type Chart<'a, 'b> = ChartContext<
     'a,
-    BitMapBackend<'b>,
+    Typeset<BitMapBackend<'b>>,
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
