@@ -152,7 +152,8 @@ pub fn markdown(compared: &[Compared], reference_name: &str) -> String {
         alpha_w: c.alpha_w,
         hidden: c.hidden.clone(),
     };
-    let mut columns = Key::columns(show_m, show_h, key);
+    // The study's methods, each with its α_θ and α_w.
+    let mut columns = Key::columns(show_m, show_h, false, key);
     columns.extend([
         column("study: mean (std within its run)", |c: &Compared| {
             match c.reference_std {

@@ -355,6 +355,9 @@ fn cmd_report(args: &ReportArgs) -> Result<ExitCode> {
         let names: Vec<&str> = options.methods.iter().map(|(n, _)| n.as_str()).collect();
         PathBuf::from("reports").join(names.join("__"))
     });
+    for warning in report.warnings() {
+        eprintln!("warning: {warning}");
+    }
     pgrad::report::write_report(&report, &out)?;
     for a in report.aggregates.iter().filter(|a| a.metric == "iqm") {
         println!("{}: IQM {:.3} [{:.3}, {:.3}]", a.method, a.estimate, a.lower, a.upper);

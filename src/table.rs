@@ -175,10 +175,12 @@ impl Key {
     }
 
     /// Its columns for rows of `R` (M and hidden only where some row has them), each row's key
-    /// given by `key`.
+    /// given by `key`; with `one_learning_rate` (every row an SB3 algorithm's, θ and w stepped
+    /// at one rate) that rate as `learning_rate` instead of α_θ and α_w.
     pub(crate) fn columns<'a, R>(
         show_m: bool,
         show_h: bool,
+        one_learning_rate: bool,
         key: impl Fn(&R) -> Key + Copy + 'a,
     ) -> Vec<Column<'a, R>> {
         let mut columns = Vec::new();
@@ -187,10 +189,14 @@ impl Key {
                 key(r).fourier_order.map_or("–".into(), |m| m.to_string())
             }));
         }
-        columns.push(column("α_θ", move |r: &R| step_size(key(r).alpha_theta)));
-        columns.push(column("α_w", move |r: &R| {
-            key(r).alpha_w.map_or("—".into(), step_size)
-        }));
+        if one_learning_rate {
+            columns.push(column("learning_rate", move |r: &R| step_size(key(r).alpha_theta)));
+        } else {
+            columns.push(column("α_θ", move |r: &R| step_size(key(r).alpha_theta)));
+            columns.push(column("α_w", move |r: &R| {
+                key(r).alpha_w.map_or("—".into(), step_size)
+            }));
+        }
         if show_h {
             columns.push(column("hidden", move |r: &R| {
                 key(r).hidden.map_or("–".into(), |h| h.to_string())
@@ -252,7 +258,8 @@ pub fn markdown(rows: &[TableRow]) -> String {
             format!("{}/{}", r.policy, r.value)
         }));
     }
-    columns.extend(Key::columns(show_m, show_h, Key::of));
+    let one_learning_rate = rows.iter().all(|r| r.config.algo_kind().describe().one_learning_rate());
+    columns.extend(Key::columns(show_m, show_h, one_learning_rate, Key::of));
     columns.extend([
         column("last-100 mean", |r: &TableRow| {
             format!("{:.2} ± {:.2}", r.last100_mean, r.last100_std)

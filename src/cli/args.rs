@@ -369,9 +369,10 @@ pub struct ReportArgs {
     /// Points of the sample-efficiency curves.
     #[arg(long, default_value_t = 20, value_parser = at_least(1), allow_negative_numbers = true)]
     pub points: usize,
-    /// What the sample-efficiency curves' x counts.
-    #[arg(long, value_parser = choice::<pgrad::report::Axis>(), default_value = "episodes")]
-    pub x: pgrad::report::Axis,
+    /// What the sample-efficiency curves' x counts [default: steps where every run had a budget
+    /// of environment steps (--timesteps), else episodes].
+    #[arg(long, value_parser = choice::<pgrad::report::Axis>())]
+    pub x: Option<pgrad::report::Axis>,
     /// The difference Welch's power analysis asks seeds for, in the score's units [default:
     /// each pair's observed difference].
     #[arg(long, value_parser = finite, allow_negative_numbers = true)]

@@ -243,7 +243,7 @@ pub fn draw_all(report: &Report, out: &Path) -> Result<()> {
             .iter()
             .map(|r| (r.method.as_str(), (r.x as f64, r.iqm, r.lower, r.upper))),
     );
-    let x_desc = match report.options.x {
+    let x_desc = match report.x() {
         super::Axis::Episodes => "episodes",
         super::Axis::Steps => "environment steps",
     };

@@ -105,9 +105,11 @@ pub struct ReportOptions {
     pub seed: u64,
     /// The thresholds of the performance profiles (normalised scores).
     pub tau: Vec<f64>,
-    /// Points of the sample-efficiency curves, and what their x counts.
+    /// Points of the sample-efficiency curves, and what their x counts (`None`: environment
+    /// steps where every run had a budget of steps, else episodes; a report's own options hold
+    /// the axis it used).
     pub points: usize,
-    pub x: Axis,
+    pub x: Option<Axis>,
     /// The difference Welch's power analysis asks for, in the score's units (none: each pair's
     /// observed difference).
     pub epsilon: Option<f64>,
@@ -133,7 +135,7 @@ impl ReportOptions {
             seed: 0,
             tau: (0..=50).map(|i| i as f64 / 50.0).collect(),
             points: 20,
-            x: Axis::Episodes,
+            x: None,
             epsilon: None,
             sweeps: Vec::new(),
         }
@@ -233,6 +235,41 @@ pub struct Report {
     pub tolerance: Vec<ToleranceRow>,
     pub welch: Vec<WelchRow>,
     pub selections: Vec<selection::Selection>,
+}
+
+/// Runs per method and task below which a report warns that its statistics mean little.
+pub const FEW_RUNS: usize = 5;
+
+impl Report {
+    /// The curves' x axis this report used.
+    pub fn x(&self) -> Axis {
+        self.options.x.unwrap_or(Axis::Episodes)
+    }
+
+    /// What makes this report's statistics weak: too few runs of a method on a task, or a single
+    /// task (report.md's top, report.json and stderr say them).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
+        for m in &self.methods {
+            for t in m.tasks.iter().filter(|t| t.runs.len() < FEW_RUNS) {
+                warnings.push(format!(
+                    "{} has {} run{} on {}: with fewer than {FEW_RUNS} runs per task the bootstrap intervals are too narrow to trust (rliable's stratified bootstrap needs runs to resample), and P(X > Y) can come out 0 or 1 with an interval of width 0",
+                    m.name,
+                    t.runs.len(),
+                    if t.runs.len() == 1 { "" } else { "s" },
+                    t.config.task_name()
+                ));
+            }
+        }
+        let tasks = self.methods.first().map_or(0, |m| m.tasks.len());
+        if tasks == 1 {
+            warnings.push(
+                "one task: IQM, median and mean are of that task's runs alone, not aggregates across tasks; the optimality gap and the profiles say nothing beyond it"
+                    .to_string(),
+            );
+        }
+        warnings
+    }
 }
 
 /// The interval of a tolerance interval (Patterson et al.): 90 % of runs, 95 % confidence.
@@ -427,18 +464,16 @@ pub fn report(options: &ReportOptions) -> Result<Report> {
             }
         }
     }
+    // Methods run on one budget of steps are compared along it: their episodes are not alike.
+    let on_steps = methods
+        .iter()
+        .flat_map(|m| &m.tasks)
+        .all(|t| t.config.timesteps.is_some());
+    let x = options.x.unwrap_or(if on_steps { Axis::Steps } else { Axis::Episodes });
     let mut efficiency_rows = Vec::new();
     for (i, m) in methods.iter().enumerate() {
         let mut rng = bootstrap_stream(seed, 4, i);
-        let curve = efficiency::curve(
-            m,
-            &anchor,
-            options.x,
-            options.points,
-            options.curve_reps,
-            confidence,
-            &mut rng,
-        );
+        let curve = efficiency::curve(m, &anchor, x, options.points, options.curve_reps, confidence, &mut rng);
         efficiency_rows.extend(curve.into_iter().map(|(x, ci)| EfficiencyRow {
             method: m.name.clone(),
             x,
@@ -492,7 +527,10 @@ pub fn report(options: &ReportOptions) -> Result<Report> {
         .map(|(i, dir)| selection::select(dir, selection::RESAMPLES, &mut bootstrap_stream(seed, 5, i)))
         .collect::<Result<Vec<_>>>()?;
     Ok(Report {
-        options: options.clone(),
+        options: ReportOptions {
+            x: Some(x),
+            ..options.clone()
+        },
         methods,
         anchors,
         scores,

@@ -32,6 +32,41 @@ struct Record<'a> {
     pgrad_version: &'static str,
     options: &'a super::ReportOptions,
     anchors: &'a [super::TaskAnchors],
+    warnings: Vec<String>,
+    /// Each method's settings on each task, resolved (the config its runs share, seed 0), so a
+    /// report stands on its own.
+    methods: Vec<MethodRecord<'a>>,
+}
+
+#[derive(Serialize)]
+struct MethodRecord<'a> {
+    name: &'a str,
+    tasks: Vec<TaskRecord<'a>>,
+}
+
+#[derive(Serialize)]
+struct TaskRecord<'a> {
+    task: &'static str,
+    runs: usize,
+    config: &'a crate::config::RunConfig,
+}
+
+/// A config's settings as tables and legends show them, on one line.
+fn settings_line(c: &crate::config::RunConfig) -> String {
+    crate::config::SETTINGS
+        .iter()
+        .filter(|s| s.table.is_some() || s.legend.is_some())
+        .filter_map(|s| {
+            let value = (s.shown)(c)?;
+            let name = s.table.or(s.legend).unwrap_or("").trim_end_matches('=').trim();
+            Some(if name.is_empty() {
+                value
+            } else {
+                format!("{name} {value}")
+            })
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn interval(estimate: f64, lower: f64, upper: f64) -> String {
@@ -42,6 +77,9 @@ fn interval(estimate: f64, lower: f64, upper: f64) -> String {
 pub fn markdown(report: &Report) -> String {
     let o = &report.options;
     let mut md = String::from("# Report\n\n");
+    for warning in report.warnings() {
+        let _ = writeln!(md, "> **Warning:** {warning}.\n");
+    }
     let score = match o.score {
         ScoreKind::Mean => "the mean return over all training episodes".to_string(),
         ScoreKind::Last100 => "the mean return of the last 100 training episodes".to_string(),
@@ -65,14 +103,22 @@ pub fn markdown(report: &Report) -> String {
         o.curve_reps,
         o.seed
     );
+    let x = match report.x() {
+        crate::plot::Axis::Episodes => "training episodes",
+        crate::plot::Axis::Steps => "environment steps",
+    };
+    let _ = writeln!(md, "The sample-efficiency curves are drawn against {x}.\n");
     for m in &report.methods {
         let runs: usize = m.tasks.iter().map(|t| t.runs.len()).sum();
         let tasks: Vec<String> = m
             .tasks
             .iter()
-            .map(|t| format!("{} ({} runs)", t.env, t.runs.len()))
+            .map(|t| format!("{} ({} runs)", t.config.task_name(), t.runs.len()))
             .collect();
         let _ = writeln!(md, "- **{}**: {runs} runs: {}", m.name, tasks.join(", "));
+        for t in &m.tasks {
+            let _ = writeln!(md, "  - {}: {}", t.config.task_name(), settings_line(&t.config));
+        }
         if !m.unfinished.is_empty() {
             let _ = writeln!(md, "  ({} unfinished run folders left out)", m.unfinished.len());
         }
@@ -199,6 +245,14 @@ pub fn markdown(report: &Report) -> String {
         "\nFiles: scores.csv, aggregates.csv, probability_of_improvement.csv, performance_profile.csv, \
          sample_efficiency.csv, tolerance.csv, welch.csv, report.json; figures {figures}."
     );
+    md.push_str("\n## Figures\n\n");
+    for figure in figures.split(", ") {
+        let _ = writeln!(
+            md,
+            "![{}]({figure})\n",
+            figure.trim_end_matches(".png").replace('_', " ")
+        );
+    }
     md
 }
 
@@ -245,6 +299,23 @@ pub fn write_report(report: &Report, out: &Path) -> Result<()> {
         pgrad_version: env!("CARGO_PKG_VERSION"),
         options: &report.options,
         anchors: &report.anchors,
+        warnings: report.warnings(),
+        methods: report
+            .methods
+            .iter()
+            .map(|m| MethodRecord {
+                name: &m.name,
+                tasks: m
+                    .tasks
+                    .iter()
+                    .map(|t| TaskRecord {
+                        task: t.config.task_name(),
+                        runs: t.runs.len(),
+                        config: &t.config,
+                    })
+                    .collect(),
+            })
+            .collect(),
     };
     write_json_atomic(&out.join("report.json"), &record).context("cannot write report.json")?;
     super::figures::draw_all(report, out)?;

@@ -237,3 +237,46 @@ fn bad_input_to_a_report_is_a_one_line_error() {
     std::fs::write(&summary, json.to_string()).expect("write");
     assert_input_error(&report(&[method("a", &[&two])]), "not finite");
 }
+
+/// A report says where its statistics mean little (fewer than 5 runs of a method on a task, a
+/// single task) at the top of report.md, in report.json and on stderr, and not where they are
+/// enough; it records each method's resolved settings and embeds its figures.
+#[test]
+fn a_report_warns_of_too_few_runs_and_stands_on_its_own() {
+    let tmp = pgrad::run::fsio::ScratchDir::new().expect("tempdir");
+    let t = tmp.path();
+    let (few, many, acro) = (t.join("few"), t.join("many"), t.join("acro"));
+    seeds(&few, "0..3", &[]);
+    seeds(&many, "0..5", &["--alpha-theta", "0.02"]);
+    seeds(&acro, "0..5", &["--env", "acrobot", "--max-steps", "200"]);
+    let out = t.join("r1");
+    let o = report_of(&out, &[method("few", &[&few]), method("many", &[&many])]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: few has 3 runs on cartpole") && !err.contains("many has"),
+        "{err}"
+    );
+    assert!(err.contains("warning: one task"), "{err}");
+    // report_of writes into the folder's out/.
+    let out = out.join("out");
+    let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    assert!(
+        md.starts_with("# Report\n\n> **Warning:** few has 3 runs on cartpole"),
+        "{md}"
+    );
+    assert!(
+        md.contains("  - cartpole: cartpole, reinforce, policy linear, value linear, M 15, α_θ 0.02"),
+        "{md}"
+    );
+    assert!(md.contains("![aggregates](aggregates.png)"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("json")).expect("reads");
+    assert_eq!(json["warnings"].as_array().map(Vec::len), Some(2));
+    assert_eq!(json["methods"][1]["tasks"][0]["config"]["alpha_theta"], 0.02);
+    // Five runs on each of two tasks: nothing to warn of.
+    let both = method("many", &[&many, &acro]);
+    let o = report_of(&t.join("r2"), &[both.clone(), both.replace("many=", "again=")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
