@@ -139,7 +139,9 @@ fn cmd_train(args: &TrainArgs) -> Result<ExitCode> {
         None => {
             args.settings.check().map_err(usage)?;
             let cfg = args.config()?;
-            if let (Some((asked, taken)), Some(r)) = (cfg.rollout_overrun(), cfg.rollout()) {
+            // Only a budget the user gave: the default's overrun is SB3's own (100352 for 100000).
+            let given = args.settings.train.timesteps.is_some();
+            if let (Some((asked, taken)), Some(r), true) = (cfg.rollout_overrun(), cfg.rollout(), given) {
                 eprintln!(
                     "note: --timesteps {asked} takes {taken} steps: a rollout is n_steps × envs = {} × {} steps, and the last one is finished",
                     r.n_steps, r.envs
