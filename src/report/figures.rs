@@ -73,6 +73,11 @@ fn interval_bar(chart: &mut Chart, y: f64, (estimate, lower, upper): (f64, f64, 
     Ok(())
 }
 
+/// How the intervals were made, for an axis: "95 % stratified-bootstrap CIs".
+fn confidence(report: &Report) -> String {
+    format!("{:.0} % stratified-bootstrap CIs", report.options.confidence * 100.0)
+}
+
 /// One panel per aggregate: each method's estimate and its interval as a bar.
 fn aggregates(report: &Report, area: &Area) -> Result<()> {
     let names: Vec<&str> = report.methods.iter().map(|m| m.name.as_str()).collect();
@@ -84,7 +89,7 @@ fn aggregates(report: &Report, area: &Area) -> Result<()> {
         let mut chart = ChartBuilder::on(panel)
             .caption(metric.title(), ("sans-serif", 26))
             .margin(12)
-            .x_label_area_size(40)
+            .x_label_area_size(60)
             .y_label_area_size(if metric == &Metric::Iqm { 110 } else { 10 })
             .build_cartesian_2d(lo..hi, -0.5..n - 0.5)
             .map_err(err)?;
@@ -101,7 +106,9 @@ fn aggregates(report: &Report, area: &Area) -> Result<()> {
                 }
             })
             .x_labels(4)
+            .x_desc(format!("normalised score, {}", confidence(report)))
             .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 16))
             .draw()
             .map_err(err)?;
         for (i, name) in names.iter().enumerate() {
@@ -172,7 +179,7 @@ fn improvement(report: &Report, area: &Area) -> Result<()> {
     let mut chart = ChartBuilder::on(area)
         .caption("Probability of improvement", ("sans-serif", 28))
         .margin(16)
-        .x_label_area_size(50)
+        .x_label_area_size(65)
         .y_label_area_size(240)
         .build_cartesian_2d(0.0..1.0, -0.5..n - 0.5)
         .map_err(err)?;
@@ -188,6 +195,11 @@ fn improvement(report: &Report, area: &Area) -> Result<()> {
                 String::new()
             }
         })
+        .x_desc(format!(
+            "P(X > Y): the probability that a run of X scores above one of Y, {}",
+            confidence(report)
+        ))
+        .axis_desc_style(("sans-serif", 18))
         .label_style(("sans-serif", 18))
         .draw()
         .map_err(err)?;
@@ -221,20 +233,32 @@ pub fn draw_all(report: &Report, out: &Path) -> Result<()> {
         }
         series
     };
-    let profile = per_method(
-        &mut report
-            .profiles
-            .iter()
-            .filter(|r| r.kind == "runs")
-            .map(|r| (r.method.as_str(), (r.tau, r.fraction, r.lower, r.upper))),
-    );
-    png(&out.join("performance_profile.png"), (1200, 720), |a| {
+    let profile = |kind: &str| {
+        per_method(
+            &mut report
+                .profiles
+                .iter()
+                .filter(|r| r.kind == kind)
+                .map(|r| (r.method.as_str(), (r.tau, r.fraction, r.lower, r.upper))),
+        )
+    };
+    let (runs, average) = (profile("runs"), profile("average"));
+    let bands_of = confidence(report);
+    png(&out.join("performance_profile.png"), (1800, 720), |a| {
+        let (left, right) = a.split_horizontally(900);
         bands(
-            a,
-            "Performance profile (runs)",
+            &left,
+            "Performance profile: runs",
             "normalised score τ",
-            "fraction of runs with score > τ",
-            &profile,
+            &format!("fraction of runs with score > τ ({bands_of})"),
+            &runs,
+        )?;
+        bands(
+            &right,
+            "Performance profile: average over tasks",
+            "normalised score τ",
+            &format!("mean over tasks of the fraction > τ ({bands_of})"),
+            &average,
         )
     })?;
     let curves = per_method(
@@ -252,7 +276,7 @@ pub fn draw_all(report: &Report, out: &Path) -> Result<()> {
             a,
             "Sample efficiency",
             x_desc,
-            "IQM normalised score (trailing 100 episodes)",
+            &format!("IQM normalised score, trailing 100 episodes ({})", confidence(report)),
             &curves,
         )
     })?;
