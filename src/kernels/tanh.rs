@@ -15,7 +15,7 @@
 //! [`host_tanh`]'s f64 value, one `exp` and a division, is also within [`ERROR`] of tanh (4e-15
 //! at worst, where e^{2x} − 1 loses a factor 13 at x = 0.04), so the same check gives its bits.
 
-use super::width::Width;
+use super::width::{Registers, Width};
 use std::mem::MaybeUninit;
 
 /// A bound on |t − tanh x|/|tanh x| for the fast value t, and on libm's and [`host_tanh`]'s own
@@ -59,13 +59,29 @@ fn biased_at(width: Option<Width>, z: &mut [f32], bias: &[f32], slope: &mut [May
     if bias.is_empty() {
         return;
     }
-    match width {
-        Some(width) => width.compiled(
-            #[inline(always)]
-            || biased_plain::<true>(z, bias, slope),
-        ),
+    match width.map(Width::registers) {
+        // SAFETY: a Width is made only on a CPU with its features.
+        Some(Registers::Avx2) => unsafe { biased_avx2(z, bias, slope) },
+        // SAFETY: as above.
+        Some(Registers::Avx512) => unsafe { biased_avx512(z, bias, slope) },
         None => biased_plain::<false>(z, bias, slope),
     }
+}
+
+// The layers' tanh, the hottest body after the products, has wrappers of its own taking its
+// slices as parameters: through `Width::compiled`'s closure it ran more instructions for the
+// same bits (BENCHMARKS.md, session 28).
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma"))]
+fn biased_avx2(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
+    biased_plain::<true>(z, bias, slope)
+}
+
+#[cfg_attr(
+    target_arch = "x86_64",
+    target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")
+)]
+fn biased_avx512(z: &mut [f32], bias: &[f32], slope: &mut [MaybeUninit<f32>]) {
+    biased_plain::<true>(z, bias, slope)
 }
 
 #[inline(always)]
@@ -163,13 +179,26 @@ fn into<const HOST: bool>(x: &[f32], y: &mut [f32]) {
 /// [`into`] in `width`'s registers (`None`: plain code, unfused).
 fn into_at<const HOST: bool>(width: Option<Width>, x: &[f32], y: &mut [f32]) {
     debug_assert_eq!(x.len(), y.len());
-    match width {
-        Some(width) => width.compiled(
-            #[inline(always)]
-            || into_plain::<true, HOST>(x, y),
-        ),
+    match width.map(Width::registers) {
+        // SAFETY: a Width is made only on a CPU with its features.
+        Some(Registers::Avx2) => unsafe { into_avx2::<HOST>(x, y) },
+        // SAFETY: as above.
+        Some(Registers::Avx512) => unsafe { into_avx512::<HOST>(x, y) },
         None => into_plain::<false, HOST>(x, y),
     }
+}
+
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma"))]
+fn into_avx2<const HOST: bool>(x: &[f32], y: &mut [f32]) {
+    into_plain::<true, HOST>(x, y)
+}
+
+#[cfg_attr(
+    target_arch = "x86_64",
+    target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")
+)]
+fn into_avx512<const HOST: bool>(x: &[f32], y: &mut [f32]) {
+    into_plain::<true, HOST>(x, y)
 }
 
 #[inline(always)]
