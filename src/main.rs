@@ -431,9 +431,10 @@ fn cmd_bench(args: &BenchArgs) -> Result<ExitCode> {
 }
 
 fn cmd_verify(args: &VerifyArgs) -> Result<ExitCode> {
-    let rows = verify::read_rows(args.env, &args.file)?;
-    let report = verify::replay(args.env, &rows, args.tolerance);
-    let names = args.env.state_names();
+    let env = args.env.env;
+    let rows = verify::read_rows(env, &args.file)?;
+    let report = verify::replay(env, &rows, args.tolerance);
+    let names = env.state_names();
     let errors: Vec<String> = names
         .iter()
         .zip(&report.max_abs_error)

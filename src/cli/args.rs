@@ -5,9 +5,9 @@
 
 use clap::builder::RangedU64ValueParser;
 use pgrad::backend::Backend;
-use pgrad::config::flags::{at_least, choice, heading, non_negative};
+use pgrad::config::flags::{at_least, choice, heading, non_negative, task_choice};
 use pgrad::config::{parse_step_size, TrainSettings};
-use pgrad::env::EnvKind;
+use pgrad::env::Task;
 use pgrad::param::Hidden;
 use pgrad::sweep::{parse_seeds, parse_shard_arg, parse_vectorise, ShardArg, Vectorise};
 use std::path::PathBuf;
@@ -421,9 +421,10 @@ pub struct RenderArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct VerifyArgs {
-    /// The environment whose physics to compare with the recorded transitions.
-    #[arg(long, value_parser = choice::<EnvKind>())]
-    pub env: EnvKind,
+    /// The environment whose physics to compare with the recorded transitions (a short name or
+    /// a Gymnasium ID).
+    #[arg(long, value_parser = task_choice())]
+    pub env: Task,
     /// CSV of recorded transitions (see scripts/record_gym.py).
     pub file: PathBuf,
     /// Largest accepted absolute state error.

@@ -1,6 +1,7 @@
 //! The run loop over lanes: a run alone is a batch of one. Episodes, records, progress,
 //! divergence, checkpoints, interruption and resume.
 
+mod describe;
 mod init_filter;
 
 use crate::backend::in_pool;
@@ -19,6 +20,7 @@ use crate::run::{
 use anyhow::{bail, Context, Result};
 use burn::module::Module;
 use burn::prelude::Device;
+pub use describe::describe;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -487,49 +489,6 @@ fn finished(results: Vec<Option<Result<Summary>>>) -> Vec<Result<Summary>> {
         .into_iter()
         .map(|r| r.unwrap_or_else(|| Err(anyhow::anyhow!("the run did not finish"))))
         .collect()
-}
-
-/// The end-of-run paragraph.
-pub fn describe(summary: &Summary, cfg: &RunConfig, out: &Path) -> String {
-    let source = crate::env::gym::threshold_source(cfg.env, cfg.max_steps);
-    let solved = match summary.solved_at_episode {
-        Some(e) => format!(
-            "solved at episode {e} (last-100 mean ≥ {}, {source})",
-            summary.solved_threshold
-        ),
-        None => format!(
-            "not solved (threshold: last-100 mean ≥ {}, {source})",
-            summary.solved_threshold
-        ),
-    };
-    let status = match (summary.status, summary.diverged_at_episode) {
-        (RunStatus::Diverged, Some(e)) => format!(" DIVERGED at episode {e}."),
-        (RunStatus::Interrupted, _) if summary.updates.is_some() => format!(
-            " INTERRUPTED after {} steps; continue with `pgrad train --resume {}`.",
-            summary.total_steps,
-            out.display()
-        ),
-        (RunStatus::Interrupted, _) => format!(
-            " INTERRUPTED after episode {}; continue with `pgrad train --resume {}`.",
-            summary.episodes,
-            out.display()
-        ),
-        _ => String::new(),
-    };
-    format!(
-        "{} episodes: return {:.2} ± {:.2} (mean ± std over all episodes), last-100 mean {:.2}; {}.{} \
-         {} steps in {:.1} s ({:.0} steps/s). Run folder: {}",
-        summary.episodes,
-        summary.mean_return,
-        summary.std_return,
-        summary.last100_mean,
-        solved,
-        status,
-        summary.total_steps,
-        summary.wall_seconds,
-        summary.steps_per_second,
-        out.display()
-    )
 }
 
 #[cfg(test)]
