@@ -1,7 +1,7 @@
 //! `pgrad train`'s settings as a typed struct: what the library builds a run's config from
 //! (`TrainSettings { algo: Algo::Ppo, timesteps: Some(20_000), ..TrainSettings::new(env) }`), and
 //! what the command line's flags are turned into. Every field is a flag of the README's `train`
-//! table with its default (`TrainSettings::new`); [`TrainSettings::config`] applies the defaults
+//! table, its default in its clap attribute (`TrainSettings::new` reads them there); [`TrainSettings::config`] applies the defaults
 //! that depend on other settings (the profile's, the algorithm's description's, the
 //! environment's) and the config's rules.
 
@@ -206,60 +206,17 @@ pub struct TrainSettings {
 }
 
 impl TrainSettings {
-    /// `pgrad train --env <env>`'s settings: every flag at its default.
+    /// `pgrad train --env <env>`'s settings: every flag at its default, as the flags' own
+    /// definitions give them (so the library's defaults and the command line's are one list).
     pub fn new(env: impl Into<Task>) -> Self {
+        use clap::{Args, FromArgMatches};
+        let matches = TrainSettings::augment_args(clap::Command::new("train"))
+            .try_get_matches_from(["train"])
+            .expect("every flag has a default or is optional");
+        let defaults = TrainSettings::from_arg_matches(&matches).expect("the defaults parse");
         TrainSettings {
             env: env.into(),
-            algo: Algo::Reinforce,
-            param: None,
-            policy: None,
-            distribution: None,
-            log_std: None,
-            value: None,
-            baseline: Baseline::Value,
-            policy_features: PolicyFeatures::Obs,
-            initial_theta: None,
-            fourier_basis: FourierKind::Uncoupled,
-            value_input: ValueInput::Obs,
-            gamma: None,
-            episodes: None,
-            timesteps: None,
-            envs: None,
-            n_steps: None,
-            gae_lambda: None,
-            ent_coef: None,
-            vf_coef: None,
-            max_grad_norm: None,
-            normalize_advantage: None,
-            normalize: false,
-            learning_rate: None,
-            batch_size: None,
-            n_epochs: None,
-            clip_range: None,
-            clip_range_vf: None,
-            target_kl: None,
-            max_steps: None,
-            update: UpdateMode::Step,
-            truncation: Truncation::Ignore,
-            no_gamma_t: false,
-            lambda_theta: None,
-            lambda_w: None,
-            optimizer: None,
-            activation: None,
-            init: None,
-            pi_floor: None,
-            confidence_threshold: None,
-            init_filter: None,
-            init_filter_tries: 20,
-            backend: Backend::Ndarray,
-            study: Vec::new(),
-            profile: Profile::Book,
-            without: Vec::new(),
-            hidden: None,
-            fourier_order: None,
-            alpha_theta: None,
-            alpha_w: None,
-            seed: 0,
+            ..defaults
         }
     }
 }
