@@ -20,6 +20,14 @@ pub struct Setting {
     pub in_folder: fn(&RunConfig) -> Option<String>,
 }
 
+impl Setting {
+    /// Its name in words: the table's, else the legend's prefix without its `=` (empty for the
+    /// environment and the algorithm, whose values name themselves).
+    pub fn name(&self) -> &'static str {
+        self.table.or(self.legend).unwrap_or("").trim_end_matches('=').trim()
+    }
+}
+
 const NONE: fn(&RunConfig) -> Option<String> = |_| None;
 
 /// One optimiser steps θ and w at one learning rate (SB3's algorithms): no α_θ and α_w of their own.

@@ -63,7 +63,7 @@ fn differences(a: &RunConfig, b: &RunConfig) -> String {
         .iter()
         .filter_map(|s| {
             let (x, y) = ((s.shown)(a), (s.shown)(b));
-            let label = s.table.or(s.legend).unwrap_or("").trim_end_matches('=').trim();
+            let label = s.name();
             (x != y).then(|| {
                 let show = |v: Option<String>| v.unwrap_or_else(|| "–".into());
                 format!("{label} {} vs {}", show(x), show(y)).trim().to_string()

@@ -58,7 +58,7 @@ fn settings_line(c: &crate::config::RunConfig) -> String {
         .filter(|s| s.table.is_some() || s.legend.is_some())
         .filter_map(|s| {
             let value = (s.shown)(c)?;
-            let name = s.table.or(s.legend).unwrap_or("").trim_end_matches('=').trim();
+            let name = s.name();
             Some(if name.is_empty() {
                 value
             } else {
