@@ -285,9 +285,7 @@ where
         labels,
         episodes,
     };
-    let (width, height) = root.dim_in_pixel();
-    let (plot, legend_area) = root.split_vertically(height - legend_height(legend_entries(groups, opts)));
-    let _ = width;
+    let (plot, legend_area) = root.split_vertically(PLOT_ROWS);
     let (areas, legend) = match opts.kind {
         Kind::Curves => draw_curves(&plot, groups, opts, &frame)?,
         Kind::Exploration => draw_exploration(&plot, groups, opts, &frame)?,
@@ -298,9 +296,17 @@ where
     Ok(areas)
 }
 
+/// The rows of a figure above its legend.
+pub(super) const PLOT_ROWS: u32 = 720;
+
+/// A figure's pixels: the plot's, and its legend's rows under them.
+pub(super) fn size(groups: &[Group], opts: &PlotOptions) -> (u32, u32) {
+    (1200, PLOT_ROWS + legend_height(legend_entries(groups, opts)))
+}
+
 /// The legend's entries of a figure of `groups`: a line per group (two with the exploration
 /// plot's second axis), and each reference line.
-pub(super) fn legend_entries(groups: &[Group], opts: &PlotOptions) -> usize {
+fn legend_entries(groups: &[Group], opts: &PlotOptions) -> usize {
     match opts.kind {
         Kind::Curves => groups.len() + opts.hlines.len(),
         Kind::Exploration => 2 * groups.len(),
@@ -572,7 +578,7 @@ pub(super) struct Entry {
 const LEGEND_ROW: u32 = 24;
 
 /// The legend's height for `entries` entries.
-pub(super) fn legend_height(entries: usize) -> u32 {
+fn legend_height(entries: usize) -> u32 {
     if entries == 0 {
         0
     } else {

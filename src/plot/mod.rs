@@ -237,8 +237,7 @@ pub fn plot(groups: &[Group], opts: &PlotOptions, out: &Path) -> Result<()> {
     // A file that cannot be made (no such folder, say) fails here with its own name, not inside
     // the drawing library.
     std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", out.display()))?;
-    // The plot's 720 rows, and the legend's under them.
-    let size = (1200, 720 + draw::legend_height(draw::legend_entries(groups, opts)));
+    let size = draw::size(groups, opts);
     let result = if ext == "png" {
         draw::draw(
             &text::Typeset(BitMapBackend::new(&tmp, size)).into_drawing_area(),
@@ -334,7 +333,7 @@ mod tests {
                 title: None,
                 hlines: vec![(250.0, "half".into())],
             };
-            let (w, h) = (1200u32, 720 + draw::legend_height(draw::legend_entries(&groups, &opts)));
+            let (w, h) = draw::size(&groups, &opts);
             let mut buf = vec![0u8; (w * h * 3) as usize];
             let rects = {
                 let area = text::Typeset(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area();
@@ -342,7 +341,7 @@ mod tests {
             };
             let series: Vec<[u8; 3]> = draw::COLOURS[..4].iter().map(|c| [c.0, c.1, c.2]).collect();
             let mut outside = 0;
-            for y in 0..720i32 {
+            for y in 0..draw::PLOT_ROWS as i32 {
                 for x in 0..w as i32 {
                     let i = ((y as u32 * w + x as u32) * 3) as usize;
                     let inside = rects.iter().any(|(xs, ys)| xs.contains(&x) && ys.contains(&y));
