@@ -25,6 +25,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     default_max_steps: 500,
     default_gamma: 0.99,
     solved_threshold: |_| -100.0,
+    threshold_source: "pgrad's",
     // Every step −1 and cut by the cap.
     minimum_return: |max_steps| -(max_steps as f64),
     state_names: &["theta1", "theta2", "theta1_dot", "theta2_dot"],

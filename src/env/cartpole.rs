@@ -30,6 +30,7 @@ pub const SPEC: EnvSpec = EnvSpec {
         500 => 475.0,
         cap => 0.975 * cap as f64,
     },
+    threshold_source: "97.5 % of the cap, as CartPole-v0's",
     minimum_return: |_| 1.0,
     state_names: &["x", "x_dot", "theta", "theta_dot"],
     action_names: &["push left", "push right"],

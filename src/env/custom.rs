@@ -143,6 +143,7 @@ pub fn register<E: Environment>() -> Result<EnvKind, RegisterError> {
         default_max_steps: E::MAX_STEPS,
         default_gamma: E::GAMMA,
         solved_threshold: E::solved_threshold,
+        threshold_source: "the environment's own",
         minimum_return: |_| f64::NEG_INFINITY,
         state_names: Box::leak(names.into_boxed_slice()),
         action_names: &[],

@@ -164,11 +164,10 @@ pub fn threshold_source(env: EnvKind, max_steps: usize) -> String {
     if let Some(r) = versions().find(|r| r.reward_threshold == Some(threshold)) {
         return format!("Gymnasium's {} reward_threshold", r.name);
     }
+    let own = env.spec().threshold_source;
     match versions().next() {
-        Some(_) if env == EnvKind::Cartpole => "97.5 % of the cap, as CartPole-v0's".to_string(),
-        Some(r) if r.reward_threshold.is_none() => format!("pgrad's: {} has none in Gymnasium's registry", r.name),
-        _ if env.is_builtin() => "pgrad's".to_string(),
-        _ => "the environment's own".to_string(),
+        Some(r) if r.reward_threshold.is_none() => format!("{own}: {} has none in Gymnasium's registry", r.name),
+        _ => own.to_string(),
     }
 }
 

@@ -209,6 +209,9 @@ pub struct EnvSpec {
     pub default_gamma: f64,
     /// The mean return over the last 100 episodes at which the task counts as solved, for a cap.
     pub solved_threshold: fn(usize) -> f64,
+    /// Where that threshold comes from under a cap Gymnasium's registry gives none for (train's
+    /// last line says it; `gym::threshold_source`).
+    pub threshold_source: &'static str,
     /// The lowest return an episode can have under a cap (every step penalised and cut by it).
     pub minimum_return: fn(usize) -> f64,
     /// Names of the raw physical state variables, as `verify-env` and `render --csv` use them.

@@ -26,6 +26,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     default_gamma: 0.99,
     // Gymnasium's reward_threshold for MountainCar-v0.
     solved_threshold: |_| -110.0,
+    threshold_source: "pgrad's",
     minimum_return: |max_steps| -(max_steps as f64),
     state_names: &["position", "velocity"],
     action_names: &["push left", "no push", "push right"],

@@ -25,6 +25,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     default_gamma: 0.99,
     // Gymnasium's reward_threshold for MountainCarContinuous-v0.
     solved_threshold: |_| 90.0,
+    threshold_source: "pgrad's",
     // Every step at full force, never at the goal.
     minimum_return: |max_steps| -0.1 * max_steps as f64,
     state_names: &["position", "velocity"],

@@ -29,6 +29,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     // Gymnasium has none. −200 over 100 episodes: the swing-up from a random start and balancing
     // for the rest of the 200 steps (rl-baselines-zoo's tuned agents reach −150 to −200).
     solved_threshold: |_| -200.0,
+    threshold_source: "pgrad's",
     // Every step at the worst cost: π² + 0.1·8² + 0.001·2².
     minimum_return: |max_steps| -(PI * PI + 6.4 + 0.004) * max_steps as f64,
     state_names: &["theta", "theta_dot"],

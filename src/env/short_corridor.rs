@@ -32,6 +32,7 @@ pub const SPEC: EnvSpec = EnvSpec {
     // Within 1.5 of the best value, −11.6: the mean of 100 episodes of the optimal policy (whose
     // returns have a standard deviation near 9) lies above it nine times in ten.
     solved_threshold: |_| -13.0,
+    threshold_source: "pgrad's",
     minimum_return: |max_steps| -(max_steps as f64),
     state_names: &["position"],
     action_names: &["left", "right"],
